@@ -1,0 +1,202 @@
+"""Harmonic (steady-state sine) energy analysis of the quarter car (SPEC §4).
+
+For ``z_g = z3 sin ωt`` the complex 2×2 system
+``(K − ω² M + jω C) Z = [0, (k_t + jω c_t) z3]ᵀ`` gives the body and wheel
+amplitudes ``z1``, ``z2``; stroke ``x1 = z1 − z2``, tire deflection
+``x2 = z2 − z3`` and the mean powers
+
+    p_cs = c_s ω² |x1|² / 2,  p_ct = c_t ω² |x2|² / 2,  p_out = c_e ω² |x1|² / 2
+    η    = p_out / (p_cs + p_ct + p_out)
+
+The inerter ``b`` of study A enters ``M`` (SPEC §1.3) and stores but does not
+dissipate energy. Everything broadcasts: design parameters and frequencies
+may be arrays of any broadcast-compatible shapes (``(n_designs, 1)`` against
+``(n_freq,)`` gives ``(n_designs, n_freq)``). The kernel is compiled (numba), reads broadcast views
+without copying and solves the 2×2 system in closed form (Cramer's rule).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Mapping
+
+import numba
+import numpy as np
+
+from ..errors import ParameterError
+from ..params import SuspensionParameters
+
+#: design variables of the harmonic kernel, in argument order
+DESIGN_VARIABLES = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b", "c_t")
+_N_OUT = 10
+
+
+@numba.njit(cache=True, inline="always")
+def _abs(z):
+    return math.sqrt(z.real * z.real + z.imag * z.imag)
+
+
+@numba.njit(cache=True, boundscheck=False, fastmath=True)
+def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
+    """Closed-form 2×2 complex solve (Cramer's rule) at every point of 2-D inputs.
+
+    The inputs may be broadcast views (zero strides): nothing is copied.
+    ``out`` is (10, rows, cols).
+    """
+    for i in range(f.shape[0]):
+        for j in range(f.shape[1]):
+            w = 2.0 * math.pi * f[i, j]
+            w2 = w * w
+            bb, cs, ce, ct, ks, kt = b[i, j], c_s[i, j], c_e[i, j], c_t[i, j], k_s[i, j], k_t[i, j]
+            c = cs + ce
+            d11 = complex(ks - w2 * (m_s[i, j] + bb), w * c)
+            d12 = complex(-ks + w2 * bb, -w * c)
+            d22 = complex(ks + kt - w2 * (m_u[i, j] + bb), w * (c + ct))
+            kt_c = complex(kt, w * ct)
+            g = kt_c * z3[i, j] / (d11 * d22 - d12 * d12)
+            z1 = -d12 * g
+            z2 = d11 * g
+            x1 = _abs(z1 - z2)
+            x2 = _abs(z2 - z3[i, j])
+            q1 = 0.5 * w2 * x1 * x1
+            p_cs = cs * q1
+            p_ce = ce * q1
+            p_ct = 0.5 * ct * w2 * x2 * x2
+            tot = p_cs + p_ce + p_ct
+            a1 = _abs(z1)
+            out[0, i, j] = a1
+            out[1, i, j] = _abs(z2)
+            out[2, i, j] = x1
+            out[3, i, j] = x2
+            out[4, i, j] = p_cs
+            out[5, i, j] = p_ce
+            out[6, i, j] = p_ct
+            out[7, i, j] = p_ce / tot if tot > 0.0 else 0.0
+            out[8, i, j] = w2 * a1  # body acceleration amplitude
+            out[9, i, j] = _abs(kt_c) * x2  # dynamic tire load amplitude
+
+
+def _run_kernel(arrays) -> np.ndarray:
+    """Broadcast the inputs, view them as 2-D (no copy where possible), run the kernel."""
+    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    shape2 = (int(np.prod(shape[:-1], dtype=np.int64)), shape[-1]) if len(shape) >= 1 else (1, 1)
+    views = [np.broadcast_to(a, shape).reshape(shape2) for a in arrays]
+    out = np.empty((_N_OUT,) + shape2)
+    _harmonic_kernel(*views, out)
+    return out.reshape((_N_OUT,) + shape)
+
+
+@dataclass(frozen=True)
+class HarmonicResult:
+    """Steady-state response to ``x_g = amplitude·sin(2πft)`` (SPEC §4). Arrays broadcast over designs × frequencies."""
+
+    frequency_hz: np.ndarray  #: excitation frequency [Hz]
+    road_amplitude_m: np.ndarray  #: road displacement amplitude z3 [m]
+    body_amplitude_m: np.ndarray  #: |z1| [m]
+    wheel_amplitude_m: np.ndarray  #: |z2| [m]
+    stroke_amplitude_m: np.ndarray  #: |x1| = |z1 − z2| [m]
+    tire_deflection_amplitude_m: np.ndarray  #: |x2| = |z2 − z3| [m]
+    power_damper_w: np.ndarray  #: p_cs, mean power dissipated by c_s [W]
+    power_motor_w: np.ndarray  #: p_out, mean power absorbed by c_e (recoverable) [W]
+    power_tire_w: np.ndarray  #: p_ct, mean power dissipated by c_t [W]
+    efficiency: np.ndarray  #: η = p_out / (p_cs + p_ct + p_out) [-]
+    body_acceleration_peak: np.ndarray  #: ω² |z1| [m/s²]
+    tire_load_peak: np.ndarray  #: |k_t + jω c_t| |x2| [N]
+    power_load_w: np.ndarray  #: part of p_out delivered to R_load, p_out·R_load/(R_int + R_load) [W]
+
+    @property
+    def body_acceleration_rms(self) -> np.ndarray:
+        """RMS body acceleration [m/s²] (peak / √2)."""
+        return self.body_acceleration_peak / math.sqrt(2.0)
+
+    @property
+    def tire_load_rms(self) -> np.ndarray:
+        """RMS dynamic tire load [N] (peak / √2)."""
+        return self.tire_load_peak / math.sqrt(2.0)
+
+    @property
+    def power_absorbed_w(self) -> np.ndarray:
+        """Mean power absorbed by all damping elements [W]."""
+        return self.power_damper_w + self.power_motor_w + self.power_tire_w
+
+    def to_dataframe(self):
+        """A pandas DataFrame, one row per point (arrays flattened)."""
+        import pandas as pd
+
+        cols = {f.name: np.ravel(getattr(self, f.name)) for f in fields(self)}
+        cols["body_acceleration_rms"] = np.ravel(self.body_acceleration_rms)
+        cols["tire_load_rms"] = np.ravel(self.tire_load_rms)
+        return pd.DataFrame(cols)
+
+
+def design_arrays(params: SuspensionParameters | Mapping[str, object], frequency_hz) -> dict[str, np.ndarray]:
+    """Kernel inputs from a parameter set or a mapping of arrays (canonical names).
+
+    A mapping must give ``m_s, m_u, k_s, k_t`` and may give ``c_s, c_e, b``
+    (default 0) and ``c_t`` (number, default 0) or ``c_t_alpha``/``c_t_beta``
+    for the law. The law ``c_t(f)`` is evaluated at the excitation frequency.
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    if isinstance(params, SuspensionParameters):
+        v = params.values()
+        d = {k: np.asarray(v[k], dtype=float) for k in DESIGN_VARIABLES[:-1]}
+        d["c_t"] = np.asarray(params.tire_damping_at(f) if params.c_t == "law" else float(params.c_t))
+        return d
+    unknown = set(params) - set(DESIGN_VARIABLES) - {"c_t_alpha", "c_t_beta", "load_fraction"}
+    if unknown:
+        raise ParameterError(f"unknown design variable(s) {sorted(unknown)}; valid: {', '.join(DESIGN_VARIABLES)}, c_t_alpha, c_t_beta")
+    d = {}
+    for k in DESIGN_VARIABLES[:-1]:
+        if k in params:
+            d[k] = np.asarray(params[k], dtype=float)
+        elif k in ("m_s", "m_u", "k_s", "k_t"):
+            raise ParameterError(f"design mapping is missing {k}")
+        else:
+            d[k] = np.asarray(0.0)
+    if "c_t_alpha" in params:
+        if np.any(f <= 0):
+            raise ParameterError("the tire damping law c_t(f) needs frequencies > 0 Hz")
+        d["c_t"] = np.asarray(params["c_t_alpha"], float) * f ** np.asarray(params.get("c_t_beta", -0.9667), float)
+    else:
+        d["c_t"] = np.asarray(params.get("c_t", 0.0), dtype=float)
+    for k, a in d.items():
+        if not np.all(np.isfinite(a)):
+            raise ParameterError(f"design variable {k} has non-finite values")
+        if np.any(a < 0) or (k in ("m_s", "m_u", "k_s", "k_t") and np.any(a <= 0)):
+            raise ParameterError(f"design variable {k} must be {'> 0' if k in ('m_s', 'm_u', 'k_s', 'k_t') else '>= 0'}")
+    return d
+
+
+def harmonic_response(params, frequency_hz, amplitude_m=1.0) -> HarmonicResult:
+    """Steady-state amplitudes, powers and η for sine road input (SPEC §4).
+
+    Parameters
+    ----------
+    params : SuspensionParameters or mapping of arrays (see :func:`design_arrays`)
+    frequency_hz : excitation frequency [Hz], > 0, any shape
+    amplitude_m : road displacement amplitude z3 [m], ≥ 0, any shape
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    z3 = np.asarray(amplitude_m, dtype=float)
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise ParameterError("frequencies must be finite and > 0 Hz")
+    if not np.all(np.isfinite(z3)) or np.any(z3 < 0):
+        raise ParameterError("road amplitude must be finite and >= 0 m")
+    d = design_arrays(params, f)
+    o = _run_kernel([d[k] for k in DESIGN_VARIABLES] + [f, z3])
+    shape = o.shape[1:]
+    f, z3 = np.broadcast_to(f, shape), np.broadcast_to(z3, shape)
+    return HarmonicResult(
+        frequency_hz=f, road_amplitude_m=z3,
+        body_amplitude_m=o[0], wheel_amplitude_m=o[1], stroke_amplitude_m=o[2],
+        tire_deflection_amplitude_m=o[3], power_damper_w=o[4], power_motor_w=o[5],
+        power_tire_w=o[6], efficiency=o[7], body_acceleration_peak=o[8], tire_load_peak=o[9],
+        power_load_w=o[5] * _load_fraction(params),
+    )
+
+
+def _load_fraction(params) -> np.ndarray:
+    if isinstance(params, SuspensionParameters):
+        return np.asarray(params.load_fraction)
+    return np.asarray(params.get("load_fraction", 1.0), dtype=float)

@@ -1,0 +1,92 @@
+"""Random-road statistics computed exactly from the ISO 8608 PSD (SPEC §2, §4).
+
+For a linear model, an output ``y`` has variance ``σ_y² = ∫ |H_y(f)|² G_d(f) df``
+where ``H_y`` is its response per metre of road displacement and
+``G_d(f) = G_d(n = f/u)/u`` the temporal road PSD. We integrate over the
+road's band (default the ISO 8608 band 0.011–2.83 cycles/m, i.e.
+``f = n u``) on a log-spaced grid with Simpson's rule in ``ln f``.
+
+Why spectral integration rather than a Lyapunov equation: it takes the
+frequency-dependent tire damping ``c_t(f)`` of SPEC §1.2 exactly (each
+spectral line is a harmonic at its own ``c_t``), it respects the finite ISO
+band (with tire damping the tire load's PSD does not decay, so its variance
+over an unbounded band is infinite) and it reuses the compiled harmonic kernel,
+so sweeps over designs stay vectorised. The Lyapunov solution is the test
+oracle for the constant-``c_t`` case over a wide band.
+
+Mean absorbed powers: ``P_c = c ⟨(ẋ_u − ẋ_s)²⟩ = c ∫ ω² |H_SWS|² G_d df``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.integrate import simpson
+
+from ..errors import SettingsError
+from ..roads import ISO_BAND, iso8608_psd_temporal
+from .harmonic import harmonic_response
+
+
+@dataclass(frozen=True)
+class RandomRoadStatistics:
+    """Stationary statistics on an ISO 8608 road at constant speed."""
+
+    road_class: str
+    speed_m_s: float  #: vehicle speed u [m/s]
+    band_hz: tuple[float, float]  #: integrated temporal band [Hz]
+    body_acceleration_rms: float  #: [m/s²]
+    tire_deflection_rms: float  #: RMS of x_g − x_u [m]
+    suspension_stroke_rms: float  #: RMS of x_u − x_s [m]
+    tire_load_rms: float  #: RMS dynamic tire load [N]
+    power_damper_w: float  #: mean power into c_s [W]
+    power_motor_w: float  #: mean power into c_e (recoverable) [W]
+    power_tire_w: float  #: mean power into c_t [W]
+
+    @property
+    def power_absorbed_w(self) -> float:
+        """Mean power absorbed by the suspension's damping elements c_s + c_e [W]."""
+        return self.power_damper_w + self.power_motor_w
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["band_hz"] = list(self.band_hz)
+        d["power_absorbed_w"] = self.power_absorbed_w
+        return d
+
+
+def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_BAND,
+                           n_points: int = 4001) -> RandomRoadStatistics:
+    """RMS responses and mean powers on ISO 8608 class ``road_class`` at ``speed_m_s`` [m/s].
+
+    ``band`` is the spatial band [cycles/m]; ``n_points`` the log-grid size
+    (odd, for Simpson). Accepts a :class:`SuspensionParameters` (scalars).
+    """
+    if not np.isfinite(speed_m_s) or speed_m_s <= 0:
+        raise SettingsError(f"speed must be > 0 m/s, got {speed_m_s}")
+    n1, n2 = band
+    if not (0 < n1 < n2 and np.isfinite(n2)):
+        raise SettingsError(f"band must satisfy 0 < n_min < n_max (cycles/m), got {band}")
+    if n_points < 101:
+        raise SettingsError("n_points must be at least 101")
+    f = np.geomspace(n1 * speed_m_s, n2 * speed_m_s, n_points | 1)
+    G = iso8608_psd_temporal(f, road_class, speed_m_s)
+    h = harmonic_response(params, f, 1.0)
+
+
+    def integral(y2):  # ∫ y² G df = ∫ y² G f d(ln f)
+        return float(simpson(y2 * G * f, x=np.log(f)))
+
+    stroke2 = h.stroke_amplitude_m**2
+    # per unit amplitude: p_* = c ω² |x|²/2 so c ω² |x|² = 2 p_*
+    return RandomRoadStatistics(
+        road_class=road_class.upper(), speed_m_s=float(speed_m_s), band_hz=(float(f[0]), float(f[-1])),
+        body_acceleration_rms=integral(h.body_acceleration_peak**2) ** 0.5,
+        tire_deflection_rms=integral(h.tire_deflection_amplitude_m**2) ** 0.5,
+        suspension_stroke_rms=integral(stroke2) ** 0.5,
+        tire_load_rms=integral(h.tire_load_peak**2) ** 0.5,
+        power_damper_w=integral(2 * h.power_damper_w),
+        power_motor_w=integral(2 * h.power_motor_w),
+        power_tire_w=integral(2 * h.power_tire_w),
+    )

@@ -1,0 +1,278 @@
+"""Command-line interface: a thin layer over the Python API.
+
+Every command takes ``--preset``, ``--set NAME=VALUE`` (repeatable) and
+``--json`` (the machine-readable result alone on stdout). Bad input exits
+with code 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from .errors import RegensusError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="regensus: design, simulate and evaluate energy-harvesting vehicle suspensions.")
+
+PresetOpt = typer.Option("li2019_car", "--preset", "-p", help="parameter preset (see `regensus presets`)")
+SetOpt = typer.Option(None, "--set", "-s", help="override a parameter, NAME=VALUE in SI units (repeatable)")
+JsonOpt = typer.Option(False, "--json", help="print the result as JSON on stdout, nothing else")
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def _guard(fn):
+    """Turn every user error into one line on stderr and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except RegensusError as e:
+            _fail(str(e))
+        except KeyboardInterrupt:
+            typer.echo("interrupted", err=True)
+            raise typer.Exit(130)
+
+    return wrapper
+
+
+def _model(preset: str, sets: Optional[list[str]]):
+    from .params import parse_assignment
+    from .vehicle import QuarterCar
+
+    overrides = dict(parse_assignment(s) for s in (sets or []))
+    return QuarterCar.from_preset(preset, **overrides)
+
+
+def _emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
+    from .report import _finite
+
+    if as_json:
+        typer.echo(json.dumps(_finite(data)))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=title or None, show_header=True)
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    for k, v in data.items():
+        table.add_row(k, _fmt(v))
+    Console().print(table)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(_fmt(x) for x in v)
+    return str(v)
+
+
+@app.command()
+@_guard
+def presets(name: Optional[str] = typer.Argument(None, help="show this preset's values"), as_json: bool = JsonOpt):
+    """List the presets, or show one with every value, unit and source."""
+    from .params import parameter_info
+    from .presets import load_preset, preset_names
+
+    if name is None:
+        items = {n: load_preset(n).title for n in preset_names()}
+        if as_json:
+            typer.echo(json.dumps(items))
+        else:
+            for n, t in items.items():
+                typer.echo(f"{n:22s} {t}")
+        return
+    p = load_preset(name)
+    info, vals = parameter_info(), p.parameters.values()
+    rows = {k: {"value": vals[k], "unit": info[k]["unit"], "description": info[k]["description"],
+                "source": p.sources.get(k, "derived" if k in ("b", "c_e") else "default"),
+                "assumed": k in p.assumed} for k in info if vals[k] is not None}
+    if as_json:
+        typer.echo(json.dumps({"name": p.name, "title": p.title, "source": p.source, "notes": p.notes, "parameters": rows}))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=f"{p.name}: {p.title}", caption=f"source: {p.source}")
+    for col in ("symbol", "value", "unit", "description", "source"):
+        t.add_column(col, justify="right" if col == "value" else "left")
+    for k, r in rows.items():
+        t.add_row(k, _fmt(r["value"]), r["unit"], r["description"], r["source"] + (" (assumed)" if r["assumed"] else ""))
+    Console().print(t)
+
+
+@app.command()
+@_guard
+def modes(preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt, as_json: bool = JsonOpt):
+    """Natural frequencies (undamped) and damped modes (SPEC §1.3)."""
+    from .analysis.modal import modal_analysis
+
+    m = _model(preset, set_)
+    _emit(as_json, {"preset": preset, **modal_analysis(m).to_dict(), "inertance_kg": m.params.inertance},
+          f"modes of {preset}")
+
+
+@app.command()
+@_guard
+def harmonic(frequency: float = typer.Option(..., "--frequency", "-f", help="excitation frequency [Hz]"),
+             amplitude: float = typer.Option(..., "--amplitude", "-a", help="road displacement amplitude [m]"),
+             preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt, as_json: bool = JsonOpt):
+    """Steady-state response and energy split for a sine road (SPEC §4)."""
+    from .analysis.harmonic import harmonic_response
+
+    h = harmonic_response(_model(preset, set_).params, frequency, amplitude)
+    _emit(as_json, {
+        "frequency_hz": frequency, "amplitude_m": amplitude,
+        "efficiency": float(h.efficiency), "power_motor_w": float(h.power_motor_w),
+        "power_load_w": float(h.power_load_w), "power_damper_w": float(h.power_damper_w),
+        "power_tire_w": float(h.power_tire_w), "body_acceleration_rms": float(h.body_acceleration_rms),
+        "tire_load_rms": float(h.tire_load_rms), "stroke_amplitude_m": float(h.stroke_amplitude_m),
+        "tire_deflection_amplitude_m": float(h.tire_deflection_amplitude_m),
+    }, f"{preset}: sine {amplitude:g} m at {frequency:g} Hz")
+
+
+@app.command("random")
+@_guard
+def random_road(road_class: str = typer.Option(..., "--road-class", "-c", help="ISO 8608 class A–H"),
+                speed: float = typer.Option(..., "--speed", "-u", help="vehicle speed [m/s]"),
+                preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt, as_json: bool = JsonOpt):
+    """RMS responses and mean powers on an ISO 8608 random road (exact spectral integration)."""
+    from .analysis.random_road import random_road_statistics
+
+    s = random_road_statistics(_model(preset, set_).params, road_class, speed)
+    _emit(as_json, s.to_dict(), f"{preset}: ISO 8608 class {s.road_class} at {speed:g} m/s")
+
+
+@app.command()
+@_guard
+def loop(frequency: float = typer.Option(..., "--frequency", "-f", help="stroke frequency [Hz]"),
+         amplitude: float = typer.Option(..., "--amplitude", "-a", help="stroke amplitude [m]"),
+         preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt, as_json: bool = JsonOpt):
+    """The damper alone under a prescribed sine stroke: loop work and equivalent damping (SPEC §3.5)."""
+    from .analysis.loop import damper_loop
+
+    m = _model(preset, set_)
+    lp = damper_loop(m.damping, m.params.inertance, frequency, amplitude)
+    _emit(as_json, {"frequency_hz": frequency, "amplitude_m": amplitude, "loop_work_j": lp.work_j,
+                    "equivalent_damping": lp.equivalent_damping, "damping_set_ns_per_m": m.damping,
+                    "inertance_kg": m.params.inertance}, f"{preset}: damper loop")
+
+
+@app.command()
+@_guard
+def response(preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt,
+             f_min: float = typer.Option(0.1, help="lowest frequency [Hz]"),
+             f_max: float = typer.Option(100.0, help="highest frequency [Hz]"),
+             points: int = typer.Option(400, help="number of log-spaced frequencies"),
+             output: Path = typer.Option(Path("out/response"), "--output", "-o", help="folder for CSV and figures"),
+             as_json: bool = JsonOpt):
+    """Frequency responses of BA, DTD, SWS, tire load and damper force (SPEC §1.4): CSV + figure."""
+    import numpy as np
+
+    from .analysis.frequency import frequency_response
+    from .errors import SettingsError
+    from .plotting import new_figure, save_figure
+
+    if not (0 < f_min < f_max) or points < 2:
+        raise SettingsError("need 0 < --f-min < --f-max and --points >= 2")
+    m = _model(preset, set_)
+    fr = frequency_response(m, np.geomspace(f_min, f_max, points))
+    output.mkdir(parents=True, exist_ok=True)
+    fr.to_dataframe().to_csv(output / "frequency_response.csv", index=False)
+    fig, ax = new_figure(2, 3, figsize=(11, 6))
+    fr.plot(axes=ax.ravel()[:5])
+    ax.ravel()[5].set_visible(False)
+    paths = save_figure(fig, output / "frequency_response")
+    i = int(np.argmax(np.abs(fr["body_acceleration"])))
+    _emit(as_json, {"csv": str(output / "frequency_response.csv"), **paths,
+                    "body_acceleration_peak_hz": float(fr.frequency_hz[i]),
+                    "body_acceleration_peak_gain": float(np.abs(fr["body_acceleration"][i]))}, f"{preset}: frequency response")
+
+
+@app.command()
+@_guard
+def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
+                                      help="sine:F:A | iso:CLASS:SPEED[:SEED] | chirp:A:F0:F1:T | bump:H:L:SPEED | pothole:D:L:SPEED | csv:PATH:SPEED | stepped"),
+             duration: float = typer.Option(10.0, "--duration", "-t", help="simulated time [s]"),
+             sample_rate: float = typer.Option(1000.0, "--sample-rate", help="samples per second [Hz]"),
+             preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt,
+             output: Optional[Path] = typer.Option(None, "--output", "-o", help="folder for CSV and figures"),
+             as_json: bool = JsonOpt):
+    """Time-domain simulation on a road (exact discretisation) with its energy balance."""
+    from .roads import parse_road
+    from .simulate import simulate as run
+
+    r = run(_model(preset, set_), parse_road(road), duration, sample_rate)
+    data = {"road": r.road, "duration_s": duration, "samples": int(r.time_s.size),
+            "body_acceleration_rms": r.rms("body_acceleration"), "tire_deflection_rms": r.rms("tire_deflection"),
+            "suspension_stroke_rms": r.rms("suspension_stroke"), "tire_load_rms": r.rms("tire_load"),
+            "power_motor_mean_w": r.mean_power_motor_w,
+            "energy": r.energy.to_dict(), "energy_residual_j": r.energy.residual_j}
+    if output is not None:
+        from .plotting import new_figure, save_figure
+
+        output.mkdir(parents=True, exist_ok=True)
+        r.to_dataframe().to_csv(output / "simulation.csv", index=False)
+        fig, ax = new_figure(3, 1, figsize=(9, 6), sharex=True)
+        r.plot(axes=ax[:, 0])
+        data.update({"csv": str(output / "simulation.csv"), **save_figure(fig, output / "simulation")})
+    _emit(as_json, data, f"{preset}: {r.road}")
+
+
+@app.command()
+@_guard
+def run(scenario: Optional[Path] = typer.Argument(None, help="scenario TOML file (default: the built-in study)"),
+        output: Path = typer.Option(Path("out/default-study"), "--output", "-o", help="folder for the report"),
+        as_json: bool = JsonOpt):
+    """Run a study (default: li2019_car EMD vs li2019_car_passive) and write its report."""
+    from .report import write_report
+    from .study import Scenario, run_study
+
+    sc = Scenario.from_toml(scenario) if scenario is not None else Scenario()
+    steps = 3 * len(sc.suspensions) + 2
+    show = sys.stderr.isatty() and not as_json
+    from rich.progress import Progress
+
+    with Progress(disable=not show, transient=True) as bar:
+        task = bar.add_task("study", total=steps)
+
+        def tick(msg):
+            bar.update(task, advance=1, description=msg)
+
+        result = run_study(sc, progress=tick)
+        bar.update(task, description="writing report")
+        path = write_report(result, output, command="regensus " + " ".join(sys.argv[1:]))
+        bar.update(task, advance=1)
+    summary = {"report": str(path), "output": str(output), "elapsed_s": result.elapsed_s,
+               "summary": result.summary()}
+    if as_json:
+        from .report import _finite
+
+        typer.echo(json.dumps(_finite(summary)))
+    else:
+        typer.echo(f"report written to {path} ({result.elapsed_s:.1f} s of analyses)")
+
+
+def main() -> None:
+    """Console entry point."""
+    try:
+        app()
+    except RegensusError as e:  # pragma: no cover - commands guard themselves
+        typer.echo(f"error: {e}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()
