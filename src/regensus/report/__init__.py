@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+import re
 import sys
 from datetime import datetime, timezone
 from importlib import metadata
@@ -55,7 +56,7 @@ class _Figures:
         if data is not None:
             data.to_csv(self.out / "figures" / f"{stem}.csv", index=False)
         svg = Path(paths["svg"]).read_text(encoding="utf-8")
-        svg = svg[svg.index("<svg"):]
+        svg = re.sub(r"<metadata>.*?</metadata>", "", svg[svg.index("<svg"):], flags=re.S)
         self.items.append({"stem": stem, "title": title, "source": source, "svg": svg})
 
 
@@ -105,7 +106,7 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
     fig, ax = new_figure(3, 1, figsize=(9, 6), sharex=True)
     t_end = min(sus[0].simulation.time_s[-1], 5.0)
     plot_time_series([r.simulation for r in sus], axes=ax[:, 0], t_range=(0.0, t_end))
-    sim_tab = pd.concat([r.simulation.to_dataframe().query("time_s <= @t_end").assign(suspension=r.model.label)
+    sim_tab = pd.concat([r.simulation.to_dataframe().loc[lambda d: d.time_s <= t_end].assign(suspension=r.model.label)
                          for r in sus])
     figs.add(fig, "simulation", f"Time response on {sus[0].simulation.road} (first {t_end:g} s)", "SPEC §1.1", sim_tab)
 
