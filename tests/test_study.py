@@ -51,13 +51,13 @@ def test_summary_is_finite_and_matches_api(default_study):
     emd = rows[0]
     # the study is a thin pipeline: its numbers equal direct API calls
     car = rs.QuarterCar.from_preset("li2019_car")
-    st = rs.random_road_statistics(car.params, "C", 60 / 3.6)
-    assert emd["ba_rms_m_s2_C_60kmh"] == pytest.approx(st.body_acceleration_rms, rel=1e-12)
-    assert emd["power_motor_w_C_60kmh"] == pytest.approx(st.power_motor_w, rel=1e-12)
+    st = rs.random_road_statistics(car.params, "C", 16.667)
+    assert emd["ba_rms_m_s2_C_at_16.667_m_s"] == pytest.approx(st.body_acceleration_rms, rel=1e-12)
+    assert emd["power_motor_w_C_at_16.667_m_s"] == pytest.approx(st.power_motor_w, rel=1e-12)
     fn = rs.modal_analysis(car).natural_frequencies_hz
     assert emd["body_mode_hz"] == pytest.approx(fn[0]) and emd["wheel_hop_mode_hz"] == pytest.approx(fn[1])
     # the passive car has no motor power (c_e = 0 by preset)
-    assert rows[1]["power_motor_w_C_60kmh"] == 0.0
+    assert rows[1]["power_motor_w_C_at_16.667_m_s"] == 0.0
     # energy ledger closes to rounding (exact FOH quadratic forms, simulate.py): bound 1e-9 relative
     for r in rows:
         assert r["sim_energy_relative_residual"] < 1e-9
@@ -66,7 +66,7 @@ def test_summary_is_finite_and_matches_api(default_study):
 def test_time_domain_agrees_with_spectral(default_study):
     result, _, _ = default_study
     for r in result.suspensions:
-        st = next(s for s in r.random_road if s.road_class == "C" and abs(s.speed_m_s - 60 / 3.6) < 1e-9)
+        st = next(s for s in r.random_road if s.road_class == "C" and abs(s.speed_m_s - 16.667) < 1e-9)
         # oracle: spectral integral of the ISO 8608 PSD; 20 s record at 1 kHz, a single realisation:
         # statistical tolerance 10 % (the long-run check with 3 % is in test_random_road.py)
         assert r.simulation.rms("body_acceleration") == pytest.approx(st.body_acceleration_rms, rel=0.10)

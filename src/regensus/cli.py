@@ -148,7 +148,7 @@ def harmonic(frequency: float = typer.Option(..., "--frequency", "-f", help="exc
 def random_road(road_class: str = typer.Option(..., "--road-class", "-c", help="ISO 8608 class A–H"),
                 speed: float = typer.Option(..., "--speed", "-u", help="vehicle speed [m/s]"),
                 preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt, as_json: bool = JsonOpt):
-    """RMS responses and mean powers on an ISO 8608 random road (exact spectral integration)."""
+    """RMS responses and mean powers on an ISO 8608 random road (spectral integration of the PSD)."""
     from .analysis.random_road import random_road_statistics
 
     s = random_road_statistics(_model(preset, set_).params, road_class, speed)
@@ -207,6 +207,9 @@ def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
                                       help="sine:F:A | iso:CLASS:SPEED[:SEED] | chirp:A:F0:F1:T | bump:H:L:SPEED | pothole:D:L:SPEED | csv:PATH:SPEED | stepped"),
              duration: float = typer.Option(10.0, "--duration", "-t", help="simulated time [s]"),
              sample_rate: float = typer.Option(1000.0, "--sample-rate", help="samples per second [Hz]"),
+             tire_damping_frequency: Optional[float] = typer.Option(
+                 None, "--tire-damping-frequency",
+                 help="freeze a c_t(f) law at this frequency [Hz] (default: the sine's frequency, else the wheel-hop mode)"),
              preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt,
              output: Optional[Path] = typer.Option(None, "--output", "-o", help="folder for CSV and figures"),
              as_json: bool = JsonOpt):
@@ -214,11 +217,12 @@ def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
     from .roads import parse_road
     from .simulate import simulate as run
 
-    r = run(_model(preset, set_), parse_road(road), duration, sample_rate)
+    r = run(_model(preset, set_), parse_road(road), duration, sample_rate,
+            tire_damping_frequency=tire_damping_frequency)
     data = {"road": r.road, "duration_s": duration, "samples": int(r.time_s.size),
             "body_acceleration_rms": r.rms("body_acceleration"), "tire_deflection_rms": r.rms("tire_deflection"),
             "suspension_stroke_rms": r.rms("suspension_stroke"), "tire_load_rms": r.rms("tire_load"),
-            "power_motor_mean_w": r.mean_power_motor_w,
+            "power_motor_mean_w": r.mean_power_motor_w, "c_t_used_ns_per_m": r.c_t,
             "energy": r.energy.to_dict(), "energy_residual_j": r.energy.residual_j}
     if output is not None:
         from .plotting import new_figure, save_figure

@@ -174,8 +174,11 @@ def simulate(model: QuarterCar, road: Road, duration_s: float, sample_rate_hz: f
              x0=None, tire_damping_frequency=None) -> SimulationResult:
     """Simulate ``model`` on ``road`` for ``duration_s`` [s] sampled at ``sample_rate_hz`` [Hz].
 
-    With the tire-damping law, ``c_t`` is taken at ``tire_damping_frequency``
-    [Hz], by default the road's own excitation frequency when it has one.
+    With the tire-damping law, ``c_t`` is frozen at ``tire_damping_frequency``
+    [Hz]: by default the road's own excitation frequency when it has one (a
+    sine), otherwise the model's undamped wheel-hop frequency, where tire
+    damping matters most (SPEC §1.2's "simple option"; the value used is
+    :attr:`SimulationResult.c_t`).
     """
     if not np.isfinite(duration_s) or duration_s <= 0:
         raise SettingsError(f"duration must be > 0 s, got {duration_s}")
@@ -194,5 +197,10 @@ def simulate(model: QuarterCar, road: Road, duration_s: float, sample_rate_hz: f
         )
     if model.params.c_t == "law" and tire_damping_frequency is None:
         tire_damping_frequency = road.dominant_frequency
+        if tire_damping_frequency is None:
+            from .analysis.modal import natural_frequencies
+
+            p = model.params
+            tire_damping_frequency = float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
     t = np.arange(N) / sample_rate_hz
     return simulate_samples(model, t, road.sample(t), x0, tire_damping_frequency, road.describe())

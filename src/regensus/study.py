@@ -62,9 +62,9 @@ class HarmonicSettings(_Strict):
 
 class RandomRoadSettings(_Strict):
     classes: list[str] = Field(default_factory=lambda: ["B", "C", "D"])
-    speeds_kmh: list[float] = Field(default_factory=lambda: [36.0, 60.0, 108.0])
+    speeds_m_s: list[float] = Field(default_factory=lambda: [10.0, 16.667, 30.0])  #: 36, 60, 108 km/h
     headline_class: str = "C"
-    headline_speed_kmh: float = Field(60.0, gt=0)
+    headline_speed_m_s: float = Field(16.667, gt=0)
 
     @field_validator("classes")
     @classmethod
@@ -79,6 +79,8 @@ class SimulationSettings(_Strict):
     road: str = "iso:C:16.667:1"
     duration_s: float = Field(20.0, gt=0)
     sample_rate_hz: float = Field(1000.0, gt=0)
+    #: frequency [Hz] at which a tire-damping law c_t(f) is frozen for the run (default: see simulate())
+    tire_damping_frequency_hz: float | None = Field(None, gt=0)
 
 
 class LoopSettings(_Strict):
@@ -151,7 +153,7 @@ class StudyResult:
             p = r.model.params
             head = next(s for s in r.random_road
                         if s.road_class == sc.random_road.headline_class.upper()
-                        and abs(s.speed_m_s - sc.random_road.headline_speed_kmh / 3.6) < 1e-9)
+                        and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9)
             row = {
                 "suspension": r.model.label,
                 "preset": next(s.preset for s in sc.suspensions if s.label == r.model.label),
@@ -160,7 +162,7 @@ class StudyResult:
                 "wheel_hop_mode_hz": float(r.modes.natural_frequencies_hz[1]),
                 "body_damping_ratio": float(r.modes.damping_ratios[0]),
             }
-            tag = f"{head.road_class}_{sc.random_road.headline_speed_kmh:g}kmh"
+            tag = f"{head.road_class}_at_{sc.random_road.headline_speed_m_s:g}_m_s"
             row.update({
                 f"ba_rms_m_s2_{tag}": head.body_acceleration_rms,
                 f"dtd_rms_m_{tag}": head.tire_deflection_rms,
@@ -207,14 +209,15 @@ def run_study(scenario: Scenario | None = None, progress: Callable[[str], None] 
         fr = frequency_response(m, f_fr)
         tick(f"{m.label}: harmonic and random-road analysis")
         harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
-        rand = [random_road_statistics(m.params, c, v / 3.6)
-                for c in sc.random_road.classes for v in sc.random_road.speeds_kmh]
+        rand = [random_road_statistics(m.params, c, v)
+                for c in sc.random_road.classes for v in sc.random_road.speeds_m_s]
         if not any(s.road_class == sc.random_road.headline_class.upper()
-                   and abs(s.speed_m_s - sc.random_road.headline_speed_kmh / 3.6) < 1e-9 for s in rand):
+                   and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9 for s in rand):
             rand.append(random_road_statistics(m.params, sc.random_road.headline_class,
-                                               sc.random_road.headline_speed_kmh / 3.6))
+                                               sc.random_road.headline_speed_m_s))
         tick(f"{m.label}: time-domain simulation")
-        sim = simulate(m, road, sc.simulation.duration_s, sc.simulation.sample_rate_hz)
+        sim = simulate(m, road, sc.simulation.duration_s, sc.simulation.sample_rate_hz,
+                       tire_damping_frequency=sc.simulation.tire_damping_frequency_hz)
         loops = [damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label)
                  for a in sc.loop.amplitudes_m]
         results.append(SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops))

@@ -24,7 +24,7 @@ from typing import Mapping
 import numba
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SettingsError
 from ..params import SuspensionParameters
 
 #: design variables of the harmonic kernel, in argument order
@@ -117,7 +117,12 @@ class HarmonicResult:
 
     @property
     def power_absorbed_w(self) -> np.ndarray:
-        """Mean power absorbed by all damping elements [W]."""
+        """Mean power absorbed by the suspension's damping elements, p_cs + p_out [W]."""
+        return self.power_damper_w + self.power_motor_w
+
+    @property
+    def power_dissipated_total_w(self) -> np.ndarray:
+        """Mean power into every damping element, tire included: p_cs + p_ct + p_out [W]."""
         return self.power_damper_w + self.power_motor_w + self.power_tire_w
 
     def to_dataframe(self):
@@ -127,6 +132,7 @@ class HarmonicResult:
         cols = {f.name: np.ravel(getattr(self, f.name)) for f in fields(self)}
         cols["body_acceleration_rms"] = np.ravel(self.body_acceleration_rms)
         cols["tire_load_rms"] = np.ravel(self.tire_load_rms)
+        cols["power_absorbed_w"] = np.ravel(self.power_absorbed_w)
         return pd.DataFrame(cols)
 
 
@@ -180,9 +186,9 @@ def harmonic_response(params, frequency_hz, amplitude_m=1.0) -> HarmonicResult:
     f = np.asarray(frequency_hz, dtype=float)
     z3 = np.asarray(amplitude_m, dtype=float)
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
-        raise ParameterError("frequencies must be finite and > 0 Hz")
+        raise SettingsError("frequencies must be finite and > 0 Hz")
     if not np.all(np.isfinite(z3)) or np.any(z3 < 0):
-        raise ParameterError("road amplitude must be finite and >= 0 m")
+        raise SettingsError("road amplitude must be finite and >= 0 m")
     d = design_arrays(params, f)
     o = _run_kernel([d[k] for k in DESIGN_VARIABLES] + [f, z3])
     shape = o.shape[1:]

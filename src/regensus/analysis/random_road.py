@@ -1,4 +1,4 @@
-"""Random-road statistics computed exactly from the ISO 8608 PSD (SPEC §2, §4).
+"""Random-road statistics from the ISO 8608 PSD by spectral integration (SPEC §2, §4).
 
 For a linear model, an output ``y`` has variance ``σ_y² = ∫ |H_y(f)|² G_d(f) df``
 where ``H_y`` is its response per metre of road displacement and
@@ -43,6 +43,7 @@ class RandomRoadStatistics:
     power_damper_w: float  #: mean power into c_s [W]
     power_motor_w: float  #: mean power into c_e (recoverable) [W]
     power_tire_w: float  #: mean power into c_t [W]
+    power_load_w: float  #: part of power_motor_w delivered to R_load [W] (SPEC §1.2)
 
     @property
     def power_absorbed_w(self) -> float:
@@ -65,7 +66,10 @@ def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_B
     """
     if not np.isfinite(speed_m_s) or speed_m_s <= 0:
         raise SettingsError(f"speed must be > 0 m/s, got {speed_m_s}")
-    n1, n2 = band
+    try:
+        n1, n2 = (float(v) for v in band)
+    except (TypeError, ValueError):
+        raise SettingsError(f"band must be two numbers (n_min, n_max) in cycles/m, got {band!r}") from None
     if not (0 < n1 < n2 and np.isfinite(n2)):
         raise SettingsError(f"band must satisfy 0 < n_min < n_max (cycles/m), got {band}")
     if n_points < 101:
@@ -89,4 +93,5 @@ def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_B
         power_damper_w=integral(2 * h.power_damper_w),
         power_motor_w=integral(2 * h.power_motor_w),
         power_tire_w=integral(2 * h.power_tire_w),
+        power_load_w=integral(2 * h.power_load_w),
     )

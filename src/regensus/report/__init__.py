@@ -94,11 +94,11 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
     fig, ax = new_figure(1, 2, figsize=(10, 3.4))
     f = np.geomspace(0.1, 100, 300)
     psd = {}
-    for k, kmh in enumerate((36.0, 108.0)):
-        curves = {f"class {c}": iso8608_psd_temporal(f, c, kmh / 3.6) for c in ISO_CLASSES}
+    for k, u in enumerate((10.0, 30.0)):
+        curves = {f"class {c}": iso8608_psd_temporal(f, c, u) for c in ISO_CLASSES}
         plot_road_psd(f, curves, ax=ax[0, k])
-        ax[0, k].set_title(f"{kmh:g} km/h")
-        psd.update({f"{lab} {kmh:g} km/h": v for lab, v in curves.items()})
+        ax[0, k].set_title(f"{u:g} m/s ({u * 3.6:g} km/h)")
+        psd.update({f"{lab} {u:g} m/s": v for lab, v in curves.items()})
     figs.add(fig, "road_psd", "ISO 8608 road displacement PSDs, classes A–H at 36 and 108 km/h", "SPEC §2",
              pd.DataFrame({"frequency_hz": f, **psd}))
 
