@@ -16,19 +16,20 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, fastmath=False, boundscheck=False)
+@numba.njit(cache=True, boundscheck=False)
 def lti_foh(Phi, Yc, x0, g, h, X, Y, S):
-    """Run the discretised model over the road samples ``g``.
+    """Run the discretised quarter car (4 states) over the road samples ``g``.
 
-    Phi (n, n+2), Yc (ny, n+2), x0 (n,), g (N,), h [s]; writes X (N, n),
-    Y (N, ny) and S (n+2, n+2, upper triangle filled).
+    Phi (4, 6), Yc (ny, 6), x0 (4,), g (N,), h [s]; writes X (N, 4),
+    Y (N, ny) and S (6, 6, upper triangle). The loop bounds are constants so
+    that LLVM unrolls the small products.
     """
-    n = x0.shape[0]
-    m = n + 2
-    ny = Yc.shape[0]
     N = g.shape[0]
-    z = np.empty(m)
-    for i in range(n):
+    ny = Yc.shape[0]
+    z = np.zeros(6)
+    xn = np.zeros(4)
+    acc = np.zeros((6, 6))
+    for i in range(4):
         z[i] = x0[i]
     inv_h = 1.0 / h
     for k in range(N):
@@ -38,25 +39,27 @@ def lti_foh(Phi, Yc, x0, g, h, X, Y, S):
             s = (g[k] - g[k - 1]) * inv_h
         else:
             s = 0.0
-        z[n] = g[k]
-        z[n + 1] = s
-        for i in range(n):
+        z[4] = g[k]
+        z[5] = s
+        for i in range(4):
             X[k, i] = z[i]
         for r in range(ny):
-            acc = 0.0
-            for j in range(m):
-                acc += Yc[r, j] * z[j]
-            Y[k, r] = acc
+            a = 0.0
+            for j in range(6):
+                a += Yc[r, j] * z[j]
+            Y[k, r] = a
         if k < N - 1:
-            for i in range(m):
+            for i in range(6):
                 zi = z[i]
-                for j in range(i, m):
-                    S[i, j] += zi * z[j]
-            xn = np.empty(n)
-            for i in range(n):
-                acc = 0.0
-                for j in range(m):
-                    acc += Phi[i, j] * z[j]
-                xn[i] = acc
-            for i in range(n):
+                for j in range(i, 6):
+                    acc[i, j] += zi * z[j]
+            for i in range(4):
+                a = 0.0
+                for j in range(6):
+                    a += Phi[i, j] * z[j]
+                xn[i] = a
+            for i in range(4):
                 z[i] = xn[i]
+    for i in range(6):
+        for j in range(i, 6):
+            S[i, j] = acc[i, j]

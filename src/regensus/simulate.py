@@ -38,8 +38,11 @@ class EnergyLedger:
 
     @property
     def relative_residual(self) -> float:
-        """|residual| / max(|road work|, 1e-300) [-]."""
-        return abs(self.residual_j) / max(abs(self.road_work_j), 1e-300)
+        """|residual| divided by the run's energy scale, the largest of |road work|,
+        |stored change| and the energy dissipated [-] (a free decay has no road work)."""
+        scale = max(abs(self.road_work_j), abs(self.stored_change_j),
+                    self.dissipated_damper_j + self.dissipated_motor_j + self.dissipated_tire_j, 1e-300)
+        return abs(self.residual_j) / scale
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -107,11 +110,15 @@ def _augmented(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return Ab
 
 
-def _gramian(Ab: np.ndarray, Q: np.ndarray, h: float) -> np.ndarray:
-    """``∫_0^h exp(Āᵀτ) Q exp(Āτ) dτ`` by Van Loan's block exponential."""
+def _interval_covariance(Ab: np.ndarray, S: np.ndarray, h: float) -> np.ndarray:
+    """``G = ∫_0^h exp(Āτ) S exp(Āᵀτ) dτ`` by Van Loan's block exponential.
+
+    With ``S = Σ_k z_k z_kᵀ``, every energy total ``Σ_k ∫ z(t)ᵀ Q z(t) dt``
+    over the run equals ``Σ Q ∘ G``: one exponential for all ledger terms.
+    """
     m = Ab.shape[0]
     blk = np.zeros((2 * m, 2 * m))
-    blk[:m, :m], blk[:m, m:], blk[m:, m:] = -Ab.T, Q, Ab
+    blk[:m, :m], blk[:m, m:], blk[m:, m:] = -Ab, S, Ab.T
     E = scipy.linalg.expm(blk * h)
     return E[m:, m:].T @ E[:m, m:]
 
@@ -130,7 +137,7 @@ def simulate_samples(model: QuarterCar, time_s, road_m, x0=None, tire_damping_fr
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(g))):
         raise SettingsError("time and road samples must be finite (no NaN or inf)")
     h = (t[-1] - t[0]) / (t.size - 1)
-    if h <= 0 or np.max(np.abs(np.diff(t) - h)) > 1e-6 * h:
+    if h <= 0 or np.max(np.abs(t - (t[0] + h * np.arange(t.size)))) > 1e-6 * h:
         raise SettingsError("time samples must be uniformly spaced and increasing")
     ct = float(model.tire_damping(tire_damping_frequency))
     A, B, C, D = model.state_space(tire_damping_frequency if model.params.c_t == "law" else None)
@@ -154,8 +161,10 @@ def simulate_samples(model: QuarterCar, time_s, road_m, x0=None, tire_damping_fr
     d_rel = np.array([0.0, -1.0, 0.0, 1.0, 0.0, 0.0])
     d_tire = np.array([0.0, 0.0, 0.0, -1.0, 0.0, 1.0])
 
+    G = _interval_covariance(Ab, S, h)
+
     def total(Q):
-        return float(np.sum(_gramian(Ab, Q, h) * S))
+        return float(np.sum(Q * G))
 
     road_work = total(0.5 * (np.outer(a_tire, e_s) + np.outer(e_s, a_tire)))
     rel = total(np.outer(d_rel, d_rel))

@@ -27,6 +27,8 @@ def loop_work(stroke, force, dt: float) -> float:
     """
     x = np.asarray(stroke, float)
     F = np.asarray(force, float)
+    if not (np.isfinite(dt) and dt > 0):
+        raise SettingsError(f"the sample step dt must be finite and > 0 s, got {dt}")
     if x.shape != F.shape or x.ndim != 1 or x.size < 8:
         raise SettingsError("stroke and force must be 1-D arrays of the same length (>= 8 samples)")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(F))):
@@ -41,12 +43,23 @@ def loop_work(stroke, force, dt: float) -> float:
 
 
 def equivalent_damping(stroke, force, dt: float, frequency_hz: float, amplitude_m: float | None = None) -> float:
-    """``c_eq = ΔW / (π ω A²)`` [N·s/m] (SPEC §3.5); ``A`` defaults to half the peak-to-peak stroke."""
+    """``c_eq = ΔW / (π ω A²)`` [N·s/m] (SPEC §3.5), ``ΔW`` the work of one loop.
+
+    The record must span a whole number of periods of ``frequency_hz``; the
+    work is divided by that number. ``A`` defaults to half the peak-to-peak stroke.
+    """
+    if not (np.isfinite(frequency_hz) and frequency_hz > 0):
+        raise SettingsError(f"frequency must be finite and > 0 Hz, got {frequency_hz}")
     x = np.asarray(stroke, float)
+    work = loop_work(x, force, dt)
     A = 0.5 * (x.max() - x.min()) if amplitude_m is None else float(amplitude_m)
-    if A <= 0:
-        raise SettingsError("the stroke amplitude must be > 0 to compute equivalent damping")
-    return loop_work(x, force, dt) / (np.pi * 2 * np.pi * frequency_hz * A**2)
+    if not (np.isfinite(A) and A > 0):
+        raise SettingsError("the stroke amplitude must be finite and > 0 to compute equivalent damping")
+    periods = x.size * dt * frequency_hz
+    if periods < 0.999 or abs(periods - round(periods)) > 1e-6 * periods:
+        raise SettingsError(f"the record spans {periods:.6g} periods of {frequency_hz:g} Hz: "
+                            "give a whole number of periods (the last sample one step before the first repeats)")
+    return work / (round(periods) * np.pi * 2 * np.pi * frequency_hz * A**2)
 
 
 @dataclass(frozen=True)
