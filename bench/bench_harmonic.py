@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 
 import numpy as np
 
-from common import Row, environment_line, measure, numba_cache_state, print_rows, quick_flag
+from common import Row, bench_main, measure, numba_cache_state
 
 N_DESIGNS, N_FREQ = 1000, 1000
 SUBSET_DESIGNS = 10  # x N_FREQ = 10 000 points for the loop
@@ -113,16 +112,7 @@ def run(quick: bool = False) -> tuple[list[Row], list[str]]:
 
 
 def main(argv=None) -> int:
-    quick = quick_flag(argv)
-    print(f"# harmonic benchmark{' (--quick)' if quick else ''}")
-    print("# " + environment_line())
-    t0 = time.perf_counter()
-    rows, notes = run(quick)
-    print_rows(rows)
-    for n in notes:
-        print("  " + n)
-    print(f"  (benchmark wall time {time.perf_counter() - t0:.1f} s)")
-    return 0
+    return bench_main("harmonic benchmark", run, argv)
 
 
 if __name__ == "__main__":

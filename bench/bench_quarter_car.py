@@ -18,11 +18,10 @@ method is timed on the same problem.
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 
-from common import Row, environment_line, measure, numba_cache_state, print_rows, quick_flag, rel_diff
+from common import Row, bench_main, measure, numba_cache_state, rel_diff
 
 SPEED = 16.667  # m/s = 60 km/h
 DURATION = 600.0  # s
@@ -159,16 +158,7 @@ def run(quick: bool = False) -> tuple[list[Row], list[str]]:
 
 
 def main(argv=None) -> int:
-    quick = quick_flag(argv)
-    print(f"# quarter car benchmark{' (--quick)' if quick else ''}")
-    print("# " + environment_line())
-    t0 = time.perf_counter()
-    rows, notes = run(quick)
-    print_rows(rows)
-    for n in notes:
-        print("  " + n)
-    print(f"  (benchmark wall time {time.perf_counter() - t0:.1f} s)")
-    return 0
+    return bench_main("quarter car benchmark", run, argv)
 
 
 if __name__ == "__main__":

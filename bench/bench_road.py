@@ -17,11 +17,10 @@ estimate divided by ``iso8608_psd_temporal`` (and the variance against
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
 
-from common import Row, environment_line, measure, print_rows, quick_flag
+from common import Row, bench_main, measure
 
 SPEED = 16.667
 DURATION = 600.0
@@ -98,16 +97,7 @@ def run(quick: bool = False) -> tuple[list[Row], list[str]]:
 
 
 def main(argv=None) -> int:
-    quick = quick_flag(argv)
-    print(f"# road synthesis benchmark{' (--quick)' if quick else ''}")
-    print("# " + environment_line())
-    t0 = time.perf_counter()
-    rows, notes = run(quick)
-    print_rows(rows)
-    for n in notes:
-        print("  " + n)
-    print(f"  (benchmark wall time {time.perf_counter() - t0:.1f} s)")
-    return 0
+    return bench_main("road synthesis benchmark", run, argv)
 
 
 if __name__ == "__main__":

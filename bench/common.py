@@ -136,3 +136,17 @@ def quick_flag(argv=None) -> bool:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     p.add_argument("--quick", action="store_true", help="shorter baselines (scaled up, and said so)")
     return p.parse_args(argv).quick
+
+
+def bench_main(title: str, run: Callable[[bool], tuple[list, list]], argv=None) -> int:
+    """Shared ``main`` of the benchmark scripts: header, rows, notes, wall time."""
+    quick = quick_flag(argv)
+    print(f"# {title}{' (--quick)' if quick else ''}")
+    print("# " + environment_line())
+    t0 = time.perf_counter()
+    rows, notes = run(quick)
+    print_rows(rows)
+    for n in notes:
+        print("  " + n)
+    print(f"  (benchmark wall time {time.perf_counter() - t0:.1f} s)")
+    return 0

@@ -63,3 +63,18 @@ def lti_foh(Phi, Yc, x0, g, h, X, Y, S):
     for i in range(6):
         for j in range(i, 6):
             S[i, j] = acc[i, j]
+
+
+@numba.njit(cache=True)
+def grid_check(t, g):
+    """One pass over a time grid and its samples: (all finite, max |t_k − (t_0 + k h)|, h)."""
+    N = t.shape[0]
+    h = (t[N - 1] - t[0]) / (N - 1)
+    dev = 0.0
+    for k in range(N):
+        if not (np.isfinite(t[k]) and np.isfinite(g[k])):
+            return False, np.inf, h
+        d = abs(t[k] - (t[0] + h * k))
+        if d > dev:
+            dev = d
+    return True, dev, h

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.linalg
 
 from .errors import SettingsError
-from .kernels import lti_foh
+from .kernels import grid_check, lti_foh
 from .roads import Road
 from .vehicle import OUTPUTS, STATES, QuarterCar
 
@@ -58,7 +58,6 @@ class SimulationResult:
 
     time_s: np.ndarray  #: [s]
     road_m: np.ndarray  #: road displacement x_g [m]
-    road_velocity_m_s: np.ndarray  #: slope of the segment starting at each sample [m/s]
     states: np.ndarray  #: x_s [m], v_s [m/s], x_u [m], v_u [m/s]
     outputs: np.ndarray  #: BA [m/s²], DTD [m], SWS [m], tire load [N], damper force [N]
     energy: EnergyLedger
@@ -67,6 +66,14 @@ class SimulationResult:
     c_t: float  #: tire damping used [N·s/m]
     label: str = ""
     road: str = ""  #: description of the road input
+
+    @property
+    def road_velocity_m_s(self) -> np.ndarray:
+        """Road velocity [m/s]: the slope of the segment starting at each sample (the last repeats)."""
+        v = np.empty_like(self.road_m)
+        v[:-1] = np.diff(self.road_m) / np.diff(self.time_s)
+        v[-1] = v[-2]
+        return v
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in OUTPUTS:
@@ -134,10 +141,10 @@ def simulate_samples(model: QuarterCar, time_s, road_m, x0=None, tire_damping_fr
     g = np.ascontiguousarray(road_m, dtype=float)
     if t.ndim != 1 or t.shape != g.shape or t.size < 2:
         raise SettingsError("time and road must be 1-D arrays of the same length (>= 2)")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(g))):
+    finite, deviation, h = grid_check(t, g)
+    if not finite:
         raise SettingsError("time and road samples must be finite (no NaN or inf)")
-    h = (t[-1] - t[0]) / (t.size - 1)
-    if h <= 0 or np.max(np.abs(t - (t[0] + h * np.arange(t.size)))) > 1e-6 * h:
+    if h <= 0 or deviation > 1e-6 * h:
         raise SettingsError("time samples must be uniformly spaced and increasing")
     ct = float(model.tire_damping(tire_damping_frequency))
     A, B, C, D = model.state_space(tire_damping_frequency if model.params.c_t == "law" else None)
@@ -173,10 +180,7 @@ def simulate_samples(model: QuarterCar, time_s, road_m, x0=None, tire_damping_fr
     c_e = p.em_damping
     ledger = EnergyLedger(road_work, stored, p.c_s * rel, c_e * rel, tire,
                           road_work - stored - (p.c_s + c_e) * rel - tire)
-    v_g = np.empty(N)
-    v_g[:-1] = np.diff(g) / h
-    v_g[-1] = v_g[-2]
-    return SimulationResult(t, g, v_g, X, Y, ledger, c_e, p.c_s, ct, model.label, road_description)
+    return SimulationResult(t, g, X, Y, ledger, c_e, p.c_s, ct, model.label, road_description)
 
 
 def simulate(model: QuarterCar, road: Road, duration_s: float, sample_rate_hz: float = 1000.0,
