@@ -269,6 +269,10 @@ def run(scenario: Optional[Path] = typer.Argument(None, help="scenario TOML file
         typer.echo(f"report written to {path} ({result.elapsed_s:.1f} s of analyses)")
 
 
+# Commands defined in other modules register themselves on ``app`` when imported.
+from . import cli_design  # noqa: E402,F401  (design studies: sensitivity, optimize, bench-sweep, sweep)
+
+
 def main() -> None:
     """Console entry point."""
     try:
