@@ -131,8 +131,8 @@ def parameter_info() -> dict[str, dict[str, str]]:
     }
 
 
-def _check_names(overrides: Mapping[str, Any]) -> dict[str, Any]:
-    valid = parameter_names()
+def _check_names(overrides: Mapping[str, Any], valid: list[str] | None = None) -> dict[str, Any]:
+    valid = valid or parameter_names()
     for name in overrides:
         if name not in valid:
             hint = difflib.get_close_matches(name, valid, n=1)
@@ -141,8 +141,8 @@ def _check_names(overrides: Mapping[str, Any]) -> dict[str, Any]:
     return dict(overrides)
 
 
-def _format_validation_error(err: ValidationError) -> str:
-    info = parameter_info()
+def _format_validation_error(err: ValidationError, info: dict | None = None) -> str:
+    info = info or parameter_info()
     parts = []
     for e in err.errors():
         name = ".".join(str(x) for x in e["loc"] if not isinstance(x, int)) or "parameters"
@@ -151,6 +151,8 @@ def _format_validation_error(err: ValidationError) -> str:
         if name in info and e["type"] != "missing":
             unit = info[name]["unit"]
             parts.append(f"{name} = {e.get('input')!r} is invalid: {msg.lower()} ({info[name]['description']}, in {unit})")
+        elif e["type"] == "missing" and name in info:
+            parts.append(f"{name} is required ({info[name]['description']}, in {info[name]['unit']})")
         elif e["type"] == "missing":
             parts.append(f"{name} is required ({info.get(name, {}).get('description', '')})")
         else:
@@ -167,17 +169,45 @@ def make_parameters(values: Mapping[str, Any]) -> SuspensionParameters:
         raise ParameterError(_format_validation_error(err)) from None
 
 
+def all_parameter_names() -> list[str]:
+    """Suspension and electrical-chain parameter names: the whole ``--set`` namespace."""
+    from .electrical.parameters import electrical_names
+
+    return parameter_names() + electrical_names()
+
+
+def split_overrides(overrides: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split canonical-name overrides into (suspension, electrical); unknown names are rejected."""
+    from .electrical.parameters import electrical_names
+
+    _check_names(overrides, all_parameter_names())
+    mech = {k: v for k, v in overrides.items() if k in parameter_names()}
+    elec = {k: v for k, v in overrides.items() if k in electrical_names()}
+    return mech, elec
+
+
+def make_electrical(values: Mapping[str, Any]):
+    """Validate electrical-chain values into :class:`ElectricalParameters`, raising :class:`ParameterError`."""
+    from .electrical.parameters import ElectricalParameters, electrical_info, electrical_names
+
+    _check_names(values, electrical_names())
+    try:
+        return ElectricalParameters(**values)
+    except ValidationError as err:
+        raise ParameterError(_format_validation_error(err, electrical_info())) from None
+
+
 def parse_assignment(text: str) -> tuple[str, Any]:
-    """Parse a CLI ``NAME=VALUE`` string; VALUE is a number or 'law' / 'none'."""
+    """Parse a CLI ``NAME=VALUE`` string; VALUE is a number, 'law', 'none', or a word for the store."""
     if "=" not in text:
         raise ParameterError(f"--set expects NAME=VALUE, got '{text}'")
     name, raw = (s.strip() for s in text.split("=", 1))
-    _check_names({name: None})
+    _check_names({name: None}, all_parameter_names())
     low = raw.lower()
     if low in ("none", "auto", "derived"):
         return name, None
-    if low == "law":
-        return name, "law"
+    if low == "law" or name == "store":
+        return name, low
     try:
         return name, float(raw)
     except ValueError:

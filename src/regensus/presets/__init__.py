@@ -13,7 +13,7 @@ from importlib import resources
 from typing import Any, Mapping
 
 from ..errors import PresetError
-from ..params import SuspensionParameters, make_parameters
+from ..params import SuspensionParameters, make_electrical, make_parameters, split_overrides
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class Preset:
     parameters: SuspensionParameters
     sources: dict[str, str] = field(default_factory=dict)  #: per-parameter source
     assumed: frozenset[str] = frozenset()  #: names of values that are assumptions
+    electrical: Any = None  #: :class:`ElectricalParameters` of the harvesting chain, if the preset has one
 
 
 def preset_names() -> list[str]:
@@ -50,15 +51,22 @@ def _parse(name: str, data: Mapping[str, Any]) -> Preset:
     table = data.get("parameters")
     if not isinstance(table, dict):
         raise PresetError(f"preset '{name}' has no [parameters] table")
-    values, sources, assumed = {}, {}, set()
-    for key, entry in table.items():
-        if isinstance(entry, dict):
-            values[key] = entry.get("value")
-            sources[key] = entry.get("source", "")
-            if entry.get("assumed", False):
-                assumed.add(key)
-        else:
-            values[key] = entry
+    sources, assumed = {}, set()
+
+    def read(tab):
+        values = {}
+        for key, entry in tab.items():
+            if isinstance(entry, dict):
+                values[key] = entry.get("value")
+                sources[key] = entry.get("source", "")
+                if entry.get("assumed", False):
+                    assumed.add(key)
+            else:
+                values[key] = entry
+        return values
+
+    values = read(table)
+    electrical = make_electrical(read(data["electrical"])) if "electrical" in data else None
     return Preset(
         name=data.get("name", name),
         title=data.get("title", name),
@@ -67,10 +75,27 @@ def _parse(name: str, data: Mapping[str, Any]) -> Preset:
         parameters=make_parameters(values),
         sources=sources,
         assumed=frozenset(assumed),
+        electrical=electrical,
     )
 
 
 def parameters(preset: str, overrides: Mapping[str, Any] | None = None) -> SuspensionParameters:
-    """Parameters of ``preset`` with ``overrides`` (canonical names) applied."""
+    """Suspension parameters of ``preset`` with ``overrides`` (canonical names) applied."""
     p = load_preset(preset).parameters
     return p.with_overrides(overrides) if overrides else p
+
+
+def electrical_parameters(preset: str, overrides: Mapping[str, Any] | None = None):
+    """Electrical-chain parameters of ``preset`` with ``overrides``; :class:`PresetError` if it has none."""
+    pr = load_preset(preset)
+    if pr.electrical is None:
+        raise PresetError(f"preset '{preset}' has no electrical chain ([electrical] table); use li2019_rig or "
+                          "give the chain's parameters")
+    if not overrides:
+        return pr.electrical
+    return make_electrical({**pr.electrical.model_dump(), **overrides})
+
+
+def split_preset_overrides(overrides: Mapping[str, Any] | None):
+    """(suspension, electrical) overrides; unknown names rejected."""
+    return split_overrides(overrides or {})
