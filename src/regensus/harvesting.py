@@ -70,6 +70,10 @@ class HarvestResult:
         """Mean of a per-period signal over the averaging window."""
         return float(np.mean(self.signals[name][self._mask()]))
 
+    def mean_abs(self, name: str) -> float:
+        """Mean magnitude of a per-period signal over the averaging window."""
+        return float(np.mean(np.abs(self.signals[name][self._mask()])))
+
     @property
     def power_in_w(self) -> float:
         """``P_in_ave``: mean generator power ``P_M = −T_act ω`` [W] (SPEC §3.4)."""

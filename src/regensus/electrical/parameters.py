@@ -45,7 +45,7 @@ class ElectricalParameters(BaseModel):
     # mechanics of the transducer
     eta_screw: float = _f(0.90, "1", "ball-screw efficiency (SPEC §3.4)", gt=0, le=1)
     # controller (SPEC §3.3)
-    K_p: float = _f(0.5, "1/(N·m)", "PI proportional gain from torque error to duty", ge=0)
+    K_p: float = _f(0.2, "1/(N·m)", "PI proportional gain from torque error to duty", ge=0)
     K_i: float = _f(150.0, "1/(N·m·s)", "PI integral gain from torque error to duty", ge=0)
     duty_min: float = _f(0.0, "1", "lowest duty the controller may set", ge=0, lt=1)
     duty_max: float = _f(0.9, "1", "highest duty the controller may set", gt=0, lt=1)

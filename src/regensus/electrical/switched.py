@@ -353,8 +353,8 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
                 h = frac * dt
                 continue
             break
-        if not sw_on and y0[Y_IL] > 0.0 and y[Y_IL] <= 1e-12 * abs(y0[Y_IL]):
-            y[Y_IL] = 0.0
+        if h < dt or (not sw_on and y0[Y_IL] > 0.0 and y[Y_IL] <= 0.0):
+            y[Y_IL] = 0.0  # the step ended at the end of conduction
             dcm = 1.0
         for k in range(N_LEDGER):
             E[k] += pw[k] * h
