@@ -46,12 +46,22 @@ def _guard(fn):
     return wrapper
 
 
+def _overrides(sets: Optional[list[str]]):
+    """(suspension, electrical) overrides from ``--set`` strings; unknown names rejected."""
+    from .params import parse_assignment, split_overrides
+
+    return split_overrides(dict(parse_assignment(s) for s in (sets or [])))
+
+
 def _model(preset: str, sets: Optional[list[str]]):
-    from .params import parse_assignment
+    from .errors import ParameterError
     from .vehicle import QuarterCar
 
-    overrides = dict(parse_assignment(s) for s in (sets or []))
-    return QuarterCar.from_preset(preset, **overrides)
+    mech, elec = _overrides(sets)
+    if elec:
+        raise ParameterError(f"{', '.join(elec)}: electrical-chain parameter(s) apply only to "
+                             "`regensus simulate --control/--drive` and `regensus study rig-efficiency`")
+    return QuarterCar.from_preset(preset, **mech)
 
 
 def _emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
@@ -210,6 +220,12 @@ def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
              tire_damping_frequency: Optional[float] = typer.Option(
                  None, "--tire-damping-frequency",
                  help="freeze a c_t(f) law at this frequency [Hz] (default: the sine's frequency, else the wheel-hop mode)"),
+             control: Optional[str] = typer.Option(
+                 None, "--control", help="simulate the harvesting chain under this control: constant:C_EQ | "
+                 "piecewise:0:C0,T1:C1 | fixed-duty:D"),
+             drive: Optional[str] = typer.Option(
+                 None, "--drive", help="dynamometer drive instead of the road: constant-speed:RAD_S (chain alone)"),
+             fidelity: str = typer.Option("switched", "--fidelity", help="harvesting chain: switched | averaged"),
              preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt,
              output: Optional[Path] = typer.Option(None, "--output", "-o", help="folder for CSV and figures"),
              as_json: bool = JsonOpt):
@@ -217,6 +233,9 @@ def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
     from .roads import parse_road
     from .simulate import simulate as run
 
+    if control is not None or drive is not None:
+        return _simulate_chain(preset, set_, road, drive, control or "constant:1000", fidelity, duration,
+                               output, as_json)
     r = run(_model(preset, set_), parse_road(road), duration, sample_rate,
             tire_damping_frequency=tire_damping_frequency)
     data = {"road": r.road, "duration_s": duration, "samples": int(r.time_s.size),
@@ -233,6 +252,36 @@ def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
         r.plot(axes=ax[:, 0])
         data.update({"csv": str(output / "simulation.csv"), **save_figure(fig, output / "simulation")})
     _emit(as_json, data, f"{preset}: {r.road}")
+
+
+def _simulate_chain(preset, sets, road, drive, control, fidelity, duration, output, as_json):
+    """``simulate --control/--drive``: the study-A harvesting chain (SPEC §3)."""
+    from .control import parse_control
+    from .harvesting import parse_drive, simulate_harvester
+    from .presets import electrical_parameters
+    from .roads import parse_road
+    from .vehicle import QuarterCar
+
+    mech, elec = _overrides(sets)
+    car = QuarterCar.from_preset(preset, **mech)
+    el = electrical_parameters(preset, elec)
+    ctl = parse_control(control)
+    if drive is not None:
+        r = simulate_harvester(None, el, parse_drive(drive), ctl, duration, lead=car.params.lead, fidelity=fidelity)
+    else:
+        r = simulate_harvester(car, el, parse_road(road), ctl, duration, fidelity=fidelity)
+    data = {"preset": preset, "description": r.description, **r.summary()}
+    if output is not None:
+        from .plotting import new_figure, save_figure
+
+        output.mkdir(parents=True, exist_ok=True)
+        r.to_dataframe().to_csv(output / "harvest.csv", index=False)
+        fig, ax = new_figure(4, 1, figsize=(9, 8), sharex=True)
+        from .plotting import plot_harvest
+
+        plot_harvest(r, axes=ax[:, 0])
+        data.update({"csv": str(output / "harvest.csv"), **save_figure(fig, output / "harvest")})
+    _emit(as_json, data, f"{preset}: harvesting chain ({fidelity})")
 
 
 @app.command()

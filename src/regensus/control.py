@@ -100,12 +100,18 @@ def parse_control(spec: str) -> Control:
     kind = kind.lower()
     try:
         if kind == "constant":
-            return ConstantDamping(float(rest))
-        if kind == "fixed-duty":
-            return FixedDuty(float(rest))
-        if kind == "piecewise":
+            value = float(rest)
+        elif kind == "fixed-duty":
+            value = float(rest)
+        elif kind == "piecewise":
             pairs = [p.split(":") for p in rest.split(",") if p]
-            return PiecewiseDamping(tuple(float(a) for a, _ in pairs), tuple(float(b) for _, b in pairs))
-    except ValueError:
-        pass
+            times, values = tuple(float(a) for a, _ in pairs), tuple(float(b) for _, b in pairs)
+    except (TypeError, ValueError):
+        kind = "bad"
+    if kind == "constant":
+        return ConstantDamping(value)
+    if kind == "fixed-duty":
+        return FixedDuty(value)
+    if kind == "piecewise":
+        return PiecewiseDamping(times, values)
     raise SettingsError(f"cannot read control '{spec}': use constant:C_EQ, piecewise:0:C0,T1:C1 or fixed-duty:D")

@@ -187,6 +187,21 @@ class HarvestResult:
         return pd.DataFrame(self.signals)
 
 
+def road_samples(road: Road, t: np.ndarray) -> np.ndarray:
+    """Road displacement at the uniform times ``t``; a long ISO 8608 road is synthesised on a
+    0.5 ms grid of FFT-friendly length and interpolated linearly (its band ends below 100 Hz)."""
+    from scipy.fft import next_fast_len
+
+    from .roads import ISO8608Road
+
+    dt = t[1] - t[0]
+    if isinstance(road, ISO8608Road) and t.size > 100_000 and dt < 5e-4:
+        n = next_fast_len(int(math.ceil((t[-1] - t[0]) / 5e-4)) + 2, real=True)
+        tc = t[0] + np.arange(n) * 5e-4
+        return np.interp(t, tc, road.sample(tc))
+    return np.asarray(road.sample(t), dtype=float)
+
+
 def _param_vector(car: QuarterCar | None, el: ElectricalParameters, lead: float, dyno_omega: float | None,
                   control: Control, n_sub: int, r_load: float | None) -> np.ndarray:
     P = np.zeros(sw.N_PARAMS)
@@ -234,20 +249,21 @@ def _window(duration: float, T: float, period: float | None) -> tuple[float, flo
 def simulate_harvester(car: QuarterCar | None, electrical: ElectricalParameters, drive: Road | ConstantSpeed,
                        control: Control, duration_s: float, lead: float | None = None,
                        fidelity: Literal["switched", "averaged"] = "switched", substeps: int = 12,
-                       resistive_load: float | None = None) -> HarvestResult:
+                       resistive_load: float | None = None, averaged_options: dict | None = None) -> HarvestResult:
     """Simulate the harvesting chain for ``duration_s`` [s].
 
     ``drive`` is a :class:`Road` (the quarter car ``car`` is then required)
     or a :class:`ConstantSpeed` dynamometer drive. ``lead`` [m/rev] defaults
     to the car's ``lead``. ``resistive_load`` [Ω] replaces the converter and
-    store by a resistor on the DC link (the SPEC §3.1 baseline).
+    store by a resistor on the DC link (the SPEC §3.1 baseline). ``averaged_options``
+    go to :func:`regensus.electrical.averaged.simulate_averaged` (``step_s``, ``record_every_s``).
     """
     if fidelity not in ("switched", "averaged"):
         raise SettingsError(f"fidelity must be 'switched' or 'averaged', got '{fidelity}'")
     if fidelity == "averaged":
         from .electrical.averaged import simulate_averaged
 
-        return simulate_averaged(car, electrical, drive, control, duration_s, lead)
+        return simulate_averaged(car, electrical, drive, control, duration_s, lead, **(averaged_options or {}))
     if not (np.isfinite(duration_s) and duration_s > 0):
         raise SettingsError(f"duration must be > 0 s, got {duration_s}")
     if not (2 <= substeps <= 1000):
@@ -275,7 +291,7 @@ def simulate_harvester(car: QuarterCar | None, electrical: ElectricalParameters,
         fmax = drive.max_frequency
         if fmax is not None and fmax > 0.5 * electrical.f_pwm:
             raise SettingsError("the road's content is above half the PWM frequency")
-        g = np.ascontiguousarray(drive.sample(t_b), dtype=float)
+        g = np.ascontiguousarray(road_samples(drive, t_b))
         period = 1.0 / drive.dominant_frequency if drive.dominant_frequency else None
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
@@ -319,10 +335,11 @@ def _stored_energy(P, y, el: ElectricalParameters, car: QuarterCar | None, x_g: 
     return e
 
 
-def _result(fidelity, P, y0, y, E, rec, el, car, duration, T, period, description) -> HarvestResult:
+def _result(fidelity, P, y0, y, E, rec, el, car, duration, T, period, description,
+            extra_stored: float = 0.0) -> HarvestResult:
     led = dict(zip(sw.LEDGER, (float(v) for v in E)))
     g_end = rec[-1, 25] + (rec[-1, 25] - rec[-2, 25]) if rec.shape[0] > 1 else rec[-1, 25]
-    stored = _stored_energy(P, y, el, car, g_end) - _stored_energy(P, y0, el, car, rec[0, 25])
+    stored = _stored_energy(P, y, el, car, g_end) - _stored_energy(P, y0, el, car, rec[0, 25]) + extra_stored
     losses = (led["damper_cs"] + led["tire_ct"] + led["screw_loss"] + led["copper"] + led["rectifier_diodes"]
               + led["switch"] + led["inductor"] + led["freewheel_diode"] + led["store_resistance"]
               + led["load_resistor"])

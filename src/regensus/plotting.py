@@ -160,3 +160,34 @@ def save_figure(fig, path_stem) -> dict:
     fig.savefig(png, dpi=130)
     fig.savefig(svg)
     return {"png": str(png), "svg": str(svg)}
+
+
+def plot_harvest(result, axes=None, t_range=None):
+    """Harvesting-chain signals (SPEC §3.4): speed and torque, powers, store voltage and current, duty."""
+    axs = _axes(axes, 4, ncols=1)
+    s = result.signals
+    t = s["t_s"]
+    sel = slice(None) if t_range is None else (t >= t_range[0]) & (t <= t_range[1])
+    ax = axs[0]
+    ax.plot(t[sel], s["omega"][sel], lw=0.8, label="ω [rad/s]")
+    ax.set_ylabel("motor speed [rad/s]")
+    tw = ax.twinx()
+    tw.plot(t[sel], s["torque_ref"][sel], lw=0.8, color="C3", label="T_ref")
+    tw.plot(t[sel], s["torque_meas"][sel], lw=0.6, color="C2", label="T_act")
+    tw.set_ylabel("torque [N·m]")
+    tw.legend(loc="upper right")
+    axs[1].plot(t[sel], s["p_gen"][sel], lw=0.8, label="P_M (generator)")
+    axs[1].plot(t[sel], s["p_out"][sel], lw=0.8, label="u_bat i_bat (output)")
+    axs[1].set_ylabel("power [W]")
+    axs[1].legend()
+    axs[2].plot(t[sel], s["v_out"][sel], lw=0.8, label="u_bat")
+    axs[2].set_ylabel("store voltage [V]")
+    tw2 = axs[2].twinx()
+    tw2.plot(t[sel], s["i_bat"][sel], lw=0.8, color="C1", label="i_bat")
+    tw2.set_ylabel("store current [A]")
+    axs[3].plot(t[sel], s["duty"][sel], lw=0.8, label="duty")
+    axs[3].plot(t[sel], s["v_dc"][sel] / max(float(np.max(np.abs(s["v_dc"]))), 1e-12), lw=0.6, label="v_dc / max")
+    axs[3].set_ylabel("duty, v_dc [-]")
+    axs[3].set_xlabel("time [s]")
+    axs[3].legend()
+    return axs
