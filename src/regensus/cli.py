@@ -318,6 +318,50 @@ def run(scenario: Optional[Path] = typer.Argument(None, help="scenario TOML file
         typer.echo(f"report written to {path} ({result.elapsed_s:.1f} s of analyses)")
 
 
+study_app = typer.Typer(no_args_is_help=True, help="Reproduce the published studies' tables and figures.")
+app.add_typer(study_app, name="study")
+
+
+@study_app.command("rig-efficiency")
+@_guard
+def rig_efficiency(preset: str = typer.Option("li2019_rig", "--preset", "-p", help="preset with an electrical chain"),
+                   set_: Optional[list[str]] = SetOpt,
+                   fidelity: str = typer.Option("switched", "--fidelity", help="switched | averaged"),
+                   duration: float = typer.Option(3.0, "--duration", "-t", help="simulated time per point [s]"),
+                   output: Path = typer.Option(Path("out/rig-efficiency"), "--output", "-o", help="report folder"),
+                   as_json: bool = JsonOpt):
+    """Study A's rig table (1.5–4 Hz, 8 mm) and 3 Hz loops (3/4/5 mm): simulated beside measured (SPEC §6)."""
+    from .params import parse_assignment
+    from .rig_efficiency import run_rig_efficiency, write_rig_report
+
+    res = run_rig_efficiency(preset, dict(parse_assignment(s) for s in (set_ or [])), fidelity, duration)
+    paths = write_rig_report(res, output, command="regensus " + " ".join(sys.argv[1:]))
+    if as_json:
+        from .report import _finite
+
+        typer.echo(json.dumps(_finite({"report": paths["report"], "power": res.power.to_dict(orient="records"),
+                                       "loops": res.loops.to_dict(orient="records")})))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title="rig efficiency: simulated (measured)")
+    for c in ("f [Hz]", "P_in [W]", "P_out [W]", "η_DC/DC"):
+        t.add_column(c, justify="right")
+    for r in res.power.itertuples():
+        t.add_row(f"{r.frequency_hz:g}", f"{r.power_in_w:.2f} ({r.measured_power_in_w:.2f})",
+                  f"{r.power_out_w:.2f} ({r.measured_power_out_w:.2f})",
+                  f"{r.efficiency_dcdc:.2f} ({r.measured_efficiency_dcdc:.2f})")
+    Console().print(t)
+    t = Table(title="equivalent damping at 3 Hz [N·s/m]: simulated EMD (measured EMD, measured oil)")
+    for c in ("amplitude [mm]", "EMD"):
+        t.add_column(c, justify="right")
+    for r in res.loops.itertuples():
+        t.add_row(f"{r.amplitude_m * 1e3:g}", f"{r.simulated_emd:.0f} ({r.measured_emd:.0f}, {r.measured_oil_damper:.0f})")
+    Console().print(t)
+    typer.echo(f"report written to {paths['report']}")
+
+
 # Commands defined in other modules register themselves on ``app`` when imported.
 from . import cli_design  # noqa: E402,F401  (design studies: sensitivity, optimize, bench-sweep, sweep)
 
