@@ -171,7 +171,7 @@ class HarvestResult:
             "energy_relative_residual": self.ledger["relative_residual"],
             "torque_tracking_error_rms_nm": self.torque_tracking_error_rms,
             "power_generator_w": self.power_in_w,
-            "dc_link_voltage_v": self.mean("v_dc"),
+            "dc_link_voltage_v": self.mean("v_dc_mean"),
             "inductor_current_mean_a": self.mean("i_L_mean"),
             "inductor_current_ripple_a": self.inductor_current_ripple_a,
             "conduction_mode": self.conduction_mode,

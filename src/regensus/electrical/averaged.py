@@ -281,6 +281,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
         acc[9] += ym[A_XU] - ym[A_XS]
         acc[10] += pw[18]
         acc[11] += pw[21]
+        acc[12] += ym[A_VDC]
         t += h
         if kp % rec_every == rec_every - 1 or kp == n_steps - 1:
             r = rec[row]
@@ -301,6 +302,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
             r[28] = acc[6] * inv
             r[29] = acc[9] * inv
             r[30] = acc[10] * inv
+            r[31] = acc[12] * inv
     return t
 
 

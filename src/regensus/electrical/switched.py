@@ -46,7 +46,7 @@ N_STATE = 11  # Y_TH: rotor angle in dyno mode (coupled: from the stroke)
 # ---- per-period record columns -------------------------------------------------
 REC = ("t_s", "x_s", "v_s", "x_u", "v_u", "omega", "theta_m", "j_a", "j_b", "j_c", "v_dc", "i_L", "v_out",
        "q_store", "duty", "torque_ref", "torque_meas", "p_gen", "p_out", "i_L_mean", "i_L_max", "i_L_min",
-       "dcm", "force_em", "v_rel", "x_g", "i_bat", "torque_act", "a_s", "stroke", "a_rel")
+       "dcm", "force_em", "v_rel", "x_g", "i_bat", "torque_act", "a_s", "stroke", "a_rel", "v_dc_mean")
 N_REC = len(REC)
 
 # ---- energy accumulators [J] ----------------------------------------------------
@@ -370,6 +370,7 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
                 y[i] += hr * dy2[i]
             for k in range(N_LEDGER):
                 E[k] += pw[k] * hr
+            per[12] += ym[Y_VDC] * hr
         _clamp_currents(y, cond)
         # period sums: generator power, u_bat·i_bat, i_L, force, v_rel, torque, a_s, i_bat
         per[0] += pw[1] * dt
@@ -382,6 +383,7 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
         per[7] += pw[16] * dt
         per[10] += (ym[Y_XU] - ym[Y_XS]) * dt
         per[11] += pw[18] * dt
+        per[12] += ym[Y_VDC] * dt
         if y[Y_IL] > per[8]:
             per[8] = y[Y_IL]
         if y[Y_IL] < per[9]:
@@ -416,7 +418,7 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
     adc_r = P[P_ADCR]
     n_ctrl = int(P[P_CTRL_N])
     tmp = np.zeros((8, N_STATE))
-    per = np.zeros(12)
+    per = np.zeros(13)
     s = np.zeros(3)
     for kp in range(n_periods):
         # ---------------- controller (SPEC §3.3), sampled at the period start
@@ -490,7 +492,7 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
         r[15] = ctrl[5 + win]
         r[16] = ctrl[6 + win]
         r[25] = g[kp]
-        for i in range(12):
+        for i in range(13):
             per[i] = 0.0
         per[8] = y[Y_IL]
         per[9] = y[Y_IL]
@@ -517,4 +519,5 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
         r[28] = per[6] / T
         r[29] = per[10] / T
         r[30] = per[11] / T
+        r[31] = per[12] / T
     return t
