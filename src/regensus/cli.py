@@ -375,5 +375,7 @@ def main() -> None:
         sys.exit(2)
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # ``python -m regensus.cli``: run the package module, where every command is registered
+    from regensus.cli import main as _main
+
+    _main()

@@ -1,0 +1,18 @@
+"""Design studies of SPEC §5: sensitivity, damping optimisation, bench emulation, sweeps at scale.
+
+See ``docs/design-studies.md``.
+"""
+
+from .bench_emulation import BenchLedger, BenchRun, BenchSweep, SupercapHarvester, bench_run, bench_sweep
+from .optimize import (CASES, HarmonicGoal, OptimizationResult, ParetoResult, evaluate_goal, grid_search, make_goal,
+                       optimize_pso, pareto_front)
+from .sensitivity import (SensitivityCoefficients, SensitivityCurves, SobolResult, harmonic_derivatives,
+                          sensitivity_coefficients, sensitivity_curves, sobol_analysis, sobol_indices)
+from .sweep import SweepRun, SweepSpec, load_sweep, run_sweep
+
+__all__ = [
+    "BenchLedger", "BenchRun", "BenchSweep", "SupercapHarvester", "bench_run", "bench_sweep", "CASES", "HarmonicGoal",
+    "OptimizationResult", "ParetoResult", "evaluate_goal", "grid_search", "make_goal", "optimize_pso", "pareto_front",
+    "SensitivityCoefficients", "SensitivityCurves", "SobolResult", "harmonic_derivatives", "sensitivity_coefficients",
+    "sensitivity_curves", "sobol_analysis", "sobol_indices", "SweepRun", "SweepSpec", "load_sweep", "run_sweep",
+]

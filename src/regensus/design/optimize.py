@@ -1,0 +1,394 @@
+"""Damping optimisation (SPEC §5): weighted goal + particle swarm, and Pareto sets (NSGA-II).
+
+**Single objective** (:func:`optimize_pso`). For a sine road ``z_g = z3 sin ωt``
+the harmonic response of SPEC §4 gives, for every candidate design,
+
+    J = − r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t (z_t − z_g))²⟩        (minimised)
+    ⟨z̈_s²⟩ = (ω² |z1|)² / 2   [m²/s⁴],   ⟨(k_t (z_t − z_g))²⟩ = (k_t |x2|)² / 2   [N²]
+
+(time averages of sinusoids: amplitude² / 2), subject to
+
+    0 ≤ η ≤ 1,   peak |z̈_s| = ω² |z1| ≤ 4 m/s²,   peak tire load |k_t + jωc_t| |x2| ≤ 3000 N.
+
+**Reading of the signs.** SPEC §5 prints ``r1 η² + r2 z̈_s² + r3 k_t² (z_t − z_g)²``
+without saying whether it is maximised or minimised; a goal that *rewards*
+recovery and *penalises* discomfort and tire load must carry opposite signs
+on the recovery term and the penalties, so we minimise J with −r1 η². The
+goal uses the stiffness part k_t (z_t − z_g) of the tire load as printed; the
+peak-load limit uses the whole dynamic load (stiffness and damping parts), the
+load a wheel-force sensor would see. The weights are applied to the raw SI
+quantities, as printed: with the study's 10 Hz weights the tire-load term
+(~10⁴–10⁵ N² × 4.8e4) dominates the recovery term (≤ 7.8e4), so that case is in
+effect a road-holding optimisation; give your own weights to rebalance.
+
+The study's two cases are built in (:data:`CASES`): ``wang_1hz`` (body
+resonance) and ``wang_10hz`` (wheel hop) on preset ``wang_hybrid``, variable
+c_s ∈ [0, 5000] N·s/m. SPEC §5 gives no road amplitude for them; we use the
+bench amplitudes of SPEC §2: 15 mm at 1 Hz (≤ 7 Hz) and 5 mm at 10 Hz (≥ 8 Hz).
+
+The swarm is pymoo's PSO with SPEC §5's settings by default (population 100,
+learning factors c1 = c2 = 2, inertia w = 0.8, fixed: ``adaptive=False``),
+seeded. Constraints are handled by pymoo's feasibility-first comparison.
+
+**Multi-objective** (:func:`pareto_front`): NSGA-II over several design
+variables, minimising (−recovered power, RMS body acceleration, RMS tire
+load) on a harmonic criterion (mean over given frequencies) or on an ISO 8608
+random road; returns the Pareto set as a table and a figure.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Mapping, Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from ..analysis.harmonic import harmonic_response
+from ..errors import ParameterError, SettingsError
+from ..params import SuspensionParameters
+from ..presets import parameters as preset_parameters
+from ._designs import check_parameter_name, design_mapping, random_road_metrics
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class HarmonicGoal(_Strict):
+    """A weighted single-objective damping problem on a sine road (SPEC §5).
+
+    J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t (z_t − z_g))²⟩ is minimised over
+    ``variables`` {name: (low, high)} [SI] subject to the peak limits.
+    """
+
+    name: str = "custom"
+    preset: str = "wang_hybrid"
+    set: dict[str, float | str | None] = Field(default_factory=dict)  #: fixed overrides of the preset
+    frequency_hz: float = Field(1.0, gt=0)  #: excitation frequency [Hz]
+    amplitude_m: float = Field(0.015, gt=0)  #: road amplitude z3 [m]
+    weights: tuple[float, float, float] = (6.3e4, 3.4e4, 0.0)  #: (r1, r2, r3) [1, s⁴/m², 1/N²]
+    variables: dict[str, tuple[float, float]] = Field(default_factory=lambda: {"c_s": (0.0, 5000.0)})
+    max_body_acceleration_peak: float | None = Field(4.0, gt=0)  #: limit on peak |z̈_s| [m/s²]
+    max_tire_load_peak: float | None = Field(3000.0, gt=0)  #: limit on the peak dynamic tire load [N]
+
+    @field_validator("variables")
+    @classmethod
+    def _vars(cls, v):
+        if not v:
+            raise ValueError("give at least one design variable, e.g. {c_s = [0, 5000]}")
+        for k, (lo, hi) in v.items():
+            if not lo < hi:
+                raise ValueError(f"bounds of {k} must satisfy low < high, got ({lo}, {hi})")
+        return v
+
+    def parameters(self) -> SuspensionParameters:
+        p = preset_parameters(self.preset, self.set)
+        for k, (lo, hi) in self.variables.items():
+            check_parameter_name(k)
+            p.with_overrides({k: lo})
+            p.with_overrides({k: hi})
+        return p
+
+
+#: the study's cases (SPEC §5), road amplitudes from the bench of SPEC §2
+CASES: dict[str, HarmonicGoal] = {
+    "wang_1hz": HarmonicGoal(name="wang_1hz", frequency_hz=1.0, amplitude_m=0.015, weights=(6.3e4, 3.4e4, 0.0)),
+    "wang_10hz": HarmonicGoal(name="wang_10hz", frequency_hz=10.0, amplitude_m=0.005, weights=(7.8e4, 0.0, 4.8e4)),
+}
+
+
+def make_goal(case: str | None = None, **changes) -> HarmonicGoal:
+    """A named case (``wang_1hz``, ``wang_10hz``) or the default goal, with fields changed.
+
+    Raises SettingsError for an unknown case or field, ParameterError for a bad variable.
+    """
+    if case is not None and case not in CASES:
+        raise SettingsError(f"unknown case '{case}'; built-in cases: {', '.join(CASES)} (or give weights/variables)")
+    base = CASES[case].model_dump() if case else {}
+    base.update({k: v for k, v in changes.items() if v is not None})
+    try:
+        goal = HarmonicGoal(**base)
+    except ValidationError as e:
+        err = e.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        raise SettingsError(f"goal field '{loc}': {err['msg']}") from None
+    goal.parameters()
+    return goal
+
+
+@dataclass(frozen=True)
+class GoalEvaluation:
+    """The goal and its terms at ``n`` candidate designs (arrays ``(n,)``)."""
+
+    goal: np.ndarray  #: J [-] (weighted SI terms)
+    efficiency: np.ndarray  #: η [-]
+    body_acceleration_ms2: np.ndarray  #: ⟨z̈_s²⟩ [m²/s⁴]
+    tire_stiffness_load_ms: np.ndarray  #: ⟨(k_t (z_t − z_g))²⟩ [N²]
+    body_acceleration_peak: np.ndarray  #: [m/s²]
+    tire_load_peak: np.ndarray  #: [N]
+    constraints: np.ndarray  #: (n, n_constr) values g ≤ 0 when feasible
+
+
+def evaluate_goal(goal: HarmonicGoal, X: np.ndarray, params: SuspensionParameters | None = None) -> GoalEvaluation:
+    """J and the constraints g ≤ 0 [−η, η − 1, peak acc − limit, peak load − limit] at the rows of ``X``
+    (n, n_var) in ``goal.variables`` order; one vectorised harmonic solve (SPEC §4, §5)."""
+    p = params or goal.parameters()
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    cols = {k: X[:, i] for i, k in enumerate(goal.variables)}
+    m = design_mapping(p, cols, validate=False)
+    h = harmonic_response(m, goal.frequency_hz, goal.amplitude_m)
+    n = X.shape[0]
+    bc = lambda a: np.broadcast_to(np.asarray(a, float), (n,))  # noqa: E731
+    eta = bc(h.efficiency)
+    acc_pk = bc(h.body_acceleration_peak)
+    tl_pk = bc(h.tire_load_peak)
+    kt = bc(m["k_t"])
+    a2 = 0.5 * acc_pk ** 2
+    t2 = 0.5 * (kt * bc(h.tire_deflection_amplitude_m)) ** 2
+    r1, r2, r3 = goal.weights
+    J = -r1 * eta ** 2 + r2 * a2 + r3 * t2
+    G = [-eta, eta - 1.0]
+    if goal.max_body_acceleration_peak is not None:
+        G.append(acc_pk - goal.max_body_acceleration_peak)
+    if goal.max_tire_load_peak is not None:
+        G.append(tl_pk - goal.max_tire_load_peak)
+    return GoalEvaluation(J, eta, a2, t2, acc_pk, tl_pk, np.column_stack(G))
+
+
+def _problem(n_var, n_obj, n_ieq, xl, xu, fn):
+    from pymoo.core.problem import Problem
+
+    class _P(Problem):
+        def __init__(self):
+            super().__init__(n_var=n_var, n_obj=n_obj, n_ieq_constr=n_ieq, xl=xl, xu=xu)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            F, G = fn(X)
+            out["F"] = F
+            if n_ieq:
+                out["G"] = G
+
+    return _P()
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """Optimum of a :class:`HarmonicGoal` (SPEC §5)."""
+
+    case: str
+    method: str  #: "pso" or "grid"
+    variables: tuple[str, ...]
+    x: np.ndarray  #: optimum, in ``variables`` order [SI]
+    goal: float  #: J at the optimum [-]
+    efficiency: float  #: η at the optimum [-]
+    body_acceleration_rms: float  #: [m/s²]
+    tire_load_rms: float  #: whole dynamic tire load, RMS [N]
+    body_acceleration_peak: float  #: [m/s²]
+    tire_load_peak: float  #: [N]
+    feasible: bool
+    n_evaluations: int
+    settings: dict  #: algorithm settings (pop_size, w, c1, c2, n_gen, seed …)
+    history: np.ndarray  #: best J per generation [-]
+    frequency_hz: float  #: [Hz]
+    amplitude_m: float  #: [m]
+    weights: tuple[float, float, float]
+
+    def to_dict(self) -> dict:
+        return {"case": self.case, "method": self.method, **{f"{k}": float(v) for k, v in zip(self.variables, self.x)},
+                "goal": self.goal, "efficiency": self.efficiency, "body_acceleration_rms": self.body_acceleration_rms,
+                "tire_load_rms": self.tire_load_rms, "body_acceleration_peak": self.body_acceleration_peak,
+                "tire_load_peak": self.tire_load_peak, "feasible": self.feasible,
+                "n_evaluations": self.n_evaluations, "frequency_hz": self.frequency_hz,
+                "amplitude_m": self.amplitude_m, "weights": list(self.weights), "settings": self.settings}
+
+    def to_dataframe(self):
+        """Convergence history: generation, best goal."""
+        import pandas as pd
+
+        return pd.DataFrame({"generation": np.arange(1, self.history.size + 1), "best_goal": self.history})
+
+    def plot(self, ax=None, goal: HarmonicGoal | None = None, n: int = 400):
+        """The goal against the first variable (others at the optimum) with the optimum marked;
+        infeasible designs drawn dashed. Needs the ``goal``."""
+        from ..plotting import _axes
+
+        ax = ax or _axes(None, 1)[0]
+        if goal is not None:
+            name = self.variables[0]
+            lo, hi = goal.variables[name]
+            X = np.tile(self.x, (n, 1))
+            X[:, 0] = np.linspace(lo, hi, n)
+            ev = evaluate_goal(goal, X)
+            J = ev.goal.copy()
+            ok = np.all(ev.constraints <= 0, axis=1)
+            ax.plot(X[:, 0], np.where(ok, J, np.nan), label="goal J (feasible)")
+            ax.plot(X[:, 0], np.where(ok, np.nan, J), "--", color="0.5", label="infeasible")
+            ax.set_xlabel(f"{name} [SI]")
+        ax.plot([self.x[0]], [self.goal], "o", color="C3", label=f"{self.method} optimum")
+        ax.set_ylabel("J = −r1 η² + r2 ⟨z̈²⟩ + r3 ⟨(k_t x2)²⟩")
+        ax.set_title(f"{self.case}: {self.frequency_hz:g} Hz, {self.amplitude_m * 1e3:g} mm")
+        ax.legend()
+        return ax
+
+
+def _result(goal, method, x, n_eval, settings, history) -> OptimizationResult:
+    ev = evaluate_goal(goal, np.asarray(x, float)[None, :])
+    return OptimizationResult(
+        goal.name, method, tuple(goal.variables), np.asarray(x, float), float(ev.goal[0]), float(ev.efficiency[0]),
+        float(ev.body_acceleration_peak[0]) / math.sqrt(2), float(ev.tire_load_peak[0]) / math.sqrt(2),
+        float(ev.body_acceleration_peak[0]), float(ev.tire_load_peak[0]), bool(np.all(ev.constraints <= 1e-12)),
+        int(n_eval), settings, np.asarray(history, float), goal.frequency_hz, goal.amplitude_m, tuple(goal.weights))
+
+
+def optimize_pso(goal: HarmonicGoal | str = "wang_1hz", pop_size: int = 100, w: float = 0.8, c1: float = 2.0,
+                 c2: float = 2.0, n_gen: int = 60, seed: int = 1, adaptive: bool = False) -> OptimizationResult:
+    """Minimise the goal J (see module docstring) with pymoo's particle swarm (SPEC §5).
+
+    Defaults are SPEC §5's: population 100, learning factors c1 = c2 = 2,
+    inertia w = 0.8 (fixed unless ``adaptive``); ``n_gen`` generations; seeded.
+    """
+    from pymoo.algorithms.soo.nonconvex.pso import PSO
+    from pymoo.optimize import minimize
+
+    if isinstance(goal, str):
+        goal = make_goal(goal)
+    for name, v, lo in (("pop_size", pop_size, 2), ("n_gen", n_gen, 1)):
+        if int(v) != v or v < lo:
+            raise SettingsError(f"{name} must be an integer >= {lo}, got {v}")
+    for name, v in (("w", w), ("c1", c1), ("c2", c2)):
+        if not (np.isfinite(v) and v >= 0):
+            raise SettingsError(f"PSO {name} must be a finite number >= 0, got {v}")
+    p = goal.parameters()
+    xl = np.array([b[0] for b in goal.variables.values()], float)
+    xu = np.array([b[1] for b in goal.variables.values()], float)
+
+    def fn(X):
+        ev = evaluate_goal(goal, X, p)
+        return ev.goal[:, None], ev.constraints
+
+    n_ieq = evaluate_goal(goal, xl[None, :], p).constraints.shape[1]
+    prob = _problem(xl.size, 1, n_ieq, xl, xu, fn)
+    alg = PSO(pop_size=int(pop_size), w=float(w), c1=float(c1), c2=float(c2), adaptive=bool(adaptive))
+    res = minimize(prob, alg, ("n_gen", int(n_gen)), seed=int(seed), save_history=True, verbose=False)
+    hist = [float(e.opt[0].F[0]) if e.opt is not None and len(e.opt) else np.nan for e in res.history]
+    if res.X is None:  # no feasible design: report the least infeasible one
+        best = res.pop[np.argmin(res.pop.get("CV")[:, 0])].X
+    else:
+        best = np.atleast_1d(res.X)
+    settings = {"pop_size": int(pop_size), "w": float(w), "c1": float(c1), "c2": float(c2), "n_gen": int(n_gen),
+                "seed": int(seed), "adaptive": bool(adaptive), "algorithm": "pymoo PSO"}
+    return _result(goal, "pso", best, res.algorithm.evaluator.n_eval, settings, hist)
+
+
+def grid_search(goal: HarmonicGoal | str = "wang_1hz", n: int = 2001) -> OptimizationResult:
+    """Brute force: J at ``n`` points per variable (a full grid), best feasible point (SPEC §5)."""
+    if isinstance(goal, str):
+        goal = make_goal(goal)
+    axes = [np.linspace(lo, hi, int(n)) for lo, hi in goal.variables.values()]
+    X = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    ev = evaluate_goal(goal, X)
+    ok = np.all(ev.constraints <= 0, axis=1)
+    J = np.where(ok, ev.goal, np.inf)
+    k = int(np.argmin(J)) if ok.any() else int(np.argmin(np.max(ev.constraints, axis=1)))
+    return _result(goal, "grid", X[k], X.shape[0], {"points_per_variable": int(n)}, np.array([ev.goal[k]]))
+
+
+# ------------------------------------------------------------------ multi-objective
+OBJECTIVES = ("power_motor_w", "body_acceleration_rms", "tire_load_rms")  #: maximised, minimised, minimised
+_OBJ_UNITS = {"power_motor_w": "W", "body_acceleration_rms": "m/s²", "tire_load_rms": "N"}
+
+
+@dataclass(frozen=True)
+class ParetoResult:
+    """Pareto set of recovered power vs comfort vs road holding (NSGA-II, SPEC §5).
+
+    ``X`` (n, n_var) in ``variables`` order [SI]; ``F`` (n, 3) in :data:`OBJECTIVES`
+    order with their natural signs: power_motor_w [W] (maximised),
+    body_acceleration_rms [m/s²] and tire_load_rms [N] (minimised).
+    """
+
+    criterion: str  #: "harmonic" or "random"
+    description: str
+    variables: tuple[str, ...]
+    X: np.ndarray
+    F: np.ndarray
+    n_evaluations: int
+    settings: dict
+
+    def to_dataframe(self):
+        import pandas as pd
+
+        d = {k: self.X[:, i] for i, k in enumerate(self.variables)}
+        d.update({k: self.F[:, i] for i, k in enumerate(OBJECTIVES)})
+        return pd.DataFrame(d).sort_values("power_motor_w", ignore_index=True)
+
+    def plot(self, axes=None):
+        """Comfort against recovered power coloured by RMS tire load, and tire load against power."""
+        from ..plotting import _axes
+
+        axs = _axes(axes, 2, ncols=2)
+        sc = axs[0].scatter(self.F[:, 0], self.F[:, 1], c=self.F[:, 2], s=14, cmap="viridis")
+        axs[0].set_xlabel("recovered (motor) power [W]")
+        axs[0].set_ylabel("RMS body acceleration [m/s²]")
+        axs[0].figure.colorbar(sc, ax=axs[0], label="RMS tire load [N]")
+        axs[1].scatter(self.F[:, 0], self.F[:, 2], s=14, c="C1")
+        axs[1].set_xlabel("recovered (motor) power [W]")
+        axs[1].set_ylabel("RMS tire load [N]")
+        axs[0].set_title(f"Pareto set, {self.description}")
+        return axs
+
+
+def pareto_front(params: SuspensionParameters, variables: Mapping[str, tuple[float, float]],
+                 criterion: Literal["harmonic", "random"] = "harmonic",
+                 frequencies_hz: Sequence[float] = (1.0, 10.0), amplitudes_m: Sequence[float] | float = (0.015, 0.005),
+                 road_class: str = "C", speed_m_s: float = 16.667, pop_size: int = 60, n_gen: int = 40,
+                 seed: int = 1, n_points: int = 1001) -> ParetoResult:
+    """NSGA-II (pymoo) over ``variables`` {name: (low, high)} [SI]: maximise the motor
+    (recoverable) power, minimise RMS body acceleration and RMS tire load (SPEC §4, §5).
+
+    ``criterion="harmonic"``: each metric is the mean over ``frequencies_hz`` [Hz] of the
+    sine response at ``amplitudes_m`` [m] (default SPEC §2's bench amplitudes);
+    ``"random"``: ISO 8608 ``road_class`` at ``speed_m_s`` [m/s] by spectral integration
+    on ``n_points`` frequencies.
+    """
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
+    if criterion not in ("harmonic", "random"):
+        raise SettingsError(f"criterion must be 'harmonic' or 'random', got '{criterion}'")
+    if not variables:
+        raise SettingsError("give at least one design variable, e.g. c_s=200:3000")
+    for k, (lo, hi) in variables.items():
+        check_parameter_name(k)
+        if not lo < hi:
+            raise SettingsError(f"bounds of {k} must satisfy low < high, got ({lo}, {hi})")
+        params.with_overrides({k: float(lo)})
+        params.with_overrides({k: float(hi)})
+    names = tuple(variables)
+    f = np.atleast_1d(np.asarray(frequencies_hz, float))
+    a = np.broadcast_to(np.asarray(amplitudes_m, float), f.shape)
+
+    def metrics(X):
+        cols = {k: X[:, i] for i, k in enumerate(names)}
+        if criterion == "harmonic":
+            m = design_mapping(params, {k: v[:, None] for k, v in cols.items()}, validate=False)
+            h = harmonic_response(m, f, a)
+            shp = (X.shape[0], f.size)
+            return np.column_stack([np.broadcast_to(getattr(h, o), shp).mean(axis=1) for o in OBJECTIVES])
+        rr = random_road_metrics(design_mapping(params, cols, validate=False), road_class, speed_m_s,
+                                 n_points=n_points)
+        return np.column_stack([rr[o] for o in OBJECTIVES])
+
+    sign = np.array([-1.0, 1.0, 1.0])
+    xl = np.array([v[0] for v in variables.values()], float)
+    xu = np.array([v[1] for v in variables.values()], float)
+    prob = _problem(len(names), 3, 0, xl, xu, lambda X: (metrics(X) * sign, None))
+    res = minimize(prob, NSGA2(pop_size=int(pop_size)), ("n_gen", int(n_gen)), seed=int(seed), verbose=False)
+    X = np.atleast_2d(res.X)
+    F = np.atleast_2d(res.F) * sign
+    desc = (f"sine, mean over {', '.join(f'{x:g}' for x in f)} Hz" if criterion == "harmonic"
+            else f"ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s")
+    return ParetoResult(criterion, desc, names, X, F, res.algorithm.evaluator.n_eval,
+                        {"pop_size": int(pop_size), "n_gen": int(n_gen), "seed": int(seed), "algorithm": "pymoo NSGA-II"})
