@@ -28,7 +28,7 @@ import math
 import numba
 import numpy as np
 
-from ..control import CallableDamping, Control, FixedDuty
+from ..control import CallableDamping, Control
 from ..errors import SettingsError
 from . import switched as sw
 
@@ -113,61 +113,14 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
     dy[A_IL] = dIL
     dy[A_VO] = 0.0
     dy[A_Q] = 0.0
-    eta = P[sw.P_ETA]
-    if p_gen >= 0.0:
-        Qf = G * torque / eta
-        p_screw = p_gen * (1.0 / eta - 1.0)
-    else:
-        Qf = G * torque * eta
-        p_screw = -p_gen * (1.0 - eta)
-    if dyno:
-        dy[A_XS] = 0.0
-        dy[A_VS] = 0.0
-        dy[A_XU] = 0.0
-        dy[A_VU] = 0.0
-        dy[A_TH] = omega
-        p_road = 0.0
-        p_cs = 0.0
-        p_ct = 0.0
-        a_s = 0.0
-        a_rel = 0.0
-    else:
-        xg = g0 + slope * (t - t0)
-        rel = y[A_XU] - y[A_XS]
-        cs = P[sw.P_CS]
-        ct = P[sw.P_CT]
-        f_s = P[sw.P_KS] * rel + cs * v_rel - Qf
-        f_tire = P[sw.P_KT] * (xg - y[A_XU]) + ct * (slope - y[A_VU])
-        f_u = -P[sw.P_KS] * rel - cs * v_rel + Qf + f_tire
-        ms = P[sw.P_MS]
-        mu = P[sw.P_MU]
-        b = P[sw.P_B]
-        det = ms * mu + b * (ms + mu)
-        a_s = ((mu + b) * f_s + b * f_u) / det
-        a_u = (b * f_s + (ms + b) * f_u) / det
-        a_rel = a_u - a_s
-        dy[A_XS] = y[A_VS]
-        dy[A_VS] = a_s
-        dy[A_XU] = y[A_VU]
-        dy[A_VU] = a_u
-        dy[A_TH] = omega
-        p_road = f_tire * slope
-        p_cs = cs * v_rel * v_rel
-        p_ct = ct * (slope - y[A_VU]) * (slope - y[A_VU])
-    pw[0] = p_road
+    sw.mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, A_TH)
     pw[1] = p_gen
-    pw[2] = p_screw
-    pw[3] = p_cs
-    pw[4] = p_ct
     pw[5] = p_cu
     pw[6] = p_dio
     pw[7] = p_sw
     pw[8] = p_ind
     pw[9] = p_fw
     pw[13] = torque
-    pw[14] = Qf
-    pw[15] = a_s
-    pw[18] = a_rel
     pw[19] = i_d
     pw[20] = dcm
     pw[21] = ipk

@@ -66,6 +66,86 @@ def _phase_sines(theta_e, s):
     s[2] = -0.5 * sa + _S3 * ca  # sin(θ + 2π/3)
 
 
+@numba.njit(cache=True, inline="always")
+def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
+    """Ball screw and quarter car, shared by the switched and averaged kernels (SPEC §1.1, §3.4).
+
+    The screw turns the motor torque ``T_act`` into the force ``Q = (2π/l) T_act / η`` on the
+    wheel (``−Q`` on the body) while harvesting (``× η`` when motoring). States 0–3 are
+    ``x_s, v_s, x_u, v_u``; writes their rates, ``dy[i_theta] = ω`` and the powers
+    pw[0] road, pw[2] screw loss, pw[3] c_s, pw[4] c_t, pw[14] Q, pw[15] ẍ_s, pw[18] ẍ_u − ẍ_s.
+    """
+    G = P[P_G]
+    eta = P[P_ETA]
+    if p_gen >= 0.0:
+        Qf = G * torque / eta
+        p_screw = p_gen * (1.0 / eta - 1.0)
+    else:
+        Qf = G * torque * eta
+        p_screw = -p_gen * (1.0 - eta)
+    dy[i_theta] = omega
+    if P[P_DYNO] > 0.5:
+        for i in range(4):
+            dy[i] = 0.0
+        p_road = 0.0
+        p_cs = 0.0
+        p_ct = 0.0
+        a_s = 0.0
+        a_rel = 0.0
+    else:
+        v_rel = y[3] - y[1]
+        xg = g0 + slope * (t - t0)
+        rel = y[2] - y[0]
+        cs = P[P_CS]
+        ct = P[P_CT]
+        f_s = P[P_KS] * rel + cs * v_rel - Qf
+        f_tire = P[P_KT] * (xg - y[2]) + ct * (slope - y[3])
+        f_u = -P[P_KS] * rel - cs * v_rel + Qf + f_tire
+        ms = P[P_MS]
+        mu = P[P_MU]
+        b = P[P_B]
+        det = ms * mu + b * (ms + mu)
+        a_s = ((mu + b) * f_s + b * f_u) / det
+        a_u = (b * f_s + (ms + b) * f_u) / det
+        a_rel = a_u - a_s
+        dy[0] = y[1]
+        dy[1] = a_s
+        dy[2] = y[3]
+        dy[3] = a_u
+        p_road = f_tire * slope
+        p_cs = cs * v_rel * v_rel
+        p_ct = ct * (slope - y[3]) * (slope - y[3])
+    pw[0] = p_road
+    pw[2] = p_screw
+    pw[3] = p_cs
+    pw[4] = p_ct
+    pw[14] = Qf
+    pw[15] = a_s
+    pw[18] = a_rel
+
+
+@numba.njit(cache=True, inline="always")
+def _neutral(P, cond, s, j, u, omega, vdc):
+    """Terminal voltages ``u`` of the conducting phases (diode law) and the neutral potential.
+
+    ``u_n = mean over conducting k of (e_k − r_s j_k − u_k)``, from Σ dj_k/dt = 0;
+    returns (number of conducting phases, u_n), u_n = 0 with fewer than two.
+    """
+    VF = P[P_VF]
+    RD = P[P_RD]
+    nc = 0
+    acc = 0.0
+    for k in range(3):
+        if cond[k] != 0:
+            if cond[k] > 0:
+                u[k] = vdc + VF + RD * j[k]
+            else:
+                u[k] = -VF + RD * j[k]
+            acc += -P[P_KE] * omega * s[k] - P[P_RS] * j[k] - u[k]
+            nc += 1
+    return nc, (acc / nc if nc >= 2 else 0.0)
+
+
 @numba.njit(cache=True)
 def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
     """Derivatives ``dy`` and instantaneous powers ``pw`` for fixed diode/switch states."""
@@ -89,18 +169,7 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
     RD = P[P_RD]
     rs = P[P_RS]
     resistive = P[P_RLOAD] > 0.0
-    # terminal voltages of conducting phases and the neutral
-    nc = 0
-    acc = 0.0
-    for k in range(3):
-        if cond[k] != 0:
-            if cond[k] > 0:
-                u[k] = vdc + VF + RD * j[k]
-            else:
-                u[k] = -VF + RD * j[k]
-            acc += -Ke * omega * s[k] - rs * j[k] - u[k]
-            nc += 1
-    un = acc / nc if nc >= 2 else 0.0
+    nc, un = _neutral(P, cond, s, j, u, omega, vdc)
     p_gen = 0.0
     p_cu = 0.0
     p_dio = 0.0
@@ -158,53 +227,8 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
         i_bat = (vo - voc) / P[P_RBAT]
         dy[Y_VO] = (i_d - i_bat) / P[P_COUT]
         dy[Y_Q] = i_bat
-    # screw: force on the wheel Q = G T / η (harvesting) or G T η (motoring)
-    eta = P[P_ETA]
-    if p_gen >= 0.0:
-        Qf = G * torque / eta
-        p_screw = p_gen * (1.0 / eta - 1.0)
-    else:
-        Qf = G * torque * eta
-        p_screw = -p_gen * (1.0 - eta)
-    if dyno:
-        dy[Y_XS] = 0.0
-        dy[Y_VS] = 0.0
-        dy[Y_XU] = 0.0
-        dy[Y_VU] = 0.0
-        dy[Y_TH] = omega
-        p_road = 0.0
-        p_cs = 0.0
-        p_ct = 0.0
-        a_s = 0.0
-        a_rel = 0.0
-    else:
-        xg = g0 + slope * (t - t0)
-        rel = y[Y_XU] - y[Y_XS]
-        cs = P[P_CS]
-        ct = P[P_CT]
-        f_s = P[P_KS] * rel + cs * v_rel - Qf
-        f_tire = P[P_KT] * (xg - y[Y_XU]) + ct * (slope - y[Y_VU])
-        f_u = -P[P_KS] * rel - cs * v_rel + Qf + f_tire
-        ms = P[P_MS]
-        mu = P[P_MU]
-        b = P[P_B]
-        det = ms * mu + b * (ms + mu)
-        a_s = ((mu + b) * f_s + b * f_u) / det
-        a_u = (b * f_s + (ms + b) * f_u) / det
-        a_rel = a_u - a_s
-        dy[Y_XS] = y[Y_VS]
-        dy[Y_VS] = a_s
-        dy[Y_XU] = y[Y_VU]
-        dy[Y_VU] = a_u
-        dy[Y_TH] = omega
-        p_road = f_tire * slope
-        p_cs = cs * v_rel * v_rel
-        p_ct = ct * (slope - y[Y_VU]) * (slope - y[Y_VU])
-    pw[0] = p_road
+    mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, Y_TH)
     pw[1] = p_gen
-    pw[2] = p_screw
-    pw[3] = p_cs
-    pw[4] = p_ct
     pw[5] = p_cu
     pw[6] = p_dio
     pw[7] = p_sw
@@ -213,13 +237,10 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
     pw[10] = P[P_RBAT] * i_bat * i_bat
     pw[11] = voc * i_bat
     pw[12] = p_rl
-    # extra channels for the record: torque, force, body acceleration, battery current, u_bat i_bat
+    # extra channels for the record: torque, battery current, u_bat i_bat
     pw[13] = torque
-    pw[14] = Qf
-    pw[15] = a_s
     pw[16] = i_bat
     pw[17] = vo * i_bat
-    pw[18] = a_rel
 
 
 @numba.njit(cache=True)
@@ -237,7 +258,6 @@ def _update_conduction(P, y, cond, s, j, u):
     Ke = P[P_KE]
     vdc = y[Y_VDC]
     VF = P[P_VF]
-    RD = P[P_RD]
     j[0] = y[Y_JA]
     j[1] = y[Y_JB]
     j[2] = -y[Y_JA] - y[Y_JB]
@@ -264,15 +284,7 @@ def _update_conduction(P, y, cond, s, j, u):
         return
     if nc == 3:
         return
-    acc = 0.0
-    for k in range(3):
-        if cond[k] != 0:
-            if cond[k] > 0:
-                u[k] = vdc + VF + RD * j[k]
-            else:
-                u[k] = -VF + RD * j[k]
-            acc += -Ke * omega * s[k] - P[P_RS] * j[k] - u[k]
-    un = acc / nc
+    nc, un = _neutral(P, cond, s, j, u, omega, vdc)
     for k in range(3):
         if cond[k] == 0:
             um = -Ke * omega * s[k] - un
