@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import regensus as rs
-from regensus.design.optimize import (CASES, HarmonicGoal, evaluate_goal, grid_search, make_goal, optimize_pso,
+from regensus.design.optimize import (CASES, evaluate_goal, grid_search, make_goal, optimize_pso,
                                       pareto_front)
 from regensus.errors import ParameterError, SettingsError
 

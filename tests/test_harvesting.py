@@ -7,7 +7,6 @@ supercapacitor, and the energy ledger (every loss integrated separately).
 The ngspice comparison is in test_ngspice_dyno.py.
 """
 
-import math
 
 import numpy as np
 import pytest

@@ -11,12 +11,12 @@ equivalent damping and a full energy ledger whose residual is reported.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
-from .control import CallableDamping, Control, FixedDuty, PiecewiseDamping
+from .control import CallableDamping, Control, FixedDuty
 from .electrical import switched as sw
 from .electrical.parameters import ElectricalParameters
 from .errors import SettingsError

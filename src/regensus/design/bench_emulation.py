@@ -34,7 +34,7 @@ excitation period, so every segment and RMS window holds whole periods).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np

@@ -46,7 +46,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ..analysis.harmonic import harmonic_response
-from ..errors import ParameterError, SettingsError
+from ..errors import SettingsError
 from ..params import SuspensionParameters
 from ..presets import parameters as preset_parameters
 from ._designs import check_parameter_name, design_mapping, random_road_metrics

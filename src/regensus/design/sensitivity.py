@@ -19,7 +19,7 @@ Three studies on the harmonic response of SPEC §4:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import numba

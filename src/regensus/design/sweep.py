@@ -23,7 +23,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import math
 import os
 import sys
 import time
@@ -37,7 +36,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..errors import InputFileError, RegensusError, SettingsError
+from ..errors import InputFileError, SettingsError
 from ..params import SuspensionParameters
 from ._designs import check_values, design_mapping, random_road_metrics, RANDOM_ROAD_METRICS
 
