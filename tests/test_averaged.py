@@ -77,11 +77,12 @@ def test_averaged_default_step_converged():
 def test_averaged_agrees_with_switched(road, duration):
     sw = simulate_harvester(CAR, EL, road, ConstantDamping(1000.0), duration)
     av = simulate_harvester(CAR, EL, road, ConstantDamping(1000.0), duration, fidelity="averaged")
-    # stated tolerances (measured: P_in 0.1–0.7 %, P_out 0.3–4 %, c_eq 0.1–1 %): the averaged model drops
-    # the rectifier's discontinuous phase currents and the inductor ripple's effect on conduction losses
-    assert av.power_in_w == pytest.approx(sw.power_in_w, rel=0.02)
+    # stated tolerances (measured: P_in −0.2…−1.8 %, P_out +1.7…−3.0 %, c_eq 0.02–2.3 %, the largest on the
+    # random road): the averaged model drops the rectifier's discontinuous phase currents, the inductor
+    # ripple's effect on conduction losses and the encoder quantisation, and its controller runs at 5 kHz
+    assert av.power_in_w == pytest.approx(sw.power_in_w, rel=0.03)
     assert av.power_out_w == pytest.approx(sw.power_out_w, rel=0.06)
-    assert av.equivalent_damping == pytest.approx(sw.equivalent_damping, rel=0.03)
+    assert av.equivalent_damping == pytest.approx(sw.equivalent_damping, rel=0.04)
     # energy balance of the averaged run closes within 3 % (DCM's algebraic inductor current and the
     # split store step are not energy-exact); the switched run within 1e-3 (test_harvesting.py)
     assert av.ledger["relative_residual"] < 0.03

@@ -165,7 +165,8 @@ def test_piecewise_and_callable_references():
 
 
 def test_encoder_and_adc_quantisation_stay_close():
-    ideal = simulate_harvester(CAR, RIG, Sine(0.008, 3.0), ConstantDamping(1000.0), 2.0)
+    ideal = simulate_harvester(CAR, make_electrical({**RIG.model_dump(), "encoder_lines": 0}), Sine(0.008, 3.0),
+                               ConstantDamping(1000.0), 2.0)
     el = make_electrical({**RIG.model_dump(), "encoder_lines": 2500, "adc_bits": 12})
     real = simulate_harvester(CAR, el, Sine(0.008, 3.0), ConstantDamping(1000.0), 2.0)
     # a 2500-line encoder (10000 counts/rev) and a 12-bit ADC change the achieved damping by < 3 %

@@ -106,6 +106,11 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
         return
     p = load_preset(name)
     info, vals = parameter_info(), p.parameters.values()
+    if p.electrical is not None:
+        from .electrical.parameters import electrical_info
+
+        info = {**info, **electrical_info()}
+        vals = {**vals, **p.electrical.model_dump()}
     rows = {k: {"value": vals[k], "unit": info[k]["unit"], "description": info[k]["description"],
                 "source": p.sources.get(k, "derived" if k in ("b", "c_e") else "default"),
                 "assumed": k in p.assumed} for k in info if vals[k] is not None}
@@ -216,7 +221,8 @@ def response(preset: str = PresetOpt, set_: Optional[list[str]] = SetOpt,
 def simulate(road: str = typer.Option("iso:C:16.667:1", "--road", "-r",
                                       help="sine:F:A | iso:CLASS:SPEED[:SEED] | chirp:A:F0:F1:T | bump:H:L:SPEED | pothole:D:L:SPEED | csv:PATH:SPEED | stepped"),
              duration: float = typer.Option(10.0, "--duration", "-t", help="simulated time [s]"),
-             sample_rate: float = typer.Option(1000.0, "--sample-rate", help="samples per second [Hz]"),
+             sample_rate: float = typer.Option(1000.0, "--sample-rate",
+                                               help="samples per second [Hz] (linear model; the chain steps at its PWM)"),
              tire_damping_frequency: Optional[float] = typer.Option(
                  None, "--tire-damping-frequency",
                  help="freeze a c_t(f) law at this frequency [Hz] (default: the sine's frequency, else the wheel-hop mode)"),

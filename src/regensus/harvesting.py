@@ -263,6 +263,8 @@ def simulate_harvester(car: QuarterCar | None, electrical: ElectricalParameters,
     if fidelity == "averaged":
         from .electrical.averaged import simulate_averaged
 
+        if resistive_load is not None:
+            raise SettingsError("the resistive-load baseline is a switched-fidelity model: use fidelity='switched'")
         return simulate_averaged(car, electrical, drive, control, duration_s, lead, **(averaged_options or {}))
     if not (np.isfinite(duration_s) and duration_s > 0):
         raise SettingsError(f"duration must be > 0 s, got {duration_s}")

@@ -330,6 +330,23 @@ def _clamp_currents(y, cond):
             cond[1] = 0
 
 
+@numba.njit(cache=True, inline="always")
+def _period_sums(per, pw, ym, w):
+    """Add a (sub)step of length ``w`` to the period sums: generator power, u_bat i_bat, i_L, force,
+    v_rel, torque, body acceleration, i_bat, stroke, relative acceleration, DC-link voltage."""
+    per[0] += pw[1] * w
+    per[1] += pw[17] * w
+    per[2] += ym[Y_IL] * w
+    per[3] += pw[14] * w
+    per[4] += (ym[Y_VU] - ym[Y_VS]) * w
+    per[5] += pw[13] * w
+    per[6] += pw[15] * w
+    per[7] += pw[16] * w
+    per[10] += (ym[Y_XU] - ym[Y_XS]) * w
+    per[11] += pw[18] * w
+    per[12] += ym[Y_VDC] * w
+
+
 @numba.njit(cache=True)
 def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
     """``n`` midpoint steps of length ``dt`` with the switch fixed; accumulates ledger and period sums."""
@@ -346,30 +363,27 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
         _update_conduction(P, y, cond, s, jj, uu)
         for i in range(N_STATE):
             y0[i] = y[i]
+        _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, jj, uu)
         h = dt
-        # midpoint step; in the off state, a step in which the inductor current would
-        # cross zero is redone up to the crossing (end of conduction, DCM), then completed
-        for attempt in range(2):
-            _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, jj, uu)
-            for i in range(N_STATE):
-                ym[i] = y[i] + 0.5 * h * dy[i]
-            if not sw_on and y[Y_IL] > 0.0 and ym[Y_IL] < 0.0:
-                ym[Y_IL] = 0.0
-            _rates(P, ym, t + 0.5 * h, g0, slope, t0, sw_on, cond, dy2, pw, s, jj, uu)
-            for i in range(N_STATE):
-                y[i] += h * dy2[i]
-            if attempt == 0 and not sw_on and y0[Y_IL] > 0.0 and y[Y_IL] < 0.0:
-                frac = y0[Y_IL] / (y0[Y_IL] - y[Y_IL])
-                for i in range(N_STATE):
-                    y[i] = y0[i]
-                h = frac * dt
-                continue
-            break
-        if h < dt or (not sw_on and y0[Y_IL] > 0.0 and y[Y_IL] <= 0.0):
+        ending = False
+        # off state: if the inductor current would reach zero within the step (Euler predictor),
+        # step only up to that instant (end of conduction, DCM) and complete the step idle
+        if not sw_on and y[Y_IL] > 0.0 and y[Y_IL] + dt * dy[Y_IL] < 0.0:
+            h = y[Y_IL] / (-dy[Y_IL])
+            ending = True
+        for i in range(N_STATE):
+            ym[i] = y[i] + 0.5 * h * dy[i]
+        _rates(P, ym, t + 0.5 * h, g0, slope, t0, sw_on, cond, dy2, pw, s, jj, uu)
+        for i in range(N_STATE):
+            y[i] += h * dy2[i]
+        if not sw_on and y0[Y_IL] > 0.0 and y[Y_IL] <= 0.0:
+            ending = True
+        if ending:
             y[Y_IL] = 0.0  # the step ended at the end of conduction
             dcm = 1.0
         for k in range(N_LEDGER):
             E[k] += pw[k] * h
+        _period_sums(per, pw, ym, h)
         if h < dt:  # rest of the step with the inductor idle
             for i in range(N_STATE):
                 y0[i] = y[i]
@@ -382,20 +396,8 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
                 y[i] += hr * dy2[i]
             for k in range(N_LEDGER):
                 E[k] += pw[k] * hr
-            per[12] += ym[Y_VDC] * hr
+            _period_sums(per, pw, ym, hr)
         _clamp_currents(y, cond)
-        # period sums: generator power, u_bat·i_bat, i_L, force, v_rel, torque, a_s, i_bat
-        per[0] += pw[1] * dt
-        per[1] += pw[17] * dt
-        per[2] += ym[Y_IL] * dt
-        per[3] += pw[14] * dt
-        per[4] += (ym[Y_VU] - ym[Y_VS]) * dt
-        per[5] += pw[13] * dt
-        per[6] += pw[15] * dt
-        per[7] += pw[16] * dt
-        per[10] += (ym[Y_XU] - ym[Y_XS]) * dt
-        per[11] += pw[18] * dt
-        per[12] += ym[Y_VDC] * dt
         if y[Y_IL] > per[8]:
             per[8] = y[Y_IL]
         if y[Y_IL] < per[9]:
