@@ -26,6 +26,7 @@ from scipy.integrate import simpson
 
 from ..errors import SettingsError
 from ..roads import ISO_BAND, iso8608_psd_temporal
+from ..params import SuspensionParameters
 from .harmonic import harmonic_response
 
 
@@ -57,13 +58,7 @@ class RandomRoadStatistics:
         return d
 
 
-def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_BAND,
-                           n_points: int = 4001) -> RandomRoadStatistics:
-    """RMS responses and mean powers on ISO 8608 class ``road_class`` at ``speed_m_s`` [m/s].
-
-    ``band`` is the spatial band [cycles/m]; ``n_points`` the log-grid size
-    (odd, for Simpson). Accepts a :class:`SuspensionParameters` (scalars).
-    """
+def _frequency_grid(road_class: str, speed_m_s: float, band, n_points: int):
     if not np.isfinite(speed_m_s) or speed_m_s <= 0:
         raise SettingsError(f"speed must be > 0 m/s, got {speed_m_s}")
     try:
@@ -75,23 +70,50 @@ def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_B
     if n_points < 101:
         raise SettingsError("n_points must be at least 101")
     f = np.geomspace(n1 * speed_m_s, n2 * speed_m_s, n_points | 1)
-    G = iso8608_psd_temporal(f, road_class, speed_m_s)
-    h = harmonic_response(params, f, 1.0)
+    return f, iso8608_psd_temporal(f, road_class, speed_m_s)
 
+
+def spectral_statistics(params, road_class: str, speed_m_s: float, band=ISO_BAND,
+                        n_points: int = 4001) -> dict[str, np.ndarray]:
+    """The integrals behind :class:`RandomRoadStatistics`, vectorised over designs.
+
+    ``params``: a :class:`SuspensionParameters` (results are 0-d) or a mapping of
+    design arrays of shape ``(n,)`` (see :func:`regensus.analysis.harmonic.design_arrays`;
+    results have shape ``(n,)``). Keys: the RMS values and mean powers of
+    :class:`RandomRoadStatistics` (including ``power_load_w``).
+    """
+    f, G = _frequency_grid(road_class, speed_m_s, band, n_points)
+    if not isinstance(params, SuspensionParameters):
+        params = {k: (np.reshape(v, (-1, 1)) if np.ndim(v) > 0 else v) for k, v in params.items()}
+    h = harmonic_response(params, f, 1.0)
+    Gf, lnf = G * f, np.log(f)
 
     def integral(y2):  # ∫ y² G df = ∫ y² G f d(ln f)
-        return float(simpson(y2 * G * f, x=np.log(f)))
+        return simpson(np.broadcast_to(y2, h.power_motor_w.shape) * Gf, x=lnf, axis=-1)
 
-    stroke2 = h.stroke_amplitude_m**2
-    # per unit amplitude: p_* = c ω² |x|²/2 so c ω² |x|² = 2 p_*
+    return {
+        "band_hz": (float(f[0]), float(f[-1])),
+        "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
+        "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
+        "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
+        "tire_load_rms": np.sqrt(integral(h.tire_load_peak**2)),
+        # per unit amplitude p_* = c ω² |x|²/2, so c ω² |x|² = 2 p_*
+        "power_damper_w": integral(2 * h.power_damper_w),
+        "power_motor_w": integral(2 * h.power_motor_w),
+        "power_tire_w": integral(2 * h.power_tire_w),
+        "power_load_w": integral(2 * h.power_load_w),
+    }
+
+
+def random_road_statistics(params, road_class: str, speed_m_s: float, band=ISO_BAND,
+                           n_points: int = 4001) -> RandomRoadStatistics:
+    """RMS responses and mean powers on ISO 8608 class ``road_class`` at ``speed_m_s`` [m/s].
+
+    ``band`` is the spatial band [cycles/m]; ``n_points`` the log-grid size
+    (odd, for Simpson). Accepts a :class:`SuspensionParameters` (scalars);
+    for many designs at once use :func:`spectral_statistics`.
+    """
+    d = spectral_statistics(params, road_class, speed_m_s, band, n_points)
     return RandomRoadStatistics(
-        road_class=road_class.upper(), speed_m_s=float(speed_m_s), band_hz=(float(f[0]), float(f[-1])),
-        body_acceleration_rms=integral(h.body_acceleration_peak**2) ** 0.5,
-        tire_deflection_rms=integral(h.tire_deflection_amplitude_m**2) ** 0.5,
-        suspension_stroke_rms=integral(stroke2) ** 0.5,
-        tire_load_rms=integral(h.tire_load_peak**2) ** 0.5,
-        power_damper_w=integral(2 * h.power_damper_w),
-        power_motor_w=integral(2 * h.power_motor_w),
-        power_tire_w=integral(2 * h.power_tire_w),
-        power_load_w=integral(2 * h.power_load_w),
-    )
+        road_class=road_class.upper(), speed_m_s=float(speed_m_s), band_hz=d.pop("band_hz"),
+        **{k: float(v) for k, v in d.items()})

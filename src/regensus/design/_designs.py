@@ -16,12 +16,13 @@ import math
 from typing import Mapping
 
 import numpy as np
-from scipy.integrate import simpson
 
-from ..analysis.harmonic import DESIGN_VARIABLES, harmonic_response
+
+from ..analysis.harmonic import DESIGN_VARIABLES
+from ..analysis.random_road import spectral_statistics
 from ..errors import ParameterError, SettingsError
 from ..params import SuspensionParameters, parameter_names
-from ..roads import ISO_BAND, iso8608_psd_temporal
+from ..roads import ISO_BAND
 
 #: canonical parameters that can take an array of values in a vectorised study
 NUMERIC_PARAMETERS = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "c_t", "c_t_alpha", "c_t_beta", "b", "lead",
@@ -141,36 +142,18 @@ def random_road_metrics(mapping: Mapping[str, np.ndarray], road_class: str, spee
                         band=ISO_BAND, n_points: int = 4001, block: int = 128) -> dict[str, np.ndarray]:
     """Random-road statistics of many designs at once (SPEC §2, §4), shape ``(n_designs,)`` each.
 
-    The same spectral integration as :func:`regensus.random_road_statistics`
-    (σ_y² = ∫ |H_y(f)|² G_d(f) df over the band n1·u … n2·u, Simpson's rule in
-    ln f on ``n_points`` log-spaced points, |H_y| from the harmonic kernel at
-    unit amplitude), vectorised over designs given as ``(n,)`` arrays, in
-    blocks of ``block`` designs to bound memory. ``efficiency`` is the
-    random-road analogue of η: P_motor / (P_damper + P_motor + P_tire) [-].
+    :func:`regensus.analysis.random_road.spectral_statistics` in blocks of
+    ``block`` designs to bound memory. ``efficiency`` is the random-road
+    analogue of η: P_motor / (P_damper + P_motor + P_tire) [-].
     """
-    if not np.isfinite(speed_m_s) or speed_m_s <= 0:
-        raise SettingsError(f"speed must be > 0 m/s, got {speed_m_s}")
-    n1, n2 = (float(x) for x in band)
-    if not (0 < n1 < n2):
-        raise SettingsError(f"band must satisfy 0 < n_min < n_max (cycles/m), got {band}")
-    f = np.geomspace(n1 * speed_m_s, n2 * speed_m_s, n_points | 1)
-    Gf = iso8608_psd_temporal(f, road_class, speed_m_s) * f  # ∫ y² G df = ∫ y² G f d(ln f)
-    lnf = np.log(f)
     n = n_rows(mapping)
     out = {k: np.empty(n) for k in RANDOM_ROAD_METRICS}
     for s in range(0, n, block):
-        sub = {k: (np.reshape(a[s:s + block], (-1, 1)) if np.ndim(a) > 0 else a) for k, a in mapping.items()}
-        h = harmonic_response(sub, f, 1.0)
-        I = lambda y2: simpson(y2 * Gf, x=lnf, axis=-1)  # noqa: E731
-        sl = slice(s, s + block)
-        out["body_acceleration_rms"][sl] = np.sqrt(I(h.body_acceleration_peak ** 2))
-        out["tire_deflection_rms"][sl] = np.sqrt(I(h.tire_deflection_amplitude_m ** 2))
-        out["suspension_stroke_rms"][sl] = np.sqrt(I(h.stroke_amplitude_m ** 2))
-        out["tire_load_rms"][sl] = np.sqrt(I(h.tire_load_peak ** 2))
-        out["power_damper_w"][sl] = I(2 * h.power_damper_w)
-        out["power_motor_w"][sl] = I(2 * h.power_motor_w)
-        out["power_tire_w"][sl] = I(2 * h.power_tire_w)
-        out["power_load_w"][sl] = I(2 * np.broadcast_to(h.power_load_w, h.power_motor_w.shape))
+        sub = {k: (a[s:s + block] if np.ndim(a) > 0 else a) for k, a in mapping.items()}
+        d = spectral_statistics(sub, road_class, speed_m_s, band, n_points)
+        for k, v in d.items():
+            if k != "band_hz":
+                out[k][s:s + block] = v
     out["power_absorbed_w"] = out["power_damper_w"] + out["power_motor_w"]
     tot = out["power_absorbed_w"] + out["power_tire_w"]
     out["efficiency"] = np.divide(out["power_motor_w"], tot, out=np.zeros(n), where=tot > 0)
