@@ -202,6 +202,19 @@ def road_samples(road: Road, t: np.ndarray) -> np.ndarray:
     return np.asarray(road.sample(t), dtype=float)
 
 
+def drive_samples(drive, t_b: np.ndarray, electrical: ElectricalParameters, max_fraction: float):
+    """Road samples at the step boundaries ``t_b`` (zeros for a dynamometer) and the excitation
+    period [s] used for the averaging window (the electrical period on a dynamometer)."""
+    if isinstance(drive, ConstantSpeed):
+        return np.zeros(t_b.size), 2 * math.pi / (electrical.p * drive.omega)
+    h = t_b[1] - t_b[0]
+    fmax = drive.max_frequency
+    if fmax is not None and fmax > max_fraction / h:
+        raise SettingsError(f"the road has content up to {fmax:g} Hz: use a step below {max_fraction / fmax:.3g} s")
+    period = 1.0 / drive.dominant_frequency if drive.dominant_frequency else None
+    return np.ascontiguousarray(road_samples(drive, t_b)), period
+
+
 def _param_vector(car: QuarterCar | None, el: ElectricalParameters, lead: float, dyno_omega: float | None,
                   control: Control, n_sub: int, r_load: float | None) -> np.ndarray:
     P = np.zeros(sw.N_PARAMS)
@@ -286,15 +299,7 @@ def simulate_harvester(car: QuarterCar | None, electrical: ElectricalParameters,
     if n_periods > 50_000_000:
         raise SettingsError("more than 5e7 PWM periods: shorten the run or use fidelity='averaged'")
     t_b = np.arange(n_periods + 1) * T
-    if dyno:
-        g = np.zeros(n_periods + 1)
-        period = 2 * math.pi / (electrical.p * drive.omega)
-    else:
-        fmax = drive.max_frequency
-        if fmax is not None and fmax > 0.5 * electrical.f_pwm:
-            raise SettingsError("the road's content is above half the PWM frequency")
-        g = np.ascontiguousarray(road_samples(drive, t_b))
-        period = 1.0 / drive.dominant_frequency if drive.dominant_frequency else None
+    g, period = drive_samples(drive, t_b, electrical, max_fraction=0.5)
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
     P = _param_vector(None if dyno else car, electrical, lead, drive.omega if dyno else None, control,

@@ -179,22 +179,8 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
             duty = min(max(P[sw.P_KP] * err + ctrl[0], P[sw.P_DMIN]), P[sw.P_DMAX])
         if kp % rec_every == 0:
             row += 1
-            r = rec[row]
-            r[0] = t
-            r[1] = y[A_XS]
-            r[2] = y[A_VS]
-            r[3] = y[A_XU]
-            r[4] = y[A_VU]
-            r[5] = omega
-            r[6] = theta
-            r[10] = y[A_VDC]
-            r[11] = y[A_IL]
-            r[12] = y[A_VO]
-            r[13] = y[A_Q]
-            r[14] = duty
-            r[15] = t_ref
-            r[16] = t_meas
-            r[25] = g[kp]
+            sw.record_start(rec[row], t, y, omega, theta, y[A_VDC], y[A_IL], y[A_VO], y[A_Q], duty, t_ref,
+                            t_meas, g[kp])
             acc[:] = 0.0
         slope = (g[kp + 1] - g[kp]) / h
         _avg_rates(P, y, t, g[kp], slope, t, duty, dy, pw)
@@ -266,7 +252,7 @@ def simulate_averaged(car, electrical, drive, control: Control, duration_s: floa
     ``step_s`` [s]: integration (and controller) step, default two PWM periods at 10 kHz;
     ``record_every_s`` [s]: spacing of the recorded signals (means over each interval).
     """
-    from ..harvesting import ConstantSpeed, _param_vector, _result, road_samples
+    from ..harvesting import ConstantSpeed, _param_vector, _result, drive_samples
 
     if not (np.isfinite(duration_s) and duration_s > 0):
         raise SettingsError(f"duration must be > 0 s, got {duration_s}")
@@ -289,15 +275,7 @@ def simulate_averaged(car, electrical, drive, control: Control, duration_s: floa
         raise SettingsError("the run must span at least two steps")
     rec_every = max(int(round(record_every_s / h)), 1)
     t_b = np.arange(n + 1) * h
-    if dyno:
-        g = np.zeros(n + 1)
-        period = 2 * math.pi / (electrical.p * drive.omega)
-    else:
-        fmax = drive.max_frequency
-        if fmax is not None and fmax > 0.05 / h:
-            raise SettingsError(f"the road has content up to {fmax:g} Hz: use a step below {0.05 / fmax:.3g} s")
-        g = np.ascontiguousarray(road_samples(drive, t_b))
-        period = 1.0 / drive.dominant_frequency if drive.dominant_frequency else None
+    g, period = drive_samples(drive, t_b, electrical, max_fraction=0.05)
     P = _param_vector(None if dyno else car, electrical, lead, drive.omega if dyno else None, control, 2, None)
     y = np.zeros(N_ASTATE)
     if not dyno:

@@ -406,6 +406,26 @@ def _segment(P, y, t, dt, n, g0, slope, t0, sw_on, cond, E, per, tmp):
     return t, dcm
 
 
+@numba.njit(cache=True, inline="always")
+def record_start(r, t, y, omega, theta, vdc, iL, vo, q, duty, t_ref, t_meas, xg):
+    """Write the start-of-step columns of a record row (shared by both kernels)."""
+    r[0] = t
+    r[1] = y[0]
+    r[2] = y[1]
+    r[3] = y[2]
+    r[4] = y[3]
+    r[5] = omega
+    r[6] = theta
+    r[10] = vdc
+    r[11] = iL
+    r[12] = vo
+    r[13] = q
+    r[14] = duty
+    r[15] = t_ref
+    r[16] = t_meas
+    r[25] = xg
+
+
 @numba.njit(cache=True)
 def _quantise(x, q):
     if q > 0.0:
@@ -488,24 +508,11 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
         duty = ctrl[1]
         # ---------------- record the period start
         r = rec[kp]
-        r[0] = t
-        r[1] = y[Y_XS]
-        r[2] = y[Y_VS]
-        r[3] = y[Y_XU]
-        r[4] = y[Y_VU]
-        r[5] = omega
-        r[6] = theta
+        record_start(r, t, y, omega, theta, y[Y_VDC], y[Y_IL], y[Y_VO], y[Y_Q], duty, ctrl[5 + win],
+                     ctrl[6 + win], g[kp])
         r[7] = y[Y_JA]
         r[8] = y[Y_JB]
         r[9] = -y[Y_JA] - y[Y_JB]
-        r[10] = y[Y_VDC]
-        r[11] = y[Y_IL]
-        r[12] = y[Y_VO]
-        r[13] = y[Y_Q]
-        r[14] = duty
-        r[15] = ctrl[5 + win]
-        r[16] = ctrl[6 + win]
-        r[25] = g[kp]
         for i in range(13):
             per[i] = 0.0
         per[8] = y[Y_IL]
