@@ -370,6 +370,7 @@ def rig_efficiency(preset: str = typer.Option("li2019_rig", "--preset", "-p", he
 
 # Commands defined in other modules register themselves on ``app`` when imported.
 from . import cli_design  # noqa: E402,F401  (design studies: sensitivity, optimize, bench-sweep, sweep)
+from . import cli_gallery  # noqa: E402,F401  (the studies' gallery)
 
 
 def main() -> None:

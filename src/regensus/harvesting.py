@@ -62,17 +62,18 @@ class HarvestResult:
     description: str = ""
 
     # ------------------------------------------------------------------ means
-    def _mask(self):
+    def window_mask(self) -> np.ndarray:
+        """Boolean mask of the signal samples inside the averaging window."""
         t = self.signals["t_s"]
         return (t >= self.window_s[0] - 1e-12) & (t < self.window_s[1] - 1e-12)
 
     def mean(self, name: str) -> float:
         """Mean of a per-period signal over the averaging window."""
-        return float(np.mean(self.signals[name][self._mask()]))
+        return float(np.mean(self.signals[name][self.window_mask()]))
 
     def mean_abs(self, name: str) -> float:
         """Mean magnitude of a per-period signal over the averaging window."""
-        return float(np.mean(np.abs(self.signals[name][self._mask()])))
+        return float(np.mean(np.abs(self.signals[name][self.window_mask()])))
 
     @property
     def power_in_w(self) -> float:
@@ -107,7 +108,7 @@ class HarvestResult:
         For a sinusoidal stroke this is SPEC §3.5's ``ΔW / (π ω A²)`` per loop
         (``∫ v² dt`` over n periods is ``n π ω A²``); the inerter adds nothing.
         """
-        m = self._mask()
+        m = self.window_mask()
         v = self.signals["v_rel"][m]
         F = self.damper_force_n[m]
         den = float(np.sum(v * v))
@@ -135,7 +136,7 @@ class HarvestResult:
     @property
     def torque_tracking_error_rms(self) -> float:
         """RMS of ``|T_ref| − |T_act,meas|`` over the window [N·m]."""
-        m = self._mask()
+        m = self.window_mask()
         e = np.abs(self.signals["torque_ref"][m]) - np.abs(self.signals["torque_meas"][m])
         return float(np.sqrt(np.mean(e * e)))
 

@@ -43,6 +43,27 @@ class RigEfficiencyResult:
     runs: dict[str, HarvestResult]  #: every simulation, keyed "power_<f>hz" / "loop_<A>mm"
     fidelity: str
 
+    def plot_power(self, axes=None):
+        """Two panels: P_in, P_out and η_DC/DC against frequency, simulated (solid) beside measured (dashed)."""
+        from .plotting import new_figure
+
+        if axes is None:
+            axes = new_figure(1, 2, figsize=(10, 3.4))[1][0]
+        p = self.power
+        axes[0].plot(p.frequency_hz, p.measured_power_in_w, "o--", label="P_in measured")
+        axes[0].plot(p.frequency_hz, p.power_in_w, "o-", label="P_in simulated")
+        axes[0].plot(p.frequency_hz, p.measured_power_out_w, "s--", label="P_out measured")
+        axes[0].plot(p.frequency_hz, p.power_out_w, "s-", label="P_out simulated")
+        axes[0].set_xlabel("frequency [Hz]")
+        axes[0].set_ylabel("mean power [W]")
+        axes[0].legend()
+        axes[1].plot(p.frequency_hz, p.measured_efficiency_dcdc, "o--", label="measured")
+        axes[1].plot(p.frequency_hz, p.efficiency_dcdc, "o-", label="simulated")
+        axes[1].set_xlabel("frequency [Hz]")
+        axes[1].set_ylabel("η_DC/DC [-]")
+        axes[1].legend()
+        return axes
+
 
 def run_rig_efficiency(preset: str = "li2019_rig", overrides: dict | None = None, fidelity: str = "switched",
                        duration_s: float = 3.0, reference_damping: float = 1000.0) -> RigEfficiencyResult:
@@ -59,7 +80,7 @@ def run_rig_efficiency(preset: str = "li2019_rig", overrides: dict | None = None
         runs[f"power_{f:g}hz"] = r
         rows.append({"frequency_hz": f, "power_in_w": r.power_in_w, "power_out_w": r.power_out_w,
                      "efficiency_dcdc": r.efficiency_dcdc, "efficiency_system": r.efficiency_system,
-                     "stroke_amplitude_m": 0.5 * float(np.ptp(r.signals["stroke"][r._mask()])),
+                     "stroke_amplitude_m": 0.5 * float(np.ptp(r.signals["stroke"][r.window_mask()])),
                      "equivalent_damping": r.equivalent_damping, "energy_relative_residual": r.ledger["relative_residual"]})
     power = MEASURED_POWER.merge(pd.DataFrame(rows), on="frequency_hz")
     power["measured_efficiency_dcdc"] = power["measured_power_out_w"] / power["measured_power_in_w"]
@@ -86,20 +107,8 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
     sec.table("rig_power", "Input and output power against frequency", result.power)
     sec.table("rig_loops", "Equivalent damping from force loops at 3 Hz", result.loops)
     fig, ax = new_figure(1, 2, figsize=(10, 3.4))
-    p = result.power
-    ax[0, 0].plot(p.frequency_hz, p.measured_power_in_w, "o--", label="P_in measured")
-    ax[0, 0].plot(p.frequency_hz, p.power_in_w, "o-", label="P_in simulated")
-    ax[0, 0].plot(p.frequency_hz, p.measured_power_out_w, "s--", label="P_out measured")
-    ax[0, 0].plot(p.frequency_hz, p.power_out_w, "s-", label="P_out simulated")
-    ax[0, 0].set_xlabel("frequency [Hz]")
-    ax[0, 0].set_ylabel("mean power [W]")
-    ax[0, 0].legend()
-    ax[0, 1].plot(p.frequency_hz, p.measured_efficiency_dcdc, "o--", label="measured")
-    ax[0, 1].plot(p.frequency_hz, p.efficiency_dcdc, "o-", label="simulated")
-    ax[0, 1].set_xlabel("frequency [Hz]")
-    ax[0, 1].set_ylabel("η_DC/DC [-]")
-    ax[0, 1].legend()
-    sec.figure(fig, "rig_power", "Rig power and efficiency, simulated and measured (SPEC §6).", p)
+    result.plot_power(ax[0])
+    sec.figure(fig, "rig_power", "Rig power and efficiency, simulated and measured (SPEC §6).", result.power)
     run = result.runs["power_2hz"]
     fig, ax = new_figure(4, 1, figsize=(9, 8), sharex=True)
     plot_harvest(run, axes=ax[:, 0], t_range=(run.window_s[0], run.window_s[1]))
@@ -110,7 +119,7 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
     for key, r in result.runs.items():
         if not key.startswith("loop_"):
             continue
-        m = r._mask()
+        m = r.window_mask()
         ax[0, 0].plot(r.signals["stroke"][m] * 1e3, r.damper_force_n[m], lw=0.8,
                       label=f"{key[5:]}: c_eq = {r.equivalent_damping:.0f} N·s/m")
         loops_data.append(pd.DataFrame({"amplitude": key[5:], "stroke_m": r.signals["stroke"][m],
