@@ -149,6 +149,7 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
 
     env = Environment(loader=PackageLoader("regensus", "report/templates"), autoescape=select_autoescape())
     env.filters["num"] = _num
+    env.globals["label"] = summary_label
     html = env.get_template("report.html").render(
         title=sc.title, meta=meta, scenario=sc, summary=summary, figures=figs.items, params=params,
         ledgers=ledgers, random_road=rr.to_dict(orient="records"),
@@ -157,6 +158,41 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
     path = out / "report.html"
     path.write_text(html, encoding="utf-8")
     return path
+
+
+_QUANTITIES = (  # summary-key prefix → (label, unit)
+    ("c_s_ns_per_m", "passive damping c_s", "N·s/m"), ("c_e_ns_per_m", "EM damping c_e", "N·s/m"),
+    ("b_kg", "inertance b", "kg"), ("body_mode_hz", "body mode (undamped)", "Hz"),
+    ("wheel_hop_mode_hz", "wheel-hop mode (undamped)", "Hz"), ("body_damping_ratio", "body-mode damping ratio", "-"),
+    ("ba_rms_m_s2", "RMS body acceleration", "m/s²"), ("dtd_rms_m", "RMS dynamic tire deformation", "m"),
+    ("sws_rms_m", "RMS suspension stroke", "m"), ("tire_load_rms_n", "RMS dynamic tire load", "N"),
+    ("power_absorbed_w", "mean power absorbed by c_s + c_e", "W"), ("power_motor_w", "mean power into the motor (c_e)", "W"),
+    ("sim_ba_rms_m_s2", "simulated RMS body acceleration", "m/s²"),
+    ("sim_mean_power_motor_w", "simulated mean motor power", "W"),
+    ("sim_energy_relative_residual", "simulated energy-balance residual (relative)", "-"),
+    ("loop_c_eq_ns_per_m", "loop equivalent damping", "N·s/m"),
+)
+
+
+def summary_label(key: str) -> tuple[str, str]:
+    """Human label and unit of a summary key, e.g. ``ba_rms_m_s2_C_at_16.667_m_s`` →
+    ("RMS body acceleration, ISO 8608 class C at 16.667 m/s", "m/s²")."""
+    import re
+
+    for prefix, label, unit in sorted(_QUANTITIES, key=lambda q: -len(q[0])):
+        if key == prefix or key.startswith(prefix + "_"):
+            rest = key[len(prefix) + 1:]
+            m = re.fullmatch(r"([A-H])_at_([\d.]+)_m_s", rest)
+            if m:
+                return f"{label}, ISO 8608 class {m[1]} at {m[2]} m/s", unit
+            m = re.fullmatch(r"sine_([\d.]+)hz", rest)
+            if m:
+                return f"{label}, sine road at {m[1]} Hz", unit
+            m = re.fullmatch(r"([\d.]+)mm", rest)
+            if m:
+                return f"{label}, stroke {m[1]} mm", unit
+            return (f"{label} ({rest})" if rest else label), unit
+    return key, ""
 
 
 def _num(v) -> str:
