@@ -150,7 +150,8 @@ def _format_validation_error(err: ValidationError, info: dict | None = None) -> 
         msg = e["msg"].replace("Value error, ", "")
         if name in info and e["type"] != "missing":
             unit = info[name]["unit"]
-            parts.append(f"{name} = {e.get('input')!r} is invalid: {msg.lower()} ({info[name]['description']}, in {unit})")
+            where = f", in {unit}" if unit not in ("1", "-") else ""
+            parts.append(f"{name} = {e.get('input')!r} is invalid: {msg.lower()} ({info[name]['description']}{where})")
         elif e["type"] == "missing" and name in info:
             parts.append(f"{name} is required ({info[name]['description']}, in {info[name]['unit']})")
         elif e["type"] == "missing":

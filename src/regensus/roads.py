@@ -551,6 +551,11 @@ class Profile(Road):
         return cls(d, h, speed, source=str(p))
 
     @property
+    def max_frequency(self) -> float:
+        """Highest frequency the samples can carry at speed u [Hz]: ``u / (2 min Δd)`` (their Nyquist limit)."""
+        return self.speed / (2.0 * float(np.min(np.diff(self.distance))))
+
+    @property
     def duration(self) -> float:
         """Time [s] at which the profile's end is reached, ``distance[-1] / u``."""
         return float(self.distance[-1]) / self.speed

@@ -119,7 +119,7 @@ class Scenario(_Strict):
         except ValidationError as e:
             err = e.errors()[0]
             loc = ".".join(str(x) for x in err["loc"])
-            raise InputFileError(f"scenario file '{p}': {loc}: {err['msg']}") from None
+            raise InputFileError(f"scenario file '{p}': {loc}: {err['msg'].replace('Value error, ', '')}") from None
 
 
 @dataclass

@@ -526,14 +526,14 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
             for i in todo:
                 tick(run_chunk_task(spec_json, i, str(out))[1])
         else:
-            own_cluster = None
+            own_cluster = own_client = None
             try:
                 if client is None:
                     from distributed import Client, LocalCluster
 
                     if scheduler:
                         try:
-                            client = Client(scheduler, timeout="10s")
+                            client = own_client = Client(scheduler, timeout="10s")
                         except (OSError, TimeoutError) as e:
                             raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}") from None
                         label = scheduler
@@ -557,6 +557,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
                 if own_cluster is not None:
                     client.close()
                     own_cluster.close()
+                elif own_client is not None:
+                    own_client.close()
     elapsed = time.perf_counter() - t0
     if not missing_chunks(spec, out):
         m = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
