@@ -262,7 +262,7 @@ def _window(duration: float, T: float, period: float | None) -> tuple[float, flo
 
 def simulate_harvester(car: QuarterCar | None, electrical: ElectricalParameters, drive: Road | ConstantSpeed,
                        control: Control, duration_s: float, lead: float | None = None,
-                       fidelity: Literal["switched", "averaged"] = "switched", substeps: int = 12,
+                       fidelity: Literal["switched", "averaged"] = "switched", substeps: int = 8,
                        resistive_load: float | None = None, averaged_options: dict | None = None) -> HarvestResult:
     """Simulate the harvesting chain for ``duration_s`` [s].
 
