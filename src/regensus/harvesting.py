@@ -246,7 +246,7 @@ def _param_vector(car: QuarterCar | None, el: ElectricalParameters, lead: float,
     P[sw.P_RLOAD] = r_load or 0.0
     n_ctrl = 1 if el.f_ctrl is None else max(int(round(el.f_pwm / el.f_ctrl)), 1)
     P[sw.P_CTRL_N] = n_ctrl
-    return P
+    return sw.fill_reciprocals(P)
 
 
 def _window(duration: float, T: float, period: float | None) -> tuple[float, float]:
@@ -360,7 +360,7 @@ def _result(fidelity, P, y0, y, E, rec, el, car, duration, T, period, descriptio
     led["residual"] = source - stored - losses - led["store"]
     scale = max(abs(source), abs(stored), losses + abs(led["store"]), 1e-300)
     led["relative_residual"] = abs(led["residual"]) / scale
-    sig = {name: rec[:, i].copy() for i, name in enumerate(sw.REC)}
+    sig = {name: rec[:, i] for i, name in enumerate(sw.REC)}  # views of the record (no copy)
     b = P[sw.P_B]
     sig["b_a_rel"] = b * sig["a_rel"]
     sig["soc"] = el.SOC_0 + sig["q_store"] / (3600.0 * el.Q_bat)

@@ -35,6 +35,8 @@ from . import switched as sw
 # averaged state: mechanics as the switched model, then I_dc, v_dc, ī_L, v_o, q, θ
 A_XS, A_VS, A_XU, A_VU, A_IDC, A_VDC, A_IL, A_VO, A_Q, A_TH = range(10)
 N_ASTATE = 10
+_K_R = 3.0 * math.sqrt(3.0) / math.pi  # 6-pulse average: V_r = k_r |ω|, k_r = (3√3/π) K_e
+_K_C = 3.0 / math.pi  # commutation overlap: R_c = (3/π) p |ω| L_s
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -50,8 +52,8 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
         omega = G * v_rel
     aw = abs(omega)
     npp = P[sw.P_NP]
-    kr = 3.0 * math.sqrt(3.0) * P[sw.P_KE] / math.pi
-    kc = 3.0 * npp * P[sw.P_LS] / math.pi
+    kr = _K_R * P[sw.P_KE]
+    kc = _K_C * npp * P[sw.P_LS]
     I = y[A_IDC]
     VF = P[sw.P_VF]
     RD = P[sw.P_RD]
@@ -62,7 +64,7 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
         dI = 0.0
         I = 0.0
     else:
-        dI = drive / (2.0 * P[sw.P_LS])
+        dI = 0.5 * drive * P[sw.P_ILS]
     p_gen = (kr - kc * I) * aw * I
     sgn = 1.0 if omega >= 0.0 else -1.0
     torque = -sgn * (kr - kc * I) * I
@@ -73,13 +75,13 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
     iL = y[A_IL]
     vo = y[A_VO]
     T = P[sw.P_T]
-    L = P[sw.P_LF]
     d = duty
     ron = P[sw.P_RON]
     rlf = P[sw.P_RLF]
     dcm = 0.0
-    ipk = max(vdc, 0.0) * d * T / L
-    d2 = d * max(vdc, 0.0) / (vo + VF) if vo + VF > 0.0 else 1.0
+    ipk = max(vdc, 0.0) * d * T * P[sw.P_ILF]
+    inv_vo = 1.0 / (vo + VF) if vo + VF > 0.0 else 0.0
+    d2 = d * max(vdc, 0.0) * inv_vo if vo + VF > 0.0 else 1.0
     i_dcm = 0.5 * (d + d2) * ipk
     if d <= 0.0 or vdc <= 0.0:
         i_sw = 0.0
@@ -96,7 +98,7 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
         p_sw = ron * ipk * ipk * d / 3.0
         p_ind = rlf * ipk * ipk * (d + d2) / 3.0
         p_rd = RD * ipk * ipk * d2 / 3.0
-        i_d = (vdc * i_sw - p_sw - p_ind - p_rd) / (vo + VF)
+        i_d = (vdc * i_sw - p_sw - p_ind - p_rd) * inv_vo
         if i_d < 0.0:
             i_d = 0.0
         p_fw = VF * i_d + p_rd
@@ -104,12 +106,12 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
     else:
         i_sw = d * iL
         i_d = (1.0 - d) * iL
-        dIL = (d * (vdc - ron * iL) - (1.0 - d) * (vo + VF + RD * iL) - rlf * iL) / L
+        dIL = (d * (vdc - ron * iL) - (1.0 - d) * (vo + VF + RD * iL) - rlf * iL) * P[sw.P_ILF]
         p_sw = ron * iL * iL * d
         p_ind = rlf * iL * iL
         p_fw = (VF * iL + RD * iL * iL) * (1.0 - d)
     dy[A_IDC] = dI
-    dy[A_VDC] = (I - i_sw) / P[sw.P_CIN]
+    dy[A_VDC] = (I - i_sw) * P[sw.P_ICIN]
     dy[A_IL] = dIL
     dy[A_VO] = 0.0
     dy[A_Q] = 0.0

@@ -36,8 +36,19 @@ import numpy as np
 # ---- indices into the parameter vector P ------------------------------------
 (P_MS, P_MU, P_KS, P_KT, P_CS, P_CT, P_B, P_G, P_RS, P_LS, P_KE, P_NP, P_CIN, P_VF, P_RD, P_LF, P_RLF,
  P_RON, P_COUT, P_T, P_VOC, P_RBAT, P_INVC, P_ETA, P_KP, P_KI, P_DMIN, P_DMAX, P_ENC, P_WIN, P_ADCQ,
- P_ADCR, P_DYNO, P_OMEGA, P_NSUB, P_FIXED, P_DUTY, P_RLOAD, P_CTRL_N) = range(39)
-N_PARAMS = 39
+ P_ADCR, P_DYNO, P_OMEGA, P_NSUB, P_FIXED, P_DUTY, P_RLOAD, P_CTRL_N,
+ # reciprocals, filled by fill_reciprocals (multiplications are much cheaper than divisions in the kernels)
+ P_ILS, P_ICIN, P_ILF, P_IRBAT, P_ICOUT, P_IDET, P_IETA) = range(46)
+N_PARAMS = 46
+
+
+def fill_reciprocals(P: np.ndarray) -> np.ndarray:
+    """Store 1/L_s, 1/C_in, 1/L_f, 1/R_bat, 1/C_out, 1/det M, 1/η in the parameter vector."""
+    P[P_ILS], P[P_ICIN], P[P_ILF] = 1.0 / P[P_LS], 1.0 / P[P_CIN], 1.0 / P[P_LF]
+    P[P_IRBAT], P[P_ICOUT], P[P_IETA] = 1.0 / P[P_RBAT], 1.0 / P[P_COUT], 1.0 / P[P_ETA]
+    det = P[P_MS] * P[P_MU] + P[P_B] * (P[P_MS] + P[P_MU])
+    P[P_IDET] = 1.0 / det if det > 0 else 0.0
+    return P
 
 # ---- state vector y ------------------------------------------------------------
 Y_XS, Y_VS, Y_XU, Y_VU, Y_JA, Y_JB, Y_VDC, Y_IL, Y_VO, Y_Q, Y_TH = range(11)
@@ -78,8 +89,8 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
     G = P[P_G]
     eta = P[P_ETA]
     if p_gen >= 0.0:
-        Qf = G * torque / eta
-        p_screw = p_gen * (1.0 / eta - 1.0)
+        Qf = G * torque * P[P_IETA]
+        p_screw = p_gen * (P[P_IETA] - 1.0)
     else:
         Qf = G * torque * eta
         p_screw = -p_gen * (1.0 - eta)
@@ -104,9 +115,9 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
         ms = P[P_MS]
         mu = P[P_MU]
         b = P[P_B]
-        det = ms * mu + b * (ms + mu)
-        a_s = ((mu + b) * f_s + b * f_u) / det
-        a_u = (b * f_s + (ms + b) * f_u) / det
+        idet = P[P_IDET]
+        a_s = ((mu + b) * f_s + b * f_u) * idet
+        a_u = (b * f_s + (ms + b) * f_u) * idet
         a_rel = a_u - a_s
         dy[0] = y[1]
         dy[1] = a_s
@@ -179,7 +190,7 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
         p_gen += e * j[k]
         p_cu += rs * j[k] * j[k]
         if nc >= 2 and cond[k] != 0:
-            dj = (e - rs * j[k] - u[k] - un) / P[P_LS]
+            dj = (e - rs * j[k] - u[k] - un) * P[P_ILS]
             p_dio += VF * abs(j[k]) + RD * j[k] * j[k]
             if cond[k] > 0:
                 i_rect += j[k]
@@ -200,7 +211,7 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
         # SPEC §3.1 baseline: the bridge feeds a resistor; the DC link is C_in ∥ R_load
         i_out = vdc / P[P_RLOAD]
         p_rl = vdc * i_out
-        dy[Y_VDC] = (i_rect - i_out) / P[P_CIN]
+        dy[Y_VDC] = (i_rect - i_out) * P[P_ICIN]
         dy[Y_IL] = 0.0
         dy[Y_VO] = 0.0
         dy[Y_Q] = 0.0
@@ -209,12 +220,12 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
         voc = 0.0
     else:
         if sw_on:
-            dy[Y_IL] = (vdc - (P[P_RON] + P[P_RLF]) * iL) / P[P_LF]
+            dy[Y_IL] = (vdc - (P[P_RON] + P[P_RLF]) * iL) * P[P_ILF]
             i_sw = iL
             i_d = 0.0
             p_sw = P[P_RON] * iL * iL
         elif iL > 0.0:
-            dy[Y_IL] = (-vo - VF - (RD + P[P_RLF]) * iL) / P[P_LF]
+            dy[Y_IL] = (-vo - VF - (RD + P[P_RLF]) * iL) * P[P_ILF]
             i_sw = 0.0
             i_d = iL
             p_fw = VF * iL + RD * iL * iL
@@ -222,10 +233,10 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
             dy[Y_IL] = 0.0
             i_sw = 0.0
             i_d = 0.0
-        dy[Y_VDC] = (i_rect - i_sw) / P[P_CIN]
+        dy[Y_VDC] = (i_rect - i_sw) * P[P_ICIN]
         voc = P[P_VOC] + y[Y_Q] * P[P_INVC]
-        i_bat = (vo - voc) / P[P_RBAT]
-        dy[Y_VO] = (i_d - i_bat) / P[P_COUT]
+        i_bat = (vo - voc) * P[P_IRBAT]
+        dy[Y_VO] = (i_d - i_bat) * P[P_ICOUT]
         dy[Y_Q] = i_bat
     mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, Y_TH)
     pw[1] = p_gen
