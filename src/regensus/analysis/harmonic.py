@@ -37,7 +37,7 @@ def _abs(z):
     return math.sqrt(z.real * z.real + z.imag * z.imag)
 
 
-@numba.njit(cache=True, boundscheck=False, fastmath=True)
+@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
 def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
     """Closed-form 2×2 complex solve (Cramer's rule) at every point of 2-D inputs.
 
