@@ -70,7 +70,7 @@ def run(quick: bool = False):
     def avg():
         return simulate_harvester(car, el_rig, road, ConstantDamping(1000.0), dur, fidelity="averaged")
 
-    a = measure(avg, repeats=1 if not quick else 1)
+    a = measure(avg, repeats=3)
     rows.append(Row("averaged 600 s class C, 60 km/h (real time)", a.best_s, dur,
                     f"{dur / a.best_s:.0f}x real time; P_in {a.result.power_in_w:.3g} W, P_out {a.result.power_out_w:.3g} W,"
                     f" ledger residual {a.result.ledger['relative_residual']:.1e}", ">= 1000x real time",
