@@ -10,26 +10,8 @@ import json
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
-
+from cli_helpers import run_error, run_json, runner
 from regensus.cli import app
-
-runner = CliRunner()
-
-
-def run_json(*args):
-    res = runner.invoke(app, [*args, "--json"])
-    assert res.exit_code == 0, res.output
-    return json.loads(res.stdout)
-
-
-def run_error(*args):
-    res = runner.invoke(app, list(args))
-    assert res.exit_code == 2, res.output
-    lines = [ln for ln in res.stderr.strip().splitlines() if ln]
-    assert len(lines) == 1, res.stderr  # one readable line, never a traceback
-    assert "Traceback" not in res.output
-    return lines[0]
 
 
 def test_modes_json_matches_quadratic():

@@ -1,32 +1,13 @@
 """CLI of the design studies: JSON against the API, output folders, one-line errors, runnable docs."""
 
-import json
 import re
 from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
-
 import regensus as rs
-from regensus.cli import app
-
-runner = CliRunner()
+from cli_helpers import run_error, run_json
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def run_json(*args):
-    res = runner.invoke(app, [*args, "--json"])
-    assert res.exit_code == 0, res.output
-    return json.loads(res.stdout)
-
-
-def run_error(*args):
-    res = runner.invoke(app, list(args))
-    assert res.exit_code == 2, res.output
-    lines = [ln for ln in res.stderr.strip().splitlines() if ln]
-    assert len(lines) == 1 and "Traceback" not in res.output, res.stderr
-    return lines[0]
 
 
 def test_sensitivity_json_and_output(tmp_path):

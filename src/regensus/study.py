@@ -9,7 +9,6 @@ study-A comparison of the EMD car (``li2019_car``) with the passive car
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -105,15 +104,10 @@ class Scenario(_Strict):
     @classmethod
     def from_toml(cls, path: str | Path) -> "Scenario":
         """Read a scenario file; raises :class:`InputFileError` with the offending key."""
+        from .io import read_toml
+
         p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputFileError(f"scenario file '{p}' does not exist") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise InputFileError(f"cannot read scenario file '{p}': {e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise InputFileError(f"scenario file '{p}' is not valid TOML: {e}") from None
+        data = read_toml(p, "scenario")
         try:
             return cls(**data)
         except ValidationError as e:

@@ -26,7 +26,6 @@ import json
 import os
 import sys
 import time
-import tomllib
 import uuid
 import warnings
 from dataclasses import dataclass
@@ -186,15 +185,10 @@ class SweepSpec(_Strict):
     @classmethod
     def from_toml(cls, path: str | Path, preset: str | None = None, overrides: dict | None = None) -> "SweepSpec":
         """Read a sweep file; ``preset``/``overrides`` (from the CLI) replace/extend the file's."""
+        from ..io import read_toml
+
         p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputFileError(f"sweep file '{p}' does not exist") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise InputFileError(f"cannot read sweep file '{p}': {e}") from None
-        except tomllib.TOMLDecodeError as e:
-            raise InputFileError(f"sweep file '{p}' is not valid TOML: {e}") from None
+        data = read_toml(p, "sweep")
         if preset is not None:
             data["preset"] = preset
         if overrides:
