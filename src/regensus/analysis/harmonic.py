@@ -37,44 +37,78 @@ def _abs(z):
     return math.sqrt(z.real * z.real + z.imag * z.imag)
 
 
+@numba.njit(cache=True, inline="always", fastmath=True)
+def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
+    """Closed-form 2×2 complex solve (Cramer's rule) at one point; writes the 10 quantities into ``v``."""
+    w = 2.0 * math.pi * f
+    w2 = w * w
+    c = c_s + c_e
+    d11 = complex(k_s - w2 * (m_s + b), w * c)
+    d12 = complex(-k_s + w2 * b, -w * c)
+    d22 = complex(k_s + k_t - w2 * (m_u + b), w * (c + c_t))
+    kt_c = complex(k_t, w * c_t)
+    g = kt_c * z3 / (d11 * d22 - d12 * d12)
+    z1 = -d12 * g
+    z2 = d11 * g
+    x1 = _abs(z1 - z2)
+    x2 = _abs(z2 - z3)
+    q1 = 0.5 * w2 * x1 * x1
+    p_cs = c_s * q1
+    p_ce = c_e * q1
+    p_ct = 0.5 * c_t * w2 * x2 * x2
+    tot = p_cs + p_ce + p_ct
+    a1 = _abs(z1)
+    v[0] = a1
+    v[1] = _abs(z2)
+    v[2] = x1
+    v[3] = x2
+    v[4] = p_cs
+    v[5] = p_ce
+    v[6] = p_ct
+    v[7] = p_ce / tot if tot > 0.0 else 0.0
+    v[8] = w2 * a1  # body acceleration amplitude
+    v[9] = _abs(kt_c) * x2  # dynamic tire load amplitude
+
+
 @numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
 def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
-    """Closed-form 2×2 complex solve (Cramer's rule) at every point of 2-D inputs.
+    """:func:`_point` at every point of 2-D inputs (broadcast views, zero strides: nothing is copied).
 
-    The inputs may be broadcast views (zero strides): nothing is copied.
     ``out`` is (10, rows, cols).
     """
+    v = np.empty(_N_OUT)
     for i in range(f.shape[0]):
         for j in range(f.shape[1]):
-            w = 2.0 * math.pi * f[i, j]
-            w2 = w * w
-            bb, cs, ce, ct, ks, kt = b[i, j], c_s[i, j], c_e[i, j], c_t[i, j], k_s[i, j], k_t[i, j]
-            c = cs + ce
-            d11 = complex(ks - w2 * (m_s[i, j] + bb), w * c)
-            d12 = complex(-ks + w2 * bb, -w * c)
-            d22 = complex(ks + kt - w2 * (m_u[i, j] + bb), w * (c + ct))
-            kt_c = complex(kt, w * ct)
-            g = kt_c * z3[i, j] / (d11 * d22 - d12 * d12)
-            z1 = -d12 * g
-            z2 = d11 * g
-            x1 = _abs(z1 - z2)
-            x2 = _abs(z2 - z3[i, j])
-            q1 = 0.5 * w2 * x1 * x1
-            p_cs = cs * q1
-            p_ce = ce * q1
-            p_ct = 0.5 * ct * w2 * x2 * x2
-            tot = p_cs + p_ce + p_ct
-            a1 = _abs(z1)
-            out[0, i, j] = a1
-            out[1, i, j] = _abs(z2)
-            out[2, i, j] = x1
-            out[3, i, j] = x2
-            out[4, i, j] = p_cs
-            out[5, i, j] = p_ce
-            out[6, i, j] = p_ct
-            out[7, i, j] = p_ce / tot if tot > 0.0 else 0.0
-            out[8, i, j] = w2 * a1  # body acceleration amplitude
-            out[9, i, j] = _abs(kt_c) * x2  # dynamic tire load amplitude
+            _point(m_s[i, j], m_u[i, j], k_s[i, j], k_t[i, j], c_s[i, j], c_e[i, j], b[i, j], c_t[i, j],
+                   f[i, j], z3[i, j], v)
+            for k in range(_N_OUT):
+                out[k, i, j] = v[k]
+
+
+@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
+def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, out):
+    """Mean and maximum over the frequencies ``f`` (nf,) of selected quantities, per design.
+
+    Designs are 1-D (n,) views, ``c_t`` is (n, nf); quantity q is ``v[rows[q]] * scale[q]``
+    with v[10] = p_cs + p_out; ``out`` is (n, n_q, 2). No (n, nf) intermediate is stored.
+    """
+    nf = f.shape[0]
+    nq = rows.shape[0]
+    v = np.empty(_N_OUT + 1)
+    for i in range(m_s.shape[0]):
+        for q in range(nq):
+            out[i, q, 0] = 0.0
+            out[i, q, 1] = -np.inf
+        for j in range(nf):
+            _point(m_s[i], m_u[i], k_s[i], k_t[i], c_s[i], c_e[i], b[i], c_t[i, j], f[j], z3[i], v)
+            v[10] = v[4] + v[5]
+            for q in range(nq):
+                x = v[rows[q]] * scale[q]
+                out[i, q, 0] += x
+                if x > out[i, q, 1]:
+                    out[i, q, 1] = x
+        for q in range(nq):
+            out[i, q, 0] /= nf
 
 
 def _run_kernel(arrays) -> np.ndarray:
@@ -206,3 +240,42 @@ def _load_fraction(params) -> np.ndarray:
     if isinstance(params, SuspensionParameters):
         return np.asarray(params.load_fraction)
     return np.asarray(params.get("load_fraction", 1.0), dtype=float)
+
+
+#: quantities :func:`harmonic_summary` can reduce: name -> (row of the per-point values, scale)
+_SUMMARY_ROWS = {
+    "body_amplitude_m": (0, 1.0), "wheel_amplitude_m": (1, 1.0), "stroke_amplitude_m": (2, 1.0),
+    "tire_deflection_amplitude_m": (3, 1.0), "power_damper_w": (4, 1.0), "power_motor_w": (5, 1.0),
+    "power_tire_w": (6, 1.0), "efficiency": (7, 1.0), "body_acceleration_peak": (8, 1.0),
+    "tire_load_peak": (9, 1.0), "body_acceleration_rms": (8, 1.0 / math.sqrt(2.0)),
+    "tire_load_rms": (9, 1.0 / math.sqrt(2.0)), "power_absorbed_w": (10, 1.0), "power_load_w": (5, None),
+}
+
+
+def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Mean and maximum over ``frequency_hz`` of each of ``outputs`` (names of :class:`HarmonicResult`
+    quantities), for a mapping of 1-D design arrays (n,) (or scalars): ``{name: (mean (n,), max (n,))}``.
+
+    The same per-point solve as :func:`harmonic_response`, reduced inside the compiled kernel so
+    that no designs × frequencies array is stored (the memory-bound part of large sweeps).
+    """
+    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise SettingsError("frequencies must be a 1-D array of finite values > 0 Hz")
+    z3 = float(amplitude_m)
+    if not (np.isfinite(z3) and z3 >= 0):
+        raise SettingsError("road amplitude must be finite and >= 0 m")
+    unknown = [o for o in outputs if o not in _SUMMARY_ROWS]
+    if unknown:
+        raise SettingsError(f"unknown output(s) {unknown}; valid: {', '.join(_SUMMARY_ROWS)}")
+    d = design_arrays(params, f)
+    n = int(np.broadcast_shapes(*(np.shape(d[k]) for k in DESIGN_VARIABLES[:-1]), (1,))[0])
+    design = [np.broadcast_to(np.reshape(d[k], -1) if np.ndim(d[k]) else d[k], (n,)) for k in DESIGN_VARIABLES[:-1]]
+    ct = np.asarray(d["c_t"], dtype=float)
+    ct = np.broadcast_to(ct.reshape(ct.shape[0], -1) if ct.ndim == 2 else ct, (n, f.size))
+    lf = float(_load_fraction(params))
+    rows = np.array([_SUMMARY_ROWS[o][0] for o in outputs], dtype=np.int64)
+    scale = np.array([lf if _SUMMARY_ROWS[o][1] is None else _SUMMARY_ROWS[o][1] for o in outputs])
+    out = np.empty((n, len(outputs), 2))
+    _summary_kernel(*design, ct, f, np.full(n, z3), rows, scale, out)
+    return {o: (out[:, q, 0], out[:, q, 1]) for q, o in enumerate(outputs)}

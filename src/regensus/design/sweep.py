@@ -324,7 +324,7 @@ def compute_chunk(spec: SweepSpec, index: int):
     """The result table of chunk ``index`` (a pandas DataFrame), a pure function of (spec, index)."""
     import pandas as pd
 
-    from ..analysis.harmonic import harmonic_response
+    from ..analysis.harmonic import harmonic_response, harmonic_summary
 
     idx, cols = chunk_designs(spec, index)
     n = idx.size
@@ -334,24 +334,21 @@ def compute_chunk(spec: SweepSpec, index: int):
         f = hs.frequencies()
         block = max(1, _BLOCK_POINTS // f.size)
         full = hs.store == "full"
-        res = {o: np.empty((n, f.size) if full else (n, 2)) for o in hs.outputs}
+        if not full:  # mean and max over the frequencies, reduced inside the compiled kernel
+            m = design_mapping(spec.base, cols, validate=False)
+            summ = harmonic_summary(m, f, hs.amplitude_m, hs.outputs)
+            for o in hs.outputs:
+                table[f"{o}_mean"], table[f"{o}_max"] = summ[o]
+            return pd.DataFrame(table)
+        res = {o: np.empty((n, f.size)) for o in hs.outputs}
         for s in range(0, n, block):
             sl = slice(s, min(s + block, n))
             m = design_mapping(spec.base, {k: v[sl, None] for k, v in cols.items()}, validate=False)
             h = harmonic_response(m, f, hs.amplitude_m)
             for o in hs.outputs:
-                a = np.broadcast_to(getattr(h, o), (sl.stop - sl.start, f.size))
-                if full:
-                    res[o][sl] = a
-                else:
-                    res[o][sl, 0] = a.mean(axis=1)
-                    res[o][sl, 1] = a.max(axis=1)
-        if full:
-            rep = {k: np.repeat(v, f.size) for k, v in table.items()}
-            return pd.DataFrame({**rep, "frequency_hz": np.tile(f, n), **{o: res[o].ravel() for o in hs.outputs}})
-        for o in hs.outputs:
-            table[f"{o}_mean"] = res[o][:, 0]
-            table[f"{o}_max"] = res[o][:, 1]
+                res[o][sl] = np.broadcast_to(getattr(h, o), (sl.stop - sl.start, f.size))
+        rep = {k: np.repeat(v, f.size) for k, v in table.items()}
+        return pd.DataFrame({**rep, "frequency_hz": np.tile(f, n), **{o: res[o].ravel() for o in hs.outputs}})
     elif spec.analysis == "random_road":
         rs = spec.random_road
         rr = random_road_metrics(design_mapping(spec.base, cols, validate=False), rs.road_class, rs.speed_m_s,
@@ -384,9 +381,11 @@ def chunk_path(out: Path, index: int) -> Path:
 
 def _warm() -> bool:
     """Import regensus and load the compiled kernels (numba cache) in this process."""
-    from ..analysis.harmonic import harmonic_response
+    from ..analysis.harmonic import harmonic_response, harmonic_summary
 
-    harmonic_response({"m_s": np.ones((2, 1)), "m_u": 1.0, "k_s": 1.0, "k_t": 1.0, "c_s": 1.0}, np.ones(2))
+    design = {"m_s": np.ones(2), "m_u": 1.0, "k_s": 1.0, "k_t": 1.0, "c_s": 1.0}
+    harmonic_response({**design, "m_s": np.ones((2, 1))}, np.ones(2))
+    harmonic_summary(design, np.ones(2), 0.01, ["efficiency"])
     return True
 
 
