@@ -117,6 +117,14 @@ class FrequencyGrid(_Strict):
         return (np.geomspace if self.spacing == "log" else np.linspace)(self.min, self.max, self.n)
 
 
+
+def _check_outputs(names: list[str], allowed, kind: str) -> list[str]:
+    """Reject output names not in ``allowed`` (pydantic validator body)."""
+    bad = [o for o in names if o not in allowed]
+    if bad:
+        raise ValueError(f"unknown {kind} output(s) {bad}; choose from {', '.join(allowed)}")
+    return names
+
 class HarmonicSettings(_Strict):
     """Sine road of ``amplitude_m`` [m] at every frequency [Hz] (SPEC §4)."""
 
@@ -130,10 +138,7 @@ class HarmonicSettings(_Strict):
     @field_validator("outputs")
     @classmethod
     def _outs(cls, v):
-        bad = [o for o in v if o not in HARMONIC_OUTPUTS]
-        if bad:
-            raise ValueError(f"unknown harmonic output(s) {bad}; choose from {', '.join(HARMONIC_OUTPUTS)}")
-        return v
+        return _check_outputs(v, HARMONIC_OUTPUTS, "harmonic")
 
     def frequencies(self) -> np.ndarray:
         f = self.frequencies_hz.values() if isinstance(self.frequencies_hz, FrequencyGrid) else np.asarray(self.frequencies_hz, float)
@@ -154,10 +159,7 @@ class RandomRoadSettings(_Strict):
     @field_validator("outputs")
     @classmethod
     def _outs(cls, v):
-        bad = [o for o in v if o not in RANDOM_ROAD_METRICS]
-        if bad:
-            raise ValueError(f"unknown random-road output(s) {bad}; choose from {', '.join(RANDOM_ROAD_METRICS)}")
-        return v
+        return _check_outputs(v, RANDOM_ROAD_METRICS, "random-road")
 
 
 class TimeDomainSettings(_Strict):
