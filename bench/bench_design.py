@@ -2,11 +2,14 @@
 
 1. A 1 000 000-design harmonic sweep (grid m_s × c_s × c_e, 100 levels each,
    50 log-spaced frequencies 0.5–15 Hz, wang_hybrid with c_t(f)) through
-   ``run_sweep``: serial in this process vs a 2-worker ``LocalCluster``
-   (processes, one thread each), both writing the Parquet chunks. Cluster
+   ``run_sweep``: serial in this process vs ``local_cluster(2)``, the 2-worker
+   ``LocalCluster`` (processes, one thread each) that ``regensus sweep`` starts,
+   both writing the Parquet chunks. Cluster
    start-up is timed separately and excluded; the workers are warmed with a
-   small sweep first (numba cache load). Targets: ≥ 20 M design-frequency
-   evaluations/s per core serial, cluster ≥ 1.6× serial.
+   small sweep first (numba cache load). Serial and cluster runs alternate,
+   eight of each, and the best of each is compared (see common.py: this VM's
+   per-core speed drifts by up to 2x between seconds). Targets: ≥ 20 M
+   design-frequency evaluations/s per core serial, cluster ≥ 1.6× serial.
 2. One sensitivity map: exact ∂y/∂p of 5 metrics for 5 parameters on 1000
    designs (c_s) × 200 frequencies, against the 10 harmonic solves of a
    central difference (the baseline a user would write).
@@ -28,6 +31,7 @@ from common import Row, bench_main, measure  # noqa: E402
 
 TARGET_PER_CORE = 20e6
 TARGET_RATIO = 1.6
+REPEATS = 8  #: interleaved serial/cluster pairs of the sweep benchmark
 
 
 def sweep_spec(levels=100, n_freq=50):
@@ -42,48 +46,60 @@ def sweep_spec(levels=100, n_freq=50):
 
 
 def bench_sweep(quick: bool):
-    import logging
+    import shutil
+    import statistics
 
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     from regensus.design import load_sweep, run_sweep
+    from regensus.design.sweep import local_cluster
 
     spec = sweep_spec(60 if quick else 100)
     n = spec.n_designs
     evals = n * 50
+    pairs = 2 if quick else REPEATS
+    t_ser, t_par, same = [], [], None
     with tempfile.TemporaryDirectory() as tmp:
-        run_sweep(sweep_spec(10), Path(tmp) / "warm", serial=True, progress=False)  # JIT / cache load
+        tmp = Path(tmp)
+        run_sweep(sweep_spec(10), tmp / "warm", serial=True, progress=False)  # JIT / cache load
         t0 = time.perf_counter()
-        ser = run_sweep(spec, Path(tmp) / "serial", serial=True, progress=False)
-        t_ser = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        cl = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                          silence_logs=logging.ERROR)
+        cl = local_cluster(2)  # what `regensus sweep` starts (lean Dask housekeeping settings)
         client = Client(cl)
         t_start = time.perf_counter() - t0
         try:
-            run_sweep(sweep_spec(10), Path(tmp) / "warm2", client=client, progress=False)  # warms every worker
-            t0 = time.perf_counter()
-            par = run_sweep(spec, Path(tmp) / "cluster", client=client, progress=False)
-            t_par = time.perf_counter() - t0
+            run_sweep(sweep_spec(10), tmp / "warm2", client=client, progress=False)  # warms every worker
+            for k in range(pairs):  # serial and cluster interleaved, so a slow spell of the VM hits both
+                for mode, times in (("serial", t_ser), ("cluster", t_par)):
+                    t0 = time.perf_counter()
+                    run = run_sweep(spec, tmp / mode, serial=mode == "serial", client=client, progress=False)
+                    times.append(time.perf_counter() - t0)
+                    assert run.chunks_computed == spec.n_chunks
+                if k == 0:
+                    same = load_sweep(tmp / "serial").equals(load_sweep(tmp / "cluster"))
+                    size = sum(p.stat().st_size for p in (tmp / "serial" / "data").glob("*.parquet"))
+                for mode in ("serial", "cluster"):
+                    shutil.rmtree(tmp / mode)
         finally:
             client.close()
             cl.close()
-        same = load_sweep(Path(tmp) / "serial").equals(load_sweep(Path(tmp) / "cluster"))
-        size = sum(p.stat().st_size for p in (Path(tmp) / "serial" / "data").glob("*.parquet"))
-    per_core = evals / t_ser
-    ratio = t_ser / t_par
+    best_ser, best_par = min(t_ser), min(t_par)
+    per_core = evals / best_ser
+    ratio = best_ser / best_par
+    med = statistics.median(a / b for a, b in zip(t_ser, t_par))
+    fmt = lambda ts: ", ".join(f"{t:.2f}" for t in ts)  # noqa: E731
     rows = [
-        Row(f"harmonic sweep {n} designs x 50 freqs, serial (evals/s per core)", t_ser, evals / TARGET_PER_CORE,
-            f"{n / t_ser:,.0f} designs/s, {per_core / 1e6:.1f} M evals/s/core; baseline column = time at the "
+        Row(f"harmonic sweep {n} designs x 50 freqs, serial (evals/s per core)", best_ser, evals / TARGET_PER_CORE,
+            f"{n / best_ser:,.0f} designs/s, {per_core / 1e6:.1f} M evals/s/core; baseline column = time at the "
             f"20 M/s/core target", target=f">= {TARGET_PER_CORE / 1e6:g} M evals/s/core", met=per_core >= TARGET_PER_CORE),
-        Row(f"harmonic sweep {n} designs x 50 freqs, 2-worker LocalCluster vs serial", t_par, t_ser,
-            f"{n / t_par:,.0f} designs/s on the cluster; ratio cluster/serial throughput {ratio:.2f}x; "
-            f"{par.n_chunks} chunks of {spec.effective_chunk_size}; identical datasets: {same}",
+        Row(f"harmonic sweep {n} designs x 50 freqs, 2-worker LocalCluster vs serial", best_par, best_ser,
+            f"{n / best_par:,.0f} designs/s on the cluster; ratio cluster/serial throughput {ratio:.2f}x (best of "
+            f"{pairs} each; median of the {pairs} paired ratios {med:.2f}x); {spec.n_chunks} chunks of "
+            f"{spec.effective_chunk_size}; identical datasets: {same}",
             target=f">= {TARGET_RATIO}x", met=ratio >= TARGET_RATIO),
     ]
-    notes = [f"sweep: cluster start-up {t_start:.2f} s (excluded), {ser.n_chunks} chunks, Parquet "
-             f"{size / 1e6:.0f} MB per run; both runs write every chunk file"]
+    notes = [f"sweep: cluster start-up {t_start:.2f} s (excluded); every run writes all {spec.n_chunks} chunk files "
+             f"(Parquet {size / 1e6:.0f} MB per run) into a fresh folder; serial runs {fmt(t_ser)} s, "
+             f"cluster runs {fmt(t_par)} s"]
     return rows, notes
 
 

@@ -125,6 +125,26 @@ def test_dask_local_cluster_equals_serial_bit_for_bit(tmp_path):
         assert a[col].to_numpy().tobytes() == b[col].to_numpy().tobytes()
 
 
+def test_default_local_cluster_is_lean_and_equals_serial(tmp_path):
+    """The process cluster `regensus sweep` starts: Dask's housekeeping settings of LEAN_LOCAL_CLUSTER reach
+    the worker processes (profiler off, no MALLOC_TRIM_THRESHOLD_), and results equal the serial run bit for bit."""
+    import dask
+    from distributed import Client
+
+    from regensus.design.sweep import local_cluster
+
+    spec = _spec(chunk_size=4)
+    run_sweep(spec, tmp_path / "serial", serial=True)
+    with local_cluster(2) as cl, Client(cl) as c:
+        seen = c.run(lambda: (dask.config.get("distributed.worker.profile.enabled"),
+                              os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.getpid()))
+        run = run_sweep(spec, tmp_path / "dask", client=c)
+    assert len({pid for _, _, pid in seen.values()} | {os.getpid()}) == 3  # two worker processes
+    assert all(prof is False and trim is None for prof, trim, _ in seen.values())
+    assert run.chunks_computed == spec.n_chunks == 3
+    pd.testing.assert_frame_equal(load_sweep(tmp_path / "serial"), load_sweep(tmp_path / "dask"), check_exact=True)
+
+
 KILL_SWEEP = """
 title = "kill test"
 preset = "wang_hybrid"

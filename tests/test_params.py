@@ -183,3 +183,11 @@ def test_parse_assignment_then_validate_rejects_nan():
     name, value = parse_assignment("m_s=nan")
     with pytest.raises(ParameterError, match="m_s"):
         parameters("li2019_car", {name: value})
+
+
+def test_version_matches_installed_metadata():
+    from importlib import metadata
+
+    import regensus
+
+    assert regensus.__version__ == metadata.version("regensus")  # pyproject.toml and __init__ agree

@@ -33,13 +33,16 @@ _N_OUT = 10
 
 
 @numba.njit(cache=True, inline="always")
-def _abs(z):
-    return math.sqrt(z.real * z.real + z.imag * z.imag)
+def _abs2(z):
+    return z.real * z.real + z.imag * z.imag
 
 
 @numba.njit(cache=True, inline="always", fastmath=True)
 def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
-    """Closed-form 2×2 complex solve (Cramer's rule) at one point; writes the 10 quantities into ``v``."""
+    """Closed-form 2×2 complex solve (Cramer's rule) at one point; writes the 10 quantities into ``v``.
+
+    The division by the determinant is a multiplication by conj(det)/|det|² (no complex division).
+    """
     w = 2.0 * math.pi * f
     w2 = w * w
     c = c_s + c_e
@@ -47,27 +50,29 @@ def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     d12 = complex(-k_s + w2 * b, -w * c)
     d22 = complex(k_s + k_t - w2 * (m_u + b), w * (c + c_t))
     kt_c = complex(k_t, w * c_t)
-    g = kt_c * z3 / (d11 * d22 - d12 * d12)
+    det = d11 * d22 - d12 * d12
+    g = kt_c * det.conjugate() * (z3 / _abs2(det))
     z1 = -d12 * g
     z2 = d11 * g
-    x1 = _abs(z1 - z2)
-    x2 = _abs(z2 - z3)
-    q1 = 0.5 * w2 * x1 * x1
+    x1s = _abs2(z1 - z2)
+    x2s = _abs2(z2 - z3)
+    x2 = math.sqrt(x2s)
+    q1 = 0.5 * w2 * x1s
     p_cs = c_s * q1
     p_ce = c_e * q1
-    p_ct = 0.5 * c_t * w2 * x2 * x2
+    p_ct = 0.5 * c_t * w2 * x2s
     tot = p_cs + p_ce + p_ct
-    a1 = _abs(z1)
+    a1 = math.sqrt(_abs2(z1))
     v[0] = a1
-    v[1] = _abs(z2)
-    v[2] = x1
+    v[1] = math.sqrt(_abs2(z2))
+    v[2] = math.sqrt(x1s)
     v[3] = x2
     v[4] = p_cs
     v[5] = p_ce
     v[6] = p_ct
     v[7] = p_ce / tot if tot > 0.0 else 0.0
     v[8] = w2 * a1  # body acceleration amplitude
-    v[9] = _abs(kt_c) * x2  # dynamic tire load amplitude
+    v[9] = math.sqrt(_abs2(kt_c)) * x2  # dynamic tire load amplitude
 
 
 @numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
@@ -90,25 +95,29 @@ def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, ou
     """Mean and maximum over the frequencies ``f`` (nf,) of selected quantities, per design.
 
     Designs are 1-D (n,) views, ``c_t`` is (n, nf); quantity q is ``v[rows[q]] * scale[q]``
-    with v[10] = p_cs + p_out; ``out`` is (n, n_q, 2). No (n, nf) intermediate is stored.
+    with v[10] = p_cs + p_out; ``out`` is (2, n_q, n): [0] the means, [1] the maxima (each
+    row contiguous). No (n, nf) intermediate is stored.
     """
     nf = f.shape[0]
     nq = rows.shape[0]
     v = np.empty(_N_OUT + 1)
+    acc = np.empty(nq)
+    top = np.empty(nq)
     for i in range(m_s.shape[0]):
         for q in range(nq):
-            out[i, q, 0] = 0.0
-            out[i, q, 1] = -np.inf
+            acc[q] = 0.0
+            top[q] = -np.inf
         for j in range(nf):
-            _point(m_s[i], m_u[i], k_s[i], k_t[i], c_s[i], c_e[i], b[i], c_t[i, j], f[j], z3[i], v)
+            _point(m_s[i], m_u[i], k_s[i], k_t[i], c_s[i], c_e[i], b[i], c_t[i, j], f[j], z3, v)
             v[10] = v[4] + v[5]
             for q in range(nq):
                 x = v[rows[q]] * scale[q]
-                out[i, q, 0] += x
-                if x > out[i, q, 1]:
-                    out[i, q, 1] = x
+                acc[q] += x
+                if x > top[q]:
+                    top[q] = x
         for q in range(nq):
-            out[i, q, 0] /= nf
+            out[0, q, i] = acc[q] / nf
+            out[1, q, i] = top[q]
 
 
 def _run_kernel(arrays) -> np.ndarray:
@@ -276,6 +285,6 @@ def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tu
     lf = float(_load_fraction(params))
     rows = np.array([_SUMMARY_ROWS[o][0] for o in outputs], dtype=np.int64)
     scale = np.array([lf if _SUMMARY_ROWS[o][1] is None else _SUMMARY_ROWS[o][1] for o in outputs])
-    out = np.empty((n, len(outputs), 2))
-    _summary_kernel(*design, ct, f, np.full(n, z3), rows, scale, out)
-    return {o: (out[:, q, 0], out[:, q, 1]) for q, o in enumerate(outputs)}
+    out = np.empty((2, len(outputs), n))
+    _summary_kernel(*design, ct, f, z3, rows, scale, out)
+    return {o: (out[0, q], out[1, q]) for q, o in enumerate(outputs)}

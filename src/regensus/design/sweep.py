@@ -326,6 +326,11 @@ def compute_chunk(spec: SweepSpec, index: int):
     """The result table of chunk ``index`` (a pandas DataFrame), a pure function of (spec, index)."""
     import pandas as pd
 
+    return pd.DataFrame(chunk_columns(spec, index))
+
+
+def chunk_columns(spec: SweepSpec, index: int) -> dict[str, np.ndarray]:
+    """The columns of chunk ``index`` (name -> 1-D array, in table order), a pure function of (spec, index)."""
     from ..analysis.harmonic import harmonic_response, harmonic_summary
 
     idx, cols = chunk_designs(spec, index)
@@ -341,7 +346,7 @@ def compute_chunk(spec: SweepSpec, index: int):
             summ = harmonic_summary(m, f, hs.amplitude_m, hs.outputs)
             for o in hs.outputs:
                 table[f"{o}_mean"], table[f"{o}_max"] = summ[o]
-            return pd.DataFrame(table)
+            return table
         res = {o: np.empty((n, f.size)) for o in hs.outputs}
         for s in range(0, n, block):
             sl = slice(s, min(s + block, n))
@@ -350,7 +355,7 @@ def compute_chunk(spec: SweepSpec, index: int):
             for o in hs.outputs:
                 res[o][sl] = np.broadcast_to(getattr(h, o), (sl.stop - sl.start, f.size))
         rep = {k: np.repeat(v, f.size) for k, v in table.items()}
-        return pd.DataFrame({**rep, "frequency_hz": np.tile(f, n), **{o: res[o].ravel() for o in hs.outputs}})
+        return {**rep, "frequency_hz": np.tile(f, n), **{o: res[o].ravel() for o in hs.outputs}}
     elif spec.analysis == "random_road":
         rs = spec.random_road
         rr = random_road_metrics(design_mapping(spec.base, cols, validate=False), rs.road_class, rs.speed_m_s,
@@ -374,7 +379,7 @@ def compute_chunk(spec: SweepSpec, index: int):
             out["power_motor_mean_w"][i] = r.mean_power_motor_w
             out["energy_relative_residual"][i] = r.energy.relative_residual
         table.update(out)
-    return pd.DataFrame(table)
+    return table
 
 
 def chunk_path(out: Path, index: int) -> Path:
@@ -382,13 +387,45 @@ def chunk_path(out: Path, index: int) -> Path:
 
 
 def _warm() -> bool:
-    """Import regensus and load the compiled kernels (numba cache) in this process."""
+    """Import regensus and the Parquet writer, and load the compiled kernels (numba cache), in this process."""
+    import pyarrow.parquet  # noqa: F401  (about 0.3 s on first import)
+
     from ..analysis.harmonic import harmonic_response, harmonic_summary
 
     design = {"m_s": np.ones(2), "m_u": 1.0, "k_s": 1.0, "k_t": 1.0, "c_s": 1.0}
     harmonic_response({**design, "m_s": np.ones((2, 1))}, np.ones(2))
     harmonic_summary(design, np.ones(2), 0.01, ["efficiency"])
     return True
+
+
+#: Dask settings of the local cluster :func:`run_sweep` starts (measured on the 2-vCPU development VM):
+#:
+#: - the workers' periodic housekeeping (statistical profiler every 10 ms, event-loop tick every 20 ms,
+#:   system and memory monitors) took 21-26 % of one core in all for 2 idle workers with Dask's defaults,
+#:   4-5 % with the intervals below, while the sweep needs both cores for its compiled kernel;
+#: - Dask's default ``MALLOC_TRIM_THRESHOLD_=65536`` makes glibc hand freed memory back at once, so every
+#:   chunk's fresh arrays are page-faulted in again: unsetting it cut worker CPU per 2.5 M-point chunk from
+#:   86-97 to 68-83 ms (three alternating runs). A sweep worker's memory is a few chunk-sized buffers.
+LEAN_LOCAL_CLUSTER = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def local_cluster(n_workers: int = 2):
+    """A ``distributed.LocalCluster`` of ``n_workers`` single-threaded worker processes with
+    :data:`LEAN_LOCAL_CLUSTER` settings (no dashboard): the cluster ``regensus sweep`` uses by default."""
+    import logging
+
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(LEAN_LOCAL_CLUSTER):
+        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                            silence_logs=logging.CRITICAL)  # task errors still reach the client
 
 
 def warm_workers(client) -> None:
@@ -407,12 +444,15 @@ def run_chunk_task(spec_json: str, index: int, out_dir: str) -> tuple[int, int, 
     final = chunk_path(Path(out_dir), index)
     if final.exists():
         return index, -1, 0.0
-    df = compute_chunk(_spec_from_json(spec_json), index)
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table(chunk_columns(_spec_from_json(spec_json), index))  # zero-copy from the numpy columns
     tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
     # floats of a sweep neither repeat nor compress: dictionary encoding and compression would triple the write time
-    df.to_parquet(tmp, index=False, engine="pyarrow", compression="none", use_dictionary=False)
+    pq.write_table(table, tmp, compression="none", use_dictionary=False)
     os.replace(tmp, final)  # atomic: a chunk file that exists is complete
-    return index, len(df), time.perf_counter() - t0
+    return index, table.num_rows, time.perf_counter() - t0
 
 
 # ------------------------------------------------------------------ manifest and driver
@@ -424,7 +464,7 @@ def _write_json_atomic(path: Path, data: dict) -> None:
 
 def prepare_output(spec: SweepSpec, out: str | Path) -> dict:
     """Create or check ``out/manifest.json``; refuse a folder holding a different sweep."""
-    from ..report import version
+    from .. import __version__
 
     out = Path(out)
     (out / "data").mkdir(parents=True, exist_ok=True)
@@ -443,7 +483,7 @@ def prepare_output(spec: SweepSpec, out: str | Path) -> dict:
     manifest = {"format": FORMAT, "spec_hash": spec.spec_hash, "title": spec.title, "analysis": spec.analysis,
                 "n_designs": spec.n_designs, "chunk_size": spec.effective_chunk_size, "n_chunks": spec.n_chunks,
                 "parameters": list(spec.names), "outputs": spec.outputs(), "spec": spec.relevant(),
-                "regensus_version": version(), "complete": False}
+                "regensus_version": __version__, "complete": False}
     _write_json_atomic(mpath, manifest)
     return manifest
 
@@ -491,8 +531,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
     """Evaluate ``spec`` into the dataset folder ``out``, skipping chunks already on disk.
 
     ``serial``: in this process; else on Dask: ``client`` if given, else
-    ``Client(scheduler)`` for an address, else a ``LocalCluster(n_workers,
-    threads_per_worker=1)`` on this machine. The bar shows chunks and designs/s
+    ``Client(scheduler)`` for an address, else :func:`local_cluster` (``n_workers``
+    single-threaded processes) on this machine. The bar shows chunks and designs/s
     (only on a terminal, and when ``progress``).
     """
     spec.validate_all()
@@ -524,7 +564,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
             own_cluster = own_client = None
             try:
                 if client is None:
-                    from distributed import Client, LocalCluster
+                    from distributed import Client
 
                     if scheduler:
                         try:
@@ -533,10 +573,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
                             raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}") from None
                         label = scheduler
                     else:
-                        import logging
-
-                        own_cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                                                   dashboard_address=None, silence_logs=logging.ERROR)
+                        own_cluster = local_cluster(n_workers)
                         client = Client(own_cluster)
                         label = f"local cluster ({n_workers} workers)"
                 else:

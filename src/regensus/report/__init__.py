@@ -12,7 +12,6 @@ import platform
 import re
 import sys
 from datetime import datetime, timezone
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -28,10 +27,10 @@ from ..study import StudyResult
 
 
 def version() -> str:
-    try:
-        return metadata.version("regensus")
-    except metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
-        return "unknown"
+    """The package version (``regensus.__version__``, which a test keeps equal to the installed metadata)."""
+    from .. import __version__
+
+    return __version__
 
 
 def _finite(obj):
