@@ -52,7 +52,8 @@ def test_grid_sweep_equals_direct_harmonic(tmp_path):
 
 def test_full_store_and_sampled_designs(tmp_path):
     spec = _spec(harmonic={"frequencies_hz": [1.0, 10.0], "store": "full", "outputs": ["efficiency"]})
-    run_sweep(spec, tmp_path / "full", serial=True)
+    run = run_sweep(spec, tmp_path / "full", serial=True)
+    assert (run.designs_computed, run.evaluations) == (10, 20)  # 10 designs x 2 frequencies, counted once
     df = load_sweep(tmp_path / "full")
     assert len(df) == 20 and list(df.columns) == ["design", "c_s", "m_s", "frequency_hz", "efficiency"]
     from scipy.stats import qmc

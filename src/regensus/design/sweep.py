@@ -45,8 +45,13 @@ HARMONIC_OUTPUTS = ("efficiency", "body_acceleration_rms", "tire_load_rms", "pow
                     "stroke_amplitude_m", "tire_deflection_amplitude_m", "body_acceleration_peak", "tire_load_peak")
 TIME_DOMAIN_OUTPUTS = ("body_acceleration_rms", "tire_deflection_rms", "suspension_stroke_rms", "tire_load_rms",
                        "power_motor_mean_w", "energy_relative_residual")
-#: design-frequency points per chunk of a harmonic sweep (scheduler overhead ≪ compute)
-HARMONIC_POINTS_PER_CHUNK = 2_500_000
+#: design-frequency points per chunk of a harmonic sweep, store = "summary": about 0.1 s of kernel per
+#: chunk, so Dask's per-task cost (≈ 10 ms of CPU on the 2-vCPU VM, scheduler and worker together) stays
+#: small; 1 M designs × 50 frequencies is 10 chunks (2.5 M points per chunk measured 1.56-1.60x on
+#: 2 workers, 5 M 1.67-1.89x, in alternating runs of bench/bench_design.py)
+HARMONIC_POINTS_PER_CHUNK = 5_000_000
+#: the same for store = "full", whose chunk table holds a row per point (≈ 64 MB per 1 M points)
+HARMONIC_FULL_POINTS_PER_CHUNK = 1_000_000
 _BLOCK_POINTS = 250_000  # points per harmonic_response call inside a chunk (cache-sized)
 
 
@@ -259,12 +264,18 @@ class SweepSpec(_Strict):
         if self.chunk_size is not None:
             return int(self.chunk_size)
         if self.analysis == "harmonic":
-            return max(1000, HARMONIC_POINTS_PER_CHUNK // self.harmonic.frequencies().size)
+            points = HARMONIC_FULL_POINTS_PER_CHUNK if self.harmonic.store == "full" else HARMONIC_POINTS_PER_CHUNK
+            return max(1000, points // self.harmonic.frequencies().size)
         return 512 if self.analysis == "random_road" else 16
 
     @property
     def n_chunks(self) -> int:
         return max(1, -(-self.n_designs // self.effective_chunk_size))
+
+    def chunk_length(self, index: int) -> int:
+        """Number of designs in chunk ``index``."""
+        cs = self.effective_chunk_size
+        return max(0, min(cs, self.n_designs - index * cs))
 
     def relevant(self) -> dict:
         """The part of the spec that determines the results (hashed)."""
@@ -502,19 +513,24 @@ class SweepRun:
     chunks_computed: int  #: computed by this run
     chunks_skipped: int  #: already on disk
     elapsed_s: float  #: wall time of the computation [s]
+    designs_computed: int  #: designs evaluated by this run
     evaluations: int  #: design × frequency evaluations (harmonic) or designs, of this run
     scheduler: str  #: "serial", "local cluster (N workers)" or the address
 
     @property
     def designs_per_s(self) -> float:
-        """Designs computed per second by this run [1/s]."""
-        done = self.chunks_computed
-        return (self.evaluations if done else 0) / max(self.elapsed_s, 1e-12)
+        """Designs evaluated per second by this run [1/s]."""
+        return self.designs_computed / max(self.elapsed_s, 1e-12)
+
+    @property
+    def evaluations_per_s(self) -> float:
+        """Design × frequency evaluations (harmonic; designs otherwise) per second by this run [1/s]."""
+        return self.evaluations / max(self.elapsed_s, 1e-12)
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
 
-        return {**asdict(self), "evaluations_per_s": self.designs_per_s}
+        return {**asdict(self), "designs_per_s": self.designs_per_s, "evaluations_per_s": self.evaluations_per_s}
 
 
 def _progress(total: int, done: int, enabled: bool):
@@ -543,23 +559,25 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
     todo = missing_chunks(spec, out)
     n_chunks = spec.n_chunks
     per_design = spec.harmonic.frequencies().size if spec.analysis == "harmonic" else 1
-    spec_json = json.dumps(spec.model_dump(mode="json"))
+    # the chunk size travels resolved, so a worker never re-derives it from its own defaults
+    spec_json = json.dumps({**spec.model_dump(mode="json"), "chunk_size": spec.effective_chunk_size})
     show = progress and sys.stderr.isatty()
     t0 = time.perf_counter()
-    rows = 0
+    designs = 0
     label = "serial"
     with _progress(n_chunks, n_chunks - len(todo), show) as bar:
         task = bar.add_task("sweep", total=n_chunks, completed=n_chunks - len(todo), rate="")
 
-        def tick(nrows):
-            nonlocal rows
-            rows += max(nrows, 0)
+        def tick(index):
+            nonlocal designs
+            designs += spec.chunk_length(index)
             dt = time.perf_counter() - t0
-            bar.update(task, advance=1, rate=f"{rows / max(dt, 1e-9):,.0f} designs/s")
+            bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
         if serial or not todo:
             for i in todo:
-                tick(run_chunk_task(spec_json, i, str(out))[1])
+                run_chunk_task(spec_json, i, str(out))
+                tick(i)
         else:
             own_cluster = own_client = None
             try:
@@ -583,8 +601,12 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
                 warm_workers(client)
                 futs = [client.submit(run_chunk_task, spec_json, i, str(out), key=f"regensus-{spec.spec_hash[:10]}-{i}",
                                       pure=False, retries=2) for i in todo]
+                index = {f.key: i for f, i in zip(futs, todo)}
                 for fut in as_completed(futs):
-                    tick(fut.result()[1])
+                    if fut.status != "finished":
+                        fut.result()  # raises the task's error here
+                    tick(index[fut.key])  # the result itself (a small tuple) stays on the worker: no fetch
+                    fut.release()
             finally:
                 if own_cluster is not None:
                     client.close()
@@ -597,8 +619,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
         if not m.get("complete"):
             m["complete"] = True
             _write_json_atomic(out / "manifest.json", m)
-    return SweepRun(str(out), spec.n_designs, n_chunks, len(todo), n_chunks - len(todo), elapsed,
-                    rows * per_design, label)
+    return SweepRun(str(out), spec.n_designs, n_chunks, len(todo), n_chunks - len(todo), elapsed, designs,
+                    designs * per_design, label)
 
 
 def load_sweep(out: str | Path):
