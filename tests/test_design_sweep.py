@@ -107,8 +107,23 @@ def test_rerun_skips_and_other_spec_refuses(tmp_path):
     run_sweep(_spec(), out, serial=True)
     again = run_sweep(_spec(), out, serial=True)
     assert (again.chunks_computed, again.chunks_skipped) == (0, 2)
-    with pytest.raises(SettingsError, match="holds a different sweep"):
+    with pytest.raises(SettingsError, match=r"holds a different sweep \(differs in: resolved_parameters, set\)"):
         run_sweep(_spec(set={"k_s": 20000.0}), out, serial=True)
+    m = json.loads((out / "manifest.json").read_text())
+    m["spec_hash"], m["spec"]["results_revision"] = "0" * 64, 1  # as written by an older regensus
+    (out / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(SettingsError, match="results_revision; it was written by another regensus version"):
+        run_sweep(_spec(), out, serial=True)
+
+
+def test_default_chunk_sizes():
+    few = _spec(chunk_size=None, harmonic={"frequencies_hz": [1.0]},
+                design={"method": "lhs", "n_samples": 1_000_000, "parameters": {"c_s": {"min": 200, "max": 3000}}})
+    assert few.effective_chunk_size == 200_000  # capped: 5 M points at one frequency would be 5 M designs
+    many = _spec(chunk_size=None, harmonic={"frequencies_hz": {"n": 50}})
+    assert many.effective_chunk_size == 100_000  # 5 M points / 50 frequencies
+    full = _spec(chunk_size=None, harmonic={"frequencies_hz": {"n": 50}, "store": "full"})
+    assert full.effective_chunk_size == 20_000  # 1 M points / 50 frequencies
 
 
 def test_dask_local_cluster_equals_serial_bit_for_bit(tmp_path):
@@ -126,9 +141,10 @@ def test_dask_local_cluster_equals_serial_bit_for_bit(tmp_path):
         assert a[col].to_numpy().tobytes() == b[col].to_numpy().tobytes()
 
 
-def test_default_local_cluster_is_lean_and_equals_serial(tmp_path):
+def test_default_local_cluster_is_lean_and_equals_serial(tmp_path, monkeypatch):
     """The process cluster `regensus sweep` starts: Dask's housekeeping settings of LEAN_LOCAL_CLUSTER reach
-    the worker processes (profiler off, no MALLOC_TRIM_THRESHOLD_), and results equal the serial run bit for bit."""
+    the worker processes (profiler off, no MALLOC_TRIM_THRESHOLD_ even when an earlier Dask cluster left
+    Dask's value in os.environ), and results equal the serial run bit for bit."""
     import dask
     from distributed import Client
 
@@ -136,12 +152,14 @@ def test_default_local_cluster_is_lean_and_equals_serial(tmp_path):
 
     spec = _spec(chunk_size=4)
     run_sweep(spec, tmp_path / "serial", serial=True)
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # what a default Nanny writes into os.environ
     with local_cluster(2) as cl, Client(cl) as c:
         seen = c.run(lambda: (dask.config.get("distributed.worker.profile.enabled"),
                               os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.getpid()))
         run = run_sweep(spec, tmp_path / "dask", client=c)
     assert len({pid for _, _, pid in seen.values()} | {os.getpid()}) == 3  # two worker processes
     assert all(prof is False and trim is None for prof, trim, _ in seen.values())
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment is left as it was
     assert run.chunks_computed == spec.n_chunks == 3
     pd.testing.assert_frame_equal(load_sweep(tmp_path / "serial"), load_sweep(tmp_path / "dask"), check_exact=True)
 

@@ -40,6 +40,10 @@ from ..params import SuspensionParameters
 from ._designs import check_values, design_mapping, random_road_metrics, RANDOM_ROAD_METRICS
 
 FORMAT = "regensus-sweep/1"
+#: revision of the per-point arithmetic behind the results; part of the spec hash, so a folder started by a
+#: regensus whose numbers differ in the last bits is refused rather than finished with mixed chunks
+#: (2: harmonic solve through conj(det)/|det|² instead of a complex division)
+RESULTS_REVISION = 2
 HARMONIC_OUTPUTS = ("efficiency", "body_acceleration_rms", "tire_load_rms", "power_motor_w", "power_damper_w",
                     "power_tire_w", "power_load_w", "power_absorbed_w", "body_amplitude_m", "wheel_amplitude_m",
                     "stroke_amplitude_m", "tire_deflection_amplitude_m", "body_acceleration_peak", "tire_load_peak")
@@ -52,6 +56,8 @@ TIME_DOMAIN_OUTPUTS = ("body_acceleration_rms", "tire_deflection_rms", "suspensi
 HARMONIC_POINTS_PER_CHUNK = 5_000_000
 #: the same for store = "full", whose chunk table holds a row per point (≈ 64 MB per 1 M points)
 HARMONIC_FULL_POINTS_PER_CHUNK = 1_000_000
+#: at most this many designs per harmonic chunk (few frequencies would otherwise make huge chunks)
+HARMONIC_MAX_DESIGNS_PER_CHUNK = 200_000
 _BLOCK_POINTS = 250_000  # points per harmonic_response call inside a chunk (cache-sized)
 
 
@@ -265,7 +271,7 @@ class SweepSpec(_Strict):
             return int(self.chunk_size)
         if self.analysis == "harmonic":
             points = HARMONIC_FULL_POINTS_PER_CHUNK if self.harmonic.store == "full" else HARMONIC_POINTS_PER_CHUNK
-            return max(1000, points // self.harmonic.frequencies().size)
+            return max(1000, min(HARMONIC_MAX_DESIGNS_PER_CHUNK, points // self.harmonic.frequencies().size))
         return 512 if self.analysis == "random_road" else 16
 
     @property
@@ -284,6 +290,7 @@ class SweepSpec(_Strict):
         d["chunk_size"] = self.effective_chunk_size
         d["resolved_parameters"] = self.base.model_dump(mode="json")
         d["format"] = FORMAT
+        d["results_revision"] = RESULTS_REVISION
         return d
 
     @functools.cached_property
@@ -434,9 +441,19 @@ def local_cluster(n_workers: int = 2):
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set(LEAN_LOCAL_CLUSTER):
-        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                            silence_logs=logging.CRITICAL)  # task errors still reach the client
+    # A Nanny copies its variables into os.environ before spawning (distributed/nanny.py), so a Dask cluster
+    # started earlier in this process leaves its MALLOC_TRIM_THRESHOLD_ there for our workers to inherit.
+    inherited = os.environ.get("MALLOC_TRIM_THRESHOLD_")
+    default = str(dask.config.get("distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_", None))
+    if inherited == default:
+        del os.environ["MALLOC_TRIM_THRESHOLD_"]
+    try:
+        with dask.config.set(LEAN_LOCAL_CLUSTER):
+            return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                silence_logs=logging.CRITICAL)  # task errors still reach the client
+    finally:
+        if inherited == default:
+            os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
 
 
 def warm_workers(client) -> None:
@@ -486,8 +503,11 @@ def prepare_output(spec: SweepSpec, out: str | Path) -> dict:
         except (OSError, json.JSONDecodeError):
             raise SettingsError(f"{mpath} is unreadable: delete the folder '{out}' or choose another --output") from None
         if old.get("spec_hash") != spec.spec_hash:
-            raise SettingsError(f"output folder '{out}' holds a different sweep (spec hash {str(old.get('spec_hash'))[:12]}…, "
-                                f"this one {spec.spec_hash[:12]}…): choose another --output or delete that folder")
+            new, was = spec.relevant(), old.get("spec") if isinstance(old.get("spec"), dict) else {}
+            diff = sorted(k for k in set(new) | set(was) if new.get(k) != was.get(k))
+            raise SettingsError(f"output folder '{out}' holds a different sweep (differs in: {', '.join(diff) or 'spec hash'}"
+                                f"{'; it was written by another regensus version' if 'results_revision' in diff else ''}"
+                                "): choose another --output or delete that folder")
         return old
     elif any((out / "data").glob("chunk-*.parquet")):
         raise SettingsError(f"output folder '{out}' has chunk files but no manifest.json: choose another --output")
@@ -568,16 +588,15 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
     with _progress(n_chunks, n_chunks - len(todo), show) as bar:
         task = bar.add_task("sweep", total=n_chunks, completed=n_chunks - len(todo), rate="")
 
-        def tick(index):
+        def tick(index, computed=True):
             nonlocal designs
-            designs += spec.chunk_length(index)
+            designs += spec.chunk_length(index) if computed else 0
             dt = time.perf_counter() - t0
             bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
         if serial or not todo:
             for i in todo:
-                run_chunk_task(spec_json, i, str(out))
-                tick(i)
+                tick(i, run_chunk_task(spec_json, i, str(out))[1] >= 0)  # -1: another run had just written it
         else:
             own_cluster = own_client = None
             try:
