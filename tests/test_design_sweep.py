@@ -153,6 +153,7 @@ def test_default_local_cluster_is_lean_and_equals_serial(tmp_path, monkeypatch):
     spec = _spec(chunk_size=4)
     run_sweep(spec, tmp_path / "serial", serial=True)
     monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # what a default Nanny writes into os.environ
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
     with local_cluster(2) as cl, Client(cl) as c:
         seen = c.run(lambda: (dask.config.get("distributed.worker.profile.enabled"),
                               os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.getpid()))
@@ -160,6 +161,7 @@ def test_default_local_cluster_is_lean_and_equals_serial(tmp_path, monkeypatch):
     assert len({pid for _, _, pid in seen.values()} | {os.getpid()}) == 3  # two worker processes
     assert all(prof is False and trim is None for prof, trim, _ in seen.values())
     assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment is left as it was
+    assert "OMP_NUM_THREADS" not in os.environ
     assert run.chunks_computed == spec.n_chunks == 3
     pd.testing.assert_frame_equal(load_sweep(tmp_path / "serial"), load_sweep(tmp_path / "dask"), check_exact=True)
 

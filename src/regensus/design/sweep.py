@@ -441,19 +441,21 @@ def local_cluster(n_workers: int = 2):
     import dask
     from distributed import LocalCluster
 
-    # A Nanny copies its variables into os.environ before spawning (distributed/nanny.py), so a Dask cluster
-    # started earlier in this process leaves its MALLOC_TRIM_THRESHOLD_ there for our workers to inherit.
-    inherited = os.environ.get("MALLOC_TRIM_THRESHOLD_")
-    default = str(dask.config.get("distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_", None))
-    if inherited == default:
+    # A Nanny copies its variables into os.environ before spawning (distributed/nanny.py; it does so again at
+    # every worker restart), so a Dask cluster started earlier in this process leaves MALLOC_TRIM_THRESHOLD_
+    # there for our workers to inherit. Drop Dask's value while the workers spawn; restore this process's
+    # environment (OMP_NUM_THREADS etc. included) afterwards.
+    saved = dict(os.environ)
+    if os.environ.get("MALLOC_TRIM_THRESHOLD_") == str(dask.config.get("distributed.nanny.pre-spawn-environ."
+                                                                       "MALLOC_TRIM_THRESHOLD_", None)):
         del os.environ["MALLOC_TRIM_THRESHOLD_"]
     try:
         with dask.config.set(LEAN_LOCAL_CLUSTER):
             return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None,
                                 silence_logs=logging.CRITICAL)  # task errors still reach the client
     finally:
-        if inherited == default:
-            os.environ["MALLOC_TRIM_THRESHOLD_"] = inherited
+        os.environ.clear()
+        os.environ.update(saved)
 
 
 def warm_workers(client) -> None:
