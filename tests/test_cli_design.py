@@ -54,6 +54,24 @@ def test_sweep_command_serial_and_resume(tmp_path):
     assert "holds a different sweep" in msg
 
 
+def test_sweep_command_on_an_existing_scheduler(tmp_path):
+    """`regensus sweep --scheduler ADDRESS` runs on a cluster it did not start, and leaves it running."""
+    from distributed import Client, LocalCluster
+
+    from regensus.design import load_sweep
+
+    sweep = ROOT / "examples" / "sweep_harmonic.toml"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        d = run_json("sweep", str(sweep), "--output", str(tmp_path / "dask"), "--scheduler", cl.scheduler_address)
+        assert d["scheduler"] == cl.scheduler_address and d["chunks_computed"] == d["n_chunks"]
+        with Client(cl.scheduler_address, timeout="5s") as c:  # still up: regensus closed only its own client
+            assert len(c.scheduler_info()["workers"]) == 2
+    run_json("sweep", str(sweep), "--output", str(tmp_path / "serial"), "--serial")
+    assert load_sweep(tmp_path / "dask").equals(load_sweep(tmp_path / "serial"))
+    msg = run_error("sweep", str(sweep), "--output", str(tmp_path / "x"), "--scheduler", "tcp://127.0.0.1:9")
+    assert msg.startswith("error: cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'")
+
+
 def test_design_cli_errors(tmp_path):
     assert "unknown parameter 'm_x'" in run_error("sensitivity", "--parameters", "m_x")
     assert "unknown case" in run_error("optimize", "--case", "nope")
