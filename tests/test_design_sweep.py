@@ -54,6 +54,7 @@ def test_full_store_and_sampled_designs(tmp_path):
     spec = _spec(harmonic={"frequencies_hz": [1.0, 10.0], "store": "full", "outputs": ["efficiency"]})
     run = run_sweep(spec, tmp_path / "full", serial=True)
     assert (run.designs_computed, run.evaluations) == (10, 20)  # 10 designs x 2 frequencies, counted once
+    assert run.startup_s == 0 and run.evaluations_per_s == pytest.approx(20 / run.elapsed_s)
     df = load_sweep(tmp_path / "full")
     assert len(df) == 20 and list(df.columns) == ["design", "c_s", "m_s", "frequency_hz", "efficiency"]
     from scipy.stats import qmc
@@ -163,6 +164,7 @@ def test_default_local_cluster_is_lean_and_equals_serial(tmp_path, monkeypatch):
     assert os.environ["MALLOC_TRIM_THRESHOLD_"] == "65536"  # this process's environment is left as it was
     assert "OMP_NUM_THREADS" not in os.environ
     assert run.chunks_computed == spec.n_chunks == 3
+    assert 0 < run.startup_s < run.elapsed_s  # client.run(_warm) on the workers, then the chunks
     pd.testing.assert_frame_equal(load_sweep(tmp_path / "serial"), load_sweep(tmp_path / "dask"), check_exact=True)
 
 

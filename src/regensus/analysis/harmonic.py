@@ -279,12 +279,15 @@ def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tu
         raise SettingsError(f"unknown output(s) {unknown}; valid: {', '.join(_SUMMARY_ROWS)}")
     d = design_arrays(params, f)
     n = int(np.broadcast_shapes(*(np.shape(d[k]) for k in DESIGN_VARIABLES[:-1]), (1,))[0])
-    design = [np.broadcast_to(np.reshape(d[k], -1) if np.ndim(d[k]) else d[k], (n,)) for k in DESIGN_VARIABLES[:-1]]
+    # writable contiguous arrays (n floats each, copied if need be): one compiled specialisation of the
+    # kernel whichever parameters vary (numba types read-only and strided arrays apart)
+    design = [np.require(np.broadcast_to(np.reshape(d[k], -1) if np.ndim(d[k]) else d[k], (n,)), float, ["C", "W"])
+              for k in DESIGN_VARIABLES[:-1]]
     ct = np.asarray(d["c_t"], dtype=float)
     ct = np.broadcast_to(ct.reshape(ct.shape[0], -1) if ct.ndim == 2 else ct, (n, f.size))
     lf = float(_load_fraction(params))
     rows = np.array([_SUMMARY_ROWS[o][0] for o in outputs], dtype=np.int64)
     scale = np.array([lf if _SUMMARY_ROWS[o][1] is None else _SUMMARY_ROWS[o][1] for o in outputs])
     out = np.empty((2, len(outputs), n))
-    _summary_kernel(*design, ct, f, z3, rows, scale, out)
+    _summary_kernel(*design, ct, np.require(f, float, ["C", "W"]), z3, rows, scale, out)
     return {o: (out[0, q], out[1, q]) for q, o in enumerate(outputs)}

@@ -405,14 +405,17 @@ def chunk_path(out: Path, index: int) -> Path:
 
 
 def _warm() -> bool:
-    """Import regensus and the Parquet writer, and load the compiled kernels (numba cache), in this process."""
-    import pyarrow.parquet  # noqa: F401  (about 0.3 s on first import)
+    """Import regensus and the Parquet writer, load the compiled kernels (numba cache) and initialise the
+    writer in this process (about 0.3 s for pyarrow's import and 0.25 s for its first write, once)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     from ..analysis.harmonic import harmonic_response, harmonic_summary
 
     design = {"m_s": np.ones(2), "m_u": 1.0, "k_s": 1.0, "k_t": 1.0, "c_s": 1.0}
     harmonic_response({**design, "m_s": np.ones((2, 1))}, np.ones(2))
     harmonic_summary(design, np.ones(2), 0.01, ["efficiency"])
+    pq.write_table(pa.table({"x": np.ones(2)}), pa.BufferOutputStream(), compression="none", use_dictionary=False)
     return True
 
 
@@ -534,20 +537,21 @@ class SweepRun:
     n_chunks: int
     chunks_computed: int  #: computed by this run
     chunks_skipped: int  #: already on disk
-    elapsed_s: float  #: wall time of the computation [s]
+    elapsed_s: float  #: wall time of the run, cluster start-up included [s]
+    startup_s: float  #: of which starting or connecting to the cluster and loading the kernels on its workers [s]
     designs_computed: int  #: designs evaluated by this run
     evaluations: int  #: design × frequency evaluations (harmonic) or designs, of this run
     scheduler: str  #: "serial", "local cluster (N workers)" or the address
 
     @property
     def designs_per_s(self) -> float:
-        """Designs evaluated per second by this run [1/s]."""
-        return self.designs_computed / max(self.elapsed_s, 1e-12)
+        """Designs evaluated per second of computation (start-up excluded) [1/s]."""
+        return self.designs_computed / max(self.elapsed_s - self.startup_s, 1e-12)
 
     @property
     def evaluations_per_s(self) -> float:
-        """Design × frequency evaluations (harmonic; designs otherwise) per second by this run [1/s]."""
-        return self.evaluations / max(self.elapsed_s, 1e-12)
+        """Design × frequency evaluations (harmonic; designs otherwise) per second of computation [1/s]."""
+        return self.evaluations / max(self.elapsed_s - self.startup_s, 1e-12)
 
     def to_dict(self) -> dict:
         from dataclasses import asdict
@@ -584,7 +588,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
     # the chunk size travels resolved, so a worker never re-derives it from its own defaults
     spec_json = json.dumps({**spec.model_dump(mode="json"), "chunk_size": spec.effective_chunk_size})
     show = progress and sys.stderr.isatty()
-    t0 = time.perf_counter()
+    t0 = t_compute = time.perf_counter()
     designs = 0
     label = "serial"
     with _progress(n_chunks, n_chunks - len(todo), show) as bar:
@@ -593,7 +597,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
         def tick(index, computed=True):
             nonlocal designs
             designs += spec.chunk_length(index) if computed else 0
-            dt = time.perf_counter() - t0
+            dt = time.perf_counter() - t_compute
             bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
         if serial or not todo:
@@ -620,6 +624,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
                 from distributed import as_completed
 
                 warm_workers(client)
+                t_compute = time.perf_counter()
                 futs = [client.submit(run_chunk_task, spec_json, i, str(out), key=f"regensus-{spec.spec_hash[:10]}-{i}",
                                       pure=False, retries=2) for i in todo]
                 index = {f.key: i for f, i in zip(futs, todo)}
@@ -635,13 +640,14 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str | None = None, n_
                 elif own_client is not None:
                     own_client.close()
     elapsed = time.perf_counter() - t0
+    startup = t_compute - t0
     if not missing_chunks(spec, out):
         m = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
         if not m.get("complete"):
             m["complete"] = True
             _write_json_atomic(out / "manifest.json", m)
-    return SweepRun(str(out), spec.n_designs, n_chunks, len(todo), n_chunks - len(todo), elapsed, designs,
-                    designs * per_design, label)
+    return SweepRun(str(out), spec.n_designs, n_chunks, len(todo), n_chunks - len(todo), elapsed, startup,
+                    designs, designs * per_design, label)
 
 
 def load_sweep(out: str | Path):
