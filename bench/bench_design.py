@@ -54,7 +54,7 @@ def bench_sweep(quick: bool):
     from regensus.design import load_sweep, run_sweep
     from regensus.design.sweep import local_cluster
 
-    spec = sweep_spec(60 if quick else 100)
+    spec = sweep_spec(100)  # 10 chunks of 100 000 designs (quick: fewer pairs, same sweep)
     n = spec.n_designs
     evals = n * 50
     pairs = 2 if quick else REPEATS
