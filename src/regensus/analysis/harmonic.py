@@ -38,12 +38,10 @@ def _abs2(z):
 
 
 @numba.njit(cache=True, inline="always", fastmath=True)
-def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
-    """Closed-form 2×2 complex solve (Cramer's rule) at one point; writes the 10 quantities into ``v``.
-
-    The division by the determinant is a multiplication by conj(det)/|det|² (no complex division).
-    """
-    w = 2.0 * math.pi * f
+def solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3):
+    """The 2×2 system ``D Z = [0, (k_t + jω c_t) z3]ᵀ`` of SPEC §4 at ω = ``w`` [rad/s], solved by Cramer's
+    rule: returns (d11, d12, d22, k_t + jω c_t, det D, z1, z2). The division by det D is a multiplication by
+    conj(det)/|det|² (no complex division). Shared by this kernel and the sensitivity kernel."""
     w2 = w * w
     c = c_s + c_e
     d11 = complex(k_s - w2 * (m_s + b), w * c)
@@ -52,8 +50,15 @@ def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     kt_c = complex(k_t, w * c_t)
     det = d11 * d22 - d12 * d12
     g = kt_c * det.conjugate() * (z3 / _abs2(det))
-    z1 = -d12 * g
-    z2 = d11 * g
+    return d11, d12, d22, kt_c, det, -d12 * g, d11 * g
+
+
+@numba.njit(cache=True, inline="always", fastmath=True)
+def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
+    """The 10 quantities of one point (amplitudes, powers, η; :func:`solve_point`) into ``v``."""
+    w = 2.0 * math.pi * f
+    w2 = w * w
+    d11, d12, d22, kt_c, det, z1, z2 = solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3)
     x1s = _abs2(z1 - z2)
     x2s = _abs2(z2 - z3)
     x2 = math.sqrt(x2s)

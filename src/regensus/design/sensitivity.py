@@ -25,7 +25,7 @@ from typing import Callable, Mapping, Sequence
 import numba
 import numpy as np
 
-from ..analysis.harmonic import DESIGN_VARIABLES, design_arrays, harmonic_response
+from ..analysis.harmonic import DESIGN_VARIABLES, design_arrays, harmonic_response, solve_point
 from ..errors import ParameterError, SettingsError
 from ..params import SuspensionParameters
 from ._designs import base_mapping, check_parameter_name, design_mapping, random_road_metrics
@@ -82,14 +82,7 @@ def _derivative_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, which, out):
             ms, mu, ks, kt = m_s[i, j], m_u[i, j], k_s[i, j], k_t[i, j]
             cs, ce, bb, ct, a = c_s[i, j], c_e[i, j], b[i, j], c_t[i, j], z3[i, j]
             c = cs + ce
-            d11 = complex(ks - w2 * (ms + bb), w * c)
-            d12 = complex(-ks + w2 * bb, -w * c)
-            d22 = complex(ks + kt - w2 * (mu + bb), w * (c + ct))
-            ktc = complex(kt, w * ct)
-            det = d11 * d22 - d12 * d12
-            g = ktc * a / det
-            z1 = -d12 * g
-            z2 = d11 * g
+            d11, d12, d22, ktc, det, z1, z2 = solve_point(ms, mu, ks, kt, cs, ce, bb, ct, w, a)
             x1 = z1 - z2
             x2 = z2 - a
             A = x1.real * x1.real + x1.imag * x1.imag  # |x1|²

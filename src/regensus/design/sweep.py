@@ -340,13 +340,6 @@ def chunk_designs(spec: SweepSpec, index: int) -> tuple[np.ndarray, dict[str, np
     return idx, cols
 
 
-def compute_chunk(spec: SweepSpec, index: int):
-    """The result table of chunk ``index`` (a pandas DataFrame), a pure function of (spec, index)."""
-    import pandas as pd
-
-    return pd.DataFrame(chunk_columns(spec, index))
-
-
 def chunk_columns(spec: SweepSpec, index: int) -> dict[str, np.ndarray]:
     """The columns of chunk ``index`` (name -> 1-D array, in table order), a pure function of (spec, index)."""
     from ..analysis.harmonic import harmonic_response, harmonic_summary
