@@ -22,6 +22,7 @@ LAYERS: dict[str, int] = {
     "version": 0,
     "quantities": 0,
     "files": 0,
+    "checks": 0,
     "plotting": 0,
     # 1: parameters and roads
     "parameters": 1,

@@ -36,3 +36,54 @@ def json_ready(obj: Any) -> Any:
     if isinstance(obj, np.integer):
         return int(obj)
     return obj
+
+
+def output_folder(path: str | Path, what: str = "output folder") -> Path:
+    """Create the folder ``path`` (and its parents) for writing, or raise :class:`OutputError` in one line.
+
+    Refuses a path that exists as a file, a parent that is a file, a read-only or
+    pseudo filesystem (``/proc``, ``/sys``, ``/dev``), and a folder that cannot be
+    written to.
+    """
+    import os
+
+    from regensus.errors import OutputError
+
+    p = Path(path)
+    resolved = p.resolve()
+    if resolved.parts[1:2] and resolved.parts[1] in ("proc", "sys", "dev"):
+        raise OutputError(
+            f"{what} '{p}' is on a system pseudo-filesystem (/{resolved.parts[1]}): choose a normal folder"
+        )
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{what} '{p}' exists and is not a folder: choose another path or remove the file")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{what} '{p}': a part of the path is a file, not a folder: choose another path") from None
+    except NotADirectoryError:
+        raise OutputError(f"{what} '{p}': a part of the path is a file, not a folder: choose another path") from None
+    except PermissionError:
+        raise OutputError(f"cannot create {what} '{p}': permission denied; choose a folder you can write") from None
+    except OSError as e:
+        raise OutputError(f"cannot create {what} '{p}': {e.strerror or e}; choose another folder") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} '{p}' is not writable: choose a folder you can write")
+    return p
+
+
+def os_error_message(e: OSError, path: str | Path | None = None) -> str:
+    """One line for an :class:`OSError` met while writing (disk full, read-only, permission), with a fix."""
+    import errno
+
+    where = f" '{path or e.filename}'" if (path or e.filename) else ""
+    fixes = {
+        errno.ENOSPC: "the disk is full: free space or write elsewhere",
+        errno.EROFS: "the filesystem is read-only: write elsewhere",
+        errno.EACCES: "permission denied: choose a folder you can write",
+        errno.EPERM: "permission denied: choose a folder you can write",
+        errno.EISDIR: "it is a folder: give a file name",
+        errno.ENOTDIR: "a part of the path is a file, not a folder",
+        errno.EEXIST: "it already exists",
+    }
+    return f"cannot write{where}: {fixes.get(e.errno or 0, e.strerror or str(e))}"

@@ -76,9 +76,22 @@ app.add_typer(study_app, name="study")
 
 
 def main() -> None:
-    """Console entry point."""
+    """Console entry point: usage errors are one line with a ``--help`` hint, exit code 2."""
     try:
-        app()
+        code = app(standalone_mode=False)
+    except typer.Abort:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+    except typer.TyperException as e:  # click's usage errors, as typer raises them
+        ctx = getattr(e, "ctx", None)
+        if type(e).__name__ == "NoArgsIsHelpError" and ctx is not None:  # bare `regensus` / `regensus study`
+            typer.echo(ctx.get_help())
+            sys.exit(0)
+        message = " ".join(e.format_message().split())
+        where = ctx.command_path if ctx is not None else "regensus"
+        typer.echo(f"error: {message} (see `{where} --help`)", err=True)
+        sys.exit(getattr(e, "exit_code", 2))
     except RegensusError as e:  # pragma: no cover - commands guard themselves
         typer.echo(f"error: {e}", err=True)
         sys.exit(2)
+    sys.exit(code if isinstance(code, int) else 0)

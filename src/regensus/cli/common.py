@@ -9,11 +9,12 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import warnings
 from typing import Any, Optional
 
 import typer
 
-from regensus.errors import ParameterError, RegensusError, SettingsError
+from regensus.errors import ParameterError, PlausibilityWarning, RegensusError, ResultCheckError, SettingsError
 
 PresetOpt = typer.Option("li2019_car", "--preset", "-p", help="parameter preset (see `regensus presets`)")
 DesignPresetOpt = typer.Option("wang_hybrid", "--preset", "-p", help="parameter preset (see `regensus presets`)")
@@ -28,18 +29,55 @@ def fail(message: str) -> None:
     raise typer.Exit(2)
 
 
+#: Plausibility warnings raised while the current command runs (see :func:`guard`, :func:`emit`).
+_RAISED: list[str] = []
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Plausibility warnings: one ``warning: …`` line on stderr, recorded for the JSON ``warnings`` list."""
+    if issubclass(category, PlausibilityWarning):
+        text = str(message)
+        if text not in _RAISED:
+            _RAISED.append(text)
+            typer.echo(f"warning: {text}", err=True)
+        return
+    typer.echo(f"warning: {message}", err=True)
+
+
+def raised_warnings() -> list[str]:
+    """The plausibility warnings raised so far by the running command, in order, each once."""
+    return list(_RAISED)
+
+
 def guard(fn):
-    """Turn every user error into one line on stderr and exit code 2."""
+    """Run a command: user errors become one line on stderr and exit code 2, a result that fails
+    its own check exit code 3, plausibility warnings ``warning:`` lines (exit code unchanged)."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        try:
-            return fn(*args, **kwargs)
-        except RegensusError as e:
-            fail(str(e))
-        except KeyboardInterrupt:
-            typer.echo("interrupted", err=True)
-            raise typer.Exit(130) from None
+        from regensus.files import os_error_message
+
+        _RAISED.clear()
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", PlausibilityWarning)
+            warnings.simplefilter("ignore", RuntimeWarning)  # overflow etc.: the result checks catch what matters
+            warnings.showwarning = _show_warning
+            try:
+                return fn(*args, **kwargs)
+            except ResultCheckError as e:
+                typer.echo(f"error: result failed its own check: {e}", err=True)
+                raise typer.Exit(3) from None
+            except RegensusError as e:
+                fail(str(e))
+            except MemoryError:
+                fail("out of memory: the run is larger than this machine can hold; shorten it or lower its sizes")
+            except RecursionError:
+                fail("input nested too deeply to read: simplify the file")
+            except OSError as e:
+                fail(os_error_message(e))
+            except KeyboardInterrupt:
+                typer.echo("interrupted", err=True)
+                raise typer.Exit(130) from None
 
     return wrapper
 
@@ -76,7 +114,7 @@ def emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
     from regensus.files import json_ready
 
     if as_json:
-        typer.echo(json.dumps(json_ready(data)))
+        typer.echo(json.dumps(json_ready({**data, "warnings": raised_warnings()})))
         return
     from rich.console import Console
     from rich.table import Table

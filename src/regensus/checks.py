@@ -1,0 +1,104 @@
+"""Self-checks every result runs before it is returned, and plausibility warnings.
+
+A result that fails its own check raises :class:`~regensus.errors.ResultCheckError`
+(never a printed number); a plausible-but-suspicious result emits a
+:class:`~regensus.errors.PlausibilityWarning` through :mod:`warnings`, which the
+CLI shows on stderr and lists under ``warnings`` in its JSON.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from regensus.errors import PlausibilityWarning, ResultCheckError
+
+#: Gravitational acceleration [m/s²] used for static loads.
+G_ACC = 9.81
+#: Suspension travel [m] (amplitude, one side) beyond which a passenger-car damper would hit its stops.
+TYPICAL_TRAVEL_M = 0.1
+#: Road displacement amplitude [m] above which no road profile (bumps included) is plausible.
+MAX_PLAUSIBLE_ROAD_AMPLITUDE_M = 0.3
+#: Vehicle speed [m/s] above which a road-vehicle result is implausible (≈ 300 km/h).
+MAX_PLAUSIBLE_SPEED_M_S = 83.4
+
+
+def require_finite(values: Mapping[str, Any], what: str) -> None:
+    """Raise :class:`ResultCheckError` naming every entry of ``values`` (scalars or arrays) that is not finite."""
+    bad = []
+    for name, v in values.items():
+        a = np.asarray(v, dtype=float)
+        if not np.all(np.isfinite(a)):
+            bad.append(name)
+    if bad:
+        raise ResultCheckError(
+            f"{what}: {', '.join(bad)} not finite (NaN or inf): the parameters or settings are beyond what the "
+            "model can represent in floating point; bring them back towards physical values"
+        )
+
+
+def require_fraction(name: str, value: float, what: str, tol: float = 1e-9) -> None:
+    """Raise :class:`ResultCheckError` if the efficiency or fraction ``value`` is outside [0, 1] (± ``tol``)."""
+    if not (math.isfinite(value) and -tol <= value <= 1.0 + tol):
+        raise ResultCheckError(f"{what}: {name} = {value:.6g} is outside [0, 1]")
+
+
+def require_residual(relative_residual: float, bound: float, what: str, fix: str = "") -> None:
+    """Raise :class:`ResultCheckError` if the energy ledger's relative residual exceeds ``bound``."""
+    if not (math.isfinite(relative_residual) and relative_residual <= bound):
+        hint = f": {fix}" if fix else ""
+        raise ResultCheckError(
+            f"{what}: the energy balance does not close (relative residual {relative_residual:.3g} > {bound:.0e}){hint}"
+        )
+
+
+def plausibility(message: str) -> None:
+    """Emit a :class:`PlausibilityWarning` (shown by the CLI as ``warning: message``)."""
+    warnings.warn(message, PlausibilityWarning, stacklevel=3)
+
+
+def check_tire_contact(peak_dynamic_tire_load_n: float, static_load_n: float, what: str) -> None:
+    """Warn when the dynamic tire load exceeds the static load: the tire would leave the road,
+    which the linear (bonded-tire) model does not represent."""
+    if static_load_n > 0 and peak_dynamic_tire_load_n > static_load_n:
+        plausibility(
+            f"{what}: the dynamic tire load ({peak_dynamic_tire_load_n:.4g} N) exceeds the static load "
+            f"({static_load_n:.4g} N): the tire leaves the road, where the linear model no longer holds"
+        )
+
+
+def check_stroke(stroke_amplitude_m: float, what: str, travel_m: float = TYPICAL_TRAVEL_M) -> None:
+    """Warn when the suspension stroke amplitude exceeds a typical travel (the damper would hit its stops)."""
+    if stroke_amplitude_m > travel_m:
+        plausibility(
+            f"{what}: the suspension stroke reaches {stroke_amplitude_m:.4g} m, beyond a typical travel of "
+            f"±{travel_m:g} m (the damper would hit its stops)"
+        )
+
+
+def check_road_amplitude(amplitude_m: float, what: str) -> None:
+    """Warn when a road displacement amplitude is beyond any road (e.g. millimetres typed as metres)."""
+    if amplitude_m > MAX_PLAUSIBLE_ROAD_AMPLITUDE_M:
+        plausibility(
+            f"{what}: a road amplitude of {amplitude_m:.4g} m is beyond any road "
+            f"(> {MAX_PLAUSIBLE_ROAD_AMPLITUDE_M:g} m); amplitudes are in metres (8 mm = 0.008)"
+        )
+
+
+def check_speed(speed_m_s: float, what: str) -> None:
+    """Warn when a vehicle speed is beyond a road vehicle's."""
+    if speed_m_s > MAX_PLAUSIBLE_SPEED_M_S:
+        plausibility(
+            f"{what}: a speed of {speed_m_s:.4g} m/s ({speed_m_s * 3.6:.4g} km/h) is beyond a road vehicle's; "
+            "speeds are in m/s"
+        )
+
+
+def check_efficiency_bounds(name: str, value: float, what: str, margin: float = 1e-3) -> None:
+    """Warn when an efficiency lies within ``margin`` of 0 or 1 (often a sign of a degenerate setting)."""
+    if math.isfinite(value) and (value < margin or value > 1.0 - margin):
+        plausibility(f"{what}: {name} = {value:.6g} is at a bound of [0, 1]; check the settings")
