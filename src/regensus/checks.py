@@ -102,3 +102,37 @@ def check_efficiency_bounds(name: str, value: float, what: str, margin: float = 
     """Warn when an efficiency lies within ``margin`` of 0 or 1 (often a sign of a degenerate setting)."""
     if math.isfinite(value) and (value < margin or value > 1.0 - margin):
         plausibility(f"{what}: {name} = {value:.6g} is at a bound of [0, 1]; check the settings")
+
+
+def memory_budget_bytes() -> int:
+    """Bytes a single run may allocate: half of the memory available now (``MemAvailable`` of
+    ``/proc/meminfo``; elsewhere half of physical memory)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024 // 2
+    except OSError:
+        pass
+    import os
+
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except (ValueError, OSError, AttributeError):
+        return 4 * 1024**3
+
+
+def require_memory(n_bytes: float, what: str, fix: str) -> None:
+    """Refuse, before allocating, a run whose estimated memory ``n_bytes`` exceeds :func:`memory_budget_bytes`.
+
+    Raises :class:`~regensus.errors.SettingsError` stating the estimate, the limit and ``fix``.
+    """
+    from regensus.errors import SettingsError
+
+    budget = memory_budget_bytes()
+    if not math.isfinite(n_bytes) or n_bytes > budget:
+        est = f"{n_bytes / 1024**3:.3g} GiB" if math.isfinite(n_bytes) else "more memory than any machine has"
+        raise SettingsError(
+            f"{what} needs about {est}, more than the {budget / 1024**3:.3g} GiB this machine can give it "
+            f"(half the available memory): {fix}"
+        )
