@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out/default-study
 
-.PHONY: run test lint format bench clean
+.PHONY: run test fuzz lint format bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,10 @@ run: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
 	$(PY) -m pytest
+
+# the fuzz suite with many more examples than CI's bounded run (tests/test_fuzz.py)
+fuzz: $(VENV)/.installed-test
+	REGENSUS_FUZZ_EXAMPLES=$${REGENSUS_FUZZ_EXAMPLES:-1000} $(PY) -m pytest tests/test_fuzz.py -q
 
 lint: $(VENV)/.installed-lint
 	$(VENV)/bin/ruff check src tests bench

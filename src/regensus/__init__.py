@@ -11,21 +11,92 @@ The Python API in one place (the CLI and report are thin layers over it)::
     rs.simulate(car, rs.roads.ISO8608Road("C", 16.7, seed=1), duration_s=30).energy
 """
 
-from regensus import roads
-from regensus.analysis.frequency import FrequencyResponse, frequency_response
-from regensus.analysis.harmonic import HarmonicResult, harmonic_response
-from regensus.analysis.loop import ForceLoop, damper_loop, equivalent_damping, loop_work
-from regensus.analysis.modal import ModalResult, modal_analysis, natural_frequencies, natural_frequencies_vs_inertance
-from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
-from regensus.errors import InputFileError, ParameterError, PresetError, RegensusError, SettingsError
-from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
-from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate, simulate_samples
-from regensus.parameters.presets import Preset, load_preset, preset_names
-from regensus.parameters.suspension import SuspensionParameters, make_parameters, parameter_names
-from regensus.studies.scenario import Scenario, StudyResult, run_study
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from regensus.errors import (
+    InputFileError,
+    OutputError,
+    ParameterError,
+    PlausibilityWarning,
+    PresetError,
+    RegensusError,
+    ResultCheckError,
+    SettingsError,
+)
 from regensus.version import __version__
 
-__all__ = [
+# The API is imported on first use (PEP 562), so that `import regensus` and the CLI's start-up stay fast:
+# numpy, scipy and numba load only when a model or an analysis is touched.
+_WHERE = {
+    "roads": "regensus.roads",
+    "FrequencyResponse": "regensus.analysis.frequency",
+    "frequency_response": "regensus.analysis.frequency",
+    "HarmonicResult": "regensus.analysis.harmonic",
+    "harmonic_response": "regensus.analysis.harmonic",
+    "ForceLoop": "regensus.analysis.loop",
+    "damper_loop": "regensus.analysis.loop",
+    "equivalent_damping": "regensus.analysis.loop",
+    "loop_work": "regensus.analysis.loop",
+    "ModalResult": "regensus.analysis.modal",
+    "modal_analysis": "regensus.analysis.modal",
+    "natural_frequencies": "regensus.analysis.modal",
+    "natural_frequencies_vs_inertance": "regensus.analysis.modal",
+    "RandomRoadStatistics": "regensus.analysis.random_road",
+    "random_road_statistics": "regensus.analysis.random_road",
+    "OUTPUTS": "regensus.mechanics.quarter_car",
+    "QuarterCar": "regensus.mechanics.quarter_car",
+    "EnergyLedger": "regensus.mechanics.time_domain",
+    "SimulationResult": "regensus.mechanics.time_domain",
+    "simulate": "regensus.mechanics.time_domain",
+    "simulate_samples": "regensus.mechanics.time_domain",
+    "Preset": "regensus.parameters.presets",
+    "load_preset": "regensus.parameters.presets",
+    "preset_names": "regensus.parameters.presets",
+    "SuspensionParameters": "regensus.parameters.suspension",
+    "make_parameters": "regensus.parameters.suspension",
+    "parameter_names": "regensus.parameters.suspension",
+    "Scenario": "regensus.studies.scenario",
+    "StudyResult": "regensus.studies.scenario",
+    "run_study": "regensus.studies.scenario",
+}
+
+if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
+    from regensus import roads
+    from regensus.analysis.frequency import FrequencyResponse, frequency_response
+    from regensus.analysis.harmonic import HarmonicResult, harmonic_response
+    from regensus.analysis.loop import ForceLoop, damper_loop, equivalent_damping, loop_work
+    from regensus.analysis.modal import (
+        ModalResult,
+        modal_analysis,
+        natural_frequencies,
+        natural_frequencies_vs_inertance,
+    )
+    from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
+    from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
+    from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate, simulate_samples
+    from regensus.parameters.presets import Preset, load_preset, preset_names
+    from regensus.parameters.suspension import SuspensionParameters, make_parameters, parameter_names
+    from regensus.studies.scenario import Scenario, StudyResult, run_study
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'regensus' has no attribute '{name}'")
+    module = importlib.import_module(where)
+    value = module if where == f"regensus.{name}" else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+__all__ = [  # the lazily imported names of _WHERE, then the errors and the version
     "roads",
     "FrequencyResponse",
     "frequency_response",
@@ -41,25 +112,28 @@ __all__ = [
     "natural_frequencies_vs_inertance",
     "RandomRoadStatistics",
     "random_road_statistics",
-    "InputFileError",
-    "ParameterError",
-    "PresetError",
-    "RegensusError",
-    "SettingsError",
-    "SuspensionParameters",
-    "make_parameters",
-    "parameter_names",
-    "Preset",
-    "load_preset",
-    "preset_names",
+    "OUTPUTS",
+    "QuarterCar",
     "EnergyLedger",
     "SimulationResult",
     "simulate",
     "simulate_samples",
+    "Preset",
+    "load_preset",
+    "preset_names",
+    "SuspensionParameters",
+    "make_parameters",
+    "parameter_names",
     "Scenario",
     "StudyResult",
     "run_study",
-    "OUTPUTS",
-    "QuarterCar",
+    "InputFileError",
+    "OutputError",
+    "ParameterError",
+    "PlausibilityWarning",
+    "PresetError",
+    "RegensusError",
+    "ResultCheckError",
+    "SettingsError",
     "__version__",
 ]
