@@ -65,7 +65,7 @@ def kernel_only(model, t, g, repeats):
 
 
 def expm_cost(model, t, repeats=20):
-    """Per-call cost of the 6x6 scipy.linalg.expm that simulate_samples calls once (plus one 12x12 for the energy ledger)."""
+    """Per-call cost of a 6x6 scipy.linalg.expm, the step matrix a user would otherwise compute for this model."""
     import scipy.linalg
 
     from regensus.mechanics.time_domain import _augmented

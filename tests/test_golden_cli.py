@@ -67,7 +67,7 @@ COMMANDS: dict[str, list[str]] = {
         "--fidelity",
         "switched",
         "--duration",
-        "0.5",
+        "1",
     ],
     "simulate_averaged": [
         "simulate",
@@ -94,7 +94,7 @@ COMMANDS: dict[str, list[str]] = {
         "0.2",
     ],
     "run": ["run", "--output", "study"],
-    "rig_efficiency": ["study", "rig-efficiency", "--duration", "1", "--output", "rig"],
+    "rig_efficiency": ["study", "rig-efficiency", "--duration", "1.5", "--output", "rig"],
     "sensitivity": ["sensitivity", "--points", "40", "--sobol-samples", "64", "--output", "sens"],
     "optimize": ["optimize", "--case", "wang_1hz", "--generations", "10", "--pop-size", "20", "--output", "opt"],
     "bench_sweep": ["bench-sweep", "--step-duration", "2", "--output", "bench"],

@@ -138,7 +138,9 @@ def test_parameters_are_frozen():
 
 
 # ----------------------------------------------------------------- property tests
-pos = st.floats(min_value=1e-6, max_value=1e9, allow_nan=False, allow_infinity=False)
+pos = st.floats(
+    min_value=1e-2, max_value=1e5, allow_nan=False, allow_infinity=False
+)  # inside every bound of the positive parameters
 neg = st.floats(max_value=-1e-300, allow_nan=False, allow_infinity=True)
 
 

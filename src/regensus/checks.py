@@ -31,8 +31,8 @@ def require_finite(values: Mapping[str, Any], what: str) -> None:
     """Raise :class:`ResultCheckError` naming every entry of ``values`` (scalars or arrays) that is not finite."""
     bad = []
     for name, v in values.items():
-        a = np.asarray(v, dtype=float)
-        if not np.all(np.isfinite(a)):
+        a = np.asarray(v)
+        if a.dtype == object or not np.all(np.isfinite(a)):  # complex: both parts checked
             bad.append(name)
     if bad:
         raise ResultCheckError(

@@ -11,18 +11,50 @@ import numpy as np
 
 from regensus.errors import InputFileError
 
+#: largest TOML file (scenario, sweep) read into memory [bytes]; such files are a few kB
+MAX_TOML_BYTES = 16 * 2**20
+
 
 def read_toml(path: str | Path, kind: str) -> dict:
-    """Parse the TOML file ``path`` (a ``kind`` file, e.g. "scenario"); :class:`InputFileError` if it can't be read."""
+    """Parse the TOML file ``path`` (a ``kind`` file, e.g. "scenario").
+
+    Raises :class:`InputFileError` in one line, never echoing the file's content, for a path that
+    does not exist or is not a regular file, a file over :data:`MAX_TOML_BYTES`, one that is not
+    UTF-8 or not valid TOML, and one nested too deeply to parse.
+    """
+    if not isinstance(path, (str, Path)):
+        raise InputFileError(f"a {kind} file must be given as a path, got {type(path).__name__}")
     p = Path(path)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(f"{kind} file '{p}' does not exist") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputFileError(f"cannot read {kind} file '{p}': {e}") from None
+        if not p.exists():
+            raise InputFileError(f"{kind} file '{p}' does not exist")
+        if not p.is_file():
+            raise InputFileError(f"{kind} file '{p}' is not a regular file: give the path of a TOML file")
+        size = p.stat().st_size
+        if size > MAX_TOML_BYTES:
+            raise InputFileError(
+                f"{kind} file '{p}' is {size / 2**20:.0f} MiB, more than the {MAX_TOML_BYTES / 2**20:.0f} MiB "
+                f"a {kind} file may have: is it the right file?"
+            )
+        with p.open("rb") as f:
+            raw = f.read(MAX_TOML_BYTES + 1)
+        if len(raw) > MAX_TOML_BYTES:  # grew while being read
+            raise InputFileError(f"{kind} file '{p}' is larger than {MAX_TOML_BYTES / 2**20:.0f} MiB")
+        text = raw.decode("utf-8")
+    except InputFileError:
+        raise
+    except OSError as e:
+        raise InputFileError(f"cannot read {kind} file '{p}': {e.strerror or type(e).__name__}") from None
+    except UnicodeDecodeError as e:
+        raise InputFileError(f"{kind} file '{p}' is not UTF-8 text (byte {e.start}): save it as UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise InputFileError(f"{kind} file '{p}' is not valid TOML: {e}") from None
+    except RecursionError:
+        raise InputFileError(
+            f"{kind} file '{p}' is nested too deeply to read (tables or arrays inside each other): flatten it"
+        ) from None
 
 
 def json_ready(obj: Any) -> Any:
@@ -49,6 +81,8 @@ def output_folder(path: str | Path, what: str = "output folder") -> Path:
 
     from regensus.errors import OutputError
 
+    if not isinstance(path, (str, os.PathLike)):
+        raise OutputError(f"{what} must be given as a path, got {type(path).__name__}")
     p = Path(path)
     resolved = p.resolve()
     if resolved.parts[1:2] and resolved.parts[1] in ("proc", "sys", "dev"):

@@ -12,9 +12,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from regensus.errors import SettingsError
+from regensus.checks import require_finite, require_memory
+from regensus.errors import ParameterError, SettingsError
 from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
 from regensus.quantities import unit_suffix
+from regensus.roads.checks import check_array
+
+#: Highest frequency [Hz] of the CLI's frequency response (``regensus response --f-max``): a decade
+#: above the road-input bound :data:`~regensus.roads.checks.MAX_FREQUENCY_HZ`, so that a Bode plot
+#: shows the roll-off above the wheel hop of stiff designs.
+MAX_RESPONSE_FREQUENCY_HZ = 1e4
+#: Bytes per frequency held by :func:`frequency_response` (stacked state-space models, the
+#: complex systems and their solutions) [B].
+BYTES_PER_FREQUENCY = 2048
 
 
 @dataclass(frozen=True)
@@ -99,9 +109,14 @@ def frequency_response(model: QuarterCar, frequency_hz=None, outputs=None) -> Fr
 
     Raises
     ------
+    ParameterError
+        For a ``model`` that is not a :class:`QuarterCar`.
     SettingsError
-        For frequencies that are not a 1-D array of finite values > 0, or an
-        unknown output name.
+        For frequencies that are not a 1-D array of finite values > 0, an unknown
+        output name, or more frequencies than the memory available holds
+        (:data:`BYTES_PER_FREQUENCY` each).
+    ResultCheckError
+        When a response is not finite.
 
     Notes
     -----
@@ -117,13 +132,26 @@ def frequency_response(model: QuarterCar, frequency_hz=None, outputs=None) -> Fr
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.4.
     """
-    f = np.geomspace(0.1, 100.0, 400) if frequency_hz is None else np.atleast_1d(np.asarray(frequency_hz, float))
-    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+    if not isinstance(model, QuarterCar):
+        raise ParameterError(
+            f"model must be a QuarterCar, got {type(model).__name__}; build one with QuarterCar.from_preset(name)"
+        )
+    if frequency_hz is None:
+        f = np.geomspace(0.1, 100.0, 400)
+    else:
+        f = np.atleast_1d(check_array("frequency_hz", frequency_hz, lo=0.0, strict=True, unit="Hz"))
+    if f.ndim != 1:
         raise SettingsError("frequencies must be a 1-D array of finite values > 0 Hz")
-    names = tuple(OUTPUTS) if outputs is None else tuple(outputs)
+    if isinstance(outputs, str):
+        outputs = (outputs,)
+    try:
+        names = tuple(OUTPUTS) if outputs is None else tuple(outputs)
+    except TypeError:
+        raise SettingsError(f"outputs must be a sequence of output names ({', '.join(OUTPUTS)})") from None
     for n in names:
-        if n not in OUTPUTS:
-            raise SettingsError(f"unknown output '{n}'; outputs: {', '.join(OUTPUTS)}")
+        if not isinstance(n, str) or n not in OUTPUTS:
+            raise SettingsError(f"unknown output {n!r}; outputs: {', '.join(OUTPUTS)}")
+    require_memory(f.size * BYTES_PER_FREQUENCY, "the frequency response", "use fewer frequencies")
     law = model.params.c_t == "law"
     A, B, C, D = model.state_space(f if law else None)
     s = 2j * np.pi * f
@@ -131,7 +159,14 @@ def frequency_response(model: QuarterCar, frequency_hz=None, outputs=None) -> Fr
         A, B, C, D = (np.broadcast_to(m, (f.size,) + m.shape) for m in (A, B, C, D))
     Bu = B[..., 0] + s[:, None] * B[..., 1]  # (nf, 4): B [1, s]ᵀ
     Du = D[..., 0] + s[:, None] * D[..., 1]  # (nf, ny)
-    X = np.linalg.solve(s[:, None, None] * np.eye(4) - A, Bu[..., None])[..., 0]
-    G = np.einsum("fij,fj->fi", C, X) + Du  # (nf, ny): frequency first
+    what = f"frequency response of {model.label or 'the quarter car'}"
+    with np.errstate(all="ignore"):  # overflow and singular systems are caught by the check below
+        try:
+            X = np.linalg.solve(s[:, None, None] * np.eye(4) - A, Bu[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            X = np.full((f.size, 4), np.nan)
+        G = np.einsum("fij,fj->fi", C, X) + Du  # (nf, ny): frequency first
     cols = [list(OUTPUTS).index(n) for n in names]
-    return FrequencyResponse(f, names, G[:, cols], model.label)
+    values = G[:, cols]
+    require_finite({n: values[:, i] for i, n in enumerate(names)}, what)
+    return FrequencyResponse(f, names, values, model.label)

@@ -25,9 +25,18 @@ from dataclasses import dataclass, fields
 import numba
 import numpy as np
 
-from regensus.errors import ParameterError, SettingsError
+from regensus.checks import (
+    G_ACC,
+    check_road_amplitude,
+    check_stroke,
+    check_tire_contact,
+    require_finite,
+    require_fraction,
+)
+from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.quantities import column_name
+from regensus.roads.checks import check_array
 
 #: design variables of the harmonic kernel, in argument order
 DESIGN_VARIABLES = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b", "c_t")
@@ -44,12 +53,15 @@ class HarmonicOutput(enum.IntEnum):
     power_damper_w = 4  #: p_cs
     power_motor_w = 5  #: p_out (c_e)
     power_tire_w = 6  #: p_ct
-    efficiency = 7  #: η
+    efficiency = 7  #: η (at A = 0 its limit, the ratio at any amplitude)
     body_acceleration_peak = 8  #: ω² |z1| [m/s²]
     tire_load_peak = 9  #: |k_t + jω c_t| |x2| [N]
 
 
 _N_OUT = len(HarmonicOutput)
+#: total mean power [W] below which η is taken from the unit-amplitude solve (the powers, ∝ A², have
+#: lost their precision to underflow; η = p_out / Σp does not depend on A)
+_TINY_POWER = 1e-250
 #: the summary kernel's extra slot after the outputs: p_cs + p_out (HarmonicResult.power_absorbed_w)
 _POWER_ABSORBED = _N_OUT
 
@@ -61,12 +73,12 @@ class _Reduction(enum.IntEnum):
     max = 1  #: maximum over the frequencies
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@numba.njit(cache=True, inline="always", fastmath=True)
+@numba.njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3):
     """The 2×2 system ``D Z = [0, (k_t + jω c_t) z3]ᵀ`` of theory §4 at ω = ``w`` [rad/s], solved by Cramer's
     rule: returns (d11, d12, d22, k_t + jω c_t, det D, z1, z2). The division by det D is a multiplication by
@@ -82,7 +94,7 @@ def solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3):
     return d11, d12, d22, kt_c, det, -d12 * g, d11 * g
 
 
-@numba.njit(cache=True, inline="always", fastmath=True)
+@numba.njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     """The quantities of one point (:class:`HarmonicOutput`: amplitudes, powers, η; :func:`solve_point`) into ``v``."""
     w = 2.0 * math.pi * f
@@ -104,18 +116,30 @@ def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     v[HarmonicOutput.power_damper_w] = p_cs
     v[HarmonicOutput.power_motor_w] = p_ce
     v[HarmonicOutput.power_tire_w] = p_ct
-    v[HarmonicOutput.efficiency] = p_ce / tot if tot > 0.0 else 0.0
+    if tot > _TINY_POWER:
+        eta = p_ce / tot
+    else:  # powers underflowed (a tiny amplitude) or A = 0: η does not depend on A, take it at 1 m
+        u1, u2 = solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, 1.0)[5:]
+        x1u = _abs2(u1 - u2)
+        tot_u = (c_s + c_e) * x1u + c_t * _abs2(u2 - 1.0)
+        eta = c_e * x1u / tot_u if tot_u > 0.0 else 0.0
+    v[HarmonicOutput.efficiency] = eta
     v[HarmonicOutput.body_acceleration_peak] = w2 * a1
     v[HarmonicOutput.tire_load_peak] = math.sqrt(_abs2(kt_c)) * x2
 
 
-@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
+@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
 def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
     """:func:`_point` at every point of 2-D inputs (broadcast views, zero strides: nothing is copied).
 
-    ``out`` is (_N_OUT, rows, cols), rows in :class:`HarmonicOutput` order.
+    ``out`` is (_N_OUT, rows, cols), rows in :class:`HarmonicOutput` order. Returns the sum of every
+    output written (all are >= 0: it is finite exactly when each one is, short of overflow of the sum)
+    and the least and largest η, for the result's own check without another pass over ``out``.
     """
     v = np.empty(_N_OUT)
+    total = 0.0
+    eta_lo = np.inf
+    eta_hi = -np.inf
     for i in range(f.shape[0]):
         for j in range(f.shape[1]):
             _point(
@@ -133,9 +157,13 @@ def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
             )
             for k in range(_N_OUT):
                 out[k, i, j] = v[k]
+                total += v[k]
+            eta_lo = min(eta_lo, v[HarmonicOutput.efficiency])
+            eta_hi = max(eta_hi, v[HarmonicOutput.efficiency])
+    return total, eta_lo, eta_hi
 
 
-@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True)
+@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
 def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, out):
     """Mean and maximum over the frequencies ``f`` (nf,) of selected quantities, per design.
 
@@ -165,14 +193,28 @@ def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, ou
             out[_Reduction.max, q, i] = top[q]
 
 
-def _run_kernel(arrays) -> np.ndarray:
-    """Broadcast the inputs, view them as 2-D (no copy where possible), run the kernel."""
-    shape = np.broadcast_shapes(*(a.shape for a in arrays))
+def _run_kernel(arrays, what: str = "harmonic response") -> np.ndarray:
+    """Broadcast the inputs, view them as 2-D (no copy where possible), run the kernel, check its outputs
+    (finite, 0 <= η <= 1: ResultCheckError)."""
+    try:
+        shape = np.broadcast_shapes(*(a.shape for a in arrays))
+    except ValueError:
+        shapes = dict(zip((*DESIGN_VARIABLES, "frequency", "amplitude"), (a.shape for a in arrays), strict=True))
+        raise SettingsError(
+            "the design variables, frequencies and amplitudes must broadcast to one shape, got "
+            + ", ".join(f"{k} {v}" for k, v in shapes.items() if v)
+        ) from None
     shape2 = (int(np.prod(shape[:-1], dtype=np.int64)), shape[-1]) if len(shape) >= 1 else (1, 1)
     views = [np.broadcast_to(a, shape).reshape(shape2) for a in arrays]
     out = np.empty((_N_OUT,) + shape2)
-    _harmonic_kernel(*views, out)  # type: ignore[call-arg]  # numba dispatcher: arity checked at run time
-    return out.reshape((_N_OUT,) + shape)
+    total, eta_lo, eta_hi = _harmonic_kernel(*views, out)  # type: ignore[call-arg]  # numba dispatcher: arity checked at run time
+    out = out.reshape((_N_OUT,) + shape)
+    if not math.isfinite(total):  # name what is not finite (one more pass, only on failure)
+        require_finite({q.name: out[q] for q in HarmonicOutput}, what)
+        require_finite({"outputs": out}, what)  # a sum that overflowed: the outputs are beyond floating point
+    if out[0].size:
+        require_fraction("efficiency", eta_lo if eta_lo < 0 else eta_hi, what)
+    return out
 
 
 #: units of the HarmonicResult quantities whose names do not end with one already
@@ -244,6 +286,11 @@ def design_arrays(params: SuspensionParameters | Mapping[str, object], frequency
     for the law. The law ``c_t(f)`` is evaluated at the excitation frequency.
     """
     f = np.asarray(frequency_hz, dtype=float)
+    if not isinstance(params, (SuspensionParameters, Mapping)):
+        raise ParameterError(
+            f"params must be SuspensionParameters or a mapping of design arrays, got {type(params).__name__}; "
+            "use QuarterCar.from_preset(name).params"
+        )
     if isinstance(params, SuspensionParameters):
         v = params.values()
         d = {k: np.asarray(v[k], dtype=float) for k in DESIGN_VARIABLES[:-1]}
@@ -257,7 +304,7 @@ def design_arrays(params: SuspensionParameters | Mapping[str, object], frequency
     d = {}
     for k in DESIGN_VARIABLES[:-1]:
         if k in params:
-            d[k] = np.asarray(params[k], dtype=float)
+            d[k] = _design_array(k, params[k])
         elif k in ("m_s", "m_u", "k_s", "k_t"):
             raise ParameterError(f"design mapping is missing {k}")
         else:
@@ -265,9 +312,17 @@ def design_arrays(params: SuspensionParameters | Mapping[str, object], frequency
     if "c_t_alpha" in params:
         if np.any(f <= 0):
             raise ParameterError("the tire damping law c_t(f) needs frequencies > 0 Hz")
-        d["c_t"] = np.asarray(params["c_t_alpha"], float) * f ** np.asarray(params.get("c_t_beta", -0.9667), float)
+        alpha = _design_array("c_t_alpha", params["c_t_alpha"])
+        beta = _design_array("c_t_beta", params.get("c_t_beta", -0.9667))
+        try:
+            with np.errstate(all="ignore"):
+                d["c_t"] = alpha * f**beta
+        except ValueError:
+            raise ParameterError(
+                f"c_t_alpha {alpha.shape}, c_t_beta {beta.shape} and the frequencies {f.shape} do not broadcast"
+            ) from None
     else:
-        d["c_t"] = np.asarray(params.get("c_t", 0.0), dtype=float)
+        d["c_t"] = _design_array("c_t", params.get("c_t", 0.0))
     for k, a in d.items():
         if not np.all(np.isfinite(a)):
             raise ParameterError(f"design variable {k} has non-finite values")
@@ -278,37 +333,127 @@ def design_arrays(params: SuspensionParameters | Mapping[str, object], frequency
     return d
 
 
+def _design_array(name: str, value) -> np.ndarray:
+    """A design variable as a float array, or a one-line ParameterError."""
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        raise ParameterError(f"design variable {name} must be a number or an array of numbers, got {value!r}")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"design variable {name} must be a number or an array of numbers, got {type(value).__name__}"
+        ) from None
+
+
 def harmonic_response(params, frequency_hz, amplitude_m=1.0) -> HarmonicResult:
     """Steady-state amplitudes, powers and η for sine road input (theory §4).
 
     Parameters
     ----------
-    params : SuspensionParameters or mapping of arrays (see :func:`design_arrays`)
-    frequency_hz : excitation frequency [Hz], > 0, any shape
-    amplitude_m : road displacement amplitude z3 [m], ≥ 0, any shape
+    params : SuspensionParameters or mapping of array_like
+        One design, or a mapping of design arrays (see :func:`design_arrays`).
+    frequency_hz : array_like
+        Excitation frequency [Hz], finite and > 0, any shape.
+    amplitude_m : array_like, default 1.0
+        Road displacement amplitude z3 [m], finite and >= 0, any shape.
+
+    Returns
+    -------
+    HarmonicResult
+        Arrays broadcast over the designs, frequencies and amplitudes.
+
+    Raises
+    ------
+    ParameterError
+        For ``params`` of another type, or a design variable that is missing, not a
+        number, not finite or out of range.
+    SettingsError
+        For frequencies or amplitudes that are not numbers, not finite or out of range (the
+        CLI bounds them further, theory §8.10).
+    ResultCheckError
+        When an output is not finite, or the efficiency lies outside [0, 1].
+
+    Notes
+    -----
+    No plausibility warnings here (the spectral integration calls this at unit
+    amplitude); :func:`check_plausibility` gives them for one design.
     """
-    f = np.asarray(frequency_hz, dtype=float)
-    z3 = np.asarray(amplitude_m, dtype=float)
-    if not np.all(np.isfinite(f)) or np.any(f <= 0):
-        raise SettingsError("frequencies must be finite and > 0 Hz")
-    if not np.all(np.isfinite(z3)) or np.any(z3 < 0):
-        raise SettingsError("road amplitude must be finite and >= 0 m")
+    f = check_array("frequencies", frequency_hz, lo=0.0, strict=True, unit="Hz")
+    z3 = check_array("road amplitude", amplitude_m, lo=0.0, unit="m")
     d = design_arrays(params, f)
+    _check_magnitudes(d, f, "harmonic response")
     o = _run_kernel([d[k] for k in DESIGN_VARIABLES] + [f, z3])
     shape = o.shape[1:]
     f, z3 = np.broadcast_to(f, shape), np.broadcast_to(z3, shape)
+    lf = _load_fraction(params)
     return HarmonicResult(
         frequency_hz=f,
         road_amplitude_m=z3,
         **{q.name: o[q] for q in HarmonicOutput},
-        power_load_w=o[HarmonicOutput.power_motor_w] * _load_fraction(params),
+        power_load_w=o[HarmonicOutput.power_motor_w] * lf,
     )
+
+
+#: Largest entry of the dynamic stiffness ``K − ω² M + jω C`` [N/m] the closed-form solve takes: its
+#: determinant's squared modulus (≤ 16 × this⁴) must stay below the float64 maximum, 1.8e308.
+MAX_DYNAMIC_STIFFNESS = 1e75
+
+
+def _check_magnitudes(d: dict[str, np.ndarray], f: np.ndarray, what: str) -> None:
+    """ResultCheckError before the solve if ``|det D|²`` could overflow: the compiled Cramer's rule would then
+    return amplitudes of exactly 0 (a silent wrong answer), not inf. One max per input, not per point."""
+    if f.size == 0:
+        return
+    with np.errstate(all="ignore"):
+        w = 2.0 * math.pi * float(np.max(f))
+        mx = {k: float(np.max(v)) if v.size else 0.0 for k, v in d.items()}
+        bound = (
+            w * w * (mx["m_s"] + mx["m_u"] + 2.0 * mx["b"])
+            + 2.0 * mx["k_s"]
+            + mx["k_t"]
+            + w * (2.0 * (mx["c_s"] + mx["c_e"]) + mx["c_t"])
+        )
+    if not bound <= MAX_DYNAMIC_STIFFNESS:
+        raise ResultCheckError(
+            f"{what}: the dynamic stiffness reaches {bound:.3g} N/m at {float(np.max(f)):.3g} Hz, beyond what the "
+            "closed-form solve represents in floating point: lower the frequencies or bring the parameters back "
+            "towards physical values"
+        )
+
+
+def check_plausibility(result: HarmonicResult, params: SuspensionParameters, what: str = "harmonic response") -> None:
+    """Warn when a harmonic response of one design lies where the model or its input is implausible.
+
+    Parameters
+    ----------
+    result : HarmonicResult
+        A response of ``params`` (any shape: the largest values are checked).
+    params : SuspensionParameters
+        The design (its masses give the static tire load).
+    what : str, default "harmonic response"
+        What the warnings name.
+
+    Warns
+    -----
+    PlausibilityWarning
+        For a road amplitude above :data:`regensus.checks.MAX_PLAUSIBLE_ROAD_AMPLITUDE_M`, a
+        dynamic tire-load amplitude above the static load ``(m_s + m_u) g`` (the tire would leave
+        the road) or a stroke amplitude beyond :data:`regensus.checks.TYPICAL_TRAVEL_M`.
+    """
+    if not isinstance(params, SuspensionParameters) or result.frequency_hz.size == 0:
+        return
+    check_road_amplitude(float(np.max(result.road_amplitude_m)), what)
+    check_tire_contact(float(np.max(result.tire_load_peak)), (params.m_s + params.m_u) * G_ACC, what)
+    check_stroke(float(np.max(result.stroke_amplitude_m)), what)
 
 
 def _load_fraction(params) -> np.ndarray:
     if isinstance(params, SuspensionParameters):
         return np.asarray(params.load_fraction)
-    return np.asarray(params.get("load_fraction", 1.0), dtype=float)
+    lf = _design_array("load_fraction", params.get("load_fraction", 1.0))
+    if not (np.all(np.isfinite(lf)) and np.all(lf >= 0) and np.all(lf <= 1)):
+        raise ParameterError("design variable load_fraction must be in [0, 1]")
+    return lf
 
 
 #: quantities :func:`harmonic_summary` can reduce: name -> (slot of the per-point values, scale;
@@ -329,16 +474,20 @@ def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tu
     The same per-point solve as :func:`harmonic_response`, reduced inside the compiled kernel so
     that no designs × frequencies array is stored (the memory-bound part of large sweeps).
     """
-    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f <= 0):
+    f = np.atleast_1d(check_array("frequencies", frequency_hz, lo=0.0, strict=True, unit="Hz"))
+    if f.ndim != 1:
         raise SettingsError("frequencies must be a 1-D array of finite values > 0 Hz")
-    z3 = float(amplitude_m)
-    if not (np.isfinite(z3) and z3 >= 0):
-        raise SettingsError("road amplitude must be finite and >= 0 m")
+    z3_arr = check_array("road amplitude", amplitude_m, lo=0.0, unit="m")
+    if z3_arr.size != 1:
+        raise SettingsError(f"harmonic_summary takes one road amplitude [m], got {z3_arr.size} values")
+    z3 = float(z3_arr.reshape(-1)[0])
+    if isinstance(outputs, str):
+        outputs = [outputs]
     unknown = [o for o in outputs if o not in _SUMMARY_ROWS]
     if unknown:
         raise SettingsError(f"unknown output(s) {unknown}; valid: {', '.join(_SUMMARY_ROWS)}")
     d = design_arrays(params, f)
+    _check_magnitudes(d, f, "harmonic summary")
     n = int(np.broadcast_shapes(*(np.shape(d[k]) for k in DESIGN_VARIABLES[:-1]), (1,))[0])
     # writable contiguous arrays (n floats each, copied if need be): one compiled specialisation of the
     # kernel whichever parameters vary (numba types read-only and strided arrays apart)
@@ -354,4 +503,12 @@ def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tu
     scale = np.array([lf if sc is None else sc for _, sc in slots])
     out = np.empty((len(_Reduction), len(outputs), n))
     _summary_kernel(*design, ct, np.require(f, float, ["C", "W"]), z3, rows, scale, out)  # type: ignore[call-arg]  # numba dispatcher
+    with np.errstate(all="ignore"):
+        if not np.isfinite(float(np.sum(np.abs(out)))):
+            require_finite({o: out[:, q] for q, o in enumerate(outputs)}, "harmonic summary")
+            require_finite({"outputs": out}, "harmonic summary")
+    if "efficiency" in outputs and n:
+        e = out[:, list(outputs).index("efficiency")]
+        lo, hi = float(np.min(e)), float(np.max(e))
+        require_fraction("efficiency", lo if lo < 0 else hi, "harmonic summary")
     return {o: (out[_Reduction.mean, q], out[_Reduction.max, q]) for q, o in enumerate(outputs)}

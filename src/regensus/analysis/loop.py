@@ -12,11 +12,21 @@ band-limited record this is exact to rounding, unlike a trapezoid on the
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
-from regensus.errors import SettingsError
+from regensus.checks import check_stroke, require_finite
+from regensus.errors import ResultCheckError, SettingsError
+from regensus.roads.checks import check_number, float_array
+
+#: Most samples of the one period :func:`damper_loop` records (2^20: the FFT derivative is exact far below).
+MAX_SAMPLES_PER_PERIOD = 2**20
+#: Relative tolerance of a loop's own check, ``c_eq`` against the closed form ``c`` (theory §3.5) [-];
+#: the inerter's ``b ω² x`` term adds the absolute rounding allowance ``LOOP_INERTER_TOL · b ω``.
+LOOP_TOL = 1e-6
+LOOP_INERTER_TOL = 1e-10
 
 
 def loop_work(stroke, force, dt: float) -> float:
@@ -41,8 +51,10 @@ def loop_work(stroke, force, dt: float) -> float:
     Raises
     ------
     SettingsError
-        For a non-positive step, arrays that are not 1-D and of the same length
-        (>= 8 samples), or values that are not finite.
+        For a step that is not a number > 0, arrays that are not numbers, not 1-D
+        and of the same length (>= 8 samples), or values that are not finite.
+    ResultCheckError
+        When the work overflows.
 
     Notes
     -----
@@ -54,10 +66,9 @@ def loop_work(stroke, force, dt: float) -> float:
     ----------
     .. [1] regensus theory manual, docs/theory.md §3.5.
     """
-    x = np.asarray(stroke, float)
-    F = np.asarray(force, float)
-    if not (np.isfinite(dt) and dt > 0):
-        raise SettingsError(f"the sample step dt must be finite and > 0 s, got {dt}")
+    x = float_array("stroke", stroke)
+    F = float_array("force", force)
+    dt = check_number("the sample step dt", dt, lo=0.0, strict=True, unit="s")
     if x.shape != F.shape or x.ndim != 1 or x.size < 8:
         raise SettingsError("stroke and force must be 1-D arrays of the same length (>= 8 samples)")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(F))):
@@ -67,8 +78,11 @@ def loop_work(stroke, force, dt: float) -> float:
     X = np.fft.rfft(x)
     if n % 2 == 0:
         X[-1] = 0.0  # Nyquist bin has no well-defined derivative
-    v = np.fft.irfft(1j * omega_k * X, n)
-    return float(np.sum(F * v) * dt)
+    with np.errstate(all="ignore"):  # overflow is caught by the check below
+        v = np.fft.irfft(1j * omega_k * X, n)
+        work = float(np.sum(F * v) * dt)
+    require_finite({"loop work": work}, "force-displacement loop")
+    return work
 
 
 def equivalent_damping(stroke, force, dt: float, frequency_hz: float, amplitude_m: float | None = None) -> float:
@@ -110,11 +124,10 @@ def equivalent_damping(stroke, force, dt: float, frequency_hz: float, amplitude_
     ----------
     .. [1] regensus theory manual, docs/theory.md §3.5.
     """
-    if not (np.isfinite(frequency_hz) and frequency_hz > 0):
-        raise SettingsError(f"frequency must be finite and > 0 Hz, got {frequency_hz}")
-    x = np.asarray(stroke, float)
+    frequency_hz = check_number("frequency", frequency_hz, lo=0.0, strict=True, unit="Hz")
+    x = float_array("stroke", stroke)
     work = loop_work(x, force, dt)
-    A = 0.5 * (x.max() - x.min()) if amplitude_m is None else float(amplitude_m)
+    A = 0.5 * (x.max() - x.min()) if amplitude_m is None else check_number("amplitude", amplitude_m, unit="m")
     if not (np.isfinite(A) and A > 0):
         raise SettingsError("the stroke amplitude must be finite and > 0 to compute equivalent damping")
     periods = x.size * dt * frequency_hz
@@ -123,7 +136,10 @@ def equivalent_damping(stroke, force, dt: float, frequency_hz: float, amplitude_
             f"the record spans {periods:.6g} periods of {frequency_hz:g} Hz: "
             "give a whole number of periods (the last sample one step before the first repeats)"
         )
-    return work / (round(periods) * np.pi * 2 * np.pi * frequency_hz * A**2)
+    with np.errstate(all="ignore"):  # numpy division: an underflowed A² gives inf, refused below
+        c_eq = np.float64(work) / (round(periods) * np.pi * 2 * np.pi * frequency_hz * np.float64(A) ** 2)
+    require_finite({"equivalent damping": c_eq}, "force-displacement loop")
+    return float(c_eq)
 
 
 @dataclass(frozen=True)
@@ -194,7 +210,17 @@ def damper_loop(
     Raises
     ------
     SettingsError
-        For a non-positive frequency or amplitude, or negative damping or inertance.
+        For a frequency or amplitude that is not a number > 0, damping or inertance
+        that is not a number >= 0, or ``samples_per_period`` that is not an integer in
+        [8, :data:`MAX_SAMPLES_PER_PERIOD`].
+    ResultCheckError
+        When the record or its work is not finite, or ``c_eq`` differs from ``c`` by
+        more than ``LOOP_TOL · c + LOOP_INERTER_TOL · b ω`` (its own closed-form check).
+
+    Warns
+    -----
+    PlausibilityWarning
+        For an amplitude beyond a typical travel (:data:`regensus.checks.TYPICAL_TRAVEL_M`).
 
     Notes
     -----
@@ -205,15 +231,37 @@ def damper_loop(
     ----------
     .. [1] regensus theory manual, docs/theory.md §3.5.
     """
-    for name, v, lo in (("frequency", frequency_hz, 0.0), ("amplitude", amplitude_m, 0.0)):
-        if not np.isfinite(v) or v <= lo:
-            raise SettingsError(f"{name} must be > 0, got {v}")
-    if damping < 0 or inertance < 0:
-        raise SettingsError("damping and inertance must be >= 0")
+    frequency_hz = check_number("frequency", frequency_hz, lo=0.0, strict=True, unit="Hz")
+    amplitude_m = check_number("amplitude", amplitude_m, lo=0.0, strict=True, unit="m")
+    damping = check_number("damping", damping, lo=0.0, unit="N·s/m")
+    inertance = check_number("inertance", inertance, lo=0.0, unit="kg")
+    if isinstance(samples_per_period, bool) or not isinstance(samples_per_period, numbers.Integral):
+        raise SettingsError(f"samples_per_period must be an integer, got {samples_per_period!r}")
+    if not 8 <= samples_per_period <= MAX_SAMPLES_PER_PERIOD:
+        raise SettingsError(
+            f"samples_per_period must be between 8 and {MAX_SAMPLES_PER_PERIOD}, got {samples_per_period}"
+        )
+    n = int(samples_per_period)
+    what = f"damper loop{' ' + label if label else ''} ({frequency_hz:g} Hz, {amplitude_m:g} m)"
     w = 2 * np.pi * frequency_hz
-    dt = 1.0 / (frequency_hz * samples_per_period)
-    t = np.arange(samples_per_period) * dt
-    x = amplitude_m * np.sin(w * t)
-    F = inertance * (-w * w * x) + damping * amplitude_m * w * np.cos(w * t)
+    with np.errstate(all="ignore"):  # overflow is caught by the checks below
+        dt = 1.0 / (frequency_hz * n)
+        t = np.arange(n) * dt
+        x = amplitude_m * np.sin(w * t)
+        F = inertance * (-w * w * x) + damping * amplitude_m * w * np.cos(w * t)
+    require_finite({"time": t, "stroke": x, "force": F, "sample step": dt}, what)
+    if not dt > 0:
+        raise ResultCheckError(f"{what}: the sample step underflows to 0 s; lower the frequency")
     work = loop_work(x, F, dt)
-    return ForceLoop(frequency_hz, amplitude_m, t, x, F, work, work / (np.pi * w * amplitude_m**2), label)
+    with np.errstate(all="ignore"):  # numpy division: an underflowed A² gives inf, refused below
+        c_eq = np.float64(work) / (np.pi * w * np.float64(amplitude_m) ** 2)
+    require_finite({"equivalent damping": c_eq}, what)
+    # the loop checks itself against the closed form c_eq = c (ΔW = π c ω A², theory §3.5)
+    tol = LOOP_TOL * damping + LOOP_INERTER_TOL * inertance * w
+    if not abs(c_eq - damping) <= tol:
+        raise ResultCheckError(
+            f"{what}: the loop's equivalent damping {c_eq:.6g} N·s/m differs from the damper's {damping:.6g} N·s/m "
+            f"by more than {tol:.3g}: the inputs are beyond what the record resolves in floating point"
+        )
+    check_stroke(amplitude_m, what)
+    return ForceLoop(frequency_hz, amplitude_m, t, x, F, work, float(c_eq), label)

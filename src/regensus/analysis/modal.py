@@ -14,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from regensus.errors import SettingsError
+from regensus.checks import require_finite, require_fraction
+from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar, natural_frequencies
+from regensus.roads.checks import check_array, check_number
 
 #: mode names, in ascending order of natural frequency
 MODES = ("body", "wheel_hop")
@@ -83,6 +85,17 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
         [Hz] and damping ratios [-] from the eigenvalues of ``A``, and the
         undamped mode shapes ``(n_modes, 2)`` [-], each scaled to max ``|·|`` = 1.
 
+    Raises
+    ------
+    ParameterError
+        For a ``model`` that is not a :class:`QuarterCar`.
+    SettingsError
+        For a ``tire_damping_frequency`` that is not a number > 0 Hz.
+    ResultCheckError
+        When a frequency, damping ratio or mode shape is not finite, or a damping
+        ratio lies outside [0, 1] (a passive model's eigenvalues are in the closed
+        left half-plane).
+
     Notes
     -----
     The undamped modes solve the generalised eigenproblem ``K φ = ω² M φ`` with
@@ -95,22 +108,57 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.3.
     """
+    _check_model(model)
+    if tire_damping_frequency is not None:
+        tire_damping_frequency = check_number(
+            "tire_damping_frequency", tire_damping_frequency, lo=0.0, strict=True, unit="Hz"
+        )
     p = model.params
-    fn = natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)
+    what = f"modal analysis of {model.label or 'the quarter car'}"
     import scipy.linalg
 
-    lam, vec = scipy.linalg.eigh(model.stiffness_matrix(), model.mass_matrix())
-    shapes = (vec / np.max(np.abs(vec), axis=0)).T  # eigh: one mode per column → one mode per row
-    fd, zeta = [], []
-    for i, f_mode in enumerate(fn):
-        fr = f_mode if (p.c_t == "law" and tire_damping_frequency is None) else tire_damping_frequency
-        A = model.state_space(fr)[0]
-        ev = np.linalg.eigvals(A)
-        ev = ev[np.argsort(np.abs(ev))]
-        pair = ev[2 * i] if i < 2 else ev[0]
-        fd.append(abs(pair.imag) / (2 * np.pi))
-        zeta.append(-pair.real / abs(pair))
-    return ModalResult(fn, np.array(fd), np.array(zeta), shapes.copy(), model.label)
+    with np.errstate(all="ignore"):  # overflow is caught by the checks below
+        fn = natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)
+        K, M = model.stiffness_matrix(), model.mass_matrix()
+        require_finite({"natural frequencies": fn, "stiffness matrix": K, "mass matrix": M}, what)
+        try:
+            lam, vec = scipy.linalg.eigh(K, M)
+        except (np.linalg.LinAlgError, ValueError):
+            raise ResultCheckError(
+                f"{what}: the mass and stiffness matrices are not positive definite in floating point; "
+                "bring the parameters back towards physical values"
+            ) from None
+        shapes = (vec / np.max(np.abs(vec), axis=0)).T  # eigh: one mode per column → one mode per row
+        fd, zeta = [], []
+        for i, f_mode in enumerate(fn):
+            fr = f_mode if (p.c_t == "law" and tire_damping_frequency is None) else tire_damping_frequency
+            A = model.state_space(fr)[0]
+            require_finite({"state matrix": A}, what)
+            ev = np.linalg.eigvals(A)
+            ev = ev[np.argsort(np.abs(ev))]
+            pair = ev[2 * i] if i < 2 else ev[0]
+            fd.append(abs(pair.imag) / (2 * np.pi))
+            zeta.append(-pair.real / abs(pair))
+    result = ModalResult(fn, np.array(fd), np.array(zeta), shapes.copy(), model.label)
+    require_finite(
+        {
+            "natural_frequencies_hz": result.natural_frequencies_hz,
+            "damped_frequencies_hz": result.damped_frequencies_hz,
+            "damping_ratios": result.damping_ratios,
+            "mode_shapes": result.mode_shapes,
+        },
+        what,
+    )
+    for z in result.damping_ratios:  # a passive system's eigenvalues lie in the closed left half-plane
+        require_fraction("damping ratio", float(z), what)
+    return result
+
+
+def _check_model(model) -> None:
+    if not isinstance(model, QuarterCar):
+        raise ParameterError(
+            f"model must be a QuarterCar, got {type(model).__name__}; build one with QuarterCar.from_preset(name)"
+        )
 
 
 @dataclass(frozen=True)
@@ -165,8 +213,12 @@ def natural_frequencies_vs_inertance(model: QuarterCar, inertance_kg=None) -> In
 
     Raises
     ------
+    ParameterError
+        For a ``model`` that is not a :class:`QuarterCar`.
     SettingsError
         For inertances that are not a 1-D array of finite values >= 0.
+    ResultCheckError
+        When a natural frequency is not finite.
 
     Notes
     -----
@@ -178,8 +230,16 @@ def natural_frequencies_vs_inertance(model: QuarterCar, inertance_kg=None) -> In
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.3.
     """
-    b = np.linspace(0.0, 20.0, 201) if inertance_kg is None else np.asarray(inertance_kg, float)
-    if b.ndim != 1 or not np.all(np.isfinite(b)) or np.any(b < 0):
+    _check_model(model)
+    b = (
+        np.linspace(0.0, 20.0, 201)
+        if inertance_kg is None
+        else check_array("inertance_kg", inertance_kg, lo=0.0, unit="kg")
+    )
+    if b.ndim != 1:
         raise SettingsError("inertance values must be a 1-D array of finite values >= 0 kg")
     p = model.params
-    return InertanceSweep(b, natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, b), model.label)
+    with np.errstate(all="ignore"):
+        fn = natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, b)
+    require_finite({"natural_frequencies_hz": fn}, f"inertance sweep of {model.label or 'the quarter car'}")
+    return InertanceSweep(b, fn, model.label)

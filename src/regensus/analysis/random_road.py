@@ -19,15 +19,27 @@ Mean absorbed powers: ``P_c = c ⟨(ẋ_u − ẋ_s)²⟩ = c ∫ ω² |H_SWS|²
 
 from __future__ import annotations
 
+import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.integrate import simpson
 
 from regensus.analysis.harmonic import harmonic_response
-from regensus.errors import SettingsError
+from regensus.checks import G_ACC, check_speed, check_stroke, plausibility, require_finite, require_memory
+from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
+from regensus.roads.checks import check_number
+
+#: Largest spectral grid [points]: Simpson's rule on 4001 log-spaced points is already exact to ~1e-10.
+MAX_N_POINTS = 1_000_001
+#: Lowest temporal frequency [Hz] of the integration band n_min u (a period of 30 000 years)
+MIN_FREQUENCY_HZ = 1e-12
+#: Bytes per design and grid point held by the integration (harmonic outputs, PSD, integrands).
+BYTES_PER_POINT = 256
 
 
 @dataclass(frozen=True)
@@ -92,19 +104,33 @@ class RandomRoadStatistics:
         )
 
 
-def _frequency_grid(road_class: str, speed_m_s: float, band, n_points: int):
-    if not np.isfinite(speed_m_s) or speed_m_s <= 0:
-        raise SettingsError(f"speed must be > 0 m/s, got {speed_m_s}")
+def _frequency_grid(road_class: str, speed_m_s: float, band, n_points: int, n_designs: int = 1):
+    if not isinstance(road_class, str):
+        raise SettingsError(f"road class must be a letter A-H, got {road_class!r}")
+    u = check_number("speed", speed_m_s, lo=0.0, strict=True, unit="m/s")
+    if isinstance(band, (str, bytes)):
+        raise SettingsError(f"band must be two numbers (n_min, n_max) in cycles/m, got {band!r}")
     try:
         n1, n2 = (float(v) for v in band)
     except (TypeError, ValueError):
         raise SettingsError(f"band must be two numbers (n_min, n_max) in cycles/m, got {band!r}") from None
     if not (0 < n1 < n2 and np.isfinite(n2)):
         raise SettingsError(f"band must satisfy 0 < n_min < n_max (cycles/m), got {band}")
-    if n_points < 101:
-        raise SettingsError("n_points must be at least 101")
-    f = np.geomspace(n1 * speed_m_s, n2 * speed_m_s, n_points | 1)
-    return f, iso8608_psd_temporal(f, road_class, speed_m_s)
+    if not (n1 * u >= MIN_FREQUENCY_HZ and math.isfinite(n2 * u)):
+        raise SettingsError(
+            f"the band's temporal frequencies n u = {n1 * u:.3g}-{n2 * u:.3g} Hz are beyond what the integration "
+            f"resolves (from {MIN_FREQUENCY_HZ:g} Hz, finite): raise or lower the speed"
+        )
+    if isinstance(n_points, bool) or not isinstance(n_points, numbers.Integral):
+        raise SettingsError(f"n_points must be an integer, got {n_points!r}")
+    if not 101 <= n_points <= MAX_N_POINTS:
+        raise SettingsError(f"n_points must be between 101 and {MAX_N_POINTS}, got {n_points}")
+    n = int(n_points) | 1
+    require_memory(
+        float(n) * max(n_designs, 1) * BYTES_PER_POINT, "the spectral integration", "use fewer n_points or designs"
+    )
+    f = np.geomspace(n1 * u, n2 * u, n)
+    return f, iso8608_psd_temporal(f, road_class, u)
 
 
 def spectral_statistics(
@@ -143,9 +169,14 @@ def spectral_statistics(
 
     Raises
     ------
+    ParameterError
+        For ``params`` that are neither SuspensionParameters nor a mapping of design arrays.
     SettingsError
-        For an unknown road class, a non-positive speed, a bad band, or
-        ``n_points`` < 101.
+        For an unknown road class, a speed that is not a number > 0 m/s, a bad
+        band, an ``n_points`` that is not an integer in [101, :data:`MAX_N_POINTS`],
+        or a grid larger than the memory available.
+    ResultCheckError
+        When a statistic is not finite.
 
     Notes
     -----
@@ -162,27 +193,40 @@ def spectral_statistics(
     ----------
     .. [1] regensus theory manual, docs/theory.md §2 (ISO 8608 PSD), §4 (harmonic response).
     """
-    f, G = _frequency_grid(road_class, speed_m_s, band, n_points)
+    if isinstance(params, SuspensionParameters):
+        n_designs = 1
+    elif isinstance(params, Mapping):
+        n_designs = max([int(np.size(v)) for v in params.values() if not isinstance(v, (str, bytes))] or [1])
+    else:
+        raise ParameterError(
+            f"params must be SuspensionParameters or a mapping of design arrays, got {type(params).__name__}"
+        )
+    f, G = _frequency_grid(road_class, speed_m_s, band, n_points, n_designs)
     if not isinstance(params, SuspensionParameters):
-        params = {k: (np.reshape(v, (-1, 1)) if np.ndim(v) > 0 else v) for k, v in params.items()}
+        params = {
+            k: (np.reshape(v, (-1, 1)) if np.ndim(v) > 0 and not isinstance(v, (str, bytes)) else v)
+            for k, v in params.items()
+        }
     h = harmonic_response(params, f, 1.0)
     Gf, lnf = G * f, np.log(f)
 
     def integral(y2):  # ∫ y² G df = ∫ y² G f d(ln f)
         return simpson(np.broadcast_to(y2, h.power_motor_w.shape) * Gf, x=lnf, axis=-1)
 
-    return {
-        "band_hz": (float(f[0]), float(f[-1])),
-        "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
-        "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
-        "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
-        "tire_load_rms": np.sqrt(integral(h.tire_load_peak**2)),
-        # per unit amplitude p_* = c ω² |x|²/2, so c ω² |x|² = 2 p_*
-        "power_damper_w": integral(2 * h.power_damper_w),
-        "power_motor_w": integral(2 * h.power_motor_w),
-        "power_tire_w": integral(2 * h.power_tire_w),
-        "power_load_w": integral(2 * h.power_load_w),
-    }
+    with np.errstate(all="ignore"):  # overflow is caught by the check below
+        out = {
+            "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
+            "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
+            "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
+            "tire_load_rms": np.sqrt(integral(h.tire_load_peak**2)),
+            # per unit amplitude p_* = c ω² |x|²/2, so c ω² |x|² = 2 p_*
+            "power_damper_w": integral(2 * h.power_damper_w),
+            "power_motor_w": integral(2 * h.power_motor_w),
+            "power_tire_w": integral(2 * h.power_tire_w),
+            "power_load_w": integral(2 * h.power_load_w),
+        }
+    require_finite(out, f"random-road statistics (ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s)")
+    return {"band_hz": (float(f[0]), float(f[-1])), **out}
 
 
 def random_road_statistics(
@@ -211,8 +255,18 @@ def random_road_statistics(
 
     Raises
     ------
-    SettingsError
+    ParameterError
+        For ``params`` that are not SuspensionParameters.
+    SettingsError, ResultCheckError
         As :func:`spectral_statistics`.
+
+    Warns
+    -----
+    PlausibilityWarning
+        For a speed beyond a road vehicle's (:data:`regensus.checks.MAX_PLAUSIBLE_SPEED_M_S`),
+        3σ of the dynamic tire load above the static load ``(m_s + m_u) g`` (the message gives
+        the Gaussian probability ½ erfc(F_static / σ√2) that the tire leaves the road), or 3σ
+        of the stroke beyond :data:`regensus.checks.TYPICAL_TRAVEL_M`.
 
     Notes
     -----
@@ -223,10 +277,33 @@ def random_road_statistics(
     ----------
     .. [1] regensus theory manual, docs/theory.md §2 (ISO 8608 PSD), §4 (harmonic response).
     """
+    if not isinstance(params, SuspensionParameters):
+        raise ParameterError(
+            f"params must be SuspensionParameters, got {type(params).__name__}; for many designs at once "
+            "use spectral_statistics"
+        )
     d = spectral_statistics(params, road_class, speed_m_s, band, n_points)
-    return RandomRoadStatistics(
+    s = RandomRoadStatistics(
         road_class=road_class.upper(),
         speed_m_s=float(speed_m_s),
         band_hz=(float(d["band_hz"][0]), float(d.pop("band_hz")[1])),
         **{k: float(v) for k, v in d.items()},
     )
+    _check_plausibility(s, params)
+    return s
+
+
+def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -> None:
+    """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel."""
+    what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
+    check_speed(s.speed_m_s, what)
+    static = (params.m_s + params.m_u) * G_ACC
+    if 3.0 * s.tire_load_rms > static:
+        # Gaussian dynamic load: the tire leaves the road when F_dyn < −static, with probability ½ erfc(static / σ√2)
+        p = 0.5 * math.erfc(static / (s.tire_load_rms * math.sqrt(2.0)))
+        plausibility(
+            f"{what}: 3σ of the dynamic tire load ({3.0 * s.tire_load_rms:.4g} N) exceeds the static load "
+            f"({static:.4g} N): the tire leaves the road {100 * p:.3g} % of the time (Gaussian load), where the "
+            "linear model no longer holds"
+        )
+    check_stroke(3.0 * s.suspension_stroke_rms, f"{what} (3σ of the stroke)")

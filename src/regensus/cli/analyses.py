@@ -80,9 +80,14 @@ def harmonic(
     as_json: bool = JsonOpt,
 ):
     """Steady-state response and energy split for a sine road (theory §4)."""
-    from regensus.analysis.harmonic import harmonic_response
+    from regensus.analysis.harmonic import check_plausibility, harmonic_response
+    from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ, check_number
 
-    h = harmonic_response(model(preset, set_).params, frequency, amplitude)
+    check_number("--frequency", frequency, unit="Hz", hi=MAX_FREQUENCY_HZ)  # the lower bounds: harmonic_response
+    check_number("--amplitude", amplitude, unit="m", hi=MAX_AMPLITUDE_M)
+    params = model(preset, set_).params
+    h = harmonic_response(params, frequency, amplitude)
+    check_plausibility(h, params, f"sine {amplitude:g} m at {frequency:g} Hz")
     emit(
         as_json,
         {
@@ -111,7 +116,9 @@ def random_road(
 ):
     """RMS responses and mean powers on an ISO 8608 random road (spectral integration of the PSD)."""
     from regensus.analysis.random_road import random_road_statistics
+    from regensus.roads.checks import MAX_SPEED_M_S, check_number
 
+    check_number("--speed", speed, lo=0.0, strict=True, unit="m/s", hi=MAX_SPEED_M_S)
     s = random_road_statistics(model(preset, set_).params, road_class, speed)
     emit(as_json, s.to_dict(), f"{preset}: ISO 8608 class {s.road_class} at {speed:g} m/s")
 
@@ -125,7 +132,10 @@ def loop(
 ):
     """The damper alone under a prescribed sine stroke: loop work and equivalent damping (theory §3.5)."""
     from regensus.analysis.loop import damper_loop
+    from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ, check_number
 
+    check_number("--frequency", frequency, lo=0.0, strict=True, unit="Hz", hi=MAX_FREQUENCY_HZ)
+    check_number("--amplitude", amplitude, lo=0.0, strict=True, unit="m", hi=MAX_AMPLITUDE_M)
     m = model(preset, set_)
     lp = damper_loop(m.damping, m.params.inertance, frequency, amplitude)
     emit(
@@ -154,15 +164,24 @@ def response(
     """Frequency responses of BA, DTD, SWS, tire load and damper force (theory §1.4): CSV + figure."""
     import numpy as np
 
-    from regensus.analysis.frequency import frequency_response
+    from regensus.analysis.frequency import BYTES_PER_FREQUENCY, MAX_RESPONSE_FREQUENCY_HZ, frequency_response
+    from regensus.checks import require_memory
     from regensus.errors import SettingsError
+    from regensus.files import output_folder
     from regensus.plotting import new_figure, save_figure
+    from regensus.roads.checks import check_number
 
+    check_number("--f-min", f_min, lo=0.0, strict=True, unit="Hz")
+    check_number("--f-max", f_max, lo=0.0, strict=True, unit="Hz", hi=MAX_RESPONSE_FREQUENCY_HZ)
     if not (0 < f_min < f_max) or points < 2:
         raise SettingsError("need 0 < --f-min < --f-max and --points >= 2")
+    # the response, its table and CSV text, and five plotted lines
+    require_memory(
+        float(points) * (BYTES_PER_FREQUENCY + 1024), f"a response at {points} frequencies", "use fewer --points"
+    )
     m = model(preset, set_)
+    output = output_folder(output, "--output")
     fr = frequency_response(m, np.geomspace(f_min, f_max, points))
-    output.mkdir(parents=True, exist_ok=True)
     fr.to_dataframe().to_csv(output / "frequency_response.csv", index=False)
     fig, ax = new_figure(2, 3, figsize=(11, 6))
     fr.plot(axes=ax.ravel()[:5])

@@ -50,10 +50,24 @@ def sensitivity(
     curve families, exact normalised coefficients (∂y/∂p)(p/y) and Sobol indices."""
     import numpy as np
 
-    from regensus.design.sensitivity import sensitivity_coefficients, sensitivity_curves, sobol_indices
+    from regensus.design.sensitivity import (
+        MAX_FREQUENCIES,
+        MAX_SOBOL_BASE,
+        sensitivity_coefficients,
+        sensitivity_curves,
+        sobol_indices,
+    )
+    from regensus.design.variables import check_count, check_seed
+    from regensus.files import output_folder
 
     if not (0 < f_min < f_max) or points < 2:
         raise SettingsError("need 0 < --f-min < --f-max and --points >= 2")
+    check_count("--points", points, 2, MAX_FREQUENCIES, "log-spaced frequencies")  # before allocating them
+    if sobol_samples:
+        check_count("--sobol-samples", sobol_samples, 2, MAX_SOBOL_BASE, "Saltelli's N, a power of 2")
+    check_seed(seed)
+    if output is not None:
+        output_folder(output_folder(output) / "figures", "figures folder")  # refuse an unusable --output now
     p = model(preset, set_).params
     names = [s.strip() for s in parameters.split(",") if s.strip()]
     f = np.geomspace(f_min, f_max, points)
@@ -173,8 +187,15 @@ def optimize(
 ):
     """Damping optimisation (theory §5): PSO on J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t(z_t − z_g))²⟩ with limits,
     or an NSGA-II Pareto set of recovered power vs comfort vs road holding."""
-    from regensus.design.optimize import grid_search, make_goal, optimize_pso, pareto_front
+    from regensus.design.optimize import MAX_GRID_POINTS, grid_search, make_goal, optimize_pso, pareto_front
+    from regensus.design.variables import check_count, check_seed
+    from regensus.files import output_folder
 
+    check_seed(seed)
+    if grid_points:
+        check_count("--grid-points", grid_points, 2, MAX_GRID_POINTS, "points per variable of the brute-force check")
+    if output is not None:
+        output_folder(output_folder(output) / "figures", "figures folder")  # refuse an unusable --output now
     overrides = assignments(set_)
     if method == "pso":
         r = floats(weights, "--weights") if weights else None
@@ -275,8 +296,7 @@ def optimize(
         front.plot(axes=ax[0])
         sec.figure(fig, "pareto", "Pareto set.", df)
         sec.table("pareto", "Pareto set", df)
-        pq = Path(output) / "pareto.parquet"
-        Path(output).mkdir(parents=True, exist_ok=True)
+        pq = output_folder(output) / "pareto.parquet"
         df.to_parquet(pq, index=False)
         data["files"] = sec.write(output, {k: v for k, v in data.items() if k != "pareto"}, command_line())
         data["files"]["pareto_parquet"] = str(pq)
@@ -299,8 +319,11 @@ def bench_sweep_cmd(
     """Study B's stepped-sine bench (theory §2, §5) per damper setting: RMS body acceleration,
     RMS tire load and the terminal voltage of a supercap charged by the linear motor."""
     from regensus.design.bench_emulation import SupercapHarvester, bench_sweep
+    from regensus.files import output_folder
     from regensus.roads import SteppedSine
 
+    if output is not None:
+        output_folder(output_folder(output) / "figures", "figures folder")  # refuse an unusable --output now
     p = model(preset, set_).params
     hv = SupercapHarvester(capacitance, esr, diode_drop, initial_voltage)
     res = bench_sweep(p, floats(settings, "--settings"), hv, SteppedSine.study_b_bench(step_duration), step_rate)
@@ -349,8 +372,7 @@ def bench_sweep_cmd(
             pd.DataFrame([{"c_s_ns_per_m": r.c_s, **r.ledger.to_dict()} for r in res.runs]),
         )
         sig = pd.concat([r.signals() for r in res.runs], ignore_index=True)
-        Path(output).mkdir(parents=True, exist_ok=True)
-        sig.to_parquet(Path(output) / "bench_signals.parquet", index=False)
+        sig.to_parquet(output_folder(output) / "bench_signals.parquet", index=False)
         data["files"] = sec.write(output, data, command_line())
         data["files"]["signals_parquet"] = str(Path(output) / "bench_signals.parquet")
     summary = (
@@ -367,7 +389,9 @@ def sweep(
     sweep_file: Path = typer.Argument(..., help="sweep TOML file (see examples/sweep_harmonic.toml)"),
     output: Path = typer.Option(Path("out/sweep"), "--output", "-o", help="dataset folder (resumable)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of an existing Dask scheduler"),
-    workers: int = typer.Option(2, "--workers", help="workers of the local Dask cluster"),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", help="worker processes of the local Dask cluster (default 2; at most the CPUs)"
+    ),
     serial: bool = typer.Option(False, "--serial", help="no Dask: compute in this process"),
     preset: Optional[str] = typer.Option(None, "--preset", "-p", help="replace the file's preset"),
     set_: Optional[list[str]] = SetOpt,
@@ -377,7 +401,7 @@ def sweep(
     """Evaluate a design sweep in chunks on Dask into a Parquet dataset; rerun to resume."""
     from regensus.design.sweep import SweepSpec, run_sweep
 
-    if workers < 1:
+    if workers is not None and workers < 1:
         raise SettingsError("--workers must be >= 1")
     overrides = assignments(set_)
     spec = SweepSpec.from_toml(sweep_file, preset, overrides)
@@ -390,7 +414,7 @@ def sweep(
         "dataset": str(Path(run.output) / "data"),
         "manifest": str(Path(run.output) / "manifest.json"),
     }
-    if report and spec.n_designs <= 2_000_000:
+    if report and spec.n_rows <= 2_000_000:  # rows: a harmonic store = "full" has one per design × frequency
         from regensus.design.sweep import load_sweep
         from regensus.plotting import new_figure
         from regensus.reporting.page import Section

@@ -41,16 +41,27 @@ def simulate(
     as_json: bool = JsonOpt,
 ):
     """Time-domain simulation on a road (exact discretisation) with its energy balance."""
+    from regensus.mechanics.time_domain import require_simulation_memory
     from regensus.mechanics.time_domain import simulate as simulate_linear
     from regensus.roads import parse_road
+    from regensus.roads.checks import MAX_FREQUENCY_HZ, check_number
 
     if control is not None or drive is not None:
         return simulate_chain(
             preset, set_, road, drive, control or "constant:1000", fidelity, duration, output, as_json
         )
-    r = simulate_linear(
-        model(preset, set_), parse_road(road), duration, sample_rate, tire_damping_frequency=tire_damping_frequency
-    )
+    car, road_in = model(preset, set_), parse_road(road)
+    road_in.check_bounds()
+    if tire_damping_frequency is not None:
+        check_number(
+            "--tire-damping-frequency", tire_damping_frequency, lo=0.0, strict=True, unit="Hz", hi=MAX_FREQUENCY_HZ
+        )
+    require_simulation_memory(duration, sample_rate, table=output is not None)  # before anything is allocated
+    if output is not None:
+        from regensus.files import output_folder
+
+        output = output_folder(output, "--output")
+    r = simulate_linear(car, road_in, duration, sample_rate, tire_damping_frequency=tire_damping_frequency)
     data = {
         "road": r.road,
         "duration_s": duration,
@@ -67,7 +78,6 @@ def simulate(
     if output is not None:
         from regensus.plotting import new_figure, save_figure
 
-        output.mkdir(parents=True, exist_ok=True)
         r.to_dataframe().to_csv(output / "simulation.csv", index=False)
         fig, ax = new_figure(3, 1, figsize=(9, 6), sharex=True)
         r.plot(axes=ax[:, 0])
@@ -91,7 +101,9 @@ def simulate_chain(preset, sets, road, drive, control, fidelity, duration, outpu
     if drive is not None:
         r = simulate_harvester(None, el, parse_drive(drive), ctl, duration, lead=car.params.lead, fidelity=fidelity)
     else:
-        r = simulate_harvester(car, el, parse_road(road), ctl, duration, fidelity=fidelity)
+        road_in = parse_road(road)
+        road_in.check_bounds()
+        r = simulate_harvester(car, el, road_in, ctl, duration, fidelity=fidelity)
     data = {"preset": preset, "description": r.description, **r.summary()}
     if output is not None:
         from regensus.plotting import new_figure, plot_harvest, save_figure

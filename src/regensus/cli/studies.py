@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shlex
 import sys
 from pathlib import Path
@@ -19,10 +18,12 @@ def run(
     as_json: bool = JsonOpt,
 ):
     """Run a study (default: li2019_car EMD vs li2019_car_passive) and write its report."""
+    from regensus.files import output_folder
     from regensus.reporting.study_report import write_report
     from regensus.studies.scenario import Scenario, run_study
 
     sc = Scenario.from_toml(scenario) if scenario is not None else Scenario()
+    output_folder(output_folder(output, "report folder") / "figures", "figures folder")  # refuse a bad --output now
     steps = 3 * len(sc.suspensions) + 2
     show = sys.stderr.isatty() and not as_json
     from rich.progress import Progress
@@ -39,9 +40,7 @@ def run(
         bar.update(task, advance=1)
     summary = {"report": str(path), "output": str(output), "elapsed_s": result.elapsed_s, "summary": result.summary()}
     if as_json:
-        from regensus.files import json_ready
-
-        typer.echo(json.dumps(json_ready(summary)))
+        emit(True, summary)
     else:
         typer.echo(f"report written to {path} ({result.elapsed_s:.1f} s of analyses)")
 
@@ -55,24 +54,21 @@ def rig_efficiency(
     as_json: bool = JsonOpt,
 ):
     """Study A's rig table (1.5–4 Hz, 8 mm) and 3 Hz loops (3/4/5 mm): simulated beside measured (theory §6)."""
+    from regensus.files import output_folder
     from regensus.reporting.rig_report import write_rig_report
     from regensus.studies.rig_efficiency import run_rig_efficiency
 
+    output_folder(output_folder(output, "report folder") / "figures", "figures folder")  # refuse a bad --output now
     res = run_rig_efficiency(preset, assignments(set_), cast(Literal["switched", "averaged"], fidelity), duration)
     paths = write_rig_report(res, output, command=command_line())
     if as_json:
-        from regensus.files import json_ready
-
-        typer.echo(
-            json.dumps(
-                json_ready(
-                    {
-                        "report": paths["report"],
-                        "power": res.power.to_dict(orient="records"),
-                        "loops": res.loops.to_dict(orient="records"),
-                    }
-                )
-            )
+        emit(
+            True,
+            {
+                "report": paths["report"],
+                "power": res.power.to_dict(orient="records"),
+                "loops": res.loops.to_dict(orient="records"),
+            },
         )
         return
     from rich.console import Console

@@ -41,9 +41,23 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from regensus.checks import require_finite, require_memory, require_residual
+from regensus.design.variables import as_parameters, check_number
 from regensus.errors import SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads import SteppedSine
+
+#: highest RK4 rate [steps/s]: 1e8 resolves modes up to ~10 MHz, far beyond a quarter car
+MAX_STEP_RATE_HZ = 1e8
+#: most RK4 steps of one run or sweep (about 90 s of the compiled kernel, ~1.1e7 steps/s)
+MAX_STEPS = 10**9
+#: most damper settings of one sweep
+MAX_SETTINGS = 100
+#: the RK4 step times the fastest rate of the linearised bench (|eigenvalue| [1/s]) may not exceed this
+#: (well inside RK4's stability limit of ~2.8; at 0.25 the energy ledger closes to ~2e-5, at 0.5 only to ~4e-4)
+MAX_STEP_TIMES_RATE = 0.25
+#: relative residual of the energy ledger a run must close to (measured ~3e-6 at the coarsest allowed step)
+LEDGER_BOUND = 1e-4
 
 #: energy integrals of the kernel, in slot order (the :class:`BenchLedger` fields they fill)
 LEDGER_TERMS = ("road_work_j", "damper_j", "tire_j", "winding_j", "diode_j", "esr_j", "transducer_j", "capacitor_in_j")
@@ -306,14 +320,17 @@ class SupercapHarvester:
     initial_voltage_v: float = 0.0  #: capacitor voltage at t = 0 [V]
 
     def __post_init__(self):
-        for name, v, strict in (
-            ("capacitance_f", self.capacitance_f, True),
-            ("esr_ohm", self.esr_ohm, False),
-            ("diode_drop_v", self.diode_drop_v, False),
-            ("initial_voltage_v", self.initial_voltage_v, False),
+        # bounds: supercap modules hold up to ~1e4 F, and 1e9 F stands for an ideal voltage sink (v_C ≈ 0);
+        # an ESR above 1 kΩ or a diode above 10 V harvests nothing; 10 kV is beyond any vehicle store
+        for name, v, strict, hi, unit in (
+            ("capacitance_f", self.capacitance_f, True, 1e9, "F"),
+            ("esr_ohm", self.esr_ohm, False, 1e3, "Ω"),
+            ("diode_drop_v", self.diode_drop_v, False, 10.0, "V"),
+            ("initial_voltage_v", self.initial_voltage_v, False, 1e4, "V"),
         ):
-            if not np.isfinite(v) or v < 0 or (strict and v == 0):
-                raise SettingsError(f"{name} = {v} is invalid: must be {'> 0' if strict else '>= 0'}")
+            ok = not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating))
+            if not ok or not np.isfinite(v) or v < 0 or (strict and v == 0) or v > hi:
+                raise SettingsError(f"{name} = {v!r} is invalid: must be in {'(' if strict else '['}0, {hi:g}] {unit}")
 
 
 @dataclass(frozen=True)
@@ -448,6 +465,45 @@ class BenchSweep:
         return axes
 
 
+def _step_rate(step_rate_hz) -> float:
+    rate = check_number("step_rate_hz", step_rate_hz, "1/s")
+    if not 0 < rate <= MAX_STEP_RATE_HZ:
+        raise SettingsError(f"step_rate_hz = {rate:g} is invalid: must be in (0, {MAX_STEP_RATE_HZ:g}] steps/s")
+    return rate
+
+
+def _n_steps(road: SteppedSine, step_rate_hz: float) -> float:
+    """RK4 steps of one run through ``road`` (as float: it may be beyond int64)."""
+    f, _, d = np.asarray(road.segments, float).T
+    return float(np.sum(np.rint(2 * f * d) * np.ceil(step_rate_hz / (2 * f))))
+
+
+def _check_steps(n_steps: float, runs: int = 1) -> None:
+    if n_steps * runs > MAX_STEPS:
+        what = f"{runs} runs of {n_steps:.3g}" if runs > 1 else f"{n_steps:.3g}"
+        raise SettingsError(
+            f"the bench emulation needs {what} RK4 steps, more than {MAX_STEPS:.0e} (~90 s of compute): "
+            "shorten the steps (step_duration), lower step_rate_hz or give fewer settings"
+        )
+
+
+def _fastest_rate(p: SuspensionParameters, R: float, capacitance_f: float) -> float:
+    """Largest |eigenvalue| [1/s] of the bench linearised with the motor conducting (c = c_s + k_e k_f / R),
+    or the supercap's charging rate 1/(R C) if larger."""
+    assert p.k_e is not None and p.k_f is not None
+    ct = float(np.max(p.tire_damping_at(np.array([0.5, 15.0])))) if p.c_t == "law" else float(p.c_t)
+    c = p.c_s + p.k_e * p.k_f / R
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [-p.k_s / p.m_s, -c / p.m_s, p.k_s / p.m_s, c / p.m_s],
+            [0.0, 0.0, 0.0, 1.0],
+            [p.k_s / p.m_u, c / p.m_u, -(p.k_s + p.k_t) / p.m_u, -(c + ct) / p.m_u],
+        ]
+    )
+    return max(float(np.max(np.abs(np.linalg.eigvals(A)))), 1.0 / (R * capacitance_f))
+
+
 def _check_motor(p: SuspensionParameters):
     if p.k_e is None or p.k_f is None or p.R_int is None:
         raise SettingsError(
@@ -465,31 +521,61 @@ def bench_run(
 ) -> BenchRun:
     """Run one damper setting ``c_s`` [N·s/m] through the stepped sine ``road`` (default study B's
     bench, 5 s steps) with the supercap ``harvester``; ``step_rate_hz`` sets the RK4 step
-    (rounded per step to an even whole number per period); ``record_rate_hz`` the signals kept."""
+    (rounded per step to an even whole number per period); ``record_rate_hz`` the signals kept.
+
+    Raises
+    ------
+    SettingsError
+        For a preset without a linear motor, a step rate below 40 × the highest road frequency or
+        below 1 / MAX_STEP_TIMES_RATE × the design's fastest rate |λ|, more than MAX_STEPS steps, a
+        recording larger than the memory this machine can give, or settings of the wrong type.
+    ResultCheckError
+        If an output is not finite or the energy ledger does not close to LEDGER_BOUND.
+    """
+    params = as_parameters(params, "params")
     _check_motor(params)
+    if not isinstance(harvester, SupercapHarvester):
+        raise SettingsError(f"harvester must be a SupercapHarvester, got {type(harvester).__name__}")
     road = road or SteppedSine.study_b_bench(5.0)
     if not isinstance(road, SteppedSine):
         raise SettingsError("the bench emulation needs a SteppedSine road (regensus.roads.SteppedSine)")
-    if not (np.isfinite(step_rate_hz) and step_rate_hz > 0 and np.isfinite(record_rate_hz) and record_rate_hz > 0):
-        raise SettingsError("step_rate_hz and record_rate_hz must be > 0 Hz")
-    p = params.with_overrides({"c_s": float(c_s)})
+    step_rate_hz = _step_rate(step_rate_hz)
+    record_rate_hz = check_number("record_rate_hz", record_rate_hz, "Hz")
+    if not record_rate_hz > 0:
+        raise SettingsError(f"record_rate_hz = {record_rate_hz:g} is invalid: must be > 0 Hz")
+    p = params.with_overrides({"c_s": check_number("c_s", c_s, "N·s/m")})
     seg = np.asarray(road.segments, float)
     f, a, d = seg.T  # SteppedSine.segments rows: (frequency [Hz], amplitude [m], duration [s])
     if step_rate_hz < 40 * f.max():
         raise SettingsError(
             f"step_rate_hz = {step_rate_hz:g} is too coarse for {f.max():g} Hz: use >= {40 * f.max():g}"
         )
-    m = 2 * np.ceil(step_rate_hz / (2 * f)).astype(np.int64)  # steps per period, even
-    half = np.rint(2 * f * d).astype(np.int64)  # half periods per segment
+    assert p.R_int is not None and p.k_e is not None and p.k_f is not None  # _check_motor
+    R = p.R_int + harvester.esr_ohm
+    rate = _fastest_rate(p, R, harvester.capacitance_f)
+    if step_rate_hz * MAX_STEP_TIMES_RATE < rate:
+        raise SettingsError(
+            f"step_rate_hz = {step_rate_hz:g} is too coarse for this design's fastest mode "
+            f"(|λ| = {rate:.4g} 1/s of the stiffness, damping and supercap time constant): use >= "
+            f"{rate / MAX_STEP_TIMES_RATE:.4g}"
+        )
+    _check_steps(_n_steps(road, step_rate_hz))
+    m_f = 2 * np.ceil(step_rate_hz / (2 * f))  # steps per period, even
+    half_f = np.rint(2 * f * d)  # half periods per segment
+    m = m_f.astype(np.int64)
+    half = half_f.astype(np.int64)
     n = half * m // 2
     h = 1.0 / (f * m)
     periods = np.floor(half / 4).astype(np.int64)  # whole periods in the second half
     wstart = np.where(periods >= 1, n - periods * m, 0)
     dec = np.maximum(1, np.floor(1.0 / (record_rate_hz * h))).astype(np.int64)
     n_rec = int(np.sum(-(-n // dec))) + 1
+    require_memory(
+        float(n_rec) * (len(BenchRecord) + 8) * 8,
+        f"bench run recording {n_rec} samples",
+        "lower record_rate_hz or shorten the steps",
+    )
     ct = p.tire_damping_at(f) if p.c_t == "law" else np.full_like(f, float(p.c_t))
-    assert p.R_int is not None  # bench_run checks the motor data first
-    R = p.R_int + harvester.esr_ohm
     values = {
         BenchParam.m_s: p.m_s,
         BenchParam.m_u: p.m_u,
@@ -523,8 +609,19 @@ def bench_run(
         capacitor_change_j=0.5 * C * (vc**2 - harvester.initial_voltage_v**2),
     )
     cnt = seg_out[:, SegmentOut.count]
+    what = f"bench run at c_s = {p.c_s:g} N·s/m"
+    require_finite(
+        {
+            "state": y,
+            "segment metrics": seg_out,
+            "recorded signals": rec,
+            **{k: v for k, v in ledger.to_dict().items() if k != "relative_residual"},
+        },
+        what,
+    )
+    require_residual(ledger.relative_residual, LEDGER_BOUND, what, "raise step_rate_hz")
     return BenchRun(
-        float(c_s),
+        float(p.c_s),
         f,
         a,
         np.sqrt(seg_out[:, SegmentOut.acc_sq_sum] / cnt),
@@ -547,8 +644,15 @@ def bench_sweep(
 ) -> BenchSweep:
     """Study B's stepped-sine bench test for several damper settings c_s [N·s/m] (theory §5):
     RMS body acceleration [m/s²], RMS tire dynamic load [N] and supercap terminal voltage [V]."""
-    settings = [float(s) for s in settings]
-    if not settings:
-        raise SettingsError("give at least one damper setting c_s [N·s/m]")
+    try:
+        settings = [check_number("damper setting c_s", s, "N·s/m") for s in settings]
+    except TypeError:
+        raise SettingsError(f"settings must be a list of damper settings c_s [N·s/m], got {settings!r}") from None
+    if not settings or len(settings) > MAX_SETTINGS:
+        raise SettingsError(f"give 1 to {MAX_SETTINGS} damper settings c_s [N·s/m], got {len(settings)}")
+    if isinstance(road, SteppedSine):  # bench_run refuses other roads
+        _check_steps(_n_steps(road, _step_rate(step_rate_hz)), len(settings))
+    elif road is None:
+        _check_steps(_n_steps(SteppedSine.study_b_bench(5.0), _step_rate(step_rate_hz)), len(settings))
     runs = tuple(bench_run(params, s, harvester, road, step_rate_hz, record_rate_hz) for s in settings)
     return BenchSweep(runs, harvester, float(step_rate_hz))

@@ -47,14 +47,57 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from regensus.analysis.harmonic import harmonic_response
-from regensus.design.variables import check_parameter_name, check_seed, design_mapping, random_road_metrics
+from regensus.checks import require_finite, require_fraction, require_memory
+from regensus.design.variables import (
+    as_parameters,
+    check_count,
+    check_number,
+    check_ranges,
+    check_seed,
+    design_mapping,
+    random_road_metrics,
+)
 from regensus.errors import SettingsError
 from regensus.parameters.presets import parameters as preset_parameters
 from regensus.parameters.suspension import SuspensionParameters
 
+#: largest swarm or NSGA-II population: pymoo's update and non-dominated sort grow with its square
+#: (a PSO generation of 1000 particles takes ~0.4 s, of 3000 ~1.5 s)
+MAX_POPULATION = 2000
+#: most generations of one optimisation
+MAX_GENERATIONS = 10_000
+#: most goal evaluations (population × generations) of one optimisation (the default is 6000)
+MAX_EVALUATIONS = 10**6
+#: most points of a brute-force grid (all variables together): about a minute of harmonic solves
+MAX_GRID_POINTS = 10**8
+#: grid points evaluated at once (bounds the memory of :func:`grid_search` to ~50 MB)
+GRID_BLOCK = 2**18
+#: bytes per design of one vectorised goal evaluation (measured ~190 B with tracemalloc), with margin
+_BYTES_PER_DESIGN = 400
+
+
+def _population(pop_size, n_gen) -> tuple[int, int]:
+    pop = check_count("pop_size", pop_size, 2, MAX_POPULATION, "the update grows with the population squared")
+    gen = check_count("n_gen", n_gen, 1, MAX_GENERATIONS)
+    if pop * gen > MAX_EVALUATIONS:
+        raise SettingsError(
+            f"pop_size × n_gen = {pop * gen} evaluations is more than {MAX_EVALUATIONS}: "
+            "lower the population or the generations"
+        )
+    return pop, gen
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    def __init__(self, **data) -> None:
+        """Validate ``data``; :class:`SettingsError` in one line naming the first bad field."""
+        try:
+            super().__init__(**data)
+        except ValidationError as e:
+            err = e.errors()[0]
+            loc = ".".join(str(x) for x in err["loc"])
+            raise SettingsError(f"goal field '{loc}': {err['msg']}") from None
 
 
 class HarmonicGoal(_Strict):
@@ -85,11 +128,9 @@ class HarmonicGoal(_Strict):
         return v
 
     def parameters(self) -> SuspensionParameters:
+        """The fixed design: the preset with ``set`` applied; the variables' bounds are checked against it."""
         p = preset_parameters(self.preset, self.set)
-        for k, (lo, hi) in self.variables.items():
-            check_parameter_name(k)
-            p.with_overrides({k: lo})
-            p.with_overrides({k: hi})
+        check_ranges(p, self.variables, "bound")
         return p
 
 
@@ -131,16 +172,11 @@ def make_goal(case: str | None = None, **changes) -> HarmonicGoal:
     ----------
     .. [1] regensus theory manual, docs/theory.md §5.
     """
-    if case is not None and case not in CASES:
+    if case is not None and (not isinstance(case, str) or case not in CASES):
         raise SettingsError(f"unknown case '{case}'; built-in cases: {', '.join(CASES)} (or give weights/variables)")
     base = CASES[case].model_dump() if case else {}
     base.update({k: v for k, v in changes.items() if v is not None})
-    try:
-        goal = HarmonicGoal(**base)
-    except ValidationError as e:
-        err = e.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        raise SettingsError(f"goal field '{loc}': {err['msg']}") from None
+    goal = HarmonicGoal(**base)  # SettingsError naming the first bad field
     goal.parameters()
     return goal
 
@@ -189,8 +225,15 @@ def evaluate_goal(goal: HarmonicGoal, X: np.ndarray, params: SuspensionParameter
     ----------
     .. [1] regensus theory manual, docs/theory.md §4 (harmonic response), §5 (goal).
     """
-    p = params or goal.parameters()
-    X = np.atleast_2d(np.asarray(X, dtype=float))
+    if not isinstance(goal, HarmonicGoal):
+        raise SettingsError(f"goal must be a HarmonicGoal (see make_goal), got {type(goal).__name__}")
+    p = goal.parameters() if params is None else as_parameters(params, "params")
+    try:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+    except (TypeError, ValueError):
+        raise SettingsError("X must be numbers, shape (n, n_var)") from None
+    if X.ndim != 2 or X.shape[1] != len(goal.variables):
+        raise SettingsError(f"X must have shape (n, {len(goal.variables)}), one column per variable, got {X.shape}")
     cols = {k: X[:, i] for i, k in enumerate(goal.variables)}
     m = design_mapping(p, cols, validate=False)
     h = harmonic_response(m, goal.frequency_hz, goal.amplitude_m)
@@ -304,8 +347,30 @@ class OptimizationResult:
         return ax
 
 
+def _goal(goal) -> HarmonicGoal:
+    if isinstance(goal, str):
+        return make_goal(goal)
+    if not isinstance(goal, HarmonicGoal):
+        raise SettingsError(
+            f"goal must be a HarmonicGoal or a case name ({', '.join(CASES)}), got {type(goal).__name__}"
+        )
+    return goal
+
+
 def _result(goal, method, x, n_eval, settings, history) -> OptimizationResult:
     ev = evaluate_goal(goal, np.asarray(x, float)[None, :])
+    what = f"{method} optimum of {goal.name}"
+    require_finite(
+        {
+            "x": x,
+            "goal": ev.goal,
+            "efficiency": ev.efficiency,
+            "body_acceleration_peak": ev.body_acceleration_peak,
+            "tire_load_peak": ev.tire_load_peak,
+        },
+        what,
+    )
+    require_fraction("efficiency", float(ev.efficiency[0]), what)
     return OptimizationResult(
         goal.name,
         method,
@@ -365,7 +430,10 @@ def optimize_pso(
     Raises
     ------
     SettingsError
-        For an unknown case or settings out of range.
+        For an unknown case, or settings out of range: ``pop_size`` in [2, MAX_POPULATION],
+        ``n_gen`` in [1, MAX_GENERATIONS], ``pop_size × n_gen`` <= MAX_EVALUATIONS.
+    ResultCheckError
+        If the optimum is not finite or its η lies outside [0, 1].
 
     Notes
     -----
@@ -381,14 +449,12 @@ def optimize_pso(
     from pymoo.algorithms.soo.nonconvex.pso import PSO
     from pymoo.optimize import minimize
 
-    if isinstance(goal, str):
-        goal = make_goal(goal)
-    for name, v, lo in (("pop_size", float(pop_size), 2), ("n_gen", float(n_gen), 1)):
-        if int(v) != v or v < lo:
-            raise SettingsError(f"{name} must be an integer >= {lo}, got {v}")
+    goal = _goal(goal)
+    pop_size, n_gen = _population(pop_size, n_gen)
     for name, v in (("w", w), ("c1", c1), ("c2", c2)):
-        if not (np.isfinite(v) and v >= 0):
+        if check_number(f"PSO {name}", v) < 0:
             raise SettingsError(f"PSO {name} must be a finite number >= 0, got {v}")
+    seed = check_seed(seed)
     p = goal.parameters()
     xl = np.array([b[0] for b in goal.variables.values()], float)
     xu = np.array([b[1] for b in goal.variables.values()], float)
@@ -400,7 +466,6 @@ def optimize_pso(
     n_ieq = evaluate_goal(goal, xl[None, :], p).constraints.shape[1]
     prob = _problem(xl.size, 1, n_ieq, xl, xu, fn)
     alg = PSO(pop_size=int(pop_size), w=float(w), c1=float(c1), c2=float(c2), adaptive=bool(adaptive))
-    seed = check_seed(seed)
     res = minimize(prob, alg, ("n_gen", int(n_gen)), seed=seed, save_history=True, verbose=False)
     hist = [float(e.opt[0].F[0]) if e.opt is not None and len(e.opt) else np.nan for e in res.history]
     if res.X is None:  # no feasible design: report the least infeasible one
@@ -437,6 +502,13 @@ def grid_search(goal: HarmonicGoal | str = "wang_1hz", n: int = 2001) -> Optimiz
         The best feasible grid point, or the least infeasible one if none is
         feasible. ``history`` holds its J only.
 
+    Raises
+    ------
+    SettingsError
+        For a grid of more than MAX_GRID_POINTS points.
+    ResultCheckError
+        If the optimum is not finite or its η lies outside [0, 1].
+
     Notes
     -----
     ``J`` and the constraints of :func:`evaluate_goal` at every grid point, in
@@ -446,15 +518,42 @@ def grid_search(goal: HarmonicGoal | str = "wang_1hz", n: int = 2001) -> Optimiz
     ----------
     .. [1] regensus theory manual, docs/theory.md §5.
     """
-    if isinstance(goal, str):
-        goal = make_goal(goal)
-    axes = [np.linspace(lo, hi, int(n)) for lo, hi in goal.variables.values()]
-    X = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
-    ev = evaluate_goal(goal, X)
-    ok = np.all(ev.constraints <= 0, axis=1)
-    J = np.where(ok, ev.goal, np.inf)
-    k = int(np.argmin(J)) if ok.any() else int(np.argmin(np.max(ev.constraints, axis=1)))
-    return _result(goal, "grid", X[k], X.shape[0], {"points_per_variable": int(n)}, np.array([ev.goal[k]]))
+    goal = _goal(goal)
+    n = check_count("n (grid points per variable)", n, 2, MAX_GRID_POINTS)
+    n_var = len(goal.variables)
+    total = float(n) ** n_var
+    if total > MAX_GRID_POINTS:
+        raise SettingsError(
+            f"a grid of {n} points per variable over {n_var} variables has {total:.3g} points, more than "
+            f"{MAX_GRID_POINTS:.0e}: lower the points per variable"
+        )
+    total = int(total)
+    require_memory(
+        float(min(total, GRID_BLOCK)) * _BYTES_PER_DESIGN + float(n) * n_var * 8,
+        f"grid search of {total} points",
+        "lower the points per variable",
+    )
+    p = goal.parameters()
+    axes = [np.linspace(lo, hi, n) for lo, hi in goal.variables.values()]
+    shape = (n,) * n_var
+    best_x, best_j, best_feasible, best_cv = None, np.inf, False, np.inf
+    for start in range(0, total, GRID_BLOCK):  # blocks of grid points, in C order of the full grid
+        idx = np.unravel_index(np.arange(start, min(start + GRID_BLOCK, total)), shape)
+        X = np.column_stack([ax[i] for ax, i in zip(axes, idx)])
+        ev = evaluate_goal(goal, X, p)
+        ok = np.all(ev.constraints <= 0, axis=1)
+        if ok.any():
+            J = np.where(ok, ev.goal, np.inf)
+            k = int(np.argmin(J))
+            if not best_feasible or J[k] < best_j:
+                best_x, best_j, best_feasible = X[k], float(J[k]), True
+        elif not best_feasible:
+            cv = np.max(ev.constraints, axis=1)
+            k = int(np.argmin(cv))
+            if best_x is None or cv[k] < best_cv:
+                best_x, best_cv, best_j = X[k], float(cv[k]), float(ev.goal[k])
+    assert best_x is not None  # total >= 2 points
+    return _result(goal, "grid", best_x, total, {"points_per_variable": int(n)}, np.array([best_j]))
 
 
 # ------------------------------------------------------------------ multi-objective
@@ -564,7 +663,10 @@ def pareto_front(
     SettingsError
         For an unknown criterion, no variables or bounds with ``low >= high``.
     ParameterError
-        For an unknown variable or a bound out of the parameter's range.
+        For an unknown variable or a bound out of the parameter's range, or ``params``
+        that are not SuspensionParameters or a QuarterCar.
+    ResultCheckError
+        If a Pareto point is not finite.
 
     Notes
     -----
@@ -579,19 +681,29 @@ def pareto_front(
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.optimize import minimize
 
+    params = as_parameters(params, "params")
     if criterion not in ("harmonic", "random"):
         raise SettingsError(f"criterion must be 'harmonic' or 'random', got '{criterion}'")
-    if not variables:
+    if isinstance(variables, Mapping) and not variables:
         raise SettingsError("give at least one design variable, e.g. c_s=200:3000")
-    for k, (lo, hi) in variables.items():
-        check_parameter_name(k)
-        if not lo < hi:
-            raise SettingsError(f"bounds of {k} must satisfy low < high, got ({lo}, {hi})")
-        params.with_overrides({k: float(lo)})
-        params.with_overrides({k: float(hi)})
+    variables = check_ranges(params, variables, "bound")
+    pop_size, n_gen = _population(pop_size, n_gen)
+    seed = check_seed(seed)
+    n_points = check_count("n_points", n_points, 3, 100_000)
     names = tuple(variables)
-    f = np.atleast_1d(np.asarray(frequencies_hz, float))
-    a = np.broadcast_to(np.asarray(amplitudes_m, float), f.shape)
+    try:
+        f = np.atleast_1d(np.asarray(frequencies_hz, float))
+        a = np.broadcast_to(np.asarray(amplitudes_m, float), f.shape)
+    except (TypeError, ValueError):
+        raise SettingsError(
+            "frequencies_hz and amplitudes_m must be numbers, one amplitude or one per frequency"
+        ) from None
+    if criterion == "harmonic" and (
+        f.ndim != 1 or not 1 <= f.size <= 100 or not np.all(np.isfinite(f)) or np.any(f <= 0)
+    ):
+        raise SettingsError("give 1 to 100 frequencies, finite and > 0 Hz")
+    if criterion == "harmonic" and (not np.all(np.isfinite(a)) or np.any(a <= 0)):
+        raise SettingsError("amplitudes must be finite and > 0 m")
 
     def metrics(X):
         cols = {k: X[:, i] for i, k in enumerate(names)}
@@ -607,10 +719,10 @@ def pareto_front(
     xl = np.array([v[0] for v in variables.values()], float)
     xu = np.array([v[1] for v in variables.values()], float)
     prob = _problem(len(names), 3, 0, xl, xu, lambda X: (metrics(X) * sign, None))
-    seed = check_seed(seed)
     res = minimize(prob, NSGA2(pop_size=int(pop_size)), ("n_gen", int(n_gen)), seed=seed, verbose=False)
     X = np.atleast_2d(res.X)
     F = np.atleast_2d(res.F) * sign
+    require_finite({"X": X, **{o: F[:, i] for i, o in enumerate(OBJECTIVES)}}, "Pareto set")
     desc = (
         f"sine, mean over {', '.join(f'{x:g}' for x in f)} Hz"
         if criterion == "harmonic"

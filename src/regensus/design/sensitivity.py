@@ -26,14 +26,19 @@ import numba
 import numpy as np
 
 from regensus.analysis.harmonic import DESIGN_VARIABLES, design_arrays, harmonic_response, solve_point
+from regensus.checks import plausibility, require_finite, require_fraction, require_memory
 from regensus.design.variables import (
+    as_parameters,
     base_mapping,
+    check_count,
+    check_number,
     check_parameter_name,
+    check_ranges,
     check_seed,
     design_mapping,
     random_road_metrics,
 )
-from regensus.errors import ParameterError, SettingsError
+from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 
 #: parameters of theory §5's sensitivity study (m_t of study B is m_u)
@@ -65,24 +70,78 @@ _LABELS = {
 }
 
 
+#: most frequencies of one sensitivity study (a log grid of 1e5 points resolves any quarter-car curve)
+MAX_FREQUENCIES = 100_000
+#: most levels (factors) of the curve families
+MAX_LEVELS = 1000
+#: largest Saltelli base sample N: N (D + 2) model runs, about a minute at 2**16 with five parameters
+MAX_SOBOL_BASE = 2**16
+#: most sine frequencies whose η is a Sobol output (each output is analysed with its own bootstrap)
+MAX_SOBOL_FREQUENCIES = 50
+#: most bootstrap resamples of the Sobol confidence intervals
+MAX_RESAMPLES = 10_000
+#: largest spectral grid of the random-road integrals
+MAX_SPECTRAL_POINTS = 100_000
+#: bytes per evaluated (design, frequency) point of the harmonic solve and its derivatives, measured
+#: with tracemalloc (~130 B for the curves, ~320 B per parameter for the coefficients) with margin
+_BYTES_PER_POINT = 512
+
+
 def _params(p) -> SuspensionParameters:
-    if isinstance(p, SuspensionParameters):
-        return p
-    if hasattr(p, "params") and isinstance(p.params, SuspensionParameters):  # a QuarterCar
-        return p.params
-    raise ParameterError("expected SuspensionParameters or a QuarterCar (use QuarterCar.from_preset(...))")
+    return as_parameters(p, "params")
 
 
 def _check_parameters(parameters, allowed=DIFFERENTIABLE) -> tuple[str, ...]:
+    if isinstance(parameters, str):
+        parameters = [s.strip() for s in parameters.split(",") if s.strip()]
+    try:
+        names = list(parameters)
+    except TypeError:
+        raise SettingsError(f"parameters must be a list of names, got {type(parameters).__name__}") from None
     out = []
-    for name in parameters:
+    for name in names:
+        if not isinstance(name, str):
+            raise ParameterError(f"parameter names must be strings, got {name!r}")
         check_parameter_name(name)
         if name not in allowed:
             raise ParameterError(f"no exact derivative for '{name}': choose among {', '.join(allowed)}")
+        if name in out:
+            raise SettingsError(f"parameter '{name}' is given twice: list each parameter once")
         out.append(name)
     if not out:
         raise SettingsError("give at least one parameter")
-    return tuple(dict.fromkeys(out))
+    return tuple(out)
+
+
+def _frequencies(frequency_hz) -> np.ndarray:
+    """A 1-D array of frequencies [Hz], finite and > 0, at most MAX_FREQUENCIES."""
+    try:
+        f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise SettingsError("frequency_hz must be numbers [Hz]") from None
+    if f.ndim != 1:
+        raise SettingsError("frequency_hz must be a 1-D array of frequencies [Hz]")
+    if f.size == 0 or f.size > MAX_FREQUENCIES:
+        raise SettingsError(f"give 1 to {MAX_FREQUENCIES} frequencies, got {f.size}")
+    if not np.all(np.isfinite(f)) or np.any(f <= 0):
+        raise SettingsError("frequencies must be finite and > 0 Hz")
+    return f
+
+
+def _amplitude(amplitude_m) -> float:
+    a = check_number("amplitude_m", amplitude_m, "m")
+    if a <= 0:
+        raise SettingsError(f"amplitude_m must be > 0 m, got {a:g}")
+    return a
+
+
+def _check_metrics(values: Mapping[str, np.ndarray], what: str) -> None:
+    """Every metric finite and η in [0, 1] (ResultCheckError otherwise)."""
+    require_finite(values, what)
+    eta = np.asarray(values["efficiency"], float)
+    if eta.size:
+        require_fraction("efficiency (lowest)", float(eta.min()), what)
+        require_fraction("efficiency (highest)", float(eta.max()), what)
 
 
 def _metric(h, name) -> np.ndarray:
@@ -90,7 +149,7 @@ def _metric(h, name) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ exact derivatives
-@numba.njit(cache=True, boundscheck=False, fastmath=True)  # as solve_point, which it inlines
+@numba.njit(cache=True, boundscheck=False, fastmath=True, error_model="numpy")  # as solve_point, which it inlines
 def _derivative_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, which, out):
     """∂y/∂p of the 5 metrics (η, BA rms, tire-load rms, p_cs + p_out, p_out) at every point.
 
@@ -214,18 +273,35 @@ def harmonic_derivatives(params, frequency_hz, amplitude_m=1.0, parameters=DEFAU
     .. [1] regensus theory manual, docs/theory.md §1.2 (tire damping), §4 (harmonic response), §5 (sensitivity).
     """
     names = _check_parameters(parameters)
-    f = np.asarray(frequency_hz, dtype=float)
-    z3 = np.asarray(amplitude_m, dtype=float)
+    if not isinstance(params, Mapping):
+        params = _params(params)
+    try:
+        f = np.asarray(frequency_hz, dtype=float)
+        z3 = np.asarray(amplitude_m, dtype=float)
+    except (TypeError, ValueError):
+        raise SettingsError("frequency_hz and amplitude_m must be numbers [Hz], [m]") from None
     if not np.all(np.isfinite(f)) or np.any(f <= 0):
         raise SettingsError("frequencies must be finite and > 0 Hz")
+    if not np.all(np.isfinite(z3)):
+        raise SettingsError("amplitude_m must be finite [m]")
     d = design_arrays(params, f)
     arrays = [d[k] for k in DESIGN_VARIABLES] + [f, z3]
-    shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
+    try:
+        shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
+    except ValueError:
+        raise SettingsError("the design arrays, frequencies and amplitudes do not broadcast together") from None
+    n_points = math.prod(shape)
+    require_memory(
+        float(n_points) * len(names) * 5 * 8 + float(n_points) * _BYTES_PER_POINT,
+        f"derivatives at {n_points} points",
+        "give fewer designs, frequencies or parameters",
+    )
     shape2 = (int(np.prod(shape[:-1], dtype=np.int64)), shape[-1]) if len(shape) else (1, 1)
     views = [np.broadcast_to(a, shape).reshape(shape2) for a in arrays]
     which = np.array([DESIGN_VARIABLES.index(n) for n in names], dtype=np.int64)
     out = np.empty((len(names), len(METRICS)) + shape2)
     _derivative_kernel(*views, which, out)  # type: ignore[call-arg]  # numba dispatcher
+    require_finite({"derivatives": out}, "harmonic derivatives")
     return out.reshape((len(names), len(METRICS)) + shape)
 
 
@@ -335,9 +411,8 @@ def sensitivity_coefficients(
     """
     p = _params(params)
     names = _check_parameters(parameters)
-    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
-    if f.ndim != 1:
-        raise SettingsError("frequency_hz must be a 1-D array of frequencies [Hz]")
+    f = _frequencies(frequency_hz)
+    amplitude_m = _amplitude(amplitude_m)
     h = harmonic_response(p, f, amplitude_m)
     der = harmonic_derivatives(p, f, amplitude_m, names)
     nominal = np.array([float(design_arrays(p, f)[n].mean()) if n == "c_t" else float(p.values()[n]) for n in names])
@@ -350,6 +425,13 @@ def sensitivity_coefficients(
         derivs[m] = der[:, m_i]
         with np.errstate(divide="ignore", invalid="ignore"):
             norm[m] = np.where(y != 0, der[:, m_i] * pv / y, np.nan)
+    what = "sensitivity coefficients"
+    _check_metrics(values, what)
+    require_finite({f"∂{m}/∂p": d for m, d in derivs.items()}, what)
+    for m, y in values.items():  # NaN only where y = 0, by definition
+        bad = ~np.isfinite(norm[m]) & (np.broadcast_to(y, norm[m].shape) != 0)
+        if np.any(bad):
+            raise ResultCheckError(f"{what}: normalised coefficient of {m} not finite where {m} is not 0")
     return SensitivityCoefficients(f, float(amplitude_m), names, nominal, values, derivs, norm)
 
 
@@ -468,10 +550,21 @@ def sensitivity_curves(
     """
     p = _params(params)
     names = _check_parameters(parameters)
-    fac = np.asarray(factors, dtype=float)
+    try:
+        fac = np.asarray(factors, dtype=float)
+    except (TypeError, ValueError):
+        fac = np.array([np.nan])
     if fac.ndim != 1 or fac.size == 0 or np.any(~np.isfinite(fac)) or np.any(fac < 0):
         raise SettingsError("factors must be a non-empty list of finite numbers >= 0, e.g. 0.5,1,2")
-    f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
+    if fac.size > MAX_LEVELS:
+        raise SettingsError(f"give at most {MAX_LEVELS} factors, got {fac.size}")
+    f = _frequencies(frequency_hz)
+    amplitude_m = _amplitude(amplitude_m)
+    require_memory(
+        float(len(names)) * fac.size * f.size * _BYTES_PER_POINT,
+        f"sensitivity curves of {len(names)} parameters × {fac.size} levels × {f.size} frequencies",
+        "give fewer frequencies, factors or parameters",
+    )
     base = base_mapping(p)
     nominal = {}
     for n in names:
@@ -503,7 +596,9 @@ def sensitivity_curves(
     h = harmonic_response(m, f, amplitude_m)
     shp = (P, L, f.size)
     g = lambda name: np.broadcast_to(_metric(h, name), shp).copy()  # noqa: E731
-    return SensitivityCurves(f, float(amplitude_m), names, fac, vals, *(g(mt) for mt in METRICS))
+    metrics = {mt: g(mt) for mt in METRICS}
+    _check_metrics(metrics, "sensitivity curves")
+    return SensitivityCurves(f, float(amplitude_m), names, fac, vals, *metrics.values())
 
 
 # ------------------------------------------------------------------ global (Sobol)
@@ -597,7 +692,15 @@ def sobol_analysis(
     Raises
     ------
     SettingsError
-        For no ranges, a bad range, or ``n_base`` not a power of 2.
+        For no ranges, a bad range, ``n_base`` not a power of 2 in [2, MAX_SOBOL_BASE], or a
+        model that does not return one finite value per run for each output.
+    ResultCheckError
+        For indices that are not finite.
+
+    Warns
+    -----
+    PlausibilityWarning
+        For an output that is constant over the ranges (its indices are undefined): it is left out.
 
     Notes
     -----
@@ -612,6 +715,10 @@ def sobol_analysis(
     from SALib.analyze import sobol as sobol_analyze
     from SALib.sample import sobol as sobol_sample
 
+    if not callable(model):
+        raise SettingsError(f"model must be a function of a dict of arrays, got {type(model).__name__}")
+    if not isinstance(ranges, Mapping):
+        raise SettingsError(f"ranges must be a mapping {{name: (low, high)}}, got {type(ranges).__name__}")
     names = tuple(ranges)
     if not names:
         raise SettingsError("give at least one parameter range")
@@ -624,21 +731,46 @@ def sobol_analysis(
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
             raise SettingsError(f"range of {n} must satisfy low < high (finite), got ({lo}, {hi})")
         bounds.append((lo, hi))
-    if n_base < 2 or n_base & (n_base - 1):
+    n_base = check_count("n_base", n_base, 2, MAX_SOBOL_BASE, "Saltelli's N; the model runs N (D + 2) times")
+    if n_base & (n_base - 1):
         raise SettingsError(f"n_base must be a power of 2 (e.g. 256, 512, 1024), got {n_base}")
+    num_resamples = check_count("num_resamples", num_resamples, 1, MAX_RESAMPLES)
+    n_runs = n_base * (len(names) + 2)
+    require_memory(
+        float(n_runs) * (2 * len(names) + 64) * 8,
+        f"Sobol sample of {n_runs} model runs",
+        "lower n_base (--sobol-samples)",
+    )
     problem = {"num_vars": len(names), "names": list(names), "bounds": [list(b) for b in bounds]}
     seed = check_seed(seed)
     X = sobol_sample.sample(problem, n_base, calc_second_order=False, seed=seed)
     Y = model({n: X[:, k] for k, n in enumerate(names)})
-    outs = tuple(Y)
+    if not isinstance(Y, Mapping) or not Y:
+        raise SettingsError("the model must return a non-empty dict of output arrays")
+    Y = {str(o): np.asarray(v, float) for o, v in Y.items()}
+    for o, v in Y.items():
+        if v.shape != (n_runs,):
+            raise SettingsError(f"model output '{o}' has shape {v.shape}, expected ({n_runs},), one value per run")
+    require_finite(Y, "Sobol model outputs")
+    outs = []
+    for o, v in Y.items():
+        spread = float(np.ptp(v))
+        if spread <= 1e-12 * float(np.max(np.abs(v))) or spread == 0.0:
+            plausibility(
+                f"Sobol analysis: output {o} is constant over the ranges, so its indices are undefined; it is left out"
+            )
+        else:
+            outs.append(o)
+    if not outs:
+        raise SettingsError("every Sobol output is constant over these ranges: widen them or choose other outputs")
     res = [
-        sobol_analyze.analyze(
-            problem, np.asarray(Y[o], float), calc_second_order=False, num_resamples=num_resamples, seed=seed
-        )
+        sobol_analyze.analyze(problem, Y[o], calc_second_order=False, num_resamples=num_resamples, seed=seed)
         for o in outs
     ]
     st = lambda key: np.array([r[key] for r in res])  # noqa: E731
-    return SobolResult(names, tuple(bounds), outs, int(n_base), st("S1"), st("S1_conf"), st("ST"), st("ST_conf"))
+    out = SobolResult(names, tuple(bounds), tuple(outs), int(n_base), st("S1"), st("S1_conf"), st("ST"), st("ST_conf"))
+    require_finite({"S1": out.S1, "S1_conf": out.S1_conf, "ST": out.ST, "ST_conf": out.ST_conf}, "Sobol indices")
+    return out
 
 
 def sobol_indices(
@@ -699,12 +831,19 @@ def sobol_indices(
     .. [1] regensus theory manual, docs/theory.md §2 (ISO 8608 PSD), §4 (harmonic response), §5 (sensitivity).
     """
     p = _params(params)
-    for n in ranges:
-        lo, hi = ranges[n]
-        check_parameter_name(n)
-        p.with_overrides({n: float(lo)})
-        p.with_overrides({n: float(hi)})
-    f = np.asarray(frequencies_hz, dtype=float)
+    ranges = check_ranges(p, ranges)
+    try:
+        f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
+    except (TypeError, ValueError):
+        raise SettingsError("frequencies_hz must be numbers [Hz]") from None
+    if f.ndim != 1 or f.size > MAX_SOBOL_FREQUENCIES:
+        raise SettingsError(f"give at most {MAX_SOBOL_FREQUENCIES} Sobol frequencies as a 1-D list, got {f.size}")
+    if f.size and (not np.all(np.isfinite(f)) or np.any(f <= 0)):
+        raise SettingsError("Sobol frequencies must be finite and > 0 Hz")
+    amplitude_m = _amplitude(amplitude_m)
+    n_points = check_count("n_points", n_points, 3, MAX_SPECTRAL_POINTS)
+    if road_class is None and not f.size:
+        raise SettingsError("nothing to analyse: give frequencies or a road class")
 
     def model(cols):
         m = design_mapping(p, {k: v[:, None] for k, v in cols.items()}, validate=False)

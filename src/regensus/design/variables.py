@@ -47,6 +47,94 @@ _MOTOR = ("k_e", "k_f", "R_int", "R_load")
 _SCREW = ("lead", "J_M", "J_S")
 
 
+def as_parameters(params, what: str = "the design") -> SuspensionParameters:
+    """The :class:`SuspensionParameters` of ``params`` (themselves, or a QuarterCar's); :class:`ParameterError` otherwise."""
+    from regensus.mechanics.quarter_car import QuarterCar
+
+    if isinstance(params, SuspensionParameters):
+        return params
+    if isinstance(params, QuarterCar):
+        return params.params
+    raise ParameterError(
+        f"{what} must be SuspensionParameters or a QuarterCar (e.g. QuarterCar.from_preset('wang_hybrid')), "
+        f"got {type(params).__name__}"
+    )
+
+
+def check_count(name: str, value, low: int, high: int, why: str = "") -> int:
+    """An integer count in [``low``, ``high``]; :class:`SettingsError` stating the range (and ``why`` the cap) otherwise.
+
+    Floats with an integer value (``1e3``) are accepted; booleans and other types are not.
+    """
+    ok = not isinstance(value, bool) and isinstance(value, (int, np.integer, float, np.floating))
+    if ok and isinstance(value, (float, np.floating)):
+        ok = math.isfinite(value) and float(value).is_integer()
+    if not ok or not low <= int(value) <= high:
+        cap = f" ({why})" if why else ""
+        raise SettingsError(f"{name} must be an integer from {low} to {high}{cap}, got {value!r}")
+    return int(value)
+
+
+def check_number(name: str, value, unit: str = "") -> float:
+    """A finite real number; :class:`SettingsError` otherwise (booleans and strings are refused)."""
+    ok = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating))
+    if not ok or not math.isfinite(float(value)):
+        u = f" [{unit}]" if unit else ""
+        raise SettingsError(f"{name} must be a finite number{u}, got {value!r}")
+    return float(value)
+
+
+def check_ranges(base: SuspensionParameters, ranges, what: str = "range") -> dict[str, tuple[float, float]]:
+    """Validate ``{name: (low, high)}`` of canonical parameters varied together.
+
+    Each bound is finite with ``low < high`` and is applied alone to ``base`` (so the
+    parameter's own range is checked); when several parameters of the ball screw
+    (``lead``, ``J_M``, ``J_S``) or of the linear motor (``k_e``, ``k_f``, ``R_int``,
+    ``R_load``) vary together, the corner with the largest derived inertance or EM
+    damping is checked too (the derived values are monotonic in each parameter).
+
+    Returns
+    -------
+    dict
+        ``{name: (low, high)}`` as floats, in the given order.
+
+    Raises
+    ------
+    SettingsError
+        For a ``ranges`` that is not a mapping or a bound that is not two numbers with low < high.
+    ParameterError
+        For an unknown name, or a bound (or corner) outside the parameters' ranges.
+    """
+    if not isinstance(ranges, Mapping):
+        raise SettingsError(f"{what}s must be a mapping {{name: (low, high)}}, got {type(ranges).__name__}")
+    out: dict[str, tuple[float, float]] = {}
+    for name, rng in ranges.items():
+        if not isinstance(name, str):
+            raise ParameterError(f"parameter names must be strings, got {name!r}")
+        check_parameter_name(name)
+        try:
+            lo, hi = rng
+        except (TypeError, ValueError):
+            raise SettingsError(f"{what} of {name} must be two numbers (low, high), got {rng!r}") from None
+        lo = check_number(f"low end of the {what} of {name}", lo)
+        hi = check_number(f"high end of the {what} of {name}", hi)
+        if not lo < hi:
+            raise SettingsError(f"{what} of {name} must satisfy low < high, got ({lo:g}, {hi:g})")
+        base.with_overrides({name: lo})  # ParameterError naming the parameter and its allowed range
+        base.with_overrides({name: hi})
+        out[name] = (lo, hi)
+    # worst corners of the derived values: b largest at short lead and heavy rotors, c_e at strong
+    # motor constants and low resistances
+    for group, high_end in (
+        (_SCREW, {"lead": False, "J_M": True, "J_S": True}),
+        (_MOTOR, {"k_e": True, "k_f": True, "R_int": False, "R_load": False}),
+    ):
+        names = [n for n in group if n in out]
+        if len(names) >= 2:
+            base.with_overrides({n: out[n][1] if high_end[n] else out[n][0] for n in names})
+    return out
+
+
 def check_seed(seed) -> int:
     """A random seed as an int in [0, 2**32 − 1]; :class:`SettingsError` otherwise (numpy and SALib refuse others)."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= 2**32 - 1:

@@ -6,17 +6,26 @@ the damping controller; or the electrical chain alone on a dynamometer
 power ``P_M = −T_act ω``), ``P_out_ave`` (mean ``u_bat i_bat``),
 ``η_DC/DC = P_out_ave / P_in_ave``, ``η_sys = η_screw η_DC/DC``, the achieved
 equivalent damping and a full energy ledger whose residual is reported.
+
+Every run is guarded (:mod:`~regensus.harvesting.guards`): the step is chosen
+from the circuit's fastest modes (or the run refused), the memory is estimated
+before allocating, and the result checks itself: finite and bounded states, the
+energy ledger within its bound, a steady-state averaging window, efficiencies
+in [0, 1].
 """
 
 from __future__ import annotations
 
 import math
-from typing import Literal
+from collections.abc import Mapping
+from typing import Any, Literal
 
 import numpy as np
 
-from regensus.errors import SettingsError
+from regensus.checks import check_efficiency_bounds, plausibility, require_residual
+from regensus.errors import ParameterError, SettingsError
 from regensus.harvesting import averaged as av
+from regensus.harvesting import guards
 from regensus.harvesting import switched as sw
 from regensus.harvesting.drives import ConstantSpeed, drive_samples
 from regensus.harvesting.layout import (
@@ -30,15 +39,24 @@ from regensus.harvesting.layout import (
     REC,
     AvState,
     Param,
+    Rec,
     SwCtrl,
     SwState,
     sw_ctrl_length,
 )
-from regensus.harvesting.references import CallableDamping, Control, FixedDuty
+from regensus.harvesting.references import (
+    CallableDamping,
+    ConstantDamping,
+    Control,
+    FixedDuty,
+    PiecewiseDamping,
+)
 from regensus.harvesting.result import HarvestResult, build_result
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.parameters.electrical import ElectricalParameters
 from regensus.roads import Road
+
+_CONTROLS = (ConstantDamping, PiecewiseDamping, CallableDamping, FixedDuty)
 
 
 def param_vector(
@@ -82,6 +100,52 @@ def param_vector(
     return sw.fill_reciprocals(P)
 
 
+# ------------------------------------------------------------------------------------------- inputs
+def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[float, float | None]:
+    """Types and ranges shared by both fidelities; returns (duration [s], lead [m/rev] or None)."""
+    if car is not None and not isinstance(car, QuarterCar):
+        raise SettingsError(f"car must be a QuarterCar or None (dynamometer), got {guards.kind_of(car)}")
+    if not isinstance(electrical, ElectricalParameters):
+        raise ParameterError(
+            "electrical must be ElectricalParameters (make_electrical(...) or electrical_parameters(preset)), "
+            f"got {guards.kind_of(electrical)}"
+        )
+    if not isinstance(drive, Road | ConstantSpeed):
+        raise SettingsError(f"drive must be a Road or a ConstantSpeed, got {guards.kind_of(drive)}")
+    if not isinstance(control, _CONTROLS):
+        raise SettingsError(
+            "control must be ConstantDamping, PiecewiseDamping, CallableDamping or FixedDuty "
+            f"(regensus.harvesting.references), got {guards.kind_of(control)}"
+        )
+    duration = guards.as_real(duration_s, "duration", "s")
+    if not (math.isfinite(duration) and duration > 0):
+        raise SettingsError(f"duration must be finite and > 0 s, got {duration_s}")
+    if lead is not None:
+        lead = guards.as_real(lead, "lead", "m/rev")
+    dyno = isinstance(drive, ConstantSpeed)
+    if not dyno and car is None:
+        raise SettingsError("a road drive needs a quarter car; use a ConstantSpeed drive for the chain alone")
+    if lead is None:
+        lead = car.params.lead if car is not None else None
+    if lead is None or not (math.isfinite(lead) and lead > 0):
+        raise SettingsError("the ball-screw lead is needed (set lead, m/rev, finite and > 0) to couple the PMSM")
+    if car is not None and car.params.c_t == "law" and not dyno:
+        raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
+    if isinstance(control, PiecewiseDamping):
+        late = [t for t in control.times if t >= duration]
+        if late:
+            plausibility(
+                f"piecewise damping: the segment(s) from {', '.join(f'{t:g}' for t in late)} s start after the "
+                f"run's end ({duration:g} s) and never apply"
+            )
+    return duration, lead
+
+
+def _control_duty(control: Control) -> float | None:
+    return control.duty if isinstance(control, FixedDuty) else None
+
+
+# --------------------------------------------------------------------------------------------- switched
 def simulate_harvester(
     car: QuarterCar | None,
     electrical: ElectricalParameters,
@@ -92,144 +156,230 @@ def simulate_harvester(
     fidelity: Literal["switched", "averaged"] = "switched",
     substeps: int = 8,
     resistive_load: float | None = None,
-    averaged_options: dict | None = None,
+    averaged_options: Mapping[str, Any] | None = None,
 ) -> HarvestResult:
     """Simulate the harvesting chain for ``duration_s`` [s].
 
-    ``drive`` is a :class:`Road` (the quarter car ``car`` is then required)
-    or a :class:`ConstantSpeed` dynamometer drive. ``lead`` [m/rev] defaults
-    to the car's ``lead``. ``resistive_load`` [Ω] replaces the converter and
-    store by a resistor on the DC link (the theory §3.1 baseline). ``averaged_options``
-    go to :func:`simulate_averaged` (``step_s``, ``record_every_s``).
+    Parameters
+    ----------
+    car : QuarterCar or None
+        The quarter car under a road drive; None on the dynamometer.
+    electrical : ElectricalParameters
+        The chain.
+    drive : Road or ConstantSpeed
+        A road under the quarter car, or a dynamometer drive.
+    control : ConstantDamping, PiecewiseDamping, CallableDamping or FixedDuty
+        Damping reference or fixed duty.
+    duration_s : float
+        Run length [s].
+    lead : float, optional
+        Ball-screw lead [m/rev]; defaults to the car's ``lead``.
+    fidelity : {"switched", "averaged"}
+        PWM-resolved or averaged model.
+    substeps : int, default 8
+        Least midpoint steps per switch state (switched); raised automatically when the
+        circuit's fastest mode needs more (``docs/power-chain.md`` §11.1).
+    resistive_load : float, optional
+        Resistor [Ω] replacing the converter and store on the DC link (the theory §3.1 baseline).
+    averaged_options : mapping, optional
+        ``step_s``, ``record_every_s`` for :func:`simulate_averaged`.
+
+    Returns
+    -------
+    HarvestResult
+
+    Raises
+    ------
+    SettingsError, ParameterError
+        For inputs of the wrong type or out of range, a step the circuit cannot be integrated with,
+        or a run too large for the memory.
+    ResultCheckError
+        When the result fails its own check (diverged or unbounded states, an energy ledger above its
+        bound); a window mean of a run whose window is not in steady state raises it when read.
     """
-    if fidelity not in ("switched", "averaged"):
-        raise SettingsError(f"fidelity must be 'switched' or 'averaged', got '{fidelity}'")
+    if not isinstance(fidelity, str) or fidelity not in ("switched", "averaged"):
+        raise SettingsError(f"fidelity must be 'switched' or 'averaged', got {fidelity!r}")
     if fidelity == "averaged":
         if resistive_load is not None:
             raise SettingsError("the resistive-load baseline is a switched-fidelity model: use fidelity='switched'")
-        return simulate_averaged(car, electrical, drive, control, duration_s, lead, **(averaged_options or {}))
-    if not (np.isfinite(duration_s) and duration_s > 0):
-        raise SettingsError(f"duration must be > 0 s, got {duration_s}")
+        if averaged_options is not None and not isinstance(averaged_options, Mapping):
+            raise SettingsError(f"averaged_options must be a mapping, got {guards.kind_of(averaged_options)}")
+        opts = dict(averaged_options or {})
+        unknown = sorted(set(opts) - {"step_s", "record_every_s"})
+        if unknown:
+            raise SettingsError(
+                f"unknown averaged option(s) {', '.join(map(str, unknown))}: use step_s, record_every_s"
+            )
+        return simulate_averaged(car, electrical, drive, control, duration_s, lead, **opts)
+    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead)
+    assert lead is not None
+    if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
+        raise SettingsError(f"substeps must be an integer, got {guards.kind_of(substeps)}")
+    if not (2 <= substeps <= guards.MAX_SUBSTEPS):
+        raise SettingsError(f"substeps must be between 2 and {guards.MAX_SUBSTEPS} per switch state")
+    if resistive_load is not None:
+        resistive_load = guards.as_real(resistive_load, "resistive load", "Ω")
+        if not (math.isfinite(resistive_load) and 0 < resistive_load <= 1e6):
+            raise SettingsError(f"resistive load must be > 0 and <= 1e6 Ω, got {resistive_load}")
     sw.check_kernel_cache()
-    if not (2 <= substeps <= 1000):
-        raise SettingsError("substeps must be between 2 and 1000 per switch state")
     dyno = isinstance(drive, ConstantSpeed)
-    if not dyno and car is None:
-        raise SettingsError("a road drive needs a quarter car; use a ConstantSpeed drive for the chain alone")
-    if lead is None:
-        lead = car.params.lead if car is not None else None
-    if lead is None or not (lead > 0):
-        raise SettingsError("the ball-screw lead is needed (set lead, m/rev) to couple the PMSM to the stroke")
-    if resistive_load is not None and not (np.isfinite(resistive_load) and resistive_load > 0):
-        raise SettingsError(f"resistive load must be > 0 Ω, got {resistive_load}")
-    T = 1.0 / electrical.f_pwm
+    el = electrical
+    T = 1.0 / el.f_pwm
     n_periods = int(round(duration_s / T))
     if n_periods < 2:
-        raise SettingsError("the run must span at least two PWM periods")
-    if n_periods > 50_000_000:
-        raise SettingsError("more than 5e7 PWM periods: shorten the run or use fidelity='averaged'")
-    t_b = np.arange(n_periods + 1) * T
-    g, period = drive_samples(drive, t_b, electrical, max_fraction=0.5)
-    if car is not None and car.params.c_t == "law" and not dyno:
-        raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
-    P = param_vector(
-        None if dyno else car,
-        electrical,
-        lead,
-        drive.omega if isinstance(drive, ConstantSpeed) else None,
-        control,
-        substeps,
-        resistive_load,
+        raise SettingsError(f"the run must span at least two PWM periods ({2 * T:g} s)")
+    if n_periods > guards.MAX_PWM_PERIODS:
+        raise SettingsError(
+            f"{duration_s:g} s is {n_periods:.3g} PWM periods, more than {guards.MAX_PWM_PERIODS:.0e}: shorten the "
+            f"run (at most {guards.MAX_PWM_PERIODS * T:g} s) or use fidelity='averaged'"
+        )
+    omega_dyno = drive.omega if isinstance(drive, ConstantSpeed) else None
+    mech = None if dyno else car
+    modes = guards.fastest_modes(el, mech, lead, omega_dyno, resistive_load, "switched", _control_duty(control))
+    n_sub = guards.switched_substeps(substeps, el, modes)
+    if n_periods * 2 * n_sub > guards.MAX_SWITCHED_STEPS:
+        raise SettingsError(
+            f"the run needs {n_periods * 2 * n_sub:.3g} midpoint steps ({n_sub} per switch state for the circuit's "
+            f"fastest mode), more than {guards.MAX_SWITCHED_STEPS:.0e}: shorten the run to at most "
+            f"{guards.MAX_SWITCHED_STEPS / (2 * n_sub * el.f_pwm):.3g} s or use fidelity='averaged'"
+        )
+    guards.check_resources(
+        n_periods, n_periods, f"a switched run of {duration_s:g} s", "shorten the run or use fidelity='averaged'"
     )
+    t_b = np.arange(n_periods + 1) * T
+    g, period = drive_samples(drive, t_b, el, max_fraction=0.5)
+    P = param_vector(mech, el, lead, omega_dyno, control, n_sub, resistive_load)
     y = np.zeros(N_STATE)
     if not dyno:
         y[SwState.x_s] = y[SwState.x_u] = g[0]
-    y[SwState.v_out] = electrical.V_oc if resistive_load is None else 0.0
+    y[SwState.v_out] = el.V_oc if resistive_load is None else 0.0
     cond = np.zeros(N_PHASE, dtype=np.int64)  # diode states per phase
-    ctrl = np.zeros(sw_ctrl_length(electrical.speed_window))
-    ctrl[SwCtrl.duty] = control.duty if isinstance(control, FixedDuty) else electrical.duty_min
+    ctrl = np.zeros(sw_ctrl_length(el.speed_window))
+    ctrl[SwCtrl.duty] = control.duty if isinstance(control, FixedDuty) else el.duty_min
     E = np.zeros(N_LEDGER)
     rec = np.zeros((n_periods, N_REC))
     y0 = y.copy()
     if isinstance(control, CallableDamping):
         n_block = max(int(round(control.update_period_s / T)), 1)
         t, k = 0.0, 0
-        c_now = 0.0
         while k < n_periods:
             last = rec[k - 1] if k > 0 else np.zeros(N_REC)
-            c_now = float(control.fn(t, dict(zip(REC, last.tolist()))))
-            if not (np.isfinite(c_now) and c_now >= 0):
-                raise SettingsError(f"the damping callable returned {c_now} at t = {t:g} s: it must be finite and >= 0")
+            out = control.fn(t, dict(zip(REC, last.tolist())))
+            try:
+                c_now = float(out)
+            except (TypeError, ValueError):
+                raise SettingsError(
+                    f"the damping callable returned {guards.kind_of(out)} at t = {t:g} s: it must return a number"
+                ) from None
+            if not (math.isfinite(c_now) and 0 <= c_now <= guards.MAX_REFERENCE_DAMPING):
+                raise SettingsError(
+                    f"the damping callable returned {c_now} at t = {t:g} s: it must be finite, >= 0 and "
+                    f"<= {guards.MAX_REFERENCE_DAMPING:g} N·s/m"
+                )
             m = min(n_block, n_periods - k)
             t = sw.run_periods(P, y, cond, ctrl, t, m, g[k : k + m + 1], np.full(m, c_now), E, rec[k : k + m])
             k += m
     else:
         c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
         sw.run_periods(P, y, cond, ctrl, 0.0, n_periods, g, c_ref, E, rec)
-    return build_result(
+    del t_b
+    r = build_result(
         "switched",
         P,
         y0,
         y,
         E,
         rec,
-        electrical,
-        car if not dyno else None,
+        el,
+        mech,
         duration_s,
         T,
         period,
         f"{drive.describe()}; {control.describe()}",
     )
+    return _self_check(
+        r, rec, "switched", el, mech, lead, control, resistive_load, modes, y, E, n_sub, T, period, duration_s
+    )
 
 
+# --------------------------------------------------------------------------------------------- averaged
 def simulate_averaged(
-    car,
-    electrical,
-    drive,
+    car: QuarterCar | None,
+    electrical: ElectricalParameters,
+    drive: Road | ConstantSpeed,
     control: Control,
     duration_s: float,
-    lead=None,
-    step_s: float = 2e-4,
+    lead: float | None = None,
+    step_s: float | None = None,
     record_every_s: float = 1e-3,
-):
-    """Averaged-fidelity run; the same inputs and :class:`~regensus.harvesting.chain.HarvestResult` as the switched one.
+) -> HarvestResult:
+    """Averaged-fidelity run; the same inputs and :class:`~regensus.harvesting.result.HarvestResult` as the switched one.
 
-    ``step_s`` [s]: integration (and controller) step, default two PWM periods at 10 kHz;
-    ``record_every_s`` [s]: spacing of the recorded signals (means over each interval).
+    Parameters
+    ----------
+    car, electrical, drive, control, duration_s, lead
+        As :func:`simulate_harvester`.
+    step_s : float, optional
+        Integration (and controller) step [s], 1 µs … 2 ms. Default: 0.2 ms (two PWM periods at
+        10 kHz), shortened when the circuit's fastest mode needs it; a given step the circuit cannot be
+        integrated with is refused.
+    record_every_s : float, default 1e-3
+        Spacing of the recorded signals [s] (means over each interval).
+
+    Returns
+    -------
+    HarvestResult
+
+    Raises
+    ------
+    SettingsError, ParameterError, ResultCheckError
+        As :func:`simulate_harvester`.
     """
-    if not (np.isfinite(duration_s) and duration_s > 0):
-        raise SettingsError(f"duration must be > 0 s, got {duration_s}")
-    dyno = isinstance(drive, ConstantSpeed)
-    if not dyno and car is None:
-        raise SettingsError("a road drive needs a quarter car; use a ConstantSpeed drive for the chain alone")
-    lead = lead if lead is not None else (car.params.lead if car is not None else None)
-    if lead is None or not lead > 0:
-        raise SettingsError("the ball-screw lead is needed (set lead, m/rev) to couple the PMSM to the stroke")
-    if car is not None and car.params.c_t == "law" and not dyno:
-        raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
+    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead)
+    assert lead is not None
     if isinstance(control, CallableDamping):
         raise SettingsError(
             "the averaged fidelity takes constant or piecewise references (use fidelity='switched' for a callable)"
         )
-    if not (1e-6 <= step_s <= 2e-3):
-        raise SettingsError(f"averaged step must be between 1 µs and 2 ms, got {step_s}")
+    if step_s is not None:
+        step_s = guards.as_real(step_s, "averaged step", "s")
+        if not (guards.AVERAGED_MIN_STEP_S <= step_s <= guards.AVERAGED_MAX_STEP_S):
+            raise SettingsError(f"averaged step must be between 1 µs and 2 ms, got {step_s}")
+    record_every_s = guards.as_real(record_every_s, "record interval", "s")
+    if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration_s, 1e-3)):
+        raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
     av.check_kernel_cache()
-    h = step_s
+    el = electrical
+    dyno = isinstance(drive, ConstantSpeed)
+    mech = None if dyno else car
+    omega_dyno = drive.omega if isinstance(drive, ConstantSpeed) else None
+    modes = guards.fastest_modes(el, mech, lead, omega_dyno, None, "averaged", _control_duty(control))
+    h = guards.averaged_step(step_s, modes, duration_s)
     n = int(round(duration_s / h))
     if n < 2:
-        raise SettingsError("the run must span at least two steps")
+        raise SettingsError(f"the run must span at least two steps of {h:g} s")
+    if n > guards.MAX_AVERAGED_STEPS:
+        raise SettingsError(
+            f"{duration_s:g} s is {n:.3g} averaged steps of {h:g} s, more than {guards.MAX_AVERAGED_STEPS:.0e}: "
+            f"shorten the run (at most {guards.MAX_AVERAGED_STEPS * h:g} s)"
+        )
     rec_every = max(int(round(record_every_s / h)), 1)
+    n_rows = -(-n // rec_every)
+    guards.check_resources(
+        n, n_rows, f"an averaged run of {duration_s:g} s", "shorten the run or record less often (record_every_s)"
+    )
     t_b = np.arange(n + 1) * h
-    g, period = drive_samples(drive, t_b, electrical, max_fraction=0.05)
-    P = param_vector(None if dyno else car, electrical, lead, drive.omega if dyno else None, control, 2, None)
+    g, period = drive_samples(drive, t_b, el, max_fraction=0.05)
+    P = param_vector(mech, el, lead, omega_dyno, control, 2, None)
     y = np.zeros(N_AV_STATE)
     if not dyno:
         y[AvState.x_s] = y[AvState.x_u] = g[0]
-    y[AvState.v_out] = electrical.V_oc
+    y[AvState.v_out] = el.V_oc
     ctrl = np.zeros(N_AV_CTRL)
     E = np.zeros(N_LEDGER)
-    rec = np.zeros((-(-n // rec_every), N_REC))
+    rec = np.zeros((n_rows, N_REC))
     c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
+    del t_b
     y0 = y.copy()
     av.run_averaged(P, y, ctrl, 0.0, n, g, c_ref, E, rec, h, rec_every)
     # map the averaged state onto the switched layout for the stored-energy bookkeeping
@@ -238,19 +388,165 @@ def simulate_averaged(
         for name in ("x_s", "v_s", "x_u", "v_u", "v_dc", "i_L", "v_out"):
             dst[SwState[name]] = src[AvState[name]]
     # the rectifier's DC-side inductance 2 L_s holds ½ (2 L_s) I² (not in the switched layout)
-    extra = electrical.L_s * (y[AvState.I_dc] ** 2 - y0[AvState.I_dc] ** 2)
-    return build_result(
+    extra = el.L_s * (y[AvState.I_dc] ** 2 - y0[AvState.I_dc] ** 2)
+    r = build_result(
         "averaged",
         P,
         ys0,
         ys,
         E,
         rec,
-        electrical,
-        car if not dyno else None,
+        el,
+        mech,
         duration_s,
         h * rec_every,
         period,
         f"{drive.describe()}; {control.describe()} (averaged)",
         extra_stored=extra,
     )
+    return _self_check(
+        r, rec, "averaged", el, mech, lead, control, None, modes, y, E, h, h * rec_every, period, duration_s
+    )
+
+
+# ------------------------------------------------------------------------------------------- self-check
+def _electrical_energy(el: ElectricalParameters, s: dict[str, np.ndarray], row: int, fidelity: str) -> float:
+    """Energy [J] in L_s, C_in, L_f, C_out at a record row's start (the averaged record holds no I_dc)."""
+    e = 0.5 * el.C_in * s["v_dc"][row] ** 2 + 0.5 * el.C_out * s["v_out"][row] ** 2 + 0.5 * el.L_f * s["i_L"][row] ** 2
+    if fidelity == "switched":
+        e += 0.5 * el.L_s * (s["j_a"][row] ** 2 + s["j_b"][row] ** 2 + s["j_c"][row] ** 2)
+    return float(e)
+
+
+def _electrical_energy_end(el: ElectricalParameters, y: np.ndarray, fidelity: str) -> float:
+    """Energy [J] in L_s, C_in, L_f, C_out at the end of the run, from the final state (as a record row)."""
+    if fidelity == "switched":
+        ja, jb = y[SwState.j_a], y[SwState.j_b]
+        e = 0.5 * el.L_s * (ja * ja + jb * jb + (ja + jb) ** 2)
+        e += 0.5 * el.C_in * y[SwState.v_dc] ** 2 + 0.5 * el.C_out * y[SwState.v_out] ** 2
+        return float(e + 0.5 * el.L_f * y[SwState.i_L] ** 2)
+    e = 0.5 * el.C_in * y[AvState.v_dc] ** 2 + 0.5 * el.C_out * y[AvState.v_out] ** 2
+    return float(e + 0.5 * el.L_f * y[AvState.i_L] ** 2)
+
+
+def _self_check(
+    r: HarvestResult,
+    rec: np.ndarray,
+    fidelity: str,
+    el: ElectricalParameters,
+    car: QuarterCar | None,
+    lead: float,
+    control: Control,
+    resistive_load: float | None,
+    modes: guards.Modes,
+    y: np.ndarray,
+    E: np.ndarray,
+    step: float,
+    row_dt: float,
+    period: float | None,
+    duration: float,
+) -> HarvestResult:
+    """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
+
+    ``step``: midpoint steps per switch state (switched) or the step [s] (averaged); ``row_dt``: the
+    record's row spacing [s].
+    """
+    what = f"harvesting chain ({fidelity}, {duration:.4g} s)"
+    s = r.signals
+    # one pass over the record: the peaks the state check needs and the window's sums
+    rows = r.window_rows
+    cols = (Rec.v_dc, Rec.v_out, Rec.omega, Rec.v_rel, Rec.a_rel, Rec.force_em)
+    v_dc_max, v_out_max, omega_max, omega_sq, sums, s_av, s_fv, s_vv = guards.record_scan(
+        rec, rows.start, rows.stop, *(int(c) for c in cols)
+    )
+    count = max(rows.stop - rows.start, 1)
+    window_means = dict(zip(REC, (float(x) / count for x in sums)))
+    b = car.params.inertance if car is not None else 0.0
+    c_ach = (b * s_av - s_fv) / s_vv if s_vv > 0 else 0.0  # the damping the generator achieved in the window
+    window_means["·c_eq"] = c_ach
+    y_dc = abs(float(y[SwState.v_dc if fidelity == "switched" else AvState.v_dc]))
+    v_dc_max = v_dc_max if not y_dc > v_dc_max else y_dc
+    omega_sq *= row_dt
+    e0 = 0.5 * el.C_out * (el.V_oc if resistive_load is None else 0.0) ** 2
+    bound = guards.source_energy_bound(el, 2.0 * omega_sq, duration, e0, resistive_load is not None)
+    guards.check_states(
+        what,
+        {"the states": y, "the energy ledger": E, "the rotor speed": np.array([omega_max])},
+        v_dc_max if math.isfinite(v_dc_max) else math.inf,
+        v_out_max if math.isfinite(v_out_max) else math.inf,
+        bound,
+        el,
+        modes,
+    )
+    # the step against the speeds the road actually reached (unknown before the run)
+    if car is not None and omega_max > 0:
+        post = guards.fastest_modes(el, car, lead, omega_max, resistive_load, fidelity, _control_duty(control))
+        guards.check_step_after(what, fidelity, step, el, post, omega_max, duration)
+    # the energy ledger
+    rel = r.ledger["relative_residual"]
+    if fidelity == "switched":
+        ratio = rel / guards.SWITCHED_LEDGER_BOUND if math.isfinite(rel) else 4.0
+        need = int(math.ceil(step * math.sqrt(max(ratio, 0.0)) * 1.5))  # the residual falls as 1/substeps²
+        fix = (
+            f"the {step} midpoint steps per switch state do not resolve the circuit: use substeps >= "
+            f"{min(max(need, 2 * step), guards.MAX_SUBSTEPS)} (simulate_harvester(substeps=...)), or "
+            f"{modes.worst(guards.KAPPA_REAL, guards.KAPPA_OSC).fix}"
+        )
+        require_residual(rel, guards.SWITCHED_LEDGER_BOUND, what, fix)
+    else:
+        fix = "the averaged model does not hold here: use fidelity='switched' or a shorter step_s"
+        require_residual(rel, guards.AVERAGED_LEDGER_BOUND, what, fix)
+    # the averaging window
+    n_rows = s["t_s"].size
+    d_e = 0.0
+    if rows.stop > rows.start:
+        e_end = (
+            _electrical_energy(el, s, rows.stop, fidelity)
+            if rows.stop < n_rows
+            else _electrical_energy_end(el, y, fidelity)
+        )
+        d_e = e_end - _electrical_energy(el, s, rows.start, fidelity)
+    periodic = period is not None and el.store == "battery"  # a supercapacitor keeps charging
+    tau = math.nan
+    t_change = 0.0
+    if car is not None:
+        tau = guards.slowest_time_constant(car, car.params.c_s + max(c_ach, 0.0))
+    if isinstance(control, PiecewiseDamping):
+        t_change = guards.piecewise_last_change(control.times, duration)
+    steady = guards.steady_state(
+        s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change
+    )
+    r = r.checked(steady, what, window_means)
+    if not steady.ok:
+        return r
+    # the headline values now (the rest of the summary is checked when summary() is called)
+    head = {
+        "power_in_w": r.power_in_w,
+        "power_out_w": r.power_out_w,
+        "efficiency_dcdc": r.efficiency_dcdc,
+        "efficiency_system": r.efficiency_system,
+        "dc_link_voltage_v": r.mean("v_dc_mean"),
+    }
+    guards.check_summary(head, what)
+    _plausibility(head, el, what, resistive_load, omega_max, v_dc_max)
+    return r
+
+
+def _plausibility(summary, el, what, resistive_load, omega_max, v_dc_max) -> None:
+    """Warnings for results that are computed correctly but lie where the settings look wrong."""
+    p_in = summary["power_in_w"]
+    if resistive_load is None:
+        if p_in <= guards.POWER_FLOOR_W:
+            plausibility(
+                f"{what}: the generator delivers no power (P_in = {p_in:.3g} W): its back-EMF never lifts the DC "
+                "link and the diode drops; check the speed or stroke, K_e, V_oc and the duty"
+            )
+        else:
+            check_efficiency_bounds("efficiency_dcdc", summary["efficiency_dcdc"], what)
+    e_peak = math.sqrt(3.0) * el.K_e * omega_max
+    if e_peak > 0 and v_dc_max > guards.DC_LINK_EMF_RATIO * e_peak:
+        plausibility(
+            f"{what}: the DC-link voltage reaches {v_dc_max:.4g} V ({summary['dc_link_voltage_v']:.4g} V mean), "
+            f"far above the generator's peak line-to-line back-EMF ({e_peak:.4g} V at {omega_max:.4g} rad/s): "
+            "the phase inductance pumps C_in with the converter's pulsed current; check C_in, L_s and the duty"
+        )

@@ -8,19 +8,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from regensus.errors import SettingsError
+from regensus.harvesting.guards import as_real, kind_of
 from regensus.parameters.electrical import ElectricalParameters
 from regensus.roads import ISO8608Road, Road
+
+#: highest dynamometer speed [rad/s] (≈ 95 000 r/min, beyond any suspension generator: the
+#: li2019 rig's turns below 100 rad/s)
+MAX_DRIVE_SPEED_RAD_S = 1e4
 
 
 @dataclass(frozen=True)
 class ConstantSpeed:
-    """Dynamometer drive: the rotor turns at ``omega`` [rad/s] (no vehicle)."""
+    """Dynamometer drive: the rotor turns at ``omega`` [rad/s] (no vehicle), 0 < omega <= 1e4."""
 
     omega: float
 
     def __post_init__(self):
-        if not (np.isfinite(self.omega) and self.omega > 0):
-            raise SettingsError(f"drive speed must be finite and > 0 rad/s, got {self.omega}")
+        w = as_real(self.omega, "drive speed", "rad/s")
+        if not (math.isfinite(w) and 0 < w <= MAX_DRIVE_SPEED_RAD_S):
+            raise SettingsError(
+                f"drive speed must be finite, > 0 and <= {MAX_DRIVE_SPEED_RAD_S:g} rad/s "
+                f"({MAX_DRIVE_SPEED_RAD_S * 30 / math.pi:.3g} r/min), got {self.omega}"
+            )
+        object.__setattr__(self, "omega", w)
 
     def describe(self) -> str:
         return f"rotor at constant {self.omega:g} rad/s"
@@ -32,7 +42,7 @@ def parse_drive(spec: str) -> ConstantSpeed:
     Parameters
     ----------
     spec : str
-        ``constant-speed:RAD_S``, the rotor speed [rad/s], > 0.
+        ``constant-speed:RAD_S``, the rotor speed [rad/s], finite, > 0 and <= 1e4.
 
     Returns
     -------
@@ -43,12 +53,16 @@ def parse_drive(spec: str) -> ConstantSpeed:
     SettingsError
         For a form that cannot be read or a speed that is not finite and > 0.
     """
+    if not isinstance(spec, str):
+        raise SettingsError(f"a drive spec is a string such as 'constant-speed:64', got {kind_of(spec)}")
     kind, _, rest = spec.partition(":")
     if kind.strip().lower() == "constant-speed":
         try:
-            return ConstantSpeed(float(rest))
+            omega = float(rest)
         except ValueError:
             pass
+        else:
+            return ConstantSpeed(omega)
     raise SettingsError(f"cannot read drive '{spec}': use constant-speed:RAD_PER_S")
 
 

@@ -11,23 +11,36 @@ compiled kernel at ``f_ctrl``, see :mod:`regensus.harvesting.switched`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from regensus.errors import SettingsError
+from regensus.harvesting.guards import MAX_REFERENCE_DAMPING, as_real, kind_of
+
+#: latest time [s] a piecewise reference may switch at (about 30 years; beyond any run)
+MAX_SWITCH_TIME_S = 1e9
+
+
+def _damping(value, what: str) -> float:
+    c = as_real(value, what, "N·s/m")
+    if not (math.isfinite(c) and 0 <= c <= MAX_REFERENCE_DAMPING):
+        raise SettingsError(
+            f"{what} must be finite, >= 0 and <= {MAX_REFERENCE_DAMPING:g} N·s/m (beyond any damper), got {value}"
+        )
+    return c
 
 
 @dataclass(frozen=True)
 class ConstantDamping:
-    """``c_eq_ref`` [N·s/m] held constant."""
+    """``c_eq_ref`` [N·s/m] held constant, 0 … 1e7."""
 
     c_eq: float
 
     def __post_init__(self):
-        if not (np.isfinite(self.c_eq) and self.c_eq >= 0):
-            raise SettingsError(f"reference damping must be finite and >= 0 N·s/m, got {self.c_eq}")
+        _damping(self.c_eq, "reference damping")
 
     def values(self, t: np.ndarray) -> np.ndarray:
         return np.full(np.shape(t), float(self.c_eq))
@@ -44,11 +57,23 @@ class PiecewiseDamping:
     c_eq: tuple[float, ...]
 
     def __post_init__(self):
-        t, c = np.asarray(self.times, float), np.asarray(self.c_eq, float)
-        if t.size == 0 or t.size != c.size or t[0] != 0 or np.any(np.diff(t) <= 0):
+        if isinstance(self.times, str | bytes) or isinstance(self.c_eq, str | bytes):
+            raise SettingsError("piecewise damping takes sequences of numbers: times [s] and c_eq [N·s/m]")
+        try:
+            times, values = list(self.times), list(self.c_eq)
+        except TypeError:
+            raise SettingsError("piecewise damping takes sequences of numbers: times [s] and c_eq [N·s/m]") from None
+        t = np.array([as_real(x, "a piecewise damping time", "s") for x in times])
+        for x in values:
+            _damping(x, "a piecewise damping value")
+        if not np.all(np.isfinite(t)) or np.any(np.abs(t) > MAX_SWITCH_TIME_S):
+            raise SettingsError(
+                f"piecewise damping times must be finite and at most {MAX_SWITCH_TIME_S:g} s, got {list(times)}"
+            )
+        if t.size == 0 or t.size != len(values) or t[0] != 0 or np.any(np.diff(t) <= 0):
             raise SettingsError("piecewise damping needs times starting at 0 and increasing, one value each")
-        if not (np.all(np.isfinite(c)) and np.all(c >= 0)):
-            raise SettingsError("piecewise damping values must be finite and >= 0 N·s/m")
+        object.__setattr__(self, "times", tuple(float(x) for x in t))
+        object.__setattr__(self, "c_eq", tuple(float(x) for x in values))
 
     def values(self, t: np.ndarray) -> np.ndarray:
         idx = np.searchsorted(np.asarray(self.times), t, side="right") - 1
@@ -70,6 +95,13 @@ class CallableDamping:
     fn: Callable[[float, Mapping[str, float]], float]
     update_period_s: float = 1e-3
 
+    def __post_init__(self):
+        if not callable(self.fn):
+            raise SettingsError(f"the damping callable must be a function fn(t, signals), got {kind_of(self.fn)}")
+        u = as_real(self.update_period_s, "the callable's update period", "s")
+        if not (math.isfinite(u) and 0 < u <= MAX_SWITCH_TIME_S):
+            raise SettingsError(f"the callable's update period must be finite and > 0 s, got {self.update_period_s}")
+
     def describe(self) -> str:
         return f"callable c_eq_ref ({getattr(self.fn, '__name__', 'function')}, every {self.update_period_s:g} s)"
 
@@ -81,7 +113,8 @@ class FixedDuty:
     duty: float
 
     def __post_init__(self):
-        if not (np.isfinite(self.duty) and 0 <= self.duty < 1):
+        d = as_real(self.duty, "duty", "[0, 1)")
+        if not (math.isfinite(d) and 0 <= d < 1):
             raise SettingsError(f"duty must be in [0, 1), got {self.duty}")
 
     def values(self, t: np.ndarray) -> np.ndarray:
@@ -100,8 +133,9 @@ def parse_control(spec: str) -> Control:
     Parameters
     ----------
     spec : str
-        ``constant:C`` (``C`` in N·s/m), ``piecewise:T0:C0,T1:C1,…`` (times [s]
-        from 0, damping [N·s/m]) or ``fixed-duty:D`` (duty [-] in [0, 1)).
+        ``constant:C`` (``C`` in N·s/m, 0 … 1e7), ``piecewise:T0:C0,T1:C1,…`` (finite times [s]
+        from 0, increasing; damping [N·s/m]) or ``fixed-duty:D`` (duty [-] in [0, 1)).
+        NaN and infinite values are refused.
 
     Returns
     -------
@@ -116,6 +150,8 @@ def parse_control(spec: str) -> Control:
     ----------
     .. [1] regensus theory manual, docs/theory.md §3.3.
     """
+    if not isinstance(spec, str):
+        raise SettingsError(f"a control spec is a string such as 'constant:1000', got {kind_of(spec)}")
     kind, _, rest = spec.strip().partition(":")
     kind = kind.lower()
     try:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from regensus.harvesting.layout import LEDGER, REC_UNITS, Param, Rec, SwState
+from regensus.harvesting.guards import SteadyState, check_summary, window_refusal
+from regensus.harvesting.layout import LEDGER, REC, REC_UNITS, Param, Rec, SwState
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.parameters.electrical import ElectricalParameters
 from regensus.quantities import column_name
@@ -17,7 +20,12 @@ from regensus.quantities import column_name
 @dataclass(frozen=True)
 class HarvestResult:
     """One run of the harvesting chain. Signals are sampled once per PWM period (start values,
-    or period means for powers and forces: see :class:`regensus.harvesting.layout.Rec`)."""
+    or period means for powers and forces: see :class:`regensus.harvesting.layout.Rec`).
+
+    The window means (:meth:`mean`, the powers, efficiencies, damping, :meth:`summary`) raise
+    :class:`~regensus.errors.ResultCheckError` when the run's averaging window is not in steady
+    state (:attr:`steady`, rules in ``docs/power-chain.md`` §11.4); the signals and the ledger stay readable.
+    """
 
     fidelity: str
     signals: dict[str, np.ndarray]  #: per-period signals, SI units, names of ``REC``
@@ -25,6 +33,10 @@ class HarvestResult:
     window_s: tuple[float, float]  #: averaging window (whole excitation periods in steady state) [s]
     eta_screw: float  #: ball-screw efficiency used [-]
     description: str = ""
+    steady: SteadyState | None = None  #: the window's steady-state verdict (None: not checked)
+    check_what: str = ""  #: how the self-check names the run in its messages
+    #: the record the signals are columns of (rows × ``REC``), for one-pass window means; optional
+    record: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     # ------------------------------------------------------------------ means
     def window_mask(self) -> np.ndarray:
@@ -32,13 +44,34 @@ class HarvestResult:
         t = self.signals["t_s"]
         return (t >= self.window_s[0] - 1e-12) & (t < self.window_s[1] - 1e-12)
 
+    @functools.cached_property
+    def window_rows(self) -> slice:
+        """The record rows inside the averaging window (the times increase: one slice, as :meth:`window_mask`)."""
+        t = self.signals["t_s"]
+        lo = int(np.searchsorted(t, self.window_s[0] - 1e-12, side="left"))
+        hi = int(np.searchsorted(t, self.window_s[1] - 1e-12, side="left"))
+        return slice(lo, hi)
+
+    def require_steady(self) -> None:
+        """Raise :class:`~regensus.errors.ResultCheckError` if the averaging window is not in steady state."""
+        if self.steady is not None and not self.steady.ok:
+            raise window_refusal(self.check_what or f"harvesting chain ({self.fidelity})", self.steady)
+
     def mean(self, name: str) -> float:
-        """Mean of a per-period signal over the averaging window."""
-        return float(np.mean(self.signals[name][self.window_mask()]))
+        """Mean of a per-period signal over the averaging window (steady state required)."""
+        self.require_steady()
+        cache = self.__dict__.setdefault("_means", {})  # the signals are not changed after the run
+        if not cache and self.record is not None:  # every record column in one pass over the window's rows
+            block = np.mean(self.record[self.window_rows], axis=0)
+            cache.update(zip(REC, (float(v) for v in block)))
+        if name not in cache:
+            cache[name] = float(np.mean(self.signals[name][self.window_rows]))
+        return cache[name]
 
     def mean_abs(self, name: str) -> float:
-        """Mean magnitude of a per-period signal over the averaging window."""
-        return float(np.mean(np.abs(self.signals[name][self.window_mask()])))
+        """Mean magnitude of a per-period signal over the averaging window (steady state required)."""
+        self.require_steady()
+        return float(np.mean(np.abs(self.signals[name][self.window_rows])))
 
     @property
     def power_in_w(self) -> float:
@@ -73,11 +106,15 @@ class HarvestResult:
         For a sinusoidal stroke this is theory §3.5's ``ΔW / (π ω A²)`` per loop
         (``∫ v² dt`` over n periods is ``n π ω A²``); the inerter adds nothing.
         """
-        m = self.window_mask()
-        v = self.signals["v_rel"][m]
-        F = self.damper_force_n[m]
-        den = float(np.sum(v * v))
-        return float(np.sum(F * v)) / den if den > 0 else 0.0
+        self.require_steady()
+        cache = self.__dict__.setdefault("_means", {})
+        if "·c_eq" not in cache:
+            m = self.window_rows
+            v = self.signals["v_rel"][m]
+            F = self.signals["b_a_rel"][m] - self.signals["force_em"][m]
+            den = float(np.sum(v * v))
+            cache["·c_eq"] = float(np.sum(F * v)) / den if den > 0 else 0.0
+        return cache["·c_eq"]
 
     @property
     def damper_force_n(self) -> np.ndarray:
@@ -101,9 +138,13 @@ class HarvestResult:
     @property
     def torque_tracking_error_rms(self) -> float:
         """RMS of ``|T_ref| − |T_act,meas|`` over the window [N·m]."""
-        m = self.window_mask()
-        e = np.abs(self.signals["torque_ref"][m]) - np.abs(self.signals["torque_meas"][m])
-        return float(np.sqrt(np.mean(e * e)))
+        self.require_steady()
+        cache = self.__dict__.setdefault("_means", {})
+        if "·torque_rms" not in cache:
+            m = self.window_rows
+            e = np.abs(self.signals["torque_ref"][m]) - np.abs(self.signals["torque_meas"][m])
+            cache["·torque_rms"] = float(np.sqrt(np.mean(e * e)))
+        return cache["·torque_rms"]
 
     @property
     def conduction_mode(self) -> str:
@@ -120,8 +161,31 @@ class HarvestResult:
         """Road (or shaft) work − Δ stored energy − every loss − energy into the store [J]."""
         return self.ledger["residual"]
 
+    def checked(self, steady: SteadyState, what: str, window_means: dict[str, float] | None = None) -> HarvestResult:
+        """This result with its self-check's steady-state verdict attached.
+
+        ``window_means``: window means already computed (record columns by name, ``"·c_eq"`` the achieved
+        damping); the means computed so far are kept too.
+        """
+        out = dataclasses.replace(self, steady=steady, check_what=what)
+        out.__dict__["_means"] = {**self.__dict__.get("_means", {}), **(window_means or {})}
+        return out
+
     def summary(self) -> dict[str, Any]:
-        """The headline numbers (the CLI's JSON keys)."""
+        """The headline numbers (the CLI's JSON keys).
+
+        Raises
+        ------
+        ResultCheckError
+            If the window is not in steady state, or (for a checked run) a value is not finite or an
+            efficiency lies outside [0, 1].
+        """
+        out = self._summary()
+        if self.steady is not None:
+            check_summary(out, self.check_what or f"harvesting chain ({self.fidelity})")
+        return out
+
+    def _summary(self) -> dict[str, Any]:
         return {
             "power_in_w": self.power_in_w,
             "power_out_w": self.power_out_w,
@@ -220,4 +284,6 @@ def build_result(
     inv_c = 1.0 / el.C_sc if el.store == "supercap" else 0.0
     sig["v_oc"] = el.V_oc + sig["q_store"] * inv_c
     sig["p_stored"] = sig["v_oc"] * sig["i_bat"]
-    return HarvestResult(fidelity, sig, led, averaging_window(duration, T, period), el.eta_screw, description)
+    return HarvestResult(
+        fidelity, sig, led, averaging_window(duration, T, period), el.eta_screw, description, record=rec
+    )

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from regensus.errors import SettingsError
+from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.presets import parameters as _preset_parameters
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.quantities import QUARTER_CAR_OUTPUTS
@@ -54,6 +54,15 @@ class QuarterCar:
 
     params: SuspensionParameters
     label: str = ""
+
+    def __post_init__(self):
+        if not isinstance(self.params, SuspensionParameters):
+            raise ParameterError(
+                f"QuarterCar needs SuspensionParameters, got {type(self.params).__name__}; "
+                "use QuarterCar.from_preset(name, **overrides)"
+            )
+        if not isinstance(self.label, str):
+            raise ParameterError(f"QuarterCar label must be a string, got {type(self.label).__name__}")
 
     @classmethod
     def from_preset(cls, name: str, label: str | None = None, **overrides: Any) -> QuarterCar:
@@ -338,6 +347,11 @@ def natural_frequencies(m_s, m_u, k_s, k_t, b=0.0) -> np.ndarray:
         Natural frequencies [Hz], ascending (body, wheel hop), shape
         ``broadcast(m_s, m_u, k_s, k_t, b) + (2,)``.
 
+    Raises
+    ------
+    ParameterError
+        For arguments that are not numbers or do not broadcast.
+
     Notes
     -----
     ``det(K − ω² M) = 0`` with ``M = [[m_s + b, −b], [−b, m_u + b]]`` and
@@ -355,7 +369,14 @@ def natural_frequencies(m_s, m_u, k_s, k_t, b=0.0) -> np.ndarray:
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.3.
     """
-    m_s, m_u, k1, k2, b = np.broadcast_arrays(*(np.asarray(v, float) for v in (m_s, m_u, k_s, k_t, b)))
+    try:
+        if any(isinstance(v, (str, bytes)) or v is None for v in (m_s, m_u, k_s, k_t, b)):
+            raise TypeError
+        m_s, m_u, k1, k2, b = np.broadcast_arrays(*(np.asarray(v, float) for v in (m_s, m_u, k_s, k_t, b)))
+    except (TypeError, ValueError):
+        raise ParameterError(
+            "natural_frequencies needs numbers or broadcastable arrays of numbers for m_s, m_u, k_s, k_t and b"
+        ) from None
     a = m_s * m_u + b * (m_s + m_u)
     q = (m_s + b) * (k1 + k2) + (m_u + b) * k1 - 2.0 * b * k1
     disc = np.sqrt(np.maximum(q * q - 4.0 * a * k1 * k2, 0.0))

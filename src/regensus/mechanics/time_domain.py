@@ -7,22 +7,54 @@ balance
 
     road work = Δ(kinetic + potential) + dissipated by c_s, c_e, c_t
 
-closes to rounding (tested below 1e-9 of the road work).
+closes to rounding, stiff designs included (balanced Taylor series and
+doubling in relative coordinates, theory §8.2): measured ≤ 5e-13 of the energy
+scale over c_e 1e2–1e7 N·s/m, m_u 0.1–100 kg, k_t 1e5–1e8 N/m, ≤ 5e-10 over
+1200 random designs far beyond those. Every run checks itself against
+:data:`LEDGER_RESIDUAL_BOUND` (theory §8.10).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.linalg
 
-from regensus.errors import SettingsError
-from regensus.mechanics.kernel import grid_check, lti_foh
+from regensus.checks import (
+    G_ACC,
+    check_road_amplitude,
+    check_stroke,
+    check_tire_contact,
+    require_finite,
+    require_memory,
+    require_residual,
+)
+from regensus.errors import ParameterError, SettingsError
+from regensus.mechanics.kernel import LedgerBasis, Peak, grid_check, ledger_basis, lti_foh
 from regensus.mechanics.quarter_car import OUTPUTS, STATES, QuarterCar, natural_frequencies
 from regensus.quantities import QUARTER_CAR_STATE_UNITS, column_name
 from regensus.roads import Road
+from regensus.roads.checks import check_number, float_array
 
+#: Relative residual of the energy ledger [-] above which a run fails its own check (ResultCheckError).
+#: Measured: ≤ 5e-13 over c_e 1e2–1e7 N·s/m × m_u 0.1–100 kg × k_t 1e5–1e8 N/m at 1 kHz (≤ 4e-12 for
+#: 600 s runs), ≤ 5e-10 over 1200 random designs (m_s 10–1e4 kg, m_u 0.1–300 kg, k 1e2–1e8 N/m,
+#: c 1–1e7 N·s/m, inerter, c_t, 200 Hz–20 kHz, six roads): the bound leaves a factor ~2000 (theory §8.10).
+LEDGER_RESIDUAL_BOUND = 1e-6
+#: ‖Ā_b τ‖₁ (Ā balanced) at which the Taylor series of the step and of the ledger integrals are
+#: evaluated before doubling to h (see :func:`_doubling`) [-]
+LEDGER_STEP_NORM = 0.5
+#: Terms of the Taylor series at ‖Ā_b τ‖₁ <= 0.5: the first left out is below 0.5^18 / 18! < 1e-21 [-]
+_TAYLOR_TERMS = 17
+#: Bytes a run holds per sample: time and road (8 + 8), states (32), outputs (40), and the road's
+#: synthesis and sampling temporaries (48: the ISO 8608 inverse FFT's spectrum, phases and bins).
+BYTES_PER_SAMPLE = 136
+#: Bytes per sample of the table and CSV written with ``--output`` (12 columns, their formatting).
+TABLE_BYTES_PER_SAMPLE = 400
+#: Most samples of one run, whatever the machine: 2e8 samples hold 2e8 × :data:`BYTES_PER_SAMPLE`
+#: ≈ 25 GiB. Below it, :func:`require_simulation_memory` refuses a run larger than the memory available.
 MAX_SAMPLES = 200_000_000
 
 
@@ -44,15 +76,21 @@ class EnergyLedger:
     dissipated_motor_j: float  #: ∫ c_e (ẋ_u − ẋ_s)² dt (harvestable)
     dissipated_tire_j: float  #: ∫ c_t (ẋ_g − ẋ_u)² dt
     residual_j: float  #: road work − stored change − dissipated
+    #: largest potential energy held in one spring at a sample, ½ k_t max x_t² or ½ k_s max x_1² [J];
+    #: part of the energy scale of :attr:`relative_residual` (not a column of the table)
+    peak_spring_energy_j: float = 0.0
 
     @property
     def relative_residual(self) -> float:
-        """|residual| divided by the run's energy scale, the largest of |road work|,
-        |stored change| and the energy dissipated [-] (a free decay has no road work)."""
+        """|residual| divided by the run's energy scale [-]: the largest of |road work|, |stored change|,
+        the energy dissipated (a free decay has no road work) and :attr:`peak_spring_energy_j` (a run
+        whose springs exchange far more energy with the road than it keeps or dissipates resolves its
+        net terms only to rounding of that exchange)."""
         scale = max(
             abs(self.road_work_j),
             abs(self.stored_change_j),
             self.dissipated_damper_j + self.dissipated_motor_j + self.dissipated_tire_j,
+            self.peak_spring_energy_j,
             1e-300,
         )
         return abs(self.residual_j) / scale
@@ -61,6 +99,7 @@ class EnergyLedger:
         from dataclasses import asdict
 
         d = asdict(self)
+        del d["peak_spring_energy_j"]
         d["relative_residual"] = self.relative_residual
         return d
 
@@ -150,17 +189,81 @@ def _augmented(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return Ab
 
 
-def _interval_covariance(Ab: np.ndarray, S: np.ndarray, h: float) -> np.ndarray:
-    """``G = ∫_0^h exp(Āτ) S exp(Āᵀτ) dτ`` by Van Loan's block exponential.
+@dataclass(frozen=True)
+class _Doubling:
+    """``exp(Āτ)`` of a balanced ``Ā`` at ``τ = h / 2^k`` and its ``k`` doublings up to ``h`` (see
+    :func:`_doubling`): the transition matrix of a step and the ledger integrals share them."""
 
-    With ``S = Σ_k z_k z_kᵀ``, every energy total ``Σ_k ∫ z(t)ᵀ Q z(t) dt``
-    over the run equals ``Σ Q ∘ G``: one exponential for all ledger terms.
+    d: np.ndarray  #: balancing ``Ā_b = D⁻¹ Ā D``, ``D = diag(d)`` (powers of 2)
+    tau: float  #: the smallest interval τ [s]
+    X: np.ndarray  #: ``Ā_b τ``
+    psi: tuple[np.ndarray, ...]  #: ``Ψ_i = exp(Ā_b 2^i τ) − I``, i = 0 … k
+
+
+def _doubling(Ab: np.ndarray, h: float) -> _Doubling:
+    """Balance ``Ā`` and evaluate ``Ψ = exp(Ā_b τ) − I`` at ``τ = h / 2^k``, ``‖Ā_b τ‖₁ <=``
+    :data:`LEDGER_STEP_NORM`, by its Taylor series, then ``Ψ(2τ) = 2Ψ + Ψ²`` up to ``h``.
+
+    Balancing (``scipy.linalg.matrix_balance``, a diagonal of powers of 2: exact) brings ``‖Ā_b‖``
+    near the spectral radius, instead of the stiffness-over-mass entries of the raw matrix, so few
+    doublings are needed. Keeping ``Φ = I + Ψ`` as ``Ψ`` keeps the slow dynamics of a stiff design,
+    whose part of ``Φ(τ)`` differs from ``I`` by far less than ``I``, from being rounded away: a
+    squaring ``Φ²`` would turn that rounding into an error ``2^k ε`` of ``Φ(h)`` (with the
+    default ``scipy.linalg.expm`` of the raw matrix, a 1-g wheel on a 1e10 N/m tire lost 7e-4
+    of its energy per run).
     """
-    m = Ab.shape[0]
-    blk = np.zeros((2 * m, 2 * m))
-    blk[:m, :m], blk[:m, m:], blk[m:, m:] = -Ab, S, Ab.T
-    E = scipy.linalg.expm(blk * h)
-    return E[m:, m:].T @ E[:m, m:]
+    Ab_b, (d, _) = scipy.linalg.matrix_balance(Ab, permute=False, separate=True)
+    norm = float(np.linalg.norm(Ab_b, 1)) * h
+    k = max(0, math.ceil(math.log2(norm / LEDGER_STEP_NORM))) if norm > LEDGER_STEP_NORM else 0
+    tau = h / 2.0**k
+    X = Ab_b * tau
+    psi = X.copy()
+    term = X.copy()
+    for j in range(2, _TAYLOR_TERMS + 2):  # terms fall by >= 2j at ‖X‖ <= 0.5
+        term = term @ X / j
+        psi = psi + term
+    psis = [psi]
+    for _ in range(k):
+        psis.append(2.0 * psis[-1] + psis[-1] @ psis[-1])
+    return _Doubling(d, tau, X, tuple(psis))
+
+
+def _transition(plan: _Doubling) -> np.ndarray:
+    """``exp(Ā h) = I + D Ψ_k D⁻¹``."""
+    return np.eye(plan.d.size) + plan.psi[-1] * np.outer(plan.d, 1.0 / plan.d)
+
+
+def _interval_covariance(plan: _Doubling, S: np.ndarray) -> np.ndarray:
+    """``G = ∫_0^h exp(Āτ) S exp(Āᵀτ) dτ`` by a Taylor series at ``τ`` and ``k`` doublings.
+
+    With ``S = Σ_k w_k w_kᵀ``, every energy total ``Σ_k ∫ w(t)ᵀ Q w(t) dt``
+    over the run equals ``Σ Q ∘ G``: one integral for all ledger terms.
+
+    At ``τ``: ``G(τ) = Σ_j τ^{j+1} L^j(S) / (j + 1)!`` with ``L(Y) = Ā_b Y + Y Ā_bᵀ``
+    (``‖L τ‖ <= 1``: the terms fall by ``>= j + 1``); then, with ``Φ = I + Ψ``,
+    ``G(2τ) = G + Φ G Φᵀ = 2G + ΨG + (ΨG)ᵀ + ΨGΨᵀ``. No ``exp(−Āτ)`` is formed, unlike
+    Van Loan's block exponential ``expm([[−Ā, S], [0, Āᵀ]] h)``, whose ``exp(−Ā h)``
+    grows like ``exp(ρ(Ā) h)`` for a stiff design (heavy damping or a stiff tire on a light
+    wheel, ρ h ~ 1e4 at 1 kHz) and left the ledger as a difference of huge numbers
+    (a mean motor power of 1e30 W). ``S`` is scaled to unit size first (``G`` is linear in
+    it). Cost: ~2 k + 40 products of 6×6 matrices per run (k ≈ log2(ρ h) + 1 ≤ ~35), not per
+    sample.
+    """
+    dd = np.outer(plan.d, plan.d)
+    S_b = S / dd  # D⁻¹ S D⁻¹
+    scale = float(np.max(np.abs(S_b)))
+    if scale == 0.0:
+        return np.zeros_like(S)
+    X = plan.X
+    G = S_b * (plan.tau / scale)
+    term = G.copy()
+    for j in range(2, _TAYLOR_TERMS + 2):
+        term = (X @ term + term @ X.T) / j
+        G = G + term
+    for psi in plan.psi[:-1]:
+        PG = psi @ G
+        G = 2.0 * G + PG + PG.T + PG @ psi.T
+    return 0.5 * (G + G.T) * (scale * dd)
 
 
 def simulate_samples(
@@ -194,10 +297,23 @@ def simulate_samples(
 
     Raises
     ------
+    ParameterError
+        For a ``model`` that is not a :class:`QuarterCar`.
     SettingsError
         For arrays of different shapes or fewer than 2 samples, samples that are
-        not finite, a grid that is not uniform and increasing, a bad ``x0``, or
-        the law without ``tire_damping_frequency``.
+        not numbers or not finite, a grid that is not uniform and increasing, a
+        bad ``x0``, a ``tire_damping_frequency`` that is not a number > 0 Hz, the law without
+        ``tire_damping_frequency``, or more samples than the memory available holds.
+    ResultCheckError
+        When a state, an output or a ledger term is not finite, or the ledger's
+        relative residual exceeds :data:`LEDGER_RESIDUAL_BOUND`.
+
+    Warns
+    -----
+    PlausibilityWarning
+        When the peak dynamic tire load exceeds the static load ``(m_s + m_u) g``
+        (the tire would leave the road) or the peak stroke exceeds a typical travel
+        (:data:`regensus.checks.TYPICAL_TRAVEL_M`).
 
     Notes
     -----
@@ -206,61 +322,135 @@ def simulate_samples(
     ``ż = Ā z`` with ``Ā = [[A, B], [0, E]]`` and ``E = [[0, 1], [0, 0]]``. One step
     is ``x_{k+1} = Φ z_k`` with ``Φ = expm(Ā h)[:4]``, exact at any step ``h``.
     The ledger totals ``Σ_k ∫ zᵀ Q z dt`` are exact too, from one Van Loan block
-    exponential, so that
+    exponential at ``h / 2^k`` and ``k`` doublings (stable for stiff designs), with
+    ``Φ`` and the sums formed in the relative coordinates of the damper and the tire
+    (no cancellation when the wheel follows the body or the road), so that
 
     ``road work = Δ(kinetic + potential) + ∫ (c_s + c_e)(ẋ_u − ẋ_s)² dt + ∫ c_t (ẋ_g − ẋ_u)² dt``
 
-    closes to rounding.
+    closes to rounding; the run checks it against :data:`LEDGER_RESIDUAL_BOUND`.
 
     References
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.1 (model), §3.4 (energy balance).
     """
-    t = np.asarray(time_s, float)
-    g = np.ascontiguousarray(road_m, dtype=float)
+    _check_model(model)
+    tdf = _tire_damping_frequency(tire_damping_frequency)
+    t = float_array("time_s", time_s)
+    g = np.ascontiguousarray(float_array("road_m", road_m))
     if t.ndim != 1 or t.shape != g.shape or t.size < 2:
         raise SettingsError("time and road must be 1-D arrays of the same length (>= 2)")
+    require_memory(
+        t.size * (BYTES_PER_SAMPLE - 16.0), "the simulation", "shorten the run or lower the sample rate"
+    )  # time and road are given
     finite, deviation, h = grid_check(t, g)
     if not finite:
         raise SettingsError("time and road samples must be finite (no NaN or inf)")
     if h <= 0 or deviation > 1e-6 * h:
         raise SettingsError("time samples must be uniformly spaced and increasing")
-    ct = float(model.tire_damping(tire_damping_frequency))
-    A, B, C, D = model.state_space(tire_damping_frequency if model.params.c_t == "law" else None)
-    n = A.shape[0]
-    Ab = _augmented(A, B)
-    Phi = np.ascontiguousarray(scipy.linalg.expm(Ab * h)[:n])
-    Yc = np.ascontiguousarray(np.hstack([C, D]))
-    x_init = np.array([g[0], 0.0, g[0], 0.0]) if x0 is None else np.asarray(x0, float)
+    x_init = np.array([g[0], 0.0, g[0], 0.0]) if x0 is None else float_array("x0", x0)
     if x_init.shape != (4,) or not np.all(np.isfinite(x_init)):
         raise SettingsError("x0 must be 4 finite numbers [x_s, v_s, x_u, v_u]")
+    ct = float(model.tire_damping(tdf))
+    A, B, C, D = model.state_space(tdf if model.params.c_t == "law" else None)
+    n = A.shape[0]
+    # Ā in the ledger basis w = T z (LedgerBasis: motions across the damper and the tire); Φ is computed
+    # there (balanced, by doubling) and mapped back: an exponential of the absolute-coordinate Ā errs, for
+    # a stiff damper or tire, in the small relative motion that the ledger measures
+    T = ledger_basis()
+    T_inv = np.linalg.inv(T)
+    Aw = T @ _augmented(A, B) @ T_inv
+    Yc = np.ascontiguousarray(np.hstack([C, D]))
+    what = f"simulation of {model.label or 'the quarter car'}"
+    require_finite({"state matrix": Aw, "output matrix": Yc}, what)
+    with np.errstate(all="ignore"):  # overflow is caught by the checks below
+        plan = _doubling(Aw, h)
+        Phi = np.ascontiguousarray((T_inv @ _transition(plan) @ T)[:n])
+    require_finite({"transition matrix": Phi}, what)
     N = g.size
     X = np.empty((N, n))
     Y = np.empty((N, C.shape[0]))
     S = np.zeros((n + 2, n + 2))
-    lti_foh(Phi, Yc, x_init, g, h, X, Y, S)
+    peaks = np.zeros(len(Peak))
+    lti_foh(Phi, Yc, x_init, g, h, X, Y, S, peaks)
     S = np.triu(S) + np.triu(S, 1).T
 
     p = model.params
-    e_s = np.eye(n + 2)[n + 1]
-    a_tire = np.array([0.0, 0.0, -p.k_t, -ct, p.k_t, ct])
-    d_rel = np.array([0.0, -1.0, 0.0, 1.0, 0.0, 0.0])
-    d_tire = np.array([0.0, 0.0, 0.0, -1.0, 0.0, 1.0])
+    # ledger totals in the basis of the kernel's S: G_w = ∫ exp(Ā_w τ) S exp(Ā_wᵀ τ) dτ
+    with np.errstate(all="ignore"):
+        G = _interval_covariance(plan, S)
+    L = LedgerBasis
+    tire_force = np.zeros(n + 2)  # F_t = k_t (x_g − x_u) + c_t (ẋ_g − ẋ_u)
+    tire_force[L.tire_deflection], tire_force[L.tire_deflection_rate] = p.k_t, ct
+    road_rate = np.zeros(n + 2)  # ẋ_g = (ẋ_g − ẋ_u) + (ẋ_u − ẋ_s) + ẋ_s
+    road_rate[[L.v_s, L.stroke_rate, L.tire_deflection_rate]] = 1.0
 
-    G = _interval_covariance(Ab, S, h)
-
-    def total(Q):
-        return float(np.sum(Q * G))
-
-    road_work = total(0.5 * (np.outer(a_tire, e_s) + np.outer(e_s, a_tire)))
-    rel = total(np.outer(d_rel, d_rel))
-    tire = ct * total(np.outer(d_tire, d_tire))
-    stored = float(model.energy_stored(X[-1], g[-1]) - model.energy_stored(X[0], g[0]))
-    c_e = p.em_damping
-    ledger = EnergyLedger(
-        road_work, stored, p.c_s * rel, c_e * rel, tire, road_work - stored - (p.c_s + c_e) * rel - tire
-    )
+    out = list(OUTPUTS)
+    with np.errstate(all="ignore"):  # overflow is caught by the checks below
+        # ∫ F_t ẋ_g dt; a road whose every slope is 0 does no work, exactly (not to rounding)
+        road_work = float(tire_force @ G @ road_rate) if peaks[Peak.slope] > 0.0 else 0.0
+        rel = float(G[L.stroke_rate, L.stroke_rate])
+        tire = ct * float(G[L.tire_deflection_rate, L.tire_deflection_rate])
+        stored = float(model.energy_stored(X[-1], g[-1]) - model.energy_stored(X[0], g[0]))
+        c_e = p.em_damping
+        # the kernel's peaks cover the intervals' starts; the last sample is added here
+        peak_stroke = max(peaks[Peak.stroke], abs(Y[-1, out.index("suspension_stroke")]))  # numpy floats: inf,
+        peak_tire = max(peaks[Peak.tire_deflection], abs(Y[-1, out.index("tire_deflection")]))  # not OverflowError
+        ledger = EnergyLedger(
+            road_work,
+            stored,
+            p.c_s * rel,
+            c_e * rel,
+            tire,
+            road_work - stored - (p.c_s + c_e) * rel - tire,
+            float(0.5 * max(p.k_t * peak_tire**2, p.k_s * peak_stroke**2)),
+        )
+    _check_signals(S, X, Y, Yc @ T_inv, peaks, what)
+    require_finite({f"energy ledger {k}": v for k, v in asdict(ledger).items()}, what)
+    if not ledger.relative_residual <= LEDGER_RESIDUAL_BOUND:
+        f_fast = float(np.max(np.abs(np.linalg.eigvals(A)))) / (2 * np.pi)
+        require_residual(
+            ledger.relative_residual,
+            LEDGER_RESIDUAL_BOUND,
+            what,
+            f"its fastest mode ({f_fast:.3g} Hz) is beyond what a step of {h:.3g} s resolves in floating point; "
+            "raise the sample rate or bring the parameters back towards physical values",
+        )
+    static_load = (p.m_s + p.m_u) * G_ACC
+    if p.k_t * peak_tire + ct * peaks[Peak.tire_deflection_rate] > static_load:  # bounds |F_t|: look closer
+        check_tire_contact(float(np.max(np.abs(Y[:, out.index("tire_load")]))), static_load, what)
+    check_stroke(float(peak_stroke), what)
     return SimulationResult(t, g, X, Y, ledger, c_e, p.c_s, ct, model.label, road_description)
+
+
+def _check_model(model) -> None:
+    if not isinstance(model, QuarterCar):
+        raise ParameterError(
+            f"model must be a QuarterCar, got {type(model).__name__}; build one with QuarterCar.from_preset(name)"
+        )
+
+
+def _tire_damping_frequency(value, hi: float | None = None) -> float | None:
+    """A given tire-damping frequency [Hz] as a float in (0, hi], or None."""
+    if value is None:
+        return None
+    return check_number("tire_damping_frequency", value, lo=0.0, strict=True, unit="Hz", hi=hi)
+
+
+def _check_signals(S: np.ndarray, X: np.ndarray, Y: np.ndarray, Yw: np.ndarray, peaks: np.ndarray, what: str) -> None:
+    """Raise ResultCheckError if a state or an output is not finite, without a pass over the arrays.
+
+    ``S = Σ w wᵀ`` (ledger basis) bounds every |w_i| by √S_ii, hence every output |y| = |Yw w| by
+    ``‖Yw‖_∞ max √S_ii`` and every state by ``‖T⁻¹‖_∞ max √S_ii`` (≤ 3 max √S_ii); the last sample,
+    which is not in S, is checked directly. Only when this bound is not finite are the arrays scanned,
+    to name what is not.
+    """
+    with np.errstate(all="ignore"):
+        w_max = math.sqrt(float(np.max(np.diag(S)))) if np.all(np.isfinite(S)) else math.inf
+        bound = max(float(np.max(np.sum(np.abs(Yw), axis=1))), 3.0) * w_max
+    if math.isfinite(bound) and bound < 1e300 and np.all(np.isfinite(X[-1])) and np.all(np.isfinite(peaks)):
+        return
+    require_finite({"states": X, "outputs": Y}, what)
 
 
 def simulate(
@@ -300,10 +490,23 @@ def simulate(
 
     Raises
     ------
+    ParameterError
+        For a ``model`` that is not a :class:`QuarterCar`.
     SettingsError
-        For a non-positive duration or sample rate, a run of fewer than 3 or more
-        than :data:`MAX_SAMPLES` samples, or a road with content above the
-        Nyquist frequency.
+        For a ``road`` that is not a :class:`~regensus.roads.Road`, a
+        ``tire_damping_frequency`` that is not a number > 0, a duration or sample
+        rate that is not a number > 0, a run of fewer
+        than 3 or more than :data:`MAX_SAMPLES` samples or more than the memory
+        available holds (:func:`require_simulation_memory`, checked before anything
+        is allocated), or a road with content above the Nyquist frequency.
+    ResultCheckError
+        As :func:`simulate_samples`.
+
+    Warns
+    -----
+    PlausibilityWarning
+        As :func:`simulate_samples`, and when the road's amplitude exceeds
+        :data:`regensus.checks.MAX_PLAUSIBLE_ROAD_AMPLITUDE_M`.
 
     Notes
     -----
@@ -314,15 +517,14 @@ def simulate(
     ----------
     .. [1] regensus theory manual, docs/theory.md §1.1 (model), §1.2 (tire damping), §3.4 (energy balance).
     """
-    if not np.isfinite(duration_s) or duration_s <= 0:
-        raise SettingsError(f"duration must be > 0 s, got {duration_s}")
-    if not np.isfinite(sample_rate_hz) or sample_rate_hz <= 0:
-        raise SettingsError(f"sample rate must be > 0 Hz, got {sample_rate_hz}")
-    N = int(round(duration_s * sample_rate_hz)) + 1
-    if N > MAX_SAMPLES:
-        raise SettingsError(f"{N} samples is more than {MAX_SAMPLES}: shorten the run or lower the sample rate")
-    if N < 3:
-        raise SettingsError("the run must have at least 3 samples: raise the sample rate or the duration")
+    _check_model(model)
+    if not isinstance(road, Road):
+        raise SettingsError(
+            f"road must be a Road (regensus.roads: Sine, ISO8608Road, …, or parse_road('sine:3:0.01')), "
+            f"got {type(road).__name__}"
+        )
+    tire_damping_frequency = _tire_damping_frequency(tire_damping_frequency)
+    N = require_simulation_memory(duration_s, sample_rate_hz)
     fmax = road.max_frequency
     if fmax is not None and fmax > sample_rate_hz / 2:
         raise SettingsError(
@@ -334,5 +536,53 @@ def simulate(
         if tire_damping_frequency is None:
             p = model.params
             tire_damping_frequency = float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
+    if road.amplitude_m is not None:
+        check_road_amplitude(road.amplitude_m, f"simulation on the {road.describe()}")
     t = np.arange(N) / sample_rate_hz
     return simulate_samples(model, t, road.sample(t), x0, tire_damping_frequency, road.describe())
+
+
+def require_simulation_memory(duration_s: float, sample_rate_hz: float, table: bool = False) -> int:
+    """The number of samples of a run, refused before anything is allocated if it is too large.
+
+    Parameters
+    ----------
+    duration_s : float
+        Duration [s], > 0.
+    sample_rate_hz : float
+        Sample rate [Hz], > 0.
+    table : bool, default False
+        Whether the samples will also be written as a table (``--output``):
+        :data:`TABLE_BYTES_PER_SAMPLE` more per sample.
+
+    Returns
+    -------
+    int
+        ``N = round(duration_s · sample_rate_hz) + 1``.
+
+    Raises
+    ------
+    SettingsError
+        For a duration or sample rate that is not a finite number > 0, fewer than 3
+        or more than :data:`MAX_SAMPLES` samples, or more memory
+        (``N`` × :data:`BYTES_PER_SAMPLE`) than :func:`regensus.checks.memory_budget_bytes`.
+    """
+    d = check_number("duration", duration_s, lo=0.0, strict=True, unit="s")
+    fs = check_number("sample rate", sample_rate_hz, lo=0.0, strict=True, unit="Hz")
+    n_float = d * fs
+    if not n_float < MAX_SAMPLES:
+        raise SettingsError(
+            f"{n_float:.4g} samples is more than {MAX_SAMPLES}: shorten the run or lower the sample rate"
+        )
+    N = int(round(n_float)) + 1
+    if N > MAX_SAMPLES:
+        raise SettingsError(f"{N} samples is more than {MAX_SAMPLES}: shorten the run or lower the sample rate")
+    if N < 3:
+        raise SettingsError("the run must have at least 3 samples: raise the sample rate or the duration")
+    per_sample = BYTES_PER_SAMPLE + (TABLE_BYTES_PER_SAMPLE if table else 0)
+    require_memory(
+        float(N) * per_sample,
+        f"a run of {N} samples ({d:g} s at {fs:g} Hz)",
+        "shorten the run or lower the sample rate",
+    )
+    return N

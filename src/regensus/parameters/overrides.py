@@ -30,6 +30,8 @@ def split_overrides(overrides: Mapping[str, Any]) -> tuple[dict[str, Any], dict[
 
 def parse_assignment(text: str) -> tuple[str, Any]:
     """Parse a CLI ``NAME=VALUE`` string; VALUE is a number, 'law', 'none', or a word for the store."""
+    if not isinstance(text, str):
+        raise ParameterError(f"--set expects a NAME=VALUE string, got {type(text).__name__} {text!r}")
     if "=" not in text:
         raise ParameterError(f"--set expects NAME=VALUE, got '{text}'")
     name, raw = (s.strip() for s in text.split("=", 1))

@@ -2,8 +2,9 @@
 
 One flat namespace of canonical symbols (see ``docs/nomenclature.md``) is used
 by presets, the Python API and the CLI's ``--set NAME=VALUE``. Every value is
-checked for finiteness and range; unknown names are rejected with the list of
-valid ones. Derived values are computed unless set explicitly:
+checked for finiteness and range (physical bounds for a road-vehicle corner or a
+test rig that also keep the model inside float64: see the constants below);
+unknown names are rejected with the list of valid ones. Derived values are computed unless set explicitly:
 
 * inertance  ``b = (J_M + J_S) (2π / lead)²``            (theory §1.1)
 * EM damping ``c_e = k_e k_f / (R_int + R_load)``         (theory §1.2)
@@ -22,6 +23,31 @@ from regensus.parameters.validation import check_names, field, field_info, forma
 
 TireDamping = float | Literal["law"]
 
+# Bounds of the parameters. Each keeps a value physical for a road-vehicle corner or a test rig, with
+# margin, and keeps every product the model forms well inside float64: with masses >= 1e-3 kg and
+# stiffnesses <= 1e10 N/m the squared natural frequencies stay <= 1e13 rad²/s², and the dynamic
+# stiffness, forces and energies of any road (amplitude <= 1 m) stay below ~1e30, far from 1.8e308.
+#: body or wheel mass [kg]: 1 g (a bench carriage) to 100 t (a heavy-truck corner is ~10 t)
+MASS_KG = (1e-3, 1e5)
+#: spring and tire stiffness [N/m]: 0.01 N/m (softer than any spring) to 1e10 N/m (a rigid steel fixture)
+STIFFNESS_N_M = (1e-2, 1e10)
+#: damping coefficients c_s, c_e, c_t [N·s/m]: 1e8 is ~1e4 times a truck damper, in effect a rigid link
+DAMPING_MAX_NS_M = 1e8
+#: inertance b [kg]: 1e5 kg is ~100 times the largest inerter built
+INERTANCE_MAX_KG = 1e5
+#: ball-screw lead [m/rev]: 0.1 mm (finer than any ball screw) to 1 m per revolution
+LEAD_M = (1e-4, 1.0)
+#: rotor and screw inertia [kg·m²]: 10 kg·m² exceeds a 100 kW motor's rotor (~0.1 kg·m²)
+ROTOR_INERTIA_MAX_KG_M2 = 10.0
+#: linear-motor constants k_e [V·s/m] and k_f [N/A]: tubular machines have 1–500
+MOTOR_CONSTANT = (1e-4, 1e4)
+#: winding resistance [Ω]: 1 µΩ to 1 MΩ
+WINDING_OHM = (1e-6, 1e6)
+#: load resistance [Ω]: 1e9 Ω is an open circuit (0 a short)
+LOAD_MAX_OHM = 1e9
+#: coefficient α of the tire damping law [N·s/m·Hz^-β]: 1e-3 (no damping) to 1e8
+TIRE_ALPHA = (1e-3, 1e8)
+
 
 class SuspensionParameters(BaseModel):
     """Quarter-car and damper parameters in SI units (canonical symbols, theory §6).
@@ -34,33 +60,63 @@ class SuspensionParameters(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    m_s: float = field(..., "kg", "sprung (body) mass of the quarter car", gt=0)
-    m_u: float = field(..., "kg", "unsprung (wheel) mass, m_t in study B", gt=0)
-    k_s: float = field(..., "N/m", "suspension spring stiffness", gt=0)
-    k_t: float = field(..., "N/m", "tire vertical stiffness", gt=0)
-    c_s: float = field(0.0, "N·s/m", "passive (oil / hydraulic) damping coefficient", ge=0)
-    c_e: float | None = field(None, "N·s/m", "electromagnetic damping as an equivalent linear coefficient", ge=0)
+    def __init__(self, **values: Any) -> None:
+        """Validate ``values``; :class:`ParameterError` in one line for unknown names, booleans or values out of range."""
+        check_names(values, list(type(self).model_fields))
+        try:
+            super().__init__(**values)
+        except ValidationError as err:
+            raise ParameterError(format_validation_error(err, parameter_info(), type(self))) from None
+
+    m_s: float = field(..., "kg", "sprung (body) mass of the quarter car", ge=MASS_KG[0], le=MASS_KG[1])
+    m_u: float = field(..., "kg", "unsprung (wheel) mass, m_t in study B", ge=MASS_KG[0], le=MASS_KG[1])
+    k_s: float = field(..., "N/m", "suspension spring stiffness", ge=STIFFNESS_N_M[0], le=STIFFNESS_N_M[1])
+    k_t: float = field(..., "N/m", "tire vertical stiffness", ge=STIFFNESS_N_M[0], le=STIFFNESS_N_M[1])
+    c_s: float = field(0.0, "N·s/m", "passive (oil / hydraulic) damping coefficient", ge=0, le=DAMPING_MAX_NS_M)
+    c_e: float | None = field(
+        None, "N·s/m", "electromagnetic damping as an equivalent linear coefficient", ge=0, le=DAMPING_MAX_NS_M
+    )
     c_t: TireDamping = field(0.0, "N·s/m", "tire damping: a constant, or 'law' for c_t(f) = c_t_alpha·f^c_t_beta")
-    c_t_alpha: float = field(2283.0, "N·s/m·Hz^-β", "coefficient α of the tire damping law c_t(f) = α f^β", gt=0)
+    c_t_alpha: float = field(
+        2283.0,
+        "N·s/m·Hz^-β",
+        "coefficient α of the tire damping law c_t(f) = α f^β",
+        ge=TIRE_ALPHA[0],
+        le=TIRE_ALPHA[1],
+    )
     c_t_beta: float = field(-0.9667, "1", "exponent β of the tire damping law c_t(f) = α f^β", ge=-3, le=1)
-    b: float | None = field(None, "kg", "inertance of the damper's rotating parts", ge=0)
-    lead: float | None = field(None, "m/rev", "ball-screw lead (travel per revolution)", gt=0)
-    J_M: float = field(0.0, "kg·m²", "motor rotor inertia", ge=0)
-    J_S: float = field(0.0, "kg·m²", "ball-screw inertia", ge=0)
-    k_e: float | None = field(None, "V·s/m", "linear-motor back-EMF constant", gt=0)
-    k_f: float | None = field(None, "N/A", "linear-motor force constant", gt=0)
-    R_int: float | None = field(None, "Ω", "linear-motor winding (internal) resistance", gt=0)
-    R_load: float = field(0.0, "Ω", "external load resistance of the linear motor", ge=0)
+    b: float | None = field(None, "kg", "inertance of the damper's rotating parts", ge=0, le=INERTANCE_MAX_KG)
+    lead: float | None = field(None, "m/rev", "ball-screw lead (travel per revolution)", ge=LEAD_M[0], le=LEAD_M[1])
+    J_M: float = field(0.0, "kg·m²", "motor rotor inertia", ge=0, le=ROTOR_INERTIA_MAX_KG_M2)
+    J_S: float = field(0.0, "kg·m²", "ball-screw inertia", ge=0, le=ROTOR_INERTIA_MAX_KG_M2)
+    k_e: float | None = field(
+        None, "V·s/m", "linear-motor back-EMF constant", ge=MOTOR_CONSTANT[0], le=MOTOR_CONSTANT[1]
+    )
+    k_f: float | None = field(None, "N/A", "linear-motor force constant", ge=MOTOR_CONSTANT[0], le=MOTOR_CONSTANT[1])
+    R_int: float | None = field(
+        None, "Ω", "linear-motor winding (internal) resistance", ge=WINDING_OHM[0], le=WINDING_OHM[1]
+    )
+    R_load: float = field(0.0, "Ω", "external load resistance of the linear motor", ge=0, le=LOAD_MAX_OHM)
 
     @model_validator(mode="after")
     def _check_consistency(self) -> SuspensionParameters:
-        if isinstance(self.c_t, float) and (self.c_t < 0 or not math.isfinite(self.c_t)):
-            raise ValueError("c_t must be a finite number >= 0 N·s/m or 'law'")
+        if isinstance(self.c_t, float) and not (math.isfinite(self.c_t) and 0 <= self.c_t <= DAMPING_MAX_NS_M):
+            raise ValueError(f"c_t must be a number in [0, {DAMPING_MAX_NS_M:g}] N·s/m or 'law'")
         if self.b is None and self.lead is None and (self.J_M > 0 or self.J_S > 0):
             raise ValueError("J_M/J_S are set but lead is not: set lead (m/rev) to derive b, or set b")
         motor = [self.k_e, self.k_f, self.R_int]
         if self.c_e is None and any(v is not None for v in motor) and not all(v is not None for v in motor):
             raise ValueError("the linear motor needs all of k_e, k_f and R_int to derive c_e (or set c_e)")
+        if self.b is None and not self.inertance <= INERTANCE_MAX_KG:
+            raise ValueError(
+                f"the derived inertance b = (J_M + J_S)(2π/lead)² = {self.inertance:.4g} kg exceeds "
+                f"{INERTANCE_MAX_KG:g} kg: lengthen lead or lower J_M/J_S"
+            )
+        if self.c_e is None and not self.em_damping <= DAMPING_MAX_NS_M:
+            raise ValueError(
+                f"the derived EM damping c_e = k_e k_f/(R_int + R_load) = {self.em_damping:.4g} N·s/m exceeds "
+                f"{DAMPING_MAX_NS_M:g} N·s/m: raise R_int or R_load, or lower k_e/k_f"
+            )
         return self
 
     # ----------------------------------------------------------------- derived
@@ -125,9 +181,27 @@ class SuspensionParameters(BaseModel):
         return np.full_like(f, float(self.c_t))
 
     # --------------------------------------------------------------- overrides
-    def with_overrides(self, overrides: Mapping[str, Any]) -> SuspensionParameters:
-        """Return a copy with ``overrides`` applied; unknown names are rejected."""
-        return make_parameters({**self.model_dump(exclude_unset=False), **check_names(overrides, parameter_names())})
+    def with_overrides(self, overrides: Mapping[str, Any] | None = None, /, **changes: Any) -> SuspensionParameters:
+        """A copy with parameters changed.
+
+        Parameters
+        ----------
+        overrides : mapping of str to value, optional
+            Canonical names and their values [SI].
+        **changes
+            More canonical names and values [SI] (applied after ``overrides``).
+
+        Returns
+        -------
+        SuspensionParameters
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name, a value that is not a number, or one out of its range.
+        """
+        merged = {**check_names(overrides if overrides is not None else {}, parameter_names()), **changes}
+        return make_parameters({**self.model_dump(exclude_unset=False), **check_names(merged, parameter_names())})
 
     def values(self) -> dict[str, Any]:
         """Every canonical parameter with derived ``b``/``c_e`` filled in."""
@@ -153,4 +227,4 @@ def make_parameters(values: Mapping[str, Any]) -> SuspensionParameters:
     try:
         return SuspensionParameters(**values)
     except ValidationError as err:
-        raise ParameterError(format_validation_error(err, parameter_info())) from None
+        raise ParameterError(format_validation_error(err, parameter_info(), SuspensionParameters)) from None

@@ -21,7 +21,7 @@ import pandas as pd
 from jinja2 import Environment, PackageLoader, select_autoescape
 from markupsafe import Markup
 
-from regensus.files import json_ready
+from regensus.files import json_ready, output_folder
 from regensus.version import __version__
 
 
@@ -73,9 +73,13 @@ class Section:
         self.figures.append({"fig": fig, "stem": stem, "caption": caption, "data": data})
 
     def write(self, out: str | Path, summary: dict, command: str = "", max_rows: int = 40) -> dict:
-        """Write every file into ``out``; returns the paths written."""
-        out = Path(out)
-        (out / "figures").mkdir(parents=True, exist_ok=True)
+        """Write every file into ``out``; returns the paths written.
+
+        Raises :class:`~regensus.errors.OutputError` in one line if ``out`` or ``out/figures``
+        cannot be a folder (a file, a pseudo-filesystem, no permission).
+        """
+        out = output_folder(out)
+        output_folder(out / "figures", "figures folder")
         paths = {"output": str(out)}
         parts = [
             f'<section id="{self.anchor}"><h2>{html.escape(self.title)}</h2>',

@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+from regensus.errors import SettingsError
 from regensus.plotting import new_figure, plot_harvest
 from regensus.reporting.page import Section
 from regensus.studies.rig_efficiency import RigEfficiencyResult
 
 
 def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "") -> dict:
-    """Tables, figures and ``report.html`` of the rig study; returns the paths written."""
+    """Tables, figures and ``report.html`` of the rig study; returns the paths written.
+
+    Raises :class:`~regensus.errors.SettingsError` for a ``result`` that is not a
+    :class:`RigEfficiencyResult` and :class:`~regensus.errors.OutputError` for an unusable folder.
+    """
+    if not isinstance(result, RigEfficiencyResult):
+        raise SettingsError(
+            f"write_rig_report needs the RigEfficiencyResult of run_rig_efficiency, got {type(result).__name__}"
+        )
     sec = Section("Rig efficiency: simulated beside measured (theory §6, li2019_rig)", "rig-efficiency")
     sec.paragraphs.append(
         "Sine road 8 mm, reference damping 1000 N·s/m, averages over whole periods in the second half of "

@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from regensus.files import json_ready
+from regensus.errors import SettingsError
+from regensus.files import json_ready, output_folder
 from regensus.parameters.presets import load_preset
 from regensus.parameters.suspension import parameter_info
 from regensus.plotting import (
@@ -48,9 +49,15 @@ class _Figures:
 
 
 def write_report(result: StudyResult, output_dir: str | Path, command: str | None = None) -> Path:
-    """Write the study's files into ``output_dir``; returns the path of ``report.html``."""
-    out = Path(output_dir)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
+    """Write the study's files into ``output_dir``; returns the path of ``report.html``.
+
+    Raises :class:`~regensus.errors.OutputError` in one line if ``output_dir`` or its ``figures``
+    sub-folder cannot be a folder.
+    """
+    if not isinstance(result, StudyResult):
+        raise SettingsError(f"write_report needs the StudyResult of run_study, got {type(result).__name__}")
+    out = output_folder(output_dir, "report folder")
+    output_folder(out / "figures", "figures folder")
     figs = _Figures(out)
     sus = result.suspensions
 

@@ -17,6 +17,7 @@ one-line message saying what is wrong and how to fix it.
 """
 
 from regensus.roads.base import Road
+from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ, MAX_SPEED_M_S
 from regensus.roads.deterministic import Bump, Chirp, Sine, SteppedSine
 from regensus.roads.iso8608 import (
     ISO_BAND,
@@ -31,6 +32,9 @@ from regensus.roads.parse import parse_road
 from regensus.roads.profile import Profile
 
 __all__ = [
+    "MAX_AMPLITUDE_M",
+    "MAX_FREQUENCY_HZ",
+    "MAX_SPEED_M_S",
     "ISO_CLASSES",
     "N0",
     "ISO_BAND",

@@ -6,6 +6,8 @@ import abc
 
 import numpy as np
 
+from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ, check_number
+
 
 class Road(abc.ABC):
     """A road displacement input x_g(t) [m] (theory §2)."""
@@ -19,6 +21,30 @@ class Road(abc.ABC):
     def max_frequency(self) -> float | None:
         """Highest frequency content [Hz] if known, else None."""
         return None
+
+    @property
+    def amplitude_m(self) -> float | None:
+        """Largest displacement amplitude [m] the road is built with (a sine's or chirp's amplitude, a bump's
+        height), else None (random roads and measured profiles, whose size the class or the data set)."""
+        return None
+
+    def check_bounds(self) -> None:
+        """Refuse a road beyond the bounds of the linear analyses (theory §8.10).
+
+        Raises
+        ------
+        SettingsError
+            For an amplitude above :data:`~regensus.roads.checks.MAX_AMPLITUDE_M` [m], content above
+            :data:`~regensus.roads.checks.MAX_FREQUENCY_HZ` [Hz] or a speed above
+            :data:`~regensus.roads.checks.MAX_SPEED_M_S` [m/s]. The constructors accept any finite
+            value; the analyses that use a road (``simulate``) call this first.
+        """
+        a = self.amplitude_m
+        if a is not None:
+            check_number(f"the amplitude of the {self.describe()}", a, unit="m", hi=MAX_AMPLITUDE_M)
+        f = self.max_frequency
+        if f is not None:
+            check_number(f"the highest frequency of the {self.describe()}", f, unit="Hz", hi=MAX_FREQUENCY_HZ)
 
     @abc.abstractmethod
     def sample(self, t) -> np.ndarray:

@@ -9,7 +9,7 @@ import scipy.signal
 
 from regensus.errors import SettingsError
 from regensus.roads.base import Road
-from regensus.roads.checks import check_number, check_times, check_window
+from regensus.roads.checks import MAX_SPEED_M_S, check_number, check_times, check_window
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,10 @@ class Sine(Road):
     @property
     def max_frequency(self) -> float:
         return self.frequency
+
+    @property
+    def amplitude_m(self) -> float:
+        return self.amplitude
 
     def sample(self, t) -> np.ndarray:
         """``x_g = A sin(2π f t + φ)`` [m] at ``t`` [s]."""
@@ -135,6 +139,10 @@ class SteppedSine(Road):
     def max_frequency(self) -> float:
         return float(np.max(np.asarray(self.segments)[:, 0]))
 
+    @property
+    def amplitude_m(self) -> float:
+        return float(np.max(np.asarray(self.segments)[:, 1]))
+
     def segment_at(self, t) -> np.ndarray:
         """Index of the segment each time ``t`` [s] falls in (a boundary belongs to the later one)."""
         t = check_window(check_times(t), 0.0, self.duration, "this stepped-sine sweep")
@@ -183,6 +191,10 @@ class Chirp(Road):
     def max_frequency(self) -> float:
         return max(self.f_start, self.f_end)
 
+    @property
+    def amplitude_m(self) -> float:
+        return self.amplitude
+
     def sample(self, t) -> np.ndarray:
         """``x_g = A sin φ(t)`` [m] at ``t`` [s] in [0, duration]."""
         t = check_window(check_times(t), 0.0, self.duration, "this chirp")
@@ -215,6 +227,14 @@ class Bump(Road):
         object.__setattr__(self, "length", check_number("Bump length", self.length, lo=0.0, strict=True, unit="m"))
         object.__setattr__(self, "speed", check_number("Bump speed", self.speed, lo=0.0, strict=True, unit="m/s"))
         object.__setattr__(self, "start_time", check_number("Bump start_time", self.start_time, unit="s"))
+
+    @property
+    def amplitude_m(self) -> float:
+        return abs(self.height)
+
+    def check_bounds(self) -> None:
+        check_number(f"the speed of the {self.describe()}", self.speed, unit="m/s", hi=MAX_SPEED_M_S)
+        super().check_bounds()
 
     def sample(self, t) -> np.ndarray:
         """``x_g = h/2 (1 − cos(2π s / L))`` [m], ``s = u (t − t0)`` in [0, L], else 0."""

@@ -16,7 +16,7 @@ import scipy.fft
 
 from regensus.errors import SettingsError
 from regensus.roads.base import Road
-from regensus.roads.checks import EDGE_RTOL, GRID_RTOL, check_number, check_times
+from regensus.roads.checks import EDGE_RTOL, GRID_RTOL, MAX_SPEED_M_S, check_number, check_times
 
 #: ISO 8608 road classes: G_d(n0) [m^3] for classes A..H (theory §2).
 ISO_CLASSES: dict[str, float] = {
@@ -125,6 +125,10 @@ class ISO8608Road(Road):
     def max_frequency(self) -> float:
         """Top of the temporal band ``n2 u`` [Hz]."""
         return self.band[1] * self.speed
+
+    def check_bounds(self) -> None:
+        check_number(f"the speed of the {self.describe()}", self.speed, unit="m/s", hi=MAX_SPEED_M_S)
+        super().check_bounds()
 
     @property
     def variance(self) -> float:

@@ -10,7 +10,7 @@ import numpy as np
 
 from regensus.errors import InputFileError, SettingsError
 from regensus.roads.base import Road
-from regensus.roads.checks import check_number, check_times, check_window
+from regensus.roads.checks import MAX_SPEED_M_S, check_number, check_times, check_window
 
 
 def profile_arrays(distance, height) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +128,11 @@ class Profile(Road):
     def max_frequency(self) -> float:
         """Highest frequency the samples can carry at speed u [Hz]: ``u / (2 min Δd)`` (their Nyquist limit)."""
         return self.speed / (2.0 * float(np.min(np.diff(self.distance))))
+
+    def check_bounds(self) -> None:
+        """The speed only: heights are the data's (they may carry an elevation offset), and
+        :attr:`max_frequency` is the samples' Nyquist limit, not the road's content."""
+        check_number(f"the speed of the {self.describe()}", self.speed, unit="m/s", hi=MAX_SPEED_M_S)
 
     @property
     def duration(self) -> float:

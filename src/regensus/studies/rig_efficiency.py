@@ -15,6 +15,8 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
+from regensus.checks import require_finite, require_fraction
+from regensus.errors import SettingsError
 from regensus.harvesting.chain import simulate_harvester
 from regensus.harvesting.references import ConstantDamping
 from regensus.harvesting.result import HarvestResult
@@ -112,8 +114,39 @@ def run_rig_efficiency(
     duration_s: float = 3.0,
     reference_damping: float = 1000.0,
 ) -> RigEfficiencyResult:
-    """Simulate the rig table and loops of theory §6 (``overrides``: canonical names, both sets)."""
+    """Simulate the rig table and loops of theory §6 beside the measurements.
+
+    Parameters
+    ----------
+    preset : str, default "li2019_rig"
+        A preset with an electrical chain.
+    overrides : mapping, optional
+        Canonical names of both parameter sets and their values [SI].
+    fidelity : {"switched", "averaged"}, default "switched"
+        Model of the harvesting chain.
+    duration_s : float, default 3.0
+        Simulated time per point [s].
+    reference_damping : float, default 1000.0
+        Constant damping the controller asks for [N·s/m].
+
+    Returns
+    -------
+    RigEfficiencyResult
+        Power table and loops, each checked finite, the efficiencies in [0, 1].
+
+    Raises
+    ------
+    PresetError, ParameterError, SettingsError
+        For a bad preset, override or setting.
+    ResultCheckError
+        If a simulated number is not finite or an efficiency lies outside [0, 1].
+    """
     from regensus.parameters.overrides import split_overrides
+
+    if fidelity not in ("switched", "averaged"):
+        raise SettingsError(f"fidelity must be 'switched' or 'averaged', got {fidelity!r}")
+    if isinstance(reference_damping, bool) or not isinstance(reference_damping, (int, float)):
+        raise SettingsError(f"reference_damping must be a number [N·s/m], got {type(reference_damping).__name__}")
 
     mech, elec = split_overrides(overrides or {})
     car = QuarterCar.from_preset(preset, **mech)
@@ -135,6 +168,11 @@ def run_rig_efficiency(
                 "energy_relative_residual": r.ledger["relative_residual"],
             }
         )
+    for row in rows:
+        what = f"rig efficiency at {row['frequency_hz']:g} Hz"
+        require_finite(row, what)
+        require_fraction("efficiency_dcdc", row["efficiency_dcdc"], what)
+        require_fraction("efficiency_system", row["efficiency_system"], what)
     power = MEASURED_POWER.merge(pd.DataFrame(rows), on="frequency_hz")
     power["measured_efficiency_dcdc"] = power["measured_power_out_w"] / power["measured_power_in_w"]
     loop_rows = []
@@ -144,5 +182,7 @@ def run_rig_efficiency(
         loop_rows.append(
             {"amplitude_m": a, "simulated_emd": r.equivalent_damping, "linear_oil_damper": reference_damping}
         )
+    for row in loop_rows:
+        require_finite(row, f"rig loop at {row['amplitude_m'] * 1e3:g} mm")
     loops = MEASURED_LOOPS.merge(pd.DataFrame(loop_rows), on="amplitude_m")
     return RigEfficiencyResult(power, loops, runs, fidelity)

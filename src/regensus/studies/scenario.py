@@ -12,20 +12,44 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from regensus.analysis.frequency import FrequencyResponse, frequency_response
 from regensus.analysis.harmonic import HarmonicResult, harmonic_response
 from regensus.analysis.loop import ForceLoop, damper_loop
 from regensus.analysis.modal import InertanceSweep, ModalResult, modal_analysis, natural_frequencies_vs_inertance
 from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
+from regensus.checks import require_finite
 from regensus.errors import InputFileError, RegensusError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import SimulationResult, simulate
+from regensus.parameters.suspension import INERTANCE_MAX_KG
 from regensus.roads import ISO_CLASSES, parse_road
+from regensus.roads.checks import MAX_FREQUENCY_HZ, MAX_SPEED_M_S
+
+#: most suspensions one scenario compares (every analysis runs for each; a report of more is unreadable)
+MAX_SUSPENSIONS = 12
+#: most entries of a scenario's lists (inertances, report frequencies, classes, speeds, loop amplitudes)
+MAX_LIST_ITEMS = 50
+#: largest road amplitude [m] of a sine or loop: beyond 1 m there is no road (plausibility warnings start at 0.3 m)
+MAX_AMPLITUDE_M = 1.0
+
+Frequency = Annotated[float, Field(gt=0, le=MAX_FREQUENCY_HZ)]
+Amplitude = Annotated[float, Field(gt=0, le=MAX_AMPLITUDE_M)]
+Speed = Annotated[float, Field(gt=0, le=MAX_SPEED_M_S)]
+Inertance = Annotated[float, Field(ge=0, le=INERTANCE_MAX_KG)]
+
+
+def _first_error(e: ValidationError) -> str:
+    """``where: what`` of the first error of a scenario validation (its value if it is a number)."""
+    err = e.errors()[0]
+    loc = ".".join(str(x) for x in err["loc"]) or "top level"
+    got = err.get("input")
+    shown = f" (got {got!r})" if isinstance(got, (int, float)) and not isinstance(got, bool) else ""
+    return f"{loc}: {err['msg'].replace('Value error, ', '')}{shown}"
 
 
 class _Strict(BaseModel):
@@ -35,36 +59,52 @@ class _Strict(BaseModel):
 class SuspensionSpec(_Strict):
     """One suspension of the comparison: a preset plus overrides."""
 
-    label: str
-    preset: str
+    label: str = Field(min_length=1, max_length=200)
+    preset: str = Field(min_length=1, max_length=200)
     set: dict[str, float | str | None] = Field(default_factory=dict)
 
     def model(self) -> QuarterCar:
         return QuarterCar.from_preset(self.preset, label=self.label, **self.set)
 
 
-class FrequencyResponseSettings(_Strict):
-    f_min_hz: float = Field(0.1, gt=0)
-    f_max_hz: float = Field(100.0, gt=0)
+class _Band(_Strict):
+    """A frequency band [Hz]; the subclasses set the defaults."""
+
+    f_min_hz: Frequency = 0.1
+    f_max_hz: Frequency = 100.0
+
+    @model_validator(mode="after")
+    def _band(self):
+        lo, hi = self.f_min_hz, self.f_max_hz
+        if not hi > lo:
+            raise ValueError(f"f_max_hz ({hi:g}) must be above f_min_hz ({lo:g})")
+        return self
+
+
+class FrequencyResponseSettings(_Band):
+    f_min_hz: Frequency = 0.1
+    f_max_hz: Frequency = 100.0
     n_points: int = Field(400, ge=10, le=100_000)
-    #: extra inertances [kg] of the first suspension, plotted side by side (theory §1.4)
-    inertances_kg: list[float] = Field(default_factory=lambda: [3.0, 15.0])
+    #: extra inertances [kg] of the first suspension, plotted side by side (theory §1.4); empty for none
+    inertances_kg: list[Inertance] = Field(default_factory=lambda: [3.0, 15.0], max_length=MAX_LIST_ITEMS)
 
 
-class HarmonicSettings(_Strict):
-    amplitude_m: float = Field(0.008, gt=0)
-    f_min_hz: float = Field(0.5, gt=0)
-    f_max_hz: float = Field(15.0, gt=0)
+class HarmonicSettings(_Band):
+    amplitude_m: Amplitude = 0.008
+    f_min_hz: Frequency = 0.5
+    f_max_hz: Frequency = 15.0
     n_points: int = Field(300, ge=10, le=100_000)
-    #: frequencies [Hz] reported in the summary table
-    report_hz: list[float] = Field(default_factory=lambda: [2.0, 3.0])
+    #: frequencies [Hz] reported in the summary table; empty for none
+    report_hz: list[Frequency] = Field(default_factory=lambda: [2.0, 3.0], max_length=MAX_LIST_ITEMS)
 
 
 class RandomRoadSettings(_Strict):
-    classes: list[str] = Field(default_factory=lambda: ["B", "C", "D"])
-    speeds_m_s: list[float] = Field(default_factory=lambda: [10.0, 16.667, 30.0])  #: 36, 60, 108 km/h
+    classes: list[str] = Field(default_factory=lambda: ["B", "C", "D"], min_length=1, max_length=MAX_LIST_ITEMS)
+    speeds_m_s: list[Speed] = Field(
+        default_factory=lambda: [10.0, 16.667, 30.0], min_length=1, max_length=MAX_LIST_ITEMS
+    )  #: 36, 60, 108 km/h
     headline_class: str = "C"
-    headline_speed_m_s: float = Field(16.667, gt=0)
+    headline_speed_m_s: Speed = 16.667
 
     @field_validator("classes")
     @classmethod
@@ -74,18 +114,27 @@ class RandomRoadSettings(_Strict):
             raise ValueError(f"unknown ISO 8608 class(es) {bad}; use A–H")
         return [c.upper() for c in v]
 
+    @field_validator("headline_class")
+    @classmethod
+    def _headline(cls, v):
+        if v.upper() not in ISO_CLASSES:
+            raise ValueError(f"unknown ISO 8608 class {v!r}; use A–H")
+        return v.upper()
+
 
 class SimulationSettings(_Strict):
     road: str = "iso:C:16.667:1"
     duration_s: float = Field(20.0, gt=0)
     sample_rate_hz: float = Field(1000.0, gt=0)
     #: frequency [Hz] at which a tire-damping law c_t(f) is frozen for the run (default: see simulate())
-    tire_damping_frequency_hz: float | None = Field(None, gt=0)
+    tire_damping_frequency_hz: Frequency | None = None
 
 
 class LoopSettings(_Strict):
-    frequency_hz: float = Field(3.0, gt=0)
-    amplitudes_m: list[float] = Field(default_factory=lambda: [0.003, 0.004, 0.005])
+    frequency_hz: Frequency = 3.0
+    amplitudes_m: list[Amplitude] = Field(
+        default_factory=lambda: [0.003, 0.004, 0.005], min_length=1, max_length=MAX_LIST_ITEMS
+    )
 
 
 class Scenario(_Strict):
@@ -98,6 +147,7 @@ class Scenario(_Strict):
             SuspensionSpec(label="passive", preset="li2019_car_passive"),
         ],
         min_length=1,
+        max_length=MAX_SUSPENSIONS,
     )
     frequency_response: FrequencyResponseSettings = FrequencyResponseSettings()
     harmonic: HarmonicSettings = HarmonicSettings()
@@ -105,19 +155,23 @@ class Scenario(_Strict):
     simulation: SimulationSettings = SimulationSettings()
     loop: LoopSettings = LoopSettings()
 
+    def __init__(self, **data: Any) -> None:
+        """Validate ``data``; :class:`SettingsError` in one line naming the first bad field (``loop.amplitudes_m``)."""
+        try:
+            super().__init__(**data)
+        except ValidationError as e:
+            raise SettingsError(f"scenario: {_first_error(e)}") from None
+
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario:
         """Read a scenario file; raises :class:`InputFileError` with the offending key."""
         from regensus.files import read_toml
 
-        p = Path(path)
-        data = read_toml(p, "scenario")
+        data = read_toml(path, "scenario")
         try:
             return cls(**data)
-        except ValidationError as e:
-            err = e.errors()[0]
-            loc = ".".join(str(x) for x in err["loc"])
-            raise InputFileError(f"scenario file '{p}': {loc}: {err['msg'].replace('Value error, ', '')}") from None
+        except SettingsError as e:
+            raise InputFileError(f"scenario file '{Path(path)}': {str(e).removeprefix('scenario: ')}") from None
 
 
 @dataclass
@@ -190,24 +244,50 @@ class StudyResult:
 
 
 def run_study(scenario: Scenario | None = None, progress: Callable[[str], None] | None = None) -> StudyResult:
-    """Evaluate every analysis of ``scenario`` (default: :class:`Scenario`()) for each suspension."""
+    """Evaluate every analysis of a scenario for each suspension.
+
+    Parameters
+    ----------
+    scenario : Scenario, optional
+        The study. Default: :class:`Scenario` () (li2019_car EMD against li2019_car_passive).
+    progress : callable, optional
+        Called with a short message before each stage.
+
+    Returns
+    -------
+    StudyResult
+        Every analysis per suspension; its :meth:`StudyResult.summary` has been checked finite.
+
+    Raises
+    ------
+    SettingsError
+        For a ``scenario`` that is not a :class:`Scenario`, or labels that are not unique.
+    PresetError, ParameterError
+        For a suspension's unknown preset or bad override (before any analysis runs).
+    ResultCheckError
+        If a headline number of the summary is not finite.
+    """
     import time
 
+    if scenario is not None and not isinstance(scenario, Scenario):
+        raise SettingsError(
+            f"run_study needs a Scenario (regensus.studies.Scenario or Scenario.from_toml(path)), "
+            f"got {type(scenario).__name__}"
+        )
+    if progress is not None and not callable(progress):
+        raise SettingsError(f"progress must be a function of one message, got {type(progress).__name__}")
     sc = scenario or Scenario()
     tick = progress or (lambda _msg: None)
     t0 = time.perf_counter()
-    for name, s in (("frequency_response", sc.frequency_response), ("harmonic", sc.harmonic)):
-        if s.f_max_hz <= s.f_min_hz:
-            raise SettingsError(f"{name}: f_max_hz must be above f_min_hz")
     road = parse_road(sc.simulation.road)
     f_fr = np.geomspace(sc.frequency_response.f_min_hz, sc.frequency_response.f_max_hz, sc.frequency_response.n_points)
     f_h = np.linspace(sc.harmonic.f_min_hz, sc.harmonic.f_max_hz, sc.harmonic.n_points)
     labels = [s.label for s in sc.suspensions]
     if len(set(labels)) != len(labels):
         raise SettingsError(f"suspension labels must be unique, got {labels}")
+    models = [spec.model() for spec in sc.suspensions]  # every preset and override checked before any analysis
     results = []
-    for spec in sc.suspensions:
-        m = spec.model()
+    for m in models:
         tick(f"{m.label}: modes and frequency response")
         modes = modal_analysis(m)
         sweep = natural_frequencies_vs_inertance(m)
@@ -239,12 +319,18 @@ def run_study(scenario: Scenario | None = None, progress: Callable[[str], None] 
         ]
         results.append(SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops))
     variants = []
-    first = sc.suspensions[0].model()
+    first = models[0]
     for b in sc.frequency_response.inertances_kg:
         v = first.with_overrides(label=f"{first.label} b = {b:g} kg", b=b)
         variants.append(frequency_response(v, f_fr))
     tick("analyses done")
-    return StudyResult(sc, results, variants, time.perf_counter() - t0)
+    result = StudyResult(sc, results, variants, time.perf_counter() - t0)
+    for row in result.summary():
+        require_finite(
+            {k: v for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
+            f"study summary of '{row['suspension']}'",
+        )
+    return result
 
 
 __all__ = ["Scenario", "StudyResult", "SuspensionResult", "run_study", "RegensusError"]

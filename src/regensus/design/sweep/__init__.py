@@ -10,12 +10,20 @@ or ``time_domain`` (:func:`regensus.mechanics.time_domain`, one run per design).
 The designs are cut into chunks of ``chunk_size``. Chunk i's table is a pure
 function of (spec, i): the design values are the grid points, or rows of the
 seeded sample, with global index ``design``. Each finished chunk is written
-as ``data/chunk-<i>.parquet``, first under a temporary name, then renamed
-atomically (``os.replace``): a file that exists is complete. ``manifest.json``
-records the spec, its hash (which also covers the resolved preset values), the
-chunk count and the parameter names. A rerun of the same spec into the same
-folder computes only the chunks whose file is missing, and never rewrites a
-finished one; a different spec refuses the folder.
+under a temporary name unique to the run, recorded in ``manifest.json`` (its
+row count, size and SHA-256), and only then renamed to
+``data/chunk-<i>.parquet`` (``os.replace``). ``manifest.json`` also records
+the spec, its hash (which also covers the resolved preset values), the design
+and chunk counts and the column names, each checked against the others. A
+rerun of the same spec into the same folder verifies every recorded chunk,
+recomputes the missing or damaged ones (saying so on stderr) and never rewrites
+a good one; a different spec refuses the folder, and so does a folder whose
+lock file ``sweep.lock`` belongs to a run still going. :func:`load_sweep`
+verifies every chunk and refuses a damaged one. Up-front caps:
+:data:`~regensus.design.sweep.spec.MAX_DESIGNS` designs,
+:data:`~regensus.design.sweep.spec.MAX_CHUNKS` chunks, the memory a process
+holds (:func:`regensus.checks.require_memory`), the disk space, and no more
+local workers than CPUs.
 
 The parts: :mod:`~regensus.design.sweep.spec` (the file's schema),
 :mod:`~regensus.design.sweep.chunks` (what a chunk holds),
@@ -24,14 +32,20 @@ The parts: :mod:`~regensus.design.sweep.spec` (the file's schema),
 :mod:`~regensus.design.sweep.runner` (:func:`run_sweep`).
 """
 
-from regensus.design.sweep.chunks import chunk_columns, chunk_designs
+from regensus.design.sweep.chunks import chunk_columns, chunk_designs, chunk_memory_bytes, dataset_bytes
 from regensus.design.sweep.cluster import (
     LEAN_LOCAL_CLUSTER,
     local_cluster,
     warm_workers,
 )
 from regensus.design.sweep.runner import SweepRun, run_chunk_task, run_sweep
-from regensus.design.sweep.spec import HARMONIC_OUTPUTS, TIME_DOMAIN_OUTPUTS, SweepSpec
+from regensus.design.sweep.spec import (
+    HARMONIC_OUTPUTS,
+    MAX_CHUNKS,
+    MAX_DESIGNS,
+    TIME_DOMAIN_OUTPUTS,
+    SweepSpec,
+)
 from regensus.design.sweep.store import (
     chunk_path,
     load_sweep,
@@ -42,6 +56,8 @@ from regensus.design.sweep.store import (
 __all__ = [
     "chunk_columns",
     "chunk_designs",
+    "chunk_memory_bytes",
+    "dataset_bytes",
     "LEAN_LOCAL_CLUSTER",
     "local_cluster",
     "warm_workers",
@@ -49,6 +65,8 @@ __all__ = [
     "run_chunk_task",
     "run_sweep",
     "HARMONIC_OUTPUTS",
+    "MAX_CHUNKS",
+    "MAX_DESIGNS",
     "TIME_DOMAIN_OUTPUTS",
     "SweepSpec",
     "chunk_path",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import math
 import warnings
 
 import numpy as np
@@ -25,6 +26,59 @@ def unit_sample(method: str, n: int, d: int, seed: int) -> np.ndarray:
         return qmc.Sobol(d=d, scramble=True, seed=seed).random(n)
 
 
+def unit_rows(method: str, n: int, d: int, seed: int, start: int, stop: int) -> np.ndarray:
+    """Rows ``start:stop`` of :func:`unit_sample` ``(method, n, d, seed)``, bit for bit.
+
+    A Latin hypercube is a permutation of all ``n`` strata, so its whole sample is made (and kept, per
+    process); a Sobol' sequence is fast-forwarded to ``start``, so a chunk holds only its own rows.
+    """
+    if method == "lhs":
+        return unit_sample(method, n, d, seed)[start:stop]
+    from scipy.stats import qmc
+
+    sobol = qmc.Sobol(d=d, scramble=True, seed=seed)
+    if start:
+        sobol.fast_forward(start)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # balance warning for n not a power of 2
+        return sobol.random(stop - start)
+
+
+def chunk_memory_bytes(spec: SweepSpec) -> int:
+    """Bytes one process holds at once while it computes and writes the largest chunk of ``spec`` (an
+    over-estimate: peak traced allocations measured on small chunks times 1.5-3)."""
+    cs = min(spec.effective_chunk_size, spec.n_designs)
+    d = len(spec.names)
+    if spec.analysis == "harmonic":
+        o = len(spec.harmonic.outputs)
+        if spec.harmonic.store == "full":  # measured 153 B per point (d = 2, o = 4)
+            points = cs * spec.rows_per_design
+            return 24 * (4 + d + 2 * o) * points
+        return 16 * (12 + d + 4 * o) * cs  # measured 144 B per design (d = 2, o = 4)
+    if spec.analysis == "random_road":  # spectral blocks of 128 designs x n_points: measured 113 B per line
+        block = min(cs, 128)
+        return 192 * block * spec.random_road.n_points + 16 * (22 + d) * cs
+    td = spec.time_domain  # one simulation at a time: measured 180-200 B per time step
+    steps = math.ceil(td.duration_s * td.sample_rate_hz) + 1
+    return 400 * steps + 16 * (8 + d) * cs
+
+
+def process_memory_bytes(spec: SweepSpec) -> int:
+    """Bytes a process computing chunks of ``spec`` holds at most: a chunk, and a Latin hypercube's whole
+    sample (peak of scipy's generator: 24 B per value)."""
+    sample = 24 * spec.n_designs * len(spec.names) if spec.design.method == "lhs" else 0
+    return chunk_memory_bytes(spec) + sample
+
+
+def dataset_bytes(spec: SweepSpec, chunks: int | None = None) -> int:
+    """Disk space of ``chunks`` chunks (default all) of ``spec``: 8 B per value, uncompressed, plus the
+    Parquet footer."""
+    n = spec.n_chunks if chunks is None else chunks
+    per_row = 8 * len(spec.columns)
+    rows = spec.effective_chunk_size * spec.rows_per_design
+    return min(n, spec.n_chunks) * (per_row * rows + 4096 + 256 * len(spec.columns))
+
+
 def chunk_designs(spec: SweepSpec, index: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Global design indices and parameter values of chunk ``index`` (pure in (spec, index))."""
     cs = spec.effective_chunk_size
@@ -35,7 +89,7 @@ def chunk_designs(spec: SweepSpec, index: int) -> tuple[np.ndarray, dict[str, np
         lv = [spec.levels(k) for k in names]
         sub = np.unravel_index(idx, tuple(a.size for a in lv))
         return idx, {k: lv[j][sub[j]] for j, k in enumerate(names)}
-    u = unit_sample(spec.design.method, spec.n_designs, len(names), spec.design.seed)[start:stop]
+    u = unit_rows(spec.design.method, spec.n_designs, len(names), spec.design.seed, start, stop)
     cols = {}
     for j, k in enumerate(names):
         r = spec.design.parameters[k]

@@ -1,25 +1,43 @@
-"""Running a sweep: one task per missing chunk, in this process or on Dask; what the run did."""
+"""Running a sweep: one task per chunk to compute, in this process or on Dask; what the run did.
+
+The run holds the folder's lock (:func:`~regensus.design.sweep.store.acquire_lock`) from start to end,
+verifies every recorded chunk against its SHA-256 before it skips it, and records each chunk it computes
+in the manifest before renaming it into place (:func:`~regensus.design.sweep.store.commit_chunks`).
+"""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
+import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from regensus.design.sweep.chunks import chunk_columns
+from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
 from regensus.design.sweep.cluster import local_cluster, warm_workers
 from regensus.design.sweep.spec import SweepSpec
 from regensus.design.sweep.store import (
+    MANIFEST,
+    ChunkFile,
+    acquire_lock,
     chunk_path,
-    missing_chunks,
+    commit_chunks,
+    free_bytes,
+    new_run_id,
     prepare_output,
+    release_lock,
+    remove_temps,
+    verify_chunks,
     write_chunk,
     write_json_atomic,
 )
-from regensus.errors import SettingsError
+from regensus.errors import OutputError, RegensusError, ResultCheckError, SettingsError
+
+#: seconds to wait for a Dask scheduler without workers to get one before refusing
+WORKER_WAIT_S = 10.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -28,14 +46,26 @@ def spec_from_json(text: str) -> SweepSpec:
     return SweepSpec.parse(json.loads(text))
 
 
-def run_chunk_task(spec_json: str, index: int, out_dir: str) -> tuple[int, int, float]:
-    """Compute and write chunk ``index`` unless its file exists (the Dask task). Returns (index, rows, s)."""
-    t0 = time.perf_counter()
-    out = Path(out_dir)
-    if chunk_path(out, index).exists():
-        return index, -1, 0.0
-    rows = write_chunk(out, index, chunk_columns(spec_from_json(spec_json), index))
-    return index, rows, time.perf_counter() - t0
+def run_chunk_task(spec_json: str, index: int, out_dir: str, run_id: str) -> ChunkFile:
+    """Compute chunk ``index`` and write it under run ``run_id``'s temporary name (the Dask task).
+
+    Returns its :class:`~regensus.design.sweep.store.ChunkFile` (rows, size, SHA-256, temporary name);
+    the caller records and renames it.
+    """
+    spec = spec_from_json(spec_json)
+    chunk = write_chunk(Path(out_dir), index, chunk_columns(spec, index), run_id)
+    rows = spec.chunk_length(index) * spec.rows_per_design
+    if chunk.rows != rows:
+        raise ResultCheckError(f"sweep chunk {index}: {chunk.rows} rows computed, not its {rows}")
+    return chunk
+
+
+def available_cpus() -> int:
+    """CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
@@ -52,6 +82,8 @@ class SweepRun:
     designs_computed: int  #: designs evaluated by this run
     evaluations: int  #: design × frequency evaluations (harmonic) or designs, of this run
     scheduler: str  #: "serial", "local cluster (N workers)" or the address
+    chunks_recomputed: int = 0  #: of chunks_computed, found on disk but bad (hash mismatch, missing, unrecorded)
+    notes: tuple[str, ...] = field(default=())  #: what the run said on stderr (recomputed chunks, a stale lock)
 
     @property
     def designs_per_s(self) -> float:
@@ -66,7 +98,9 @@ class SweepRun:
     def to_dict(self) -> dict:
         from dataclasses import asdict
 
-        return {**asdict(self), "designs_per_s": self.designs_per_s, "evaluations_per_s": self.evaluations_per_s}
+        d = asdict(self)
+        d["notes"] = list(self.notes)
+        return {**d, "designs_per_s": self.designs_per_s, "evaluations_per_s": self.evaluations_per_s}
 
 
 def progress_bar(total: int, done: int, enabled: bool):
@@ -94,110 +128,319 @@ def progress_bar(total: int, done: int, enabled: bool):
     return bar
 
 
+class Committer:
+    """Records finished chunks in the manifest and renames them into place, in batches: a manifest write
+    at most every ten times its own duration (every chunk for small manifests), and at the end."""
+
+    def __init__(self, out: Path, manifest: dict, run_id: str):
+        self.out, self.manifest, self.run_id = out, manifest, run_id
+        self.pending: list[ChunkFile] = []
+        self.committed = 0
+        self.last = self.cost = 0.0
+
+    def add(self, chunk: ChunkFile) -> None:
+        self.pending.append(chunk)
+        if time.perf_counter() - self.last >= 10 * self.cost:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self.pending:
+            return
+        t = time.perf_counter()
+        done, self.pending = self.pending, []
+        commit_chunks(self.out, self.manifest, done, self.run_id)
+        self.committed += len(done)
+        self.last = time.perf_counter()
+        self.cost = self.last - t
+
+
+def check_arguments(spec, out, scheduler, n_workers, serial, progress, client) -> None:
+    """:class:`SettingsError` for arguments of :func:`run_sweep` of the wrong type."""
+
+    def kind(x) -> str:
+        return type(x).__name__
+
+    if not isinstance(spec, SweepSpec):
+        raise SettingsError(f"spec must be a SweepSpec (SweepSpec.from_toml or SweepSpec.parse), got {kind(spec)}")
+    if not isinstance(out, (str, os.PathLike)):
+        raise SettingsError(f"the output folder must be a path (str or pathlib.Path), got {kind(out)}")
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise SettingsError(f"scheduler must be an address like 'tcp://HOST:8786', got {kind(scheduler)}")
+    if n_workers is not None and (isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1):
+        raise SettingsError(f"the number of workers must be an integer >= 1, got {n_workers!r:.40}")
+    for name, v in (("serial", serial), ("progress", progress)):
+        if not isinstance(v, bool):
+            raise SettingsError(f"{name} must be True or False, got {kind(v)}")
+    if client is not None:
+        from distributed import Client
+
+        if not isinstance(client, Client):
+            raise SettingsError(f"client must be a distributed.Client, got {kind(client)}")
+        if serial or scheduler:
+            raise SettingsError("give one of client, scheduler and serial=True")
+    if serial and scheduler:
+        raise SettingsError("give either a scheduler or serial=True (--serial), not both")
+
+
+def connect(scheduler: str):
+    """A ``distributed.Client`` of the scheduler at ``scheduler``; :class:`SettingsError` in one line."""
+    from distributed import Client
+    from distributed.comm import parse_address
+    from distributed.comm.registry import get_backend
+
+    try:
+        scheme, location = parse_address(scheduler)
+        backend = get_backend(scheme)
+        if scheme != "inproc":
+            backend.get_address_host_port(location)
+    except (ValueError, TypeError) as e:
+        raise SettingsError(
+            f"--scheduler '{scheduler[:200]}' is not a Dask scheduler address ({e}): give it as tcp://HOST:PORT"
+        ) from None
+    try:
+        return Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as e:
+        raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}") from None
+
+
+def check_cluster(client, where: str, n_workers: int | None, spec: SweepSpec) -> None:
+    """Refuse a cluster without workers (the sweep would wait forever), fewer workers than ``n_workers``,
+    or workers whose memory limit is below what a chunk needs."""
+    workers = client.scheduler_info().get("workers", {})
+    if not workers:
+        try:
+            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+        except (TimeoutError, OSError):
+            raise SettingsError(
+                f"the Dask scheduler at {where} has no workers (waited {WORKER_WAIT_S:g} s): start some with "
+                "`dask worker ADDRESS --nthreads 1`, or run with --serial"
+            ) from None
+        workers = client.scheduler_info().get("workers", {})
+    if n_workers is not None and n_workers > len(workers):
+        raise SettingsError(
+            f"--workers {n_workers}: the Dask scheduler at {where} reports {len(workers)} workers; give at most "
+            f"{len(workers)}, or leave --workers out (it sets the size of a local cluster)"
+        )
+    limits = [w.get("memory_limit") or 0 for w in workers.values()]
+    need = process_memory_bytes(spec)
+    if limits and min(limits) > 0 and need > min(limits):
+        raise SettingsError(
+            f"a chunk of this sweep needs about {need / 1024**3:.3g} GiB, more than the {min(limits) / 1024**3:.3g} "
+            f"GiB memory limit of a worker of {where}: lower chunk_size"
+        )
+
+
 def run_sweep(
     spec: SweepSpec,
     out: str | Path,
     scheduler: str | None = None,
-    n_workers: int = 2,
+    n_workers: int | None = None,
     serial: bool = False,
     progress: bool = True,
     client=None,
 ) -> SweepRun:
-    """Evaluate ``spec`` into the dataset folder ``out``, skipping chunks already on disk.
+    """Evaluate ``spec`` into the dataset folder ``out``, skipping chunks already on disk and verified.
 
-    ``serial``: in this process; else on Dask: ``client`` if given, else
-    ``Client(scheduler)`` for an address, else :func:`local_cluster` (``n_workers``
-    single-threaded processes) on this machine. The bar shows chunks and designs/s
-    (only on a terminal, and when ``progress``).
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    out : str or path-like
+        The dataset folder (created; a folder of the same spec is resumed).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://HOST:8786``).
+    n_workers : int, optional
+        Worker processes of the local cluster (default 2, at most the CPUs this process may use). With
+        ``scheduler`` or ``client``: refused if more than the scheduler reports.
+    serial : bool, default False
+        Compute in this process, without Dask.
+    progress : bool, default True
+        Show a progress bar (only on a terminal).
+    client : distributed.Client, optional
+        A client to run on (instead of ``scheduler`` or a local cluster).
+
+    Returns
+    -------
+    SweepRun
+        What this run did.
+
+    Raises
+    ------
+    SettingsError
+        Arguments of the wrong type; a sweep beyond the caps (designs, chunks, memory per process);
+        more local workers than CPUs; an unreachable scheduler or one without workers; a folder that
+        holds a different sweep or is in use by another run (``sweep.lock``).
+    InputFileError
+        A damaged or edited manifest.
+    OutputError
+        An output folder that cannot be written, too little disk space, a write that failed (disk full).
+
+    Notes
+    -----
+    Chunks found on disk but unusable (hash mismatch, file missing, not recorded) are recomputed, each
+    announced on stderr as ``note: chunk 5: hash mismatch, recomputing``.
     """
+    from regensus.checks import require_memory
+    from regensus.files import output_folder
+
+    check_arguments(spec, out, scheduler, n_workers, serial, progress, client)
     spec.validate_all()
-    out = Path(out).resolve()
-    prepare_output(spec, out)
-    for stale in (out / "data").glob(".chunk-*.tmp-*"):  # leftovers of an interrupted run
-        stale.unlink(missing_ok=True)
-    todo = missing_chunks(spec, out)
+    notes: list[str] = []
+
+    def note(text: str) -> None:
+        notes.append(text)
+        print(f"note: {text}", file=sys.stderr, flush=True)
+
+    local = not serial and client is None and not scheduler
+    cpus = available_cpus()
+    if local and n_workers is not None and n_workers > cpus:
+        raise SettingsError(
+            f"{n_workers} local workers requested, but this machine gives this process {cpus} CPUs: use --workers "
+            f"{cpus} or fewer (each worker is a single-threaded process), or --scheduler for a larger cluster"
+        )
+    workers = (n_workers or min(2, cpus)) if local else None
+    processes = 1 if serial else (workers or 0)
+    if processes:
+        require_memory(
+            processes * process_memory_bytes(spec),
+            f"the sweep ({processes} process{'es' if processes > 1 else ''} holding a chunk of "
+            f"{min(spec.effective_chunk_size, spec.n_designs)} designs"
+            f"{' and the whole Latin-hypercube sample' if spec.design.method == 'lhs' else ''} each)",
+            "lower chunk_size, --workers or n_samples"
+            + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else ""),
+        )
+    out = output_folder(out, "sweep output folder").resolve()
+    output_folder(out / "data", "sweep data folder")
+    run_id = new_run_id()
+    acquire_lock(out, run_id, note)
+    try:
+        return locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes)
+    finally:
+        with contextlib.suppress(OSError):
+            remove_temps(out, run_id)
+        release_lock(out, run_id)
+
+
+def locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes) -> SweepRun:
+    """The part of :func:`run_sweep` that runs holding the folder's lock."""
+    manifest = prepare_output(spec, out)
+    remove_temps(out)  # other runs' temporary files: stale, since this run holds the lock
+    problems = verify_chunks(spec, out, manifest)
+    bad = {i: why for i, why in problems.items() if why != "not computed yet"}
+    for i, why in bad.items():
+        note(f"chunk {i}: {why}, recomputing")
+        manifest["chunks"].pop(str(i), None)
+        with contextlib.suppress(FileNotFoundError):
+            chunk_path(out, i).unlink()
+    if bad or (problems and manifest["complete"]):
+        manifest["complete"] = False
+        write_json_atomic(out / MANIFEST, manifest, run_id)
+    todo = sorted(problems)
+    need, free = dataset_bytes(spec, len(todo)), free_bytes(out / "data")
+    if need > free:
+        raise OutputError(
+            f"the sweep needs about {need / 1e9:.3g} GB more on disk in '{out}', which has {free / 1e9:.3g} GB free: "
+            "free space or choose another --output"
+        )
     n_chunks = spec.n_chunks
     per_design = spec.harmonic.frequencies().size if spec.analysis == "harmonic" else 1
     # the chunk size travels resolved, so a worker never re-derives it from its own defaults
     spec_json = json.dumps({**spec.model_dump(mode="json"), "chunk_size": spec.effective_chunk_size})
     show = progress and sys.stderr.isatty()
+    committer = Committer(out, manifest, run_id)
     t0 = t_compute = time.perf_counter()
     designs = 0
     label = "serial"
-    with progress_bar(n_chunks, n_chunks - len(todo), show) as bar:
-        task = bar.add_task("sweep", total=n_chunks, completed=n_chunks - len(todo), rate="")
+    ok = False
+    try:
+        with progress_bar(n_chunks, n_chunks - len(todo), show) as bar:
+            task = bar.add_task("sweep", total=n_chunks, completed=n_chunks - len(todo), rate="")
 
-        def tick(index, computed=True):
-            nonlocal designs
-            designs += spec.chunk_length(index) if computed else 0
-            dt = time.perf_counter() - t_compute
-            bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
+            def finished(chunk: ChunkFile) -> None:
+                nonlocal designs
+                committer.add(chunk)
+                designs += spec.chunk_length(chunk.index)
+                dt = time.perf_counter() - t_compute
+                bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
-        if serial or not todo:
-            for i in todo:
-                tick(i, run_chunk_task(spec_json, i, str(out))[1] >= 0)  # -1: another run had just written it
-        else:
-            own_cluster = own_client = None
-            try:
-                if client is None:
-                    from distributed import Client
-
-                    if scheduler:
-                        try:
-                            client = own_client = Client(scheduler, timeout="10s")
-                        except (OSError, TimeoutError) as e:
-                            raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}") from None
-                        label = scheduler
-                    else:
-                        own_cluster = local_cluster(n_workers)
-                        client = Client(own_cluster)
-                        label = f"local cluster ({n_workers} workers)"
-                else:
-                    label = "dask client"
-                from distributed import as_completed
-
-                warm_workers(client)
-                t_compute = time.perf_counter()
-                futs = [
-                    client.submit(
-                        run_chunk_task,
-                        spec_json,
-                        i,
-                        str(out),
-                        key=f"regensus-{spec.spec_hash[:10]}-{i}",
-                        pure=False,
-                        retries=2,
-                    )
-                    for i in todo
-                ]
-                index = {f.key: i for f, i in zip(futs, todo)}
-                for fut in as_completed(futs):
-                    if fut.status != "finished":
-                        fut.result()  # raises the task's error here
-                    tick(index[fut.key])  # the result itself (a small tuple) stays on the worker: no fetch
-                    fut.release()
-            finally:
-                if own_cluster is not None:
-                    client.close()
-                    own_cluster.close()
-                elif own_client is not None:
-                    own_client.close()
+            if serial or not todo:
+                for i in todo:
+                    finished(run_chunk_task(spec_json, i, str(out), run_id))
+            else:
+                label, t_compute = on_dask(
+                    spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished
+                )
+            committer.flush()
+        ok = True
+    finally:
+        if not ok:  # keep what was finished (Ctrl-C, a failed chunk), unless recording itself failed
+            with contextlib.suppress(RegensusError, OSError):
+                committer.flush()
     elapsed = time.perf_counter() - t0
-    startup = t_compute - t0
-    if not missing_chunks(spec, out):
-        m = json.loads((out / "manifest.json").read_text(encoding="utf-8"))
-        if not m.get("complete"):
-            m["complete"] = True
-            write_json_atomic(out / "manifest.json", m)
+    if len(manifest["chunks"]) == n_chunks and not manifest["complete"]:
+        manifest["complete"] = True
+        write_json_atomic(out / MANIFEST, manifest, run_id)
     return SweepRun(
         str(out),
         spec.n_designs,
         n_chunks,
-        len(todo),
+        committer.committed,
         n_chunks - len(todo),
         elapsed,
-        startup,
+        t_compute - t0,
         designs,
         designs * per_design,
         label,
+        len(bad),
+        tuple(notes),
     )
+
+
+def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished):
+    """Compute the chunks ``todo`` on Dask, calling ``finished(chunk)`` for each as it completes.
+    Returns the scheduler's label and the time computing started (after start-up)."""
+    from distributed import Client, as_completed
+
+    own_cluster = own_client = None
+    try:
+        if client is None:
+            if scheduler:
+                client = own_client = connect(scheduler)
+                label = where = scheduler
+            else:
+                own_cluster = local_cluster(workers)
+                client = Client(own_cluster)
+                label = f"local cluster ({workers} workers)"
+                where = "the local cluster"
+        else:
+            label, where = "dask client", "the client's cluster"
+        if own_cluster is None:
+            check_cluster(client, where, n_workers, spec)
+        warm_workers(client)
+        t_compute = time.perf_counter()
+        futs = [
+            client.submit(
+                run_chunk_task,
+                spec_json,
+                i,
+                str(out),
+                run_id,
+                key=f"regensus-{spec.spec_hash[:10]}-{run_id}-{i}",  # the run id: never an earlier run's result
+                pure=False,
+                retries=2,
+            )
+            for i in todo
+        ]
+        for batch in as_completed(futs, with_results=True).batches():
+            for fut, chunk in batch:
+                if not isinstance(chunk, ChunkFile):  # cancelled by the scheduler (e.g. restarted)
+                    raise SettingsError(f"a chunk task was cancelled by the Dask scheduler at {where}: rerun to resume")
+                finished(chunk)
+                fut.release()
+        return label, t_compute
+    finally:
+        if own_cluster is not None:
+            client.close()
+            own_cluster.close()
+        elif own_client is not None:
+            own_client.close()

@@ -5,8 +5,10 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
+import os
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import (
@@ -22,7 +24,16 @@ from regensus.design.variables import RANDOM_ROAD_METRICS, check_values
 from regensus.errors import InputFileError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 
-FORMAT = "regensus-sweep/1"
+#: format of the dataset folder (2: chunk records with SHA-256 in the manifest, the client renames chunks
+#: after recording them, a lock file); part of the spec hash, so a folder of another format is refused
+FORMAT = "regensus-sweep/2"
+#: most designs one sweep may hold (refused up front beyond): the manifest, the disk and the run time of a
+#: larger sweep are beyond what a single dataset folder should carry; split it into several sweeps
+MAX_DESIGNS = 1_000_000_000
+#: most chunks (files) one sweep may hold: a chunk record is ~120 bytes of manifest, rewritten as chunks finish
+MAX_CHUNKS = 100_000
+#: most values a ``values = [...]`` list may hold (it is stored in the manifest)
+MAX_VALUES = 1_000_000
 #: revision of the per-point arithmetic behind the results; part of the spec hash, so a folder started by a
 #: regensus whose numbers differ in the last bits is refused rather than finished with mixed chunks
 #: (2: harmonic solve through conj(det)/|det|² instead of a complex division)
@@ -72,7 +83,7 @@ class ParameterRange(StrictModel):
     min: float | None = None
     max: float | None = None
     n: int | None = Field(None, ge=1, le=10_000_000)  #: grid levels (grid designs only)
-    values: list[float] | None = None
+    values: list[float] | None = Field(None, max_length=MAX_VALUES)
     scale: Literal["linear", "log"] = "linear"
 
     @model_validator(mode="after")
@@ -97,7 +108,7 @@ class DesignSpec(StrictModel):
 
     method: Literal["grid", "lhs", "sobol"] = "grid"
     n_samples: int | None = Field(None, ge=1, le=100_000_000)
-    seed: int = 1
+    seed: int = Field(1, ge=0, le=2**32 - 1)
     parameters: dict[str, ParameterRange] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -114,7 +125,21 @@ class DesignSpec(StrictModel):
             for k, r in self.parameters.items():
                 if r.values is not None or r.n is not None:
                     raise ValueError(f"{self.method} parameter {k} takes min/max (and scale) only")
+        n = self.count()
+        if n > MAX_DESIGNS:
+            raise ValueError(
+                f"the design has {n:.3g} designs, more than the {MAX_DESIGNS:.0e} one sweep may hold: "
+                "use fewer levels or samples, or split it into several sweeps"
+            )
         return self
+
+    def count(self) -> int:
+        """Number of designs (exact, a Python integer: a grid's is the product of its levels)."""
+        if self.method != "grid":
+            assert self.n_samples is not None  # checked by _check
+            return int(self.n_samples)
+        sizes = [len(r.values) if r.values is not None else int(r.n or 0) for r in self.parameters.values()]
+        return math.prod(sizes)
 
 
 class FrequencyGrid(StrictModel):
@@ -140,7 +165,7 @@ def check_outputs(names: list[str], allowed, kind: str) -> list[str]:
 class HarmonicSettings(StrictModel):
     """Sine road of ``amplitude_m`` [m] at every frequency [Hz] (theory §4)."""
 
-    frequencies_hz: FrequencyGrid | list[float] = FrequencyGrid()
+    frequencies_hz: FrequencyGrid | Annotated[list[float], Field(max_length=100_000)] = FrequencyGrid()
     amplitude_m: float = Field(0.01, gt=0)
     outputs: list[str] = Field(
         default_factory=lambda: ["efficiency", "body_acceleration_rms", "tire_load_rms", "power_motor_w"], min_length=1
@@ -204,10 +229,37 @@ class SweepSpec(StrictModel):
 
     @classmethod
     def from_toml(cls, path: str | Path, preset: str | None = None, overrides: dict | None = None) -> SweepSpec:
-        """Read a sweep file; ``preset``/``overrides`` (from the CLI) replace/extend the file's."""
+        """Read a sweep file; ``preset``/``overrides`` (from the CLI) replace/extend the file's.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The sweep file (TOML).
+        preset : str, optional
+            Replaces the file's ``preset``.
+        overrides : dict, optional
+            Parameter overrides (canonical names, SI units) added to the file's ``set``.
+
+        Returns
+        -------
+        SweepSpec
+
+        Raises
+        ------
+        InputFileError
+            For an unreadable or invalid file, or arguments of the wrong type.
+        """
         from regensus.files import read_toml
 
+        if not isinstance(path, (str, os.PathLike)):
+            raise InputFileError(f"sweep file must be a path (str or pathlib.Path), got {type(path).__name__}")
+        if preset is not None and not isinstance(preset, str):
+            raise InputFileError(f"preset must be a preset name (str), got {type(preset).__name__}")
+        if overrides is not None and not isinstance(overrides, dict):
+            raise InputFileError(f"overrides must be a dict of NAME: value, got {type(overrides).__name__}")
         p = Path(path)
+        if p.is_dir():
+            raise InputFileError(f"sweep file '{p}' is a folder: give the sweep's TOML file")
         data = read_toml(p, "sweep")
         if preset is not None:
             data["preset"] = preset
@@ -217,6 +269,11 @@ class SweepSpec(StrictModel):
 
     @classmethod
     def parse(cls, data: dict, source: str = "sweep spec") -> SweepSpec:
+        """The spec of a mapping with the sweep file's keys; :class:`InputFileError` naming the first bad key."""
+        if not isinstance(data, dict):
+            raise InputFileError(f"{source}: must be a mapping of the sweep file's keys, got {type(data).__name__}")
+        if any(not isinstance(k, str) for k in data):
+            raise InputFileError(f"{source}: keys must be strings")
         try:
             return cls(**data)
         except ValidationError as e:
@@ -259,6 +316,12 @@ class SweepSpec(StrictModel):
             from regensus.roads import parse_road
 
             parse_road(self.time_domain.road)
+        if self.n_chunks > MAX_CHUNKS:
+            raise SettingsError(
+                f"chunk_size = {self.effective_chunk_size} cuts the {self.n_designs} designs into {self.n_chunks} "
+                f"chunks, more than the {MAX_CHUNKS} one sweep may hold: set chunk_size to at least "
+                f"{-(-self.n_designs // MAX_CHUNKS)}"
+            )
 
     def levels(self, name: str) -> np.ndarray:
         r = self.design.parameters[name]
@@ -269,12 +332,35 @@ class SweepSpec(StrictModel):
             return np.geomspace(r.min, r.max, r.n)
         return np.linspace(r.min, r.max, r.n)
 
+    @classmethod
+    def from_relevant(cls, relevant: dict, source: str = "manifest spec") -> SweepSpec:
+        """The spec recorded in a manifest (the dict of :meth:`relevant`), without resolving its preset."""
+        if not isinstance(relevant, dict):
+            raise InputFileError(f"{source}: not a JSON object")
+        keys = {"preset", "set", "analysis", "design", "chunk_size", "harmonic", "random_road", "time_domain"}
+        return cls.parse({k: v for k, v in relevant.items() if k in keys}, source)
+
     @property
     def n_designs(self) -> int:
-        if self.design.method == "grid":
-            return int(np.prod([self.levels(k).size for k in self.names], dtype=np.int64))
-        assert self.design.n_samples is not None  # checked by DesignSpec
-        return int(self.design.n_samples)
+        """Number of designs (exact, at most :data:`MAX_DESIGNS`)."""
+        return self.design.count()
+
+    @property
+    def rows_per_design(self) -> int:
+        """Table rows per design: the number of frequencies for a harmonic ``store = "full"``, else 1."""
+        if self.analysis == "harmonic" and self.harmonic.store == "full":
+            return int(self.harmonic.frequencies().size)
+        return 1
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of the whole dataset."""
+        return self.n_designs * self.rows_per_design
+
+    @property
+    def columns(self) -> list[str]:
+        """The columns of every chunk's table, in order."""
+        return ["design", *self.names, *self.outputs()]
 
     @property
     def effective_chunk_size(self) -> int:

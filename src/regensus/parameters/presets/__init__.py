@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any
 
-from regensus.errors import PresetError
+from regensus.errors import ParameterError, PresetError
 from regensus.parameters.electrical import ElectricalParameters, make_electrical
 from regensus.parameters.suspension import SuspensionParameters, make_parameters
 
@@ -41,14 +41,22 @@ def preset_names() -> list[str]:
 
 
 def load_preset(name: str) -> Preset:
-    """Load the preset ``name``; raises :class:`PresetError` for an unknown name."""
+    """Load the preset ``name``; raises :class:`PresetError` for an unknown name or one that is not a string."""
     names = preset_names()
+    if not isinstance(name, str):
+        raise PresetError(
+            f"a preset name must be a string, got {type(name).__name__} {name!r}; available presets: {', '.join(names)}"
+        )
     if name not in names:
         hint = difflib.get_close_matches(name, names, n=1)
         did = f" (did you mean {hint[0]}?)" if hint else ""
         raise PresetError(f"unknown preset '{name}'{did}; available presets: {', '.join(names)}")
     text = resources.files("regensus.parameters.presets").joinpath(f"{name}.toml").read_text(encoding="utf-8")
-    return _parse(name, tomllib.loads(text))
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise PresetError(f"preset file '{name}.toml' is not valid TOML: {e}") from None
+    return _parse(name, data)
 
 
 def _parse(name: str, data: Mapping[str, Any]) -> Preset:
@@ -70,6 +78,8 @@ def _parse(name: str, data: Mapping[str, Any]) -> Preset:
         return values
 
     values = read(table)
+    if "electrical" in data and not isinstance(data["electrical"], dict):
+        raise PresetError(f"preset '{name}': [electrical] must be a table")
     electrical = make_electrical(read(data["electrical"])) if "electrical" in data else None
     return Preset(
         name=data.get("name", name),
@@ -84,9 +94,13 @@ def _parse(name: str, data: Mapping[str, Any]) -> Preset:
 
 
 def parameters(preset: str, overrides: Mapping[str, Any] | None = None) -> SuspensionParameters:
-    """Suspension parameters of ``preset`` with ``overrides`` (canonical names) applied."""
+    """Suspension parameters of ``preset`` with ``overrides`` (canonical names) applied.
+
+    Raises :class:`PresetError` for an unknown preset and :class:`~regensus.errors.ParameterError` for
+    overrides that are not a mapping of known names to valid values.
+    """
     p = load_preset(preset).parameters
-    return p.with_overrides(overrides) if overrides else p
+    return p.with_overrides(overrides) if overrides is not None else p
 
 
 def electrical_parameters(preset: str, overrides: Mapping[str, Any] | None = None) -> ElectricalParameters:
@@ -96,6 +110,12 @@ def electrical_parameters(preset: str, overrides: Mapping[str, Any] | None = Non
         raise PresetError(
             f"preset '{preset}' has no electrical chain ([electrical] table); use li2019_rig or "
             "give the chain's parameters"
+        )
+    if overrides is None:
+        return pr.electrical
+    if not isinstance(overrides, Mapping):
+        raise ParameterError(
+            f"electrical overrides must be a mapping of names to values, got {type(overrides).__name__}"
         )
     if not overrides:
         return pr.electrical

@@ -34,7 +34,7 @@ from typing import Literal
 import pandas as pd
 
 from regensus.errors import SettingsError
-from regensus.files import json_ready
+from regensus.files import json_ready, output_folder
 from regensus.reporting.gallery import study_a, study_b
 from regensus.reporting.gallery.settings import (
     BENCH_SETTINGS,
@@ -66,17 +66,14 @@ def run_gallery(
     produced). ``command`` is shown in the page (default: this call). Returns the
     paths written, the figures and tables (stem, title, theory section) and the
     headline numbers. Raises :class:`~regensus.errors.SettingsError` for a bad
-    fidelity or an output path that cannot be a folder.
+    fidelity and :class:`~regensus.errors.OutputError` for an output path that cannot be a folder.
     """
     if fidelity not in ("switched", "averaged"):
         raise SettingsError(f"fidelity must be 'switched' or 'averaged', got '{fidelity}'")
-    out = Path(output_dir)
-    if out.exists() and not out.is_dir():
-        raise SettingsError(f"output '{out}' exists and is not a folder: give a folder path")
-    try:
-        (out / "figures").mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise SettingsError(f"cannot create output folder '{out}': {e.strerror or e}") from None
+    if progress is not None and not callable(progress):
+        raise SettingsError(f"progress must be a function of one message, got {type(progress).__name__}")
+    out = output_folder(output_dir, "gallery folder")
+    output_folder(out / "figures", "figures folder")
     tick = progress or (lambda _msg: None)
     command = command or _call_text(output_dir, fidelity, quick)
     S = run_settings(bool(quick))

@@ -21,7 +21,7 @@ def run_settings(quick: bool) -> dict:
     if quick:
         return dict(
             bode_points=120,
-            rig_duration_s=1.0,
+            rig_duration_s=2.5,  # the harvesting chain refuses windows before its start-up transient decays
             sine_duration_s=3.0,
             sine_shown_s=1.0,
             resistive_duration_s=0.04,
