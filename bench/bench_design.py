@@ -78,7 +78,8 @@ def bench_sweep(quick: bool):
             for k in range(pairs):  # serial and cluster interleaved, so a slow spell of the VM hits both
                 for mode, times in (("serial", t_ser), ("cluster", t_par)):
                     t0 = time.perf_counter()
-                    run = run_sweep(spec, tmp / mode, serial=mode == "serial", client=client, progress=False)
+                    serial = mode == "serial"
+                    run = run_sweep(spec, tmp / mode, serial=serial, client=None if serial else client, progress=False)
                     times.append(time.perf_counter() - t0)
                     assert run.chunks_computed == spec.n_chunks
                 if k == 0:

@@ -27,12 +27,24 @@ MAX_PLAUSIBLE_ROAD_AMPLITUDE_M = 0.3
 MAX_PLAUSIBLE_SPEED_M_S = 83.4
 
 
+def _all_finite(a: np.ndarray) -> bool:
+    """Every element finite: min and max of each real part are (NaN propagates, ±inf shows), two reductions
+    without a temporary array; complex arrays check both parts, object arrays are refused."""
+    if a.dtype.kind in "biu":
+        return True
+    if a.dtype.kind not in "fc":  # objects, strings, dates: not numbers
+        return False
+    if a.size == 0:
+        return True
+    parts = (a.real, a.imag) if a.dtype.kind == "c" else (a,)
+    return all(bool(np.isfinite(p.min()) and np.isfinite(p.max())) for p in parts)
+
+
 def require_finite(values: Mapping[str, Any], what: str) -> None:
     """Raise :class:`ResultCheckError` naming every entry of ``values`` (scalars or arrays) that is not finite."""
     bad = []
     for name, v in values.items():
-        a = np.asarray(v)
-        if a.dtype == object or not np.all(np.isfinite(a)):  # complex: both parts checked
+        if not _all_finite(np.asarray(v)):
             bad.append(name)
     if bad:
         raise ResultCheckError(
