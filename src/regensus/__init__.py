@@ -13,8 +13,9 @@ The Python API in one place (the CLI and report are thin layers over it)::
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+import lazy_loader as lazy
 
 from regensus.errors import (
     InputFileError,
@@ -28,40 +29,24 @@ from regensus.errors import (
 )
 from regensus.version import __version__
 
-# The API is imported on first use (PEP 562), so that `import regensus` and the CLI's start-up stay fast:
-# numpy, scipy and numba load only when a model or an analysis is touched.
-_WHERE = {
-    "roads": "regensus.roads",
-    "FrequencyResponse": "regensus.analysis.frequency",
-    "frequency_response": "regensus.analysis.frequency",
-    "HarmonicResult": "regensus.analysis.harmonic",
-    "harmonic_response": "regensus.analysis.harmonic",
-    "ForceLoop": "regensus.analysis.loop",
-    "damper_loop": "regensus.analysis.loop",
-    "equivalent_damping": "regensus.analysis.loop",
-    "loop_work": "regensus.analysis.loop",
-    "ModalResult": "regensus.analysis.modal",
-    "modal_analysis": "regensus.analysis.modal",
-    "natural_frequencies": "regensus.analysis.modal",
-    "natural_frequencies_vs_inertance": "regensus.analysis.modal",
-    "RandomRoadStatistics": "regensus.analysis.random_road",
-    "random_road_statistics": "regensus.analysis.random_road",
-    "OUTPUTS": "regensus.mechanics.quarter_car",
-    "QuarterCar": "regensus.mechanics.quarter_car",
-    "EnergyLedger": "regensus.mechanics.time_domain",
-    "SimulationResult": "regensus.mechanics.time_domain",
-    "simulate": "regensus.mechanics.time_domain",
-    "simulate_samples": "regensus.mechanics.time_domain",
-    "Preset": "regensus.parameters.presets",
-    "load_preset": "regensus.parameters.presets",
-    "preset_names": "regensus.parameters.presets",
-    "SuspensionParameters": "regensus.parameters.suspension",
-    "make_parameters": "regensus.parameters.suspension",
-    "parameter_names": "regensus.parameters.suspension",
-    "Scenario": "regensus.studies.scenario",
-    "StudyResult": "regensus.studies.scenario",
-    "run_study": "regensus.studies.scenario",
-}
+# The API is imported on first use (lazy_loader, PEP 562), so that `import regensus` and the CLI's start-up
+# stay fast: numpy, scipy and numba load only when a model or an analysis is touched.
+__getattr__, _lazy_dir, _LAZY = lazy.attach(
+    __name__,
+    submodules=["roads"],
+    submod_attrs={
+        "analysis.frequency": ["FrequencyResponse", "frequency_response"],
+        "analysis.harmonic": ["HarmonicResult", "harmonic_response"],
+        "analysis.loop": ["ForceLoop", "damper_loop", "equivalent_damping", "loop_work"],
+        "analysis.modal": ["ModalResult", "modal_analysis", "natural_frequencies", "natural_frequencies_vs_inertance"],
+        "analysis.random_road": ["RandomRoadStatistics", "random_road_statistics"],
+        "mechanics.quarter_car": ["OUTPUTS", "QuarterCar"],
+        "mechanics.time_domain": ["EnergyLedger", "SimulationResult", "simulate", "simulate_samples"],
+        "parameters.presets": ["Preset", "load_preset", "preset_names"],
+        "parameters.suspension": ["SuspensionParameters", "make_parameters", "parameter_names"],
+        "studies.scenario": ["Scenario", "StudyResult", "run_study"],
+    },
+)
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
     from regensus import roads
@@ -82,21 +67,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from regensus.studies.scenario import Scenario, StudyResult, run_study
 
 
-def __getattr__(name: str) -> Any:
-    where = _WHERE.get(name)
-    if where is None:
-        raise AttributeError(f"module 'regensus' has no attribute '{name}'")
-    module = importlib.import_module(where)
-    value = module if where == f"regensus.{name}" else getattr(module, name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
-
-
-__all__ = [  # the lazily imported names of _WHERE, then the errors and the version
+__all__ = [  # the lazily imported names, then the errors and the version
     "roads",
     "FrequencyResponse",
     "frequency_response",
@@ -137,3 +108,7 @@ __all__ = [  # the lazily imported names of _WHERE, then the errors and the vers
     "SettingsError",
     "__version__",
 ]
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -1,15 +1,15 @@
-"""Vehicle mechanics: the quarter car (matrices, state space) and its exact time stepping with the energy ledger."""
+"""Vehicle mechanics: the quarter car (matrices, state space) and its exact time stepping with the energy ledger.
 
-from regensus.mechanics.quarter_car import INPUTS, OUTPUTS, STATES, QuarterCar
-from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate, simulate_samples
+The names below are imported on first use (lazy_loader), so that the quarter car's matrices do not load
+the compiled time-stepping kernels (numba) or the roads.
+"""
 
-__all__ = [
-    "INPUTS",
-    "OUTPUTS",
-    "STATES",
-    "QuarterCar",
-    "EnergyLedger",
-    "SimulationResult",
-    "simulate",
-    "simulate_samples",
-]
+import lazy_loader as lazy
+
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "quarter_car": ["INPUTS", "OUTPUTS", "STATES", "QuarterCar"],
+        "time_domain": ["EnergyLedger", "SimulationResult", "simulate", "simulate_samples"],
+    },
+)

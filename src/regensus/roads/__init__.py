@@ -16,37 +16,46 @@ settings, specs) or :class:`~regensus.errors.InputFileError` (files), with a
 one-line message saying what is wrong and how to fix it.
 """
 
-from regensus.roads.base import Road
-from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_FREQUENCY_HZ, MAX_SPEED_M_S
-from regensus.roads.deterministic import Bump, Chirp, Sine, SteppedSine
-from regensus.roads.iso8608 import (
-    ISO_BAND,
-    ISO_CLASSES,
-    N0,
-    ISO8608Road,
-    iso8608_psd_spatial,
-    iso8608_psd_temporal,
-    iso8608_variance,
-)
-from regensus.roads.parse import parse_road
-from regensus.roads.profile import Profile
+from typing import TYPE_CHECKING
 
-__all__ = [
-    "MAX_AMPLITUDE_M",
-    "MAX_FREQUENCY_HZ",
-    "MAX_SPEED_M_S",
-    "ISO_CLASSES",
-    "N0",
-    "ISO_BAND",
-    "iso8608_psd_spatial",
-    "iso8608_psd_temporal",
-    "iso8608_variance",
-    "Road",
-    "Sine",
-    "SteppedSine",
-    "Chirp",
-    "Bump",
-    "ISO8608Road",
-    "Profile",
-    "parse_road",
-]
+import lazy_loader as lazy
+
+# imported on first use (lazy_loader): `regensus.roads.checks` and the quarter car must not load scipy.fft
+__getattr__, __dir__, __all__ = lazy.attach(
+    __name__,
+    submod_attrs={
+        "base": ["Road"],
+        "checks": ["MAX_AMPLITUDE_M", "MAX_FREQUENCY_HZ", "MAX_SPEED_M_S"],
+        "deterministic": ["Bump", "Chirp", "Sine", "SteppedSine"],
+        "iso8608": [
+            "ISO_BAND",
+            "ISO_CLASSES",
+            "N0",
+            "ISO8608Road",
+            "iso8608_psd_spatial",
+            "iso8608_psd_temporal",
+            "iso8608_variance",
+        ],
+        "parse": ["parse_road"],
+        "profile": ["Profile"],
+    },
+)
+
+if TYPE_CHECKING:  # the same names for type checkers (explicit re-exports)
+    from regensus.roads.base import Road as Road
+    from regensus.roads.checks import MAX_AMPLITUDE_M as MAX_AMPLITUDE_M
+    from regensus.roads.checks import MAX_FREQUENCY_HZ as MAX_FREQUENCY_HZ
+    from regensus.roads.checks import MAX_SPEED_M_S as MAX_SPEED_M_S
+    from regensus.roads.deterministic import Bump as Bump
+    from regensus.roads.deterministic import Chirp as Chirp
+    from regensus.roads.deterministic import Sine as Sine
+    from regensus.roads.deterministic import SteppedSine as SteppedSine
+    from regensus.roads.iso8608 import ISO_BAND as ISO_BAND
+    from regensus.roads.iso8608 import ISO_CLASSES as ISO_CLASSES
+    from regensus.roads.iso8608 import N0 as N0
+    from regensus.roads.iso8608 import ISO8608Road as ISO8608Road
+    from regensus.roads.iso8608 import iso8608_psd_spatial as iso8608_psd_spatial
+    from regensus.roads.iso8608 import iso8608_psd_temporal as iso8608_psd_temporal
+    from regensus.roads.iso8608 import iso8608_variance as iso8608_variance
+    from regensus.roads.parse import parse_road as parse_road
+    from regensus.roads.profile import Profile as Profile

@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from regensus.errors import SettingsError
 from regensus.roads.base import Road
@@ -198,6 +197,8 @@ class Chirp(Road):
     def sample(self, t) -> np.ndarray:
         """``x_g = A sin φ(t)`` [m] at ``t`` [s] in [0, duration]."""
         t = check_window(check_times(t), 0.0, self.duration, "this chirp")
+        import scipy.signal  # here, not at import: scipy.signal costs ~0.5 s of start-up for every command
+
         return self.amplitude * scipy.signal.chirp(
             t, f0=self.f_start, t1=self.duration, f1=self.f_end, method=self.method, phi=-90.0
         )
