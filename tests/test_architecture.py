@@ -23,6 +23,7 @@ LAYERS: dict[str, int] = {
     "quantities": 0,
     "files": 0,
     "checks": 0,
+    "jit": 0,
     "plotting": 0,
     # 1: parameters and roads
     "parameters": 1,

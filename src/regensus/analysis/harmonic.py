@@ -34,9 +34,12 @@ from regensus.checks import (
     require_fraction,
 )
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
+from regensus.jit import announce_compiles
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.quantities import column_name
 from regensus.roads.checks import check_array
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 #: design variables of the harmonic kernel, in argument order
 DESIGN_VARIABLES = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b", "c_t")

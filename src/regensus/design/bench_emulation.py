@@ -44,8 +44,11 @@ import numpy as np
 from regensus.checks import require_finite, require_memory, require_residual
 from regensus.design.variables import as_parameters, check_number
 from regensus.errors import SettingsError
+from regensus.jit import announce_compiles
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads import SteppedSine
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 #: highest RK4 rate [steps/s]: 1e8 resolves modes up to ~10 MHz, far beyond a quarter car
 MAX_STEP_RATE_HZ = 1e8

@@ -39,7 +39,10 @@ from regensus.design.variables import (
     random_road_metrics,
 )
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
+from regensus.jit import announce_compiles
 from regensus.parameters.suspension import SuspensionParameters
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 #: parameters of theory §5's sensitivity study (m_t of study B is m_u)
 DEFAULT_PARAMETERS = ("m_s", "m_u", "c_s", "k_s", "k_t")

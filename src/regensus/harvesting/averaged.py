@@ -46,6 +46,9 @@ from regensus.harvesting.layout import (
     RowSum,
     drop_stale_kernels,
 )
+from regensus.jit import announce_compiles
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 _K_R = 3.0 * math.sqrt(3.0) / math.pi  # 6-pulse average: V_r = k_r |ω|, k_r = (3√3/π) K_e
 _K_C = 3.0 / math.pi  # commutation overlap: R_c = (3/π) p |ω| L_s

@@ -36,7 +36,10 @@ import numpy as np
 
 from regensus.checks import require_finite, require_fraction, require_memory
 from regensus.errors import ResultCheckError, SettingsError
+from regensus.jit import announce_compiles
 from regensus.parameters.electrical import ElectricalParameters
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 #: largest ``h |λ|`` allowed for any mode (the midpoint rule is stable on the negative real axis up to 2)
 KAPPA_REAL = 1.0

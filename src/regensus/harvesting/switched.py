@@ -57,6 +57,9 @@ from regensus.harvesting.layout import (
     SwState,
     drop_stale_kernels,
 )
+from regensus.jit import announce_compiles
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 # public names; the layout's sizes and names are re-exported from here (REC, LEDGER, N_… as before)
 __all__ = [

@@ -24,7 +24,10 @@ import enum
 import numba
 import numpy as np
 
+from regensus.jit import announce_compiles
 from regensus.mechanics.quarter_car import STATES
+
+announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 
 class Aug(enum.IntEnum):
