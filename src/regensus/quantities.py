@@ -35,3 +35,49 @@ def column_name(name: str, unit: str) -> str:
     given with the unit ``""``.
     """
     return name + unit_suffix(unit)
+
+
+#: key suffix -> unit, for naming the unit of a result key in human tables (longest suffix first)
+_KEY_SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
+    ("_ns_per_m", "N·s/m"),
+    ("_per_s", "1/s"),
+    ("_m_per_km", "m/km"),
+    ("_m_s2", "m/s²"),
+    ("_rad_s", "rad/s"),
+    ("_ns_m", "N·s/m"),
+    ("_m_s", "m/s"),
+    ("_kg", "kg"),
+    ("_hz", "Hz"),
+    ("_mm", "mm"),
+    ("_wh", "Wh"),
+    ("_km", "km"),
+    ("_pct", "%"),
+    ("_w", "W"),
+    ("_j", "J"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_n", "N"),
+    ("_v", "V"),
+    ("_a", "A"),
+)
+_STAT_SUFFIXES = ("_rms", "_peak", "_amplitude", "_mean", "_max", "_min", "_std")
+_DIMENSIONLESS = ("efficiency", "ratio", "relative_residual", "damping_ratios", "gain", "fraction", "coefficient")
+
+
+def unit_of_key(key: str) -> str:
+    """The SI unit a result key stands for, from its suffix (``power_motor_w`` → ``"W"``) or from the quantity it
+    names (``body_acceleration_rms`` → ``"m/s²"``); ``""`` when the key gives none (counts, names, flags)."""
+    k = key.lower()
+    for suffix, unit in _KEY_SUFFIX_UNITS:
+        if k.endswith(suffix) and len(k) > len(suffix):
+            return unit
+    base = k
+    for stat in _STAT_SUFFIXES:
+        if base.endswith(stat):
+            base = base[: -len(stat)]
+            break
+    if base in QUARTER_CAR_OUTPUTS:
+        return QUARTER_CAR_OUTPUTS[base][0]
+    if any(word in k for word in _DIMENSIONLESS):
+        return "1"
+    return ""

@@ -110,29 +110,95 @@ def model(preset: str, sets: Optional[list[str]]):
 
 
 def emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
-    """Print ``data`` as JSON alone on stdout, or as a rich table."""
+    """Print ``data`` as JSON alone on stdout, or as rich tables: quantity, value, unit; each nested result
+    (a mapping, or a list of mappings) in a table of its own, never a raw dict."""
     from regensus.files import json_ready
 
     if as_json:
         typer.echo(json.dumps(json_ready({**data, "warnings": raised_warnings()})))
         return
     from rich.console import Console
+
+    console = Console()
+    for table in human_tables(data, title):
+        console.print(table)
+
+
+def human_tables(data: dict[str, Any], title: str = "") -> list:
+    """Rich ``Table``s of a result mapping. The first holds the scalar entries, one row per key with its value and
+    unit (a parameter's unit, else from the key: :func:`regensus.quantities.unit_of_key`); a nested mapping
+    follows as a table of its own (its nested keys dotted), a list of mappings as a table with a row per item."""
     from rich.table import Table
 
-    table = Table(title=title or None, show_header=True)
-    table.add_column("quantity")
-    table.add_column("value", justify="right")
+    def rows_table(name: str, items: list[tuple[str, Any]]):
+        t = Table(title=name or None, show_header=True, title_justify="left")
+        t.add_column("quantity")
+        t.add_column("value", justify="right")
+        t.add_column("unit")
+        for k, v in items:
+            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            t.add_row(k, fmt(v), key_unit(k.rsplit(".", 1)[-1]) if number else "")
+        return t
+
+    def flat(prefix: str, d: dict) -> list[tuple[str, Any]]:
+        out: list[tuple[str, Any]] = []
+        for k, v in d.items():
+            key = f"{prefix}{k}"
+            if isinstance(v, dict):
+                out += flat(key + ".", v) if v else [(key, "none")]
+            else:
+                out.append((key, v))
+        return out
+
+    scalars = [(str(k), v) for k, v in data.items() if not _nested(v)]
+    tables = [rows_table(title, scalars)] if scalars else []
     for k, v in data.items():
-        table.add_row(k, fmt(v))
-    Console().print(table)
+        name = f"{title}: {k}" if title else str(k)
+        if isinstance(v, dict):
+            tables.append(rows_table(name, flat("", v) or [("(none)", "")]))
+        elif _nested(v):
+            cols = list(dict.fromkeys(c for x in v if isinstance(x, dict) for c in x))
+            t = Table(title=name, show_header=True, title_justify="left")
+            for c in cols:
+                unit = key_unit(str(c))
+                t.add_column(f"{c} [{unit}]" if unit and unit != "1" else str(c), justify="right")
+            for x in v:
+                x = x if isinstance(x, dict) else {cols[0]: x}
+                t.add_row(*(fmt(x.get(c, "")) for c in cols))
+            tables.append(t)
+    return tables
+
+
+def _nested(v) -> bool:
+    return isinstance(v, dict) or (isinstance(v, (list, tuple)) and any(isinstance(x, dict) for x in v))
+
+
+def key_unit(key: str) -> str:
+    """The unit of a result key: a parameter's own unit (``c_s`` → N·s/m), else from its name."""
+    from regensus.quantities import unit_of_key
+
+    unit = _parameter_units().get(key)
+    return unit if unit is not None else unit_of_key(key)
+
+
+@functools.lru_cache(maxsize=1)
+def _parameter_units() -> dict[str, str]:
+    from regensus.parameters.electrical import electrical_info
+    from regensus.parameters.suspension import parameter_info
+
+    return {k: v["unit"] for k, v in {**parameter_info(), **electrical_info()}.items()}
 
 
 def fmt(v) -> str:
     """A value for a human table."""
     if isinstance(v, float):
         return f"{v:.6g}"
+    if isinstance(v, dict):
+        return "; ".join(f"{k} = {fmt(x)}" for k, x in v.items()) or "none"
     if isinstance(v, (list, tuple)):
         return ", ".join(fmt(x) for x in v)
+    if v is None:
+        return "—"
     return str(v)
 
 

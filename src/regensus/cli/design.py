@@ -240,12 +240,28 @@ def optimize(
             ax[0, 1].set_xlabel("generation")
             ax[0, 1].set_ylabel("best J")
             sec.figure(fig, "pso_goal", "Goal against the first variable and PSO convergence.", res.to_dataframe())
-            rows = [res.to_dict()] + ([grid.to_dict()] if grid else [])
-            sec.table(
-                "optimum",
-                "Optimum (PSO and brute-force grid)",
-                pd.DataFrame([{k: v for k, v in d.items() if k not in ("settings", "weights")} for d in rows]),
-            )
+            found = [res] + ([grid] if grid else [])
+            for r in found:
+                terms = r.goal_terms
+                where = (
+                    "; on a bound: " + ", ".join(f"{k} ({v})" for k, v in r.on_bound.items())
+                    if r.on_bound
+                    else "; inside every variable's range"
+                )
+                sec.paragraphs.append(
+                    f"{r.method}: J = {r.goal:.6g} = {terms['efficiency_term']:.6g} (−r1 η², η = {r.efficiency:.4g}) + "
+                    f"{terms['comfort_term']:.6g} (r2 ⟨z̈_s²⟩) + {terms['road_holding_term']:.6g} (r3 ⟨(k_t x2)²⟩) at "
+                    + ", ".join(f"{k} = {v:.4g}" for k, v in zip(r.variables, r.x))
+                    + where
+                    + "."
+                )
+            rows = []
+            for r in found:
+                d = {k: v for k, v in r.to_dict().items() if k not in ("settings", "weights", "on_bound", "goal_terms")}
+                d.update(r.goal_terms)
+                d["on_bound"] = ", ".join(f"{k} ({v})" for k, v in r.on_bound.items()) or "none"
+                rows.append(d)
+            sec.table("optimum", "Optimum (PSO and brute-force grid)", pd.DataFrame(rows))
             data["files"] = sec.write(output, data, command_line())
         emit(as_json, data, f"optimum of {goal.name}")
         return

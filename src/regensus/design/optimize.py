@@ -47,7 +47,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from regensus.analysis.harmonic import harmonic_response
-from regensus.checks import require_finite, require_fraction, require_memory
+from regensus.checks import plausibility, require_finite, require_fraction, require_memory
 from regensus.design.variables import (
     as_parameters,
     check_count,
@@ -70,6 +70,8 @@ MAX_GENERATIONS = 10_000
 MAX_EVALUATIONS = 10**6
 #: most points of a brute-force grid (all variables together): about a minute of harmonic solves
 MAX_GRID_POINTS = 10**8
+#: An optimum within this fraction of a variable's range from a bound is reported as on the bound.
+BOUND_TOLERANCE = 1e-3
 #: grid points evaluated at once (bounds the memory of :func:`grid_search` to ~50 MB)
 GRID_BLOCK = 2**18
 #: bytes per design of one vectorised goal evaluation (measured ~190 B with tracemalloc), with margin
@@ -297,6 +299,32 @@ class OptimizationResult:
     frequency_hz: float  #: [Hz]
     amplitude_m: float  #: [m]
     weights: tuple[float, float, float]
+    bounds: tuple[tuple[float, float], ...] = ()  #: (low, high) of each variable, in ``variables`` order [SI]
+    tire_spring_load_ms: float = 0.0  #: ⟨(k_t (z_t − z_g))²⟩ at the optimum, the goal's road-holding term [N²]
+
+    @property
+    def on_bound(self) -> dict[str, str]:
+        """The variables whose optimum lies on a bound: {name: "lower" | "upper"}. "On" means within
+        :data:`BOUND_TOLERANCE` of the variable's range from the bound."""
+        out = {}
+        for name, x, (lo, hi) in zip(self.variables, self.x, self.bounds):
+            tol = BOUND_TOLERANCE * (hi - lo)
+            if x <= lo + tol:
+                out[name] = "lower"
+            elif x >= hi - tol:
+                out[name] = "upper"
+        return out
+
+    @property
+    def goal_terms(self) -> dict[str, float]:
+        """The three terms of J at the optimum [-]: ``−r1 η²``, ``r2 ⟨z̈_s²⟩`` and ``r3 ⟨(k_t (z_t − z_g))²⟩``
+        (their sum is :attr:`goal`; the last is the tire spring's load only, not :attr:`tire_load_rms`)."""
+        r1, r2, r3 = self.weights
+        return {
+            "efficiency_term": -r1 * self.efficiency**2,
+            "comfort_term": r2 * self.body_acceleration_rms**2,
+            "road_holding_term": r3 * self.tire_spring_load_ms,
+        }
 
     def to_dict(self) -> dict:
         return {
@@ -315,6 +343,8 @@ class OptimizationResult:
             "amplitude_m": self.amplitude_m,
             "weights": list(self.weights),
             "settings": self.settings,
+            "on_bound": self.on_bound,
+            "goal_terms": self.goal_terms,
         }
 
     def to_dataframe(self):
@@ -339,7 +369,7 @@ class OptimizationResult:
             ok = np.all(ev.constraints <= 0, axis=1)
             ax.plot(X[:, 0], np.where(ok, J, np.nan), label="goal J (feasible)")
             ax.plot(X[:, 0], np.where(ok, np.nan, J), "--", color="0.5", label="infeasible")
-            ax.set_xlabel(f"{name} [SI]")
+            ax.set_xlabel(variable_label(name))
         ax.plot([self.x[0]], [self.goal], "o", color="C3", label=f"{self.method} optimum")
         ax.set_ylabel("J = −r1 η² + r2 ⟨z̈²⟩ + r3 ⟨(k_t x2)²⟩")
         ax.set_title(f"{self.case}: {self.frequency_hz:g} Hz, {self.amplitude_m * 1e3:g} mm")
@@ -371,7 +401,7 @@ def _result(goal, method, x, n_eval, settings, history) -> OptimizationResult:
         what,
     )
     require_fraction("efficiency", float(ev.efficiency[0]), what)
-    return OptimizationResult(
+    res = OptimizationResult(
         goal.name,
         method,
         tuple(goal.variables),
@@ -389,7 +419,36 @@ def _result(goal, method, x, n_eval, settings, history) -> OptimizationResult:
         goal.frequency_hz,
         goal.amplitude_m,
         tuple(goal.weights),
+        tuple((float(lo), float(hi)) for lo, hi in goal.variables.values()),
+        float(ev.tire_stiffness_load_ms[0]),
     )
+    for name, side in res.on_bound.items():
+        lo, hi = goal.variables[name]
+        value = float(res.x[res.variables.index(name)])
+        bound = lo if side == "lower" else hi
+        physical = side == "lower" and bound == 0.0  # a coefficient that cannot be negative
+        plausibility(
+            f"{what}: {name} = {value:.4g} lies on its {side} bound ({bound:g} {variable_unit(name)})"
+            + (
+                ", its physical limit: the goal prefers none of it"
+                if physical
+                else ": the optimum may lie beyond the range; widen it to check"
+            )
+        )
+    return res
+
+
+def variable_unit(name: str) -> str:
+    """The SI unit of a design variable (a suspension parameter)."""
+    from regensus.parameters.suspension import parameter_info
+
+    return parameter_info().get(name, {}).get("unit", "")
+
+
+def variable_label(name: str) -> str:
+    """Axis label of a design variable: its name and unit, e.g. ``c_s [N·s/m]``."""
+    unit = variable_unit(name)
+    return f"{name} [{unit}]" if unit and unit not in ("1", "-") else name
 
 
 def optimize_pso(
