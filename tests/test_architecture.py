@@ -24,6 +24,7 @@ LAYERS: dict[str, int] = {
     "files": 0,
     "checks": 0,
     "jit": 0,
+    "progress": 0,
     "plotting": 0,
     # 1: parameters and roads
     "parameters": 1,

@@ -25,7 +25,7 @@ def _kernel_name(event: Any) -> str | None:
     dispatcher = data.get("dispatcher")
     fn = getattr(dispatcher, "py_func", None)
     module = getattr(fn, "__module__", "") or ""
-    if not module.startswith("regensus."):
+    if fn is None or not module.startswith("regensus."):
         return None
     return f"{module}.{fn.__qualname__}"
 

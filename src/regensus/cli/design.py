@@ -212,7 +212,7 @@ def optimize(
             max_body_acceleration_peak=max_acc,
             max_tire_load_peak=max_tire_load,
         )
-        res = optimize_pso(goal, pop_size, w, c1, c2, generations, seed)
+        res = optimize_pso(goal, pop_size, w, c1, c2, generations, seed, progress=not as_json)
         data: dict[str, Any] = {
             "goal_definition": "minimise J = -r1*eta^2 + r2*<acc^2> + r3*<(k_t*(z_t-z_g))^2>",
             "pso": res.to_dict(),
@@ -241,25 +241,27 @@ def optimize(
             ax[0, 1].set_ylabel("best J")
             sec.figure(fig, "pso_goal", "Goal against the first variable and PSO convergence.", res.to_dataframe())
             found = [res] + ([grid] if grid else [])
-            for r in found:
-                terms = r.goal_terms
+            for opt in found:
+                terms = opt.goal_terms
                 where = (
-                    "; on a bound: " + ", ".join(f"{k} ({v})" for k, v in r.on_bound.items())
-                    if r.on_bound
+                    "; on a bound: " + ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items())
+                    if opt.on_bound
                     else "; inside every variable's range"
                 )
                 sec.paragraphs.append(
-                    f"{r.method}: J = {r.goal:.6g} = {terms['efficiency_term']:.6g} (−r1 η², η = {r.efficiency:.4g}) + "
+                    f"{opt.method}: J = {opt.goal:.6g} = {terms['efficiency_term']:.6g} (−r1 η², η = {opt.efficiency:.4g}) + "
                     f"{terms['comfort_term']:.6g} (r2 ⟨z̈_s²⟩) + {terms['road_holding_term']:.6g} (r3 ⟨(k_t x2)²⟩) at "
-                    + ", ".join(f"{k} = {v:.4g}" for k, v in zip(r.variables, r.x))
+                    + ", ".join(f"{k} = {v:.4g}" for k, v in zip(opt.variables, opt.x))
                     + where
                     + "."
                 )
             rows = []
-            for r in found:
-                d = {k: v for k, v in r.to_dict().items() if k not in ("settings", "weights", "on_bound", "goal_terms")}
-                d.update(r.goal_terms)
-                d["on_bound"] = ", ".join(f"{k} ({v})" for k, v in r.on_bound.items()) or "none"
+            for opt in found:
+                d = {
+                    k: v for k, v in opt.to_dict().items() if k not in ("settings", "weights", "on_bound", "goal_terms")
+                }
+                d.update(opt.goal_terms)
+                d["on_bound"] = ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items()) or "none"
                 rows.append(d)
             sec.table("optimum", "Optimum (PSO and brute-force grid)", pd.DataFrame(rows))
             data["files"] = sec.write(output, data, command_line())

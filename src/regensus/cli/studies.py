@@ -59,7 +59,9 @@ def rig_efficiency(
     from regensus.studies.rig_efficiency import run_rig_efficiency
 
     output_folder(output_folder(output, "report folder") / "figures", "figures folder")  # refuse a bad --output now
-    res = run_rig_efficiency(preset, assignments(set_), cast(Literal["switched", "averaged"], fidelity), duration)
+    res = run_rig_efficiency(
+        preset, assignments(set_), cast(Literal["switched", "averaged"], fidelity), duration, progress=not as_json
+    )
     paths = write_rig_report(res, output, command=command_line())
     if as_json:
         emit(

@@ -60,6 +60,7 @@ from regensus.design.variables import (
 from regensus.errors import SettingsError
 from regensus.parameters.presets import parameters as preset_parameters
 from regensus.parameters.suspension import SuspensionParameters
+from regensus.progress import progress_bar
 
 #: largest swarm or NSGA-II population: pymoo's update and non-dominated sort grow with its square
 #: (a PSO generation of 1000 particles takes ~0.4 s, of 3000 ~1.5 s)
@@ -460,6 +461,7 @@ def optimize_pso(
     n_gen: int = 60,
     seed: int = 1,
     adaptive: bool = False,
+    progress: bool = False,
 ) -> OptimizationResult:
     """Minimise a damping goal with pymoo's particle swarm.
 
@@ -479,6 +481,8 @@ def optimize_pso(
         Random seed.
     adaptive : bool, default False
         Let pymoo adapt ``w``, ``c1`` and ``c2``.
+    progress : bool, default False
+        Show a progress bar (generations done, ETA) on an interactive stderr.
 
     Returns
     -------
@@ -525,7 +529,16 @@ def optimize_pso(
     n_ieq = evaluate_goal(goal, xl[None, :], p).constraints.shape[1]
     prob = _problem(xl.size, 1, n_ieq, xl, xu, fn)
     alg = PSO(pop_size=int(pop_size), w=float(w), c1=float(c1), c2=float(c2), adaptive=bool(adaptive))
-    res = minimize(prob, alg, ("n_gen", int(n_gen)), seed=seed, save_history=True, verbose=False)
+    with progress_bar(int(n_gen), f"PSO on {goal.name}", progress) as advance:
+        res = minimize(
+            prob,
+            alg,
+            ("n_gen", int(n_gen)),
+            seed=seed,
+            save_history=True,
+            verbose=False,
+            callback=lambda algorithm: advance(description=f"PSO on {goal.name}: generation {algorithm.n_gen}"),
+        )
     hist = [float(e.opt[0].F[0]) if e.opt is not None and len(e.opt) else np.nan for e in res.history]
     if res.X is None:  # no feasible design: report the least infeasible one
         best = res.pop[np.argmin(res.pop.get("CV")[:, 0])].X

@@ -22,6 +22,7 @@ from regensus.harvesting.references import ConstantDamping
 from regensus.harvesting.result import HarvestResult
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.parameters.presets import electrical_parameters
+from regensus.progress import progress_bar
 from regensus.roads import Sine
 
 #: theory §6: rig measurements (reference damping 1000 N·s/m, 8 mm sine, 3 s windows)
@@ -113,6 +114,7 @@ def run_rig_efficiency(
     fidelity: Literal["switched", "averaged"] = "switched",
     duration_s: float = 3.0,
     reference_damping: float = 1000.0,
+    progress: bool = False,
 ) -> RigEfficiencyResult:
     """Simulate the rig table and loops of theory §6 beside the measurements.
 
@@ -128,6 +130,8 @@ def run_rig_efficiency(
         Simulated time per point [s].
     reference_damping : float, default 1000.0
         Constant damping the controller asks for [N·s/m].
+    progress : bool, default False
+        Show a progress bar (runs done, ETA) on an interactive stderr.
 
     Returns
     -------
@@ -153,21 +157,21 @@ def run_rig_efficiency(
     el = electrical_parameters(preset, elec)
     ctl = ConstantDamping(reference_damping)
     runs, rows = {}, []
-    for f in MEASURED_POWER["frequency_hz"]:
-        r = simulate_harvester(car, el, Sine(0.008, float(f)), ctl, duration_s, fidelity=fidelity)
-        runs[f"power_{f:g}hz"] = r
-        rows.append(
-            {
-                "frequency_hz": f,
-                "power_in_w": r.power_in_w,
-                "power_out_w": r.power_out_w,
-                "efficiency_dcdc": r.efficiency_dcdc,
-                "efficiency_system": r.efficiency_system,
-                "stroke_amplitude_m": 0.5 * float(np.ptp(r.signals["stroke"][r.window_mask()])),
-                "equivalent_damping": r.equivalent_damping,
-                "energy_relative_residual": r.ledger["relative_residual"],
-            }
-        )
+    n_runs = len(MEASURED_POWER) + len(MEASURED_LOOPS)
+    with progress_bar(n_runs, f"rig efficiency ({fidelity})", progress) as advance:
+        for f in MEASURED_POWER["frequency_hz"]:
+            r = simulate_harvester(car, el, Sine(0.008, float(f)), ctl, duration_s, fidelity=fidelity)
+            runs[f"power_{f:g}hz"] = r
+            advance(description=f"rig efficiency ({fidelity}): {f:g} Hz done")
+            rows.append(_power_row(f, r))
+        loop_rows = []
+        for a in MEASURED_LOOPS["amplitude_m"]:
+            r = simulate_harvester(car, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity)
+            runs[f"loop_{a * 1e3:g}mm"] = r
+            advance(description=f"rig efficiency ({fidelity}): {a * 1e3:g} mm loop done")
+            loop_rows.append(
+                {"amplitude_m": a, "simulated_emd": r.equivalent_damping, "linear_oil_damper": reference_damping}
+            )
     for row in rows:
         what = f"rig efficiency at {row['frequency_hz']:g} Hz"
         require_finite(row, what)
@@ -175,14 +179,21 @@ def run_rig_efficiency(
         require_fraction("efficiency_system", row["efficiency_system"], what)
     power = MEASURED_POWER.merge(pd.DataFrame(rows), on="frequency_hz")
     power["measured_efficiency_dcdc"] = power["measured_power_out_w"] / power["measured_power_in_w"]
-    loop_rows = []
-    for a in MEASURED_LOOPS["amplitude_m"]:
-        r = simulate_harvester(car, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity)
-        runs[f"loop_{a * 1e3:g}mm"] = r
-        loop_rows.append(
-            {"amplitude_m": a, "simulated_emd": r.equivalent_damping, "linear_oil_damper": reference_damping}
-        )
     for row in loop_rows:
         require_finite(row, f"rig loop at {row['amplitude_m'] * 1e3:g} mm")
     loops = MEASURED_LOOPS.merge(pd.DataFrame(loop_rows), on="amplitude_m")
     return RigEfficiencyResult(power, loops, runs, fidelity)
+
+
+def _power_row(frequency_hz: float, r) -> dict:
+    """One row of the power table: a run's powers, efficiencies, stroke, damping and ledger residual."""
+    return {
+        "frequency_hz": frequency_hz,
+        "power_in_w": r.power_in_w,
+        "power_out_w": r.power_out_w,
+        "efficiency_dcdc": r.efficiency_dcdc,
+        "efficiency_system": r.efficiency_system,
+        "stroke_amplitude_m": 0.5 * float(np.ptp(r.signals["stroke"][r.window_mask()])),
+        "equivalent_damping": r.equivalent_damping,
+        "energy_relative_residual": r.ledger["relative_residual"],
+    }
