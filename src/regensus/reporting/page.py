@@ -101,16 +101,18 @@ class Section:
             )
             more = f" (first {max_rows} of {len(df)} rows)" if len(df) > max_rows else ""
             parts.append(
-                f"<p><b>{html.escape(caption)}</b>{more}. Data: <code>{stem}.csv</code></p>"
-                f"<div style='overflow-x:auto'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
+                f"<p><b>{html.escape(caption)}</b>{more}. Data: {file_link(f'{stem}.csv')}</p>"
+                f"<div class='table-wrap'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
             )
         for f in self.figures:
             fp = save_inline_figure(f["fig"], out / "figures", f["stem"], f["data"])
             paths[f"{f['stem']}_png"] = fp["png"]
             svg = fp["svg_inline"]
+            exts = ("png", "svg", "csv") if f["data"] is not None else ("png", "svg")
+            links = ", ".join(file_link(f"figures/{f['stem']}.{e}") for e in exts)
             parts.append(
                 f'<figure id="fig-{f["stem"]}">{svg}<figcaption>{html.escape(f["caption"])} '
-                f"Image: <code>figures/{f['stem']}.png</code>, <code>.svg</code>.</figcaption></figure>"
+                f"Files: {links}.</figcaption></figure>"
             )
         parts.append("</section>")
         section = "\n".join(parts)
@@ -121,10 +123,20 @@ class Section:
         return paths
 
 
+def file_link(path: str) -> str:
+    """A clickable reference to a file beside the page: ``<a href="path"><code>path</code></a>`` (escaped)."""
+    p = html.escape(path)
+    return f'<a href="{p}"><code>{p}</code></a>'
+
+
 def format_number(v) -> str:
     """A number for a table cell: 4 significant digits, scientific outside [1e-3, 1e5); "" for None."""
     if isinstance(v, str) or v is None:
         return "" if v is None else v
+    if isinstance(v, dict):
+        return ", ".join(f"{k} = {format_number(x)}" for k, x in v.items())
+    if isinstance(v, list | tuple):
+        return ", ".join(format_number(x) for x in v)
     if isinstance(v, bool):
         return "yes" if v else ""
     v = float(v)

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import html
+
+import numpy as np
+import pandas as pd
+
 from regensus.errors import SettingsError
 from regensus.plotting import new_figure, plot_harvest
 from regensus.reporting.page import Section
@@ -24,11 +29,17 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         f"each run ({result.fidelity} fidelity). The PMSM, converter and battery values are assumed "
         "(see the preset file), so the comparison tests the model's structure, not a calibration."
     )
+    sec.paragraphs.append(html.escape(rig_gap_text(result.power)))
     sec.table("rig_power", "Input and output power against frequency", result.power)
     sec.table("rig_loops", "Equivalent damping from force loops at 3 Hz", result.loops)
     fig, ax = new_figure(1, 2, figsize=(10, 3.4))
     result.plot_power(ax[0])
-    sec.figure(fig, "rig_power", "Rig power and efficiency, simulated and measured (theory §6).", result.power)
+    sec.figure(
+        fig,
+        "rig_power",
+        "Rig power and efficiency, simulated and measured (theory §6). " + rig_gap_text(result.power),
+        result.power,
+    )
     run = result.runs["power_2hz"]
     fig, ax = new_figure(4, 1, figsize=(9, 8), sharex=True)
     plot_harvest(run, axes=ax[:, 0], t_range=(run.window_s[0], run.window_s[1]))
@@ -52,3 +63,24 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         "loops": result.loops.to_dict(orient="records"),
     }
     return sec.write(output_dir, summary, command)
+
+
+def rig_gap_text(p: pd.DataFrame) -> str:
+    """Why the simulated rig input power exceeds the measured one above 1.5 Hz (docs/power-chain.md §9),
+    with the ratios and strokes of the table ``p``."""
+    lo, hi = p.iloc[0], p.iloc[-1]
+    ratio = hi.power_in_w / hi.measured_power_in_w
+    c_ref = 1000.0  # the rig runs' reference damping [N·s/m]
+    x_meas = np.sqrt(2.0 * hi.measured_power_in_w / c_ref) / (2.0 * np.pi * hi.frequency_hz)
+    return (
+        f"Why simulated and measured P_in part above {lo.frequency_hz:g} Hz: at {lo.frequency_hz:g} Hz they agree "
+        f"({lo.power_in_w:.3g} against {lo.measured_power_in_w:.3g} W), at {hi.frequency_hz:g} Hz the simulated "
+        f"P_in is {ratio:.1f}× the measured ({hi.power_in_w:.3g} against {hi.measured_power_in_w:.3g} W). "
+        "The controller holds the damping at the reference, so P_in ≈ ½ c_ref (2πf)² X² depends on the stroke X: "
+        f"the model's stroke grows above the body mode towards the 8 mm road amplitude "
+        f"({lo.stroke_amplitude_m * 1e3:.2g} → {hi.stroke_amplitude_m * 1e3:.2g} mm), while the measured P_in implies "
+        f"a stroke of only {x_meas * 1e3:.2g} mm at {hi.frequency_hz:g} Hz. The study did not report the rig's stroke; "
+        "the likely causes are a servo actuator that did not deliver 8 mm at higher frequency, rig masses or "
+        "compliance different from the preset, or scatter in the 3 s windows. The simulated η_DC/DC stays "
+        "nearly constant, as a chain with fixed components should (docs/power-chain.md §9)."
+    )

@@ -27,6 +27,7 @@ from regensus.plotting import (
     plot_frequency_responses,
     plot_harmonic_sweep,
     plot_inertance_sweep,
+    plot_output_psds,
     plot_road_psd,
     plot_time_series,
 )
@@ -41,11 +42,20 @@ class _Figures:
 
     def __init__(self, out: Path):
         self.out = out
-        self.items: list[dict[str, str]] = []
+        self.items: list[dict[str, Any]] = []
 
-    def add(self, fig, stem: str, title: str, source: str, data: pd.DataFrame | None = None):
+    def add(self, fig, stem: str, title: str, source: str, data: pd.DataFrame | None = None, caption: str = "") -> None:
         paths = save_inline_figure(fig, self.out / "figures", stem, data)
-        self.items.append({"stem": stem, "title": title, "source": source, "svg": paths["svg_inline"]})
+        self.items.append(
+            {
+                "stem": stem,
+                "title": title,
+                "source": source,
+                "caption": caption,
+                "svg": paths["svg_inline"],
+                "files": [f"figures/{stem}.{ext}" for ext in ("png", "svg", "csv") if ext != "csv" or data is not None],
+            }
+        )
 
 
 def write_report(result: StudyResult, output_dir: str | Path, command: str | None = None) -> Path:
@@ -63,13 +73,17 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
 
     # natural frequencies vs inertance (theory §1.3)
     fig, ax = new_figure()
-    plot_inertance_sweep(sus[0].inertance_sweep, ax=ax[0, 0])
+    b0 = float(sus[0].model.params.inertance)
+    plot_inertance_sweep(sus[0].inertance_sweep, ax=ax[0, 0], mark_kg=b0)
+    fn0 = sus[0].modes.natural_frequencies_hz
     figs.add(
         fig,
         "modes_vs_inertance",
         f"Natural frequencies against inertance ({sus[0].model.label})",
         "theory §1.3",
         sus[0].inertance_sweep.to_dataframe(),
+        f"Undamped body and wheel-hop modes; the dotted line marks {sus[0].model.label}'s b = {b0:.3g} kg "
+        f"(body {fn0[0]:.3g} Hz, wheel hop {fn0[1]:.3g} Hz).",
     )
 
     # Bode plots (theory §1.4)
@@ -116,15 +130,59 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
         pd.DataFrame({"frequency_hz": f, **psd}),
     )
 
-    # time-domain run (theory §1.1 outputs) on the scenario's road
-    fig, ax = new_figure(3, 1, figsize=(9, 6), sharex=True)
-    t_end = min(sus[0].simulation.time_s[-1], 5.0)
-    plot_time_series([r.simulation for r in sus], axes=ax[:, 0], t_range=(0.0, t_end))
-    sim_tab = pd.concat(
-        [r.simulation.to_dataframe().loc[lambda d: d.time_s <= t_end].assign(suspension=r.model.label) for r in sus]
-    )
+    # time-domain run (theory §1.1 outputs) on the scenario's road: a window in the middle of the run
+    sims = [r.simulation for r in sus]
+    t_lo, t_hi = time_window(sims[0].time_s, TIME_WINDOW_S)
+    shown = ("road", "body_acceleration", "suspension_stroke", "damper_force", "power_damper")
+    fig, ax = new_figure(len(shown), 1, figsize=(9, 8.5), sharex=True)
+    plot_time_series(sims, outputs=shown, axes=ax[:, 0], t_range=(t_lo, t_hi), figure_legend=True)
+    sim_tab = pd.concat([_window_table(r.simulation, t_lo, t_hi).assign(suspension=r.model.label) for r in sus])
+    keys = ", ".join(f"{r.model.label} {line_key(j)}" for j, r in enumerate(sus))
+    t_run = float(sims[0].time_s[-1] - sims[0].time_s[0])
     figs.add(
-        fig, "simulation", f"Time response on {sus[0].simulation.road} (first {t_end:g} s)", "theory §1.1", sim_tab
+        fig,
+        "simulation",
+        f"Time response on {sims[0].road}: road input, body acceleration, stroke, damper force, damper power",
+        "theory §1.1",
+        sim_tab,
+        f"Window {t_lo:g}–{t_hi:g} s of the {t_run:g} s run (its middle). {keys}. Damper power is "
+        "(c_s + c_e)(ẋ_u − ẋ_s)²: harvested by c_e for an EMD, heat in the oil for a passive damper.",
+    )
+
+    # output PSDs against the road PSD (Welch, whole run)
+    road_model = _road_model_psd(sc.simulation.road)
+    theory = {}
+    if road_model is not None:
+        for r in sus:
+            fr = r.frequency_response
+            G = road_model(fr.frequency_hz)
+            for name in ("body_acceleration", "suspension_stroke", "tire_load"):
+                if name in fr.outputs:
+                    theory[(r.model.label, name)] = (fr.frequency_hz, np.abs(fr[name]) ** 2 * G)
+    fig, ax = new_figure(2, 2, figsize=(10, 6.4))
+    f_road = np.geomspace(0.2, 50.0, 200)
+    plot_output_psds(
+        sims,
+        outputs=("body_acceleration", "suspension_stroke", "tire_load"),
+        axes=ax.ravel(),
+        road_psd=None if road_model is None else (f_road, road_model(f_road)),
+        theory=theory,
+        segment_s=PSD_SEGMENT_S,
+    )
+    psd_tab = pd.concat([_psd_table(r.simulation).assign(suspension=r.model.label) for r in sus])
+    figs.add(
+        fig,
+        "output_psd",
+        "Power spectral densities of the road input and of BA, SWS and tire load",
+        "theory §2, §1.4",
+        psd_tab,
+        f"Welch estimates over the whole {t_run:g} s run (Hann, {PSD_SEGMENT_S:g} s segments, 50 % overlap); "
+        + (
+            "dashed: the road model's ISO 8608 PSD; thin lines: |H(f)|² G_d(f) from the frequency response. "
+            if road_model is not None
+            else ""
+        )
+        + f"{keys}.",
     )
 
     # force loops (theory §3.5)
@@ -133,7 +191,14 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
     lt = pd.concat(
         [lp.to_dataframe().assign(suspension=lp.label, amplitude_m=lp.amplitude_m) for r in sus for lp in r.loops]
     )
-    figs.add(fig, "force_loops", f"Damper force–displacement loops at {sc.loop.frequency_hz:g} Hz", "theory §3.5", lt)
+    figs.add(
+        fig,
+        "force_loops",
+        f"Damper force–displacement loops at {sc.loop.frequency_hz:g} Hz",
+        "theory §3.5",
+        lt,
+        "Colour: stroke amplitude; line style: suspension. c_eq = ΔW / (π ω A²), the loop's equivalent damping.",
+    )
 
     # tables
     summary = result.summary()
@@ -143,6 +208,7 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
     ledgers = [dict(suspension=r.model.label, **r.simulation.energy.to_dict()) for r in sus]
     pd.DataFrame(ledgers).to_csv(out / "energy_ledger.csv", index=False)
     info = parameter_info()
+    random_rows: list[dict[str, Any]] = []
     params = []
     for spec, r in zip(sc.suspensions, sus):
         preset = load_preset(spec.preset)
@@ -168,6 +234,34 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
                 }
             )
     pd.DataFrame(params).to_csv(out / "parameters.csv", index=False)
+
+    base = baseline_index(summary)
+    comparison = comparison_rows(summary, base)
+    pd.DataFrame(
+        [
+            {
+                "key": c["key"],
+                "quantity": c["label"],
+                "unit": c["si_unit"],
+                **{f"value_{lab}": v for lab, v in zip(c["suspensions"], c["values"])},
+                **{f"delta_vs_{summary[base]['suspension']}_{lab}": d for lab, d in zip(c["suspensions"], c["deltas"])},
+                "better": {1: "higher", -1: "lower", 0: ""}[c["direction"]],
+                "best": "" if c["best"] is None else c["suspensions"][c["best"]],
+            }
+            for c in comparison
+        ]
+    ).to_csv(out / "comparison.csv", index=False)
+    verdict = verdict_sentences(summary, base, sc)
+    for r in rr.to_dict(orient="records"):
+        b = next(
+            x
+            for x in rr.to_dict(orient="records")
+            if x["suspension"] == summary[base]["suspension"]
+            and x["road_class"] == r["road_class"]
+            and x["speed_m_s"] == r["speed_m_s"]
+        )
+        r.update(delta_of(r, b))
+        random_rows.append(r)
 
     meta: dict[str, Any] = {
         "regensus_version": __version__,
@@ -200,7 +294,12 @@ def write_report(result: StudyResult, output_dir: str | Path, command: str | Non
             figures=figs.items,
             params=params,
             ledgers=ledgers,
-            random_road=rr.to_dict(orient="records"),
+            random_road=random_rows,
+            base=base,
+            others=[r["suspension"] for k, r in enumerate(summary) if k != base],
+            comparison=comparison,
+            verdict=verdict,
+            files=[*TABLE_FILES, *(p for f in figs.items for p in f["files"])],
             presets={s.preset: load_preset(s.preset) for s in sc.suspensions},
         )
     )
@@ -247,3 +346,229 @@ def summary_label(key: str) -> tuple[str, str]:
                 return f"{label}, stroke {m[1]} mm", unit
             return (f"{label} ({rest})" if rest else label), unit
     return key, ""
+
+
+#: length of the time-series figure's window [s], centred on the run's middle
+TIME_WINDOW_S = 5.0
+#: Welch segment length of the PSD figure [s]
+PSD_SEGMENT_S = 4.0
+#: the report's tables, beside report.html
+TABLE_FILES = (
+    "summary.json",
+    "summary.csv",
+    "comparison.csv",
+    "random_road.csv",
+    "energy_ledger.csv",
+    "parameters.csv",
+)
+_LINE_NAMES = (("blue", "solid"), ("orange", "dashed"), ("green", "dotted"), ("red", "dash-dot"))
+_COLOURS = ("blue", "orange", "green", "red", "purple", "brown", "pink", "grey", "olive", "cyan")
+
+
+def line_key(j: int) -> str:
+    """How the ``j``-th result is drawn in the time-series and PSD figures, in words ("blue solid")."""
+    return f"{_COLOURS[j % 10]} {_LINE_NAMES[j % 4][1]}"
+
+
+def time_window(time_s, width_s: float) -> tuple[float, float]:
+    """The ``width_s`` [s] window centred on the middle of ``time_s`` (the whole run if shorter) [s]."""
+    t0, t1 = float(time_s[0]), float(time_s[-1])
+    if t1 - t0 <= width_s:
+        return t0, t1
+    mid = 0.5 * (t0 + t1)
+    return mid - 0.5 * width_s, mid + 0.5 * width_s
+
+
+def _window_table(sim, t_lo: float, t_hi: float) -> pd.DataFrame:
+    d = sim.to_dataframe()
+    d["power_damper_w"] = (sim.c_s + sim.c_e) * (sim.states[:, 3] - sim.states[:, 1]) ** 2
+    return d.loc[(d.time_s >= t_lo) & (d.time_s <= t_hi)].reset_index(drop=True)
+
+
+def _psd_table(sim) -> pd.DataFrame:
+    from regensus.plotting import welch_psd
+
+    cols: dict[str, Any] = {}
+    for name, col in (
+        ("road", "road_psd_m2_hz"),
+        ("body_acceleration", "body_acceleration_psd_m2_s4_hz"),
+        ("suspension_stroke", "suspension_stroke_psd_m2_hz"),
+        ("tire_load", "tire_load_psd_n2_hz"),
+    ):
+        f, G = welch_psd(sim, name, PSD_SEGMENT_S)
+        cols.setdefault("frequency_hz", f)
+        cols[col] = G
+    return pd.DataFrame(cols)
+
+
+def _road_model_psd(spec: str):
+    """G_d(f) [m²/Hz] of an ``iso:CLASS:SPEED[:SEED]`` road, or None for another road."""
+    m = re.fullmatch(r"\s*iso:\s*([A-Ha-h])\s*:\s*([0-9.eE+-]+)\s*(:.*)?", spec)
+    if not m:
+        return None
+    cls, u = m[1].upper(), float(m[2])
+    return lambda f: iso8608_psd_temporal(np.asarray(f, dtype=float), cls, u)
+
+
+#: summary-key prefix → which value is better: -1 lower, +1 higher (keys not listed: no preference)
+_BETTER = (
+    ("ba_rms_m_s2", -1),
+    ("sim_ba_rms_m_s2", -1),
+    ("tire_load_rms_n", -1),
+    ("power_motor_w", 1),
+    ("sim_mean_power_motor_w", 1),
+)
+#: summary-key prefixes shown in mm in the page (stored in m)
+_MM = ("dtd_rms_m", "sws_rms_m")
+
+
+def _prefix_of(key: str, prefixes) -> str | None:
+    for p in sorted(prefixes, key=len, reverse=True):
+        if key == p or key.startswith(p + "_"):
+            return p
+    return None
+
+
+def baseline_index(summary: list[dict]) -> int:
+    """Index of the baseline suspension: the first with neither EM damping nor inertance (the passive one),
+    else the last."""
+    for k, row in enumerate(summary):
+        if row.get("c_e_ns_per_m") == 0 and row.get("b_kg") == 0:
+            return k
+    return len(summary) - 1
+
+
+def relative_change(x: float, x_base: float) -> float | None:
+    """(x − x_base) / x_base [-], or None when the baseline is 0 (no relative change is defined)."""
+    if x_base == 0 or not (np.isfinite(x) and np.isfinite(x_base)):
+        return None
+    return (x - x_base) / x_base
+
+
+def comparison_rows(summary: list[dict], base: int) -> list[dict]:
+    """One row per summary quantity: label, unit shown, values shown (mm for strokes), relative change
+    of each suspension against ``summary[base]``, which direction is better and the best suspension."""
+    rows = []
+    labels = [r["suspension"] for r in summary]
+    for key in summary[0]:
+        if key in ("suspension", "preset"):
+            continue
+        vals = [float(r[key]) for r in summary]
+        label, unit = summary_label(key)
+        mm = _prefix_of(key, _MM) is not None
+        pref = _prefix_of(key, [p for p, _ in _BETTER])
+        direction = dict(_BETTER)[pref] if pref else 0
+        best = None
+        if direction and len(set(vals)) > 1:
+            best = int(np.argmax(vals) if direction > 0 else np.argmin(vals))
+        deltas = [relative_change(v, vals[base]) for v in vals]
+        rows.append(
+            {
+                "key": key,
+                "label": label,
+                "unit": "mm" if mm else unit,
+                "si_unit": unit,
+                "values": vals,
+                "shown": [v * 1e3 if mm else v for v in vals],
+                "deltas": deltas,
+                "direction": direction,
+                "best": best,
+                "suspensions": labels,
+                "better": [
+                    None if d is None or direction == 0 or k == base else (d * direction > 0)
+                    for k, d in enumerate(deltas)
+                ],
+            }
+        )
+        rows[-1]["delta_cells"] = [
+            {"suspension": labels[k], "delta": deltas[k], "better": rows[-1]["better"][k]}
+            for k in range(len(vals))
+            if k != base
+        ]
+    return rows
+
+
+def delta_of(row: dict, base: dict) -> dict:
+    """Relative changes of a random-road row against the baseline's row of the same class and speed."""
+    return {
+        f"delta_{k}": relative_change(float(row[k]), float(base[k]))
+        for k in ("body_acceleration_rms", "tire_load_rms", "power_motor_w")
+    }
+
+
+def fmt_value(v: float) -> str:
+    """A number in a verdict sentence: 3 significant digits, no exponent below 1e5 (704, 80.7, 1.28)."""
+    a = abs(v)
+    if a >= 100 and a < 1e5:
+        return f"{v:.0f}"
+    return f"{v:.3g}"
+
+
+def fmt_percent(d: float) -> str:
+    """|d| as a percentage with one decimal (0.0127 → "1.3")."""
+    return f"{abs(d) * 100:.1f}"
+
+
+def _compare(d: float | None, what: str, values: str = "") -> str:
+    """ "1.3 % lower RMS body acceleration (1.28 against 1.29 m/s²)" from a relative change ``d``."""
+    if d is None:
+        return f"{what} {values}".strip()
+    if abs(d) < 5e-4:
+        return f"the same {what} ({values + ', ' if values else ''}within 0.05 %)"
+    return f"{fmt_percent(d)} % {'lower' if d < 0 else 'higher'} {what}" + (f" ({values})" if values else "")
+
+
+def against(r: dict, b: dict, key: str, unit: str, scale: float = 1.0) -> str:
+    """ "1.28 against 1.29 m/s²": a summary value of ``r`` beside the baseline ``b``'s, ``scale`` × SI in ``unit``."""
+    return f"{fmt_value(r[key] * scale)} against {fmt_value(b[key] * scale)} {unit}"
+
+
+def verdict_sentences(summary: list[dict], base: int, scenario) -> list[str]:
+    """The verdict paragraph, one sentence per non-baseline suspension plus a ranking, built from the summary."""
+    rr = scenario.random_road
+    u = rr.headline_speed_m_s
+    tag = f"{rr.headline_class.upper()}_at_{u:g}_m_s"
+    b = summary[base]
+    where = f"On ISO 8608 class {rr.headline_class.upper()} at {u:g} m/s ({fmt_value(u * 3.6)} km/h)"
+    out = []
+    for k, r in enumerate(summary):
+        if k == base:
+            continue
+        p_m, p_abs = r[f"power_motor_w_{tag}"], r[f"power_absorbed_w_{tag}"]
+        share = (
+            f" ({fmt_value(100 * p_m / p_abs)} % of the {fmt_value(p_abs)} W its damper absorbs)" if p_abs > 0 else ""
+        )
+        d_ba = relative_change(r[f"ba_rms_m_s2_{tag}"], b[f"ba_rms_m_s2_{tag}"])
+        d_tl = relative_change(r[f"tire_load_rms_n_{tag}"], b[f"tire_load_rms_n_{tag}"])
+        d_sws = relative_change(r[f"sws_rms_m_{tag}"], b[f"sws_rms_m_{tag}"])
+        out.append(
+            f"{where} the {r['suspension']} design harvests {fmt_value(p_m)} W{share}, "
+            f"with {_compare(d_ba, 'RMS body acceleration', against(r, b, f'ba_rms_m_s2_{tag}', 'm/s²'))}, "
+            f"{_compare(d_tl, 'RMS dynamic tire load', against(r, b, f'tire_load_rms_n_{tag}', 'N'))} and "
+            f"{_compare(d_sws, 'RMS stroke', against(r, b, f'sws_rms_m_{tag}', 'mm', 1e3))} "
+            f"than the {b['suspension']} baseline."
+        )
+        for fr in scenario.harmonic.report_hz:
+            key = f"ba_rms_m_s2_sine_{fr:g}hz"
+            d = relative_change(r[key], b[key])
+            out.append(
+                f"On the {scenario.harmonic.amplitude_m * 1e3:g} mm sine road at {fr:g} Hz it harvests "
+                f"{fmt_value(r[f'power_motor_w_sine_{fr:g}hz'])} W with {_compare(d, 'RMS body acceleration')}."
+            )
+    if len(summary) > 2:
+        names = [r["suspension"] for r in summary]
+        lo_ba = names[int(np.argmin([r[f"ba_rms_m_s2_{tag}"] for r in summary]))]
+        lo_tl = names[int(np.argmin([r[f"tire_load_rms_n_{tag}"] for r in summary]))]
+        hi_p = names[int(np.argmax([r[f"power_motor_w_{tag}"] for r in summary]))]
+        out.append(
+            f"Of the {len(summary)} suspensions, {lo_ba} has the lowest RMS body acceleration, {lo_tl} the lowest "
+            f"RMS tire load and {hi_p} harvests the most."
+        )
+    m = re.fullmatch(r"\s*iso:\s*([A-Ha-h])\s*:\s*([0-9.eE+-]+)\s*(:.*)?", scenario.simulation.road)
+    if m and m[1].upper() == rr.headline_class.upper() and abs(float(m[2]) - u) < 1e-9:
+        worst = max(abs(r["sim_ba_rms_m_s2"] / r[f"ba_rms_m_s2_{tag}"] - 1) for r in summary)
+        out.append(
+            f"The time-domain run on {scenario.simulation.road} ({scenario.simulation.duration_s:g} s) gives RMS "
+            f"body accelerations within {fmt_percent(worst)} % of the spectral values (one random realisation)."
+        )
+    return out

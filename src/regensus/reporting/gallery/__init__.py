@@ -94,7 +94,8 @@ def run_gallery(
         f"{', <b>quick</b> run (shortened simulations)' if quick else ''}; analyses and figures took {elapsed:.1f} s. "
         "Every number comes from the presets <code>li2019_car</code>, <code>li2019_car_passive</code>, "
         "<code>li2019_rig</code> and <code>wang_hybrid</code> through the Python API. Each figure's PNG, SVG and the "
-        "CSV of its plotted series are in <code>figures/</code>; tables are CSV files beside this page."
+        "CSV of its plotted series are in <code>figures/</code> (linked under each figure); tables are CSV files beside "
+        'this page (linked above each table); the headline numbers are in <a href="summary.json"><code>summary.json</code></a>.'
     )
     toc = "".join(f'<li><a href="#{a}">{html.escape(t)}</a></li>' for a, t, _ in page.sections)
     figs = "".join(f'<li><a href="#fig-{f["stem"]}">{html.escape(f["title"])}</a></li>' for f in page.figures)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 from typing import Literal
 
 import numpy as np
@@ -35,6 +36,7 @@ from regensus.reporting.gallery.settings import (
     SINE_AMPLITUDE_M,
 )
 from regensus.reporting.page import Page, Section
+from regensus.reporting.rig_report import rig_gap_text
 from regensus.roads import ISO_CLASSES, N0, Sine, iso8608_psd_temporal
 from regensus.studies.rig_efficiency import run_rig_efficiency
 
@@ -376,9 +378,11 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
         "Rig input and output power and DC/DC efficiency, simulated beside measured",
         "theory §3.4, §6",
         f"8 mm sine, reference damping 1000 N·s/m, {S['rig_duration_s']:g} s per "
-        "point, means over whole periods in the second half; the measured values are theory §6's table.",
+        "point, means over whole periods in the second half; the measured values are theory §6's table. "
+        + rig_gap_text(p),
         p,
     )
+    sec.paragraphs.append(html.escape(rig_gap_text(p)))
     page.table(sec, "rig_power", "Rig efficiency table: simulated beside measured", "theory §3.4, §6", p)
     for r in p.itertuples():
         fz = f"{r.frequency_hz:g}"

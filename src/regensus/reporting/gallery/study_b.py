@@ -167,7 +167,14 @@ def _optimisation(page: Page, sec: Section, S: dict) -> None:
             )
         )
         for rr in (pso, grid):
-            d = {k: v for k, v in rr.to_dict().items() if k not in ("settings", "weights")}
+            d = {}
+            for k, v in rr.to_dict().items():
+                if k in ("settings", "weights"):
+                    continue
+                if isinstance(v, dict):  # nested results (e.g. the goal's terms) become one column each
+                    d.update({f"{k}_{sub}": x for sub, x in v.items()})
+                else:
+                    d[k] = v
             opt_rows.append(d)
         page.add(f"{name}_optimum_c_s_pso", pso.x[0], "N·s/m", "theory §5", f"{name}: PSO optimum c_s")
         page.add(f"{name}_optimum_c_s_grid", grid.x[0], "N·s/m", "theory §5", f"{name}: brute-force grid optimum c_s")
