@@ -7,12 +7,14 @@ OUT    ?= out/default-study
 .PHONY: run test fuzz lint format bench clean
 
 $(VENV)/.installed: pyproject.toml
+	@echo "installing regensus and its dependencies into $(VENV) (first time: about 1-2 min) ..."
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e .
+	$(PY) -m pip install --progress-bar on -e .
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed pyproject.toml
+	@echo "installing the test extras into $(VENV) ..."
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $@
 
