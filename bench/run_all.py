@@ -20,6 +20,7 @@ import bench_harmonic
 import bench_harvest
 import bench_quarter_car
 import bench_road
+import bench_user_paths
 from common import environment_line, print_rows, quick_flag
 
 BENCHMARKS = (
@@ -28,6 +29,7 @@ BENCHMARKS = (
     ("harmonic", bench_harmonic),
     ("harvesting chain", bench_harvest),
     ("design studies", bench_design),
+    ("user paths", bench_user_paths),
 )
 
 

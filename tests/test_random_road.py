@@ -15,6 +15,7 @@ from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import simulate
 from regensus.parameters.presets import parameters
 from regensus.roads import ISO_BAND, ISO8608Road
+from regensus.roads.iso8608 import synthesis_length
 
 G0 = {"A": 16e-6, "B": 64e-6, "C": 256e-6}  # theory §2, m³
 N0 = 0.1  # cycles/m
@@ -167,13 +168,18 @@ def test_long_time_domain_run_rms_matches_spectral_statistics(long_run):
 
 def test_long_run_road_variance(long_run):
     model, res, st = long_run
-    # the synthesised road (input of the comparison above): periodic over N dt, so by discrete
-    # Parseval its variance is Σ_k G_d(f_k) Δf over the in-band lines (closed-form PSD of theory §2,
-    # G_d(f) = G0 n0² u / f²); rtol 1e-9 (rounding)
+    # the synthesised road (input of the comparison above) is the first N samples of a record periodic over
+    # M dt, M = synthesis_length(N) (the FFT's fast length): by discrete Parseval the period's variance is
+    # Σ_k G_d(f_k) Δf over the in-band lines (closed-form PSD of theory §2, G_d(f) = G0 n0² u / f²); rtol 1e-9
     N, dt = res.road_m.size, 1 / 500.0
-    f = np.arange(1, N // 2 + 1) / (N * dt)
+    M = synthesis_length(N)
+    period = ISO8608Road("C", 20.0, seed=3).sample(np.arange(M) * dt)
+    np.testing.assert_array_equal(period[:N], res.road_m)  # exact: the run's road is the period's start
+    f = np.arange(1, M // 2 + 1) / (M * dt)
     f = f[(f >= ISO_BAND[0] * 20.0) & (f <= ISO_BAND[1] * 20.0)]
-    assert np.var(res.road_m) == pytest.approx(np.sum(256e-6 * N0**2 * 20.0 / f**2) / (N * dt), rel=1e-9)
+    assert np.var(period) == pytest.approx(np.sum(256e-6 * N0**2 * 20.0 / f**2) / (M * dt), rel=1e-9)
+    # the N-sample record's variance differs from the period's by the missing M − N samples only; rtol 3 %
+    assert np.var(res.road_m) == pytest.approx(np.var(period), rel=0.03)
     # and vs the continuous-band variance ∫ G_d(n) dn = G0 n0² (1/n1 − 1/n2): the line sum starts
     # half a line above n1·u, a relative bias ≈ (Δf/2)/(n1 u) = 0.38 %; rtol 1 %
     var_road = 256e-6 * N0**2 * (1 / ISO_BAND[0] - 1 / ISO_BAND[1])

@@ -118,7 +118,7 @@ def test_periodogram_equals_target_at_each_bin():
 
 
 def test_odd_length_record_periodogram():
-    t = np.arange(3001) / 100.0  # odd N has no Nyquist bin
+    t = np.arange(3375) / 100.0  # odd N has no Nyquist bin; 3375 = 15³ is 2·3·5-smooth, so the record is its own period
     x = ISO8608Road("B", 10.0, seed=1).sample(t)
     f, p = scipy.signal.periodogram(x, fs=100.0, window="boxcar", detrend=False)
     inb = (f >= 0.011 * 10) & (f <= 2.83 * 10)

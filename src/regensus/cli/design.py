@@ -187,7 +187,14 @@ def optimize(
 ):
     """Damping optimisation (theory §5): PSO on J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t(z_t − z_g))²⟩ with limits,
     or an NSGA-II Pareto set of recovered power vs comfort vs road holding."""
-    from regensus.design.optimize import MAX_GRID_POINTS, grid_search, make_goal, optimize_pso, pareto_front
+    from regensus.design.optimize import (
+        MAX_GRID_POINTS,
+        check_grid_size,
+        grid_search,
+        make_goal,
+        optimize_pso,
+        pareto_front,
+    )
     from regensus.design.variables import check_count, check_seed
     from regensus.files import output_folder
 
@@ -212,6 +219,8 @@ def optimize(
             max_body_acceleration_peak=max_acc,
             max_tire_load_peak=max_tire_load,
         )
+        if grid_points and len(goal.variables) <= 2:
+            check_grid_size(goal, grid_points)  # refuse an oversized check grid before the PSO runs
         res = optimize_pso(goal, pop_size, w, c1, c2, generations, seed, progress=not as_json)
         data: dict[str, Any] = {
             "goal_definition": "minimise J = -r1*eta^2 + r2*<acc^2> + r3*<(k_t*(z_t-z_g))^2>",
@@ -411,19 +420,27 @@ def sweep(
         None, "--workers", help="worker processes of the local Dask cluster (default 2; at most the CPUs)"
     ),
     serial: bool = typer.Option(False, "--serial", help="no Dask: compute in this process"),
+    engine: str = typer.Option(
+        "auto",
+        "--engine",
+        help="auto, serial or dask: auto computes in this process unless its first chunk's time says a "
+        "local Dask cluster saves time (its start-up counted); dask always starts one",
+    ),
     preset: Optional[str] = typer.Option(None, "--preset", "-p", help="replace the file's preset"),
     set_: Optional[list[str]] = SetOpt,
     report: bool = typer.Option(True, help="write report.html"),
     as_json: bool = JsonOpt,
 ):
-    """Evaluate a design sweep in chunks on Dask into a Parquet dataset; rerun to resume."""
+    """Evaluate a design sweep in chunks (here or on Dask) into a Parquet dataset; rerun to resume."""
     from regensus.design.sweep import SweepSpec, run_sweep
 
     if workers is not None and workers < 1:
         raise SettingsError("--workers must be >= 1")
     overrides = assignments(set_)
     spec = SweepSpec.from_toml(sweep_file, preset, overrides)
-    run = run_sweep(spec, output, scheduler=scheduler, n_workers=workers, serial=serial, progress=not as_json)
+    run = run_sweep(
+        spec, output, scheduler=scheduler, n_workers=workers, serial=serial, progress=not as_json, engine=engine
+    )
     data: dict[str, Any] = {
         "title": spec.title,
         **run.to_dict(),

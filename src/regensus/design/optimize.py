@@ -557,6 +557,19 @@ def optimize_pso(
     return _result(goal, "pso", best, res.algorithm.evaluator.n_eval, settings, hist)
 
 
+def check_grid_size(goal: HarmonicGoal, n: int) -> int:
+    """The number of points of an ``n``-per-variable grid over ``goal``'s variables, refused with a
+    :class:`SettingsError` above :data:`MAX_GRID_POINTS` (callers check before other long work)."""
+    n_var = len(goal.variables)
+    total = float(n) ** n_var
+    if total > MAX_GRID_POINTS:
+        raise SettingsError(
+            f"a grid of {n} points per variable over {n_var} variables has {total:.3g} points, more than "
+            f"{MAX_GRID_POINTS:.0e}: lower the points per variable"
+        )
+    return int(total)
+
+
 def grid_search(goal: HarmonicGoal | str = "wang_1hz", n: int = 2001) -> OptimizationResult:
     """Minimise a damping goal by brute force on a full grid.
 
@@ -593,13 +606,7 @@ def grid_search(goal: HarmonicGoal | str = "wang_1hz", n: int = 2001) -> Optimiz
     goal = _goal(goal)
     n = check_count("n (grid points per variable)", n, 2, MAX_GRID_POINTS)
     n_var = len(goal.variables)
-    total = float(n) ** n_var
-    if total > MAX_GRID_POINTS:
-        raise SettingsError(
-            f"a grid of {n} points per variable over {n_var} variables has {total:.3g} points, more than "
-            f"{MAX_GRID_POINTS:.0e}: lower the points per variable"
-        )
-    total = int(total)
+    total = check_grid_size(goal, n)
     require_memory(
         float(min(total, GRID_BLOCK)) * _BYTES_PER_DESIGN + float(n) * n_var * 8,
         f"grid search of {total} points",

@@ -16,7 +16,9 @@ scale over c_e 1e2–1e7 N·s/m, m_u 0.1–100 kg, k_t 1e5–1e8 N/m, ≤ 5e-10 
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -56,6 +58,39 @@ TABLE_BYTES_PER_SAMPLE = 400
 #: Most samples of one run, whatever the machine: 2e8 samples hold 2e8 × :data:`BYTES_PER_SAMPLE`
 #: ≈ 25 GiB. Below it, :func:`require_simulation_memory` refuses a run larger than the memory available.
 MAX_SAMPLES = 200_000_000
+
+_BLAS_PIN: dict = {"lock": threading.Lock(), "controller": None, "depth": 0, "limiter": None}
+
+
+@contextlib.contextmanager
+def single_thread_blas():
+    """A context in which BLAS/LAPACK (OpenBLAS, MKL) run on one thread, for small-matrix code.
+
+    A 6×6 matrix product or ``scipy.linalg`` call gains nothing from threads, and on a machine whose
+    other cores are busy a threaded BLAS can stall it: a 6×6 ``scipy.linalg.expm`` measured 8 ms
+    instead of 12 µs on the 2-vCPU development VM with the other core busy. The limit is
+    process-wide (threadpoolctl), so nested or concurrent uses (threads) share one: it is set when
+    the first enters and restored when the last leaves. The ``threadpoolctl.ThreadpoolController``
+    is made once per process (~0.25 ms, what a bare ``threadpool_limits`` costs every time);
+    entering and leaving then costs ~15 µs.
+    """
+    pin = _BLAS_PIN
+    with pin["lock"]:
+        if pin["depth"] == 0:
+            if pin["controller"] is None:
+                from threadpoolctl import ThreadpoolController
+
+                pin["controller"] = ThreadpoolController()
+            pin["limiter"] = pin["controller"].limit(limits=1, user_api="blas")
+        pin["depth"] += 1
+    try:
+        yield
+    finally:
+        with pin["lock"]:
+            pin["depth"] -= 1
+            if pin["depth"] == 0:
+                pin["limiter"].restore_original_limits()
+                pin["limiter"] = None
 
 
 @dataclass(frozen=True)
@@ -357,28 +392,29 @@ def simulate_samples(
     # Ā in the ledger basis w = T z (LedgerBasis: motions across the damper and the tire); Φ is computed
     # there (balanced, by doubling) and mapped back: an exponential of the absolute-coordinate Ā errs, for
     # a stiff damper or tire, in the small relative motion that the ledger measures
-    T = ledger_basis()
-    T_inv = np.linalg.inv(T)
-    Aw = T @ _augmented(A, B) @ T_inv
-    Yc = np.ascontiguousarray(np.hstack([C, D]))
-    what = f"simulation of {model.label or 'the quarter car'}"
-    require_finite({"state matrix": Aw, "output matrix": Yc}, what)
-    with np.errstate(all="ignore"):  # overflow is caught by the checks below
-        plan = _doubling(Aw, h)
-        Phi = np.ascontiguousarray((T_inv @ _transition(plan) @ T)[:n])
-    require_finite({"transition matrix": Phi}, what)
-    N = g.size
-    X = np.empty((N, n))
-    Y = np.empty((N, C.shape[0]))
-    S = np.zeros((n + 2, n + 2))
-    peaks = np.zeros(len(Peak))
-    lti_foh(Phi, Yc, x_init, g, h, X, Y, S, peaks)
-    S = np.triu(S) + np.triu(S, 1).T
+    with single_thread_blas():  # 6×6 products, matrix_balance and inv: no BLAS threads (see its docstring)
+        T = ledger_basis()
+        T_inv = np.linalg.inv(T)
+        Aw = T @ _augmented(A, B) @ T_inv
+        Yc = np.ascontiguousarray(np.hstack([C, D]))
+        what = f"simulation of {model.label or 'the quarter car'}"
+        require_finite({"state matrix": Aw, "output matrix": Yc}, what)
+        with np.errstate(all="ignore"):  # overflow is caught by the checks below
+            plan = _doubling(Aw, h)
+            Phi = np.ascontiguousarray((T_inv @ _transition(plan) @ T)[:n])
+        require_finite({"transition matrix": Phi}, what)
+        N = g.size
+        X = np.empty((N, n))
+        Y = np.empty((N, C.shape[0]))
+        S = np.zeros((n + 2, n + 2))
+        peaks = np.zeros(len(Peak))
+        lti_foh(Phi, Yc, x_init, g, h, X, Y, S, peaks)
+        S = np.triu(S) + np.triu(S, 1).T
 
-    p = model.params
-    # ledger totals in the basis of the kernel's S: G_w = ∫ exp(Ā_w τ) S exp(Ā_wᵀ τ) dτ
-    with np.errstate(all="ignore"):
-        G = _interval_covariance(plan, S)
+        p = model.params
+        # ledger totals in the basis of the kernel's S: G_w = ∫ exp(Ā_w τ) S exp(Ā_wᵀ τ) dτ
+        with np.errstate(all="ignore"):
+            G = _interval_covariance(plan, S)
     L = LedgerBasis
     tire_force = np.zeros(n + 2)  # F_t = k_t (x_g − x_u) + c_t (ẋ_g − ẋ_u)
     tire_force[L.tire_deflection], tire_force[L.tire_deflection_rate] = p.k_t, ct

@@ -3,11 +3,12 @@
 ``G_d(n) = G_d(n0) (n / n0)^-2`` [m^3], ``n0 = 0.1`` cycles/m; at speed ``u``
 [m/s] the temporal frequency is ``f = n u`` and ``G_d(f) = G_d(n = f/u) / u``
 [m^2/Hz]. Time histories are made by harmonic superposition with random
-phases, evaluated with one inverse FFT (see :meth:`ISO8608Road.sample`).
+phases, evaluated with one inverse FFT at a fast length (see :meth:`ISO8608Road.sample`).
 """
 
 from __future__ import annotations
 
+import math
 import numbers
 from dataclasses import dataclass
 
@@ -33,6 +34,46 @@ ISO_CLASSES: dict[str, float] = {
 N0 = 0.1
 #: Default spatial band of ISO 8608 (n1, n2) [cycles/m].
 ISO_BAND = (0.011, 2.83)
+
+
+def synthesis_length(n: int) -> int:
+    """Period M [samples] on which the ISO 8608 synthesis of an N-sample record is defined.
+
+    ``scipy.fft.next_fast_len(n, real=True)``: the smallest 2·3·5-smooth length >= ``n``
+    (``M = n`` when ``n`` is already one; otherwise longer by at most ~2 %, median 0.4 %,
+    over N = 6.5e4-2e8, and by a few % for short records, e.g. 3001 -> 3072), where
+    pocketfft's inverse FFT runs at full speed.
+    """
+    return int(scipy.fft.next_fast_len(int(n), real=True))
+
+
+def band_bins(f_lo: float, f_hi: float, df: float, k_max: int) -> tuple[int, int]:
+    """First and last bin k in ``1 … k_max`` with ``f_lo <= k · df <= f_hi`` (``k · df`` rounded as
+    ``scipy.fft.rfftfreq`` rounds it); ``k_hi < k_lo`` when there is none."""
+    lo = max(1, math.ceil(f_lo / df))
+    while lo > 1 and (lo - 1) * df >= f_lo:
+        lo -= 1
+    while lo <= k_max and lo * df < f_lo:
+        lo += 1
+    hi = min(k_max, math.floor(f_hi / df))
+    while hi < k_max and (hi + 1) * df <= f_hi:
+        hi += 1
+    while hi >= lo and hi * df > f_hi:
+        hi -= 1
+    return lo, hi
+
+
+def grid_deviation(t: np.ndarray, dt: float, block: int = 1 << 15) -> float:
+    """``max |t_j − (t_0 + j dt)|`` [s], in cache-sized blocks (no temporaries of N samples)."""
+    j = np.arange(min(t.size, block), dtype=float)
+    worst = 0.0
+    for start in range(0, t.size, block):
+        d = j[: min(block, t.size - start)] + start
+        d *= dt
+        d += t[0]
+        np.subtract(t[start : start + d.size], d, out=d)
+        worst = max(worst, float(np.max(np.abs(d, out=d))))
+    return worst
 
 
 def check_road_class(road_class) -> str:
@@ -138,15 +179,27 @@ class ISO8608Road(Road):
     def sample(self, t) -> np.ndarray:
         """Road displacement x_g [m] on the uniform grid ``t`` [s] (N samples, spacing dt).
 
-        Harmonic superposition ``x_j = Σ_k A_k cos(2π f_k j dt + φ_k)`` with
-        ``f_k = k / (N dt)``, ``A_k = sqrt(2 G_d(f_k) Δf)``, ``Δf = 1/(N dt)``,
-        for ``n1 u <= f_k <= n2 u`` (``A_k = 0`` elsewhere, and at the DC and
-        Nyquist bins), ``φ_k`` uniform on [0, 2π) from
-        ``np.random.default_rng(seed)``; computed as one ``irfft``. x is
-        periodic over ``N dt``, its one-sided periodogram equals ``G_d(f_k)``
-        at every in-band bin, and it depends only on (class, speed, seed, band,
-        N, dt), not on ``t[0]``. The record length sets the lowest frequency
-        represented, ``1/(N dt)``.
+        The synthesis is defined on a period of ``M = synthesis_length(N)`` samples
+        (``scipy.fft.next_fast_len(N, real=True)``: the smallest 2·3·5-smooth length
+        >= N, ~2 % longer at most for N >= 65 536; ``M = N`` when N is already one,
+        e.g. 600 000):
+        harmonic superposition ``x_j = Σ_k A_k cos(2π f_k j dt + φ_k)`` with
+        ``f_k = k / (M dt)``, ``A_k = sqrt(2 G_d(f_k) Δf)``, ``Δf = 1/(M dt)``, for
+        ``n1 u <= f_k <= n2 u`` (``A_k = 0`` elsewhere, and at the DC and Nyquist
+        bins), ``φ_k`` uniform on [0, 2π) from ``np.random.default_rng(seed)`` (one
+        draw per bin, k = 0 … M/2); computed as one ``irfft`` of length M, of which
+        the first N samples are returned. The M-sample record is periodic over
+        ``M dt`` and its one-sided periodogram equals ``G_d(f_k)`` at every in-band
+        bin (exactly the record returned when ``M = N``); the N samples returned have
+        the ISO 8608 PSD in the Welch sense. x depends only on (class, speed, seed,
+        band, N, dt), not on ``t[0]``. The period sets the lowest frequency
+        represented, ``1/(M dt)``.
+
+        The fast length keeps the inverse FFT at its best speed: N = 600 001 (a
+        600 s run at 1 kHz, ``simulate``'s ``N = round(duration · rate) + 1``)
+        = 19·23·1373 took 69-143 ms in pocketfft, M = 607 500 takes 7 ms. For an N
+        that is not 2·3·5-smooth, this definition gives a different record for the
+        same seed than the earlier one (period N); for a 2·3·5-smooth N it is the same.
         """
         t = check_times(t)
         if t.ndim != 1 or t.size < 2:
@@ -156,8 +209,8 @@ class ISO8608Road(Road):
             )
         n = t.size
         dt = (t[-1] - t[0]) / (n - 1)
-        ideal = t[0] + dt * np.arange(n)
-        if not dt > 0 or np.max(np.abs(t - ideal)) > GRID_RTOL * dt + 16 * np.finfo(float).eps * np.max(np.abs(t)):
+        tol = GRID_RTOL * dt + 16 * np.finfo(float).eps * max(abs(t[0]), abs(t[-1]))
+        if not dt > 0 or grid_deviation(t, dt) > tol:
             raise SettingsError(
                 "ISO 8608 synthesis needs a uniform, increasing time grid (FFT); "
                 "use t = t0 + np.arange(N) * dt or synthesize(duration, sample_rate)"
@@ -171,21 +224,21 @@ class ISO8608Road(Road):
                 f"is above the Nyquist frequency {nyquist:.4g} Hz (dt = {dt:.4g} s); "
                 f"use a sample rate of at least {2 * f_hi:.4g} Hz or lower the band's n2"
             )
-        freq = scipy.fft.rfftfreq(n, dt)
-        df = 1.0 / (n * dt)
-        k = np.arange(freq.size)
-        inband = (freq >= f_lo * (1 - EDGE_RTOL)) & (freq <= f_hi * (1 + EDGE_RTOL)) & (k > 0) & (2 * k != n)
-        if not inband.any():
+        m = synthesis_length(n)
+        df = 1.0 / (m * dt)  # f_k = k df, as scipy.fft.rfftfreq(m, dt)
+        k_lo, k_hi = band_bins(f_lo * (1 - EDGE_RTOL), f_hi * (1 + EDGE_RTOL), df, (m - 1) // 2)
+        if k_hi < k_lo:
             raise SettingsError(
                 f"the record ({n * dt:.4g} s) has no frequency bin in the ISO band "
                 f"{f_lo:.4g}-{f_hi:.4g} Hz (bin spacing {df:.4g} Hz); use a longer record"
             )
-        g = np.zeros_like(freq)
-        g[inband] = iso8608_psd_temporal(freq[inband], self.road_class, u)
-        amp = np.sqrt(2.0 * g * df)
-        phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, freq.size)
-        # irfft: x_j = (1/N) Σ' X_k e^{2πi kj/N}; X_k = (N/2) A_k e^{iφ_k} gives Σ A_k cos(2π f_k t_j + φ_k)
-        return scipy.fft.irfft(0.5 * n * amp * np.exp(1j * phase), n=n)
+        # φ_k: the k-th value of the seeded stream, k = 0 … k_hi (the bins above are empty)
+        phase = np.random.default_rng(self.seed).uniform(0.0, 2.0 * np.pi, k_hi + 1)[k_lo:]
+        amp = np.sqrt(2.0 * iso8608_psd_temporal(np.arange(k_lo, k_hi + 1) * df, self.road_class, u) * df)
+        # irfft: x_j = (1/M) Σ' X_k e^{2πi kj/M}; X_k = (M/2) A_k e^{iφ_k} gives Σ A_k cos(2π f_k t_j + φ_k)
+        spectrum = np.zeros(m // 2 + 1, dtype=complex)
+        spectrum[k_lo : k_hi + 1] = 0.5 * m * amp * np.exp(1j * phase)
+        return scipy.fft.irfft(spectrum, n=m, overwrite_x=True)[:n]
 
     def synthesize(self, duration: float, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
         """``(t, x_g)``: ``t = arange(N) / sample_rate`` [s], ``N = round(duration · sample_rate)``."""

@@ -1,10 +1,91 @@
-"""The local Dask cluster a sweep starts by default, and warming its workers."""
+"""The local Dask cluster a sweep may start, warming and pinning its workers, and the engine rule.
+
+:func:`choose_engine` is the rule by which ``regensus sweep`` (``engine="auto"``, the default)
+computes in this process or on a local Dask cluster; see its docstring.
+"""
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
+
+#: Wall time [s] a local cluster adds before its first chunk and after its last: importing ``distributed``,
+#: spawning the worker processes, loading the kernels on them (:func:`warm_workers`) and shutting them down.
+#: Measured on the 2-vCPU development VM with 2 workers: 11.3 s (issue 11), 12.3 s under load 3.4 (2.1 s
+#: import, 3.0 s spawn, 6.9 s warm, 2.4 s close), 7.1 s with 1 worker; an idle machine starts faster, so the
+#: estimate sits below these.
+CLUSTER_STARTUP_S = 8.0
+#: Fraction of ``workers``× the serial throughput a local cluster reaches [-] (bench/bench_design.py: the
+#: 2-worker cluster's target is 1.6× the serial run).
+CLUSTER_EFFICIENCY = 0.8
+#: Wall time [s] the local cluster must be estimated to save before the automatic choice starts one
+#: (start-up and per-chunk times drift by a factor ~2 on a shared VM).
+ENGINE_MARGIN_S = 2.0
+
+
+def choose_engine(
+    n_chunks: int,
+    per_chunk_s: float,
+    startup_s: float = CLUSTER_STARTUP_S,
+    workers: int = 2,
+    margin_s: float = ENGINE_MARGIN_S,
+    efficiency: float = CLUSTER_EFFICIENCY,
+) -> tuple[str, str]:
+    """Compute ``n_chunks`` chunks in this process (``"serial"``) or on a local cluster (``"local-cluster"``).
+
+    The rule: estimate the serial time ``T_s = n_chunks · per_chunk_s`` and the cluster's
+    ``T_c = startup_s + ceil(n_chunks / workers) · per_chunk_s / efficiency``; start the cluster only
+    if it is estimated to save more than ``margin_s``, ``T_s − T_c > margin_s``. So one chunk, one worker
+    or a sweep shorter than the start-up always run in this process.
+
+    Parameters
+    ----------
+    n_chunks : int
+        Chunks left to compute, >= 0.
+    per_chunk_s : float
+        Estimated time of one chunk in one process [s] (``regensus sweep`` times its first chunk here).
+    startup_s : float, default :data:`CLUSTER_STARTUP_S`
+        Start-up and shut-down cost of the local cluster [s].
+    workers : int, default 2
+        Worker processes of the local cluster.
+    margin_s : float, default :data:`ENGINE_MARGIN_S`
+        Saving [s] required to start the cluster.
+    efficiency : float, default :data:`CLUSTER_EFFICIENCY`
+        Fraction of the ideal parallel speed-up the cluster reaches [-].
+
+    Returns
+    -------
+    tuple of str
+        ``(engine, reason)``: engine ``"serial"`` or ``"local-cluster"``, and a one-line reason with the
+        estimates.
+    """
+    if n_chunks <= 0:
+        return "serial", "nothing to compute"
+    if n_chunks == 1:
+        return "serial", "one chunk to compute: a cluster cannot split it"
+    if workers <= 1:
+        return "serial", "one worker: a cluster would compute as this process does, after its start-up"
+    serial_s = n_chunks * per_chunk_s
+    cluster_s = startup_s + math.ceil(n_chunks / workers) * per_chunk_s / efficiency
+    est = (
+        f"{n_chunks} chunks x {per_chunk_s:.3g} s = {serial_s:.3g} s in this process, "
+        f"{cluster_s:.3g} s on {workers} workers incl. {startup_s:.3g} s start-up"
+    )
+    if serial_s - cluster_s > margin_s:
+        return "local-cluster", f"estimated {est}: the cluster saves more than {margin_s:g} s"
+    return "serial", f"estimated {est}: the cluster would not save {margin_s:g} s"
+
+
+def pin_blas_threads() -> None:
+    """Limit BLAS/LAPACK to one thread in this process for good (``threadpoolctl.threadpool_limits(1)``).
+    For worker processes: a single-threaded worker per
+    core gains nothing from BLAS threads, and a threaded BLAS stalls small matrix calls when the
+    other cores are busy (a 6×6 ``expm`` took 5-8 ms instead of 12 µs)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
 
 
 def warm_process() -> bool:
@@ -36,6 +117,10 @@ LEAN_LOCAL_CLUSTER = {
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
+    # one BLAS thread per single-threaded worker (Dask's defaults too; stated here so they cannot drift)
+    "distributed.nanny.pre-spawn-environ.OPENBLAS_NUM_THREADS": 1,
+    "distributed.nanny.pre-spawn-environ.OMP_NUM_THREADS": 1,
+    "distributed.nanny.pre-spawn-environ.MKL_NUM_THREADS": 1,
 }
 
 
@@ -70,6 +155,15 @@ def local_cluster(n_workers: int = 2):
         os.environ.update(saved)
 
 
+def warm_worker(client_pid: int) -> bool:
+    """:func:`warm_process` on a worker, after :func:`pin_blas_threads` if the worker is a process of its own
+    (not a thread of the client's process, ``client_pid``, whose BLAS threads are the user's)."""
+    if os.getpid() != client_pid:
+        pin_blas_threads()
+    return warm_process()
+
+
 def warm_workers(client) -> None:
-    """Run :func:`warm_process` on every worker at once, so no chunk pays the first-call cost (seconds) alone."""
-    client.run(warm_process)
+    """Run :func:`warm_worker` on every worker at once, so no chunk pays the first-call cost (seconds) alone
+    and every worker process computes with one BLAS thread."""
+    client.run(warm_worker, os.getpid())

@@ -1,5 +1,10 @@
 """Running a sweep: one task per chunk to compute, in this process or on Dask; what the run did.
 
+Where the chunks are computed (the engine): ``serial=True`` (``--serial``) in this process; a given
+``scheduler`` or ``client`` always on that cluster; ``engine="dask"`` on a local cluster; by default
+(``engine="auto"``) in this process unless :func:`~regensus.design.sweep.cluster.choose_engine`
+estimates, from the time of the first chunk computed here, that a local cluster saves time.
+
 The run holds the folder's lock (:func:`~regensus.design.sweep.store.acquire_lock`) from start to end,
 verifies every recorded chunk against its SHA-256 before it skips it, and records each chunk it computes
 in the manifest before renaming it into place (:func:`~regensus.design.sweep.store.commit_chunks`).
@@ -17,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
-from regensus.design.sweep.cluster import local_cluster, warm_workers
+from regensus.design.sweep.cluster import CLUSTER_STARTUP_S, choose_engine, local_cluster, warm_process, warm_workers
 from regensus.design.sweep.spec import SweepSpec
 from regensus.design.sweep.store import (
     MANIFEST,
@@ -38,6 +43,8 @@ from regensus.errors import OutputError, RegensusError, ResultCheckError, Settin
 
 #: seconds to wait for a Dask scheduler without workers to get one before refusing
 WORKER_WAIT_S = 10.0
+#: values of ``run_sweep(engine=...)`` / ``regensus sweep --engine``
+ENGINES = ("auto", "serial", "dask")
 
 
 @functools.lru_cache(maxsize=8)
@@ -78,12 +85,16 @@ class SweepRun:
     chunks_computed: int  #: computed by this run
     chunks_skipped: int  #: already on disk
     elapsed_s: float  #: wall time of the run, cluster start-up included [s]
-    startup_s: float  #: of which starting or connecting to the cluster and loading the kernels on its workers [s]
+    startup_s: (
+        float  #: of which starting or connecting to a cluster and loading the kernels (on its workers, or here) [s]
+    )
     designs_computed: int  #: designs evaluated by this run
     evaluations: int  #: design × frequency evaluations (harmonic) or designs, of this run
     scheduler: str  #: "serial", "local cluster (N workers)" or the address
     chunks_recomputed: int = 0  #: of chunks_computed, found on disk but bad (hash mismatch, missing, unrecorded)
     notes: tuple[str, ...] = field(default=())  #: what the run said on stderr (recomputed chunks, a stale lock)
+    engine: str = "serial"  #: where the chunks were computed: "serial", "local-cluster" or "scheduler"
+    engine_reason: str = ""  #: why (the option given, or the automatic rule's estimates)
 
     @property
     def designs_per_s(self) -> float:
@@ -154,7 +165,7 @@ class Committer:
         self.cost = self.last - t
 
 
-def check_arguments(spec, out, scheduler, n_workers, serial, progress, client) -> None:
+def check_arguments(spec, out, scheduler, n_workers, serial, progress, client, engine="auto") -> None:
     """:class:`SettingsError` for arguments of :func:`run_sweep` of the wrong type."""
 
     def kind(x) -> str:
@@ -180,6 +191,12 @@ def check_arguments(spec, out, scheduler, n_workers, serial, progress, client) -
             raise SettingsError("give one of client, scheduler and serial=True")
     if serial and scheduler:
         raise SettingsError("give either a scheduler or serial=True (--serial), not both")
+    if not isinstance(engine, str) or engine not in ENGINES:
+        raise SettingsError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r:.40}")
+    if engine == "serial" and (scheduler or client is not None):
+        raise SettingsError("give either a scheduler (or client) or engine 'serial', not both")
+    if engine == "dask" and serial:
+        raise SettingsError("give either serial=True (--serial) or engine 'dask', not both")
 
 
 def connect(scheduler: str):
@@ -238,6 +255,7 @@ def run_sweep(
     serial: bool = False,
     progress: bool = True,
     client=None,
+    engine: str = "auto",
 ) -> SweepRun:
     """Evaluate ``spec`` into the dataset folder ``out``, skipping chunks already on disk and verified.
 
@@ -258,6 +276,15 @@ def run_sweep(
         Show a progress bar (only on a terminal).
     client : distributed.Client, optional
         A client to run on (instead of ``scheduler`` or a local cluster).
+    engine : {"auto", "serial", "dask"}, default "auto"
+        Without ``scheduler`` or ``client``: ``"serial"`` as ``serial=True``; ``"dask"`` always starts a
+        local cluster; ``"auto"`` computes the first chunk in this process (after loading the kernels),
+        times it and continues here unless :func:`~regensus.design.sweep.cluster.choose_engine` estimates
+        that a local cluster of ``n_workers`` saves more than
+        :data:`~regensus.design.sweep.cluster.ENGINE_MARGIN_S` with its start-up
+        (:data:`~regensus.design.sweep.cluster.CLUSTER_STARTUP_S`) counted; one chunk to compute always
+        runs here. The choice and its estimates are :attr:`SweepRun.engine` and
+        :attr:`SweepRun.engine_reason`.
 
     Returns
     -------
@@ -283,7 +310,8 @@ def run_sweep(
     from regensus.checks import require_memory
     from regensus.files import output_folder
 
-    check_arguments(spec, out, scheduler, n_workers, serial, progress, client)
+    check_arguments(spec, out, scheduler, n_workers, serial, progress, client, engine)
+    serial = serial or engine == "serial"
     spec.validate_all()
     notes: list[str] = []
 
@@ -314,14 +342,18 @@ def run_sweep(
     run_id = new_run_id()
     acquire_lock(out, run_id, note)
     try:
-        return locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes)
+        return locked_run(
+            spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine
+        )
     finally:
         with contextlib.suppress(OSError):
             remove_temps(out, run_id)
         release_lock(out, run_id)
 
 
-def locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes) -> SweepRun:
+def locked_run(
+    spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine="auto"
+) -> SweepRun:
     """The part of :func:`run_sweep` that runs holding the folder's lock."""
     manifest = prepare_output(spec, out)
     remove_temps(out)  # other runs' temporary files: stale, since this run holds the lock
@@ -348,7 +380,8 @@ def locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progres
     spec_json = json.dumps({**spec.model_dump(mode="json"), "chunk_size": spec.effective_chunk_size})
     show = progress and sys.stderr.isatty()
     committer = Committer(out, manifest, run_id)
-    t0 = t_compute = time.perf_counter()
+    t0 = time.perf_counter()
+    clock = {"startup": 0.0}  # start-up so far (kernels loaded here, cluster started) [s]
     designs = 0
     label = "serial"
     ok = False
@@ -360,15 +393,40 @@ def locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progres
                 nonlocal designs
                 committer.add(chunk)
                 designs += spec.chunk_length(chunk.index)
-                dt = time.perf_counter() - t_compute
+                dt = time.perf_counter() - t0 - clock["startup"]  # as SweepRun.designs_per_s
                 bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
-            if serial or not todo:
-                for i in todo:
+            rest = todo
+            if not todo:
+                kind, reason = "serial", f"nothing to compute: all {n_chunks} chunks are on disk and verified"
+            elif serial:
+                kind, reason = "serial", "serial requested (--serial)"
+            elif client is not None:
+                kind, reason = "scheduler", "a Dask client was given"
+            elif scheduler:
+                kind, reason = "scheduler", "a Dask scheduler was given (--scheduler)"
+            elif engine == "dask":
+                kind, reason = "local-cluster", "a local Dask cluster was requested (--engine dask)"
+            elif len(todo) < 2 or (workers or 1) < 2:
+                kind, reason = choose_engine(len(todo), 0.0, CLUSTER_STARTUP_S, workers or 1)
+                reason = f"auto: {reason}"
+            else:  # time the first chunk here, kernels loaded first, then decide for the others
+                tw = time.perf_counter()
+                warm_process()
+                tc = time.perf_counter()
+                clock["startup"] += tc - tw
+                finished(run_chunk_task(spec_json, todo[0], str(out), run_id))
+                first_s = time.perf_counter() - tc
+                per_chunk = first_s * spec.effective_chunk_size / spec.chunk_length(todo[0])
+                rest = todo[1:]
+                kind, reason = choose_engine(len(rest), per_chunk, CLUSTER_STARTUP_S, workers)
+                reason = f"auto: first chunk {first_s:.3g} s here; {reason}"
+            if kind == "serial":
+                for i in rest:
                     finished(run_chunk_task(spec_json, i, str(out), run_id))
             else:
-                label, t_compute = on_dask(
-                    spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished
+                label = on_dask(
+                    spec, out, run_id, spec_json, rest, scheduler, workers, n_workers, client, finished, clock
                 )
             committer.flush()
         ok = True
@@ -387,18 +445,22 @@ def locked_run(spec, out, run_id, scheduler, workers, n_workers, serial, progres
         committer.committed,
         n_chunks - len(todo),
         elapsed,
-        t_compute - t0,
+        clock["startup"],
         designs,
         designs * per_design,
         label,
         len(bad),
         tuple(notes),
+        kind,
+        reason,
     )
 
 
-def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished):
+def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished, clock):
     """Compute the chunks ``todo`` on Dask, calling ``finished(chunk)`` for each as it completes.
-    Returns the scheduler's label and the time computing started (after start-up)."""
+    Adds the start-up (connecting or starting the cluster, loading the kernels on its workers) to
+    ``clock["startup"]`` [s]; returns the scheduler's label."""
+    t_start = time.perf_counter()
     from distributed import Client, as_completed
 
     own_cluster = own_client = None
@@ -417,7 +479,7 @@ def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, c
         if own_cluster is None:
             check_cluster(client, where, n_workers, spec)
         warm_workers(client)
-        t_compute = time.perf_counter()
+        clock["startup"] += time.perf_counter() - t_start
         futs = [
             client.submit(
                 run_chunk_task,
@@ -437,7 +499,7 @@ def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, c
                     raise SettingsError(f"a chunk task was cancelled by the Dask scheduler at {where}: rerun to resume")
                 finished(chunk)
                 fut.release()
-        return label, t_compute
+        return label
     finally:
         if own_cluster is not None:
             client.close()
