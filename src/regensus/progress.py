@@ -21,6 +21,24 @@ def _silent(n: int = 1, description: str | None = None) -> None:
     """The stand-in of :func:`progress_bar` when no bar is drawn."""
 
 
+def bar_columns(label: str | None = None, unit: str = "", fields: tuple[str, ...] = ()) -> tuple:
+    """The columns of every regensus progress bar: the task's description (or a fixed ``label``), the bar,
+    ``n/N`` and its ``unit``, the task ``fields`` named (e.g. a rate), the elapsed time and the ETA."""
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return (
+        TextColumn(label if label is not None else "{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        *((TextColumn(unit),) if unit else ()),
+        *(TextColumn(f"{{task.fields[{f}]}}") for f in fields),
+        TextColumn("elapsed"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+
+
 @contextmanager
 def progress_bar(total: int, description: str, enabled: bool = True) -> Iterator[Advance]:
     """A progress bar over ``total`` steps; yields ``advance(n=1, description=None)``.
@@ -38,24 +56,9 @@ def progress_bar(total: int, description: str, enabled: bool = True) -> Iterator
         yield _silent
         return
     from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    from rich.progress import Progress
 
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("elapsed"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    )
+    columns = bar_columns()
     with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
         task = bar.add_task(description, total=total)
 

@@ -116,26 +116,11 @@ class SweepRun:
 
 def progress_bar(total: int, done: int, enabled: bool):
     """The sweep's rich progress bar: chunks done of all, designs/s, elapsed and remaining time."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
+    from rich.progress import Progress
 
-    bar = Progress(
-        TextColumn("sweep"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("chunks"),
-        TextColumn("{task.fields[rate]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        disable=not enabled,
-        transient=False,
-    )
+    from regensus.progress import bar_columns
+
+    bar = Progress(*bar_columns("sweep", "chunks", ("rate",)), disable=not enabled, transient=False)
     return bar
 
 
