@@ -750,8 +750,9 @@ def steady_state(
             block = b[1] - b[0]
             if math.isnan(tau_slow):
                 factor = 1.0
-            elif math.isfinite(tau_slow):
-                factor = max(1.0, 1.0 / math.expm1(block / tau_slow))
+            elif math.isfinite(tau_slow):  # e^{L/τ} − 1 overflows past L/τ ≈ 709: the transient is then gone
+                ratio = block / tau_slow
+                factor = 1.0 if ratio > 700.0 else max(1.0, 1.0 / math.expm1(ratio))
             else:
                 factor = math.inf
             if drift * factor <= tol:

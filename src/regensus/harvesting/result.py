@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from regensus.checks import plausibility
 from regensus.harvesting.guards import SteadyState, check_summary, window_refusal
 from regensus.harvesting.layout import LEDGER, REC, REC_UNITS, Param, Rec, SwState
 from regensus.mechanics.quarter_car import QuarterCar
@@ -183,6 +184,14 @@ class HarvestResult:
         out = self._summary()
         if self.steady is not None:
             check_summary(out, self.check_what or f"harvesting chain ({self.fidelity})")
+        soc = self.signals["soc"]
+        lo, hi = float(np.min(soc)), float(np.max(soc))
+        if lo < 0.0 or hi > 1.0:
+            plausibility(
+                f"{self.check_what or 'harvesting chain'}: the battery's state of charge reaches "
+                f"{hi if hi > 1.0 else lo:.6g}, outside [0, 1]; the store model has no charge limits: "
+                "raise Q_bat or SOC_0 headroom, or shorten the run"
+            )
         return out
 
     def _summary(self) -> dict[str, Any]:

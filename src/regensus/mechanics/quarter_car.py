@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from regensus.checks import require_finite
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.presets import parameters as _preset_parameters
 from regensus.parameters.suspension import SuspensionParameters
@@ -370,17 +371,24 @@ def natural_frequencies(m_s, m_u, k_s, k_t, b=0.0) -> np.ndarray:
     .. [1] regensus theory manual, docs/theory.md §1.3.
     """
     try:
-        if any(isinstance(v, (str, bytes)) or v is None for v in (m_s, m_u, k_s, k_t, b)):
+        if any(isinstance(v, (str, bytes, bool, np.bool_)) or v is None for v in (m_s, m_u, k_s, k_t, b)):
             raise TypeError
         m_s, m_u, k1, k2, b = np.broadcast_arrays(*(np.asarray(v, float) for v in (m_s, m_u, k_s, k_t, b)))
     except (TypeError, ValueError):
         raise ParameterError(
             "natural_frequencies needs numbers or broadcastable arrays of numbers for m_s, m_u, k_s, k_t and b"
         ) from None
+    for name, v, floor in (("m_s", m_s, 0.0), ("m_u", m_u, 0.0), ("k_s", k1, 0.0), ("k_t", k2, 0.0)):
+        if not (np.all(np.isfinite(v)) and np.all(v > floor)):
+            raise ParameterError(f"natural_frequencies: {name} must be finite and > 0 (SI units)")
+    if not (np.all(np.isfinite(b)) and np.all(b >= 0)):
+        raise ParameterError("natural_frequencies: b must be finite and >= 0 [kg]")
     a = m_s * m_u + b * (m_s + m_u)
     q = (m_s + b) * (k1 + k2) + (m_u + b) * k1 - 2.0 * b * k1
     disc = np.sqrt(np.maximum(q * q - 4.0 * a * k1 * k2, 0.0))
     lam = np.stack([(q - disc) / (2 * a), (q + disc) / (2 * a)], axis=-1)
     # the smaller root by the stable form 2c/(q + disc) avoids cancellation
     lam[..., 0] = 2.0 * k1 * k2 / (q + disc)
-    return np.sqrt(lam) / (2.0 * np.pi)
+    f = np.sqrt(lam) / (2.0 * np.pi)
+    require_finite({"natural frequencies": f}, "natural_frequencies")
+    return f

@@ -29,6 +29,7 @@ from regensus.checks import (
     check_road_amplitude,
     check_stroke,
     check_tire_contact,
+    plausibility,
     require_finite,
     require_memory,
     require_residual,
@@ -57,6 +58,11 @@ BYTES_PER_SAMPLE = 136
 TABLE_BYTES_PER_SAMPLE = 400
 #: Most samples of one run, whatever the machine: 2e8 samples hold 2e8 × :data:`BYTES_PER_SAMPLE`
 #: ≈ 25 GiB. Below it, :func:`require_simulation_memory` refuses a run larger than the memory available.
+#: Relative displacement [-] at which positions are rounding: the ledger's energy scale is at least the spring
+#: energy of this fraction of the road's largest height (theory §8.2).
+ROUNDING_DISPLACEMENT = 1e-9
+#: Fraction of a sine road's power that the first-order hold may lose before ``simulate`` warns [-].
+FOH_POWER_LOSS_WARN = 0.01
 MAX_SAMPLES = 200_000_000
 
 _BLAS_PIN: dict = {"lock": threading.Lock(), "controller": None, "depth": 0, "limiter": None}
@@ -439,7 +445,16 @@ def simulate_samples(
             c_e * rel,
             tire,
             road_work - stored - (p.c_s + c_e) * rel - tire,
-            float(0.5 * max(p.k_t * peak_tire**2, p.k_s * peak_stroke**2)),
+            # energy scale: the largest spring energy, and at least that of a displacement of 1e-9 of the
+            # road's largest height (a flat road at an offset moves nothing: every term is then rounding)
+            float(
+                0.5
+                * max(
+                    p.k_t * peak_tire**2,
+                    p.k_s * peak_stroke**2,
+                    (p.k_s + p.k_t) * (ROUNDING_DISPLACEMENT * float(np.max(np.abs(g)))) ** 2,
+                )
+            ),
         )
     _check_signals(S, X, Y, Yc @ T_inv, peaks, what)
     require_finite({f"energy ledger {k}": v for k, v in asdict(ledger).items()}, what)
@@ -574,6 +589,17 @@ def simulate(
             tire_damping_frequency = float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
     if road.amplitude_m is not None:
         check_road_amplitude(road.amplitude_m, f"simulation on the {road.describe()}")
+    f_sine = road.dominant_frequency
+    if f_sine is not None:
+        # the first-order hold of a sampled sine keeps sinc²(f h) of its amplitude (the triangle kernel's
+        # transfer function), so mean powers scale by sinc⁴(f h): warn when that loses more than 1 %
+        kept = float(np.sinc(f_sine / sample_rate_hz)) ** 4
+        if kept < 1.0 - FOH_POWER_LOSS_WARN:
+            plausibility(
+                f"simulation on the {road.describe()}: {sample_rate_hz / f_sine:.3g} samples per period; the "
+                f"piecewise-linear road keeps about {kept:.1%} of the sine's power (sinc⁴(f/fs)): raise the sample "
+                f"rate to at least {20 * f_sine:.4g} Hz"
+            )
     t = np.arange(N) / sample_rate_hz
     return simulate_samples(model, t, road.sample(t), x0, tire_damping_frequency, road.describe())
 

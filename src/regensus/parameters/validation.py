@@ -4,11 +4,23 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Mapping
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import Field, ValidationError
+import numpy as np
+from pydantic import BeforeValidator, Field, ValidationError
 
 from regensus.errors import ParameterError
+
+
+def refuse_bool(value: Any) -> Any:
+    """``value`` unchanged unless it is a boolean (Python's or numpy's), which pydantic would take for 1.0 or 0.0."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{value!r} is a boolean, not a number: give a value in SI units")
+    return value
+
+
+#: A float field that refuses booleans (TOML ``true``, ``numpy.True_``) instead of reading them as 1.0 or 0.0.
+Real = Annotated[float, BeforeValidator(refuse_bool)]
 
 
 def field(default: Any, unit: str, description: str, **constraints: Any) -> Any:
@@ -43,7 +55,7 @@ def check_names(overrides: Mapping[str, Any], valid: list[str]) -> dict[str, Any
             did = f" (did you mean {hint[0]}?)" if hint else ""
             raise ParameterError(f"unknown parameter '{name}'{did}; valid names: {', '.join(valid)}")
     for name, value in overrides.items():
-        if isinstance(value, bool):  # pydantic would take True for 1.0
+        if isinstance(value, (bool, np.bool_)):  # pydantic would take True for 1.0
             raise ParameterError(f"{name} = {value!r} is not a number: give a value in SI units")
     return dict(overrides)
 

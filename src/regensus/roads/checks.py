@@ -49,7 +49,7 @@ def check_number(
 ) -> float:
     """``value`` as a finite float, optionally ``>= lo`` (``> lo`` if strict) and ``<= hi``."""
     u = f" {unit}" if unit else ""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise SettingsError(f"{name} must be a real number{u}, got {value!r}; pass a finite float")
     v = float(value)
     if not math.isfinite(v):
@@ -85,6 +85,8 @@ def check_array(
     u = f" {unit}" if unit else ""
     if isinstance(value, (str, bytes)) or value is None:
         raise SettingsError(f"{name} must be a number or an array of numbers{u}, got {value!r}")
+    if isinstance(value, (bool, np.bool_)) or np.asarray(value).dtype == bool:
+        raise SettingsError(f"{name} must be numbers{u}, got booleans ({value!r:.40}): give values in SI units")
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -10,7 +10,7 @@ import numpy as np
 
 from regensus.errors import InputFileError, SettingsError
 from regensus.roads.base import Road
-from regensus.roads.checks import MAX_SPEED_M_S, check_number, check_times, check_window
+from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_SPEED_M_S, check_number, check_times, check_window
 
 
 def profile_arrays(distance, height) -> tuple[np.ndarray, np.ndarray]:
@@ -129,10 +129,18 @@ class Profile(Road):
         """Highest frequency the samples can carry at speed u [Hz]: ``u / (2 min Δd)`` (their Nyquist limit)."""
         return self.speed / (2.0 * float(np.min(np.diff(self.distance))))
 
+    @property
+    def amplitude_m(self) -> float:
+        """Half the profile's peak-to-peak height [m] (an elevation offset does not count)."""
+        return 0.5 * float(np.ptp(self.height))
+
     def check_bounds(self) -> None:
-        """The speed only: heights are the data's (they may carry an elevation offset), and
-        :attr:`max_frequency` is the samples' Nyquist limit, not the road's content."""
+        """The speed and the height variation (:attr:`amplitude_m`, an elevation offset does not count);
+        :attr:`max_frequency` is the samples' Nyquist limit, not the road's content, so it is not bounded."""
         check_number(f"the speed of the {self.describe()}", self.speed, unit="m/s", hi=MAX_SPEED_M_S)
+        check_number(
+            f"half the peak-to-peak height of the {self.describe()}", self.amplitude_m, unit="m", hi=MAX_AMPLITUDE_M
+        )
 
     @property
     def duration(self) -> float:

@@ -27,6 +27,7 @@ from regensus.errors import InputFileError, RegensusError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import SimulationResult, simulate
 from regensus.parameters.suspension import INERTANCE_MAX_KG
+from regensus.parameters.validation import Real
 from regensus.roads import ISO_CLASSES, parse_road
 from regensus.roads.checks import MAX_FREQUENCY_HZ, MAX_SPEED_M_S
 
@@ -37,10 +38,10 @@ MAX_LIST_ITEMS = 50
 #: largest road amplitude [m] of a sine or loop: beyond 1 m there is no road (plausibility warnings start at 0.3 m)
 MAX_AMPLITUDE_M = 1.0
 
-Frequency = Annotated[float, Field(gt=0, le=MAX_FREQUENCY_HZ)]
-Amplitude = Annotated[float, Field(gt=0, le=MAX_AMPLITUDE_M)]
-Speed = Annotated[float, Field(gt=0, le=MAX_SPEED_M_S)]
-Inertance = Annotated[float, Field(ge=0, le=INERTANCE_MAX_KG)]
+Frequency = Annotated[Real, Field(gt=0, le=MAX_FREQUENCY_HZ)]
+Amplitude = Annotated[Real, Field(gt=0, le=MAX_AMPLITUDE_M)]
+Speed = Annotated[Real, Field(gt=0, le=MAX_SPEED_M_S)]
+Inertance = Annotated[Real, Field(ge=0, le=INERTANCE_MAX_KG)]
 
 
 def _first_error(e: ValidationError) -> str:
@@ -61,7 +62,7 @@ class SuspensionSpec(_Strict):
 
     label: str = Field(min_length=1, max_length=200)
     preset: str = Field(min_length=1, max_length=200)
-    set: dict[str, float | str | None] = Field(default_factory=dict)
+    set: dict[str, Real | str | None] = Field(default_factory=dict)
 
     def model(self) -> QuarterCar:
         return QuarterCar.from_preset(self.preset, label=self.label, **self.set)
@@ -124,8 +125,8 @@ class RandomRoadSettings(_Strict):
 
 class SimulationSettings(_Strict):
     road: str = "iso:C:16.667:1"
-    duration_s: float = Field(20.0, gt=0)
-    sample_rate_hz: float = Field(1000.0, gt=0)
+    duration_s: Real = Field(20.0, gt=0)
+    sample_rate_hz: Real = Field(1000.0, gt=0)
     #: frequency [Hz] at which a tire-damping law c_t(f) is frozen for the run (default: see simulate())
     tire_damping_frequency_hz: Frequency | None = None
 

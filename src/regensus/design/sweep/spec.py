@@ -23,6 +23,7 @@ from pydantic import (
 from regensus.design.variables import RANDOM_ROAD_METRICS, check_values
 from regensus.errors import InputFileError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
+from regensus.parameters.validation import Real
 
 #: format of the dataset folder (2: chunk records with SHA-256 in the manifest, the client renames chunks
 #: after recording them, a lock file); part of the spec hash, so a folder of another format is refused
@@ -80,10 +81,10 @@ class StrictModel(BaseModel):
 class ParameterRange(StrictModel):
     """Values of one parameter: ``values = [...]``, or ``min``/``max`` (+ ``n`` levels for a grid)."""
 
-    min: float | None = None
-    max: float | None = None
+    min: Real | None = None
+    max: Real | None = None
     n: int | None = Field(None, ge=1, le=10_000_000)  #: grid levels (grid designs only)
-    values: list[float] | None = Field(None, max_length=MAX_VALUES)
+    values: list[Real] | None = Field(None, max_length=MAX_VALUES)
     scale: Literal["linear", "log"] = "linear"
 
     @model_validator(mode="after")
@@ -143,8 +144,8 @@ class DesignSpec(StrictModel):
 
 
 class FrequencyGrid(StrictModel):
-    min: float = Field(0.5, gt=0)
-    max: float = Field(15.0, gt=0)
+    min: Real = Field(0.5, gt=0)
+    max: Real = Field(15.0, gt=0)
     n: int = Field(50, ge=1, le=100_000)
     spacing: Literal["log", "linear"] = "log"
 
@@ -165,8 +166,8 @@ def check_outputs(names: list[str], allowed, kind: str) -> list[str]:
 class HarmonicSettings(StrictModel):
     """Sine road of ``amplitude_m`` [m] at every frequency [Hz] (theory §4)."""
 
-    frequencies_hz: FrequencyGrid | Annotated[list[float], Field(max_length=100_000)] = FrequencyGrid()
-    amplitude_m: float = Field(0.01, gt=0)
+    frequencies_hz: FrequencyGrid | Annotated[list[Real], Field(max_length=100_000)] = FrequencyGrid()
+    amplitude_m: Real = Field(0.01, gt=0)
     outputs: list[str] = Field(
         default_factory=lambda: ["efficiency", "body_acceleration_rms", "tire_load_rms", "power_motor_w"], min_length=1
     )
@@ -193,7 +194,7 @@ class RandomRoadSettings(StrictModel):
     """ISO 8608 road class and speed [m/s]; spectral grid of ``n_points`` (theory §2)."""
 
     road_class: str = "C"
-    speed_m_s: float = Field(16.667, gt=0)
+    speed_m_s: Real = Field(16.667, gt=0)
     n_points: int = Field(1001, ge=101, le=100_001)
     outputs: list[str] = Field(
         default_factory=lambda: ["body_acceleration_rms", "tire_load_rms", "power_motor_w", "efficiency"], min_length=1
@@ -209,9 +210,9 @@ class TimeDomainSettings(StrictModel):
     """A :func:`regensus.mechanics.time_domain` run per design on ``road`` (CLI road syntax)."""
 
     road: str = "iso:C:16.667:1"
-    duration_s: float = Field(5.0, gt=0, le=3600)
-    sample_rate_hz: float = Field(500.0, gt=0)
-    tire_damping_frequency_hz: float | None = Field(None, gt=0)
+    duration_s: Real = Field(5.0, gt=0, le=3600)
+    sample_rate_hz: Real = Field(500.0, gt=0)
+    tire_damping_frequency_hz: Real | None = Field(None, gt=0)
 
 
 class SweepSpec(StrictModel):
@@ -219,7 +220,7 @@ class SweepSpec(StrictModel):
 
     title: str = "design sweep"
     preset: str = "wang_hybrid"
-    set: dict[str, float | str | None] = Field(default_factory=dict)
+    set: dict[str, Real | str | None] = Field(default_factory=dict)
     analysis: Literal["harmonic", "random_road", "time_domain"] = "harmonic"
     chunk_size: int | None = Field(None, ge=1, le=10_000_000)  #: designs per chunk (default: per analysis)
     design: DesignSpec
