@@ -84,7 +84,7 @@ MAX_SOBOL_FREQUENCIES = 50
 #: most bootstrap resamples of the Sobol confidence intervals
 MAX_RESAMPLES = 10_000
 #: largest spectral grid of the random-road integrals
-MAX_SPECTRAL_POINTS = 100_000
+MAX_RANDOM_ROAD_POINTS = 100_000
 #: bytes per evaluated (design, frequency) point of the harmonic solve and its derivatives, measured
 #: with tracemalloc (~130 B for the curves, ~320 B per parameter for the coefficients) with margin
 _BYTES_PER_POINT = 512
@@ -844,7 +844,7 @@ def sobol_indices(
     if f.size and (not np.all(np.isfinite(f)) or np.any(f <= 0)):
         raise SettingsError("Sobol frequencies must be finite and > 0 Hz")
     amplitude_m = _amplitude(amplitude_m)
-    n_points = check_count("n_points", n_points, 3, MAX_SPECTRAL_POINTS)
+    n_points = check_count("n_points", n_points, 3, MAX_RANDOM_ROAD_POINTS)
     if road_class is None and not f.size:
         raise SettingsError("nothing to analyse: give frequencies or a road class")
 
