@@ -4,6 +4,8 @@ li2019_car + F_c = 20 N, stroke_max = 0.03 m, k_stop = 1e6 N/m on ISO 8608 class
 1 kHz output. Reports the wall time (best and median of 5, after a warm-up), the ratio to real time, and the
 largest state error against scipy's DOP853 (rtol 1e-10, atol 1e-13, interval by interval on the same
 piecewise-linear road) over the first 2 s, whose time is scaled to 600 s (the reference is a Python RHS).
+Then the same car with the mechanical motion rectifier (``transmission = "rectifier"``, theory §10.4): its wall
+time, clutch switches and ledger residual (its solve_ivp reference is tests/test_rectifier.py's).
 """
 
 from __future__ import annotations
@@ -71,6 +73,20 @@ def main() -> None:
     print(
         f"solve_ivp DOP853 (rtol 1e-10) on the first {REF_S:g} s, scaled to {DURATION_S:g} s: {t_ref:.0f} s "
         f"({t_ref / best:.0f}x slower); max state error / peak: {np.max(err):.2g} ({', '.join(f'{e:.1g}' for e in err)})"
+    )
+
+    rect = QuarterCar.from_preset("li2019_car", F_c=20.0, stroke_max=0.03, k_stop=1e6, transmission="rectifier")
+    simulate_nonlinear(rect, road, 1.0)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        rr = simulate_nonlinear_samples(rect, t, g)
+        times.append(time.perf_counter() - t0)
+    best, med = min(times), statistics.median(times)
+    print(
+        f"with the motion rectifier: best {best:.3f} s, median {med:.3f} s, {DURATION_S / best:.0f}x real time "
+        f"(median {DURATION_S / med:.0f}x); steps {rr.steps} (+{rr.rejected_steps} rejected), clutch switches "
+        f"{rr.clutch_switches}, engaged {rr.engaged_fraction:.1%}, ledger residual {rr.energy.relative_residual:.2g}"
     )
 
 

@@ -18,6 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_design
 import bench_harmonic
 import bench_harvest
+import bench_harvester_sweep
 import bench_quarter_car
 import bench_road
 import bench_user_paths
@@ -30,6 +31,7 @@ BENCHMARKS = (
     ("harmonic", bench_harmonic),
     ("harvesting chain", bench_harvest),
     ("design studies", bench_design),
+    ("harvester sweep", bench_harvester_sweep),
     ("user paths", bench_user_paths),
     ("full car", bench_vehicle),
 )

@@ -40,6 +40,10 @@ FIGURES = (
     "damping_tradeoff",
     "four_segment_sine",
     "bench_sweep",
+    "vehicle_modes",
+    "vehicle_body_response",
+    "vehicle_corner_power",
+    "vehicle_comfort",
 )
 TABLES = (
     "natural_frequencies",
@@ -50,6 +54,8 @@ TABLES = (
     "optimum",
     "segment_sine",
     "bench_steps",
+    "vehicle_modes",
+    "vehicle_harvest",
     "headline",
 )
 THEORY_TITLE = re.compile(r"\(theory §\d+(\.\d+)?(, §\d+(\.\d+)?)*\)$")

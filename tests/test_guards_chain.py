@@ -238,7 +238,7 @@ def test_piecewise_segment_after_the_end_warns():
 
 def test_every_electrical_parameter_has_an_upper_bound_and_presets_fit():
     for name, f in ElectricalParameters.model_fields.items():
-        if name == "store":
+        if name in ("store", "ocv_soc", "ocv_v", "ocv_table"):  # an option and the OCV table (check_ocv_table)
             continue
         kinds = {type(m).__name__ for m in f.metadata}
         assert kinds & {"Le", "Lt"}, name

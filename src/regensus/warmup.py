@@ -56,6 +56,7 @@ def _nonlinear() -> None:
     car = QuarterCar.from_preset("li2019_car", F_c=20.0, stroke_max=0.03)
     simulate_nonlinear(car, Sine(0.01, 3.0), 0.2)
     parameters_loop(car.params, 3.0, 0.004)
+    simulate_nonlinear(car.with_overrides(transmission="rectifier"), Sine(0.01, 3.0), 0.2)  # the rectifier kernel
     law = parse_law("skyhook:2500")
     simulate_nonlinear(QuarterCar.from_preset("li2019_car"), Sine(0.01, 3.0), 0.2, law=law)  # a semi-active run
     law_damping(law, np.zeros(2), np.ones(2), np.zeros(2))

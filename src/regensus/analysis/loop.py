@@ -285,6 +285,39 @@ class DamperLoop(ForceLoop):
     work_motor_j: float = 0.0
     work_friction_j: float = 0.0
     work_stop_j: float = 0.0
+    #: with the motion rectifier (theory §10.4): the share of the period the clutch is engaged [-] (None without)
+    engaged_fraction: float | None = None
+
+
+def rectifier_phases(params, frequency_hz: float) -> tuple[float, float]:
+    """Clutch phases of a motion rectifier under the sine stroke ``s = X sin ωt`` (theory §10.4).
+
+    In each half period ``|ṡ| = X ω |cos u|`` (``u = ωt``, the half period ``u ∈ [−π/2, π/2]``) the generator
+    disengages at ``u_d = atan(c_e / (b_g ω))`` (where the clutch force ``b_g d|ṡ|/dt + c_e |ṡ|`` falls to 0),
+    coasts as ``w = X ω cos u_d · exp(−κ (u − u_d))``, ``κ = c_e/(b_g ω)``, and re-engages at ``u_r ∈ (π/2, π]``
+    where ``|cos u_r| = cos u_d exp(−κ (u_r − u_d))`` (bisection to rounding). Independent of ``X``.
+
+    Returns
+    -------
+    tuple of float
+        ``(u_d, u_r)`` [rad]; the clutch is engaged for ``u ∈ [u_r − π, u_d]`` of every half period.
+    """
+    c_e, b_g = params.em_damping, params.generator_inertance
+    w = 2 * np.pi * frequency_hz
+    if b_g == 0:
+        return np.pi / 2, np.pi / 2  # never disengages
+    u_d = float(np.arctan2(c_e, b_g * w))
+    kappa = c_e / (b_g * w)
+    lo, hi = np.pi / 2, np.pi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if -np.cos(mid) >= np.cos(u_d) * np.exp(-kappa * (mid - u_d)):
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 4e-16 * hi:
+            break
+    return u_d, hi
 
 
 def parameters_loop(
@@ -366,10 +399,24 @@ def parameters_loop(
         x = amplitude_m * np.sin(w * t)
         v = amplitude_m * w * np.cos(w * t)
         forces = damper_force(params, x, v)
-        F = params.inertance * (-w * w * x) + sum(forces.values())
+        engaged_fraction = None
+        if params.transmission == "rectifier":  # the generator's force reaches the stroke only while engaged
+            u_d, u_r = rectifier_phases(params, frequency_hz)
+            u = np.mod(w * t + np.pi / 2, np.pi) - np.pi / 2  # phase within the half period, in [−π/2, π/2)
+            on = ((u >= u_r - np.pi) & (u <= u_d)).astype(float)
+            engaged_fraction = (u_d - u_r + np.pi) / np.pi
+            b_g = params.generator_inertance
+            forces["motor"] = forces["motor"] * on + b_g * (-w * w * x) * on  # the generator's: EM and flywheel
+            F = (params.inertance - b_g) * (-w * w * x) + sum(forces.values())
+        else:
+            F = params.inertance * (-w * w * x) + sum(forces.values())
         works = {k: float(np.sum(f * v) * dt) for k, f in forces.items()}
         halves = {k: float(np.sum(f[::2] * v[::2]) * 2 * dt) for k, f in forces.items()}
         work = float(np.sum(F * v) * dt)
+        if engaged_fraction is not None:  # the generator's work in closed form (its force jumps at engagement)
+            exact = rectifier_loop_work(params, frequency_hz, amplitude_m)
+            work += exact - works["motor"]
+            works["motor"] = halves["motor"] = exact
     require_finite({"time": t, "stroke": x, "force": F, "loop work": work, **works}, what)
     if not dt > 0:
         raise ResultCheckError(f"{what}: the sample step underflows to 0 s; lower the frequency")
@@ -397,4 +444,22 @@ def parameters_loop(
         works["motor"],
         works["friction"],
         works["stop"],
+        engaged_fraction,
     )
+
+
+def rectifier_loop_work(params, frequency_hz: float, amplitude_m: float) -> float:
+    """Work per period [J] the sine stroke ``s = X sin ωt`` does on a motion rectifier's generator (theory §10.4).
+
+    Over the engaged part of each half period, ``∫ (b_g s̈ + c_e ṡ) ṡ dt = ½ b_g [ṡ²] + c_e X² ω ∫ cos² u du``
+    between ``u_r − π`` and ``u_d`` (:func:`rectifier_phases`), twice per period: the stroke-side form. (Its
+    energy-side twin, the generator's EM dissipation ``c_e ∫ w² dt`` over engaged and coasting parts, is the
+    test's oracle.)
+    """
+    c_e, b_g = params.em_damping, params.generator_inertance
+    w = 2 * np.pi * frequency_hz
+    u_d, u_r = rectifier_phases(params, frequency_hz)
+    a, b = u_r - np.pi, u_d
+    em = c_e * amplitude_m**2 * w * ((b - a) / 2 + (np.sin(2 * b) - np.sin(2 * a)) / 4)
+    fly = 0.5 * b_g * (amplitude_m * w) ** 2 * (np.cos(b) ** 2 - np.cos(a) ** 2)
+    return float(2 * (em + fly))

@@ -237,6 +237,8 @@ def loop(
             work_friction_j=lp.work_friction_j,
             work_stop_j=lp.work_stop_j,
         )
+        if lp.engaged_fraction is not None:  # the motion rectifier: share of the period the clutches hold
+            data["engaged_fraction"] = lp.engaged_fraction
     emit(as_json, data, f"{preset}: damper loop")
 
 

@@ -71,6 +71,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (  # (command name, funct
 STUDY_COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("rig-efficiency", studies.rig_efficiency),
     ("vehicle", studies.vehicle_study),
+    ("laws", studies.law_study),
 )
 
 for _name, _fn in COMMANDS:

@@ -4,9 +4,12 @@ ideal semi-active car (``--control`` with a law on a preset without an electrica
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
+
+if TYPE_CHECKING:
+    from regensus.mechanics.time_domain import SimulationResult
 
 from regensus.cli.common import (
     JsonOpt,
@@ -27,7 +30,8 @@ def simulate(
         "iso:C:16.667:1",
         "--road",
         "-r",
-        help="sine:F:A | iso:CLASS:SPEED[:SEED] | chirp:A:F0:F1:T | bump:H:L:SPEED | pothole:D:L:SPEED | csv:PATH:SPEED | stepped",
+        help="sine:F:A | iso:CLASS:SPEED[:SEED] | chirp:A:F0:F1:T | bump:H:L:SPEED | pothole:D:L:SPEED | csv:PATH:SPEED | stepped; "
+        "vehicle presets also crg:PATH:SPEED (an OpenCRG file, the optional extra regensus[crg])",
     ),
     duration: float = typer.Option(10.0, "--duration", "-t", help="simulated time [s]"),
     sample_rate: float = typer.Option(
@@ -38,11 +42,17 @@ def simulate(
         "--tire-damping-frequency",
         help="freeze a c_t(f) law at this frequency [Hz] (default: the sine's frequency, else the wheel-hop mode)",
     ),
+    tire_damping: str = typer.Option(
+        "frozen",
+        "--tire-damping",
+        help="a c_t(f) law in the time domain: frozen (at --tire-damping-frequency) | network[:F_LO:F_HI] (a passive "
+        "dashpot + Maxwell network fitted to the law over F_LO–F_HI [Hz], default 0.5–30; linear damper only)",
+    ),
     control: Optional[str] = typer.Option(
         None,
         "--control",
         help="control [N·s/m]: constant:C | piecewise:0:C0,T1:C1 | fixed-duty:D | skyhook:C_SKY | groundhook:C_GND | "
-        "hybrid:C_SKY:C_GND | add:C_MAX. A preset with an electrical chain runs the harvesting chain; one without "
+        "hybrid:C_SKY:C_GND | add:C_MAX | max-harvest (the machine's matched damping c_sc/2). A preset with an electrical chain runs the harvesting chain; one without "
         "(li2019_car) runs the ideal semi-active car with the EMD's damping set by the law (constant:C or a law)",
     ),
     c_min: float = typer.Option(
@@ -97,7 +107,7 @@ def simulate(
         return simulate_vehicle_cli(preset, set_, model_name, road, tracks, duration, sample_rate, output, as_json, fmt)
     law = None
     if control is not None and drive is None and semiactive_form(control) and not has_chain(preset):
-        law = semiactive_law(control, c_min, c_max)
+        law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_))
     elif control is not None or drive is not None:
         return simulate_chain(
             preset,
@@ -129,7 +139,13 @@ def simulate(
         from regensus.files import output_folder
 
         output = output_folder(output, "--output")
-    if car.params.damper_is_linear and law is None:
+    band = tire_network_band(tire_damping, tire_damping_frequency, car, law)
+    r: SimulationResult
+    if band is not None:
+        from regensus.mechanics.tire_time import simulate_tire_network
+
+        r = simulate_tire_network(car, road_in, duration, sample_rate, band_hz=band)
+    elif car.params.damper_is_linear and law is None:
         r = simulate_linear(car, road_in, duration, sample_rate, tire_damping_frequency=tire_damping_frequency)
     else:  # friction, an asymmetric or blow-off damper, stops, a law: the compiled integrator (theory §10.2, §10.9)
         from regensus.mechanics.nonlinear import simulate_nonlinear
@@ -152,6 +168,18 @@ def simulate(
         "body_acceleration_wk_rms": comfort_wk(r.time_s, r["body_acceleration"]),
     }
     title = f"{preset}: {r.road}"
+    if band is not None:
+        from regensus.mechanics.tire_time import TireNetworkSimulationResult
+
+        assert isinstance(r, TireNetworkSimulationResult) and r.fit is not None
+        fit = r.fit
+        data["tire_network"] = {
+            "band_hz": list(band),
+            "n_branches": fit.n_branches,
+            "max_relative_error": fit.max_relative_error,
+            "c0_ns_m": fit.c0,
+            "k_t_parallel_n_m": r.k_t_parallel,
+        }
     if law is not None:
         from regensus.mechanics.nonlinear import NonlinearSimulationResult
 
@@ -159,6 +187,10 @@ def simulate(
         data = {"preset": preset, "model": "semi-active quarter car (ideal EMD)", **data}
         data.update({k: json_number(v) for k, v in r.semiactive_summary().items()})
         data.update({"integrator_steps": r.steps, "rejected_steps": r.rejected_steps})
+        if law.label:  # max-harvest: its machine and the machine's electrical output (theory §10.10)
+            from regensus.studies.law_study import machine_summary
+
+            data.update(machine_summary(r, semiactive_machine(str(control), preset, set_)))
         title = f"{preset}, {law.describe()}: {r.road}"
     if output is not None:
         from regensus.plotting import new_figure, save_figure
@@ -171,7 +203,7 @@ def simulate(
 
 
 #: the --control forms the semi-active car runs (a preset without an electrical chain)
-SEMIACTIVE_FORMS = ("constant", "skyhook", "groundhook", "hybrid", "add")
+SEMIACTIVE_FORMS = ("constant", "skyhook", "groundhook", "hybrid", "add", "max-harvest")
 
 
 def semiactive_form(control: str) -> bool:
@@ -203,19 +235,30 @@ def refuse_chain_options(fidelity: str, substeps: int, c_min: float, c_max: floa
         raise SettingsError(f"{opt} bounds a --control law, and none is given: add --control LAW or drop {opt}")
 
 
-def semiactive_law(control: str, c_min: float, c_max: float):
+def semiactive_machine(control: str, preset: str, sets):
+    """The EMD's :class:`~regensus.mechanics.control_laws.Machine` for ``--control max-harvest`` (None for other
+    forms, and for a preset whose EMD has no winding resistance: the law then refuses)."""
+    from regensus.mechanics.control_laws import HARVEST_LAW, preset_machine
+
+    if control.strip().partition(":")[0].strip().lower() != HARVEST_LAW:
+        return None
+    return preset_machine(preset, model(preset, sets).params)
+
+
+def semiactive_law(control: str, c_min: float, c_max: float, machine=None):
     """The :class:`~regensus.mechanics.control_laws.DampingLaw` of ``--control`` within ``--c-min``/``--c-max``
-    [N·s/m]; a ``constant:C`` outside those bounds is refused (the law would clip it)."""
+    [N·s/m] (``max-harvest``: ``machine``'s matched damping); a ``constant:C`` outside those bounds is refused
+    (the law would clip it)."""
     from regensus.errors import SettingsError
     from regensus.mechanics.control_laws import DEFAULT_C_MAX, parse_law
 
-    law = parse_law(control, c_min, c_max)
+    law = parse_law(control, c_min, c_max, machine)
     if law.law == "add" and c_max not in (DEFAULT_C_MAX, law.c_max):
         raise SettingsError(
             f"add:{law.c_max:g} sets the law's c_max itself, but --c-max {c_max:g} was given: drop --c-max or make "
             "it equal to the add gain"
         )
-    if law.law == "constant" and not law.c_min <= law.gains[0] <= law.c_max:
+    if law.law == "constant" and not law.label and not law.c_min <= law.gains[0] <= law.c_max:
         raise SettingsError(
             f"constant:{law.gains[0]:g} lies outside --c-min {law.c_min:g} .. --c-max {law.c_max:g} N·s/m: "
             "widen the bounds or change the damping"
@@ -250,7 +293,7 @@ def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sampl
 
     v = vehicle(preset, sets, model_name)
     tracks = check_tracks(tracks)
-    road_in = two_track_csv(road)
+    road_in = two_track_csv(road) or crg_road(road, v)
     if road_in is None:
         road_in = parse_road(road)
     road_in.check_bounds()
@@ -286,6 +329,56 @@ def two_track_csv(road: str):
     except ValueError:
         return None  # parse_road names the bad SPEED
     return TwoTrackProfile.from_csv(path.strip(), u)
+
+
+def tire_network_band(spec: str, frequency, car, law) -> tuple[float, float] | None:
+    """The band [Hz] of ``--tire-damping network[:F_LO:F_HI]`` (None for ``frozen``); one-line refusals for other
+    forms and for the network with a frozen frequency, a constant c_t, a nonlinear damper or a law."""
+    from regensus.errors import SettingsError
+
+    kind, *parts = spec.strip().lower().split(":")
+    if kind == "frozen" and not parts:
+        return None
+    if kind != "network" or len(parts) not in (0, 2):
+        raise SettingsError(f"--tire-damping must be frozen or network[:F_LO:F_HI] (Hz), got '{spec[:40]}'")
+    if frequency is not None:
+        raise SettingsError("--tire-damping-frequency freezes the law: drop it with --tire-damping network")
+    if car.params.c_t != "law":
+        raise SettingsError("--tire-damping network realises a c_t(f) law: this preset's c_t is a constant")
+    if law is not None or not car.params.damper_is_linear:
+        raise SettingsError(
+            "--tire-damping network runs the linear car only: drop --control and the nonlinear elements"
+        )
+    if not parts:
+        from regensus.mechanics.tire_law import DEFAULT_BAND_HZ
+
+        return DEFAULT_BAND_HZ
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise SettingsError(f"--tire-damping network:F_LO:F_HI needs two numbers in Hz, got '{spec[:40]}'") from None
+    return lo, hi
+
+
+def crg_road(road: str, v):
+    """The :class:`~regensus.roads.two_track.TwoTrackProfile` of a ``crg:PATH:SPEED`` road (an OpenCRG file, read
+    through the optional ``pycrg`` reader) at the front track width ``w_f`` of vehicle ``v``, else None."""
+    kind, _, rest = road.strip().partition(":")
+    if kind.strip().lower() != "crg":
+        return None
+    from regensus.errors import SettingsError
+    from regensus.roads.crg import read_crg
+
+    path, sep, speed = rest.rpartition(":")
+    try:
+        u = float(speed)
+    except ValueError:
+        u = float("nan")
+    if not sep or not path.strip() or not u == u:
+        raise SettingsError(
+            f"road spec {road[:80]!r}: expected crg:PATH:SPEED_M_S (an OpenCRG file and a speed in m/s)"
+        )
+    return read_crg(path.strip(), u, float(v.params.w_f))
 
 
 #: file formats of ``simulate --output``'s time series (``--format``)
@@ -337,10 +430,17 @@ def simulate_chain(
 
     mech, elec = overrides(sets)
     car = QuarterCar.from_preset(preset, **mech)
-    ctl = parse_control(control)  # a form that cannot be read is named before a missing chain
+    harvest = control.strip().partition(":")[0].strip().lower() == "max-harvest"
+    if not harvest:
+        ctl = parse_control(control)  # a form that cannot be read is named before a missing chain
     el = electrical_parameters(preset, elec)
     car.params.require_linear_damper("the harvesting chain")  # its mechanics are linear: no silent ignoring
-    if semiactive_form(control) and control.strip().partition(":")[0].strip().lower() != "constant":
+    if harvest:  # the matched damping of the chain's PMSM behind its bridge (theory §10.10)
+        from regensus.harvesting.references import chain_machine
+
+        machine = chain_machine(el, car.params.lead)
+        ctl = parse_control(control, machine, bounds)
+    elif semiactive_form(control) and control.strip().partition(":")[0].strip().lower() != "constant":
         from regensus.errors import SettingsError
         from regensus.harvesting.references import law_control
 
@@ -361,6 +461,10 @@ def simulate_chain(
         road_in.check_bounds()
         r = simulate_harvester(car, el, road_in, ctl, duration, **opts)
     data = {"preset": preset, "description": r.description, **r.summary()}
+    if harvest:
+        data.update(
+            {"machine": machine.source, "c_short_circuit_ns_m": machine.c_sc, "c_matched_ns_m": machine.c_match}
+        )
     if output is not None:
         from regensus.plotting import new_figure, plot_harvest, save_figure
 

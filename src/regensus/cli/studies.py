@@ -1,4 +1,5 @@
-"""Study commands: ``run`` (a scenario and its report), ``study rig-efficiency``, ``gallery``."""
+"""Study commands: ``run`` (a scenario and its report), ``study rig-efficiency``, ``study vehicle``, ``study laws``,
+``gallery``."""
 
 from __future__ import annotations
 
@@ -69,6 +70,9 @@ def rig_efficiency(
                 "report": paths["report"],
                 "power": res.power.to_dict(orient="records"),
                 "loops": res.loops.to_dict(orient="records"),
+                "tracking": res.tracking.to_dict(orient="records"),
+                "friction_fit": res.friction_fit.to_dict(orient="records"),
+                "fitted_friction_n": res.fitted_friction_n,
             },
         )
         return
@@ -182,3 +186,57 @@ def vehicle_study(
         emit(True, data)
     else:
         typer.echo(f"report written to {path} ({result.elapsed_s:.1f} s of analyses)")
+
+
+def law_study(
+    preset: str = typer.Option("li2019_car", "--preset", "-p", help="quarter-car preset whose EMD the laws set"),
+    road: str = typer.Option("iso:C:20:1", "--road", "-r", help="road, e.g. iso:CLASS:SPEED[:SEED]"),
+    laws: Optional[str] = typer.Option(
+        None,
+        "--laws",
+        help="comma-separated laws (skyhook:2500,add:4000,max-harvest,…); default the study's grid of 15",
+    ),
+    duration: float = typer.Option(60.0, "--duration", "-t", help="simulated time per law [s]"),
+    c_min: float = typer.Option(0.0, "--c-min", help="least damping a law may give [N·s/m]"),
+    c_max: float = typer.Option(5000.0, "--c-max", help="largest damping a law may give [N·s/m] (add:G: G)"),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="folder for the tables, figure and report"),
+    as_json: bool = JsonOpt,
+):
+    """Semi-active laws and gains on one road: harvested power, comfort (Wk), tire load, self-powered, and the
+    Pareto front on (power up, Wk RMS down, tire load RMS down) (theory §10.10)."""
+    from regensus.files import output_folder
+    from regensus.studies.law_study import check_duration, compare_laws
+
+    check_duration(duration)
+    if output is not None:  # refuse a bad --output before the runs
+        output_folder(output_folder(output, "report folder") / "figures", "figures folder")
+    specs = None if laws is None else [s for s in laws.split(",") if s.strip()]
+    result = compare_laws(preset, road, specs, duration, c_min, c_max)
+    data = result.summary()
+    if output is not None:
+        from regensus.reporting.law_report import write_law_report
+
+        data["report"] = write_law_report(result, output, command=command_line())["report"]
+    if as_json:
+        emit(True, data)
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    front = set(data["pareto"])
+    t = Table(title=f"{preset}: {result.road}, {result.duration_s:g} s (* non-dominated)")
+    for c in ("law", "P harvested [W]", "P electrical [W]", "a RMS [m/s²]", "Wk RMS [m/s²]", "tire load RMS [N]"):
+        t.add_column(c, justify="right")
+    for i, r in enumerate(data["laws"]):
+        pe = r["power_electrical_mean_w"]
+        t.add_row(
+            ("* " if i in front else "") + r["label"] + ("" if r["law"] != "max-harvest" else f" (c = {r['gains']})"),
+            f"{r['power_harvested_mean_w']:.1f}",
+            "-" if pe is None else f"{pe:.1f}",
+            f"{r['body_acceleration_rms']:.3f}",
+            f"{r['body_acceleration_wk_rms']:.3f}",
+            f"{r['tire_load_rms']:.0f}",
+        )
+    Console().print(t)
+    if output is not None:
+        typer.echo(f"report written to {data['report']}")

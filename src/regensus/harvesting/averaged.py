@@ -35,11 +35,13 @@ from regensus.harvesting import switched as sw
 from regensus.harvesting.layout import (
     FINGERPRINT,
     N_AV_STATE,
+    N_LIM,
     N_POWER,
     N_ROW_SUM,
     AvCtrl,
     AvState,
     Ledger,
+    LimRec,
     Param,
     Power,
     Rec,
@@ -52,6 +54,8 @@ announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 _K_R = 3.0 * math.sqrt(3.0) / math.pi  # 6-pulse average: V_r = k_r |ω|, k_r = (3√3/π) K_e
 _K_C = 3.0 / math.pi  # commutation overlap: R_c = (3/π) p |ω| L_s
+#: least duty of the averaged peak-current limit (see :func:`peak_limit_duty`)
+MIN_LIMIT_DUTY = 1e-9
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -148,24 +152,42 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
 def _store_step(P, vo, i_d, q, e, f):
     """Exact step of ``C_out dv/dt = i_D − (v − V_oc(q))/R_bat`` with i_D held over the step.
 
-    ``e = exp(−h/τ)``, ``f = (τ/h)(1 − e)``, ``τ = R_bat C_out``; returns (v_o, mean i_bat, V_oc).
+    ``e = exp(−h/τ)``, ``f = (τ/h)(1 − e)``, ``τ = R_bat C_out``; ``V_oc(q)`` (the OCV table, or
+    ``V_oc + q/C_sc``) is held at the step's start; returns (v_o, mean i_bat, V_oc).
     """
     R = P[Param.R_bat]
-    voc = P[Param.V_oc] + q * P[Param.inv_C_sc]
+    voc = sw.open_circuit_voltage(P, q)
     target = voc + R * i_d
     v_new = target + (vo - target) * e
     v_mean = target + (vo - target) * f
     return v_new, (v_mean - voc) / R, voc
 
 
+@numba.njit(cache=True)
+def peak_limit_duty(P, iL, vdc):
+    """Largest duty [-] whose peak inductor current stays at ``I_max``: the averaged form of the cycle-by-cycle
+    limit. The peak is ``max(ΔI, ī + ΔI/2)`` (DCM, CCM), ``ΔI = v_dc d T_pwm / L_f``, so
+    ``d <= min(L_f I_max / (v_dc T), 2 L_f (I_max − ī) / (v_dc T))``."""
+    if vdc <= 0.0:
+        return 1.0
+    k = P[Param.L_f] / (vdc * P[Param.T_pwm])
+    imax = P[Param.I_max]
+    d = min(k * imax, 2.0 * k * (imax - iL))
+    # at least MIN_LIMIT_DUTY: the averaged model holds ī at d = 0 (its idle branch), so ī above I_max decays
+    # through the freewheeling diode (the CCM branch) as it does in the switched model
+    return d if d > MIN_LIMIT_DUTY else MIN_LIMIT_DUTY
+
+
 @numba.njit(cache=True, fastmath=True)
-def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
+def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
     """Advance ``n_steps`` midpoint steps of ``h`` [s] (the controller runs once per step).
 
     g (n_steps + 1,): road at the step boundaries [m]; c_ref (n_steps,): reference
     c_eq [N·s/m]; ctrl: the controller state (:class:`~regensus.harvesting.layout.AvCtrl`);
     one row of ``rec`` (the switched kernel's columns, :class:`~regensus.harvesting.layout.Rec`)
-    per ``rec_every`` steps: states at the row's start, means over its steps.
+    per ``rec_every`` steps: states at the row's start, means over its steps; with a limit set
+    (:func:`~regensus.harvesting.switched.has_limits`) one row of ``lrec``
+    (:class:`~regensus.harvesting.layout.LimRec`, the fraction of the row's steps each limit acted) too.
     """
     G = P[Param.G]
     dy = np.zeros(N_AV_STATE)
@@ -177,6 +199,9 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
     tau = P[Param.R_bat] * P[Param.C_out]
     e_store = math.exp(-h / tau)
     f_store = tau / h * (1.0 - e_store)
+    limits = sw.has_limits(P)
+    lim = np.zeros(N_LIM)  # this step's limit flags
+    lim_acc = np.zeros(N_LIM)  # their sums over the row
     for kp in range(n_steps):
         if P[Param.dyno] > 0.5:
             omega = P[Param.omega_dyno]
@@ -187,6 +212,10 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
         # controller on the averaged torque of the previous step
         t_meas = ctrl[AvCtrl.t_meas]
         t_ref = omega * c_ref[kp] / (G * G)
+        if limits:
+            t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
+                P, t_ref, omega, y[AvState.v_out]
+            )
         if P[Param.fixed_duty] > 0.5:
             duty = P[Param.duty]
         else:
@@ -195,6 +224,16 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
             if not ((u_pi >= P[Param.duty_max] and err > 0.0) or (u_pi <= P[Param.duty_min] and err < 0.0)):
                 ctrl[AvCtrl.integrator] += P[Param.K_i] * err * h
             duty = min(max(P[Param.K_p] * err + ctrl[AvCtrl.integrator], P[Param.duty_min]), P[Param.duty_max])
+        if limits:
+            duty, lim[LimRec.voltage_limited], lim[LimRec.soc_limited] = sw.protect_duty(
+                P, duty, y[AvState.v_dc], y[AvState.q_store]
+            )
+            lim[LimRec.current_limited] = 0.0
+            if P[Param.I_max] > 0.0 and duty > 0.0:
+                d_cap = peak_limit_duty(P, y[AvState.i_L], y[AvState.v_dc])
+                if d_cap < duty:
+                    duty = d_cap
+                    lim[LimRec.current_limited] = 1.0
         if kp % rec_every == 0:
             row += 1
             sw.record_start(
@@ -253,6 +292,9 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
         acc[RowSum.a_rel] += pw[Power.a_rel]
         acc[RowSum.i_pk] += pw[Power.i_pk]
         acc[RowSum.v_dc_mean] += ym[AvState.v_dc]
+        if limits:
+            for k in range(N_LIM):
+                lim_acc[k] += lim[k]
         t += h
         if kp % rec_every == rec_every - 1 or kp == n_steps - 1:
             r = rec[row]
@@ -274,6 +316,10 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, h, rec_every):
             r[Rec.stroke] = acc[RowSum.stroke] * inv
             r[Rec.a_rel] = acc[RowSum.a_rel] * inv
             r[Rec.v_dc_mean] = acc[RowSum.v_dc_mean] * inv
+            if limits:
+                for k in range(N_LIM):
+                    lrec[row, k] = lim_acc[k] * inv
+                    lim_acc[k] = 0.0
     return t
 
 

@@ -32,16 +32,18 @@ from regensus.harvesting.layout import (
     N_AV_CTRL,
     N_AV_STATE,
     N_LEDGER,
-    N_PARAMS,
+    N_LIM,
     N_PHASE,
     N_REC,
     N_STATE,
     REC,
     AvState,
+    LimRec,
     Param,
     Rec,
     SwCtrl,
     SwState,
+    param_length,
     sw_ctrl_length,
 )
 from regensus.harvesting.references import (
@@ -100,7 +102,8 @@ def param_vector(
     r_load: float | None,
 ) -> np.ndarray:
     """The kernels' parameter vector ``P`` (SI units, slots :class:`~regensus.harvesting.layout.Param`)."""
-    P = np.zeros(N_PARAMS)
+    n_ocv = len(el.ocv_soc) if el.ocv_soc is not None else 0
+    P = np.zeros(param_length(n_ocv))
     if car is not None:
         p = car.params
         P[Param.m_s], P[Param.m_u], P[Param.k_s], P[Param.k_t] = p.m_s, p.m_u, p.k_s, p.k_t
@@ -128,6 +131,20 @@ def param_vector(
     P[Param.R_load] = r_load or 0.0
     n_ctrl = 1 if el.f_ctrl is None else max(int(round(el.f_pwm / el.f_ctrl)), 1)
     P[Param.n_ctrl] = n_ctrl
+    # limits (0: off) and the battery's OCV(SOC) table (theory §10)
+    P[Param.T_max] = el.T_max or 0.0
+    P[Param.I_max] = el.I_max or 0.0
+    P[Param.V_dc_max] = el.V_dc_max or 0.0
+    P[Param.I_charge_max] = el.I_charge_max or 0.0
+    P[Param.soc_max] = el.soc_max or 0.0
+    P[Param.soc_0] = el.SOC_0
+    P[Param.inv_Q_bat] = 1.0 / (3600.0 * el.Q_bat)
+    P[Param.n_ocv] = n_ocv
+    if n_ocv:
+        assert el.ocv_soc is not None and el.ocv_v is not None
+        base = int(Param.ocv_table)
+        P[base : base + n_ocv] = el.ocv_soc
+        P[base + n_ocv : base + 2 * n_ocv] = el.ocv_v
     return sw.fill_reciprocals(P)
 
 
@@ -293,11 +310,12 @@ def simulate_harvester(
     ctrl[SwCtrl.duty] = control.duty if isinstance(control, FixedDuty) else el.duty_min
     E = np.zeros(N_LEDGER)
     rec = np.zeros((n_periods, N_REC))
+    lrec = limit_record(el, n_periods)
     y0 = y.copy()
     edges = progress_blocks(n_periods, 2 * n_sub * SWITCHED_NS_PER_STEP * 1e-9, progress)
     label = f"switched chain: {duration_s:g} s ({n_periods} PWM periods)"
     with progress_bar(len(edges) - 1, label, progress and len(edges) > 2) as advance:
-        _run_switched(P, y, cond, ctrl, g, rec, E, control, t_b, T, edges, advance)
+        _run_switched(P, y, cond, ctrl, g, rec, lrec, E, control, t_b, T, edges, advance)
     del t_b
     r = build_result(
         "switched",
@@ -314,11 +332,11 @@ def simulate_harvester(
         f"{drive.describe()}; {control.describe()}",
     )
     return _self_check(
-        r, rec, "switched", el, mech, lead, control, resistive_load, modes, y, E, n_sub, T, period, duration_s
+        r, rec, lrec, "switched", el, mech, lead, control, resistive_load, modes, y, E, n_sub, T, period, duration_s
     )
 
 
-def _run_switched(P, y, cond, ctrl, g, rec, E, control, t_b, T, edges, advance) -> None:
+def _run_switched(P, y, cond, ctrl, g, rec, lrec, E, control, t_b, T, edges, advance) -> None:
     """Run the switched kernel over the periods ``edges[0]…edges[-1]``, one bar step per block between
     edges (a callable reference is evaluated every ``update_period_s``, in blocks of its own)."""
     n_periods = rec.shape[0]
@@ -340,7 +358,8 @@ def _run_switched(P, y, cond, ctrl, g, rec, E, control, t_b, T, edges, advance) 
                     f"<= {guards.MAX_REFERENCE_DAMPING:g} N·s/m"
                 )
             m = min(n_block, n_periods - k)
-            t = sw.run_periods(P, y, cond, ctrl, t, m, g[k : k + m + 1], np.full(m, c_now), E, rec[k : k + m])
+            lr = lrec[k : k + m] if lrec.shape[0] > 1 else lrec
+            t = sw.run_periods(P, y, cond, ctrl, t, m, g[k : k + m + 1], np.full(m, c_now), E, rec[k : k + m], lr)
             k += m
             while edge < len(edges) and k >= edges[edge]:
                 advance()
@@ -349,7 +368,8 @@ def _run_switched(P, y, cond, ctrl, g, rec, E, control, t_b, T, edges, advance) 
     c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
     t = 0.0
     for a, b in zip(edges[:-1], edges[1:]):
-        t = sw.run_periods(P, y, cond, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rec[a:b])
+        lr = lrec[a:b] if lrec.shape[0] > 1 else lrec
+        t = sw.run_periods(P, y, cond, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rec[a:b], lr)
         advance()
 
 
@@ -433,6 +453,7 @@ def simulate_averaged(
     ctrl = np.zeros(N_AV_CTRL)
     E = np.zeros(N_LEDGER)
     rec = np.zeros((n_rows, N_REC))
+    lrec = limit_record(el, n_rows)
     c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
     del t_b
     y0 = y.copy()
@@ -442,7 +463,8 @@ def simulate_averaged(
     with progress_bar(len(edges) - 1, f"averaged chain: {duration_s:g} s ({n} steps)", len(edges) > 2) as advance:
         for a, b in zip(edges[:-1], edges[1:]):
             rows_ab = rec[a // rec_every : -(-b // rec_every)]
-            t = av.run_averaged(P, y, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rows_ab, h, rec_every)
+            lr = lrec[a // rec_every : -(-b // rec_every)] if lrec.shape[0] > 1 else lrec
+            t = av.run_averaged(P, y, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rows_ab, lr, h, rec_every)
             advance()
     # map the averaged state onto the switched layout for the stored-energy bookkeeping
     ys, ys0 = np.zeros(N_STATE), np.zeros(N_STATE)
@@ -467,7 +489,7 @@ def simulate_averaged(
         extra_stored=extra,
     )
     return _self_check(
-        r, rec, "averaged", el, mech, lead, control, None, modes, y, E, h, h * rec_every, period, duration_s
+        r, rec, lrec, "averaged", el, mech, lead, control, None, modes, y, E, h, h * rec_every, period, duration_s
     )
 
 
@@ -494,6 +516,7 @@ def _electrical_energy_end(el: ElectricalParameters, y: np.ndarray, fidelity: st
 def _self_check(
     r: HarvestResult,
     rec: np.ndarray,
+    lrec: np.ndarray,
     fidelity: str,
     el: ElectricalParameters,
     car: QuarterCar | None,
@@ -514,6 +537,10 @@ def _self_check(
     record's row spacing [s].
     """
     what = f"harvesting chain ({fidelity}, {duration:.4g} s)"
+    if lrec.shape[0] == rec.shape[0] and has_limits(el):
+        r.signals.update({c.name: lrec[:, c] for c in LimRec})
+    _store_signals(r, el)
+    _limit_notes(r, el, what)
     s = r.signals
     # one pass over the record: the peaks the state check needs and the window's sums
     rows = r.window_rows
@@ -592,6 +619,80 @@ def _self_check(
     guards.check_summary(head, what)
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max)
     return r
+
+
+def has_limits(el: ElectricalParameters) -> bool:
+    """True if any limit of the chain is set (``T_max``, ``I_max``, ``V_dc_max``, ``I_charge_max``, ``soc_max``)."""
+    return any(getattr(el, n) is not None for n in ("T_max", "I_max", "V_dc_max", "I_charge_max", "soc_max"))
+
+
+def limit_record(el: ElectricalParameters, n_rows: int) -> np.ndarray:
+    """The kernels' limit record (:class:`~regensus.harvesting.layout.LimRec`): ``n_rows`` rows when a limit is set,
+    else one row the kernels never write (the default run's record and speed stay as without limits)."""
+    return np.zeros((n_rows if has_limits(el) else 1, N_LIM))
+
+
+def _store_signals(r: HarvestResult, el: ElectricalParameters) -> None:
+    """With an OCV table, the signals ``v_oc`` and ``p_stored`` from the table (the kernels use it too)."""
+    if el.has_ocv_table:
+        s = r.signals
+        s["v_oc"] = el.open_circuit_voltage(s["q_store"])
+        s["p_stored"] = s["v_oc"] * s["i_bat"]
+
+
+#: the limit flags (:class:`~regensus.harvesting.layout.LimRec`, signals of a run with a limit set) and the
+#: result keys of their fractions
+LIMIT_FLAGS = {
+    "torque_limited": "torque_limited_fraction",
+    "current_limited": "current_limited_fraction",
+    "voltage_limited": "voltage_limited_fraction",
+    "soc_limited": "soc_limited_fraction",
+    "charge_limited": "charge_limited_fraction",
+}
+
+
+def limit_fractions(r: HarvestResult, window: bool = True) -> dict[str, float]:
+    """Fraction of time [-] each limit of the chain was active (``T_max``, ``I_max``, ``V_dc_max``,
+    ``soc_max``, ``I_charge_max``): over the averaging window (steady state required), or the whole run.
+
+    Returns
+    -------
+    dict
+        ``torque_limited_fraction``, ``current_limited_fraction``, ``voltage_limited_fraction``,
+        ``soc_limited_fraction``, ``charge_limited_fraction``.
+    """
+    if window:
+        return {key: r.mean(flag) if flag in r.signals else 0.0 for flag, key in LIMIT_FLAGS.items()}
+    return {key: float(np.mean(r.signals[flag])) if flag in r.signals else 0.0 for flag, key in LIMIT_FLAGS.items()}
+
+
+def _limit_notes(r: HarvestResult, el: ElectricalParameters, what: str) -> None:
+    """Warnings when the store's charge limit stopped charging, the SOC left the OCV table, or the over-voltage
+    protection could not hold the DC link."""
+    s = r.signals
+    if el.soc_max is not None:
+        hit = np.flatnonzero(s["soc_limited"] > 0)
+        if hit.size:
+            plausibility(
+                f"{what}: the battery reached soc_max = {el.soc_max:g} at t = {s['t_s'][hit[0]]:.4g} s: charging "
+                f"stopped (the converter disabled, the damping at its passive value) for "
+                f"{100 * float(np.mean(s['soc_limited'])):.3g} % of the run; lower SOC_0 or raise Q_bat to harvest"
+            )
+    if el.ocv_soc is not None:
+        lo, hi = float(np.min(s["soc"])), float(np.max(s["soc"]))
+        if lo < el.ocv_soc[0] - 1e-12 or hi > el.ocv_soc[-1] + 1e-12:
+            plausibility(
+                f"{what}: the state of charge reaches {lo if lo < el.ocv_soc[0] else hi:.6g}, outside the OCV "
+                f"table's [{el.ocv_soc[0]:g}, {el.ocv_soc[-1]:g}]: the OCV is held at the table's end value there; "
+                "extend the table"
+            )
+    if el.V_dc_max is not None:
+        peak = float(np.max(s["v_dc"])) if s["v_dc"].size else 0.0
+        if peak > 1.05 * el.V_dc_max:
+            plausibility(
+                f"{what}: the DC link reaches {peak:.4g} V, more than 5 % above V_dc_max = {el.V_dc_max:g} V: the "
+                "over-voltage protection (duty_max) cannot draw enough current; raise duty_max or V_dc_max"
+            )
 
 
 def _plausibility(summary, el, what, resistive_load, omega_max, v_dc_max) -> None:

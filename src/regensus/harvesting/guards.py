@@ -554,13 +554,14 @@ def source_energy_bound(
 
     The generator's three EMFs behind ``r_s`` deliver at most ``Σ e_k²/(4 r_s) = 3 K_e² ω²/(8 r_s)``
     into any passive network (pointwise: ``(e − r j) j ≤ e²/4r``); the battery behind ``R_bat``
-    at most ``V_oc²/(4 R_bat)``, a supercapacitor at most its initial ``½ C_sc V_oc²``.
+    at most ``V_oc²/(4 R_bat)`` (the table's highest OCV), a supercapacitor at most its initial ``½ C_sc V_oc²``.
     ``omega_sq_integral`` is ``∫ ω² dt`` [rad²/s] (the recorded speeds), ``e0`` the initial energy [J].
     """
     e = e0 + 3 * el.K_e**2 * omega_sq_integral / (8 * el.r_s)
     if not resistive:
         if el.store == "battery":
-            e += el.V_oc**2 / (4 * el.R_bat) * duration
+            v_max = max(el.ocv_v) if el.ocv_v is not None else el.V_oc  # an OCV table: its highest OCV
+            e += v_max**2 / (4 * el.R_bat) * duration
         else:
             e += 0.5 * el.C_sc * el.V_oc**2
     return e

@@ -27,7 +27,8 @@ Invariants the kernels rely on (checked at import, below):
 * ``Ledger.load_resistor`` is the last term (the averaged model has none).
 
 numba caches each kernel keyed on its own source file only, so the slot
-numbers baked into a cached kernel would not follow an edit of this module.
+numbers baked into a cached kernel would not follow an edit of this module (nor
+would the averaged kernels follow an edit of the switched module's helpers they inline).
 :func:`drop_stale_kernels` (run by :mod:`~regensus.harvesting.chain` before the first
 kernel call of a process) guards against that with :data:`FINGERPRINT`.
 """
@@ -36,6 +37,7 @@ from __future__ import annotations
 
 import enum
 import zlib
+from pathlib import Path
 
 from numba.core.dispatcher import Dispatcher
 
@@ -111,6 +113,16 @@ class Param(Slots):
     inv_C_out = "1/F", "1/C_out"
     inv_det_M = "1/kg²", "1/det M, M the mass matrix with the inerter (0 on the dynamometer)"
     inv_eta_screw = "1", "1/η"
+    # limits (theory §10: generator, converter and store limits); 0 in a slot: that limit is off
+    T_max = "N·m", "torque limit: the controller clips T_ref to ±T_max (0: none)"
+    I_max = "A", "cycle-by-cycle peak inductor current limit (0: none)"
+    V_dc_max = "V", "DC-link over-voltage threshold: duty_max while v_dc > V_dc_max (0: none)"
+    I_charge_max = "A", "store charge-current limit, as the cap |T_ref| <= I_charge_max u_bat / |ω| (0: none)"
+    soc_max = "1", "charge limit: converter disabled while SOC >= soc_max (0: none)"
+    soc_0 = "1", "initial state of charge SOC_0"
+    inv_Q_bat = "1/C", "1/(3600 Q_bat): SOC per coulomb into the store"
+    n_ocv = "1", "points of the battery's OCV(SOC) table (0: V_oc + q/C_sc)"
+    ocv_table = "", "first of the 2 n_ocv slots ending P: the table's SOC [1] (increasing), then its OCV [V]"
 
 
 # ---- states --------------------------------------------------------------------------
@@ -200,6 +212,17 @@ class Rec(Slots):
     stroke = "m", "stroke x_u − x_s", "mean"
     a_rel = "m/s²", "relative acceleration ẍ_u − ẍ_s", "mean"
     v_dc_mean = "V", "DC-link (C_in) voltage", "mean"
+
+
+class LimRec(Slots):
+    """Columns of the limit record (theory §10), written by the kernels beside :class:`Rec` only when a limit
+    is set: 1 while the limit acts in the row's PWM period (averaged: the fraction of the row's steps)."""
+
+    torque_limited = "1", "T_ref clipped to ±T_max", "flag"
+    current_limited = "1", "the peak current limit I_max ended the on-time (averaged: capped the duty)", "flag"
+    voltage_limited = "1", "v_dc > V_dc_max: the over-voltage clamp raised the duty", "flag"
+    soc_limited = "1", "SOC >= soc_max: the converter disabled", "flag"
+    charge_limited = "1", "the charge-current limit I_charge_max capped T_ref", "flag"
 
 
 # ---- energy ledger ---------------------------------------------------------------------
@@ -305,6 +328,10 @@ class SwCtrl(Slots):
     counter = "1", "PWM periods since the start (samples when counter % n_ctrl == 0)"
     t_ref = "N·m", "T_ref at the last sample"
     t_meas = "N·m", "measured T_act at the last sample"
+    torque_limited = "1", "1 if the last sample clipped T_ref to ±T_max"
+    voltage_limited = "1", "1 if the last sample found v_dc > V_dc_max"
+    soc_limited = "1", "1 if the last sample found SOC >= soc_max"
+    charge_limited = "1", "1 if the last sample capped T_ref for I_charge_max"
     theta_ring = "rad", "first of speed_window slots: the latest encoder angles"
 
 
@@ -320,6 +347,14 @@ def sw_ctrl_length(speed_window: int) -> int:
     return int(SwCtrl.theta_ring) + int(speed_window)
 
 
+def param_length(n_ocv: int) -> int:
+    """Length of the parameter vector ``P`` with an OCV table of ``n_ocv`` points (0: none).
+
+    The table's ``2 n_ocv`` values start at :attr:`Param.ocv_table`, the last slot.
+    """
+    return max(int(Param.ocv_table) + 2 * int(n_ocv), len(Param))
+
+
 # ---- sizes and names -------------------------------------------------------------------------
 N_PARAMS = len(Param)
 N_MECH = len(Mech)
@@ -332,12 +367,14 @@ N_POWER = len(Power)
 N_PERIOD_SUM = len(PeriodSum)
 N_ROW_SUM = len(RowSum)
 N_AV_CTRL = len(AvCtrl)
+N_LIM = len(LimRec)
+LIM = tuple(LimRec.__members__)  #: limit-record column names, in column order
 
 REC = tuple(Rec.__members__)  #: record column names, in column order
 REC_UNITS = {c.name: c.unit for c in Rec}  #: record column -> SI unit ("1": dimensionless)
 LEDGER = tuple(Ledger.__members__)  #: energy-ledger term names, in slot order
 
-LAYOUTS = (Param, Mech, SwState, AvState, Phase, Rec, Ledger, Power, PeriodSum, RowSum, SwCtrl, AvCtrl)
+LAYOUTS = (Param, Mech, SwState, AvState, Phase, Rec, LimRec, Ledger, Power, PeriodSum, RowSum, SwCtrl, AvCtrl)
 
 
 # ---- invariants the kernels rely on ------------------------------------------------------------
@@ -350,14 +387,21 @@ def _check_invariants() -> None:
         raise RuntimeError("the first Power channels must be the Ledger terms, in order")
     if Ledger.load_resistor != N_LEDGER - 1:
         raise RuntimeError("Ledger.load_resistor must be the last term")
+    if Param.ocv_table != len(Param) - 1:
+        raise RuntimeError("Param.ocv_table must be the last slot (the OCV table follows it)")
     if SwCtrl.theta_ring != len(SwCtrl) - 1:
         raise RuntimeError("SwCtrl.theta_ring must be the last slot (the ring follows it)")
 
 
 _check_invariants()
 
-#: checksum of every layout's names and slots; compiled into each kernel module's probe
-FINGERPRINT = zlib.crc32(repr([(c.__name__, [(m.name, int(m)) for m in c]) for c in LAYOUTS]).encode())
+#: the source of the switched kernel module, whose shared helpers (mechanics, the store's OCV, the limits) the
+#: averaged kernels inline: numba keys the averaged module's cache on its own file only
+_SHARED_SOURCE = Path(__file__).with_name("switched.py").read_bytes()
+
+#: checksum of every layout's names and slots and of the shared helpers' source; compiled into each kernel
+#: module's probe
+FINGERPRINT = zlib.crc32(repr([(c.__name__, [(m.name, int(m)) for m in c]) for c in LAYOUTS]).encode() + _SHARED_SOURCE)
 
 
 _checked: set[str] = set()
@@ -398,6 +442,7 @@ __all__ = [
     "AvState",
     "Phase",
     "Rec",
+    "LimRec",
     "Ledger",
     "Power",
     "PeriodSum",
@@ -405,6 +450,7 @@ __all__ = [
     "SwCtrl",
     "AvCtrl",
     "sw_ctrl_length",
+    "param_length",
     "N_PARAMS",
     "N_MECH",
     "N_STATE",
@@ -416,6 +462,8 @@ __all__ = [
     "N_PERIOD_SUM",
     "N_ROW_SUM",
     "N_AV_CTRL",
+    "N_LIM",
+    "LIM",
     "REC",
     "REC_UNITS",
     "LEDGER",

@@ -146,7 +146,18 @@ def law_control(law, update_period_s: float = 1e-3) -> CallableDamping:
     return CallableDamping(LawReference(law), update_period_s)
 
 
-def parse_control(spec: str) -> Control:
+def chain_machine(electrical, lead: float | None):
+    """The :class:`~regensus.mechanics.control_laws.Machine` of the chain's PMSM behind its diode bridge, through
+    the ball screw of lead ``lead`` [m/rev]: ``c_sc = 3 κ K_e² / (2 r_s + 2 R_d) (2π/lead)²`` (theory §10.10;
+    diode thresholds, the inductance, C_in and the converter's losses neglected)."""
+    from regensus.mechanics.control_laws import pmsm_machine
+
+    if lead is None:
+        raise SettingsError("max-harvest needs the ball-screw lead to convert the PMSM's damping: set lead (m/rev)")
+    return pmsm_machine(electrical.K_e, electrical.r_s, lead, electrical.R_d)
+
+
+def parse_control(spec: str, machine=None, bounds: tuple[float, float] | None = None) -> Control:
     """Damping reference or fixed duty from its command-line form.
 
     Parameters
@@ -155,8 +166,13 @@ def parse_control(spec: str) -> Control:
         ``constant:C`` (``C`` in N·s/m, 0 … 1e7), ``piecewise:T0:C0,T1:C1,…`` (finite times [s]
         from 0, increasing; damping [N·s/m]), ``fixed-duty:D`` (duty [-] in [0, 1)), or a semi-active law
         ``skyhook:C_SKY``, ``groundhook:C_GND``, ``hybrid:C_SKY:C_GND``, ``add:C_MAX`` (gains [N·s/m]; the
-        reference is updated every 1 ms from the measured velocities, switched fidelity).
+        reference is updated every 1 ms from the measured velocities, switched fidelity), or ``max-harvest``
+        (the constant matched damping ``c_sc / 2`` of ``machine``, theory §10.10).
         NaN and infinite values are refused.
+    machine : regensus.mechanics.control_laws.Machine, optional
+        The machine whose matched damping ``max-harvest`` takes (:func:`chain_machine`); required for it.
+    bounds : (float, float), optional
+        ``(c_min, c_max)`` [N·s/m] the ``max-harvest`` damping is clipped to; default ``(0, 1e4)``.
 
     Returns
     -------
@@ -165,7 +181,7 @@ def parse_control(spec: str) -> Control:
     Raises
     ------
     SettingsError
-        For a form that cannot be read or a value out of range.
+        For a form that cannot be read or a value out of range, and ``max-harvest`` without a ``machine``.
 
     References
     ----------
@@ -191,11 +207,20 @@ def parse_control(spec: str) -> Control:
         return FixedDuty(value)
     if kind == "piecewise":
         return PiecewiseDamping(times, values)
-    from regensus.mechanics.control_laws import LAWS, parse_law
+    from regensus.mechanics.control_laws import HARVEST_LAW, LAWS, max_harvest_law, parse_law
 
     if kind in LAWS and kind != "constant":
         return law_control(parse_law(spec))
+    if kind == HARVEST_LAW:
+        if rest.strip():
+            raise SettingsError(f"{HARVEST_LAW} takes no gains (its damping is the machine's matched one): drop ':…'")
+        if machine is None:
+            raise SettingsError(
+                f"{HARVEST_LAW} needs the chain's machine for its matched damping: parse_control(spec, "
+                "machine=chain_machine(electrical, lead))"
+            )
+        return ConstantDamping(max_harvest_law(machine, *(bounds or (0.0, 1e4))).gains[0])
     raise SettingsError(
         f"cannot read control '{spec}': use constant:C_EQ, piecewise:0:C0,T1:C1, fixed-duty:D, or a semi-active "
-        "law skyhook:C_SKY, groundhook:C_GND, hybrid:C_SKY:C_GND, add:C_MAX"
+        "law skyhook:C_SKY, groundhook:C_GND, hybrid:C_SKY:C_GND, add:C_MAX, max-harvest"
     )

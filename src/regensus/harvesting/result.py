@@ -136,16 +136,46 @@ class HarvestResult:
         out[ok] = num[ok] / den[ok]
         return out
 
+    def torque_tracking_error(self) -> tuple[np.ndarray, np.ndarray]:
+        """The torque reference and the tracking error over the averaging window [N·m] (theory §10).
+
+        The error is ``T_brake − T_ref`` with ``T_brake = −T_act`` the true electromagnetic torque in the
+        reference's (braking) sense, ``P_M = T_brake ω``. A switched row holds the reference the controller set
+        at its start and the period mean of ``T_act``, so they pair as they are; an averaged row holds the
+        reference of its first step and the row mean of ``T_act``, so the reference is taken at the row's middle
+        (the mean of the row's start value and the next row's, the last row by its own start value).
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            ``T_ref`` and ``T_brake − T_ref`` [N·m] over the window's rows.
+        """
+        m = self.window_rows
+        ref = self.signals["torque_ref"]
+        if self.fidelity == "averaged" and ref.size > 1:
+            nxt = np.append(ref[1:], ref[-1])
+            ref_w = 0.5 * (ref[m] + nxt[m])
+        else:
+            ref_w = ref[m]
+        return ref_w, -self.signals["torque_act"][m] - ref_w
+
     @property
     def torque_tracking_error_rms(self) -> float:
-        """RMS of ``|T_ref| − |T_act,meas|`` over the window [N·m]."""
+        """RMS of ``T_brake − T_ref`` over the window [N·m] (:meth:`torque_tracking_error`)."""
         self.require_steady()
         cache = self.__dict__.setdefault("_means", {})
         if "·torque_rms" not in cache:
-            m = self.window_rows
-            e = np.abs(self.signals["torque_ref"][m]) - np.abs(self.signals["torque_meas"][m])
-            cache["·torque_rms"] = float(np.sqrt(np.mean(e * e)))
+            ref, e = self.torque_tracking_error()
+            cache["·torque_rms"] = float(np.sqrt(np.mean(e * e))) if e.size else 0.0
+            cache["·torque_ref_rms"] = float(np.sqrt(np.mean(ref * ref))) if ref.size else 0.0
         return cache["·torque_rms"]
+
+    @property
+    def torque_tracking_error_relative(self) -> float | None:
+        """The tracking error's RMS over the reference's RMS [-]; None when the reference is zero (fixed duty)."""
+        err = self.torque_tracking_error_rms
+        ref = self.__dict__["_means"]["·torque_ref_rms"]
+        return err / ref if ref > 0 else None
 
     @property
     def conduction_mode(self) -> str:
@@ -189,8 +219,8 @@ class HarvestResult:
         if lo < 0.0 or hi > 1.0:
             plausibility(
                 f"{self.check_what or 'harvesting chain'}: the battery's state of charge reaches "
-                f"{hi if hi > 1.0 else lo:.6g}, outside [0, 1]; the store model has no charge limits: "
-                "raise Q_bat or SOC_0 headroom, or shorten the run"
+                f"{hi if hi > 1.0 else lo:.6g}, outside [0, 1]: "
+                "raise Q_bat or SOC_0 headroom, set soc_max (charging stops there), or shorten the run"
             )
         return out
 
@@ -205,6 +235,7 @@ class HarvestResult:
             "energy_residual_j": self.energy_residual_j,
             "energy_relative_residual": self.ledger["relative_residual"],
             "torque_tracking_error_rms_nm": self.torque_tracking_error_rms,
+            "torque_tracking_error_relative": self.torque_tracking_error_relative,
             "power_generator_w": self.power_in_w,
             "dc_link_voltage_v": self.mean("v_dc_mean"),
             "inductor_current_mean_a": self.mean("i_L_mean"),
@@ -212,6 +243,10 @@ class HarvestResult:
             "conduction_mode": self.conduction_mode,
             "battery_current_mean_a": self.mean("i_bat"),
             "state_of_charge_end": float(self.signals["soc"][-1]),
+            **{  # share of the window each limit held (0 when the limit is not set; theory §10.5)
+                f"{flag}_fraction": self.mean(flag) if flag in self.signals else 0.0
+                for flag in ("torque_limited", "current_limited", "voltage_limited", "soc_limited", "charge_limited")
+            },
             "window_s": list(self.window_s),
             "fidelity": self.fidelity,
         }

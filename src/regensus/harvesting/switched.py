@@ -47,6 +47,7 @@ from regensus.harvesting.layout import (
     N_REC,
     N_STATE,
     REC,
+    LimRec,
     Mech,
     Param,
     PeriodSum,
@@ -70,6 +71,11 @@ __all__ = [
     "N_PARAMS",
     "N_STATE",
     "fill_reciprocals",
+    "ocv_lookup",
+    "open_circuit_voltage",
+    "limit_reference",
+    "protect_duty",
+    "has_limits",
     "mechanics",
     "record_start",
     "run_periods",
@@ -89,6 +95,9 @@ def fill_reciprocals(P: np.ndarray) -> np.ndarray:
 
 _S3 = math.sqrt(3.0) / 2.0
 
+#: width of the DC-link over-voltage clamp's proportional band, as a fraction of V_dc_max
+OVERVOLTAGE_BAND = 0.1
+
 
 @numba.njit(cache=True, inline="always")
 def _phase_sines(theta_e, s):
@@ -105,6 +114,92 @@ def _phase_currents(y, j):
     j[Phase.a] = y[SwState.j_a]
     j[Phase.b] = y[SwState.j_b]
     j[Phase.c] = -y[SwState.j_a] - y[SwState.j_b]
+
+
+@numba.njit(cache=True, inline="always")
+def ocv_lookup(P, q):
+    """Battery OCV [V] after the charge ``q`` [C]: the table of :attr:`~regensus.harvesting.layout.Param.ocv_table`,
+    piecewise linear in ``SOC = SOC_0 + q / (3600 Q_bat)``, held at its end values outside the table."""
+    n = int(P[Param.n_ocv])
+    base = Param.ocv_table
+    soc = P[Param.soc_0] + q * P[Param.inv_Q_bat]
+    if soc <= P[base]:
+        return P[base + n]
+    if soc >= P[base + n - 1]:
+        return P[base + 2 * n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:  # P[base + lo] <= soc < P[base + hi]
+        mid = (lo + hi) // 2
+        if P[base + mid] <= soc:
+            lo = mid
+        else:
+            hi = mid
+    s0 = P[base + lo]
+    v0 = P[base + n + lo]
+    return v0 + (P[base + n + hi] - v0) * (soc - s0) / (P[base + hi] - s0)
+
+
+@numba.njit(cache=True, inline="always")
+def open_circuit_voltage(P, q):
+    """Store open-circuit voltage [V] after the charge ``q`` [C]: ``V_oc + q/C_sc`` (a battery: ``V_oc``), or the
+    battery's OCV(SOC) table (theory §10)."""
+    if P[Param.n_ocv] > 0.0:
+        return ocv_lookup(P, q)
+    return P[Param.V_oc] + q * P[Param.inv_C_sc]
+
+
+@numba.njit(cache=True)
+def limit_reference(P, t_ref, om_m, v_out):
+    """The torque reference after the torque limit ``T_max`` and the charge-current limit ``I_charge_max``
+    (``|T_ref| <= I_charge_max u_bat / |ω|``, the lossless power the store may take); returns
+    (T_ref, torque-limited flag, charge-limited flag)."""
+    tl = 0.0
+    cl = 0.0
+    tmax = P[Param.T_max]
+    if tmax > 0.0 and abs(t_ref) > tmax:
+        t_ref = tmax if t_ref > 0.0 else -tmax
+        tl = 1.0
+    ich = P[Param.I_charge_max]
+    if ich > 0.0 and abs(t_ref) * abs(om_m) > ich * max(v_out, 0.0):
+        cap = ich * max(v_out, 0.0) / abs(om_m)
+        t_ref = cap if t_ref > 0.0 else -cap
+        cl = 1.0
+    return t_ref, tl, cl
+
+
+@numba.njit(cache=True)
+def protect_duty(P, duty, vdc, q):
+    """The duty after the store's charge limit (converter disabled, duty 0, while ``SOC >= soc_max``) and the
+    DC-link over-voltage clamp (while ``v_dc > V_dc_max`` the duty is at least
+    ``duty_max (v_dc − V_dc_max) / (OVERVOLTAGE_BAND V_dc_max)``, at most ``duty_max``); returns (duty,
+    over-voltage flag, SOC-limit flag)."""
+    vl = 0.0
+    sl = 0.0
+    smax = P[Param.soc_max]
+    if smax > 0.0 and P[Param.soc_0] + q * P[Param.inv_Q_bat] >= smax:
+        return 0.0, vl, 1.0
+    vmax = P[Param.V_dc_max]
+    if vmax > 0.0 and vdc > vmax:
+        # proportional over-voltage clamp: the duty rises from the PI's value to duty_max across a band of
+        # OVERVOLTAGE_BAND V_dc_max above the threshold
+        d_ov = P[Param.duty_max] * min((vdc - vmax) / (OVERVOLTAGE_BAND * vmax), 1.0)
+        if d_ov > duty:
+            duty = d_ov
+        vl = 1.0
+    return duty, vl, sl
+
+
+@numba.njit(cache=True, inline="always")
+def has_limits(P):
+    """True if any limit of the chain is set (the kernels skip their limit code otherwise)."""
+    return (
+        P[Param.T_max] > 0.0
+        or P[Param.I_max] > 0.0
+        or P[Param.V_dc_max] > 0.0
+        or P[Param.I_charge_max] > 0.0
+        or P[Param.soc_max] > 0.0
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -264,7 +359,7 @@ def _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, j, u):
             i_sw = 0.0
             i_d = 0.0
         dy[SwState.v_dc] = (i_rect - i_sw) * P[Param.inv_C_in]
-        voc = P[Param.V_oc] + y[SwState.q_store] * P[Param.inv_C_sc]
+        voc = open_circuit_voltage(P, y[SwState.q_store])
         i_bat = (vo - voc) * P[Param.inv_R_bat]
         dy[SwState.v_out] = (i_d - i_bat) * P[Param.inv_C_out]
         dy[SwState.q_store] = i_bat
@@ -388,8 +483,13 @@ def _period_sums(per, pw, ym, w):
 
 
 @numba.njit(cache=True)
-def _segment(P, y, t, dt, n, g0, slope, t0, switch, cond, E, per, work):
+def _segment(P, y, t, dt, n, g0, slope, t0, switch, cond, E, per, work, i_cap):
     """``n`` midpoint steps of length ``dt`` with the switch fixed; accumulates ledger and period sums.
+
+    ``i_cap`` [A] (switch on; 0: none): the cycle-by-cycle current limit. The step in which the inductor
+    current would pass it (Euler predictor) ends there and so does the segment: the switch turns off.
+    Returns (time reached, flag): the flag is 1.0 if the on-state was cut by ``i_cap``, or (switch off)
+    if the inductor current reached zero (DCM).
 
     ``switch``: 1.0 switch on, 0.0 off — a float, not a bool, so that numba compiles one
     specialisation of this function and of :func:`_rates` (the literals ``True``/``False`` would
@@ -406,6 +506,11 @@ def _segment(P, y, t, dt, n, g0, slope, t0, switch, cond, E, per, work):
         _rates(P, y, t, g0, slope, t0, sw_on, cond, dy, pw, s, jj, uu)
         h = dt
         ending = False
+        cut = False
+        # on state with a current limit: end the step (and the on-time) where i_L reaches i_cap
+        if sw_on and i_cap > 0.0 and y[SwState.i_L] + dt * dy[SwState.i_L] > i_cap:
+            h = max(i_cap - y[SwState.i_L], 0.0) / dy[SwState.i_L] if dy[SwState.i_L] > 0.0 else 0.0
+            cut = True
         # off state: if the inductor current would reach zero within the step (Euler predictor),
         # step only up to that instant (end of conduction, DCM) and complete the step idle
         if not sw_on and y[SwState.i_L] > 0.0 and y[SwState.i_L] + dt * dy[SwState.i_L] < 0.0:
@@ -424,7 +529,7 @@ def _segment(P, y, t, dt, n, g0, slope, t0, switch, cond, E, per, work):
         for k in range(N_LEDGER):  # the first N_LEDGER power channels are the ledger terms' rates
             E[k] += pw[k] * h
         _period_sums(per, pw, ym, h)
-        if h < dt:  # rest of the step with the inductor idle
+        if h < dt and not cut:  # rest of the step with the inductor idle
             for i in range(N_STATE):
                 y0[i] = y[i]
             hr = dt - h
@@ -442,6 +547,8 @@ def _segment(P, y, t, dt, n, g0, slope, t0, switch, cond, E, per, work):
             per[PeriodSum.i_L_max] = y[SwState.i_L]
         if y[SwState.i_L] < per[PeriodSum.i_L_min]:
             per[PeriodSum.i_L_min] = y[SwState.i_L]
+        if cut:  # the switch turns off at the current limit
+            return t + h, 1.0
         t += dt
     return t, dcm
 
@@ -475,13 +582,14 @@ def _quantise(x, q):
 
 
 @numba.njit(cache=True)
-def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
+def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
     """Advance ``n_periods`` PWM periods from time ``t``.
 
     g (n_periods + 1,): road at the period boundaries [m]; c_ref (n_periods,):
     reference c_eq [N·s/m] per period; ctrl: the controller state
     (:class:`~regensus.harvesting.layout.SwCtrl`, length ``sw_ctrl_length(speed_window)``);
-    writes one row of ``rec`` per period; returns the new time.
+    writes one row of ``rec`` per period, and (only when a limit is set, :func:`has_limits`) one row of
+    ``lrec`` (:class:`~regensus.harvesting.layout.LimRec`; otherwise any (1, N_LIM) array); returns the new time.
     """
     T = P[Param.T_pwm]
     nsub = int(P[Param.n_sub])
@@ -493,6 +601,8 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
     adc_q = P[Param.adc_step]
     adc_r = P[Param.adc_range]
     n_ctrl = int(P[Param.n_ctrl])
+    limits = has_limits(P)
+    i_cap = P[Param.I_max]  # 0: no current limit
     work = (
         np.zeros(N_STATE),
         np.zeros(N_STATE),
@@ -541,6 +651,10 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
             iq = (2.0 / 3.0) * (-ia * s[Phase.a] - ib * s[Phase.b] - ic * s[Phase.c])
             t_meas = 1.5 * npp * (Ke / npp) * iq
             t_ref = om_m * c_ref[kp] / (G * G)
+            if limits:
+                t_ref, ctrl[SwCtrl.torque_limited], ctrl[SwCtrl.charge_limited] = limit_reference(
+                    P, t_ref, om_m, y[SwState.v_out]
+                )
             if P[Param.fixed_duty] > 0.5:
                 duty = P[Param.duty]
             else:
@@ -552,6 +666,10 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
                     ctrl[SwCtrl.integrator] = integ
                 u_pi = P[Param.K_p] * err + integ
                 duty = min(max(u_pi, P[Param.duty_min]), P[Param.duty_max])
+            if limits:
+                duty, ctrl[SwCtrl.voltage_limited], ctrl[SwCtrl.soc_limited] = protect_duty(
+                    P, duty, y[SwState.v_dc], y[SwState.q_store]
+                )
             ctrl[SwCtrl.duty] = duty
             ctrl[SwCtrl.t_ref] = t_ref
             ctrl[SwCtrl.t_meas] = t_meas
@@ -584,11 +702,21 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec):
         slope = (g[kp + 1] - g[kp]) / T
         t0 = t
         t_on = duty * T
+        if limits:
+            lr = lrec[kp]
+            lr[LimRec.torque_limited] = ctrl[SwCtrl.torque_limited]
+            lr[LimRec.charge_limited] = ctrl[SwCtrl.charge_limited]
+            lr[LimRec.voltage_limited] = ctrl[SwCtrl.voltage_limited]
+            lr[LimRec.soc_limited] = ctrl[SwCtrl.soc_limited]
+            lr[LimRec.current_limited] = 0.0
         dcm = 0.0
         if t_on > 0.0:
-            t, d1 = _segment(P, y, t, t_on / nsub, nsub, g[kp], slope, t0, 1.0, cond, E, per, work)
+            t, d1 = _segment(P, y, t, t_on / nsub, nsub, g[kp], slope, t0, 1.0, cond, E, per, work, i_cap)
+            if d1 > 0.0:  # the switch turned off when i_L reached I_max (cycle-by-cycle current limit)
+                t_on = t - t0
+                lrec[kp, LimRec.current_limited] = 1.0
         if T - t_on > 0.0:
-            t, d2 = _segment(P, y, t, (T - t_on) / nsub, nsub, g[kp], slope, t0, 0.0, cond, E, per, work)
+            t, d2 = _segment(P, y, t, (T - t_on) / nsub, nsub, g[kp], slope, t0, 0.0, cond, E, per, work, 0.0)
             dcm = d2
         t = t0 + T
         r[Rec.p_gen] = per[PeriodSum.p_gen] / T

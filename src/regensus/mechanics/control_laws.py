@@ -15,7 +15,11 @@ force of the other sign gets ``c_min``.
 * **hybrid** ``c_sky, c_gnd``: the sum of both wanted forces, ``F = −c_sky v_s + c_gnd v_u``;
 * **add** (acceleration-driven damping, Savaresi et al. 2005) ``c_max``: ``c_max`` when
   ``a_s ṡ < 0`` (the damper then brakes the body's acceleration), else ``c_min``;
-* **constant** ``c``: ``c`` at all times.
+* **constant** ``c``: ``c`` at all times;
+* **max-harvest** (no gains): the constant ``c_match = c_sc / 2`` that draws the most electrical power from a
+  machine with winding resistance at a given stroke velocity (matched load), clipped to ``[c_min, c_max]``.
+  ``c_sc`` is the machine's short-circuit damping (:class:`Machine`); the law is a ``constant`` law once the
+  machine is known (:func:`max_harvest_law`), so the compiled integrator needs no code of its own.
 
 Every law is a pure, vectorised function of arrays (any broadcastable shape), used by
 the harvesting chain's controller and by post-processing; the compiled integrator's
@@ -29,7 +33,7 @@ References
 .. [2] S. M. Savaresi, E. Silani, S. Bittanti, "Acceleration-Driven-Damper (ADD): an optimal
    control algorithm for comfort-oriented semiactive suspensions", *Journal of Dynamic
    Systems, Measurement, and Control* 127(2) (2005).
-.. [3] regensus theory manual, docs/theory.md §10.8.
+.. [3] regensus theory manual, docs/theory.md §10.8, §10.10 (max-harvest).
 """
 
 from __future__ import annotations
@@ -69,12 +73,15 @@ class DampingLaw:
         The law's gains [N·s/m], in :data:`LAWS` order (``add``: its ``c_max``).
     c_min, c_max : float
         Bounds of the damping the hardware can give [N·s/m], ``0 <= c_min <= c_max``.
+    label : str, default ""
+        What set the gains (``"max-harvest"`` for :func:`max_harvest_law`); only :meth:`describe` shows it.
     """
 
     law: str
     gains: tuple[float, ...]
     c_min: float = 0.0
     c_max: float = DEFAULT_C_MAX
+    label: str = ""  #: what set the gains, e.g. "max-harvest" (shown by :meth:`describe`; no effect on ``c``)
 
     def __post_init__(self):
         if not isinstance(self.law, str) or self.law not in LAWS:
@@ -129,7 +136,8 @@ class DampingLaw:
 
     def describe(self) -> str:
         g = ", ".join(f"{n} = {v:g}" for n, v in zip(LAWS[self.law], self.gains))
-        return f"{self.law} ({g} N·s/m; c in [{self.c_min:g}, {self.c_max:g}] N·s/m)"
+        text = f"{self.law} ({g} N·s/m; c in [{self.c_min:g}, {self.c_max:g}] N·s/m)"
+        return f"{self.label}: {text}" if self.label else text
 
 
 def motion_arrays(v_s, v_u, a_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -164,18 +172,175 @@ def _gain(value: Any, what: str) -> float:
     return v
 
 
-def parse_law(spec: str, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX) -> DampingLaw:
+def parse_law(
+    spec: str, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX, machine: Machine | None = None
+) -> DampingLaw:
     """A :class:`DampingLaw` from its command-line form ``skyhook:2500``, ``groundhook:C``,
-    ``hybrid:C_SKY:C_GND``, ``add:C_MAX`` or ``constant:C`` (gains in N·s/m); :class:`SettingsError` in one
-    line for anything else."""
+    ``hybrid:C_SKY:C_GND``, ``add:C_MAX``, ``constant:C`` (gains in N·s/m) or ``max-harvest`` (no gains: the
+    matched damping of ``machine``, :func:`max_harvest_law`); :class:`SettingsError` in one line for anything
+    else, and for ``max-harvest`` without a ``machine``."""
     if not isinstance(spec, str):
         raise SettingsError(f"a damping law is a string such as 'skyhook:2500', got {type(spec).__name__}")
     name, *parts = spec.strip().split(":")
-    name = name.lower()
+    name = name.strip().lower()
+    if name == HARVEST_LAW:
+        if parts:
+            raise SettingsError(f"{HARVEST_LAW} takes no gains (its damping is the machine's matched one): drop ':…'")
+        return max_harvest_law(machine, c_min, c_max)
     if name not in LAWS:
         raise SettingsError(
             f"cannot read the damping law '{spec[:60]}': use skyhook:C_SKY, groundhook:C_GND, hybrid:C_SKY:C_GND, "
-            "add:C_MAX or constant:C (N·s/m)"
+            "add:C_MAX, constant:C (N·s/m) or max-harvest"
         )
     gains = tuple(_gain(g, f"{name} gain '{g[:20]}'") for g in parts)
     return DampingLaw(name, gains, c_min, c_max)
+
+
+#: the command-line name of the harvest-maximising law (a ``constant`` law once its machine is known)
+HARVEST_LAW = "max-harvest"
+#: mean over an electrical period of sin²(θ + π/3 − kπ/3) on its 60° sectors: the ripple factor of a three-phase
+#: bridge's squared line-to-line back-EMF, ½ + 3√3/(4π) (theory §3.1, :func:`regensus.harvesting.pmsm.resistive_load_damping`)
+BRIDGE_RIPPLE_MEAN = 0.5 + 3.0 * math.sqrt(3.0) / (4.0 * math.pi)
+#: quarter-car presets without an electrical table whose EMD is that of another preset's electrical chain: study
+#: A's car and rig share one ball screw and motor (lead 0.016 m, J_M, J_S; li2019_rig's notes), so the car's
+#: machine is the PMSM of li2019_rig's [electrical] table (tested: the two presets' lead, J_M, J_S are equal)
+MACHINE_OF_PRESET: dict[str, str] = {"li2019_car": "li2019_rig"}
+
+
+@dataclass(frozen=True)
+class Machine:
+    """An EMD's machine seen from the stroke: its short-circuit damping and where that comes from (theory §10.10).
+
+    A machine of back-EMF ``e = k ṡ`` and loop resistance ``R`` on a load ``R_L`` damps the stroke with
+    ``c = k² / (R + R_L)``: ``c_sc = k² / R`` on a short circuit, and the load takes the share
+    ``R_L / (R + R_L) = 1 − c / c_sc`` of the absorbed power ``c ṡ²`` (inductance neglected).
+
+    Parameters
+    ----------
+    c_sc : float
+        Short-circuit damping [N·s/m], > 0.
+    source : str
+        Where ``c_sc`` comes from (shown in results).
+    """
+
+    c_sc: float
+    source: str
+
+    def __post_init__(self):
+        c = _gain(self.c_sc, "the machine's short-circuit damping c_sc")
+        if c <= 0.0:
+            raise SettingsError("the machine's short-circuit damping c_sc must be > 0 N·s/m")
+        object.__setattr__(self, "c_sc", c)
+
+    @property
+    def c_match(self) -> float:
+        """Matched-load damping ``c_sc / 2`` [N·s/m]: the load resistance equals the loop resistance."""
+        return 0.5 * self.c_sc
+
+    def electrical_power(self, c, stroke_velocity) -> np.ndarray:
+        """Electrical power delivered to the load [W] at damping ``c`` [N·s/m] and stroke velocity [m/s]:
+        ``c ṡ² (1 − c / c_sc)``; negative where ``c > c_sc`` (a damping beyond the short circuit needs a negative
+        load: a converter driving current from the store)."""
+        c = np.asarray(c, dtype=float)
+        return c * np.asarray(stroke_velocity, dtype=float) ** 2 * (1.0 - c / self.c_sc)
+
+
+def linear_motor_machine(k_e: float, k_f: float, R_int: float) -> Machine:
+    """:class:`Machine` of a linear motor: ``c_sc = k_e k_f / R_int`` [N·s/m] (theory §1.2 with ``R_load = 0``).
+
+    Parameters
+    ----------
+    k_e : float
+        Back-EMF constant [V·s/m].
+    k_f : float
+        Force constant [N/A].
+    R_int : float
+        Winding resistance [Ω], > 0.
+    """
+    return Machine(k_e * k_f / R_int, f"linear motor k_e k_f / R_int = {k_e:g}·{k_f:g}/{R_int:g}")
+
+
+def pmsm_machine(K_e: float, r_s: float, lead: float, R_d: float = 0.0) -> Machine:
+    """:class:`Machine` of a three-phase PMSM behind a diode bridge, through a ball screw (theory §3.1, §10.10).
+
+    Two phases conduct at a time: the loop resistance is ``2 r_s + 2 R_d`` and the rotary damping on a DC load
+    ``R_L`` averages ``3 κ K_e² / (2 r_s + 2 R_d + R_L)`` over an electrical period (``κ`` =
+    :data:`BRIDGE_RIPPLE_MEAN`), so ``c_sc = 3 κ K_e² / (2 r_s + 2 R_d) · (2π / lead)²`` [N·s/m].
+    Diode thresholds and the inductance are neglected.
+
+    Parameters
+    ----------
+    K_e : float
+        Phase back-EMF peak per mechanical rad/s [V·s/rad].
+    r_s : float
+        Stator resistance per phase [Ω].
+    lead : float
+        Ball-screw lead [m/rev].
+    R_d : float, default 0
+        Diode slope resistance [Ω].
+    """
+    loop = 2.0 * r_s + 2.0 * R_d
+    c_sc = 3.0 * BRIDGE_RIPPLE_MEAN * K_e**2 / loop * (2.0 * math.pi / lead) ** 2
+    return Machine(c_sc, f"PMSM K_e = {K_e:g} V·s/rad, r_s = {r_s:g} Ω, R_d = {R_d:g} Ω through lead {lead:g} m")
+
+
+def machine_of(params: Any, electrical: Any = None, where: str = "") -> Machine | None:
+    """The :class:`Machine` of a quarter car's EMD, or None when no machine resistance is known.
+
+    Parameters
+    ----------
+    params : SuspensionParameters
+        The car's parameters: a linear motor (``k_e``, ``k_f``, ``R_int`` all set) is used first.
+    electrical : ElectricalParameters, optional
+        A PMSM chain (``K_e``, ``r_s``, ``R_d``), converted through ``params.lead``.
+    where : str
+        Where ``electrical`` comes from (appended to the machine's source).
+    """
+    if params.k_e is not None and params.k_f is not None and params.R_int is not None:
+        return linear_motor_machine(params.k_e, params.k_f, params.R_int)
+    if electrical is not None and params.lead is not None:
+        m = pmsm_machine(electrical.K_e, electrical.r_s, params.lead, electrical.R_d)
+        return Machine(m.c_sc, m.source + (f" ({where})" if where else ""))
+    return None
+
+
+def preset_machine(preset: str, params: Any) -> Machine | None:
+    """The :class:`Machine` of a quarter-car preset's EMD with the run's ``params``: its linear motor, else its
+    own ``[electrical]`` PMSM, else the PMSM of the preset sharing its EMD (:data:`MACHINE_OF_PRESET`), else None.
+
+    Raises
+    ------
+    PresetError
+        For an unknown preset.
+    """
+    from regensus.parameters.presets import load_preset
+
+    pr = load_preset(preset)
+    if pr.electrical is not None:
+        return machine_of(params, pr.electrical, f"{preset} [electrical]")
+    other = MACHINE_OF_PRESET.get(preset)
+    if other is not None:
+        return machine_of(params, load_preset(other).electrical, f"{other} [electrical], the same EMD")
+    return machine_of(params)
+
+
+def max_harvest_law(machine: Machine | None, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX) -> DampingLaw:
+    """The harvest-maximising law: the constant matched damping ``c_sc / 2`` of ``machine`` clipped to
+    ``[c_min, c_max]`` [N·s/m] (theory §10.10), a ``constant`` :class:`DampingLaw` labelled ``max-harvest``.
+
+    Raises
+    ------
+    SettingsError
+        When ``machine`` is None (no winding resistance known, so no matched load), or for bad bounds.
+    """
+    if machine is None:
+        raise SettingsError(
+            f"{HARVEST_LAW} needs the machine's winding resistance, and this model gives none (an ideal EMD, or no EMD): give a "
+            "linear motor with --set k_e=… --set k_f=… --set R_int=…, or use a preset with an electrical chain"
+        )
+    if not isinstance(machine, Machine):
+        raise SettingsError(f"machine must be a Machine (control_laws.pmsm_machine, …), got {type(machine).__name__}")
+    lo, hi = _gain(c_min, "c_min"), _gain(c_max, "c_max")
+    if not lo <= hi:
+        raise SettingsError(f"c_min = {lo:g} must not exceed c_max = {hi:g} N·s/m")
+    return DampingLaw("constant", (min(max(machine.c_match, lo), hi),), lo, hi, label=HARVEST_LAW)

@@ -76,6 +76,13 @@ DP5_STABILITY = 3.3
 MAX_STEPS_PER_SAMPLE = 100
 
 ELEMENTS = ("passive", "motor", "friction", "stop")
+#: the ledger rows of the motion rectifier (theory §10.4), in :meth:`NonlinearEnergyLedger.to_dict` only with it
+RECTIFIER_ROWS = (
+    "dissipated_motor_engaged_j",
+    "dissipated_motor_coasting_j",
+    "generator_energy_change_j",
+    "engagement_loss_j",
+)
 
 
 def is_linear(params: SuspensionParameters) -> bool:
@@ -113,6 +120,7 @@ def coefficients(params: SuspensionParameters, tire_damping: float = 0.0, law: D
     coef[nk.K_STOP] = p.k_stop
     coef[nk.M_S], coef[nk.M_U], coef[nk.B] = p.m_s, p.m_u, p.inertance
     coef[nk.K_S], coef[nk.K_T], coef[nk.C_T] = p.k_s, p.k_t, tire_damping
+    coef[nk.B_GEN] = p.generator_inertance if p.transmission == "rectifier" else 0.0
     coef[nk.LAW] = nk.LAW_NONE
     if law is not None:
         coef[nk.LAW] = nk.LAW_CODES[law.law]
@@ -216,13 +224,27 @@ class NonlinearEnergyLedger(EnergyLedger):
 
     dissipated_friction_j: float = 0.0  #: ∫ F_friction ṡ dt [J]
     stop_energy_peak_j: float = 0.0  #: largest energy held in a stop spring at a sample [J]
+    #: the motion rectifier's rows (theory §10.4; in :meth:`to_dict` only with it): the EM dissipation while
+    #: the clutch is engaged and while the generator coasts (their sum is ``dissipated_motor_j``), the change of
+    #: the generator flywheel's kinetic energy ½ b_g w² (part of ``stored_change_j``) and the clutch's
+    #: engagement loss (plastic impacts; 0 to rounding when the speeds match at engagement, as they do with the
+    #: events located)
+    rectifier: bool = False
+    dissipated_motor_engaged_j: float = 0.0
+    dissipated_motor_coasting_j: float = 0.0
+    generator_energy_change_j: float = 0.0
+    engagement_loss_j: float = 0.0
 
     @property
     def relative_residual(self) -> float:
         scale = max(
             abs(self.road_work_j),
             abs(self.stored_change_j),
-            self.dissipated_damper_j + self.dissipated_motor_j + self.dissipated_tire_j + self.dissipated_friction_j,
+            self.dissipated_damper_j
+            + self.dissipated_motor_j
+            + self.dissipated_tire_j
+            + self.dissipated_friction_j
+            + self.engagement_loss_j,
             self.peak_spring_energy_j,
             1e-300,
         )
@@ -231,6 +253,10 @@ class NonlinearEnergyLedger(EnergyLedger):
     def to_dict(self) -> dict:
         d = super().to_dict()
         d["relative_residual"] = self.relative_residual
+        del d["rectifier"]
+        if not self.rectifier:
+            for k in RECTIFIER_ROWS:
+                del d[k]
         return d
 
 
@@ -247,6 +273,11 @@ class NonlinearSimulationResult(SimulationResult):
     rtol: float = DEFAULT_RTOL
     law: DampingLaw | None = None  #: the semi-active law that set the EM damping (None: the constant ``c_e``)
     em_damping_signal: np.ndarray | None = None  #: the law's EM damping at the samples [N·s/m] (with a law)
+    #: with the motion rectifier (theory §10.4): the generator's stroke-equivalent speed w [m/s] and whether the
+    #: clutch is engaged (1.0/0.0) at the samples, and the clutch switches (engagements and disengagements)
+    generator_speed_signal: np.ndarray | None = None
+    clutch_engaged_signal: np.ndarray | None = None
+    clutch_switches: int = 0
 
     def element_forces(self) -> dict[str, np.ndarray]:
         """``passive``, ``motor``, ``friction``, ``stop`` forces on the body [N] at the samples."""
@@ -255,11 +286,19 @@ class NonlinearSimulationResult(SimulationResult):
         forces = damper_force(self.params, self.states[:, 2] - self.states[:, 0], rate)
         if self.em_damping_signal is not None:
             forces["motor"] = self.em_damping_signal * rate
+        if self.clutch_engaged_signal is not None:  # the rectifier: EM force on the stroke only while engaged
+            forces["motor"] = forces["motor"] * self.clutch_engaged_signal
         return forces
 
     @property
+    def engaged_fraction(self) -> float | None:
+        """Share of the samples at which the rectifier's clutch is engaged [-] (None without the rectifier)."""
+        return None if self.clutch_engaged_signal is None else float(np.mean(self.clutch_engaged_signal))
+
+    @property
     def power_motor_min_w(self) -> float:
-        """The smallest instantaneous EM power ``c_e ṡ²`` at the samples [W]: ≥ 0 for passive hardware."""
+        """The smallest instantaneous EM power ``c_e ṡ²`` (rectifier: ``c_e w²``) at the samples [W]: ≥ 0 for
+        passive hardware."""
         return float(np.min(self["power_motor_w"]))
 
     @property
@@ -299,6 +338,8 @@ class NonlinearSimulationResult(SimulationResult):
 
     def __getitem__(self, name: str) -> np.ndarray:
         key = {"power_damper_w": "passive", "power_motor_w": "motor", "power_friction_w": "friction"}
+        if name == "power_motor_w" and self.generator_speed_signal is not None:  # the generator's, coasting too
+            return self.c_e * self.generator_speed_signal**2
         if name in key:
             return self.element_forces()[key[name]] * (self.states[:, 3] - self.states[:, 1])
         if name == "stop_force":
@@ -312,6 +353,14 @@ class NonlinearSimulationResult(SimulationResult):
         return self.energy.dissipated_friction_j / (self.time_s[-1] - self.time_s[0])
 
 
+def stroke_inertance(params: SuspensionParameters) -> float:
+    """The inertance that always acts on the stroke [kg]: all of ``b`` for the direct transmission; with the
+    motion rectifier (theory §10.4) the screw's side only, ``b − generator_inertance``."""
+    if params.transmission == "rectifier":
+        return max(params.inertance - params.generator_inertance, 0.0)
+    return params.inertance
+
+
 def _check_rtol(rtol) -> float:
     return check_number("rtol", rtol, lo=RTOL_RANGE[0], hi=RTOL_RANGE[1], unit="")
 
@@ -322,7 +371,7 @@ def fastest_rate(params: SuspensionParameters, tire_damping: float = 0.0, em_dam
     frequencies with the stops engaged."""
     p = params
     coef = coefficients(p, tire_damping)
-    mu = p.m_s * p.m_u / (p.m_s + p.m_u) + p.inertance  # mass of the relative motion
+    mu = p.m_s * p.m_u / (p.m_s + p.m_u) + stroke_inertance(p)  # mass of the relative motion (coasting: least)
     c_em = p.em_damping if em_damping_max is None else em_damping_max
     c_max = max(coef[0], coef[1], coef[3]) + c_em + p.c_fric + p.F_c / p.friction_smoothing_m_s
     k_rel = p.k_s + (p.k_stop if p.stroke_max is not None else 0.0) + p.k_t
@@ -338,7 +387,7 @@ def rate_terms(
     stops the springs')."""
     p = params
     coef = coefficients(p, tire_damping)
-    mu = p.m_s * p.m_u / (p.m_s + p.m_u) + p.inertance
+    mu = p.m_s * p.m_u / (p.m_s + p.m_u) + stroke_inertance(p)
     c_em = p.em_damping if em_damping_max is None else em_damping_max
     k_rel = p.k_s + (p.k_stop if p.stroke_max is not None else 0.0) + p.k_t
     return {
@@ -438,8 +487,14 @@ def simulate_nonlinear_samples(
         raise ParameterError(
             f"model must be a QuarterCar, got {type(model).__name__}; build one with QuarterCar.from_preset(name)"
         )
+    rectifier = model.params.transmission == "rectifier"
     if law is not None:
         law = check_law(law)
+        if rectifier:
+            raise SettingsError(
+                "a semi-active law with transmission = 'rectifier' is not modelled: use the constant c_e, or "
+                "transmission = 'direct' with the law"
+            )
     rtol = _check_rtol((DEFAULT_RTOL if law is None else DEFAULT_RTOL_LAW) if rtol is None else rtol)
     t = float_array("time_s", time_s)
     g = np.ascontiguousarray(float_array("road_m", road_m), dtype=float)
@@ -486,13 +541,20 @@ def simulate_nonlinear_samples(
     V = max(float(np.max(np.abs(slope))), float(np.max(np.abs(x_init[[1, 3]]))), 2 * math.pi * f_hop * L)
     E = 0.5 * (p.k_s + p.k_t) * L * L + 0.5 * (p.m_s + p.m_u) * V * V
     atol = rtol * np.array([L, V, L, V, E, E, E, E, E])
-    y0 = np.zeros(nk.N_Y)
+    n_y = nk.N_Y_RECT if rectifier else nk.N_Y
+    y0 = np.zeros(n_y)
     y0[:4] = x_init
-    Yk = np.empty((N, nk.N_Y))
+    Yk = np.empty((N, n_y))
     acc = np.empty((N, 3))
-    stats = np.zeros(4, dtype=np.int64)
+    engaged = np.empty(N)
     with np.errstate(all="ignore"):
-        status = nk.integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
+        if rectifier:  # the generator starts engaged, turning at |ṡ(0)| (theory §10.4)
+            y0[nk.Y_W] = abs(x_init[3] - x_init[1])
+            stats = np.zeros(5, dtype=np.int64)
+            status = nk.integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, engaged, stats)
+        else:
+            stats = np.zeros(4, dtype=np.int64)
+            status = nk.integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
     if status == nk.TOO_MANY_STEPS:
         raise SettingsError(
             f"{what}: the integrator needed more than {MAX_STEPS_PER_SAMPLE} steps per sample (the model is too "
@@ -510,22 +572,38 @@ def simulate_nonlinear_samples(
     if law is not None:
         c_e_signal = np.ascontiguousarray(acc[:, 2])
         forces["motor"] = c_e_signal * rate
+    b_stroke = np.full(N, p.inertance)
+    w_signal = engaged_signal = None
+    b_g = p.generator_inertance if rectifier else 0.0
+    if rectifier:
+        w_signal = np.ascontiguousarray(acc[:, 2])
+        engaged_signal = np.ascontiguousarray(engaged)
+        forces["motor"] = forces["motor"] * engaged_signal
+        b_stroke = p.inertance - b_g * (1.0 - engaged_signal)
     Y = np.empty((N, 5))
     Y[:, 0] = acc[:, 0]
     Y[:, 1] = g - X[:, 2]
     Y[:, 2] = stroke
     Y[:, 3] = p.k_t * Y[:, 1] + ct * (v_g - X[:, 3])
-    Y[:, 4] = p.inertance * (acc[:, 1] - acc[:, 0]) + forces["passive"] + forces["motor"] + forces["friction"]
+    Y[:, 4] = b_stroke * (acc[:, 1] - acc[:, 0]) + forces["passive"] + forces["motor"] + forces["friction"]
     require_finite({"outputs": Y}, what)
+
+    def flywheel(k: int) -> float:  # the rectifier's generator, ½ b_g w², in place of its share of ½ b ṡ²
+        return float(0.5 * b_g * (Yk[k, nk.Y_W] ** 2 - rate[k] ** 2)) if rectifier else 0.0
 
     def stored(k: int) -> float:
         e_stop = 0.0
         if p.stroke_max is not None:
             e_stop = 0.5 * p.k_stop * max(abs(stroke[k]) - p.stroke_max, 0.0) ** 2
-        return float(model.energy_stored(X[k], g[k])) + e_stop
+        return float(model.energy_stored(X[k], g[k])) + e_stop + flywheel(k)
 
     end = Yk[-1] - Yk[0]
     passive, motor, friction, tire, road = (float(end[i]) for i in range(4, 9))
+    coast = engage_loss = 0.0
+    motor_engaged = motor
+    if rectifier:
+        coast, engage_loss = float(end[nk.Y_COAST]), float(end[nk.Y_ENGAGE])
+        motor = motor_engaged + coast
     d_stored = stored(N - 1) - stored(0)
     over = np.maximum(np.abs(stroke) - p.stroke_max, 0.0) if p.stroke_max is not None else np.zeros(1)
     ledger = NonlinearEnergyLedger(
@@ -534,10 +612,15 @@ def simulate_nonlinear_samples(
         passive,
         motor,
         tire,
-        road - d_stored - passive - motor - tire - friction,
+        road - d_stored - passive - motor - tire - friction - engage_loss,
         float(0.5 * max(p.k_t * np.max(Y[:, 1] ** 2), p.k_s * np.max(stroke**2), p.k_stop * np.max(over**2))),
         friction,
         float(0.5 * p.k_stop * np.max(over**2)),
+        rectifier,
+        motor_engaged if rectifier else 0.0,
+        coast,
+        0.5 * b_g * float(Yk[-1, nk.Y_W] ** 2 - Yk[0, nk.Y_W] ** 2) if rectifier else 0.0,
+        engage_loss,
     )
     require_finite({f"energy ledger {k}": v for k, v in asdict(ledger).items()}, what)
     require_residual(
@@ -566,6 +649,9 @@ def simulate_nonlinear_samples(
         rtol=rtol,
         law=law,
         em_damping_signal=c_e_signal,
+        generator_speed_signal=w_signal,
+        clutch_engaged_signal=engaged_signal,
+        clutch_switches=int(stats[4]) if rectifier else 0,
     )
 
 

@@ -28,7 +28,10 @@ M_S, M_U, B, K_S, K_T, C_T = range(10, 16)
 # a semi-active law setting the EM damping (theory §10.8-§10.9): its code (LAW_NONE: the constant C_E), its
 # gains (the second only for hybrid) and the bounds of c [N·s/m]
 LAW, LAW_G1, LAW_G2, LAW_C_MIN, LAW_C_MAX = range(16, 21)
-N_COEF = 21
+# the mechanical motion rectifier (theory §10.4): the generator-side inertance b_g [kg] (part of B, on the far
+# side of the one-way clutches; B − B_GEN stays on the stroke)
+B_GEN = 21
+N_COEF = 22
 # law codes (slot LAW); the names are those of regensus.mechanics.control_laws.LAWS
 LAW_NONE, LAW_CONSTANT, LAW_SKYHOOK, LAW_GROUNDHOOK, LAW_HYBRID, LAW_ADD = -1, 0, 1, 2, 3, 4
 LAW_CODES = {
@@ -43,6 +46,10 @@ REST_STROKE_VELOCITY = 1e-9
 # state slots: the quarter car, then the ledger's running integrals [J]
 Y_XS, Y_VS, Y_XU, Y_VU, Y_PASSIVE, Y_MOTOR, Y_FRICTION, Y_TIRE, Y_ROAD = range(9)
 N_Y = 9
+# the rectifier's extra slots: the generator's stroke-equivalent speed w [m/s], the EM dissipation while the
+# generator coasts [J] (Y_MOTOR then holds the engaged part) and the clutch's engagement loss [J]
+Y_W, Y_COAST, Y_ENGAGE = range(9, 12)
+N_Y_RECT = 12
 # status of integrate_foh
 OK, TOO_MANY_STEPS, NOT_FINITE = 0, 1, 2
 
@@ -319,4 +326,288 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
     acc[n - 1, 1] = a_u
     acc[n - 1, 2] = c_e
     stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+    return OK
+
+
+@numba.njit(cache=True)
+def _rhs_rect(tau, y, g0, slope, coef, dy, engaged):
+    """``ẏ`` of the quarter car with the motion rectifier (theory §10.4) in clutch mode ``engaged``; returns
+    (a_s, a_u, T) with ``T`` the clutch's transmitted force [N] (stroke terms, >= 0 while it drives the
+    generator; 0 while coasting).
+
+    Engaged: the operations of :func:`_rhs` without a law (the whole inertance ``B``, the EM force
+    ``c_e ṡ``). Coasting: the stroke keeps ``B − B_GEN`` and no EM force; the generator's speed is advanced in
+    closed form by the integrator (``ẏ`` of ``Y_W``, ``Y_COAST``, ``Y_ENGAGE`` is 0 here).
+    """
+    s = y[Y_XU] - y[Y_XS]
+    v = y[Y_VU] - y[Y_VS]
+    ms, mu = coef[M_S], coef[M_U]
+    b = coef[B] if engaged else coef[B] - coef[B_GEN]
+    det = ms * mu + b * (ms + mu)
+    tire_rate = slope - y[Y_VU]
+    tire = coef[K_T] * (g0 + slope * tau - y[Y_XU]) + coef[C_T] * tire_rate
+    c_e = coef[C_E] if engaged else 0.0
+    p, m, f, st = element_forces_c(s, v, c_e, coef)
+    damper = p + m + f
+    spring = coef[K_S] * s + st
+    r_s = spring + damper
+    r_u = tire - spring - damper
+    a_s = ((mu + b) * r_s + b * r_u) / det
+    a_u = (b * r_s + (ms + b) * r_u) / det
+    dy[Y_XS] = y[Y_VS]
+    dy[Y_VS] = a_s
+    dy[Y_XU] = y[Y_VU]
+    dy[Y_VU] = a_u
+    dy[Y_PASSIVE] = p * v
+    dy[Y_MOTOR] = m * v
+    dy[Y_FRICTION] = f * v
+    dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
+    dy[Y_ROAD] = tire * slope
+    dy[Y_W] = 0.0
+    dy[Y_COAST] = 0.0
+    dy[Y_ENGAGE] = 0.0
+    torque = 0.0
+    if engaged:
+        sdd = a_u - a_s
+        sig = 1.0 if (v > 0.0 or (v == 0.0 and sdd >= 0.0)) else -1.0
+        torque = coef[B_GEN] * sig * sdd + coef[C_E] * abs(v)
+    return a_s, a_u, torque
+
+
+@numba.njit(cache=True)
+def _hermite(th, y0, y1, d0, d1):
+    """The cubic Hermite (ends y0, y1, slopes d0, d1 per unit θ) and its θ-derivative at θ."""
+    h00 = (1 + 2 * th) * (1 - th) ** 2
+    h10 = th * (1 - th) ** 2
+    h01 = th * th * (3 - 2 * th)
+    h11 = th * th * (th - 1)
+    val = h00 * y0 + h10 * d0 + h01 * y1 + h11 * d1
+    der = (6 * th * th - 6 * th) * (y0 - y1) + (3 * th * th - 4 * th + 1) * d0 + (3 * th * th - 2 * th) * d1
+    return val, der
+
+
+@numba.njit(cache=True)
+def _clutch_crossing(engaged, v0, v1, d0, d1, hh, w0, rate, b_g, c_e):
+    """θ in (0, 1] where the clutch switches within a step (bisection on the cubic Hermite of ``ṡ``).
+
+    Engaged: where the transmitted force ``b_g σ s̈ + c_e |ṡ|`` falls through 0 (``s̈`` the Hermite's
+    derivative). Coasting: where ``|ṡ|`` rises to the generator's speed ``w0 exp(−rate θ hh)``.
+    """
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        th = 0.5 * (lo + hi)
+        v, dv = _hermite(th, v0, v1, d0, d1)
+        if engaged:
+            sdd = dv / hh
+            sig = 1.0 if (v > 0.0 or (v == 0.0 and sdd >= 0.0)) else -1.0
+            crossed = b_g * sig * sdd + c_e * abs(v) < 0.0
+        else:
+            crossed = abs(v) >= w0 * math.exp(-rate * th * hh)
+        if crossed:
+            hi = th
+        else:
+            lo = th
+    return hi
+
+
+@numba.njit(cache=True)
+def _engage(y, coef):
+    """Engage the clutch at state ``y`` (in place): a plastic impact of the stroke and the generator (theory
+    §10.4), momentum-conserving, after which ``w = |ṡ|``; returns its energy loss [J]
+    ``½ (|ṡ| − w)² / (1/b_g + (m_s + m_u)/det)`` (0 when the speeds match)."""
+    ms, mu, b_g = coef[M_S], coef[M_U], coef[B_GEN]
+    b = coef[B] - b_g
+    det = ms * mu + b * (ms + mu)
+    v = y[Y_VU] - y[Y_VS]
+    sig = 1.0 if v >= 0.0 else -1.0
+    gap = abs(v) - y[Y_W]
+    q = (ms + mu) / det
+    lam = gap / (1.0 / b_g + q)
+    y[Y_VS] += lam * sig * mu / det
+    y[Y_VU] -= lam * sig * ms / det
+    y[Y_W] = abs(y[Y_VU] - y[Y_VS])
+    return 0.5 * gap * lam
+
+
+@numba.njit(cache=True)
+def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_out, stats):
+    """:func:`integrate_foh` for the quarter car with the mechanical motion rectifier (theory §10.4).
+
+    The clutch mode is a discrete state: engaged (the generator turns with the stroke, ``w = |ṡ|``) or coasting
+    (``w`` decays in closed form, ``w e^{−c_e t / b_g}``, its EM dissipation ``½ b_g Δ(w²)``). Disengagement
+    (the transmitted force falls through 0) and re-engagement (``|ṡ|`` rises to ``w``) are events, located like
+    the stop contacts (cubic Hermite of ``ṡ``, bisection, the step retaken to end just past); the re-engagement
+    is a plastic impact (:func:`_engage`) whose loss is the ``Y_ENGAGE`` row. ``y0`` (12,) with ``y0[Y_W]`` the
+    generator's initial speed (the run starts engaged when ``|ṡ| >= w``); ``Y`` (N, 12); ``acc`` (N, 3) body and
+    wheel accelerations and ``w`` [m/s]; ``engaged_out`` (N,) 1.0/0.0; ``stats`` = [accepted, rejected, stop
+    events, rhs evaluations, clutch switches]. With ``B_GEN = 0`` the generator never disengages and the run is
+    :func:`integrate_foh`'s step for step. The error norm is over the 9 integrated slots.
+    """
+    n = g.size
+    y = y0.copy()
+    k1 = np.empty(N_Y_RECT)
+    k2 = np.empty(N_Y_RECT)
+    k3 = np.empty(N_Y_RECT)
+    k4 = np.empty(N_Y_RECT)
+    k5 = np.empty(N_Y_RECT)
+    k6 = np.empty(N_Y_RECT)
+    k7 = np.empty(N_Y_RECT)
+    yt = np.empty(N_Y_RECT)
+    yn = np.empty(N_Y_RECT)
+    s_max = coef[S_MAX]
+    stops = math.isfinite(s_max)
+    b_g = coef[B_GEN]
+    c_e = coef[C_E]
+    rate = c_e / b_g if b_g > 0.0 else 0.0
+    engaged = b_g == 0.0 or abs(y[Y_VU] - y[Y_VS]) >= y[Y_W]
+    if engaged:
+        y[Y_ENGAGE] += _engage(y, coef) if b_g > 0.0 else 0.0
+        y[Y_W] = abs(y[Y_VU] - y[Y_VS])
+    h_prop = hs
+    h_resume = hs
+    err_old = 1e-4
+    accepted = 0
+    rejected = 0
+    events = 0
+    switches = 0
+    evals = 0
+    torque0 = 0.0
+    for k in range(n - 1):
+        g0 = g[k]
+        slope = (g[k + 1] - g0) / hs
+        a_s, a_u, torque0 = _rhs_rect(0.0, y, g0, slope, coef, k1, engaged)
+        evals += 1
+        for i in range(N_Y_RECT):
+            Y[k, i] = y[i]
+        acc[k, 0] = a_s
+        acc[k, 1] = a_u
+        acc[k, 2] = y[Y_W]
+        engaged_out[k] = 1.0 if engaged else 0.0
+        tau = 0.0
+        event_step = False
+        clutch_step = False
+        while tau < hs:
+            rest = hs - tau
+            hh = h_prop if h_prop < rest else rest
+            truncated = hh < h_prop
+            if hh >= rest * (1.0 - 1e-12):
+                hh = rest
+            for i in range(N_Y):
+                yt[i] = y[i] + hh * _A21 * k1[i]
+            _rhs_rect(tau + hh / 5, yt, g0, slope, coef, k2, engaged)
+            for i in range(N_Y):
+                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
+            _rhs_rect(tau + 0.3 * hh, yt, g0, slope, coef, k3, engaged)
+            for i in range(N_Y):
+                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+            _rhs_rect(tau + 0.8 * hh, yt, g0, slope, coef, k4, engaged)
+            for i in range(N_Y):
+                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+            _rhs_rect(tau + hh * (8 / 9), yt, g0, slope, coef, k5, engaged)
+            for i in range(N_Y):
+                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+            _rhs_rect(tau + hh, yt, g0, slope, coef, k6, engaged)
+            for i in range(N_Y):
+                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+            for i in range(N_Y, N_Y_RECT):
+                yn[i] = y[i]
+            _a, _b, torque1 = _rhs_rect(tau + hh, yn, g0, slope, coef, k7, engaged)
+            evals += 6
+            acc_sq = 0.0
+            for i in range(N_Y):
+                e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
+                sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
+                acc_sq += (e / sc) ** 2
+            err = math.sqrt(acc_sq / N_Y)
+            if not math.isfinite(err):
+                if hh < 1e-14 * hs:
+                    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
+                    return NOT_FINITE
+                h_prop = 0.1 * hh
+                rejected += 1
+                continue
+            if err <= 1.0:
+                v0 = y[Y_VU] - y[Y_VS]
+                v1 = yn[Y_VU] - yn[Y_VS]
+                w1 = y[Y_W] if engaged else y[Y_W] * math.exp(-rate * hh)
+                if engaged:
+                    switch = b_g > 0.0 and torque1 < 0.0
+                else:
+                    switch = abs(v1) >= w1
+                if not event_step:
+                    th_ev = 2.0
+                    clutch = False
+                    if stops:
+                        s0 = y[Y_XU] - y[Y_XS]
+                        s1 = yn[Y_XU] - yn[Y_XS]
+                        in0 = abs(s0) > s_max
+                        in1 = abs(s1) > s_max
+                        if in0 != in1:
+                            target = math.copysign(s_max, s0 if in0 else s1)
+                            d0 = hh * v0
+                            d1 = hh * v1
+                            th_ev = _crossing(s0, s1, d0, d1, target)
+                    if switch and (torque0 >= 0.0 if engaged else abs(v0) < y[Y_W]):
+                        d0 = hh * (k1[Y_VU] - k1[Y_VS])
+                        d1 = hh * (k7[Y_VU] - k7[Y_VS])
+                        th_c = _clutch_crossing(engaged, v0, v1, d0, d1, hh, y[Y_W], rate, b_g, c_e)
+                        if th_c < th_ev:
+                            th_ev = th_c
+                            clutch = True
+                    if th_ev * hh > 1e-9 * hs and th_ev < 1.0 - 1e-9:
+                        # retake the step to end just past the event (a kink or a switch stays at its end)
+                        h_resume = h_prop
+                        h_prop = th_ev * hh * (1.0 + 1e-9)
+                        event_step = True
+                        clutch_step = clutch
+                        if not clutch:
+                            events += 1
+                        continue
+                accepted += 1
+                tau += hh
+                for i in range(N_Y):
+                    y[i] = yn[i]
+                    k1[i] = k7[i]
+                torque0 = torque1
+                if engaged:
+                    y[Y_W] = abs(v1)
+                else:
+                    y[Y_COAST] += 0.5 * b_g * (y[Y_W] * y[Y_W] - w1 * w1)
+                    y[Y_W] = w1
+                if clutch_step or switch:
+                    switches += 1
+                    if engaged:
+                        engaged = False
+                    else:
+                        engaged = True
+                        y[Y_ENGAGE] += _engage(y, coef)
+                    _a, _b, torque0 = _rhs_rect(tau, y, g0, slope, coef, k1, engaged)
+                    evals += 1
+                fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
+                fac = min(10.0, max(0.2, fac))
+                err_old = max(err, 1e-4)
+                if event_step:
+                    h_prop = h_resume
+                elif not (truncated and fac >= 1.0):
+                    h_prop = min(hh * fac, hs)
+                event_step = False
+                clutch_step = False
+            else:
+                rejected += 1
+                fac = max(0.2, 0.9 * err**-0.2)
+                h_prop = hh * fac
+                event_step = False
+                clutch_step = False
+            if accepted + rejected > max_steps:
+                stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
+                return TOO_MANY_STEPS
+    slope = (g[n - 1] - g[n - 2]) / hs
+    a_s, a_u, torque0 = _rhs_rect(hs, y, g[n - 2], slope, coef, k1, engaged)
+    for i in range(N_Y_RECT):
+        Y[n - 1, i] = y[i]
+    acc[n - 1, 0] = a_s
+    acc[n - 1, 1] = a_u
+    acc[n - 1, 2] = y[Y_W]
+    engaged_out[n - 1] = 1.0 if engaged else 0.0
+    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
     return OK

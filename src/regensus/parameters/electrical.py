@@ -6,9 +6,13 @@ parameters (the two sets share one namespace; see ``docs/nomenclature.md``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
 
 from regensus.errors import ParameterError
@@ -45,11 +49,41 @@ class ElectricalParameters(BaseModel):
     store: Literal["battery", "supercap"] = field(
         "battery", "-", "energy store: 'battery' (fixed V_oc) or 'supercap' (V_oc = V_oc + q/C_sc)"
     )
-    V_oc: float = field(..., "V", "store open-circuit voltage (supercapacitor: initial voltage)", ge=0, le=1000)
+    V_oc: float = field(
+        ...,
+        "V",
+        "store open-circuit voltage (supercapacitor: initial voltage; battery with an OCV table: OCV(SOC_0), "
+        "set from the table)",
+        ge=0,
+        le=1000,
+    )
     R_bat: float = field(..., "Ω", "store internal resistance (battery) or ESR (supercapacitor)", ge=1e-6, le=100)
     Q_bat: float = field(7.0, "A·h", "battery capacity, for the state of charge", gt=0, le=1e5)
     SOC_0: float = field(0.5, "1", "initial battery state of charge", ge=0, le=1)
     C_sc: float = field(10.0, "F", "supercapacitor capacitance (store = 'supercap')", ge=1e-15, le=1e5)
+    ocv_soc: tuple[float, ...] | None = field(
+        None, "1", "battery OCV table: state of charge breakpoints, increasing in [0, 1] (with ocv_v)"
+    )
+    ocv_v: tuple[float, ...] | None = field(
+        None, "V", "battery OCV table: open-circuit voltage at each ocv_soc, non-decreasing (with ocv_soc)"
+    )
+    ocv_table: str | None = field(
+        None, "-", "battery OCV table as a CSV file with the columns soc, ocv_v (instead of ocv_soc, ocv_v)"
+    )
+    soc_max: float | None = field(
+        None, "1", "charge limit: the converter is disabled while the state of charge is >= soc_max", gt=0, le=1
+    )
+    I_charge_max: float | None = field(
+        None, "A", "store charge-current limit (caps the torque reference at I_charge_max u_bat / |ω|)", gt=0, le=1e5
+    )
+    # generator and converter limits (theory §10)
+    T_max: float | None = field(None, "N·m", "generator torque limit: T_ref is clipped to ±T_max", gt=0, le=1e4)
+    I_max: float | None = field(
+        None, "A", "converter peak inductor current limit (cycle by cycle: the switch turns off at I_max)", gt=0, le=1e5
+    )
+    V_dc_max: float | None = field(
+        None, "V", "DC-link over-voltage threshold: the converter runs at duty_max while v_dc > V_dc_max", gt=0, le=1e4
+    )
     # mechanics of the transducer
     eta_screw: float = field(0.90, "1", "ball-screw efficiency (theory §3.4)", gt=0, le=1)
     # controller (theory §3.3)
@@ -69,6 +103,41 @@ class ElectricalParameters(BaseModel):
     adc_bits: int = field(0, "1", "ADC resolution of the current sensing (0 = ideal)", ge=0, le=24)
     adc_range: float = field(20.0, "A", "ADC full scale of the phase-current sensing (±)", gt=0, le=1e4)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _ocv(cls, data: Any) -> Any:
+        """Read the OCV table (inline or from CSV), check it, and set ``V_oc`` to OCV(SOC_0)."""
+        if not isinstance(data, Mapping):
+            return data
+        path, soc, ocv = data.get("ocv_table"), data.get("ocv_soc"), data.get("ocv_v")
+        if path is None and soc is None and ocv is None:
+            return data
+        data = dict(data)
+        if path is not None:
+            if not isinstance(path, str | Path):
+                raise ValueError(f"ocv_table must be the path of a CSV file, got {type(path).__name__}")
+            f_soc, f_ocv = read_ocv_table(path)
+            if (soc is not None or ocv is not None) and (
+                _as_tuple(soc, "ocv_soc") != f_soc or _as_tuple(ocv, "ocv_v") != f_ocv
+            ):
+                raise ValueError(
+                    "give the OCV table either as ocv_table (a CSV file) or as ocv_soc and ocv_v, not both"
+                )
+            soc, ocv = f_soc, f_ocv
+            data["ocv_table"] = str(path)
+        if soc is None or ocv is None:
+            raise ValueError("an OCV table needs both ocv_soc [1] and ocv_v [V], one value each")
+        soc, ocv = check_ocv_table(_as_tuple(soc, "ocv_soc"), _as_tuple(ocv, "ocv_v"), "the OCV table")
+        if data.get("store", "battery") != "battery":
+            raise ValueError(
+                "an OCV table is a battery model: use store = 'battery' (a supercapacitor has V_oc + q/C_sc)"
+            )
+        data["ocv_soc"], data["ocv_v"] = soc, ocv
+        soc_0 = data.get("SOC_0", cls.model_fields["SOC_0"].default)
+        if isinstance(soc_0, int | float) and not isinstance(soc_0, bool) and math.isfinite(soc_0):
+            data["V_oc"] = float(np.interp(soc_0, soc, ocv))
+        return data
+
     @model_validator(mode="after")
     def _check(self) -> ElectricalParameters:
         if self.duty_min >= self.duty_max:
@@ -78,12 +147,138 @@ class ElectricalParameters(BaseModel):
                 f"f_ctrl ({self.f_ctrl:g} Hz) must be at most f_pwm ({self.f_pwm:g} Hz): the controller samples "
                 "at most once per PWM period"
             )
+        if self.soc_max is not None and self.soc_max <= self.SOC_0:
+            raise ValueError(
+                f"soc_max ({self.soc_max}) must be above SOC_0 ({self.SOC_0}): the battery would start full"
+            )
         return self
+
+    @property
+    def has_ocv_table(self) -> bool:
+        """True if the battery's open-circuit voltage follows an OCV(SOC) table."""
+        return self.ocv_soc is not None
+
+    def open_circuit_voltage(self, q: Any) -> np.ndarray:
+        """Store open-circuit voltage [V] after the charge ``q`` [C] into it: the OCV table at
+        ``SOC = SOC_0 + q / (3600 Q_bat)`` (held at its end values outside it), ``V_oc + q/C_sc`` for a
+        supercapacitor, ``V_oc`` for a battery without a table."""
+        q = np.asarray(q, dtype=float)
+        if self.ocv_soc is not None and self.ocv_v is not None:
+            return np.interp(self.SOC_0 + q / (3600.0 * self.Q_bat), self.ocv_soc, self.ocv_v)
+        inv_c = 1.0 / self.C_sc if self.store == "supercap" else 0.0
+        return self.V_oc + q * inv_c
+
+    def chemical_energy(self, q: float) -> float:
+        """Energy [J] into the store's open-circuit voltage for the charge ``q`` [C] from the start,
+        ``∫_0^q V_oc(q') dq'`` (exact for the piecewise-linear OCV table: trapezoids between its breakpoints)."""
+        if self.ocv_soc is None or self.ocv_v is None:
+            inv_c = 1.0 / self.C_sc if self.store == "supercap" else 0.0
+            return float(self.V_oc * q + 0.5 * inv_c * q * q)
+        k = 3600.0 * self.Q_bat
+        s0, s1 = self.SOC_0, self.SOC_0 + q / k
+        lo, hi = min(s0, s1), max(s0, s1)
+        xs = np.array([lo, *[x for x in self.ocv_soc if lo < x < hi], hi])
+        vs = np.interp(xs, self.ocv_soc, self.ocv_v)
+        e = float(np.sum(0.5 * (vs[1:] + vs[:-1]) * np.diff(xs))) * k
+        return e if s1 >= s0 else -e
 
     @property
     def psi_f(self) -> float:
         """Magnet flux linkage ψ_f = K_e / p [V·s/rad electrical]."""
         return self.K_e / self.p
+
+
+#: largest OCV table file read into memory [bytes]; a table is a few hundred bytes
+MAX_OCV_TABLE_BYTES = 2**20
+
+
+def _as_tuple(values: Any, name: str) -> tuple[float, ...]:
+    if isinstance(values, str | bytes) or not isinstance(values, Sequence | np.ndarray):
+        raise ValueError(f"{name} must be a list of numbers, got {type(values).__name__}")
+    out = []
+    for v in values:
+        if isinstance(v, bool | np.bool_) or not isinstance(v, int | float | np.integer | np.floating):
+            raise ValueError(f"{name} must be a list of numbers, got an element of type {type(v).__name__}")
+        out.append(float(v))
+    return tuple(out)
+
+
+def check_ocv_table(
+    soc: Sequence[float], ocv: Sequence[float], what: str
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The OCV table as two tuples, checked: at least 2 points, one OCV per SOC, finite, SOC strictly increasing
+    in [0, 1], OCV non-decreasing in [0, 1000] V. Raises ValueError in one line naming the first bad row."""
+    s = np.asarray(soc, dtype=float)
+    v = np.asarray(ocv, dtype=float)
+    if s.size != v.size:
+        raise ValueError(f"{what} has {s.size} SOC values and {v.size} OCV values: give one OCV per SOC")
+    if s.size < 2:
+        raise ValueError(f"{what} needs at least 2 points (SOC, OCV), got {s.size}")
+    if s.size > 10_000:
+        raise ValueError(f"{what} has {s.size} points, more than 10000: thin the table")
+    bad = np.flatnonzero(~(np.isfinite(s) & np.isfinite(v)))
+    if bad.size:
+        raise ValueError(f"{what}: row {bad[0]} is not finite: give finite SOC [1] and OCV [V]")
+    bad = np.flatnonzero((s < 0) | (s > 1))
+    if bad.size:
+        raise ValueError(f"{what}: the SOC of row {bad[0]} ({s[bad[0]]:g}) is outside [0, 1]")
+    bad = np.flatnonzero(np.diff(s) <= 0)
+    if bad.size:
+        raise ValueError(f"{what}: the SOC must increase strictly, but row {bad[0] + 1} does not: sort the table")
+    bad = np.flatnonzero((v < 0) | (v > 1000))
+    if bad.size:
+        raise ValueError(f"{what}: the OCV of row {bad[0]} ({v[bad[0]]:g} V) is outside [0, 1000] V")
+    bad = np.flatnonzero(np.diff(v) < 0)
+    if bad.size:
+        raise ValueError(
+            f"{what}: the OCV falls from row {bad[0]} to row {bad[0] + 1}: a battery's open-circuit voltage "
+            "does not fall with the state of charge; check the table"
+        )
+    return tuple(float(x) for x in s), tuple(float(x) for x in v)
+
+
+def read_ocv_table(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Read a battery OCV table from CSV: two columns soc [1], ocv_v [V], comma or whitespace separated,
+    at most one header line, ``#`` starts a comment.
+
+    Raises ValueError in one line (never echoing the file's content) for a file that is missing, not a regular
+    file, too large, not UTF-8 text, malformed, or a table :func:`check_ocv_table` refuses.
+    """
+    p = Path(path)
+    what = f"OCV table '{p}'"
+    try:
+        if not p.exists():
+            raise ValueError(f"{what} does not exist: give the path of a CSV file with the columns soc, ocv_v")
+        if not p.is_file():
+            raise ValueError(f"{what} is not a regular file: give the path of a CSV file")
+        if p.stat().st_size > MAX_OCV_TABLE_BYTES:
+            raise ValueError(f"{what} is larger than {MAX_OCV_TABLE_BYTES // 2**20} MiB: is it the right file?")
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ValueError(f"cannot read {what}: {e.strerror or type(e).__name__}") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{what} is not UTF-8 text (byte {e.start}): save it as a UTF-8 CSV file") from None
+    lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
+    lines = [ln for ln in lines if ln]
+    if lines:
+        try:
+            [float(x) for x in lines[0].replace(",", " ").split()]
+        except ValueError:  # a header line
+            lines = lines[1:]
+    if not lines:
+        raise ValueError(f"{what} has no data rows: expected two numeric columns soc [1], ocv_v [V]")
+    delim = "," if "," in lines[0] else None
+    try:
+        data = np.loadtxt(lines, delimiter=delim, ndmin=2, dtype=float)
+    except ValueError as exc:
+        where = re.search(r"row \d+, column \d+", str(exc))
+        raise ValueError(
+            f"cannot parse {what}{' at data ' + where.group(0) if where else ''}: expected two numeric columns "
+            "soc [1], ocv_v [V], comma or whitespace separated, at most one header line"
+        ) from None
+    if data.shape[1] != 2:
+        raise ValueError(f"{what} must have exactly 2 columns (soc [1], ocv_v [V]), got {data.shape[1]}")
+    return check_ocv_table(data[:, 0].tolist(), data[:, 1].tolist(), what + " (data rows counted from 0)")
 
 
 def electrical_names() -> list[str]:

@@ -42,7 +42,7 @@ def parse_assignment(text: str, names: list[str] | None = None) -> tuple[str, An
     low = raw.lower()
     if low in ("none", "auto", "derived"):
         return name, None
-    if low == "law" or name == "store":
+    if low == "law" or name in ("store", "transmission", "transmission_f", "transmission_r"):
         return name, low
     try:
         return name, float(raw)

@@ -61,8 +61,13 @@ STOP_STIFFNESS_N_M = (1e3, 1e9)
 STOP_STIFFNESS_DEFAULT_N_M = 1e6
 #: default velocity scale of the friction smoothing [m/s] (theory §10.1)
 FRICTION_SMOOTHING_DEFAULT_M_S = 0.01
-#: the nonlinear damper's fields (theory §10.1) and their defaults, at which the damper is linear
-LINEAR_DEFAULTS: dict[str, float | None] = {
+#: the transmissions between the ball screw and the generator (theory §10.4): ``"direct"`` (the generator turns
+#: with the screw both ways) or ``"rectifier"`` (a mechanical motion rectifier: two one-way clutches, the
+#: generator always turns one way and coasts when the stroke slows faster than it)
+TRANSMISSIONS = ("direct", "rectifier")
+Transmission = Literal["direct", "rectifier"]
+#: the nonlinear damper's fields (theory §10.1, §10.4) and their defaults, at which the damper is linear
+LINEAR_DEFAULTS: dict[str, float | str | None] = {
     "F_c": 0.0,
     "c_fric": 0.0,
     "c_s_comp": None,
@@ -70,6 +75,7 @@ LINEAR_DEFAULTS: dict[str, float | None] = {
     "v_blowoff": None,
     "c_blowoff": None,
     "stroke_max": None,
+    "transmission": "direct",
 }
 #: fields that only shape the nonlinear elements (no effect while those are off), and their defaults
 SHAPE_DEFAULTS: dict[str, float] = {
@@ -167,6 +173,13 @@ class SuspensionParameters(BaseModel):
         le=STOP_STIFFNESS_N_M[1],
     )
 
+    transmission: Transmission = field(
+        "direct",
+        "option",
+        "between screw and generator: 'direct', or 'rectifier' (two one-way clutches; the generator's inertia "
+        "J_M(2π/lead)², or all of b when b is set, acts only while engaged)",
+    )
+
     @model_validator(mode="after")
     def _check_consistency(self) -> SuspensionParameters:
         if isinstance(self.c_t, float) and not (math.isfinite(self.c_t) and 0 <= self.c_t <= DAMPING_MAX_NS_M):
@@ -190,9 +203,23 @@ class SuspensionParameters(BaseModel):
             raise ValueError("the blow-off needs both v_blowoff (m/s) and c_blowoff (N·s/m): set both or neither")
         if self.v_blowoff is not None and self.c_s_comp is None and self.c_s_reb is None and self.c_s == 0:
             raise ValueError("v_blowoff/c_blowoff are set but the passive damper is 0: set c_s or c_s_comp/c_s_reb")
+        if self.transmission == "rectifier" and self.em_damping == 0 and self.generator_inertance == 0:
+            raise ValueError(
+                "transmission = 'rectifier' needs a generator behind the clutches: set c_e (or k_e, k_f, R_int) "
+                "or its inertia (J_M with lead, or b)"
+            )
         return self
 
     # ----------------------------------------------------------------- derived
+    @property
+    def generator_inertance(self) -> float:
+        """Inertance of the generator side of a motion rectifier's clutches [kg] (theory §10.4): the rotor's
+        ``J_M (2π/lead)²`` when ``b`` is derived from the screw, else all of ``b`` (set directly, it is taken as
+        the generator's). The rest, ``J_S (2π/lead)²``, stays on the stroke."""
+        if self.b is None and self.lead is not None:
+            return self.J_M * (2.0 * math.pi / self.lead) ** 2
+        return self.inertance
+
     @property
     def inertance(self) -> float:
         """Inertance in force [kg]: ``b`` if set, else ``(J_M + J_S)(2π/lead)²``, else 0 (theory §1.1)."""
@@ -216,6 +243,8 @@ class SuspensionParameters(BaseModel):
         """Whether the damper is linear: no friction, no asymmetric or blow-off damper, no stops (theory §10.1);
         an asymmetric pair equal to ``c_s`` is linear. Then the exact linear time stepping applies."""
         if self.F_c != 0 or self.c_fric != 0 or self.stroke_max is not None or self.v_blowoff is not None:
+            return False
+        if self.transmission != "direct":
             return False
         return all(c is None or c == self.c_s for c in (self.c_s_comp, self.c_s_reb))
 

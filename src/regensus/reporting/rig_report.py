@@ -49,6 +49,23 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         "Speed and torque, powers, battery voltage and current, duty at 8 mm / 2 Hz.",
         run.to_dataframe(),
     )
+    if len(result.tracking):
+        sec.table(
+            "rig_tracking",
+            "Torque tracking: RMS of T_brake − T_ref (T_brake = −T_act) against frequency, absolute and relative "
+            "to RMS T_ref",
+            result.tracking,
+        )
+    if "power_2hz" in result.runs:
+        fig, ax = new_figure(figsize=(9, 3.4))
+        result.plot_tracking(ax[0, 0])
+        sec.figure(
+            fig,
+            "rig_tracking_2hz",
+            "Torque reference T_ref against the actual torque (braking sense −T_act, period means) over the last "
+            f"two periods at 8 mm / 2 Hz ({result.fidelity} fidelity).",
+            result.tracking_signals(),
+        )
     fig, ax = new_figure()
     result.plot_loops(ax[0, 0])
     sec.figure(
@@ -57,10 +74,16 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         "Simulated EMD force–displacement loops at 3 Hz (theory §3.5).",
         result.loop_signals(),
     )
+    if len(result.friction_fit):
+        sec.paragraphs.append(html.escape(friction_fit_text(result)))
+        sec.table("rig_friction_fit", "Coulomb friction fitted to the measured EMD loops at 3 Hz", result.friction_fit)
     summary = {
         "fidelity": result.fidelity,
         "power": result.power.to_dict(orient="records"),
         "loops": result.loops.to_dict(orient="records"),
+        "tracking": result.tracking.to_dict(orient="records"),
+        "friction_fit": result.friction_fit.to_dict(orient="records"),
+        "fitted_friction_n": result.fitted_friction_n,
     }
     return sec.write(output_dir, summary, command)
 
@@ -84,3 +107,20 @@ def rig_gap_text(p: pd.DataFrame) -> str:
         "compliance different from the preset, or scatter in the 3 s windows. The simulated η_DC/DC stays "
         "nearly constant, as a chain with fixed components should (docs/power-chain.md §9)."
     )
+
+
+def friction_fit_text(result: RigEfficiencyResult) -> str:
+    """The friction fit in one paragraph: the fitted F_c and how well the three loop amplitudes then match."""
+    f = result.friction_fit
+    res = ", ".join(f"{r * 1e3:g} mm {d:+.3g}" for r, d in zip(f.amplitude_m, f.residual))
+    return (
+        f"Friction fit (theory §10): a Coulomb friction F_c = {result.fitted_friction_n:.3g} N in the screw and motor "
+        "(c_fric = 0, least squares over the three amplitudes, added to the chain's force on each run's stroke) "
+        f"brings the simulated EMD loops to {', '.join(f'{c:.0f}' for c in f.fitted_emd)} N·s/m against the measured "
+        f"{', '.join(f'{c:.0f}' for c in f.measured_emd)}: residuals {res} N·s/m, RMS {_rms(f.residual):.3g} against "
+        f"{_rms(f.residual_without_friction):.3g} without friction. Run with --set F_c=… to add a friction to the loops."
+    )
+
+
+def _rms(x) -> float:
+    return float(np.sqrt(np.mean(np.square(np.asarray(x, dtype=float)))))

@@ -4,8 +4,9 @@ A sweep file (TOML, see ``examples/sweep_harmonic.toml``) names a preset,
 fixed overrides, a design (a full grid, or ``n_samples`` Latin-hypercube or
 scrambled Sobol' points over ranges of any canonical parameters) and one
 analysis: ``harmonic`` (theory §4, designs × frequencies through the compiled
-harmonic kernel), ``random_road`` (ISO 8608 spectral integration, theory §2)
-or ``time_domain`` (:func:`regensus.mechanics.time_domain`, one run per design).
+harmonic kernel), ``random_road`` (ISO 8608 spectral integration, theory §2),
+``time_domain`` (:func:`regensus.mechanics.time_domain`, one run per design) or ``harvester`` (one averaged
+run of the harvesting chain per design, :mod:`~regensus.design.sweep.harvester`, theory §10).
 
 The designs are cut into chunks of ``chunk_size``. Chunk i's table is a pure
 function of (spec, i): the design values are the grid points, or rows of the
@@ -28,7 +29,8 @@ local workers than CPUs.
 The parts: :mod:`~regensus.design.sweep.spec` (the file's schema),
 :mod:`~regensus.design.sweep.chunks` (what a chunk holds),
 :mod:`~regensus.design.sweep.store` (manifest and Parquet files),
-:mod:`~regensus.design.sweep.cluster` (the local Dask cluster) and
+:mod:`~regensus.design.sweep.cluster` (the local Dask cluster),
+:mod:`~regensus.design.sweep.harvester` (the harvester analysis) and
 :mod:`~regensus.design.sweep.runner` (:func:`run_sweep`).
 """
 

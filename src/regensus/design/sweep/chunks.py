@@ -61,6 +61,12 @@ def chunk_memory_bytes(spec: SweepSpec) -> int:
     if spec.analysis == "random_road":  # spectral blocks of 128 designs x n_points: measured 113 B per line
         block = min(cs, 128)
         return 192 * block * n_points + 16 * (22 + d) * cs
+    if spec.analysis == "harvester":  # one averaged run at a time: its steps (drive, reference) and record rows
+        hs = spec.harvester.resolved()
+        # the default step is 0.2 ms, or shorter for a fast circuit (4x allowed for here)
+        steps = math.ceil(hs["duration_s"] / hs["step_s"]) if hs["step_s"] else 4 * math.ceil(hs["duration_s"] / 2e-4)
+        rows = math.ceil(hs["duration_s"] / hs["record_every_s"]) + 1
+        return 32 * steps + 3 * 8 * 40 * rows + 16 * (8 + d + len(spec.outputs())) * cs
     td = spec.time_domain  # one simulation at a time: measured 180-200 B per time step
     steps = math.ceil(td.duration_s * td.sample_rate_hz) + 1
     if spec.is_vehicle:  # the vehicle run's own estimate (road, states, outputs on access)
@@ -162,6 +168,10 @@ def chunk_columns(spec: SweepSpec, index: int) -> dict[str, np.ndarray]:
             n_points=rs.resolved(False)["n_points"],
         )
         table.update({o: rr[o] for o in rs.outputs})
+    elif spec.analysis == "harvester":
+        from regensus.design.sweep.harvester import harvester_columns
+
+        table.update(harvester_columns(spec, cols, idx))
     elif spec.is_vehicle:
         table.update(vehicle_time_domain_columns(spec, cols, n))
     else:

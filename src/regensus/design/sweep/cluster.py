@@ -88,9 +88,10 @@ def pin_blas_threads() -> None:
     threadpool_limits(limits=1, user_api="blas")
 
 
-def warm_process() -> bool:
+def warm_process(analysis: str | None = None) -> bool:
     """Import regensus and the Parquet writer, load the compiled kernels (numba cache) and initialise the
-    writer in this process (about 0.3 s for pyarrow's import and 0.25 s for its first write, once)."""
+    writer in this process (about 0.3 s for pyarrow's import and 0.25 s for its first write, once); for
+    ``analysis="harvester"`` also the averaged chain's kernels (:func:`warm_chain`)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -100,7 +101,21 @@ def warm_process() -> bool:
     harmonic_response({**design, "m_s": np.ones((2, 1))}, np.ones(2))
     harmonic_summary(design, np.ones(2), 0.01, ["efficiency"])
     pq.write_table(pa.table({"x": np.ones(2)}), pa.BufferOutputStream(), compression="none", use_dictionary=False)
+    if analysis == "harvester":
+        warm_chain()
     return True
+
+
+def warm_chain() -> None:
+    """Load the averaged harvesting chain's kernels (numba cache) with a 0.05 s run of li2019_rig."""
+    from regensus.harvesting.chain import simulate_averaged
+    from regensus.harvesting.references import ConstantDamping
+    from regensus.mechanics.quarter_car import QuarterCar
+    from regensus.parameters.presets import electrical_parameters
+    from regensus.roads import Sine
+
+    car = QuarterCar.from_preset("li2019_rig")
+    simulate_averaged(car, electrical_parameters("li2019_rig"), Sine(0.008, 3.0), ConstantDamping(1000.0), 0.05)
 
 
 #: Dask settings of the local cluster :func:`run_sweep` starts (measured on the 2-vCPU development VM):
@@ -155,15 +170,16 @@ def local_cluster(n_workers: int = 2):
         os.environ.update(saved)
 
 
-def warm_worker(client_pid: int) -> bool:
+def warm_worker(client_pid: int, analysis: str | None = None) -> bool:
     """:func:`warm_process` on a worker, after :func:`pin_blas_threads` if the worker is a process of its own
     (not a thread of the client's process, ``client_pid``, whose BLAS threads are the user's)."""
     if os.getpid() != client_pid:
         pin_blas_threads()
-    return warm_process()
+    return warm_process(analysis)
 
 
-def warm_workers(client) -> None:
+def warm_workers(client, analysis: str | None = None) -> None:
     """Run :func:`warm_worker` on every worker at once, so no chunk pays the first-call cost (seconds) alone
-    and every worker process computes with one BLAS thread."""
-    client.run(warm_worker, os.getpid())
+    and every worker process computes with one BLAS thread; ``analysis``: the sweep's (``"harvester"`` also
+    loads the chain's kernels)."""
+    client.run(warm_worker, os.getpid(), analysis)

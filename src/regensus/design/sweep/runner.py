@@ -23,6 +23,7 @@ from pathlib import Path
 
 from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
 from regensus.design.sweep.cluster import CLUSTER_STARTUP_S, choose_engine, local_cluster, warm_process, warm_workers
+from regensus.design.sweep.harvester import failed_designs
 from regensus.design.sweep.spec import SweepSpec
 from regensus.design.sweep.store import (
     MANIFEST,
@@ -61,7 +62,8 @@ def run_chunk_task(spec_json: str, index: int, out_dir: str, run_id: str) -> Chu
     the caller records and renames it.
     """
     spec = spec_from_json(spec_json)
-    chunk = write_chunk(Path(out_dir), index, chunk_columns(spec, index), run_id)
+    columns = chunk_columns(spec, index)
+    chunk = write_chunk(Path(out_dir), index, columns, run_id, failed_designs(columns))
     rows = spec.chunk_length(index) * spec.rows_per_design
     if chunk.rows != rows:
         raise ResultCheckError(f"sweep chunk {index}: {chunk.rows} rows computed, not its {rows}")
@@ -100,6 +102,9 @@ class SweepRun:
     #: the distinct commands that computed the dataset's chunks and how many each (``"not recorded"``: an earlier
     #: manifest), in the order of the first chunk each computed
     chunk_commands: tuple[tuple[str, int], ...] = field(default=())
+    #: designs computed by this run whose result failed its own check (harvester sweeps: NaN outputs and the
+    #: message in the ``check_error`` column)
+    designs_failed: int = 0
 
     @property
     def designs_per_s(self) -> float:
@@ -401,7 +406,7 @@ def locked_run(
     committer = Committer(out, manifest, run_id, command)
     t0 = time.perf_counter()
     clock = {"startup": 0.0}  # start-up so far (kernels loaded here, cluster started) [s]
-    designs = 0
+    designs = failed = 0
     label = "serial"
     ok = False
     try:
@@ -409,8 +414,9 @@ def locked_run(
             task = bar.add_task("sweep", total=n_chunks, completed=n_chunks - len(todo), rate="")
 
             def finished(chunk: ChunkFile) -> None:
-                nonlocal designs
+                nonlocal designs, failed
                 committer.add(chunk)
+                failed += chunk.failed
                 designs += spec.chunk_length(chunk.index)
                 dt = time.perf_counter() - t0 - clock["startup"]  # as SweepRun.designs_per_s
                 bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
@@ -431,7 +437,7 @@ def locked_run(
                 reason = f"auto: {reason}"
             else:  # time the first chunk here, kernels loaded first, then decide for the others
                 tw = time.perf_counter()
-                warm_process()
+                warm_process(spec.analysis)
                 tc = time.perf_counter()
                 clock["startup"] += tc - tw
                 finished(run_chunk_task(spec_json, todo[0], str(out), run_id))
@@ -454,6 +460,13 @@ def locked_run(
             with contextlib.suppress(RegensusError, OSError):
                 committer.flush()
     elapsed = time.perf_counter() - t0
+    if failed:
+        from regensus.checks import plausibility
+
+        plausibility(
+            f"{failed} of the {designs} designs this run computed failed their own check: their outputs are NaN, "
+            "the reason in the column check_error (e.g. a run too short for its averaging window: raise duration_s)"
+        )
     if len(manifest["chunks"]) == n_chunks and not manifest["complete"]:
         manifest["complete"] = True
         write_json_atomic(out / MANIFEST, manifest, run_id)
@@ -474,6 +487,7 @@ def locked_run(
         reason,
         command or "",
         tuple(chunk_commands(manifest)),
+        failed,
     )
 
 
@@ -499,7 +513,7 @@ def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, c
             label, where = "dask client", "the client's cluster"
         if own_cluster is None:
             check_cluster(client, where, n_workers, spec)
-        warm_workers(client)
+        warm_workers(client, spec.analysis)
         clock["startup"] += time.perf_counter() - t_start
         futs = [
             client.submit(

@@ -74,6 +74,9 @@ HARMONIC_FULL_POINTS_PER_CHUNK = 1_000_000
 HARMONIC_MAX_DESIGNS_PER_CHUNK = 200_000
 #: designs per chunk of a vehicle random-road sweep: about 0.4 s of kernel at 10 000 designs/s
 VEHICLE_CHUNK = 4096
+#: designs per chunk of a harvester sweep: 8 averaged 60 s runs are about 0.3 s (li2019_rig, 37 ms each on the
+#: 2-vCPU VM), long beside Dask's per-task cost, and 200 designs make 25 chunks, which balance on 2 workers
+HARVESTER_CHUNK = 8
 
 
 def hashed_parameters(values: dict) -> dict:
@@ -279,6 +282,33 @@ class TimeDomainSettings(StrictModel):
         return d
 
 
+class HarvesterSettings(StrictModel):
+    """A :func:`regensus.harvesting.chain.simulate_averaged` run of the preset's harvesting chain per design
+    (theory §3, §10): the preset's quarter car on ``road`` (CLI road syntax), or the chain alone on a
+    dynamometer ``drive`` (``constant-speed:RAD_S``), for ``duration_s`` under ``control`` (CLI ``--control``
+    syntax). Checked against the preset by :func:`regensus.design.sweep.harvester.validate_harvester`."""
+
+    road: str | None = None  #: default ``iso:C:20:1`` unless ``drive`` is given
+    drive: str | None = None
+    duration_s: Real = Field(60.0, gt=0, le=3600)
+    control: str = "constant:1000"
+    #: "averaged" only: "switched" is refused with the reason (see harvester.validate_harvester)
+    fidelity: str = "averaged"
+    step_s: Real | None = Field(None, gt=0)  #: averaged step [s] (default: the chain's choice)
+    record_every_s: Real = Field(1e-3, gt=0)  #: spacing of the recorded signals [s]
+
+    def resolved(self) -> dict:
+        """The settings that determine the results, the road's default filled in."""
+        d = self.model_dump(mode="json")
+        if d["road"] is None and d["drive"] is None:
+            d["road"] = HARVESTER_DEFAULT_ROAD
+        return d
+
+
+#: the road of a harvester sweep that gives neither ``road`` nor ``drive``
+HARVESTER_DEFAULT_ROAD = "iso:C:20:1"
+
+
 #: the vehicle-only settings of ``[time_domain]`` and their defaults
 VEHICLE_TIME_DOMAIN_DEFAULTS = {"tracks": "isotropic", "model": "full"}
 
@@ -302,12 +332,13 @@ class SweepSpec(StrictModel):
     title: str = "design sweep"
     preset: str = "wang_hybrid"
     set: dict[str, Real | str | None] = Field(default_factory=dict)
-    analysis: Literal["harmonic", "random_road", "time_domain"] = "harmonic"
+    analysis: Literal["harmonic", "random_road", "time_domain", "harvester"] = "harmonic"
     chunk_size: int | None = Field(None, ge=1, le=10_000_000)  #: designs per chunk (default: per analysis)
     design: DesignSpec
     harmonic: HarmonicSettings = HarmonicSettings()
     random_road: RandomRoadSettings = RandomRoadSettings()
     time_domain: TimeDomainSettings = TimeDomainSettings()
+    harvester: HarvesterSettings = HarvesterSettings()
 
     @classmethod
     def from_toml(cls, path: str | Path, preset: str | None = None, overrides: dict | None = None) -> SweepSpec:
@@ -380,7 +411,20 @@ class SweepSpec(StrictModel):
         vehicle preset."""
         from regensus.parameters.presets import parameters, vehicle_parameters
 
+        if self.analysis == "harvester":  # ``set`` holds car and chain names: the car's part here
+            from regensus.parameters.overrides import split_overrides
+
+            return parameters(self.preset, split_overrides(self.set)[0])
         return vehicle_parameters(self.preset, self.set) if self.is_vehicle else parameters(self.preset, self.set)
+
+    @functools.cached_property
+    def electrical(self):
+        """The preset's electrical chain with the chain names of ``set`` (harvester sweeps):
+        :class:`~regensus.parameters.electrical.ElectricalParameters`."""
+        from regensus.parameters.overrides import split_overrides
+        from regensus.parameters.presets import electrical_parameters
+
+        return electrical_parameters(self.preset, split_overrides(self.set)[1])
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -388,6 +432,12 @@ class SweepSpec(StrictModel):
 
     def validate_all(self) -> None:
         """Check every parameter range against params.py, the analysis settings and the road."""
+        if self.analysis == "harvester":
+            from regensus.design.sweep.harvester import validate_harvester
+
+            validate_harvester(self)
+            self.check_chunk_count()
+            return
         base = self.base
         if self.is_vehicle:
             self.validate_vehicle()
@@ -445,6 +495,10 @@ class SweepSpec(StrictModel):
             from regensus.roads import parse_road
 
             parse_road(self.time_domain.road)
+        self.check_chunk_count()
+
+    def check_chunk_count(self) -> None:
+        """:class:`SettingsError` for more than :data:`MAX_CHUNKS` chunks."""
         if self.n_chunks > MAX_CHUNKS:
             raise SettingsError(
                 f"chunk_size = {self.effective_chunk_size} cuts the {self.n_designs} designs into {self.n_chunks} "
@@ -510,6 +564,7 @@ class SweepSpec(StrictModel):
         if not isinstance(relevant, dict):
             raise InputFileError(f"{source}: not a JSON object")
         keys = {"preset", "set", "analysis", "design", "chunk_size", "harmonic", "random_road", "time_domain"}
+        keys.add("harvester")
         return cls.parse({k: v for k, v in relevant.items() if k in keys}, source)
 
     @property
@@ -543,6 +598,8 @@ class SweepSpec(StrictModel):
             return max(1000, min(HARMONIC_MAX_DESIGNS_PER_CHUNK, points // self.harmonic.frequencies().size))
         if self.analysis == "random_road":
             return VEHICLE_CHUNK if self.is_vehicle else 512
+        if self.analysis == "harvester":
+            return HARVESTER_CHUNK
         return 16
 
     @property
@@ -561,6 +618,11 @@ class SweepSpec(StrictModel):
             d["random_road"] = self.random_road.resolved(self.is_vehicle)
         elif self.analysis == "time_domain":
             d["time_domain"] = self.time_domain.resolved(self.is_vehicle)
+        elif self.analysis == "harvester":
+            from regensus.design.sweep.harvester import hashed_electrical
+
+            d["harvester"] = self.harvester.resolved()
+            d["resolved_electrical"] = hashed_electrical(self.electrical)
         else:
             d[self.analysis] = getattr(self, self.analysis).model_dump(mode="json")
         d["chunk_size"] = self.effective_chunk_size
@@ -580,6 +642,10 @@ class SweepSpec(StrictModel):
             return [f"{o}_{s}" for o in self.harmonic.outputs for s in ("mean", "max")]
         if self.analysis == "random_road":
             return list(self.random_road.outputs)
+        if self.analysis == "harvester":
+            from regensus.design.sweep.harvester import harvester_outputs
+
+            return harvester_outputs(self.harvester.resolved()["drive"] is None)
         if self.is_vehicle:
             return vehicle_time_domain_outputs(self.time_domain.resolved(True)["model"])
         return list(TIME_DOMAIN_OUTPUTS)

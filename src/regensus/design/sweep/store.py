@@ -95,12 +95,13 @@ class ChunkFile:
     size: int  #: [bytes]
     sha256: str
     temp: str  #: temporary file name (in ``data/``)
+    failed: int = 0  #: designs whose result failed its own check (harvester sweeps; not recorded)
 
     def record(self) -> dict:
         return {"rows": self.rows, "size": self.size, "sha256": self.sha256}
 
 
-def write_chunk(out: Path, index: int, columns: dict[str, np.ndarray], run_id: str) -> ChunkFile:
+def write_chunk(out: Path, index: int, columns: dict[str, np.ndarray], run_id: str, failed: int = 0) -> ChunkFile:
     """Write chunk ``index``'s columns under the temporary name of run ``run_id``; return its record.
 
     Raises :class:`OutputError` (with the path and the fix) when the disk is full or the folder is not
@@ -120,7 +121,7 @@ def write_chunk(out: Path, index: int, columns: dict[str, np.ndarray], run_id: s
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise write_failed(e, tmp.parent) from None
-    return ChunkFile(index, table.num_rows, size, digest, tmp.name)
+    return ChunkFile(index, table.num_rows, size, digest, tmp.name, failed)
 
 
 # ------------------------------------------------------------------------------------------------ manifest

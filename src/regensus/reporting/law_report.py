@@ -1,0 +1,58 @@
+"""The law study's output folder: the rows and the Pareto set as CSV, the comfort–harvest figure and ``report.html``."""
+
+from __future__ import annotations
+
+import html
+
+from regensus.errors import SettingsError
+from regensus.plotting import new_figure
+from regensus.reporting.page import Section
+from regensus.studies.law_study import LawStudyResult
+
+
+def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> dict:
+    """Tables (``laws.csv``, ``pareto.csv``), the figure ``figures/law_pareto.png`` and ``report.html`` of the law
+    study (theory §10.10); returns the paths written.
+
+    Raises
+    ------
+    SettingsError
+        For a ``result`` that is not a :class:`LawStudyResult`.
+    OutputError
+        For a folder that cannot be written.
+    """
+    if not isinstance(result, LawStudyResult):
+        raise SettingsError(f"write_law_report needs the LawStudyResult of compare_laws, got {type(result).__name__}")
+    df = result.to_dataframe()
+    front = result.pareto()
+    sec = Section(f"Semi-active laws on one road: {result.preset} (theory §10.10)", "law-study")
+    machine = (
+        "no machine resistance is known, so there is no electrical output column"
+        if result.machine is None
+        else f"the machine ({result.machine.source}) has short-circuit damping {result.machine.c_sc:.0f} N·s/m, "
+        f"so max-harvest asks for c_sc/2 = {result.machine.c_match:.0f} N·s/m, clipped to the bounds; the electrical "
+        "output is the mean of c ṡ² (1 − c/c_sc)"
+    )
+    sec.paragraphs.append(
+        html.escape(
+            f"{result.road}, {result.duration_s:g} s per law, damping in [{result.c_min:g}, {result.c_max:g}] N·s/m "
+            "(add:G uses G as its c_max). Harvested power is the mean EM power c ṡ² of the ideal semi-active EMD; "
+            f"{machine}. A law is on the Pareto front when no other law harvests at least as much with no worse "
+            "Wk-weighted body acceleration and no worse tire load RMS, and is better in one of them."
+        )
+    )
+    sec.paragraphs.append(
+        html.escape("Non-dominated (power, Wk RMS, tire load RMS): " + ", ".join(result.labels[i] for i in front) + ".")
+    )
+    sec.table("laws", "Laws and gains: harvest, comfort, road holding", df)
+    sec.table("pareto", "The non-dominated laws", df.iloc[front].reset_index(drop=True))
+    fig, ax = new_figure(figsize=(8, 5))
+    result.plot(ax[0, 0])
+    sec.figure(
+        fig,
+        "law_pareto",
+        "Wk-weighted body acceleration against harvested mean power, one marker per law family; the line joins the "
+        "(power, Wk) front, circles mark the 3-objective non-dominated set.",
+        df[["label", "law", "power_harvested_mean_w", "body_acceleration_wk_rms", "tire_load_rms"]],
+    )
+    return sec.write(output_dir, result.summary(), command)

@@ -1,0 +1,370 @@
+"""Comparing semi-active laws on one road: harvest, comfort and road holding, and their Pareto front (theory §10.10).
+
+:func:`compare_laws` runs the semi-active quarter car (:func:`regensus.mechanics.nonlinear.simulate_nonlinear`
+with a :class:`~regensus.mechanics.control_laws.DampingLaw`) once per law and gains on the same road, and
+tabulates the mean harvested power, the smallest instantaneous power, the body acceleration (plain and ISO 2631-1
+Wk-weighted RMS), the dynamic tire load RMS and whether the law powers itself.
+:meth:`LawStudyResult.pareto` is the non-dominated set on (harvested power ↑, Wk RMS ↓, tire load RMS ↓), by
+pymoo's non-dominated sorting. :func:`regensus.reporting.law_report.write_law_report` writes the report.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from regensus.analysis.comfort import weighted_rms
+from regensus.checks import plausibility
+from regensus.errors import PlausibilityWarning, SettingsError
+from regensus.mechanics.control_laws import (
+    HARVEST_LAW,
+    DampingLaw,
+    Machine,
+    parse_law,
+    preset_machine,
+)
+from regensus.mechanics.nonlinear import NonlinearSimulationResult, simulate_nonlinear
+from regensus.mechanics.quarter_car import QuarterCar
+from regensus.roads import parse_road
+from regensus.roads.iso8608 import ISO8608Road
+
+#: the default grid of laws and gains [N·s/m] (``add``'s gain is its own c_max)
+DEFAULT_LAWS: tuple[str, ...] = (
+    "constant:500",
+    "constant:1000",
+    "constant:1500",
+    "constant:2500",
+    "constant:4000",
+    "skyhook:1000",
+    "skyhook:2500",
+    "skyhook:5000",
+    "groundhook:1000",
+    "groundhook:2500",
+    "hybrid:2500:1000",
+    "hybrid:1000:2500",
+    "add:2000",
+    "add:4000",
+    HARVEST_LAW,
+)
+#: columns of :meth:`LawStudyResult.to_dataframe`
+COLUMNS: tuple[str, ...] = (
+    "label",
+    "law",
+    "gains",
+    "power_harvested_mean_w",
+    "power_motor_min_w",
+    "power_electrical_mean_w",
+    "body_acceleration_rms",
+    "body_acceleration_wk_rms",
+    "tire_load_rms",
+    "suspension_stroke_rms",
+    "self_powered",
+    "energy_relative_residual",
+    "warnings",
+)
+#: the objectives of :meth:`LawStudyResult.pareto`: column and sense (+1 maximised, −1 minimised)
+OBJECTIVES: dict[str, tuple[str, int]] = {
+    "power": ("power_harvested_mean_w", +1),
+    "comfort": ("body_acceleration_wk_rms", -1),
+    "road_holding": ("tire_load_rms", -1),
+}
+#: output sample rate of the study's runs [Hz] (above the Wk weighting's least 200 Hz)
+SAMPLE_RATE_HZ = 1000.0
+#: longest run of the study [s] (one hour: 3.6 million samples per law)
+MAX_DURATION_S = 3600.0
+
+
+@dataclass(frozen=True)
+class LawStudyResult:
+    """The laws' rows on one road (see :func:`compare_laws`)."""
+
+    preset: str
+    road: str
+    duration_s: float
+    c_min: float
+    c_max: float
+    laws: tuple[DampingLaw, ...]
+    labels: tuple[str, ...]
+    rows: tuple[dict[str, Any], ...]
+    machine: Machine | None = None
+    elapsed_s: float = 0.0
+    runs: dict[str, NonlinearSimulationResult] = field(default_factory=dict, repr=False, compare=False)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """One row per law and gains, columns :data:`COLUMNS` (powers [W], accelerations [m/s²], tire load [N],
+        stroke [m]; ``power_electrical_mean_w`` is NaN-free: None when the machine is unknown)."""
+        return pd.DataFrame([{c: r[c] for c in COLUMNS} for r in self.rows], columns=list(COLUMNS))
+
+    def pareto(self, objectives: Sequence[str] = ("power", "comfort", "road_holding")) -> list[int]:
+        """Row indices of the non-dominated set (pymoo's non-dominated sorting), sorted.
+
+        Parameters
+        ----------
+        objectives : sequence of {"power", "comfort", "road_holding"}
+            Harvested mean power (maximised), Wk-weighted body acceleration RMS and tire load RMS (minimised);
+            at least two. Default all three.
+
+        Returns
+        -------
+        list of int
+            Indices into :meth:`to_dataframe`'s rows. A row is dominated when another is at least as good in
+            every objective and better in one; equal rows are both kept.
+        """
+        from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+        F = objective_matrix(self.to_dataframe(), objectives)
+        if F.shape[0] == 1:
+            return [0]
+        front = NonDominatedSorting().do(F, only_non_dominated_front=True)
+        return sorted(int(i) for i in front)
+
+    def plot(self, ax=None):
+        """Comfort (Wk RMS) against harvested power, one marker per law family, the 2-objective (power, comfort)
+        front drawn as a line and the 3-objective set circled; returns the axes."""
+        from regensus.plotting import new_figure
+
+        if ax is None:
+            _, axes = new_figure()
+            ax = axes[0, 0]
+        df = self.to_dataframe()
+        markers = {"constant": "s", "skyhook": "^", "groundhook": "v", "hybrid": "D", "add": "P", HARVEST_LAW: "*"}
+        for fam, sub in df.groupby("law", sort=False):
+            ax.plot(
+                sub.power_harvested_mean_w,
+                sub.body_acceleration_wk_rms,
+                markers.get(str(fam), "o"),
+                ms=9 if fam == HARVEST_LAW else 6,
+                label=str(fam),
+            )
+        front2 = df.iloc[self.pareto(("power", "comfort"))].sort_values("power_harvested_mean_w")
+        ax.plot(front2.power_harvested_mean_w, front2.body_acceleration_wk_rms, "k-", lw=1, label="front (power, Wk)")
+        front3 = df.iloc[self.pareto()]
+        ax.plot(
+            front3.power_harvested_mean_w,
+            front3.body_acceleration_wk_rms,
+            "o",
+            mfc="none",
+            mec="k",
+            ms=13,
+            label="non-dominated (power, Wk, tire load)",
+        )
+        ax.set_xlabel("harvested mean power [W]")
+        ax.set_ylabel("body acceleration, Wk RMS [m/s²]")
+        ax.set_title(f"{self.preset}: {self.road}, {self.duration_s:g} s")
+        ax.legend(fontsize=8)
+        return ax
+
+    def summary(self) -> dict[str, Any]:
+        """``laws`` (the rows, with their index), ``pareto`` (row indices), ``pareto_labels``, and the run's
+        settings (the JSON of ``regensus study laws``)."""
+        return {
+            "preset": self.preset,
+            "road": self.road,
+            "duration_s": self.duration_s,
+            "c_min": self.c_min,
+            "c_max": self.c_max,
+            "machine": None if self.machine is None else self.machine.source,
+            "c_matched_ns_m": None if self.machine is None else self.machine.c_match,
+            "pareto_objectives": ["power (max)", "body_acceleration_wk_rms (min)", "tire_load_rms (min)"],
+            "laws": [{"index": i, **{c: r[c] for c in COLUMNS}} for i, r in enumerate(self.rows)],
+            "pareto": self.pareto(),
+            "pareto_labels": [self.labels[i] for i in self.pareto()],
+            "elapsed_s": self.elapsed_s,
+        }
+
+
+def objective_matrix(df: pd.DataFrame, objectives: Sequence[str]) -> np.ndarray:
+    """The rows' objectives as a matrix to minimise (maximised ones negated); :class:`SettingsError` for an
+    unknown or repeated objective, or fewer than two."""
+    if isinstance(objectives, str) or not all(isinstance(o, str) for o in objectives):
+        raise SettingsError(f"objectives is a sequence of names out of {', '.join(OBJECTIVES)}")
+    bad = [o for o in objectives if o not in OBJECTIVES]
+    if bad or len(set(objectives)) != len(objectives) or len(objectives) < 2:
+        raise SettingsError(f"objectives must be two or three distinct names out of {', '.join(OBJECTIVES)}")
+    cols = [df[OBJECTIVES[o][0]].to_numpy(float) * -OBJECTIVES[o][1] for o in objectives]
+    return np.column_stack(cols)
+
+
+def machine_summary(result: NonlinearSimulationResult, machine: Machine | None) -> dict[str, Any]:
+    """The machine's keys of a semi-active run: ``machine`` (its source), ``c_short_circuit_ns_m``,
+    ``c_matched_ns_m`` [N·s/m] and ``power_electrical_mean_w`` [W], the mean of ``c ṡ² (1 − c/c_sc)`` over the
+    samples (trapezoidal rule; theory §10.10). All None without a machine."""
+    if machine is None:
+        return dict.fromkeys(("machine", "c_short_circuit_ns_m", "c_matched_ns_m", "power_electrical_mean_w"))
+    return {
+        "machine": machine.source,
+        "c_short_circuit_ns_m": machine.c_sc,
+        "c_matched_ns_m": machine.c_match,
+        "power_electrical_mean_w": electrical_power_mean_w(result, machine),
+    }
+
+
+def electrical_power_mean_w(result: NonlinearSimulationResult, machine: Machine) -> float:
+    """Mean electrical power the machine delivers to its load over a semi-active run [W]: the time mean
+    (trapezoidal rule over the samples) of ``c ṡ² (1 − c/c_sc)`` with the law's damping ``c`` at the samples."""
+    sdot = result.states[:, 3] - result.states[:, 1]
+    c = result.em_damping_signal if result.em_damping_signal is not None else np.full(sdot.shape, result.c_e)
+    p = machine.electrical_power(c, sdot)
+    t = result.time_s
+    return float(np.trapezoid(p, t) / (t[-1] - t[0]))
+
+
+def compare_laws(
+    preset: str = "li2019_car",
+    road: str = "iso:C:20:1",
+    laws: Sequence[str | DampingLaw] | None = None,
+    duration_s: float = 60.0,
+    c_min: float = 0.0,
+    c_max: float = 5000.0,
+    seed: int | None = None,
+    overrides: dict[str, Any] | None = None,
+) -> LawStudyResult:
+    """Run the semi-active car once per law on one road and tabulate harvest, comfort and road holding.
+
+    Parameters
+    ----------
+    preset : str, default "li2019_car"
+        Quarter-car preset (its EMD is the semi-active damper, theory §10.9).
+    road : str, default "iso:C:20:1"
+        Road in the command-line form (:func:`regensus.roads.parse_road`).
+    laws : sequence of str or DampingLaw, optional
+        Laws in the form ``skyhook:2500`` … or ``max-harvest`` (bounded by ``c_min``/``c_max``; ``add:G`` takes
+        ``G`` as its c_max), or :class:`DampingLaw` objects (their own bounds). Default :data:`DEFAULT_LAWS`.
+    duration_s : float, default 60
+        Simulated time per law [s], in (0, 3600].
+    c_min, c_max : float, default 0, 5000
+        Bounds of the damping [N·s/m], ``0 <= c_min <= c_max``.
+    seed : int, optional
+        Seed of an ISO 8608 road, replacing the road string's.
+    overrides : dict, optional
+        Parameter overrides of the preset (``c_e`` is refused: the laws set it).
+
+    Returns
+    -------
+    LawStudyResult
+
+    Raises
+    ------
+    SettingsError
+        For an unknown law, a bad bound or duration, ``constant:C`` outside ``[c_min, c_max]``, repeated laws,
+        ``max-harvest`` on a preset whose EMD has no winding resistance, or ``c_e`` in ``overrides``.
+
+    Warns
+    -----
+    PlausibilityWarning
+        Each run's, prefixed with its law (and kept in the row's ``warnings``).
+
+    References
+    ----------
+    .. [1] regensus theory manual, docs/theory.md §10.8–§10.10.
+    """
+    started = time.perf_counter()
+    duration_s = check_duration(duration_s)
+    if overrides and "c_e" in overrides:
+        raise SettingsError("the laws set the EM damping c_e: drop the c_e override")
+    car = QuarterCar.from_preset(preset, **(overrides or {}))
+    road_in = parse_road(road) if isinstance(road, str) else road
+    if seed is not None:
+        if not isinstance(road_in, ISO8608Road):
+            raise SettingsError(f"seed applies to an ISO 8608 road (iso:CLASS:SPEED), got {road_in.describe()}")
+        road_in = ISO8608Road(road_in.road_class, road_in.speed, seed=seed, band=road_in.band)
+    road_in.check_bounds()
+    specs = list(DEFAULT_LAWS if laws is None else laws)
+    if isinstance(laws, str) or not specs:
+        raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
+    machine = preset_machine(preset, car.params)
+    built = [build_law(s, c_min, c_max, machine) for s in specs]
+    labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
+    if len(set(labels)) != len(labels):
+        raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
+    rows, runs = [], {}
+    for label, law in zip(labels, built):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PlausibilityWarning)
+            r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
+        msgs = [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
+        for w in caught:  # other warnings pass on as they were
+            if not issubclass(w.category, PlausibilityWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        for m in msgs:
+            plausibility(f"{label}: {m}")
+        rows.append(law_row(label, law, r, machine, msgs))
+        runs[label] = r
+    return LawStudyResult(
+        preset=preset,
+        road=road_in.describe(),
+        duration_s=duration_s,
+        c_min=float(c_min),
+        c_max=float(c_max),
+        laws=tuple(built),
+        labels=tuple(labels),
+        rows=tuple(rows),
+        machine=machine,
+        elapsed_s=time.perf_counter() - started,
+        runs=runs,
+    )
+
+
+def check_duration(duration_s) -> float:
+    """``duration_s`` as a float in (0, :data:`MAX_DURATION_S`] s; :class:`SettingsError` in one line else."""
+    if isinstance(duration_s, bool):
+        raise SettingsError(f"the duration must be a number of seconds, got {duration_s!r}")
+    try:
+        d = float(duration_s)
+    except (TypeError, ValueError):
+        raise SettingsError(f"the duration must be a number of seconds, got {duration_s!r}") from None
+    if not (math.isfinite(d) and 0.0 < d <= MAX_DURATION_S):
+        raise SettingsError(f"the duration must be > 0 and at most {MAX_DURATION_S:g} s, got {d:g}")
+    return d
+
+
+def build_law(spec: str | DampingLaw, c_min: float, c_max: float, machine: Machine | None) -> DampingLaw:
+    """The :class:`DampingLaw` of one entry of :func:`compare_laws`'s ``laws``: a form within the bounds (``add:G``
+    with ``G`` as its c_max; ``constant:C`` outside the bounds refused), or a law as given."""
+    if isinstance(spec, DampingLaw):
+        return spec
+    if not isinstance(spec, str):
+        raise SettingsError(f"a law is a form such as 'skyhook:2500' or a DampingLaw, got {type(spec).__name__}")
+    law = parse_law(spec, c_min, c_max, machine)
+    if law.law == "constant" and not law.label and not law.c_min <= law.gains[0] <= law.c_max:
+        raise SettingsError(
+            f"{spec.strip()} lies outside c_min {law.c_min:g} .. c_max {law.c_max:g} N·s/m: widen the bounds or "
+            "change the damping"
+        )
+    return law
+
+
+def law_label(law: DampingLaw) -> str:
+    """The command-line form of ``law`` (``skyhook:2500``, ``max-harvest``)."""
+    if law.label:
+        return law.label
+    return ":".join([law.law, *(f"{g:g}" for g in law.gains)])
+
+
+def law_row(
+    label: str, law: DampingLaw, r: NonlinearSimulationResult, machine: Machine | None, msgs: list[str]
+) -> dict[str, Any]:
+    """One row of the study (:data:`COLUMNS`) from the run ``r`` of ``law``."""
+    family = law.label or law.law
+    return {
+        "label": label,
+        "law": family,
+        "gains": ":".join(f"{g:g}" for g in law.gains),
+        "power_harvested_mean_w": float(r.mean_power_motor_w),
+        "power_motor_min_w": float(r.power_motor_min_w),
+        "power_electrical_mean_w": None if machine is None else electrical_power_mean_w(r, machine),
+        "body_acceleration_rms": float(r.rms("body_acceleration")),
+        "body_acceleration_wk_rms": float(weighted_rms(r.time_s, r["body_acceleration"], "Wk")),
+        "tire_load_rms": float(r.rms("tire_load")),
+        "suspension_stroke_rms": float(r.rms("suspension_stroke")),
+        "self_powered": bool(r.self_powered),
+        "energy_relative_residual": float(r.energy.relative_residual),
+        "warnings": "; ".join(msgs),
+    }
