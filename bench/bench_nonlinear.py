@@ -5,7 +5,9 @@ li2019_car + F_c = 20 N, stroke_max = 0.03 m, k_stop = 1e6 N/m on ISO 8608 class
 largest state error against scipy's DOP853 (rtol 1e-10, atol 1e-13, interval by interval on the same
 piecewise-linear road) over the first 2 s, whose time is scaled to 600 s (the reference is a Python RHS).
 Then the same car with the mechanical motion rectifier (``transmission = "rectifier"``, theory §10.4): its wall
-time, clutch switches and ledger residual (its solve_ivp reference is tests/test_rectifier.py's).
+time, clutch switches and ledger residual (its solve_ivp reference is tests/test_rectifier.py's). Then the same
+car with a lossy ball screw (``eta_screw_fwd = 0.9``, ``eta_screw_back = 0.8``, theory §10.1): its wall time,
+direction switches and ledger residual (its solve_ivp reference is tests/test_screw_efficiency.py's).
 """
 
 from __future__ import annotations
@@ -87,6 +89,23 @@ def main() -> None:
         f"with the motion rectifier: best {best:.3f} s, median {med:.3f} s, {DURATION_S / best:.0f}x real time "
         f"(median {DURATION_S / med:.0f}x); steps {rr.steps} (+{rr.rejected_steps} rejected), clutch switches "
         f"{rr.clutch_switches}, engaged {rr.engaged_fraction:.1%}, ledger residual {rr.energy.relative_residual:.2g}"
+    )
+
+    screw = QuarterCar.from_preset(
+        "li2019_car", F_c=20.0, stroke_max=0.03, k_stop=1e6, eta_screw_fwd=0.9, eta_screw_back=0.8
+    )
+    simulate_nonlinear(screw, road, 1.0)
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        rs = simulate_nonlinear_samples(screw, t, g)
+        times.append(time.perf_counter() - t0)
+    best, med = min(times), statistics.median(times)
+    print(
+        f"with the lossy screw: best {best:.3f} s, median {med:.3f} s, {DURATION_S / best:.0f}x real time "
+        f"(median {DURATION_S / med:.0f}x); steps {rs.steps} (+{rs.rejected_steps} rejected), direction switches "
+        f"{rs.screw_switches}, screw loss {rs.energy.dissipated_screw_j:.4g} J of "
+        f"{rs.energy.dissipated_motor_j:.4g} J harvested, ledger residual {rs.energy.relative_residual:.2g}"
     )
 
 

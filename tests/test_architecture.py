@@ -41,8 +41,9 @@ LAYERS: dict[str, int] = {
     "studies": 5,
     # 6: reporting
     "reporting": 6,
-    # 7: the command line
+    # 7: the command line (and ``python -m regensus``, its entry point)
     "cli": 7,
+    "__main__": 7,
 }
 SIBLINGS_APART = {("harvesting", "analysis"), ("analysis", "harvesting")}
 

@@ -20,7 +20,7 @@ speeds = st.floats(min_value=-5.0, max_value=5.0, allow_nan=False)
 def test_every_law_is_passive_and_bounded(v_s, v_u, a_s, law):
     # oracle: passivity by definition — c in [c_min, c_max] with c_min >= 0, so the damper power F ṡ = c ṡ² >= 0
     gains = tuple(1500.0 for _ in LAWS[law])
-    lw = DampingLaw(law, gains, c_min=100.0, c_max=3000.0)
+    lw = DampingLaw(law, gains, c_min=100.0, c_max=1500.0 if law == "add" else 3000.0)  # add:G's c_max is G
     c = float(lw.damping(v_s, v_u, a_s))
     assert lw.c_min <= c <= lw.c_max
     assert c * (v_u - v_s) ** 2 >= 0.0

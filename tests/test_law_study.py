@@ -196,7 +196,7 @@ def test_cli_json_keys_and_report(tmp_path):
         (["--laws", "skyhock:2500"], "cannot read the damping law"),
         (["--c-min", "3000", "--c-max", "1000", "--laws", "skyhook:2500"], "must not exceed"),
         (["--duration", "0"], "duration must be > 0"),
-        (["--laws", "constant:6000"], "outside c_min"),
+        (["--laws", "constant:6000"], "lies outside --c-min"),
         (["--preset", "li2019_car_passive", "--laws", "max-harvest"], "winding resistance"),
         (["--laws", "skyhook:2500,skyhook:2500"], "repeat"),
     ],

@@ -3,15 +3,18 @@ each with its reproducer; every refusal is one line (exit 2 on the command line)
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
-from cli_helpers import run_error
+from cli_helpers import run_error, run_json
 from regensus.analysis.loop import parameters_loop
-from regensus.errors import ParameterError, SettingsError
+from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.mechanics.control_laws import DampingLaw, parse_law
 from regensus.mechanics.nonlinear import damper_force, law_damping
 from regensus.mechanics.quarter_car import QuarterCar
+from regensus.parameters.suspension import SuspensionParameters
 
 
 @pytest.mark.parametrize(
@@ -56,7 +59,7 @@ def test_add_with_a_different_c_max_is_refused(preset):
 def test_the_chain_refuses_nonlinear_elements(setting):
     # D5: the harvesting chain's linear mechanics silently ignored the nonlinear damper elements
     msg = run_error("simulate", "--preset", "li2019_rig", "-t", "0.05", "--control", "skyhook:2500", "--set", setting)
-    assert msg.startswith("error: the harvesting chain is linear but")
+    assert msg.startswith("error: the harvesting chain (--control/--drive) has no ") and "drop --control" in msg
 
 
 def test_the_chain_with_a_law_refuses_set_c_e():
@@ -107,3 +110,38 @@ def test_damper_force_and_loop_refuse_a_non_parameter_set():
         damper_force("li2019_car", 0.0, 0.0)
     with pytest.raises(ParameterError, match="SuspensionParameters"):
         parameters_loop("li2019_car", 1.0, 0.01)
+
+
+@pytest.mark.parametrize(
+    ("setting", "needs"),
+    [({"k_stop": 1e5}, "stroke_max"), ({"c_stop": 100.0}, "stroke_max"), ({"friction_smoothing_m_s": 0.1}, "F_c")],
+)
+def test_a_shaping_parameter_without_its_element_warns(setting, needs):
+    # D14: k_stop / friction_smoothing_m_s given with their element off were silently ignored
+    with pytest.warns(PlausibilityWarning, match=f"has no effect without {needs}"):
+        SuspensionParameters(m_s=300.0, m_u=40.0, k_s=2e4, k_t=2e5, **setting)
+    with_element = {"stroke_max": 0.05} if needs == "stroke_max" else {"F_c": 10.0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PlausibilityWarning)  # with the element on: no warning
+        SuspensionParameters(m_s=300.0, m_u=40.0, k_s=2e4, k_t=2e5, **setting, **with_element)
+
+
+def test_a_shaping_parameter_without_its_element_warns_on_the_command_line():
+    # D14 at the CLI: the warning is in the JSON result's warnings
+    out = run_json("loop", "--frequency", "3", "--amplitude", "0.004", "--set", "k_stop=1e5")
+    assert any("k_stop = 100000 has no effect without stroke_max" in w for w in out["warnings"])
+
+
+def test_add_law_with_a_different_c_max_is_refused_at_the_api():
+    # D15: DampingLaw("add", (g,), c_max=x) used g silently
+    with pytest.raises(SettingsError, match="add:5000 sets the law's c_max itself"):
+        DampingLaw("add", (5000.0,), c_max=100.0)
+    assert DampingLaw("add", (5000.0,)).c_max == 5000.0  # the default c_max: the gain
+    assert DampingLaw("add", (5000.0,), c_max=5000.0).c_max == 5000.0
+
+
+@pytest.mark.parametrize(("c", "lo", "hi"), [(20000.0, 0.0, 1e4), (50.0, 100.0, 1e4)])
+def test_constant_law_outside_its_bounds_is_refused_at_the_api(c, lo, hi):
+    # D16: a constant law above c_max (or below c_min) was clipped silently
+    with pytest.raises(SettingsError, match="lies outside --c-min .* would be clipped"):
+        DampingLaw("constant", (c,), lo, hi)

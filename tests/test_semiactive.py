@@ -39,7 +39,10 @@ def test_compiled_laws_equal_the_numpy_laws():
     a_s[1000:1500] = 0.0
     for law in LAWS:
         for lo, hi in ((0.0, 5000.0), (300.0, 2000.0)):
-            lw = DampingLaw(law, tuple(2500.0 - 1000.0 * i for i in range(len(LAWS[law]))), lo, hi)
+            gains = tuple(2500.0 - 1000.0 * i for i in range(len(LAWS[law])))
+            if law == "constant":  # a constant law lies within its bounds (refused otherwise)
+                gains = (min(gains[0], hi),)
+            lw = DampingLaw(law, gains, lo, gains[0] if law == "add" else hi)  # add:G's c_max is G
             np.testing.assert_array_equal(law_damping(lw, v_s, v_u, a_s), lw.damping(v_s, v_u, a_s))
 
 
@@ -187,10 +190,9 @@ def test_cli_semiactive_keys():
     [
         (["--control", "skyhock:2500"], "cannot read control"),
         (["--control", "skyhook:2500", "--c-min", "6000", "--c-max", "5000"], "must not exceed"),
-        (["--control", "skyhook:2500", "--c-min", "-1"], "c_min must be in"),
+        (["--control", "skyhook:2500", "--c-min", "-1"], "asks the motor to push"),
         (["--control", "constant:20000"], "outside --c-min"),
         (["--control", "skyhook:2500", "--set", "c_e=100"], "drop --set c_e"),
-        (["--preset", "li2019_rig", "--control", "skyhook:2500", "--fidelity", "averaged"], "averaged fidelity"),
         (["--preset", "li2019_rig", "--control", "skyhook:2500", "--c-min", "9", "--c-max", "1"], "must not exceed"),
     ],
 )

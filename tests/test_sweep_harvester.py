@@ -122,7 +122,20 @@ def test_dynamometer_drive_equals_the_api(tmp_path):
         ({"c_ref": {"values": [1e9]}}, {}, SettingsError, "reference damping"),
         ({"duty": {"values": [0.3]}}, {}, SettingsError, "fixed-duty"),
         ({"K_e": {"values": [0.3]}}, {"fidelity": "switched"}, SettingsError, "switched' is refused: .* too slow"),
-        ({"K_e": {"values": [0.3]}}, {"control": "skyhook:2500"}, SettingsError, "switched fidelity only"),
+        (
+            {"c_gnd": {"values": [900.0]}},
+            {"control": "skyhook:2500"},
+            SettingsError,
+            "'c_gnd' is a gain of the groundhook, hybrid law, but .* skyhook law, which takes c_sky",
+        ),
+        (
+            {"c_sky": {"values": [900.0]}},
+            {},
+            SettingsError,
+            "'c_sky' is a gain of the skyhook, hybrid law, but .* not a semi-active law",
+        ),
+        ({"c_max": {"values": [-1.0]}}, {"control": "add:3000"}, SettingsError, "add c_max must be in"),
+        ({"c_sky": {"values": [900.0]}, "c_gnd": {"values": [500.0]}}, {"control": "hybrid:1:1"}, None, None),
         ({"m_s": {"values": [70.0]}}, {"drive": "constant-speed:100"}, SettingsError, "either road .* or drive"),
         ({"p": {"values": [4.0]}}, {}, None, None),  # an integer parameter in a grid is fine
     ],
@@ -180,3 +193,22 @@ def test_cli_json_keys_and_one_line_refusal(tmp_path):
     )
     line = run_error("sweep", str(bad), "-o", str(tmp_path / "y"), "--serial")
     assert line.startswith("error: unknown design parameter 'K_ee' (did you mean K_e?)")
+
+
+def test_law_gains_sweep_equals_the_api(tmp_path):
+    # control = "skyhook:2500" with c_sky as the design variable: each row is the averaged chain API's run of
+    # the skyhook law with that gain (oracle: the API, tolerance 0 — the sweep adds no arithmetic)
+    from regensus.harvesting.references import law_control
+    from regensus.mechanics.control_laws import DampingLaw
+
+    s = spec({"c_sky": {"values": [1500.0, 3000.0]}}, {"control": "skyhook:2500", "duration_s": 12.0})
+    run_sweep(s, tmp_path / "l", serial=True, progress=False)
+    df = load_sweep(tmp_path / "l")
+    car = QuarterCar.from_preset("li2019_rig")
+    el = electrical_parameters("li2019_rig", {"C_in": 47e-6})
+    for _, row in df.iterrows():
+        ctl = law_control(DampingLaw("skyhook", (row["c_sky"],)))
+        r = simulate_averaged(car, el, parse_road(ROAD), ctl, 12.0)
+        assert row["check_error"] == ""
+        assert row["power_in_w"] == r.summary()["power_in_w"]  # oracle: the API, tolerance 0
+    assert df["power_in_w"].nunique() == 2  # the gain reached the law

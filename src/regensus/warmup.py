@@ -57,6 +57,7 @@ def _nonlinear() -> None:
     simulate_nonlinear(car, Sine(0.01, 3.0), 0.2)
     parameters_loop(car.params, 3.0, 0.004)
     simulate_nonlinear(car.with_overrides(transmission="rectifier"), Sine(0.01, 3.0), 0.2)  # the rectifier kernel
+    simulate_nonlinear(car.with_overrides(eta_screw_fwd=0.9), Sine(0.01, 3.0), 0.2)  # the lossy screw's kernel
     law = parse_law("skyhook:2500")
     simulate_nonlinear(QuarterCar.from_preset("li2019_car"), Sine(0.01, 3.0), 0.2, law=law)  # a semi-active run
     law_damping(law, np.zeros(2), np.ones(2), np.zeros(2))
@@ -107,6 +108,11 @@ def _chain() -> None:
     el = electrical_parameters("li2019_rig")
     simulate_harvester(None, el, ConstantSpeed(100.0), FixedDuty(0.4), 0.01, lead=car.params.lead)
     simulate_harvester(car, el, Sine(0.008, 3.0), ConstantDamping(1000.0), 0.05, fidelity="averaged")
+    from regensus.harvesting.references import law_control
+    from regensus.mechanics.control_laws import parse_law
+
+    law = law_control(parse_law("skyhook:2500"))  # the averaged kernel's law variant compiles separately
+    simulate_harvester(car, el, Sine(0.008, 3.0), law, 0.05, fidelity="averaged")
 
 
 def _design() -> None:

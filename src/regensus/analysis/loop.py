@@ -287,6 +287,8 @@ class DamperLoop(ForceLoop):
     work_stop_j: float = 0.0
     #: with the motion rectifier (theory §10.4): the share of the period the clutch is engaged [-] (None without)
     engaged_fraction: float | None = None
+    #: with a lossy ball screw (theory §10.1): the screw's loss per loop [J] (closed form, :func:`screw_loop_work`)
+    work_screw_j: float = 0.0
 
 
 def rectifier_phases(params, frequency_hz: float) -> tuple[float, float]:
@@ -328,8 +330,8 @@ def parameters_loop(
     Parameters
     ----------
     params : SuspensionParameters
-        The damper: ``c_s`` (or ``c_s_comp``/``c_s_reb``, blow-off), ``c_e``, ``b``, friction ``F_c``,
-        ``c_fric``, ``friction_smoothing_m_s``, stops ``stroke_max``/``k_stop``.
+        The damper: ``c_s`` (or ``c_s_comp``/``c_s_reb``, blow-off, or the map ``damper_map``), ``c_e``, ``b``,
+        friction ``F_c``, ``c_fric``, ``friction_smoothing_m_s``, stops ``stroke_max``/``k_stop``/``c_stop``.
     frequency_hz : float
         Stroke frequency [Hz], > 0.
     amplitude_m : float
@@ -355,6 +357,11 @@ def parameters_loop(
         When the record is not finite, or its work on all samples and on every other sample differ by more than
         :data:`NONLINEAR_LOOP_TOL` of the loop's work scale (the period is not resolved: raise samples_per_period).
 
+    Warns
+    -----
+    PlausibilityWarning
+        For an amplitude beyond a typical travel, and a stroke velocity beyond the damper map's table.
+
     Notes
     -----
     With the stroke prescribed no ODE is solved: ``ṡ = X ω cos ωt``, ``s̈ = −ω² s`` are exact and
@@ -379,7 +386,7 @@ def parameters_loop(
             512 if samples_per_period is None else samples_per_period,
             label,
         )
-    from regensus.mechanics.nonlinear import damper_force
+    from regensus.mechanics.nonlinear import check_map_range, damper_force
 
     frequency_hz = check_number("frequency", frequency_hz, lo=0.0, strict=True, unit="Hz")
     amplitude_m = check_number("amplitude", amplitude_m, lo=0.0, strict=True, unit="m")
@@ -409,6 +416,12 @@ def parameters_loop(
             forces["motor"] = forces["motor"] * on + b_g * (-w * w * x) * on  # the generator's: EM and flywheel
             F = (params.inertance - b_g) * (-w * w * x) + sum(forces.values())
         else:
+            lossy = params.eta_screw_fwd != 1.0 or params.eta_screw_back != 1.0
+            if lossy:  # the stroke supplies F_g/η_fwd while P_g = F_g ṡ > 0, receives F_g·η_back while P_g < 0
+                f_g = params.inertance * (-w * w * x) + forces["motor"]
+                p_g = f_g * v
+                e = np.where(p_g > 0, 1.0 / params.eta_screw_fwd, np.where(p_g < 0, params.eta_screw_back, 1.0))
+                forces["screw"] = (e - 1.0) * f_g
             F = params.inertance * (-w * w * x) + sum(forces.values())
         works = {k: float(np.sum(f * v) * dt) for k, f in forces.items()}
         halves = {k: float(np.sum(f[::2] * v[::2]) * 2 * dt) for k, f in forces.items()}
@@ -417,6 +430,10 @@ def parameters_loop(
             exact = rectifier_loop_work(params, frequency_hz, amplitude_m)
             work += exact - works["motor"]
             works["motor"] = halves["motor"] = exact
+        if "screw" in forces:  # the screw's loss in closed form (its force jumps at ṡ = 0)
+            exact = screw_loop_work(params, frequency_hz, amplitude_m)
+            work += exact - works["screw"]
+            works["screw"] = halves["screw"] = exact
     require_finite({"time": t, "stroke": x, "force": F, "loop work": work, **works}, what)
     if not dt > 0:
         raise ResultCheckError(f"{what}: the sample step underflows to 0 s; lower the frequency")
@@ -431,6 +448,7 @@ def parameters_loop(
         c_eq = np.float64(work) / (np.pi * w * np.float64(amplitude_m) ** 2)
     require_finite({"equivalent damping": c_eq}, what)
     check_stroke(amplitude_m, what)
+    check_map_range(params, -amplitude_m * w, amplitude_m * w, what)
     return DamperLoop(
         frequency_hz,
         amplitude_m,
@@ -445,6 +463,7 @@ def parameters_loop(
         works["friction"],
         works["stop"],
         engaged_fraction,
+        works.get("screw", 0.0),
     )
 
 
@@ -463,3 +482,34 @@ def rectifier_loop_work(params, frequency_hz: float, amplitude_m: float) -> floa
     em = c_e * amplitude_m**2 * w * ((b - a) / 2 + (np.sin(2 * b) - np.sin(2 * a)) / 4)
     fly = 0.5 * b_g * (amplitude_m * w) ** 2 * (np.cos(b) ** 2 - np.cos(a) ** 2)
     return float(2 * (em + fly))
+
+
+def screw_loop_work(params, frequency_hz: float, amplitude_m: float) -> float:
+    """The ball screw's loss per period [J] under the sine stroke ``s = X sin ωt`` (theory §10.1).
+
+    The generator side demands ``F_g = b s̈ + c_e ṡ = X ω R cos(ωt + φ)``, ``R = √((bω)² + c_e²)``,
+    ``φ = atan2(bω, c_e)``, and takes the power ``P_g = F_g ṡ = ½ X² ω² R (cos(2ωt + φ) + cos φ)``. Over a
+    period it takes ``E₊ = X² ω (bω + (π − φ) c_e)`` while ``P_g > 0`` and gives back ``E₋ = X² ω (bω − φ c_e)``
+    while ``P_g < 0`` (``E₊ − E₋ = π c_e ω X²``, the EM dissipation). The screw loses
+    ``(1/η_fwd − 1) E₊ + (1 − η_back) E₋``.
+
+    Parameters
+    ----------
+    params : SuspensionParameters
+        ``b``, ``c_e``, ``eta_screw_fwd``, ``eta_screw_back``.
+    frequency_hz : float
+        Stroke frequency ``f`` [Hz].
+    amplitude_m : float
+        Stroke amplitude ``X`` [m].
+
+    Returns
+    -------
+    float
+        The loss per period [J], >= 0.
+    """
+    b, c_e = params.inertance, params.em_damping
+    w = 2 * np.pi * frequency_hz
+    phi = float(np.arctan2(b * w, c_e))
+    e_in = amplitude_m**2 * w * (b * w + (np.pi - phi) * c_e)
+    e_out = amplitude_m**2 * w * (b * w - phi * c_e)
+    return float((1.0 / params.eta_screw_fwd - 1.0) * e_in + (1.0 - params.eta_screw_back) * e_out)

@@ -239,6 +239,8 @@ def loop(
         )
         if lp.engaged_fraction is not None:  # the motion rectifier: share of the period the clutches hold
             data["engaged_fraction"] = lp.engaged_fraction
+        if lp.work_screw_j:  # a lossy ball screw (eta_screw_fwd/back < 1): its loss per period [J]
+            data["work_screw_j"] = lp.work_screw_j
     emit(as_json, data, f"{preset}: damper loop")
 
 

@@ -59,15 +59,23 @@ def simulate(
         0.0, "--c-min", help="least damping a --control law may give [N·s/m] (passive hardware: >= 0)"
     ),
     c_max: float = typer.Option(1e4, "--c-max", help="largest damping a --control law may give [N·s/m]"),
+    converter: str = typer.Option(
+        "passive",
+        "--converter",
+        help="the ideal semi-active car's converter: passive (only brakes, c >= 0) | bidirectional (may drive the "
+        "motor from the store: --c-min down to -c_max)",
+    ),
     drive: Optional[str] = typer.Option(
         None, "--drive", help="dynamometer drive instead of the road: constant-speed:RAD_S (chain alone)"
     ),
-    fidelity: str = typer.Option("switched", "--fidelity", help="harvesting chain: switched | averaged"),
-    substeps: int = typer.Option(
-        8,
+    fidelity: Optional[str] = typer.Option(
+        None, "--fidelity", help="harvesting chain: switched | averaged  [default: switched]"
+    ),
+    substeps: Optional[int] = typer.Option(
+        None,
         "--substeps",
         help="harvesting chain, switched: least midpoint steps per switch state (raised automatically for the "
-        "circuit's fastest mode; raise it when a run is refused for its step)",
+        "circuit's fastest mode; raise it when a run is refused for its step)  [default: 8]",
     ),
     preset: str = PresetOpt,
     set_: Optional[list[str]] = SetOpt,
@@ -104,10 +112,30 @@ def simulate(
                 "a vehicle preset simulates its mechanics with the energy ledger per corner"
             )
         refuse_chain_options(fidelity, substeps, c_min, c_max, law=False)
+        if tire_damping != "frozen" or tire_damping_frequency is not None:
+            from regensus.errors import SettingsError
+
+            raise SettingsError(
+                "--tire-damping and --tire-damping-frequency set a quarter car's c_t(f) law: a vehicle preset's tires "
+                "have a constant c_t; drop them"
+            )
+        if converter != "passive":
+            from regensus.errors import SettingsError
+
+            raise SettingsError("--converter sets the ideal semi-active quarter car's converter: drop it on a vehicle")
         return simulate_vehicle_cli(preset, set_, model_name, road, tracks, duration, sample_rate, output, as_json, fmt)
     law = None
-    if control is not None and drive is None and semiactive_form(control) and not has_chain(preset):
-        law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_))
+    semiactive = control is not None and drive is None and semiactive_form(control) and not has_chain(preset)
+    if converter != "passive" and not semiactive:
+        from regensus.errors import SettingsError
+
+        raise SettingsError(
+            "--converter sets the ideal semi-active car's converter (a --control law on a preset without an "
+            "electrical chain, e.g. li2019_car): drop --converter"
+        )
+    if semiactive:
+        assert control is not None
+        law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_), converter)
     elif control is not None or drive is not None:
         return simulate_chain(
             preset,
@@ -115,12 +143,12 @@ def simulate(
             road,
             drive,
             control or "constant:1000",
-            fidelity,
+            fidelity or "switched",
             duration,
             output,
             as_json,
             fmt,
-            substeps,
+            8 if substeps is None else substeps,
             (c_min, c_max),
         )
     refuse_chain_options(fidelity, substeps, c_min, c_max, law=law is not None)
@@ -173,6 +201,7 @@ def simulate(
 
         assert isinstance(r, TireNetworkSimulationResult) and r.fit is not None
         fit = r.fit
+        data["c_t_used_ns_per_m"] = None  # no single c_t: the network (tire_network) realises the law over its band
         data["tire_network"] = {
             "band_hz": list(band),
             "n_branches": fit.n_branches,
@@ -218,16 +247,17 @@ def has_chain(preset: str) -> bool:
     return load_preset(preset).electrical is not None
 
 
-def refuse_chain_options(fidelity: str, substeps: int, c_min: float, c_max: float, law: bool) -> None:
+def refuse_chain_options(fidelity, substeps, c_min: float, c_max: float, law: bool) -> None:
     """:class:`SettingsError` for an option of the harvesting chain given to a run without the chain (no silent
-    ignoring): ``--fidelity``/``--substeps`` off their defaults, and ``--c-min``/``--c-max`` without a law."""
+    ignoring): ``--fidelity``/``--substeps`` given at all, and ``--c-min``/``--c-max`` without a law."""
     from regensus.errors import SettingsError
     from regensus.mechanics.control_laws import DEFAULT_C_MAX
 
-    if fidelity != "switched" or substeps != 8:
-        opt = "--fidelity" if fidelity != "switched" else "--substeps"
+    if fidelity is not None or substeps is not None:
+        opt = "--fidelity" if fidelity is not None else "--substeps"
+        what = "the ideal semi-active car (a law on a preset without an electrical chain)" if law else "this run"
         raise SettingsError(
-            f"{opt} sets the harvesting chain, which this run does not use (no --control/--drive on a preset with an "
+            f"{opt} sets the harvesting chain, which {what} does not use (no --control/--drive on a preset with an "
             f"electrical chain): drop {opt}"
         )
     if not law and (c_min != 0.0 or c_max != DEFAULT_C_MAX):
@@ -245,25 +275,27 @@ def semiactive_machine(control: str, preset: str, sets):
     return preset_machine(preset, model(preset, sets).params)
 
 
-def semiactive_law(control: str, c_min: float, c_max: float, machine=None):
+def semiactive_law(control: str, c_min: float, c_max: float, machine=None, converter: str = "passive"):
     """The :class:`~regensus.mechanics.control_laws.DampingLaw` of ``--control`` within ``--c-min``/``--c-max``
-    [N·s/m] (``max-harvest``: ``machine``'s matched damping); a ``constant:C`` outside those bounds is refused
-    (the law would clip it)."""
+    [N·s/m] (``max-harvest``: ``machine``'s matched damping; ``--converter bidirectional``: ``c_min`` may be
+    negative, the motor driven from the store); the law refuses a ``constant:C`` outside those bounds and an
+    ``add:G`` with another ``--c-max``."""
     from regensus.errors import SettingsError
     from regensus.mechanics.control_laws import DEFAULT_C_MAX, parse_law
 
-    law = parse_law(control, c_min, c_max, machine)
+    if converter not in CONVERTERS:
+        raise SettingsError(f"--converter must be {' or '.join(CONVERTERS)}, got '{str(converter)[:40]}'")
+    law = parse_law(control, c_min, c_max, machine, bidirectional=converter == "bidirectional")
     if law.law == "add" and c_max not in (DEFAULT_C_MAX, law.c_max):
         raise SettingsError(
             f"add:{law.c_max:g} sets the law's c_max itself, but --c-max {c_max:g} was given: drop --c-max or make "
             "it equal to the add gain"
         )
-    if law.law == "constant" and not law.label and not law.c_min <= law.gains[0] <= law.c_max:
-        raise SettingsError(
-            f"constant:{law.gains[0]:g} lies outside --c-min {law.c_min:g} .. --c-max {law.c_max:g} N·s/m: "
-            "widen the bounds or change the damping"
-        )
     return law
+
+
+#: the ideal semi-active car's converters (``--converter``): one that only brakes, or one that can drive the motor
+CONVERTERS = ("passive", "bidirectional")
 
 
 def json_number(v):
@@ -344,7 +376,10 @@ def tire_network_band(spec: str, frequency, car, law) -> tuple[float, float] | N
     if frequency is not None:
         raise SettingsError("--tire-damping-frequency freezes the law: drop it with --tire-damping network")
     if car.params.c_t != "law":
-        raise SettingsError("--tire-damping network realises a c_t(f) law: this preset's c_t is a constant")
+        raise SettingsError(
+            "--tire-damping network realises a c_t(f) law, and this preset's c_t is a constant: add --set c_t=law "
+            "(with c_t_alpha, c_t_beta) or drop --tire-damping"
+        )
     if law is not None or not car.params.damper_is_linear:
         raise SettingsError(
             "--tire-damping network runs the linear car only: drop --control and the nonlinear elements"
@@ -421,7 +456,7 @@ def simulate_chain(
     """``simulate --control/--drive``: the study-A harvesting chain (theory §3); a law's damping within
     ``bounds`` = (``--c-min``, ``--c-max``) [N·s/m]."""
     from regensus.files import output_folder
-    from regensus.harvesting.chain import simulate_harvester
+    from regensus.harvesting.chain import require_linear_car, simulate_harvester
     from regensus.harvesting.drives import parse_drive
     from regensus.harvesting.references import parse_control
     from regensus.mechanics.quarter_car import QuarterCar
@@ -434,7 +469,7 @@ def simulate_chain(
     if not harvest:
         ctl = parse_control(control)  # a form that cannot be read is named before a missing chain
     el = electrical_parameters(preset, elec)
-    car.params.require_linear_damper("the harvesting chain")  # its mechanics are linear: no silent ignoring
+    require_linear_car(car.params)  # its mechanics are linear: no silent ignoring
     if harvest:  # the matched damping of the chain's PMSM behind its bridge (theory §10.10)
         from regensus.harvesting.references import chain_machine
 

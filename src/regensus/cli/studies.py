@@ -90,14 +90,22 @@ def rig_efficiency(
             f"{r.efficiency_dcdc:.2f} ({r.measured_efficiency_dcdc:.2f})",
         )
     Console().print(t)
-    t = Table(title="equivalent damping at 3 Hz [N·s/m]: simulated EMD (measured EMD, measured oil)")
-    for c in ("amplitude [mm]", "EMD"):
+    t = Table(title="equivalent damping at 3 Hz [N·s/m]")
+    for c in ("amplitude [mm]", "EMD simulated", "EMD measured", "oil damper measured"):
         t.add_column(c, justify="right")
     for r in res.loops.itertuples():
         t.add_row(
-            f"{r.amplitude_m * 1e3:g}", f"{r.simulated_emd:.0f} ({r.measured_emd:.0f}, {r.measured_oil_damper:.0f})"
+            f"{r.amplitude_m * 1e3:g}",
+            f"{r.simulated_emd:.0f}",
+            f"{r.measured_emd:.0f}",
+            f"{r.measured_oil_damper:.0f}",
         )
     Console().print(t)
+    if any(a.split("=")[0].strip() in ("F_c", "c_fric") for a in set_ or []):
+        typer.echo(
+            "note: the mechanism friction (F_c, c_fric) is added to the 3 Hz loops only; the power table is the "
+            "electrical chain's, which friction does not change on the rig (theory §10.6)"
+        )
     typer.echo(f"report written to {paths['report']}")
 
 
@@ -199,6 +207,12 @@ def law_study(
     duration: float = typer.Option(60.0, "--duration", "-t", help="simulated time per law [s]"),
     c_min: float = typer.Option(0.0, "--c-min", help="least damping a law may give [N·s/m]"),
     c_max: float = typer.Option(5000.0, "--c-max", help="largest damping a law may give [N·s/m] (add:G: G)"),
+    converter: str = typer.Option(
+        "passive",
+        "--converter",
+        help="passive (only brakes, c >= 0) | bidirectional (may drive the motor from the store: --c-min down to "
+        "-c_max)",
+    ),
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="folder for the tables, figure and report"),
     as_json: bool = JsonOpt,
 ):
@@ -210,8 +224,16 @@ def law_study(
     check_duration(duration)
     if output is not None:  # refuse a bad --output before the runs
         output_folder(output_folder(output, "report folder") / "figures", "figures folder")
-    specs = None if laws is None else [s for s in laws.split(",") if s.strip()]
-    result = compare_laws(preset, road, specs, duration, c_min, c_max)
+    specs = None if laws is None else [s.strip() for s in laws.split(",")]
+    if specs is not None and not all(specs):
+        from regensus.errors import SettingsError
+
+        raise SettingsError(f"--laws has an empty entry in '{str(laws)[:80]}': give laws separated by single commas")
+    if converter not in ("passive", "bidirectional"):
+        from regensus.errors import SettingsError
+
+        raise SettingsError(f"--converter must be passive or bidirectional, got '{converter[:40]}'")
+    result = compare_laws(preset, road, specs, duration, c_min, c_max, bidirectional=converter == "bidirectional")
     data = result.summary()
     if output is not None:
         from regensus.reporting.law_report import write_law_report
@@ -225,7 +247,8 @@ def law_study(
 
     front = set(data["pareto"])
     t = Table(title=f"{preset}: {result.road}, {result.duration_s:g} s (* non-dominated)")
-    for c in ("law", "P harvested [W]", "P electrical [W]", "a RMS [m/s²]", "Wk RMS [m/s²]", "tire load RMS [N]"):
+    t.add_column("law", justify="left", no_wrap=True)  # the labels tell the rows apart: never cut them
+    for c in ("P harv. [W]", "P el. [W]", "a RMS [m/s²]", "Wk RMS [m/s²]", "F_t RMS [N]"):
         t.add_column(c, justify="right")
     for i, r in enumerate(data["laws"]):
         pe = r["power_electrical_mean_w"]

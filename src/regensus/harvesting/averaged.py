@@ -19,6 +19,13 @@ Averaged over a PWM period and over the rectifier's 60° sectors:
 
 One midpoint step of 0.2 ms by default (two PWM periods); the controller runs
 once per step on the averaged torque (no ADC or encoder quantisation here).
+
+A semi-active law (:mod:`regensus.mechanics.control_laws`) may set the reference
+instead of ``c_ref``: every ``n_update`` steps it is evaluated (its compiled twin
+:func:`regensus.mechanics.nonlinear_kernel.law_damping`) on the last completed
+step's measured motion — ``v_s``, ``v_u`` at that step's start and ``a_s`` at its
+midpoint, with the averaged ``T_act`` in the screw force — the rule of the switched
+model's last record row (theory §10.8), and held until the next update.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ from regensus.harvesting.layout import (
     drop_stale_kernels,
 )
 from regensus.jit import announce_compiles
+from regensus.mechanics.nonlinear_kernel import LAW_CODES, law_damping
 
 announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
@@ -57,10 +65,37 @@ _K_C = 3.0 / math.pi  # commutation overlap: R_c = (3/π) p |ω| L_s
 #: least duty of the averaged peak-current limit (see :func:`peak_limit_duty`)
 MIN_LIMIT_DUTY = 1e-9
 
+# slots of the law vector of :func:`run_averaged` (:func:`law_vector`): the law's code, gains, bounds [N·s/m]
+# and update interval [steps]; then its state, carried from call to call: the damping it holds [N·s/m], the
+# last completed step's v_s, v_u [m/s] (start) and a_s [m/s²] (midpoint), and the steps run so far
+LAW_CODE, LAW_G1, LAW_G2, LAW_C_MIN, LAW_C_MAX, LAW_N_UPDATE = range(6)
+LAW_C_NOW, LAW_V_S, LAW_V_U, LAW_A_S, LAW_STEP = range(6, 11)
+N_LAW = 11
+
+
+def law_vector(law, n_update: int = 1) -> np.ndarray:
+    """The law vector of :func:`run_averaged`: ``law`` (a :class:`~regensus.mechanics.control_laws.DampingLaw`)
+    evaluated every ``n_update`` steps (>= 1) from rest (its state zero, as the switched model's first sample)."""
+    v = np.zeros(N_LAW)
+    v[LAW_CODE] = LAW_CODES[law.law]
+    v[LAW_G1], v[LAW_G2] = law.gains[0], law.gains[-1]
+    v[LAW_C_MIN], v[LAW_C_MAX] = law.c_min, law.c_max
+    v[LAW_N_UPDATE] = max(int(n_update), 1)
+    return v
+
 
 @numba.njit(cache=True, fastmath=True)
-def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
-    """Averaged derivatives (``dy[AvState.v_out]`` unused: v_o is advanced exactly) and powers ``pw``."""
+def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
+    """Averaged derivatives (``dy[AvState.v_out]`` unused: v_o is advanced exactly) and powers ``pw``.
+
+    The converter idles at zero duty or DC-link voltage, except that an inductor current left from a CCM
+    step (``ccm``: the last step was in CCM, so ``ī`` is a current the inductor holds) decays through the
+    freewheeling diode into the store (the CCM branch), as in the switched model. (Setting it to 0 lost
+    ½ L_f ī² outside the ledger each time: under a law, whose reference drops to ``c_min`` every few
+    milliseconds, a residual of 7.4 % instead of 0.24 % on li2019_rig, skyhook:2500, ISO C at 20 m/s.) After
+    a DCM step ``ī`` is the period mean of a current that returns to zero every period, so nothing is left
+    to drain and the idle branch applies.
+    """
     dyno = P[Param.dyno] > 0.5
     G = P[Param.G]
     if dyno:
@@ -102,7 +137,11 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
     inv_vo = 1.0 / (vo + VF) if vo + VF > 0.0 else 0.0
     d2 = d * max(vdc, 0.0) * inv_vo if vo + VF > 0.0 else 1.0
     i_dcm = 0.5 * (d + d2) * ipk
-    if d <= 0.0 or vdc <= 0.0:
+    # without input (zero duty or DC-link voltage) the converter idles, unless a CCM step left a current in the
+    # inductor: that drains through the freewheeling diode into the store (the CCM branch at d = 0; at v_dc = 0
+    # the switch has nothing to draw, and C_in cannot be charged negative past the bridge's diodes)
+    drain = (d <= 0.0 or vdc <= 0.0) and ccm and iL > 0.0
+    if (d <= 0.0 or vdc <= 0.0) and not drain:
         i_sw = 0.0
         i_d = 0.0
         dIL = 0.0
@@ -111,7 +150,7 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw):
         p_sw = 0.0
         p_ind = rlf * iL * iL
         p_fw = 0.0
-    elif d + d2 < 1.0 and iL <= i_dcm * (1.0 + 1e-9):
+    elif not drain and d + d2 < 1.0 and iL <= i_dcm * (1.0 + 1e-9):
         dcm = 1.0
         i_sw = 0.5 * d * ipk
         p_sw = ron * ipk * ipk * d / 3.0
@@ -173,17 +212,19 @@ def peak_limit_duty(P, iL, vdc):
     k = P[Param.L_f] / (vdc * P[Param.T_pwm])
     imax = P[Param.I_max]
     d = min(k * imax, 2.0 * k * (imax - iL))
-    # at least MIN_LIMIT_DUTY: the averaged model holds ī at d = 0 (its idle branch), so ī above I_max decays
-    # through the freewheeling diode (the CCM branch) as it does in the switched model
+    # at least MIN_LIMIT_DUTY (kept so that the limited runs stay as they were; ī above I_max decays through
+    # the freewheeling diode, the CCM branch, at any duty as it does in the switched model)
     return d if d > MIN_LIMIT_DUTY else MIN_LIMIT_DUTY
 
 
 @numba.njit(cache=True, fastmath=True)
-def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
+def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, law):
     """Advance ``n_steps`` midpoint steps of ``h`` [s] (the controller runs once per step).
 
     g (n_steps + 1,): road at the step boundaries [m]; c_ref (n_steps,): reference
-    c_eq [N·s/m]; ctrl: the controller state (:class:`~regensus.harvesting.layout.AvCtrl`);
+    c_eq [N·s/m], unless ``law`` is a law vector (:func:`law_vector`, its state updated), whose law then sets
+    it (``law`` None: the reference; numba compiles each case apart, the references' code as before);
+    ctrl: the controller state (:class:`~regensus.harvesting.layout.AvCtrl`);
     one row of ``rec`` (the switched kernel's columns, :class:`~regensus.harvesting.layout.Rec`)
     per ``rec_every`` steps: states at the row's start, means over its steps; with a limit set
     (:func:`~regensus.harvesting.switched.has_limits`) one row of ``lrec``
@@ -202,6 +243,9 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
     limits = sw.has_limits(P)
     lim = np.zeros(N_LIM)  # this step's limit flags
     lim_acc = np.zeros(N_LIM)  # their sums over the row
+    if law is not None:
+        code = int(law[LAW_CODE])
+        n_update = int(law[LAW_N_UPDATE])
     for kp in range(n_steps):
         if P[Param.dyno] > 0.5:
             omega = P[Param.omega_dyno]
@@ -211,7 +255,26 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
             theta = G * (y[AvState.x_u] - y[AvState.x_s])
         # controller on the averaged torque of the previous step
         t_meas = ctrl[AvCtrl.t_meas]
-        t_ref = omega * c_ref[kp] / (G * G)
+        if law is not None:  # the law on the last completed step's motion, every n_update steps (held between)
+            k = int(law[LAW_STEP])
+            if k % n_update == 0:
+                law[LAW_C_NOW] = law_damping(
+                    code,
+                    law[LAW_G1],
+                    law[LAW_G2],
+                    law[LAW_C_MIN],
+                    law[LAW_C_MAX],
+                    law[LAW_V_S],
+                    law[LAW_V_U],
+                    law[LAW_A_S],
+                )
+            law[LAW_STEP] = k + 1
+            law[LAW_V_S] = y[AvState.v_s]
+            law[LAW_V_U] = y[AvState.v_u]
+            c_now = law[LAW_C_NOW]
+        else:
+            c_now = c_ref[kp]
+        t_ref = omega * c_now / (G * G)
         if limits:
             t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
                 P, t_ref, omega, y[AvState.v_out]
@@ -253,14 +316,15 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
             )
             acc[:] = 0.0
         slope = (g[kp + 1] - g[kp]) / h
-        _avg_rates(P, y, t, g[kp], slope, t, duty, dy, pw)
+        ccm = pw[Power.dcm] < 0.5  # the last step's mode (pw holds its midpoint channels)
+        _avg_rates(P, y, t, g[kp], slope, t, duty, dy, pw, ccm)
         for i in range(N_AV_STATE):
             ym[i] = y[i] + 0.5 * h * dy[i]
         if ym[AvState.I_dc] < 0.0:
             ym[AvState.I_dc] = 0.0
         if ym[AvState.i_L] < 0.0:
             ym[AvState.i_L] = 0.0
-        _avg_rates(P, ym, t + 0.5 * h, g[kp], slope, t, duty, dy2, pw)
+        _avg_rates(P, ym, t + 0.5 * h, g[kp], slope, t, duty, dy2, pw, ccm)
         for i in range(N_AV_STATE):
             y[i] += h * dy2[i]
         if y[AvState.I_dc] < 0.0:
@@ -279,6 +343,8 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every):
         for k in range(Ledger.load_resistor):
             E[k] += pw[k] * h
         ctrl[AvCtrl.t_meas] = pw[Power.torque_act]
+        if law is not None:
+            law[LAW_A_S] = pw[Power.a_s]
         acc[RowSum.p_gen] += pw[Power.generator]
         acc[RowSum.p_out] += pw[Power.p_out]
         acc[RowSum.i_L_mean] += ym[AvState.i_L]

@@ -16,6 +16,7 @@ in [0, 1].
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any, Literal
@@ -52,6 +53,7 @@ from regensus.harvesting.references import (
     Control,
     FixedDuty,
     PiecewiseDamping,
+    law_of,
 )
 from regensus.harvesting.result import HarvestResult, build_result
 from regensus.mechanics.quarter_car import QuarterCar
@@ -68,10 +70,17 @@ _CONTROLS = (ConstantDamping, PiecewiseDamping, CallableDamping, FixedDuty)
 # kernel 90 ns per step). Blocking carries every state across the block boundary, so a blocked run is
 # bit-identical to an unblocked one; a block of >= 0.2 s costs nothing measurable (~10 µs per call).
 SWITCHED_NS_PER_STEP = 330.0
+#: relative margin above I_charge_max of the window-mean battery current before a run warns (a rounding margin)
+CHARGE_LIMIT_TOLERANCE = 1e-3
 AVERAGED_NS_PER_STEP = 90.0
 PROGRESS_MIN_S = 2.0
 PROGRESS_BLOCK_S = 0.25
 PROGRESS_MAX_BLOCKS = 200
+#: default averaged step [s] under a semi-active law: its reference jumps (add: between c_min and c_max) every
+#: update, and the averaged converter's transients then need a step of a fifth of a PWM period to give the
+#: switched model's mean powers (li2019_rig, ISO C at 20 m/s, add:3000: P_out −21 % at the 0.2 ms default,
+#: −3.5 % at 20 µs; skyhook:2500 P_in +4.7 % and +1.2 %)
+LAW_STEP_S = 2e-5
 
 
 def progress_blocks(n_units: int, unit_cost_s: float, progress: bool, multiple: int = 1) -> list[int]:
@@ -177,6 +186,8 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
         lead = car.params.lead if car is not None else None
     if lead is None or not (math.isfinite(lead) and lead > 0):
         raise SettingsError("the ball-screw lead is needed (set lead, m/rev, finite and > 0) to couple the PMSM")
+    if car is not None and not dyno:
+        require_linear_car(car.params)
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
     if isinstance(control, PiecewiseDamping):
@@ -187,6 +198,26 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
                 f"run's end ({duration:g} s) and never apply"
             )
     return duration, lead
+
+
+def require_linear_car(params) -> None:
+    """:class:`~regensus.errors.ParameterError` in one line when the car's damper is nonlinear (friction, an
+    asymmetric or blow-off damper, stops, a rectifier or a damper map): the chain's mechanics are linear.
+
+    Parameters
+    ----------
+    params : regensus.parameters.suspension.SuspensionParameters
+        The car's parameters.
+    """
+    if params.damper_is_linear:
+        return
+    elements = params.nonlinear_elements
+    names = ", ".join(f"{k} = {getattr(params, k)}" for k in elements) or "nonlinear damper"
+    unset = " and ".join(elements) or "the nonlinear damper's parameters"
+    raise ParameterError(
+        f"the harvesting chain (--control/--drive) has no {names}: drop --control to run the nonlinear car "
+        f"(regensus simulate without --control, or loop), or unset {unset}"
+    )
 
 
 def _control_duty(control: Control) -> float | None:
@@ -218,7 +249,8 @@ def simulate_harvester(
     drive : Road or ConstantSpeed
         A road under the quarter car, or a dynamometer drive.
     control : ConstantDamping, PiecewiseDamping, CallableDamping or FixedDuty
-        Damping reference or fixed duty.
+        Damping reference or fixed duty. At averaged fidelity a CallableDamping must be a semi-active law's
+        (:func:`~regensus.harvesting.references.law_control`), which the kernel evaluates itself.
     duration_s : float
         Run length [s].
     lead : float, optional
@@ -393,7 +425,7 @@ def simulate_averaged(
         As :func:`simulate_harvester`.
     step_s : float, optional
         Integration (and controller) step [s], 1 µs … 2 ms. Default: 0.2 ms (two PWM periods at
-        10 kHz), shortened when the circuit's fastest mode needs it; a given step the circuit cannot be
+        10 kHz; under a semi-active law :data:`LAW_STEP_S`), shortened when the circuit's fastest mode needs it; a given step the circuit cannot be
         integrated with is refused.
     record_every_s : float, default 1e-3
         Spacing of the recorded signals [s] (means over each interval).
@@ -412,10 +444,14 @@ def simulate_averaged(
     """
     duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead)
     assert lead is not None
-    if isinstance(control, CallableDamping):
+    law = law_of(control)
+    if isinstance(control, CallableDamping) and law is None:
         raise SettingsError(
-            "the averaged fidelity takes constant or piecewise references (use fidelity='switched' for a callable)"
+            "the averaged fidelity takes constant or piecewise references and the semi-active laws (law_control, "
+            "--control skyhook:… etc.): use fidelity='switched' for an arbitrary callable"
         )
+    if step_s is None and law is not None:
+        step_s = LAW_STEP_S
     if step_s is not None:
         step_s = guards.as_real(step_s, "averaged step", "s")
         if not (guards.AVERAGED_MIN_STEP_S <= step_s <= guards.AVERAGED_MAX_STEP_S):
@@ -454,7 +490,14 @@ def simulate_averaged(
     E = np.zeros(N_LEDGER)
     rec = np.zeros((n_rows, N_REC))
     lrec = limit_record(el, n_rows)
-    c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
+    if law is None:
+        assert not isinstance(control, CallableDamping)  # refused above
+        c_ref = np.ascontiguousarray(control.values(t_b[:-1]), dtype=float)
+        law_vec = None
+    else:  # the kernel evaluates the law every update period (rounded to whole steps, at least one)
+        assert isinstance(control, CallableDamping)
+        c_ref = np.zeros(n)
+        law_vec = av.law_vector(law, int(round(control.update_period_s / h)))
     del t_b
     y0 = y.copy()
     # blocks end on record-row boundaries, so every row is filled by one call (bit-identical to one block)
@@ -464,7 +507,7 @@ def simulate_averaged(
         for a, b in zip(edges[:-1], edges[1:]):
             rows_ab = rec[a // rec_every : -(-b // rec_every)]
             lr = lrec[a // rec_every : -(-b // rec_every)] if lrec.shape[0] > 1 else lrec
-            t = av.run_averaged(P, y, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rows_ab, lr, h, rec_every)
+            t = av.run_averaged(P, y, ctrl, t, b - a, g[a : b + 1], c_ref[a:b], E, rows_ab, lr, h, rec_every, law_vec)
             advance()
     # map the averaged state onto the switched layout for the stored-energy bookkeeping
     ys, ys0 = np.zeros(N_STATE), np.zeros(N_STATE)
@@ -605,6 +648,13 @@ def _self_check(
     steady = guards.steady_state(
         s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change
     )
+    soc_note = soc_max_note(r, el)
+    if not steady.ok and soc_note:  # the full battery, not the run's length, ended the steady state
+        steady = dataclasses.replace(
+            steady,
+            fix=f"{soc_note}: the converter stopped, so the window has no steady state: raise soc_max or Q_bat, "
+            "or shorten the run",
+        )
     r = r.checked(steady, what, window_means)
     if not steady.ok:
         return r
@@ -617,8 +667,55 @@ def _self_check(
         "dc_link_voltage_v": r.mean("v_dc_mean"),
     }
     guards.check_summary(head, what)
-    _plausibility(head, el, what, resistive_load, omega_max, v_dc_max)
+    _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
+    _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def soc_max_note(r: HarvestResult, el: ElectricalParameters) -> str:
+    """``"the battery reached soc_max = … at t = … s"`` when the store's charge limit stopped the converter
+    during the run, else ``""``."""
+    flags = r.signals.get("soc_limited")
+    if el.soc_max is None or flags is None:
+        return ""
+    hit = np.flatnonzero(flags > 0)
+    if not hit.size:
+        return ""
+    return f"the battery reached soc_max = {el.soc_max:g} at t = {r.signals['t_s'][hit[0]]:.4g} s"
+
+
+def _tracking_notes(r: HarvestResult, el: ElectricalParameters, what: str, fidelity: str) -> None:
+    """Warnings when the battery current exceeds I_charge_max over the window, or the torque does not follow its
+    reference (a relative tracking error above 1: worse than no torque at all)."""
+    e_rel = r.torque_tracking_error_relative
+    track = f"relative tracking error {e_rel:.3g}" if e_rel is not None else "no torque reference"
+    if el.I_charge_max is not None:
+        i_bat = r.mean("i_bat")
+        if i_bat > el.I_charge_max * (1.0 + CHARGE_LIMIT_TOLERANCE):
+            how = (
+                "the averaged model runs the same controller on the averaged torque"
+                if fidelity == "averaged"
+                else "the switched model's torque also pulses with the bridge's conduction"
+            )
+            plausibility(
+                f"{what}: the battery current averages {i_bat:.4g} A over the window, "
+                f"{100.0 * (i_bat / el.I_charge_max - 1.0):.2g} % above I_charge_max = {el.I_charge_max:g} A: the "
+                "limit caps the torque reference at the lossless power I_charge_max u_bat/|ω| (theory §10.5), and "
+                f"the generator's torque overshoots that reference ({track}; {how}); lower I_charge_max by that "
+                "margin, or lower C_in or the PI gains K_p, K_i for tracking"
+            )
+    if e_rel is not None and e_rel > 1.0:
+        clip = (
+            " (against the reference after the T_max clip and the I_charge_max cap, which the controller is given)"
+            if has_limits(el)
+            else ""
+        )
+        plausibility(
+            f"{what}: the generator's torque does not follow its reference: the RMS tracking error is "
+            f"{e_rel:.3g} of the reference's RMS{clip}, more than with no torque at all: where the back-EMF is high "
+            "the PI overshoots a small reference and the bridge conducts in pulses on C_in; lower K_p and K_i, or "
+            "C_in"
+        )
 
 
 def has_limits(el: ElectricalParameters) -> bool:
@@ -695,11 +792,16 @@ def _limit_notes(r: HarvestResult, el: ElectricalParameters, what: str) -> None:
             )
 
 
-def _plausibility(summary, el, what, resistive_load, omega_max, v_dc_max) -> None:
+def _plausibility(summary, el, what, resistive_load, omega_max, v_dc_max, soc_note: str = "") -> None:
     """Warnings for results that are computed correctly but lie where the settings look wrong."""
     p_in = summary["power_in_w"]
     if resistive_load is None:
-        if p_in <= guards.POWER_FLOOR_W:
+        if p_in <= guards.POWER_FLOOR_W and soc_note:
+            plausibility(
+                f"{what}: the generator delivers no power (P_in = {p_in:.3g} W) in the window: {soc_note} and the "
+                "converter stopped; raise soc_max or Q_bat, or shorten the run"
+            )
+        elif p_in <= guards.POWER_FLOOR_W:
             plausibility(
                 f"{what}: the generator delivers no power (P_in = {p_in:.3g} W): its back-EMF never lifts the DC "
                 "link and the diode drops; check the speed or stroke, K_e, V_oc and the duty"

@@ -387,6 +387,21 @@ def fastest_modes(
     rates = np.array([m.rate for m in named])
     if not np.all(np.isfinite(rates)) or rates.max() > 1e15:
         return Modes(np.array([complex(np.inf)]), tuple(named))
+    if fidelity == "averaged" and duty is not None and not resistive_load:
+        # a fixed duty has no controller to damp the L_f–C_in exchange: the averaged model's DCM/CCM switching
+        # excites its undamped 1/√(L_f C_in) resonance, so that rate is resolved (li2019_rig with C_in = 47 µF
+        # at 100 rad/s, duty 0.4: at 0.2 ms the DC link swings to −7.4 V and the ledger misses 6 %; at 0.1 ms
+        # P_out is that of a 20 µs step to 1e-12)
+        w = _per(math.sqrt(L_f * C_in))
+        add(
+            Mode(
+                w,
+                False,
+                f"L_f = {_fmt(L_f)} H and C_in = {_fmt(C_in)} F resonate at 1/√(L_f C_in) = {_fmt(w)} rad/s under a "
+                "fixed duty",
+                "raise C_in or L_f",
+            )
+        )
     duties = [duty] if duty is not None else list(np.linspace(el.duty_min, el.duty_max, 5))
     mats = _topology_matrices(el, car, ct, G, resistive_load, fidelity, duties, r_c)
     if not all(np.all(np.isfinite(A)) for A in mats):  # a reciprocal overflowed: beyond any step
@@ -394,6 +409,8 @@ def fastest_modes(
     eig = np.concatenate([np.linalg.eigvals(A) for A in mats if A.size])
     if fidelity == "averaged" and not resistive_load and el.store == "supercap":
         eig = np.append(eig, -_per(el.R_bat * el.C_sc))  # the supercapacitor's charge, stepped explicitly
+    if fidelity == "averaged" and duty is not None and not resistive_load:
+        eig = np.append(eig, -_per(math.sqrt(L_f * C_in)))  # the fixed duty's L_f–C_in rate (above)
     return Modes(eig, tuple(named))
 
 
@@ -620,6 +637,7 @@ class SteadyState:
     min_duration_s: float = 0.0  #: a duration that should pass, when not ok [s]
     drift: float = 0.0  #: largest relative change of the period-mean powers compared [-]
     storage: float = 0.0  #: electrical stored-energy change over the window / energy generated in it [-]
+    fix: str = ""  #: the fix to state instead of a longer run (e.g. a limit that stopped the converter)
 
 
 def slowest_time_constant(car, c_damping: float) -> float:
@@ -792,7 +810,9 @@ def steady_state(
 
 def window_refusal(what: str, steady: SteadyState) -> ResultCheckError:
     """The error a window mean raises when the window is not in steady state."""
-    if math.isfinite(steady.min_duration_s) and steady.min_duration_s > 0:
+    if steady.fix:
+        fix = steady.fix
+    elif math.isfinite(steady.min_duration_s) and steady.min_duration_s > 0:
         fix = f"the window is too short: run at least {steady.min_duration_s:.3g} s"
     else:
         fix = "the start-up transient never decays (no damping): add damping (c_s) or a control"

@@ -142,8 +142,17 @@ class LawReference:
 
 def law_control(law, update_period_s: float = 1e-3) -> CallableDamping:
     """The chain's damping reference from a semi-active law, updated every ``update_period_s`` [s] from the
-    latest measured signals (switched fidelity)."""
+    latest measured signals (both fidelities: the switched one calls the law on its last record row, the
+    averaged one runs its compiled twin in the kernel on the same signals of its last step, theory §10.8)."""
     return CallableDamping(LawReference(law), update_period_s)
+
+
+def law_of(control):
+    """The semi-active :class:`~regensus.mechanics.control_laws.DampingLaw` of a :func:`law_control` reference,
+    or None for any other control (a constant, piecewise or fixed-duty one, or an arbitrary callable)."""
+    if isinstance(control, CallableDamping) and isinstance(control.fn, LawReference):
+        return control.fn.law
+    return None
 
 
 def chain_machine(electrical, lead: float | None):
@@ -166,7 +175,7 @@ def parse_control(spec: str, machine=None, bounds: tuple[float, float] | None = 
         ``constant:C`` (``C`` in N·s/m, 0 … 1e7), ``piecewise:T0:C0,T1:C1,…`` (finite times [s]
         from 0, increasing; damping [N·s/m]), ``fixed-duty:D`` (duty [-] in [0, 1)), or a semi-active law
         ``skyhook:C_SKY``, ``groundhook:C_GND``, ``hybrid:C_SKY:C_GND``, ``add:C_MAX`` (gains [N·s/m]; the
-        reference is updated every 1 ms from the measured velocities, switched fidelity), or ``max-harvest``
+        reference is updated every 1 ms from the measured motion, both fidelities), or ``max-harvest``
         (the constant matched damping ``c_sc / 2`` of ``machine``, theory §10.10).
         NaN and infinite values are refused.
     machine : regensus.mechanics.control_laws.Machine, optional
@@ -216,8 +225,8 @@ def parse_control(spec: str, machine=None, bounds: tuple[float, float] | None = 
             raise SettingsError(f"{HARVEST_LAW} takes no gains (its damping is the machine's matched one): drop ':…'")
         if machine is None:
             raise SettingsError(
-                f"{HARVEST_LAW} needs the chain's machine for its matched damping: parse_control(spec, "
-                "machine=chain_machine(electrical, lead))"
+                f"{HARVEST_LAW} needs the chain's machine (its K_e, r_s, R_d and the ball-screw lead) for its "
+                "matched damping c_sc/2: run it on a preset with an electrical chain, or give constant:C_EQ"
             )
         return ConstantDamping(max_harvest_law(machine, *(bounds or (0.0, 1e4))).gains[0])
     raise SettingsError(

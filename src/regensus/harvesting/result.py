@@ -140,7 +140,8 @@ class HarvestResult:
         """The torque reference and the tracking error over the averaging window [N·m] (theory §10).
 
         The error is ``T_brake − T_ref`` with ``T_brake = −T_act`` the true electromagnetic torque in the
-        reference's (braking) sense, ``P_M = T_brake ω``. A switched row holds the reference the controller set
+        reference's (braking) sense, ``T_ref`` the reference the controller was given (after the ``T_max`` clip
+        and the ``I_charge_max`` cap; zero while ``soc_max`` disables the converter), ``P_M = T_brake ω``. A switched row holds the reference the controller set
         at its start and the period mean of ``T_act``, so they pair as they are; an averaged row holds the
         reference of its first step and the row mean of ``T_act``, so the reference is taken at the row's middle
         (the mean of the row's start value and the next row's, the last row by its own start value).
@@ -151,12 +152,15 @@ class HarvestResult:
             ``T_ref`` and ``T_brake − T_ref`` [N·m] over the window's rows.
         """
         m = self.window_rows
-        ref = self.signals["torque_ref"]
+        ref = self.signals["torque_ref"]  # the controller's reference after the T_max clip and I_charge_max cap
         if self.fidelity == "averaged" and ref.size > 1:
             nxt = np.append(ref[1:], ref[-1])
             ref_w = 0.5 * (ref[m] + nxt[m])
         else:
             ref_w = ref[m]
+        off = self.signals.get("soc_limited")
+        if off is not None and np.any(off[m] > 0):  # soc_max disabled the converter: its reference is zero
+            ref_w = np.where(off[m] > 0, 0.0, ref_w)
         return ref_w, -self.signals["torque_act"][m] - ref_w
 
     @property

@@ -72,9 +72,21 @@ class DampingLaw:
     gains : tuple of float
         The law's gains [N·s/m], in :data:`LAWS` order (``add``: its ``c_max``).
     c_min, c_max : float
-        Bounds of the damping the hardware can give [N·s/m], ``0 <= c_min <= c_max``.
+        Bounds of the damping the hardware can give [N·s/m], ``0 <= c_min <= c_max``; a ``constant`` law's ``c``
+        must lie within them, and an ``add`` law's ``c_max`` is its gain (another value than the default is
+        refused).
+
+    Raises
+    ------
+    SettingsError
+        In one line, for an unknown law, gains of the wrong number or type, bounds out of order, a ``constant``
+        ``c`` outside the bounds, or an ``add`` law with a ``c_max`` other than its gain (or the default).
     label : str, default ""
         What set the gains (``"max-harvest"`` for :func:`max_harvest_law`); only :meth:`describe` shows it.
+    bidirectional : bool, default False
+        A bidirectional converter that can also drive the motor: ``c_min`` may then be negative (down to
+        ``−c_max``), so the law's force may have the opposite sign of the stroke velocity (active use, the energy
+        drawn from the store, theory §10.8). Passive hardware (the default) keeps ``c_min >= 0``.
     """
 
     law: str
@@ -82,6 +94,7 @@ class DampingLaw:
     c_min: float = 0.0
     c_max: float = DEFAULT_C_MAX
     label: str = ""  #: what set the gains, e.g. "max-harvest" (shown by :meth:`describe`; no effect on ``c``)
+    bidirectional: bool = False  #: a converter that can drive the motor: c_min may be < 0 (active use)
 
     def __post_init__(self):
         if not isinstance(self.law, str) or self.law not in LAWS:
@@ -96,11 +109,33 @@ class DampingLaw:
             raise SettingsError(f"the {self.law} law takes {len(names)} gain(s) ({', '.join(names)}) [N·s/m]")
         gains = tuple(_gain(g, f"{self.law} {n}") for g, n in zip(self.gains, names))
         object.__setattr__(self, "gains", gains)
-        lo, hi = _gain(self.c_min, "c_min"), _gain(self.c_max, "c_max")
-        if self.law == "add":  # its gain is its c_max (the command line refuses a different --c-max)
+        if not isinstance(self.bidirectional, bool | np.bool_):
+            raise SettingsError(f"bidirectional must be True or False, got {self.bidirectional!r}")
+        object.__setattr__(self, "bidirectional", bool(self.bidirectional))
+        hi = _gain(self.c_max, "c_max")
+        lo = _number(self.c_min, "c_min")
+        if lo < 0.0 and not self.bidirectional:
+            raise SettingsError(
+                f"c_min = {lo:g} N·s/m < 0 asks the motor to push: passive hardware only brakes; use a "
+                "bidirectional converter (--converter bidirectional) or c_min >= 0"
+            )
+        lo = -_gain(-lo, "−c_min") if lo < 0.0 else _gain(lo, "c_min")  # bidirectional: c_min down to −c_max
+        if self.law == "add":  # its gain is its c_max: a different c_max (other than the default) is refused
+            if hi not in (DEFAULT_C_MAX, gains[0]):
+                raise SettingsError(
+                    f"add:{gains[0]:g} sets the law's c_max itself, but c_max = {hi:g} was given: drop c_max or "
+                    "make it equal to the add gain [N·s/m]"
+                )
             hi = gains[0]
         if not lo <= hi:
             raise SettingsError(f"c_min = {lo:g} must not exceed c_max = {hi:g} N·s/m")
+        if lo < -hi:
+            raise SettingsError(f"c_min = {lo:g} N·s/m must not lie below −c_max = {-hi:g} N·s/m")
+        if self.law == "constant" and not lo <= gains[0] <= hi:
+            raise SettingsError(
+                f"constant:{gains[0]:g} lies outside --c-min {lo:g} .. --c-max {hi:g} N·s/m (the law's c_min, c_max) "
+                "and would be clipped: widen the bounds or change the damping"
+            )
         object.__setattr__(self, "c_min", lo)
         object.__setattr__(self, "c_max", hi)
 
@@ -136,7 +171,8 @@ class DampingLaw:
 
     def describe(self) -> str:
         g = ", ".join(f"{n} = {v:g}" for n, v in zip(LAWS[self.law], self.gains))
-        text = f"{self.law} ({g} N·s/m; c in [{self.c_min:g}, {self.c_max:g}] N·s/m)"
+        text = f"{self.law} ({g} N·s/m; c in [{self.c_min:g}, {self.c_max:g}] N·s/m"
+        text += "; bidirectional converter)" if self.bidirectional else ")"
         return f"{self.label}: {text}" if self.label else text
 
 
@@ -160,6 +196,16 @@ def motion_arrays(v_s, v_u, a_s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return b[0], b[1], b[2]
 
 
+def _number(value: Any, what: str) -> float:
+    """``value`` as a float; :class:`SettingsError` in one line for a bool or a non-number."""
+    if isinstance(value, bool | np.bool_):
+        raise SettingsError(f"{what} must be a number [N·s/m], got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise SettingsError(f"{what} must be a number [N·s/m], got {value!r}") from None
+
+
 def _gain(value: Any, what: str) -> float:
     if isinstance(value, bool | np.bool_):
         raise SettingsError(f"{what} must be a number [N·s/m], got {value!r}")
@@ -173,7 +219,11 @@ def _gain(value: Any, what: str) -> float:
 
 
 def parse_law(
-    spec: str, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX, machine: Machine | None = None
+    spec: str,
+    c_min: float = 0.0,
+    c_max: float = DEFAULT_C_MAX,
+    machine: Machine | None = None,
+    bidirectional: bool = False,
 ) -> DampingLaw:
     """A :class:`DampingLaw` from its command-line form ``skyhook:2500``, ``groundhook:C``,
     ``hybrid:C_SKY:C_GND``, ``add:C_MAX``, ``constant:C`` (gains in N·s/m) or ``max-harvest`` (no gains: the
@@ -193,7 +243,9 @@ def parse_law(
             "add:C_MAX, constant:C (N·s/m) or max-harvest"
         )
     gains = tuple(_gain(g, f"{name} gain '{g[:20]}'") for g in parts)
-    return DampingLaw(name, gains, c_min, c_max)
+    if name == "add" and len(gains) == 1:  # add:C_MAX: its gain is its c_max (the caller refuses a different one)
+        c_max = gains[0]
+    return DampingLaw(name, gains, c_min, c_max, bidirectional=bidirectional)
 
 
 #: the command-line name of the harvest-maximising law (a ``constant`` law once its machine is known)

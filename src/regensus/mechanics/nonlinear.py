@@ -11,8 +11,17 @@ The damper's force on the body, with stroke ``s = x_u − x_s`` (positive in com
 * EM: ``c_e ṡ`` (the harvestable part);
 * friction of the mechanism: Coulomb ``F_c`` smoothed by ``tanh(ṡ/v_ε)``, ``v_ε = friction_smoothing_m_s``
   (default 0.01 m/s: 76 % of ``F_c`` at ``ṡ = v_ε``, 99.9 % at ``4 v_ε``), plus viscous ``c_fric ṡ``;
-* stops: elastic springs ``k_stop`` beyond ``|s| = stroke_max`` (their energy is stored, not lost);
-* inerter ``b``: linear, in the mass matrix.
+* or, with ``damper_map`` (a CSV force–velocity table, :mod:`regensus.parameters.damper_map`), the passive force
+  piecewise linear in ``ṡ``, extended beyond the table with its end slopes (a warning when a run leaves it);
+* stops: springs ``k_stop`` beyond ``|s| = stroke_max`` (their energy is stored, not lost), with the dashpot
+  ``c_stop ṡ`` while in contact (its dissipation is the ledger row ``dissipated_stop_j``);
+* inerter ``b``: linear, in the mass matrix;
+* a lossy ball screw (``eta_screw_fwd``, ``eta_screw_back`` < 1): the generator side ``F_g = b s̈ + c_e ṡ`` reaches
+  the stroke as ``F_g/η_fwd`` while ``P_g = F_g ṡ > 0`` (the stroke drives it) and ``F_g·η_back`` while
+  ``P_g < 0`` (its flywheel drives the stroke); the sign of ``P_g`` does not depend on the direction (no
+  algebraic loop), the direction is a mode of the integration with located switches
+  (:func:`regensus.mechanics.nonlinear_kernel.integrate_screw`), and the loss is the ledger row
+  ``dissipated_screw_j``.
 
 Energy ledger: road work = Δ(kinetic + springs + tire + inerter flywheel + stop springs) + passive + EM +
 friction + tire damping; each dissipated row is a quadrature state of the integration (error-controlled),
@@ -25,9 +34,11 @@ with a compiled Dormand–Prince 5(4) (:mod:`regensus.mechanics.nonlinear_kernel
 The semi-active car (theory §10.9): ``simulate_nonlinear(..., law=DampingLaw(...))`` sets the EM damping
 ``c_e(t)`` by a law of :mod:`regensus.mechanics.control_laws`, evaluated at every stage of the integration
 (the compiled twin :func:`regensus.mechanics.nonlinear_kernel.law_damping`). The ``add`` law reads the body
-acceleration with the EM force at ``c_min`` (no algebraic loop). The hardware is passive (``c_e >= 0``): the
-motor only brakes, its power ``c_e ṡ² >= 0`` is all harvested, nothing is drawn from a store (active use of
-the motor is not modelled), so ``energy_spent_j = 0`` and every law is self-powered.
+acceleration with the EM force at ``c_min`` (no algebraic loop). Passive hardware (``c_e >= 0``, the default):
+the motor only brakes, its power ``c_e ṡ² >= 0`` is all harvested, nothing is drawn from a store, so
+``energy_spent_j = 0`` and every law is self-powered. A bidirectional converter (``DampingLaw(...,
+bidirectional=True)``, ``c_min`` down to ``−c_max``) can also drive the motor: the power is then negative at
+times, ``energy_spent_j`` is what the store supplied, and the law is self-powered when the net is >= 0.
 """
 
 from __future__ import annotations
@@ -41,6 +52,7 @@ from regensus.checks import (
     G_ACC,
     check_stroke,
     check_tire_contact,
+    plausibility,
     require_finite,
     require_memory,
     require_residual,
@@ -107,7 +119,9 @@ def coefficients(params: SuspensionParameters, tire_damping: float = 0.0, law: D
     from regensus.mechanics import nonlinear_kernel as nk
 
     p = params
-    coef = np.zeros(nk.N_COEF)
+    table = p.passive_map
+    n_map = 0 if table is None else len(table.velocity)
+    coef = np.zeros(nk.N_COEF + (4 * n_map - 3 if n_map else 0))
     coef[nk.C_COMP] = p.c_s if p.c_s_comp is None else p.c_s_comp
     coef[nk.C_REB] = p.c_s if p.c_s_reb is None else p.c_s_reb
     coef[nk.V_BLOWOFF] = math.inf if p.v_blowoff is None else p.v_blowoff
@@ -121,6 +135,12 @@ def coefficients(params: SuspensionParameters, tire_damping: float = 0.0, law: D
     coef[nk.M_S], coef[nk.M_U], coef[nk.B] = p.m_s, p.m_u, p.inertance
     coef[nk.K_S], coef[nk.K_T], coef[nk.C_T] = p.k_s, p.k_t, tire_damping
     coef[nk.B_GEN] = p.generator_inertance if p.transmission == "rectifier" else 0.0
+    coef[nk.C_STOP] = p.c_stop
+    coef[nk.ETA_FWD], coef[nk.ETA_BACK] = p.eta_screw_fwd, p.eta_screw_back
+    if table is not None:  # the map's points, then its segments' anchors and slopes (nonlinear_kernel.MAP_N)
+        va, fa, k = table.segments()
+        coef[nk.MAP_N] = n_map
+        coef[nk.N_COEF :] = np.concatenate([table.velocity, va, fa, k])
     coef[nk.LAW] = nk.LAW_NONE
     if law is not None:
         coef[nk.LAW] = nk.LAW_CODES[law.law]
@@ -234,6 +254,14 @@ class NonlinearEnergyLedger(EnergyLedger):
     dissipated_motor_coasting_j: float = 0.0
     generator_energy_change_j: float = 0.0
     engagement_loss_j: float = 0.0
+    #: the stops' damping (theory §10.1; in :meth:`to_dict` only with ``c_stop`` and stops): ∫ c_stop ṡ² dt over
+    #: the stop contacts [J]
+    stop_damping: bool = False
+    dissipated_stop_j: float = 0.0
+    #: the lossy ball screw (theory §10.1; in :meth:`to_dict` only with ``eta_screw_fwd`` or ``eta_screw_back``
+    #: < 1): ∫ (e − 1) F_g ṡ dt, the loss between the stroke and the generator side [J]
+    screw_loss: bool = False
+    dissipated_screw_j: float = 0.0
 
     @property
     def relative_residual(self) -> float:
@@ -244,7 +272,9 @@ class NonlinearEnergyLedger(EnergyLedger):
             + self.dissipated_motor_j
             + self.dissipated_tire_j
             + self.dissipated_friction_j
-            + self.engagement_loss_j,
+            + self.engagement_loss_j
+            + self.dissipated_stop_j
+            + self.dissipated_screw_j,
             self.peak_spring_energy_j,
             1e-300,
         )
@@ -254,6 +284,12 @@ class NonlinearEnergyLedger(EnergyLedger):
         d = super().to_dict()
         d["relative_residual"] = self.relative_residual
         del d["rectifier"]
+        del d["stop_damping"]
+        del d["screw_loss"]
+        if not self.screw_loss:
+            del d["dissipated_screw_j"]
+        if not self.stop_damping:
+            del d["dissipated_stop_j"]
         if not self.rectifier:
             for k in RECTIFIER_ROWS:
                 del d[k]
@@ -278,6 +314,10 @@ class NonlinearSimulationResult(SimulationResult):
     generator_speed_signal: np.ndarray | None = None
     clutch_engaged_signal: np.ndarray | None = None
     clutch_switches: int = 0
+    #: with a lossy ball screw (theory §10.1): the force factor e at the samples (1/η_fwd while the stroke drives
+    #: the generator side, η_back while it is driven back), and the direction switches
+    screw_factor_signal: np.ndarray | None = None
+    screw_switches: int = 0
 
     def element_forces(self) -> dict[str, np.ndarray]:
         """``passive``, ``motor``, ``friction``, ``stop`` forces on the body [N] at the samples."""
@@ -303,18 +343,24 @@ class NonlinearSimulationResult(SimulationResult):
 
     @property
     def energy_harvested_j(self) -> float:
-        """Energy the EM damper absorbs, ∫ c_e ṡ² dt from the ledger [J] (all of it harvested: ideal EMD)."""
-        return float(self.energy.dissipated_motor_j)
+        """Energy the EM damper absorbs while it brakes [J] (all of it harvested: ideal EMD): the ledger's exact
+        ``∫ c_e ṡ² dt`` plus :attr:`energy_spent_j`, so that harvested − spent is the ledger's net exactly."""
+        return float(self.energy.dissipated_motor_j) + self.energy_spent_j
 
     @property
     def energy_spent_j(self) -> float:
-        """Energy drawn from the store to drive the motor [J]: 0 (passive hardware; active use not modelled)."""
-        return 0.0
+        """Energy drawn from the store to drive the motor [J]: ``∫ max(−c ṡ², 0) dt`` by the trapezoidal rule over
+        the samples with a bidirectional converter (a law with ``c_min < 0``, theory §10.8); exactly 0 for passive
+        hardware, whose force always has the sign of the stroke velocity."""
+        if self.law is None or self.law.c_min >= 0.0:
+            return 0.0
+        pushed = np.maximum(-self["power_motor_w"], 0.0)
+        return float(np.trapezoid(pushed, self.time_s))
 
     @property
     def net_energy_j(self) -> float:
-        """Harvested minus spent [J]."""
-        return self.energy_harvested_j - self.energy_spent_j
+        """Harvested minus spent [J]: the ledger's ``∫ c_e ṡ² dt``, exact."""
+        return float(self.energy.dissipated_motor_j)
 
     @property
     def self_powered(self) -> bool:
@@ -354,11 +400,37 @@ class NonlinearSimulationResult(SimulationResult):
 
 
 def stroke_inertance(params: SuspensionParameters) -> float:
-    """The inertance that always acts on the stroke [kg]: all of ``b`` for the direct transmission; with the
-    motion rectifier (theory §10.4) the screw's side only, ``b − generator_inertance``."""
+    """The inertance that always acts on the stroke [kg]: all of ``b`` for the direct transmission (through a
+    lossy screw at least ``η_back b``, theory §10.1); with the motion rectifier (theory §10.4) the screw's side
+    only, ``b − generator_inertance``."""
     if params.transmission == "rectifier":
         return max(params.inertance - params.generator_inertance, 0.0)
-    return params.inertance
+    return params.inertance * params.eta_screw_back
+
+
+def screw_is_lossy(params: SuspensionParameters) -> bool:
+    """Whether the quarter car's ball screw loses power (``eta_screw_fwd`` or ``eta_screw_back`` < 1, theory
+    §10.1): then the run integrates the screw's direction as a mode (``nonlinear_kernel.integrate_screw``)."""
+    return params.eta_screw_fwd != 1.0 or params.eta_screw_back != 1.0
+
+
+def check_map_range(params: SuspensionParameters, v_min: float, v_max: float, what: str) -> None:
+    """A :class:`~regensus.errors.PlausibilityWarning` when the stroke velocity [m/s] left the damper map's table
+    (the force there is extrapolated with the end segment's slope, theory §10.1)."""
+    table = params.passive_map
+    if table is None:
+        return
+    lo, hi = table.velocity_range
+    if v_min < lo or v_max > hi:
+        plausibility(
+            f"{what}: the stroke velocity spans [{v_min:.3g}, {v_max:.3g}] m/s, beyond the damper map's table "
+            f"[{lo:g}, {hi:g}] m/s: the force there is extrapolated with the end segments' slopes; extend the map"
+        )
+
+
+#: stroke [m] beyond which a run with a bidirectional converter is taken as unstable (ten times a typical travel:
+#: no suspension moves that far; a passive law cannot grow, an active one can pump energy into the car)
+UNSTABLE_STROKE_M = 1.0
 
 
 def _check_rtol(rtol) -> float:
@@ -370,10 +442,9 @@ def fastest_rate(params: SuspensionParameters, tire_damping: float = 0.0, em_dam
     linearised at ṡ = 0: ``F_c/v_ε``; the EM damping ``em_damping_max`` [N·s/m], default ``c_e``) and the natural
     frequencies with the stops engaged."""
     p = params
-    coef = coefficients(p, tire_damping)
     mu = p.m_s * p.m_u / (p.m_s + p.m_u) + stroke_inertance(p)  # mass of the relative motion (coasting: least)
-    c_em = p.em_damping if em_damping_max is None else em_damping_max
-    c_max = max(coef[0], coef[1], coef[3]) + c_em + p.c_fric + p.F_c / p.friction_smoothing_m_s
+    c_em = (p.em_damping if em_damping_max is None else em_damping_max) / p.eta_screw_fwd
+    c_max = passive_rate_damping(p) + c_em + p.c_fric + p.F_c / p.friction_smoothing_m_s + stop_damping(p)
     k_rel = p.k_s + (p.k_stop if p.stroke_max is not None else 0.0) + p.k_t
     m_min = min(mu, p.m_u)
     return float(max(c_max / mu + tire_damping / p.m_u, math.sqrt(k_rel / m_min)))
@@ -383,20 +454,20 @@ def rate_terms(
     params: SuspensionParameters, tire_damping: float = 0.0, em_damping_max: float | None = None
 ) -> dict[str, float]:
     """The terms of :func:`fastest_rate` [1/s] by their cause: ``passive``, ``em``, ``c_fric``, ``friction``
-    (``F_c/v_ε``), ``tire`` (damping) and ``stop`` (the natural frequency with the stops engaged; without
-    stops the springs')."""
+    (``F_c/v_ε``), ``tire`` (damping), ``stop`` (the natural frequency with the stops engaged; without
+    stops the springs') and ``c_stop`` (the stops' damping)."""
     p = params
-    coef = coefficients(p, tire_damping)
     mu = p.m_s * p.m_u / (p.m_s + p.m_u) + stroke_inertance(p)
-    c_em = p.em_damping if em_damping_max is None else em_damping_max
+    c_em = (p.em_damping if em_damping_max is None else em_damping_max) / p.eta_screw_fwd
     k_rel = p.k_s + (p.k_stop if p.stroke_max is not None else 0.0) + p.k_t
     return {
-        "passive": max(coef[0], coef[1], coef[3]) / mu,
+        "passive": passive_rate_damping(p) / mu,
         "em": c_em / mu,
         "c_fric": p.c_fric / mu,
         "friction": p.F_c / p.friction_smoothing_m_s / mu,
         "tire": tire_damping / p.m_u,
         "stop": math.sqrt(k_rel / min(mu, p.m_u)),
+        "c_stop": stop_damping(p) / mu,
     }
 
 
@@ -408,7 +479,22 @@ RATE_CAUSES = {
     "friction": ("F_c/friction_smoothing_m_s", "raise friction_smoothing_m_s or lower F_c"),
     "tire": ("the tire damping c_t", "lower c_t"),
     "stop": ("k_stop with the springs", "lower k_stop"),
+    "c_stop": ("the stops' damping c_stop", "lower c_stop"),
 }
+
+
+def passive_rate_damping(params: SuspensionParameters) -> float:
+    """The passive damper's steepest slope [N·s/m]: the largest of ``c_s_comp``, ``c_s_reb``, ``c_blowoff``, or of
+    the map's segments' |slopes| (theory §10.1)."""
+    if params.passive_map is not None:
+        return float(max(abs(k) for k in params.passive_map.segments()[2]))
+    coef = (params.c_s if c is None else c for c in (params.c_s_comp, params.c_s_reb))
+    return float(max(*coef, 0.0 if params.c_blowoff is None else params.c_blowoff))
+
+
+def stop_damping(params: SuspensionParameters) -> float:
+    """The stops' damping in force [N·s/m]: ``c_stop`` with stops, else 0."""
+    return params.c_stop if params.stroke_max is not None else 0.0
 
 
 def stiffest_term(params: SuspensionParameters, tire_damping: float = 0.0, em_damping_max: float | None = None) -> str:
@@ -488,12 +574,18 @@ def simulate_nonlinear_samples(
             f"model must be a QuarterCar, got {type(model).__name__}; build one with QuarterCar.from_preset(name)"
         )
     rectifier = model.params.transmission == "rectifier"
+    screw = screw_is_lossy(model.params)
     if law is not None:
         law = check_law(law)
         if rectifier:
             raise SettingsError(
                 "a semi-active law with transmission = 'rectifier' is not modelled: use the constant c_e, or "
                 "transmission = 'direct' with the law"
+            )
+        if screw:
+            raise SettingsError(
+                "a semi-active law with eta_screw_fwd/eta_screw_back < 1 is not modelled: use the constant c_e, "
+                "or set the screw efficiencies to 1 with the law"
             )
     rtol = _check_rtol((DEFAULT_RTOL if law is None else DEFAULT_RTOL_LAW) if rtol is None else rtol)
     t = float_array("time_s", time_s)
@@ -540,8 +632,8 @@ def simulate_nonlinear_samples(
     f_hop = float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
     V = max(float(np.max(np.abs(slope))), float(np.max(np.abs(x_init[[1, 3]]))), 2 * math.pi * f_hop * L)
     E = 0.5 * (p.k_s + p.k_t) * L * L + 0.5 * (p.m_s + p.m_u) * V * V
-    atol = rtol * np.array([L, V, L, V, E, E, E, E, E])
-    n_y = nk.N_Y_RECT if rectifier else nk.N_Y
+    atol = rtol * np.array([L, V, L, V, E, E, E, E, E, E] + ([E] if screw else []))
+    n_y = nk.N_Y_RECT if rectifier else (nk.N_Y_SCREW if screw else nk.N_Y)
     y0 = np.zeros(n_y)
     y0[:4] = x_init
     Yk = np.empty((N, n_y))
@@ -552,6 +644,9 @@ def simulate_nonlinear_samples(
             y0[nk.Y_W] = abs(x_init[3] - x_init[1])
             stats = np.zeros(5, dtype=np.int64)
             status = nk.integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, engaged, stats)
+        elif screw:
+            stats = np.zeros(5, dtype=np.int64)
+            status = nk.integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
         else:
             stats = np.zeros(4, dtype=np.int64)
             status = nk.integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
@@ -580,12 +675,18 @@ def simulate_nonlinear_samples(
         engaged_signal = np.ascontiguousarray(engaged)
         forces["motor"] = forces["motor"] * engaged_signal
         b_stroke = p.inertance - b_g * (1.0 - engaged_signal)
+    screw_signal = None
+    motor_on_stroke = forces["motor"]
+    if screw:  # the stroke sees e (b s̈ + c_e ṡ): the generator side through the screw
+        screw_signal = np.ascontiguousarray(acc[:, 2])
+        b_stroke = p.inertance * screw_signal
+        motor_on_stroke = forces["motor"] * screw_signal
     Y = np.empty((N, 5))
     Y[:, 0] = acc[:, 0]
     Y[:, 1] = g - X[:, 2]
     Y[:, 2] = stroke
     Y[:, 3] = p.k_t * Y[:, 1] + ct * (v_g - X[:, 3])
-    Y[:, 4] = b_stroke * (acc[:, 1] - acc[:, 0]) + forces["passive"] + forces["motor"] + forces["friction"]
+    Y[:, 4] = b_stroke * (acc[:, 1] - acc[:, 0]) + forces["passive"] + motor_on_stroke + forces["friction"]
     require_finite({"outputs": Y}, what)
 
     def flywheel(k: int) -> float:  # the rectifier's generator, ½ b_g w², in place of its share of ½ b ṡ²
@@ -599,6 +700,8 @@ def simulate_nonlinear_samples(
 
     end = Yk[-1] - Yk[0]
     passive, motor, friction, tire, road = (float(end[i]) for i in range(4, 9))
+    stop_loss = float(end[nk.Y_STOP])
+    screw_loss = float(end[nk.Y_SCREW]) if screw else 0.0
     coast = engage_loss = 0.0
     motor_engaged = motor
     if rectifier:
@@ -612,7 +715,7 @@ def simulate_nonlinear_samples(
         passive,
         motor,
         tire,
-        road - d_stored - passive - motor - tire - friction - engage_loss,
+        road - d_stored - passive - motor - tire - friction - engage_loss - stop_loss - screw_loss,
         float(0.5 * max(p.k_t * np.max(Y[:, 1] ** 2), p.k_s * np.max(stroke**2), p.k_stop * np.max(over**2))),
         friction,
         float(0.5 * p.k_stop * np.max(over**2)),
@@ -621,7 +724,17 @@ def simulate_nonlinear_samples(
         coast,
         0.5 * b_g * float(Yk[-1, nk.Y_W] ** 2 - Yk[0, nk.Y_W] ** 2) if rectifier else 0.0,
         engage_loss,
+        p.c_stop != 0.0 and p.stroke_max is not None,
+        stop_loss,
+        screw,
+        screw_loss,
     )
+    if law is not None and law.c_min < 0.0 and not float(np.max(np.abs(stroke))) <= UNSTABLE_STROKE_M:
+        raise SettingsError(
+            f"{what}: with the bidirectional converter the law's negative damping (c_min = {law.c_min:g} N·s/m) "
+            f"made the car unstable (the stroke grew beyond {UNSTABLE_STROKE_M:g} m): raise --c-min towards 0, add "
+            "passive damping (c_s), or use a law with a groundhook part"
+        )
     require_finite({f"energy ledger {k}": v for k, v in asdict(ledger).items()}, what)
     require_residual(
         ledger.relative_residual,
@@ -631,6 +744,7 @@ def simulate_nonlinear_samples(
     )
     check_tire_contact(float(np.max(np.abs(Y[:, 3]))), (p.m_s + p.m_u) * G_ACC, what)
     check_stroke(float(np.max(np.abs(stroke))), what)
+    check_map_range(p, float(np.min(rate)), float(np.max(rate)), what)
     return NonlinearSimulationResult(
         t,
         g,
@@ -652,6 +766,8 @@ def simulate_nonlinear_samples(
         generator_speed_signal=w_signal,
         clutch_engaged_signal=engaged_signal,
         clutch_switches=int(stats[4]) if rectifier else 0,
+        screw_factor_signal=screw_signal,
+        screw_switches=int(stats[4]) if screw else 0,
     )
 
 

@@ -31,7 +31,16 @@ LAW, LAW_G1, LAW_G2, LAW_C_MIN, LAW_C_MAX = range(16, 21)
 # the mechanical motion rectifier (theory §10.4): the generator-side inertance b_g [kg] (part of B, on the far
 # side of the one-way clutches; B − B_GEN stays on the stroke)
 B_GEN = 21
-N_COEF = 22
+# the stops' damping c_stop [N·s/m] (a dashpot in stop contact only) and the passive damper's force–velocity
+# map (theory §10.1): MAP_N its number of points (0: no map, the bilinear law); the map's data follow the
+# fixed slots, from N_COEF: the n point velocities, then per segment (n − 1 each) its anchor velocity, anchor
+# force and slope (regensus.parameters.damper_map.DamperMap.segments)
+C_STOP, MAP_N = 22, 23
+# the ball screw's efficiencies by the direction of the power (theory §10.1): while the stroke drives the
+# generator side (its inertance B and the EM damping C_E) the stroke supplies F_g/η_fwd, while the generator
+# side drives the stroke it receives F_g·η_back (both 1: lossless, integrate_foh; below 1: integrate_screw)
+ETA_FWD, ETA_BACK = 24, 25
+N_COEF = 26
 # law codes (slot LAW); the names are those of regensus.mechanics.control_laws.LAWS
 LAW_NONE, LAW_CONSTANT, LAW_SKYHOOK, LAW_GROUNDHOOK, LAW_HYBRID, LAW_ADD = -1, 0, 1, 2, 3, 4
 LAW_CODES = {
@@ -44,12 +53,18 @@ LAW_CODES = {
 #: stroke velocity [m/s] below which the ratio of a force law is not formed (control_laws.REST_STROKE_VELOCITY)
 REST_STROKE_VELOCITY = 1e-9
 # state slots: the quarter car, then the ledger's running integrals [J]
-Y_XS, Y_VS, Y_XU, Y_VU, Y_PASSIVE, Y_MOTOR, Y_FRICTION, Y_TIRE, Y_ROAD = range(9)
-N_Y = 9
+Y_XS, Y_VS, Y_XU, Y_VU, Y_PASSIVE, Y_MOTOR, Y_FRICTION, Y_TIRE, Y_ROAD, Y_STOP = range(10)
+N_Y = 10
+# the slots integrated without a map or stop damping (Y_STOP, the stops' dissipation, is then not integrated), and
+# the error norm's RMS divisor always: without them the steps are those of the kernel before Y_STOP, bit for bit
+ERR_DIM = 9
 # the rectifier's extra slots: the generator's stroke-equivalent speed w [m/s], the EM dissipation while the
 # generator coasts [J] (Y_MOTOR then holds the engaged part) and the clutch's engagement loss [J]
-Y_W, Y_COAST, Y_ENGAGE = range(9, 12)
-N_Y_RECT = 12
+Y_W, Y_COAST, Y_ENGAGE = range(10, 13)
+N_Y_RECT = 13
+# the lossy screw's extra slot (integrate_screw): the screw's dissipation [J]
+Y_SCREW = 10
+N_Y_SCREW = 11
 # status of integrate_foh
 OK, TOO_MANY_STEPS, NOT_FINITE = 0, 1, 2
 
@@ -68,10 +83,30 @@ def element_forces(s, v, coef):
     """Forces of the damper's elements on the body [N] at stroke ``s`` [m] and stroke velocity ``v`` [m/s].
 
     Returns ``(passive, motor, friction, stop)``: the passive damper (bilinear, compression for
-    ``v > 0``, with an optional blow-off knee), the EM damping ``c_e v``, the mechanism friction
-    ``F_c tanh(v/v_ε) + c_fric v`` and the elastic stops ``k_stop (|s| − s_max)₊ sign(s)``.
+    ``v > 0``, with an optional blow-off knee; or its force–velocity map), the EM damping ``c_e v``, the
+    mechanism friction ``F_c tanh(v/v_ε) + c_fric v`` and the stops ``k_stop (|s| − s_max)₊ sign(s)``, with
+    ``c_stop v`` while in contact.
     """
-    return element_forces_c(s, v, coef[C_E], coef)
+    p, m, f, st, _sd = element_forces_x(s, v, coef[C_E], coef)
+    return p, m, f, st
+
+
+@numba.njit(cache=True)
+def map_force(v, coef):
+    """The passive damper's map force [N] at stroke velocity ``v`` [m/s]: the segment whose left point is the
+    last at or below ``v`` (bisection; the end segments extended beyond the table), ``F_a + k (v − v_a)``."""
+    n = int(coef[MAP_N])
+    lo = 0
+    hi = n - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if v >= coef[N_COEF + mid]:
+            lo = mid
+        else:
+            hi = mid - 1
+    seg = N_COEF + n + lo
+    m = n - 1
+    return coef[seg + m] + coef[seg + 2 * m] * (v - coef[seg])
 
 
 @numba.njit(cache=True)
@@ -110,7 +145,8 @@ def law_dampings(code, g1, g2, c_min, c_max, v_s, v_u, a_s, out):
 
 @numba.njit(cache=True)
 def element_forces_c(s, v, c_e, coef):
-    """:func:`element_forces` with the EM damping ``c_e`` [N·s/m] given (a semi-active law's)."""
+    """:func:`element_forces` with the EM damping ``c_e`` [N·s/m] given (a semi-active law's), without the map
+    and the stops' damping (the hot path of the models without them)."""
     a = abs(v)
     c1 = coef[C_COMP] if v > 0.0 else coef[C_REB]
     knee = coef[V_BLOWOFF]
@@ -126,6 +162,40 @@ def element_forces_c(s, v, c_e, coef):
 
 
 @numba.njit(cache=True)
+def extended(coef):
+    """Whether the model has a force–velocity map or stop damping: then the integrators use
+    :func:`element_forces_x` and integrate the stops' dissipation (slot ``Y_STOP``)."""
+    return coef[MAP_N] > 0.0 or coef[C_STOP] != 0.0
+
+
+@numba.njit(cache=True)
+def element_forces_x(s, v, c_e, coef):
+    """:func:`element_forces_c` with the passive damper's map (when ``MAP_N > 0``) and the stops' damping; a fifth
+    value, the stops' damping force ``c_stop v`` in contact (part of ``stop``)."""
+    if coef[MAP_N] > 0.0:
+        passive = map_force(v, coef)
+    else:
+        a = abs(v)
+        c1 = coef[C_COMP] if v > 0.0 else coef[C_REB]
+        knee = coef[V_BLOWOFF]
+        if a <= knee:
+            passive = c1 * v
+        else:
+            passive = math.copysign(c1 * knee + coef[C_BLOWOFF] * (a - knee), v)
+    motor = c_e * v
+    friction = coef[F_C] * math.tanh(v / coef[V_EPS]) + coef[C_FRIC] * v
+    over = abs(s) - coef[S_MAX]
+    stop = 0.0
+    stop_damping = 0.0
+    if over > 0.0:
+        stop = math.copysign(coef[K_STOP] * over, s)
+        if coef[C_STOP] != 0.0:
+            stop_damping = coef[C_STOP] * v
+            stop += stop_damping
+    return passive, motor, friction, stop, stop_damping
+
+
+@numba.njit(cache=True)
 def damper_forces(s, v, coef, out):
     """:func:`element_forces` over arrays: ``out[:, 0..3]`` = passive, motor, friction, stop [N]."""
     for i in range(s.size):
@@ -137,7 +207,7 @@ def damper_forces(s, v, coef, out):
 
 
 @numba.njit(cache=True)
-def _rhs(tau, y, g0, slope, coef, dy):
+def _rhs(tau, y, g0, slope, coef, dy, ext):
     """``ẏ`` at ``tau`` [s] into the interval whose road is ``g0 + slope·tau``; returns (a_s, a_u, c_e).
 
     With a law (``coef[LAW] != LAW_NONE``) the EM damping is the law's at the state; the ``add`` law's body
@@ -153,9 +223,17 @@ def _rhs(tau, y, g0, slope, coef, dy):
     code = int(coef[LAW])
     if code == LAW_NONE:
         c_e = coef[C_E]
-        p, m, f, st = element_forces_c(s, v, c_e, coef)
+        if ext:
+            p, m, f, st, sd = element_forces_x(s, v, c_e, coef)
+        else:
+            p, m, f, st = element_forces_c(s, v, c_e, coef)
+            sd = 0.0
     else:
-        p, m, f, st = element_forces_c(s, v, coef[LAW_C_MIN], coef)
+        if ext:
+            p, m, f, st, sd = element_forces_x(s, v, coef[LAW_C_MIN], coef)
+        else:
+            p, m, f, st = element_forces_c(s, v, coef[LAW_C_MIN], coef)
+            sd = 0.0
         a_s = 0.0
         if code == LAW_ADD:
             r_s = coef[K_S] * s + st + p + m + f
@@ -177,6 +255,8 @@ def _rhs(tau, y, g0, slope, coef, dy):
     dy[Y_FRICTION] = f * v
     dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
     dy[Y_ROAD] = tire * slope
+    if ext:
+        dy[Y_STOP] = sd * v
     return a_s, a_u, c_e
 
 
@@ -203,8 +283,8 @@ def _crossing(s0, s1, d0, d1, target):
 def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
     """Integrate the nonlinear quarter car over the samples of a piecewise-linear road.
 
-    ``g`` (N,) road [m] at the samples, spaced ``hs`` [s]; ``y0`` (9,) initial state; error control
-    ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm). Writes ``Y`` (N, 9) states and ledger integrals at the
+    ``g`` (N,) road [m] at the samples, spaced ``hs`` [s]; ``y0`` (10,) initial state; error control
+    ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm). Writes ``Y`` (N, 10) states and ledger integrals at the
     samples, ``acc`` (N, 3) body and wheel accelerations and the EM damping [N·s/m] there (with the slope of
     the segment that starts at the sample; the last repeats), ``stats`` = [accepted, rejected, stop events, rhs evaluations].
     Returns :data:`OK`, :data:`TOO_MANY_STEPS` or :data:`NOT_FINITE`.
@@ -222,6 +302,8 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
     yn = np.empty(N_Y)
     s_max = coef[S_MAX]
     stops = math.isfinite(s_max)
+    ext = extended(coef)
+    ny = N_Y if ext else ERR_DIM  # the slots integrated: Y_STOP only with the map or stop damping
     h_prop = hs
     h_resume = hs
     err_old = 1e-4
@@ -232,7 +314,7 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
     for k in range(n - 1):
         g0 = g[k]
         slope = (g[k + 1] - g0) / hs
-        a_s, a_u, c_e = _rhs(0.0, y, g0, slope, coef, k1)
+        a_s, a_u, c_e = _rhs(0.0, y, g0, slope, coef, k1, ext)
         evals += 1
         for i in range(N_Y):
             Y[k, i] = y[i]
@@ -247,31 +329,31 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
             truncated = hh < h_prop
             if hh >= rest * (1.0 - 1e-12):
                 hh = rest
-            for i in range(N_Y):
+            for i in range(ny):
                 yt[i] = y[i] + hh * _A21 * k1[i]
-            _rhs(tau + hh / 5, yt, g0, slope, coef, k2)
-            for i in range(N_Y):
+            _rhs(tau + hh / 5, yt, g0, slope, coef, k2, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-            _rhs(tau + 0.3 * hh, yt, g0, slope, coef, k3)
-            for i in range(N_Y):
+            _rhs(tau + 0.3 * hh, yt, g0, slope, coef, k3, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-            _rhs(tau + 0.8 * hh, yt, g0, slope, coef, k4)
-            for i in range(N_Y):
+            _rhs(tau + 0.8 * hh, yt, g0, slope, coef, k4, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-            _rhs(tau + hh * (8 / 9), yt, g0, slope, coef, k5)
-            for i in range(N_Y):
+            _rhs(tau + hh * (8 / 9), yt, g0, slope, coef, k5, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-            _rhs(tau + hh, yt, g0, slope, coef, k6)
-            for i in range(N_Y):
+            _rhs(tau + hh, yt, g0, slope, coef, k6, ext)
+            for i in range(ny):
                 yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-            _rhs(tau + hh, yn, g0, slope, coef, k7)
+            _rhs(tau + hh, yn, g0, slope, coef, k7, ext)
             evals += 6
             acc_sq = 0.0
-            for i in range(N_Y):
+            for i in range(ny):
                 e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
                 sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
                 acc_sq += (e / sc) ** 2
-            err = math.sqrt(acc_sq / N_Y)
+            err = math.sqrt(acc_sq / ERR_DIM)
             if not math.isfinite(err):
                 if hh < 1e-14 * hs:
                     stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
@@ -299,7 +381,7 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
                             continue
                 accepted += 1
                 tau += hh
-                for i in range(N_Y):
+                for i in range(ny):
                     y[i] = yn[i]
                     k1[i] = k7[i]
                 fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
@@ -319,7 +401,7 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
                 stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
                 return TOO_MANY_STEPS
     slope = (g[n - 1] - g[n - 2]) / hs
-    a_s, a_u, c_e = _rhs(hs, y, g[n - 2], slope, coef, k1)
+    a_s, a_u, c_e = _rhs(hs, y, g[n - 2], slope, coef, k1, ext)
     for i in range(N_Y):
         Y[n - 1, i] = y[i]
     acc[n - 1, 0] = a_s
@@ -330,7 +412,7 @@ def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
 
 
 @numba.njit(cache=True)
-def _rhs_rect(tau, y, g0, slope, coef, dy, engaged):
+def _rhs_rect(tau, y, g0, slope, coef, dy, engaged, ext):
     """``ẏ`` of the quarter car with the motion rectifier (theory §10.4) in clutch mode ``engaged``; returns
     (a_s, a_u, T) with ``T`` the clutch's transmitted force [N] (stroke terms, >= 0 while it drives the
     generator; 0 while coasting).
@@ -347,7 +429,11 @@ def _rhs_rect(tau, y, g0, slope, coef, dy, engaged):
     tire_rate = slope - y[Y_VU]
     tire = coef[K_T] * (g0 + slope * tau - y[Y_XU]) + coef[C_T] * tire_rate
     c_e = coef[C_E] if engaged else 0.0
-    p, m, f, st = element_forces_c(s, v, c_e, coef)
+    if ext:
+        p, m, f, st, sd = element_forces_x(s, v, c_e, coef)
+    else:
+        p, m, f, st = element_forces_c(s, v, c_e, coef)
+        sd = 0.0
     damper = p + m + f
     spring = coef[K_S] * s + st
     r_s = spring + damper
@@ -363,6 +449,7 @@ def _rhs_rect(tau, y, g0, slope, coef, dy, engaged):
     dy[Y_FRICTION] = f * v
     dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
     dy[Y_ROAD] = tire * slope
+    dy[Y_STOP] = sd * v
     dy[Y_W] = 0.0
     dy[Y_COAST] = 0.0
     dy[Y_ENGAGE] = 0.0
@@ -437,11 +524,11 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
     (``w`` decays in closed form, ``w e^{−c_e t / b_g}``, its EM dissipation ``½ b_g Δ(w²)``). Disengagement
     (the transmitted force falls through 0) and re-engagement (``|ṡ|`` rises to ``w``) are events, located like
     the stop contacts (cubic Hermite of ``ṡ``, bisection, the step retaken to end just past); the re-engagement
-    is a plastic impact (:func:`_engage`) whose loss is the ``Y_ENGAGE`` row. ``y0`` (12,) with ``y0[Y_W]`` the
-    generator's initial speed (the run starts engaged when ``|ṡ| >= w``); ``Y`` (N, 12); ``acc`` (N, 3) body and
+    is a plastic impact (:func:`_engage`) whose loss is the ``Y_ENGAGE`` row. ``y0`` (13,) with ``y0[Y_W]`` the
+    generator's initial speed (the run starts engaged when ``|ṡ| >= w``); ``Y`` (N, 13); ``acc`` (N, 3) body and
     wheel accelerations and ``w`` [m/s]; ``engaged_out`` (N,) 1.0/0.0; ``stats`` = [accepted, rejected, stop
     events, rhs evaluations, clutch switches]. With ``B_GEN = 0`` the generator never disengages and the run is
-    :func:`integrate_foh`'s step for step. The error norm is over the 9 integrated slots.
+    :func:`integrate_foh`'s step for step. The error norm is over the 10 integrated slots (RMS over :data:`ERR_DIM`).
     """
     n = g.size
     y = y0.copy()
@@ -456,6 +543,8 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
     yn = np.empty(N_Y_RECT)
     s_max = coef[S_MAX]
     stops = math.isfinite(s_max)
+    ext = extended(coef)
+    ny = N_Y if ext else ERR_DIM  # the slots integrated: Y_STOP only with the map or stop damping
     b_g = coef[B_GEN]
     c_e = coef[C_E]
     rate = c_e / b_g if b_g > 0.0 else 0.0
@@ -475,7 +564,7 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
     for k in range(n - 1):
         g0 = g[k]
         slope = (g[k + 1] - g0) / hs
-        a_s, a_u, torque0 = _rhs_rect(0.0, y, g0, slope, coef, k1, engaged)
+        a_s, a_u, torque0 = _rhs_rect(0.0, y, g0, slope, coef, k1, engaged, ext)
         evals += 1
         for i in range(N_Y_RECT):
             Y[k, i] = y[i]
@@ -492,33 +581,33 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
             truncated = hh < h_prop
             if hh >= rest * (1.0 - 1e-12):
                 hh = rest
-            for i in range(N_Y):
+            for i in range(ny):
                 yt[i] = y[i] + hh * _A21 * k1[i]
-            _rhs_rect(tau + hh / 5, yt, g0, slope, coef, k2, engaged)
-            for i in range(N_Y):
+            _rhs_rect(tau + hh / 5, yt, g0, slope, coef, k2, engaged, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-            _rhs_rect(tau + 0.3 * hh, yt, g0, slope, coef, k3, engaged)
-            for i in range(N_Y):
+            _rhs_rect(tau + 0.3 * hh, yt, g0, slope, coef, k3, engaged, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-            _rhs_rect(tau + 0.8 * hh, yt, g0, slope, coef, k4, engaged)
-            for i in range(N_Y):
+            _rhs_rect(tau + 0.8 * hh, yt, g0, slope, coef, k4, engaged, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-            _rhs_rect(tau + hh * (8 / 9), yt, g0, slope, coef, k5, engaged)
-            for i in range(N_Y):
+            _rhs_rect(tau + hh * (8 / 9), yt, g0, slope, coef, k5, engaged, ext)
+            for i in range(ny):
                 yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-            _rhs_rect(tau + hh, yt, g0, slope, coef, k6, engaged)
-            for i in range(N_Y):
+            _rhs_rect(tau + hh, yt, g0, slope, coef, k6, engaged, ext)
+            for i in range(ny):
                 yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
             for i in range(N_Y, N_Y_RECT):
                 yn[i] = y[i]
-            _a, _b, torque1 = _rhs_rect(tau + hh, yn, g0, slope, coef, k7, engaged)
+            _a, _b, torque1 = _rhs_rect(tau + hh, yn, g0, slope, coef, k7, engaged, ext)
             evals += 6
             acc_sq = 0.0
-            for i in range(N_Y):
+            for i in range(ny):
                 e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
                 sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
                 acc_sq += (e / sc) ** 2
-            err = math.sqrt(acc_sq / N_Y)
+            err = math.sqrt(acc_sq / ERR_DIM)
             if not math.isfinite(err):
                 if hh < 1e-14 * hs:
                     stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
@@ -565,7 +654,7 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
                         continue
                 accepted += 1
                 tau += hh
-                for i in range(N_Y):
+                for i in range(ny):
                     y[i] = yn[i]
                     k1[i] = k7[i]
                 torque0 = torque1
@@ -581,7 +670,7 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
                     else:
                         engaged = True
                         y[Y_ENGAGE] += _engage(y, coef)
-                    _a, _b, torque0 = _rhs_rect(tau, y, g0, slope, coef, k1, engaged)
+                    _a, _b, torque0 = _rhs_rect(tau, y, g0, slope, coef, k1, engaged, ext)
                     evals += 1
                 fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
                 fac = min(10.0, max(0.2, fac))
@@ -602,12 +691,242 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
                 stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
                 return TOO_MANY_STEPS
     slope = (g[n - 1] - g[n - 2]) / hs
-    a_s, a_u, torque0 = _rhs_rect(hs, y, g[n - 2], slope, coef, k1, engaged)
+    a_s, a_u, torque0 = _rhs_rect(hs, y, g[n - 2], slope, coef, k1, engaged, ext)
     for i in range(N_Y_RECT):
         Y[n - 1, i] = y[i]
     acc[n - 1, 0] = a_s
     acc[n - 1, 1] = a_u
     acc[n - 1, 2] = y[Y_W]
     engaged_out[n - 1] = 1.0 if engaged else 0.0
+    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
+    return OK
+
+
+@numba.njit(cache=True)
+def _rhs_screw(tau, y, g0, slope, coef, dy, fwd, ext):
+    """``ẏ`` of the quarter car with a lossy ball screw (theory §10.1) in direction mode ``fwd``; returns
+    (a_s, a_u, q) with ``q = F_g ṡ`` [W] the power the generator side takes, ``F_g = b s̈ + c_e ṡ``.
+
+    The stroke sees ``e F_g`` with ``e = 1/η_fwd`` (forward, ``q > 0``) or ``η_back`` (back-driven, ``q < 0``):
+    the inertance ``e b`` in the mass matrix and the EM force ``e c_e ṡ``. The sign of ``q`` does not depend on
+    the mode (``F_g = (b A + c_e ṡ)/(1 + e b/μ)``, ``A`` the relative acceleration without the generator side,
+    ``μ`` the reduced mass), so the mode of a state is unique. The screw dissipates ``(e − 1) q >= 0`` (slot
+    ``Y_SCREW``); ``Y_MOTOR`` holds the EM dissipation ``c_e ṡ²`` (the generator's).
+    """
+    s = y[Y_XU] - y[Y_XS]
+    v = y[Y_VU] - y[Y_VS]
+    e = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
+    ms, mu, b_g = coef[M_S], coef[M_U], coef[B]
+    b = e * b_g
+    det = ms * mu + b * (ms + mu)
+    tire_rate = slope - y[Y_VU]
+    tire = coef[K_T] * (g0 + slope * tau - y[Y_XU]) + coef[C_T] * tire_rate
+    if ext:
+        p, m, f, st, sd = element_forces_x(s, v, coef[C_E], coef)
+    else:
+        p, m, f, st = element_forces_c(s, v, coef[C_E], coef)
+        sd = 0.0
+    damper = p + e * m + f
+    spring = coef[K_S] * s + st
+    r_s = spring + damper
+    r_u = tire - spring - damper
+    a_s = ((mu + b) * r_s + b * r_u) / det
+    a_u = (b * r_s + (ms + b) * r_u) / det
+    q = (b_g * (a_u - a_s) + m) * v
+    dy[Y_XS] = y[Y_VS]
+    dy[Y_VS] = a_s
+    dy[Y_XU] = y[Y_VU]
+    dy[Y_VU] = a_u
+    dy[Y_PASSIVE] = p * v
+    dy[Y_MOTOR] = m * v
+    dy[Y_FRICTION] = f * v
+    dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
+    dy[Y_ROAD] = tire * slope
+    dy[Y_STOP] = sd * v
+    dy[Y_SCREW] = (e - 1.0) * q
+    return a_s, a_u, q
+
+
+@numba.njit(cache=True)
+def _screw_crossing(fwd, v0, v1, d0, d1, hh, b, c_e):
+    """θ in (0, 1] where the generator side's power ``q = (b s̈ + c_e ṡ) ṡ`` first takes the sign of the other
+    mode within a step (bisection on the cubic Hermite of ``ṡ``, its derivative for ``s̈``)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        th = 0.5 * (lo + hi)
+        v, dv = _hermite(th, v0, v1, d0, d1)
+        q = (b * dv / hh + c_e * v) * v
+        if (q < 0.0) if fwd else (q > 0.0):
+            hi = th
+        else:
+            lo = th
+    return hi
+
+
+@numba.njit(cache=True)
+def integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
+    """:func:`integrate_foh` for the quarter car with a lossy ball screw (theory §10.1).
+
+    The direction of the power through the screw is a discrete mode (forward: the stroke drives the generator
+    side, ``q = (b s̈ + c_e ṡ) ṡ > 0``; back: the flywheel drives the stroke), held over a step. Its switches
+    (``q`` through 0: at ``ṡ = 0``, where the force jumps with the inertance ``b/η_fwd ↔ b η_back``, or at
+    ``b s̈ + c_e ṡ = 0``, where it is continuous) are events located like the stop contacts (cubic Hermite of
+    ``ṡ``, bisection, the step retaken to end just past); the mode after an event is the sign of ``q`` there
+    (unique, :func:`_rhs_screw`). A switch found at a step's start changes the mode and the step is retaken.
+    ``y0`` (11,); ``Y`` (N, 11) with ``Y_SCREW`` the screw's dissipation [J]; ``acc`` (N, 3) body and wheel
+    accelerations and the mode's force factor ``e`` (``1/η_fwd`` or ``η_back``); ``stats`` = [accepted,
+    rejected, stop events, rhs evaluations, direction switches]. Constant ``c_e`` only (no law).
+    """
+    n = g.size
+    y = y0.copy()
+    k1 = np.empty(N_Y_SCREW)
+    k2 = np.empty(N_Y_SCREW)
+    k3 = np.empty(N_Y_SCREW)
+    k4 = np.empty(N_Y_SCREW)
+    k5 = np.empty(N_Y_SCREW)
+    k6 = np.empty(N_Y_SCREW)
+    k7 = np.empty(N_Y_SCREW)
+    yt = np.empty(N_Y_SCREW)
+    yn = np.empty(N_Y_SCREW)
+    s_max = coef[S_MAX]
+    stops = math.isfinite(s_max)
+    ext = extended(coef)
+    b_g = coef[B]
+    c_e = coef[C_E]
+    fwd = True
+    _a, _b, q0 = _rhs_screw(0.0, y, g[0], (g[1] - g[0]) / hs, coef, k1, fwd, ext)
+    if q0 < 0.0:
+        fwd = False
+    h_prop = hs
+    h_resume = hs
+    err_old = 1e-4
+    accepted = 0
+    rejected = 0
+    events = 0
+    switches = 0
+    evals = 1
+    for k in range(n - 1):
+        g0 = g[k]
+        slope = (g[k + 1] - g0) / hs
+        a_s, a_u, q0 = _rhs_screw(0.0, y, g0, slope, coef, k1, fwd, ext)
+        evals += 1
+        for i in range(N_Y_SCREW):
+            Y[k, i] = y[i]
+        acc[k, 0] = a_s
+        acc[k, 1] = a_u
+        acc[k, 2] = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
+        tau = 0.0
+        event_step = False
+        flipped = False
+        while tau < hs:
+            rest = hs - tau
+            hh = h_prop if h_prop < rest else rest
+            truncated = hh < h_prop
+            if hh >= rest * (1.0 - 1e-12):
+                hh = rest
+            for i in range(N_Y_SCREW):
+                yt[i] = y[i] + hh * _A21 * k1[i]
+            _rhs_screw(tau + hh / 5, yt, g0, slope, coef, k2, fwd, ext)
+            for i in range(N_Y_SCREW):
+                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
+            _rhs_screw(tau + 0.3 * hh, yt, g0, slope, coef, k3, fwd, ext)
+            for i in range(N_Y_SCREW):
+                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+            _rhs_screw(tau + 0.8 * hh, yt, g0, slope, coef, k4, fwd, ext)
+            for i in range(N_Y_SCREW):
+                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+            _rhs_screw(tau + hh * (8 / 9), yt, g0, slope, coef, k5, fwd, ext)
+            for i in range(N_Y_SCREW):
+                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+            _rhs_screw(tau + hh, yt, g0, slope, coef, k6, fwd, ext)
+            for i in range(N_Y_SCREW):
+                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+            _a, _b, q1 = _rhs_screw(tau + hh, yn, g0, slope, coef, k7, fwd, ext)
+            evals += 6
+            acc_sq = 0.0
+            for i in range(N_Y_SCREW):
+                e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
+                sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
+                acc_sq += (e / sc) ** 2
+            err = math.sqrt(acc_sq / N_Y_SCREW)
+            if not math.isfinite(err):
+                if hh < 1e-14 * hs:
+                    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
+                    return NOT_FINITE
+                h_prop = 0.1 * hh
+                rejected += 1
+                continue
+            if err <= 1.0:
+                v0 = y[Y_VU] - y[Y_VS]
+                v1 = yn[Y_VU] - yn[Y_VS]
+                switch = (q1 < 0.0) if fwd else (q1 > 0.0)
+                if not event_step:
+                    th_ev = 2.0
+                    mode_event = False
+                    if stops:
+                        s0 = y[Y_XU] - y[Y_XS]
+                        s1 = yn[Y_XU] - yn[Y_XS]
+                        in0 = abs(s0) > s_max
+                        in1 = abs(s1) > s_max
+                        if in0 != in1:
+                            target = math.copysign(s_max, s0 if in0 else s1)
+                            th_ev = _crossing(s0, s1, hh * v0, hh * v1, target)
+                    if switch:
+                        d0 = hh * (k1[Y_VU] - k1[Y_VS])
+                        d1 = hh * (k7[Y_VU] - k7[Y_VS])
+                        th_c = _screw_crossing(fwd, v0, v1, d0, d1, hh, b_g, c_e)
+                        if th_c < th_ev:
+                            th_ev = th_c
+                            mode_event = True
+                    if mode_event and th_ev * hh <= 1e-9 * hs and not flipped:
+                        # the switch is at the step's start: change the mode there and retake the step
+                        fwd = not fwd
+                        flipped = True
+                        switches += 1
+                        _a, _b, q0 = _rhs_screw(tau, y, g0, slope, coef, k1, fwd, ext)
+                        evals += 1
+                        continue
+                    if th_ev * hh > 1e-9 * hs and th_ev < 1.0 - 1e-9:
+                        # retake the step to end just past the event (a kink or a switch stays at its end)
+                        h_resume = h_prop
+                        h_prop = th_ev * hh * (1.0 + 1e-9)
+                        event_step = True
+                        if not mode_event:
+                            events += 1
+                        continue
+                accepted += 1
+                tau += hh
+                for i in range(N_Y_SCREW):
+                    y[i] = yn[i]
+                    k1[i] = k7[i]
+                flipped = False
+                if switch:  # the mode of the new state: the sign of q there (the same in either mode)
+                    fwd = not fwd
+                    switches += 1
+                    _a, _b, q0 = _rhs_screw(tau, y, g0, slope, coef, k1, fwd, ext)
+                    evals += 1
+                fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
+                fac = min(10.0, max(0.2, fac))
+                err_old = max(err, 1e-4)
+                if event_step:
+                    h_prop = h_resume
+                elif not (truncated and fac >= 1.0):
+                    h_prop = min(hh * fac, hs)
+                event_step = False
+            else:
+                rejected += 1
+                fac = max(0.2, 0.9 * err**-0.2)
+                h_prop = hh * fac
+                event_step = False
+            if accepted + rejected > max_steps:
+                stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
+                return TOO_MANY_STEPS
+    slope = (g[n - 1] - g[n - 2]) / hs
+    a_s, a_u, q0 = _rhs_screw(hs, y, g[n - 2], slope, coef, k1, fwd, ext)
+    for i in range(N_Y_SCREW):
+        Y[n - 1, i] = y[i]
+    acc[n - 1, 0] = a_s
+    acc[n - 1, 1] = a_u
+    acc[n - 1, 2] = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
     stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
     return OK

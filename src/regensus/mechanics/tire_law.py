@@ -265,7 +265,8 @@ class TireDampingFit:
         if k_add >= k_t:
             raise SettingsError(
                 f"the tire damping network adds {k_add:.4g} N/m of storage at {f_ref:g} Hz, "
-                f">= k_t = {k_t:.4g} N/m; lower reference_frequency_hz or c_t_alpha"
+                f">= k_t = {k_t:.4g} N/m: a causal law needs a stiffer tire; raise k_t, narrow the fitted band, or lower "
+                "c_t_alpha (API: a lower reference_frequency_hz)"
             )
         return k_t - k_add
 

@@ -33,6 +33,7 @@ import scipy.linalg
 
 from regensus.checks import (
     G_ACC,
+    check_road_amplitude,
     check_stroke,
     check_tire_contact,
     require_finite,
@@ -830,6 +831,8 @@ def simulate_vehicle(
         )
     N = require_vehicle_samples(vehicle, duration_s, sample_rate_hz)
     road.check_bounds()
+    if road.amplitude_m is not None:  # the quarter car's warning (beyond any real road), on every track
+        check_road_amplitude(road.amplitude_m, f"vehicle simulation on the {road.describe()}")
     fmax = road.max_frequency
     if fmax is not None and fmax > sample_rate_hz / 2:
         raise SettingsError(

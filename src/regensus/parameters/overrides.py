@@ -14,6 +14,9 @@ from regensus.parameters.electrical import electrical_names
 from regensus.parameters.suspension import parameter_names
 from regensus.parameters.validation import check_names
 
+#: the names whose value is a file's path (theory §10.1: the damper's force–velocity map)
+PATH_NAMES = ("damper_map", "damper_map_f", "damper_map_r")
+
 
 def all_parameter_names() -> list[str]:
     """Suspension and electrical-chain parameter names: the whole ``--set`` namespace."""
@@ -29,7 +32,8 @@ def split_overrides(overrides: Mapping[str, Any]) -> tuple[dict[str, Any], dict[
 
 
 def parse_assignment(text: str, names: list[str] | None = None) -> tuple[str, Any]:
-    """Parse a CLI ``NAME=VALUE`` string; VALUE is a number, 'law', 'none', or a word for the store.
+    """Parse a CLI ``NAME=VALUE`` string; VALUE is a number, 'law', 'none', a word for the store or the
+    transmission, or a file's path for :data:`PATH_NAMES` (``damper_map=path.csv``).
 
     ``names`` is the namespace NAME must be in (default: :func:`all_parameter_names`, the quarter car's and
     the chain's; a vehicle preset passes :func:`~regensus.parameters.vehicle.vehicle_parameter_names`)."""
@@ -44,6 +48,8 @@ def parse_assignment(text: str, names: list[str] | None = None) -> tuple[str, An
         return name, None
     if low == "law" or name in ("store", "transmission", "transmission_f", "transmission_r"):
         return name, low
+    if name in PATH_NAMES:  # a file's path, as given (case kept)
+        return name, raw
     try:
         return name, float(raw)
     except ValueError:

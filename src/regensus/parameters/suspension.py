@@ -16,9 +16,11 @@ import math
 from collections.abc import Mapping
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, PrivateAttr, ValidationError, model_validator
 
+from regensus.checks import plausibility
 from regensus.errors import ParameterError
+from regensus.parameters.damper_map import DamperMap, read_damper_map
 from regensus.parameters.validation import check_names, field, field_info, format_validation_error
 
 TireDamping = float | Literal["law"]
@@ -59,6 +61,8 @@ STROKE_MAX_M = (1e-3, 1.0)
 STOP_STIFFNESS_N_M = (1e3, 1e9)
 #: default stop stiffness with stroke_max [N/m]: an elastomer bump stop (~1e5–1e6 N/m at full compression)
 STOP_STIFFNESS_DEFAULT_N_M = 1e6
+#: stop damping [N·s/m] (a dashpot acting in stop contact only): up to the parameters' damping bound
+STOP_DAMPING_MAX_NS_M = DAMPING_MAX_NS_M
 #: default velocity scale of the friction smoothing [m/s] (theory §10.1)
 FRICTION_SMOOTHING_DEFAULT_M_S = 0.01
 #: the transmissions between the ball screw and the generator (theory §10.4): ``"direct"`` (the generator turns
@@ -66,6 +70,9 @@ FRICTION_SMOOTHING_DEFAULT_M_S = 0.01
 #: generator always turns one way and coasts when the stroke slows faster than it)
 TRANSMISSIONS = ("direct", "rectifier")
 Transmission = Literal["direct", "rectifier"]
+#: efficiency of the quarter car's ball screw by direction of the power (theory §10.1): the smallest accepted
+#: (1e-3: a screw that all but locks) to 1 (lossless, the default)
+SCREW_EFFICIENCY = (1e-3, 1.0)
 #: the nonlinear damper's fields (theory §10.1, §10.4) and their defaults, at which the damper is linear
 LINEAR_DEFAULTS: dict[str, float | str | None] = {
     "F_c": 0.0,
@@ -76,11 +83,21 @@ LINEAR_DEFAULTS: dict[str, float | str | None] = {
     "c_blowoff": None,
     "stroke_max": None,
     "transmission": "direct",
+    "damper_map": None,
+    "eta_screw_fwd": 1.0,
+    "eta_screw_back": 1.0,
 }
 #: fields that only shape the nonlinear elements (no effect while those are off), and their defaults
 SHAPE_DEFAULTS: dict[str, float] = {
     "friction_smoothing_m_s": FRICTION_SMOOTHING_DEFAULT_M_S,
     "k_stop": STOP_STIFFNESS_DEFAULT_N_M,
+    "c_stop": 0.0,
+}
+#: the element each shaping field of :data:`SHAPE_DEFAULTS` needs, and how to switch it on
+SHAPE_NEEDS: dict[str, tuple[str, str]] = {
+    "friction_smoothing_m_s": ("F_c", "set F_c > 0 (N)"),
+    "k_stop": ("stroke_max", "set stroke_max (m)"),
+    "c_stop": ("stroke_max", "set stroke_max (m)"),
 }
 
 
@@ -172,6 +189,34 @@ class SuspensionParameters(BaseModel):
         ge=STOP_STIFFNESS_N_M[0],
         le=STOP_STIFFNESS_N_M[1],
     )
+    c_stop: float = field(
+        0.0,
+        "N·s/m",
+        "damping of the travel stops, c_stop ṡ while in stop contact (used with stroke_max)",
+        ge=0,
+        le=STOP_DAMPING_MAX_NS_M,
+    )
+    damper_map: str | None = field(
+        None,
+        "path",
+        "CSV force–velocity map of the passive damper (columns velocity_m_s, force_n); replaces c_s, "
+        "c_s_comp/c_s_reb and the blow-off",
+    )
+
+    eta_screw_fwd: float = field(
+        1.0,
+        "1",
+        "ball-screw efficiency while the stroke drives the generator side (b, c_e): force F_g/η",
+        ge=SCREW_EFFICIENCY[0],
+        le=SCREW_EFFICIENCY[1],
+    )
+    eta_screw_back: float = field(
+        1.0,
+        "1",
+        "ball-screw efficiency while the generator side (its flywheel b) drives the stroke: force F_g·η",
+        ge=SCREW_EFFICIENCY[0],
+        le=SCREW_EFFICIENCY[1],
+    )
 
     transmission: Transmission = field(
         "direct",
@@ -179,6 +224,8 @@ class SuspensionParameters(BaseModel):
         "between screw and generator: 'direct', or 'rectifier' (two one-way clutches; the generator's inertia "
         "J_M(2π/lead)², or all of b when b is set, acts only while engaged)",
     )
+
+    _passive_map: DamperMap | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
     def _check_consistency(self) -> SuspensionParameters:
@@ -208,7 +255,39 @@ class SuspensionParameters(BaseModel):
                 "transmission = 'rectifier' needs a generator behind the clutches: set c_e (or k_e, k_f, R_int) "
                 "or its inertia (J_M with lead, or b)"
             )
+        lossy = [n for n in ("eta_screw_fwd", "eta_screw_back") if getattr(self, n) != 1.0]
+        if lossy and self.transmission == "rectifier":
+            raise ValueError(
+                f"{', '.join(lossy)} < 1 with transmission = 'rectifier' is not modelled: set the screw "
+                "efficiencies to 1, or use transmission = 'direct'"
+            )
+        if lossy and self.inertance == 0 and self.em_damping == 0:
+            plausibility(
+                f"{', '.join(lossy)} < 1 has no effect without a generator behind the screw: set c_e (or k_e, k_f, "
+                "R_int) or b (or lead with J_M/J_S), or drop them"
+            )
+        if self.damper_map is not None:
+            given = [n for n in ("c_s_comp", "c_s_reb", "v_blowoff", "c_blowoff") if getattr(self, n) is not None]
+            if self.c_s != 0:
+                given.insert(0, "c_s")
+            if given:
+                raise ValueError(
+                    f"damper_map replaces the passive damper, but {', '.join(given)} also set it: set c_s = 0 and "
+                    "leave c_s_comp/c_s_reb/v_blowoff/c_blowoff unset, or drop damper_map"
+                )
+            try:
+                self._passive_map = read_damper_map(self.damper_map)
+            except ValueError as e:  # the file's one-line refusal, as the parameter's
+                raise ValueError(str(e)) from None
+        for name, (needs, fix) in SHAPE_NEEDS.items():
+            if getattr(self, name) != SHAPE_DEFAULTS[name] and getattr(self, needs) == LINEAR_DEFAULTS[needs]:
+                plausibility(f"{name} = {getattr(self, name):g} has no effect without {needs}: {fix} or drop {name}")
         return self
+
+    @property
+    def passive_map(self) -> DamperMap | None:
+        """The passive damper's force–velocity map read from ``damper_map`` (None without it; theory §10.1)."""
+        return self._passive_map
 
     # ----------------------------------------------------------------- derived
     @property
@@ -240,11 +319,14 @@ class SuspensionParameters(BaseModel):
 
     @property
     def damper_is_linear(self) -> bool:
-        """Whether the damper is linear: no friction, no asymmetric or blow-off damper, no stops (theory §10.1);
-        an asymmetric pair equal to ``c_s`` is linear. Then the exact linear time stepping applies."""
+        """Whether the damper is linear: no friction, no asymmetric, blow-off or mapped damper, no stops, a lossless
+        screw (theory §10.1); an asymmetric pair equal to ``c_s`` is linear. Then the exact linear time stepping
+        applies."""
         if self.F_c != 0 or self.c_fric != 0 or self.stroke_max is not None or self.v_blowoff is not None:
             return False
-        if self.transmission != "direct":
+        if self.transmission != "direct" or self.damper_map is not None:
+            return False
+        if self.eta_screw_fwd != 1.0 or self.eta_screw_back != 1.0:
             return False
         return all(c is None or c == self.c_s for c in (self.c_s_comp, self.c_s_reb))
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import html
 
+import pandas as pd
+
 from regensus.errors import SettingsError
 from regensus.plotting import new_figure
 from regensus.reporting.page import Section
@@ -44,8 +46,15 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
     sec.paragraphs.append(
         html.escape("Non-dominated (power, Wk RMS, tire load RMS): " + ", ".join(result.labels[i] for i in front) + ".")
     )
-    sec.table("laws", "Laws and gains: harvest, comfort, road holding", df)
-    sec.table("pareto", "The non-dominated laws", df.iloc[front].reset_index(drop=True))
+    shown = law_table(df)
+    shown.insert(1, "front", [i in set(front) for i in range(len(shown))])
+    sec.table("laws", "Laws and gains: harvest, comfort, road holding", shown)
+    sec.table("pareto", "The non-dominated laws", shown.iloc[front].reset_index(drop=True))
+    notes = [(r.label, w) for r in df.itertuples() for w in str(r.warnings).split("; ") if w]
+    if notes:
+        sec.table(
+            "law_warnings", "Warnings of the runs (one row each)", pd.DataFrame(notes, columns=["law", "warning"])
+        )
     fig, ax = new_figure(figsize=(8, 5))
     result.plot(ax[0, 0])
     sec.figure(
@@ -56,3 +65,26 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
         df[["label", "law", "power_harvested_mean_w", "body_acceleration_wk_rms", "tire_load_rms"]],
     )
     return sec.write(output_dir, result.summary(), command)
+
+
+#: the study's columns as the report shows them: unit-suffixed names (the CSV's columns)
+REPORT_COLUMNS = {
+    "label": "law",
+    "power_harvested_mean_w": "p_harvested_w",
+    "power_electrical_mean_w": "p_electrical_w",
+    "body_acceleration_rms": "a_rms_m_s2",
+    "body_acceleration_wk_rms": "a_wk_rms_m_s2",
+    "tire_load_rms": "tire_load_rms_n",
+    "suspension_stroke_rms": "stroke_rms_m",
+    "self_powered": "self_powered",
+}
+
+
+def law_table(df: pd.DataFrame) -> pd.DataFrame:
+    """The study's rows for the report, narrow enough for a page: the label, short unit-suffixed names (``p`` mean
+    power, ``a`` body acceleration, ``a_wk`` its ISO 2631-1 Wk-weighted value), the number of warnings (their text is
+    a table of its own); the gains and family columns, which the label repeats, are left out (``summary.json`` and
+    the API's ``to_dataframe`` have every column)."""
+    out = df[list(REPORT_COLUMNS)].rename(columns=REPORT_COLUMNS)
+    out["warnings"] = [len([w for w in str(x).split("; ") if w]) for x in df["warnings"]]
+    return out

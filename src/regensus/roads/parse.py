@@ -11,7 +11,8 @@ from regensus.roads.profile import Profile
 FORMS = (
     "sine:FREQ_HZ:AMP_M[:PHASE_RAD], iso:CLASS:SPEED_M_S[:SEED], "
     "chirp:AMP_M:F0_HZ:F1_HZ:DURATION_S[:linear|logarithmic], bump:HEIGHT_M:LENGTH_M:SPEED_M_S[:START_S], "
-    "pothole:DEPTH_M:LENGTH_M:SPEED_M_S[:START_S], csv:PATH:SPEED_M_S, stepped[:STEP_DURATION_S]"
+    "pothole:DEPTH_M:LENGTH_M:SPEED_M_S[:START_S], csv:PATH:SPEED_M_S, stepped[:STEP_DURATION_S]; "
+    "vehicle presets also crg:PATH:SPEED_M_S (an OpenCRG file)"
 )
 
 
@@ -40,6 +41,11 @@ def parse_road(spec: str) -> Road:
         if not sep or not path.strip():
             raise SettingsError(f"road spec {spec!r}: expected csv:PATH:SPEED_M_S; accepted forms: {FORMS}")
         return Profile.from_csv(path.strip(), _num(spec, "SPEED", speed.strip()))
+    if kind == "crg":
+        raise SettingsError(
+            f"road spec {spec[:80]!r}: an OpenCRG road has two tracks: use it with a vehicle preset (e.g. --preset "
+            "generic_sedan_emd), or give one track as csv:PATH:SPEED_M_S"
+        )
     fields = [s.strip() for s in rest.split(":")] if rest else []
     arity = {"sine": (2, 3), "iso": (2, 3), "chirp": (4, 5), "bump": (3, 4), "pothole": (3, 4), "stepped": (0, 1)}
     if kind not in arity:

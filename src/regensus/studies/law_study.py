@@ -65,6 +65,7 @@ COLUMNS: tuple[str, ...] = (
     "body_acceleration_wk_rms",
     "tire_load_rms",
     "suspension_stroke_rms",
+    "energy_spent_j",
     "self_powered",
     "energy_relative_residual",
     "warnings",
@@ -198,12 +199,32 @@ def machine_summary(result: NonlinearSimulationResult, machine: Machine | None) 
     samples (trapezoidal rule; theory §10.10). All None without a machine."""
     if machine is None:
         return dict.fromkeys(("machine", "c_short_circuit_ns_m", "c_matched_ns_m", "power_electrical_mean_w"))
+    beyond = beyond_short_circuit(result, machine)
+    if beyond is not None:
+        plausibility(beyond)
     return {
         "machine": machine.source,
         "c_short_circuit_ns_m": machine.c_sc,
         "c_matched_ns_m": machine.c_match,
         "power_electrical_mean_w": electrical_power_mean_w(result, machine),
     }
+
+
+def beyond_short_circuit(result: NonlinearSimulationResult, machine: Machine | None) -> str | None:
+    """The message when the run's damping exceeds the machine's short-circuit damping ``c_sc`` (a resistive load
+    cannot give it: the machine would have to be driven from the store, its electrical output is then below
+    zero at times), else None."""
+    if machine is None:
+        return None
+    c = result.em_damping_signal if result.em_damping_signal is not None else np.array([result.c_e])
+    c_peak = float(np.max(c))
+    if c_peak <= machine.c_sc:
+        return None
+    return (
+        f"the damping reaches {c_peak:.6g} N·s/m, above the machine's short-circuit damping c_sc = "
+        f"{machine.c_sc:.6g} N·s/m: no passive load gives it (the machine would be driven from the store); "
+        "lower c_max below c_sc"
+    )
 
 
 def electrical_power_mean_w(result: NonlinearSimulationResult, machine: Machine) -> float:
@@ -225,6 +246,7 @@ def compare_laws(
     c_max: float = 5000.0,
     seed: int | None = None,
     overrides: dict[str, Any] | None = None,
+    bidirectional: bool = False,
 ) -> LawStudyResult:
     """Run the semi-active car once per law on one road and tabulate harvest, comfort and road holding.
 
@@ -245,6 +267,9 @@ def compare_laws(
         Seed of an ISO 8608 road, replacing the road string's.
     overrides : dict, optional
         Parameter overrides of the preset (``c_e`` is refused: the laws set it).
+    bidirectional : bool, default False
+        A converter that can also drive the motor: ``c_min`` may be negative (down to ``−c_max``), and a row's
+        ``energy_spent_j`` is then what the store supplied (theory §10.8).
 
     Returns
     -------
@@ -269,6 +294,13 @@ def compare_laws(
     duration_s = check_duration(duration_s)
     if overrides and "c_e" in overrides:
         raise SettingsError("the laws set the EM damping c_e: drop the c_e override")
+    from regensus.parameters.presets import load_preset
+
+    if isinstance(preset, str) and load_preset(preset).model == "vehicle":
+        raise SettingsError(
+            f"preset '{preset}' is a vehicle: the law study runs one quarter car's semi-active EMD; use a quarter-car "
+            "preset such as li2019_car"
+        )
     car = QuarterCar.from_preset(preset, **(overrides or {}))
     road_in = parse_road(road) if isinstance(road, str) else road
     if seed is not None:
@@ -280,7 +312,7 @@ def compare_laws(
     if isinstance(laws, str) or not specs:
         raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
     machine = preset_machine(preset, car.params)
-    built = [build_law(s, c_min, c_max, machine) for s in specs]
+    built = [build_law(s, c_min, c_max, machine, bidirectional) for s in specs]
     labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
     if len(set(labels)) != len(labels):
         raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
@@ -288,8 +320,14 @@ def compare_laws(
     for label, law in zip(labels, built):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", PlausibilityWarning)
-            r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
+            try:
+                r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
+            except SettingsError as e:  # name the law that failed (an unstable active law, a stiff design)
+                raise SettingsError(f"law {label}: {e}") from None
         msgs = [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
+        beyond = beyond_short_circuit(r, machine)
+        if beyond is not None:
+            msgs.append(beyond)
         for w in caught:  # other warnings pass on as they were
             if not issubclass(w.category, PlausibilityWarning):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
@@ -325,14 +363,16 @@ def check_duration(duration_s) -> float:
     return d
 
 
-def build_law(spec: str | DampingLaw, c_min: float, c_max: float, machine: Machine | None) -> DampingLaw:
+def build_law(
+    spec: str | DampingLaw, c_min: float, c_max: float, machine: Machine | None, bidirectional: bool = False
+) -> DampingLaw:
     """The :class:`DampingLaw` of one entry of :func:`compare_laws`'s ``laws``: a form within the bounds (``add:G``
     with ``G`` as its c_max; ``constant:C`` outside the bounds refused), or a law as given."""
     if isinstance(spec, DampingLaw):
         return spec
     if not isinstance(spec, str):
         raise SettingsError(f"a law is a form such as 'skyhook:2500' or a DampingLaw, got {type(spec).__name__}")
-    law = parse_law(spec, c_min, c_max, machine)
+    law = parse_law(spec, c_min, c_max, machine, bidirectional=bidirectional)
     if law.law == "constant" and not law.label and not law.c_min <= law.gains[0] <= law.c_max:
         raise SettingsError(
             f"{spec.strip()} lies outside c_min {law.c_min:g} .. c_max {law.c_max:g} N·s/m: widen the bounds or "
@@ -364,7 +404,9 @@ def law_row(
         "body_acceleration_wk_rms": float(weighted_rms(r.time_s, r["body_acceleration"], "Wk")),
         "tire_load_rms": float(r.rms("tire_load")),
         "suspension_stroke_rms": float(r.rms("suspension_stroke")),
-        "self_powered": bool(r.self_powered),
+        "energy_spent_j": float(r.energy_spent_j),
+        # with the machine known: also its electrical output must be >= 0 (above c_sc it is driven from the store)
+        "self_powered": bool(r.self_powered) and (machine is None or electrical_power_mean_w(r, machine) >= 0.0),
         "energy_relative_residual": float(r.energy.relative_residual),
         "warnings": "; ".join(msgs),
     }

@@ -3,8 +3,10 @@
 Each design is a :func:`regensus.harvesting.chain.simulate_averaged` run of the preset's chain
 (:class:`~regensus.parameters.electrical.ElectricalParameters` with the design's electrical values), on the
 preset's quarter car (with the design's car values) under the ``[harvester]`` road, or alone on a
-dynamometer drive, under the ``[harvester]`` control, whose constant reference ``c_ref`` [N·s/m] or fixed
-duty ``duty`` [-] may be design variables. The outputs are the run's window means (its averaging window: the
+dynamometer drive, under the ``[harvester]`` control, whose constant reference ``c_ref`` [N·s/m], fixed
+duty ``duty`` [-] or semi-active law's gains (``control = "skyhook:2500"``: ``c_sky``; groundhook ``c_gnd``,
+hybrid ``c_sky`` and ``c_gnd``, add ``c_max`` [N·s/m], the names of
+:data:`regensus.mechanics.control_laws.LAWS`) may be design variables. The outputs are the run's window means (its averaging window: the
 last whole excitation periods of the second half of the run, theory §3.4), the same numbers as
 ``HarvestResult.summary()``, plus the body's window RMS values on a road.
 
@@ -33,6 +35,8 @@ from regensus.errors import ParameterError, PlausibilityWarning, ResultCheckErro
 CHAIN_CAR_PARAMETERS = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_t", "b", "lead", "J_M", "J_S")
 #: design variables of the control: the constant reference of ``constant:C`` and the duty of ``fixed-duty:D``
 CONTROL_GAINS = {"c_ref": "constant", "duty": "fixed-duty"}
+#: design variables of a semi-active law's gains [N·s/m] (control_laws.LAWS; the constant law's ``c`` is c_ref)
+LAW_GAINS = ("c_sky", "c_gnd", "c_max")
 #: the window means of every harvester sweep (the names of ``HarvestResult.summary()``, units as suffixes)
 CHAIN_OUTPUTS = (
     "power_in_w",
@@ -91,7 +95,7 @@ def refuse_fidelity(fidelity: str) -> None:
 def drive_and_control(spec: Any):
     """The parsed (drive, control) of a harvester sweep: a Road or ConstantSpeed, and a Control."""
     from regensus.harvesting.drives import parse_drive
-    from regensus.harvesting.references import CallableDamping, parse_control
+    from regensus.harvesting.references import CallableDamping, law_of, parse_control
     from regensus.roads import parse_road
 
     hs = spec.harvester.resolved()
@@ -105,13 +109,54 @@ def drive_and_control(spec: Any):
         road = parse_road(hs["road"])
         road.check_bounds()
         drive = road
-    control = parse_control(hs["control"])
-    if isinstance(control, CallableDamping):
+    if is_max_harvest(hs["control"]):  # the preset's machine; each design's own is taken when it runs
+        control = max_harvest_control(hs["control"], spec.electrical, spec.base.lead)
+    else:
+        control = parse_control(hs["control"])
+    if isinstance(control, CallableDamping) and law_of(control) is None:  # pragma: no cover - not a CLI form
         raise SettingsError(
-            f"harvester.control '{hs['control'][:60]}' is a semi-active law, which the chain runs at switched "
-            "fidelity only; a harvester sweep is averaged: use constant:C (sweep c_ref), piecewise:… or fixed-duty:D"
+            f"harvester.control '{hs['control'][:60]}' is not one of the control forms a sweep can run: use "
+            "constant:C, fixed-duty:D, a semi-active law (skyhook:C_SKY, …) or max-harvest"
         )
     return drive, control
+
+
+def is_max_harvest(text: str) -> bool:
+    """True if the control text is the ``max-harvest`` law (the machine's matched damping c_sc/2)."""
+    from regensus.mechanics.control_laws import HARVEST_LAW
+
+    return isinstance(text, str) and text.strip().partition(":")[0].strip().lower() == HARVEST_LAW
+
+
+def max_harvest_control(text: str, electrical, lead):
+    """The constant reference of ``max-harvest`` for the chain ``electrical`` behind a ball screw of ``lead``
+    [m/rev]: its machine's matched damping ``c_sc/2`` (theory §10.10), clipped to [0, 1e4] N·s/m."""
+    from regensus.harvesting.references import chain_machine, parse_control
+
+    return parse_control(text, chain_machine(electrical, lead))
+
+
+def law_with_gains(control, values: dict):
+    """``control`` (a semi-active law's reference) with the gains of ``values`` (:data:`LAW_GAINS` names) in
+    place of its own; :class:`SettingsError` in one line for a gain the law does not take, or out of range."""
+    from regensus.harvesting.references import law_control, law_of
+    from regensus.mechanics.control_laws import LAWS, DampingLaw
+
+    law = law_of(control)
+    given = [k for k in values if k in LAW_GAINS]
+    takes = LAWS[law.law] if law is not None else ()
+    for name in given:
+        if name not in takes:
+            which = ", ".join(n for n, g in LAWS.items() if name in g)
+            has = f"the {law.law} law, which takes {', '.join(takes)}" if law is not None else "not a semi-active law"
+            raise SettingsError(
+                f"design parameter '{name}' is a gain of the {which} law, but harvester.control is {has}: set "
+                f"harvester.control to '{which.split(', ')[0]}:…' or sweep {' or '.join(takes) or 'c_ref'}"
+            )
+    if law is None or not given:
+        return control
+    gains = tuple(float(values[n]) if n in values else g for n, g in zip(takes, law.gains))
+    return law_control(DampingLaw(law.law, gains, law.c_min, law.c_max), control.update_period_s)
 
 
 def validate_harvester(spec: Any) -> None:
@@ -144,13 +189,18 @@ def validate_harvester(spec: Any) -> None:
     if not dyno and base.c_t == "law" and "c_t" not in spec.design.parameters:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number (set = { c_t = … })")
     car_names, el_names = parameter_names(), electrical_names()
-    allowed = [*CHAIN_CAR_PARAMETERS, *el_names, *CONTROL_GAINS]
+    allowed = [*CHAIN_CAR_PARAMETERS, *el_names, *CONTROL_GAINS, *LAW_GAINS]
     ints = integer_fields()
     for name, r in spec.design.parameters.items():
         vals = np.asarray(r.values if r.values is not None else [r.min, r.max], float)
         if not np.all(np.isfinite(vals)):
             raise ParameterError(f"{name} has non-finite values; give finite numbers in SI units")
         lo, hi = float(vals.min()), float(vals.max())
+        if name in CONTROL_GAINS and is_max_harvest(spec.harvester.control):
+            raise SettingsError(
+                f"design parameter '{name}' is set by harvester.control = 'max-harvest' itself (each design's "
+                "matched damping c_sc/2): set harvester.control to 'constant:…' to sweep c_ref, or drop it"
+            )
         if name in CONTROL_GAINS:
             form = CONTROL_GAINS[name]
             kind = ConstantDamping if form == "constant" else FixedDuty
@@ -161,6 +211,9 @@ def validate_harvester(spec: Any) -> None:
                 )
             for v in (lo, hi):
                 kind(v)  # SettingsError naming the range
+        elif name in LAW_GAINS:
+            for v in (lo, hi):
+                law_with_gains(control, {name: v})  # SettingsError: a gain the law does not take, or its range
         elif name in el_names:
             if name in ints:
                 if spec.design.method != "grid" or not np.all(spec.levels(name) == np.round(spec.levels(name))):
@@ -191,7 +244,7 @@ def validate_harvester(spec: Any) -> None:
             raise SettingsError(
                 f"unknown design parameter '{name}'{did}: a harvester sweep takes the car's "
                 f"{', '.join(CHAIN_CAR_PARAMETERS)}, the chain's parameters (`regensus presets`, docs/nomenclature.md) "
-                "and c_ref or duty"
+                f"and c_ref, duty or a law's gains ({', '.join(LAW_GAINS)})"
             )
 
 
@@ -243,6 +296,7 @@ def harvester_columns(spec: Any, cols: dict[str, np.ndarray], idx: np.ndarray) -
     out = {o: np.full(n, np.nan) for o in floats}
     texts: dict[str, list[str]] = {o: [""] * n for o in CHECK_COLUMNS}
     opts = {"step_s": hs["step_s"], "record_every_s": hs["record_every_s"]}
+    harvest = is_max_harvest(hs["control"])
     for i in range(n):
         values = {k: float(v[i]) for k, v in cols.items()}
         mech = {k: v for k, v in values.items() if k in CHAIN_CAR_PARAMETERS}
@@ -252,9 +306,13 @@ def harvester_columns(spec: Any, cols: dict[str, np.ndarray], idx: np.ndarray) -
             ctl = ConstantDamping(values["c_ref"])
         elif "duty" in values:
             ctl = FixedDuty(values["duty"])
+        elif any(k in LAW_GAINS for k in values):
+            ctl = law_with_gains(control, values)
         try:
             car = QuarterCar(base.with_overrides(mech) if mech else base, spec.preset)
             el = make_electrical({**el_dump, **elec}) if elec else el0
+            if harvest and (mech or elec):  # this design's machine (K_e, r_s, R_d, lead) sets its matched damping
+                ctl = max_harvest_control(hs["control"], el, car.params.lead)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", PlausibilityWarning)
                 try:

@@ -37,8 +37,9 @@ MAX_CHUNKS = 100_000
 MAX_VALUES = 1_000_000
 #: revision of the per-point arithmetic behind the results; part of the spec hash, so a folder started by a
 #: regensus whose numbers differ in the last bits is refused rather than finished with mixed chunks
-#: (2: harmonic solve through conj(det)/|det|² instead of a complex division)
-RESULTS_REVISION = 2
+#: (2: harmonic solve through conj(det)/|det|² instead of a complex division; 3: the averaged chain drains the
+#: inductor current through the freewheeling diode at zero duty instead of dropping it)
+RESULTS_REVISION = 3
 HARMONIC_OUTPUTS = (
     "efficiency",
     "body_acceleration_rms",
@@ -286,7 +287,8 @@ class HarvesterSettings(StrictModel):
     """A :func:`regensus.harvesting.chain.simulate_averaged` run of the preset's harvesting chain per design
     (theory §3, §10): the preset's quarter car on ``road`` (CLI road syntax), or the chain alone on a
     dynamometer ``drive`` (``constant-speed:RAD_S``), for ``duration_s`` under ``control`` (CLI ``--control``
-    syntax). Checked against the preset by :func:`regensus.design.sweep.harvester.validate_harvester`."""
+    syntax: a reference, a fixed duty or a semi-active law such as ``skyhook:2500``, whose gains may be design
+    variables). Checked against the preset by :func:`regensus.design.sweep.harvester.validate_harvester`."""
 
     road: str | None = None  #: default ``iso:C:20:1`` unless ``drive`` is given
     drive: str | None = None

@@ -240,7 +240,16 @@ def _comfort_figure(page: Page, sec: Section, car: Vehicle, base: Vehicle, S: di
     for k, cls in enumerate(VEHICLE_CLASSES):
         for v, ls in ((car, "-"), (base, "--")):
             s = df[(df.design == v.label) & (df.road_class == cls)]
-            a.plot(s.speed_km_h, s.wk_rms_m_s2, ls, marker="o", ms=3, color=f"C{k}", label=f"{v.label}, class {cls}")
+            a.plot(
+                s.speed_km_h,
+                s.wk_rms_m_s2,
+                linestyle=ls,
+                marker="o" if ls == "-" else "s",
+                mfc="none" if ls == "--" else None,
+                ms=3,
+                color=f"C{k}",
+                label=f"{v.label}, class {cls}",
+            )
     a.set_yscale("log")
     lo, hi = a.get_ylim()
     shown = [(b, r) for b, r in COMFORT_REACTIONS if lo < b < hi]
@@ -251,7 +260,7 @@ def _comfort_figure(page: Page, sec: Section, car: Vehicle, base: Vehicle, S: di
     reactions.minorticks_off()
     a.set_xlabel("speed [km/h]")
     a.set_ylabel("Wk-weighted RMS body acceleration a_w [m/s²]")
-    a.legend(fontsize=7, ncols=2, loc="lower right")
+    a.legend(fontsize=7, ncols=2, loc="lower right", handlelength=3.5)  # long enough to show the dashes
     page.figure(
         sec,
         fig,

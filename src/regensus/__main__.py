@@ -1,0 +1,5 @@
+"""``python -m regensus``: the ``regensus`` command."""
+
+from regensus.cli.app import main
+
+main()
