@@ -55,11 +55,32 @@ def test_add_with_a_different_c_max_is_refused(preset):
     assert "add:5000 sets the law's c_max itself" in msg
 
 
-@pytest.mark.parametrize("setting", ["F_c=100", "stroke_max=0.05", "c_s_comp=500"])
+@pytest.mark.parametrize("setting", ["stroke_max=0.05", "c_s_comp=500"])
 def test_the_chain_refuses_nonlinear_elements(setting):
-    # D5: the harvesting chain's linear mechanics silently ignored the nonlinear damper elements
+    # D5: the harvesting chain's linear mechanics silently ignored the nonlinear damper elements; the mechanism's
+    # friction (F_c, c_fric) is in the chain's quarter car now (tests/test_chain_friction.py), the others still not
     msg = run_error("simulate", "--preset", "li2019_rig", "-t", "0.05", "--control", "skyhook:2500", "--set", setting)
     assert msg.startswith("error: the harvesting chain (--control/--drive) has no ") and "drop --control" in msg
+    assert "F_c" not in msg
+
+
+def test_the_chain_refuses_other_elements_beside_friction():
+    # friction with a stop: the stop is refused and named, the friction is not
+    msg = run_error(
+        "simulate",
+        "--preset",
+        "li2019_rig",
+        "-t",
+        "0.05",
+        "--control",
+        "skyhook:2500",
+        "--set",
+        "F_c=100",
+        "--set",
+        "stroke_max=0.05",
+    )
+    assert msg.startswith("error: the harvesting chain (--control/--drive) has no stroke_max = 0.05")
+    assert "F_c" not in msg
 
 
 def test_the_chain_with_a_law_refuses_set_c_e():

@@ -1,5 +1,5 @@
 """The mechanism's friction on study A's rig (issue 13, theory §10): the Coulomb loop work over a sine stroke,
-the friction added to the rig loops, the least-squares F_c fitted to the measured EMD loops, and refusals."""
+the friction in the rig's dynamics, the least-squares F_c fitted to the measured EMD loops, and refusals."""
 
 import math
 
@@ -78,21 +78,42 @@ def test_superposition_against_the_nonlinear_quarter_car():
     assert added == pytest.approx(real, rel=0.02)
 
 
-def test_rig_study_adds_friction_and_fits_it():
+def test_rig_study_runs_friction_in_the_dynamics_and_fits_it():
     base = run_rig_efficiency(duration_s=1.5)
     fric = run_rig_efficiency(overrides={"F_c": 2.0}, duration_s=1.5)
     for (_, b), (_, f) in zip(base.loops.iterrows(), fric.loops.iterrows()):
-        # the chain sees the same road (the friction is added to its force): chain c_eq unchanged (1e-12)
-        assert f.simulated_emd_chain == pytest.approx(b.simulated_emd_chain, rel=1e-12)
-        # oracle: 4 F_c / (π ω X) on the run's stroke amplitude (closed form; 5 % for the smoothing and a stroke
-        # that is not a pure sine: the bridge's pulsed torque adds harmonics, measured 1.5–3.6 %)
-        run = base.runs[f"loop_{b.amplitude_m * 1e3:g}mm"]
-        x = 0.5 * np.ptp(run.signals["stroke"][run.window_rows])
-        assert f.friction_c_eq == pytest.approx(4 * 2.0 / (math.pi * OMEGA * x), rel=0.05)
-    # the fit is the least-squares F_c over the three amplitudes: it lowers the residual's sum of squares
+        run = fric.runs[f"loop_{b.amplitude_m * 1e3:g}mm"]
+        # the friction is in the chain's dynamics now: the total is the chain's part plus the friction's (1e-9)
+        assert f.simulated_emd == pytest.approx(f.simulated_emd_chain + f.friction_c_eq, rel=1e-9)
+        assert f.simulated_emd == pytest.approx(run.equivalent_damping, rel=1e-12)
+        # oracle: 4 F_c / (π ω X) (1 − (π²/24)(v_ε/ωX)²) on the fundamental X of the run's stroke (closed form;
+        # 4 % for a stroke that is not a pure sine: the bridge's pulsed torque adds harmonics, and it drifts;
+        # measured −2.5…−3.2 %)
+        m = run.window_rows
+        t, s = run.signals["t_s"][m], run.signals["stroke"][m]
+        c = np.linalg.lstsq(np.column_stack([np.sin(OMEGA * t), np.cos(OMEGA * t), np.ones_like(t), t]), s)[0]
+        x = math.hypot(c[0], c[1])
+        smooth = 1 - math.pi**2 / 24 * (0.01 / (OMEGA * x)) ** 2
+        assert f.friction_c_eq == pytest.approx(4 * 2.0 / (math.pi * OMEGA * x) * smooth, rel=0.04)
+        # the chain's own part barely moves with the friction (the stroke changes slightly): 1 % (measured 0.07 %)
+        assert f.simulated_emd_chain == pytest.approx(b.simulated_emd_chain, rel=0.01)
+    # the fit: its re-runs are exact runs at the fitted F_c (their c_eq is the table's fitted_emd, bit for bit)
     fit = base.friction_fit
     assert base.fitted_friction_n > 0
+    for a, fitted in zip(fit["amplitude_m"], fit["fitted_emd"]):
+        run = base.runs[f"fit_{a * 1e3:g}mm"]
+        assert run.equivalent_damping == fitted
+        assert run.friction_equivalent_damping > 0
+    # least squares: oracle the stationarity of Σ r² in F_c, its gradient Σ a_i r_i ≈ 0 with a_i the loops' slopes;
+    # tolerance 0.2 N·s/m per loop for the next correction (the fit stops below 0.05 with the secant slopes; with
+    # the unit slopes a_i measured 0.022)
+    a = base.loops["coulomb_c_eq_per_newton"].to_numpy()
+    step = float(np.sum(a * fit["residual"]) / np.sum(a * a))
+    assert np.max(np.abs(a * step)) < 0.2
     assert np.sum(fit["residual"] ** 2) < np.sum(fit["residual_without_friction"] ** 2)
+    # the fit does not depend on the friction the study ran with (it starts from the frictionless loops): 0.01 N
+    # (measured equal)
+    assert fric.fitted_friction_n == pytest.approx(base.fitted_friction_n, abs=0.01)
 
 
 def test_rig_study_refuses_other_nonlinear_elements():
@@ -100,9 +121,10 @@ def test_rig_study_refuses_other_nonlinear_elements():
         run_rig_efficiency(overrides={"stroke_max": 0.02}, duration_s=1.5)
 
 
-def test_chain_on_a_quarter_car_still_refuses_friction():
-    # the chain's quarter car is road-driven: friction would change its stroke, and the chain has none
+def test_chain_on_a_quarter_car_takes_friction_but_not_stops():
+    # the chain's quarter car has the mechanism's friction (tests/test_chain_friction.py); a stop is still refused
     line = run_error(
-        "simulate", "--preset", "li2019_rig", "--road", "sine:2:0.008", "--control", "constant:1000", "--set", "F_c=5"
-    )
-    assert "F_c" in line
+        "simulate", "--preset", "li2019_rig", "--road", "sine:2:0.008", "--control", "constant:1000",
+        "--set", "F_c=5", "--set", "stroke_max=0.02",
+    )  # fmt: skip
+    assert "stroke_max" in line and "F_c" not in line

@@ -20,7 +20,12 @@ import numpy as np
 from regensus.analysis.harmonic import DESIGN_VARIABLES
 from regensus.analysis.random_road import spectral_statistics
 from regensus.errors import ParameterError, SettingsError
-from regensus.parameters.suspension import SuspensionParameters, parameter_names
+from regensus.parameters.suspension import (
+    LINEAR_DEFAULTS,
+    SHAPE_DEFAULTS,
+    SuspensionParameters,
+    parameter_names,
+)
 from regensus.roads import ISO_BAND
 
 #: canonical parameters that can take an array of values in a vectorised study
@@ -43,6 +48,23 @@ NUMERIC_PARAMETERS = (
     "R_int",
     "R_load",
 )
+
+
+def _is_number_field(name: str) -> bool:
+    """Whether the canonical parameter ``name`` holds a number (``float`` or ``float | None``), not an option."""
+    import typing
+
+    ann = SuspensionParameters.model_fields[name].annotation
+    return ann is float or float in typing.get_args(ann)
+
+
+#: the nonlinear damper's numeric fields (theory §10.1, :data:`~regensus.parameters.suspension.LINEAR_DEFAULTS`
+#: and :data:`~regensus.parameters.suspension.SHAPE_DEFAULTS`): design variables of a time-domain sweep only,
+#: where each design runs :func:`regensus.mechanics.nonlinear.simulate_nonlinear` (the vectorised design
+#: mappings below are linear)
+NONLINEAR_PARAMETERS = tuple(k for k in {**LINEAR_DEFAULTS, **SHAPE_DEFAULTS} if _is_number_field(k))
+#: the nonlinear damper's options (words or paths: ``transmission``, ``damper_map``): set, never varied
+OPTION_PARAMETERS = tuple(k for k in {**LINEAR_DEFAULTS, **SHAPE_DEFAULTS} if not _is_number_field(k))
 _MOTOR = ("k_e", "k_f", "R_int", "R_load")
 _SCREW = ("lead", "J_M", "J_S")
 
@@ -142,27 +164,60 @@ def check_seed(seed) -> int:
     return int(seed)
 
 
-def check_parameter_name(name: str) -> str:
-    """Reject an unknown or non-numeric parameter name with a one-line hint (ParameterError)."""
+def check_parameter_name(name: str, nonlinear: bool = False) -> str:
+    """Reject an unknown or non-numeric parameter name with a one-line hint (ParameterError).
+
+    Parameters
+    ----------
+    name : str
+        A canonical parameter name.
+    nonlinear : bool, default False
+        Accept the nonlinear damper's numeric fields (:data:`NONLINEAR_PARAMETERS`), as a time-domain sweep
+        does; otherwise they are refused, saying where they can be varied.
+
+    Returns
+    -------
+    str
+        ``name``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (with the closest valid one), an option (``transmission``, ``damper_map``), or a
+        nonlinear damper element without ``nonlinear``.
+    """
+    allowed = NUMERIC_PARAMETERS + (NONLINEAR_PARAMETERS if nonlinear else ())
     if name not in parameter_names():
         import difflib
 
         hint = difflib.get_close_matches(name, parameter_names(), n=1)
         did = f" (did you mean {hint[0]}?)" if hint else ""
-        raise ParameterError(f"unknown parameter '{name}'{did}; valid names: {', '.join(NUMERIC_PARAMETERS)}")
-    if name not in NUMERIC_PARAMETERS:  # pragma: no cover - every canonical name is numeric today
-        raise ParameterError(f"parameter '{name}' cannot be varied; use one of {', '.join(NUMERIC_PARAMETERS)}")
+        raise ParameterError(f"unknown parameter '{name}'{did}; valid names: {', '.join(allowed)}")
+    if name in OPTION_PARAMETERS:
+        raise ParameterError(
+            f"parameter '{name}' is an option, not a number, so it cannot be varied: set it (set = {{ {name} = … }} "
+            "or --set), and vary numeric parameters"
+        )
+    if name in NONLINEAR_PARAMETERS and not nonlinear:
+        raise ParameterError(
+            f"parameter '{name}' is a nonlinear damper element, and this study is linear: vary it in a sweep with "
+            'analysis = "time_domain", or set it for simulate or loop'
+        )
+    if name not in allowed:  # pragma: no cover - every other canonical name is numeric
+        raise ParameterError(f"parameter '{name}' cannot be varied; use one of {', '.join(allowed)}")
     return name
 
 
-def check_values(base: SuspensionParameters, name: str, values) -> np.ndarray:
+def check_values(base: SuspensionParameters, name: str, values, nonlinear: bool = False) -> np.ndarray:
     """Validate ``values`` of parameter ``name`` against :mod:`regensus.parameters.suspension`' rules.
 
-    Every constraint of a canonical parameter is an interval, so checking the
-    smallest and the largest value (each applied alone to ``base``) validates
-    every value in between. Returns the values as a float array.
+    Every constraint of a canonical parameter is an interval (the nonlinear damper's
+    too: its other rules, such as the blow-off's pair, do not depend on the value), so
+    checking the smallest and the largest value (each applied alone to ``base``)
+    validates every value in between. Returns the values as a float array.
+    ``nonlinear`` accepts the nonlinear damper's fields (see :func:`check_parameter_name`).
     """
-    check_parameter_name(name)
+    check_parameter_name(name, nonlinear)
     a = np.asarray(values, dtype=float)
     if a.size == 0:
         raise SettingsError(f"no values given for {name}")

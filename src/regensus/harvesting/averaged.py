@@ -358,6 +358,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
         acc[RowSum.a_rel] += pw[Power.a_rel]
         acc[RowSum.i_pk] += pw[Power.i_pk]
         acc[RowSum.v_dc_mean] += ym[AvState.v_dc]
+        acc[RowSum.force_fric] += pw[Power.force_fric]
         if limits:
             for k in range(N_LIM):
                 lim_acc[k] += lim[k]
@@ -382,6 +383,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
             r[Rec.stroke] = acc[RowSum.stroke] * inv
             r[Rec.a_rel] = acc[RowSum.a_rel] * inv
             r[Rec.v_dc_mean] = acc[RowSum.v_dc_mean] * inv
+            r[Rec.force_fric] = acc[RowSum.force_fric] * inv
             if limits:
                 for k in range(N_LIM):
                     lrec[row, k] = lim_acc[k] * inv

@@ -119,6 +119,9 @@ def param_vector(
         P[Param.c_s] = p.c_s
         P[Param.c_t] = float(car.tire_damping(None if p.c_t != "law" else 10.0))
         P[Param.b] = p.inertance
+        # the damper mechanism's friction (theory §10; 0: none, and the kernels skip it)
+        P[Param.F_c], P[Param.c_fric] = p.F_c, p.c_fric
+        P[Param.inv_v_eps] = 1.0 / p.friction_smoothing_m_s
     P[Param.G] = 2 * math.pi / lead
     P[Param.r_s], P[Param.L_s], P[Param.K_e], P[Param.p] = el.r_s, el.L_s, el.K_e, el.p
     P[Param.C_in], P[Param.V_f], P[Param.R_d] = el.C_in, el.V_f, el.R_d
@@ -200,9 +203,14 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
     return duration, lead
 
 
+#: the nonlinear damper's fields the chain's quarter car takes: the mechanism's friction (theory §10)
+CHAIN_FRICTION_FIELDS = ("F_c", "c_fric")
+
+
 def require_linear_car(params) -> None:
-    """:class:`~regensus.errors.ParameterError` in one line when the car's damper is nonlinear (friction, an
-    asymmetric or blow-off damper, stops, a rectifier or a damper map): the chain's mechanics are linear.
+    """:class:`~regensus.errors.ParameterError` in one line when the car's damper is nonlinear other than by the
+    mechanism's friction (an asymmetric or blow-off damper, stops, a rectifier, a damper map, a lossy screw): the
+    chain's quarter car is linear but for the friction ``F_c tanh(ṡ/v_ε) + c_fric ṡ`` (theory §10).
 
     Parameters
     ----------
@@ -211,7 +219,9 @@ def require_linear_car(params) -> None:
     """
     if params.damper_is_linear:
         return
-    elements = params.nonlinear_elements
+    if params.model_copy(update={"F_c": 0.0, "c_fric": 0.0}).damper_is_linear:
+        return  # friction only: the chain's quarter car has it
+    elements = [k for k in params.nonlinear_elements if k not in CHAIN_FRICTION_FIELDS]
     names = ", ".join(f"{k} = {getattr(params, k)}" for k in elements) or "nonlinear damper"
     unset = " and ".join(elements) or "the nonlinear damper's parameters"
     raise ParameterError(
@@ -595,6 +605,10 @@ def _self_check(
     window_means = dict(zip(REC, (float(x) / count for x in sums)))
     b = car.params.inertance if car is not None else 0.0
     c_ach = (b * s_av - s_fv) / s_vv if s_vv > 0 else 0.0  # the damping the generator achieved in the window
+    if car is not None and (car.params.F_c > 0.0 or car.params.c_fric > 0.0):
+        # with the mechanism's friction in the EMD's force (theory §10; HarvestResult.equivalent_damping)
+        v = rec[rows, Rec.v_rel]
+        c_ach += float(np.sum(rec[rows, Rec.force_fric] * v)) / s_vv if s_vv > 0 else 0.0
     window_means["·c_eq"] = c_ach
     y_dc = abs(float(y[SwState.v_dc if fidelity == "switched" else AvState.v_dc]))
     v_dc_max = v_dc_max if not y_dc > v_dc_max else y_dc

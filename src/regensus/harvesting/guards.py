@@ -384,6 +384,17 @@ def fastest_modes(
                 "raise r_s or lower K_e",
             )
         )
+        p = car.params
+        if p.F_c > 0.0 or p.c_fric > 0.0:  # the mechanism's friction, linearised at ṡ = 0 (theory §10)
+            rate = (p.F_c / p.friction_smoothing_m_s + p.c_fric) / m_rel
+            add(
+                Mode(
+                    rate,
+                    False,
+                    f"the mechanism's friction damps the stroke at (F_c/v_ε + c_fric)/m_rel = {_fmt(rate)} 1/s",
+                    "raise friction_smoothing_m_s or lower F_c, c_fric",
+                )
+            )
     rates = np.array([m.rate for m in named])
     if not np.all(np.isfinite(rates)) or rates.max() > 1e15:
         return Modes(np.array([complex(np.inf)]), tuple(named))

@@ -122,6 +122,10 @@ class Param(Slots):
     soc_0 = "1", "initial state of charge SOC_0"
     inv_Q_bat = "1/C", "1/(3600 Q_bat): SOC per coulomb into the store"
     n_ocv = "1", "points of the battery's OCV(SOC) table (0: V_oc + q/C_sc)"
+    # the damper mechanism's friction F_f = F_c tanh(v_rel/v_ε) + c_fric v_rel between body and wheel (theory §10)
+    F_c = "N", "Coulomb friction of the damper mechanism (0: none)"
+    c_fric = "N·s/m", "viscous friction of the damper mechanism (0: none)"
+    inv_v_eps = "s/m", "1/v_ε, v_ε = friction_smoothing_m_s the Coulomb friction's smoothing velocity"
     ocv_table = "", "first of the 2 n_ocv slots ending P: the table's SOC [1] (increasing), then its OCV [V]"
 
 
@@ -212,6 +216,7 @@ class Rec(Slots):
     stroke = "m", "stroke x_u − x_s", "mean"
     a_rel = "m/s²", "relative acceleration ẍ_u − ẍ_s", "mean"
     v_dc_mean = "V", "DC-link (C_in) voltage", "mean"
+    force_fric = "N", "mechanism friction F_f on the body (−F_f on the wheel)", "mean"
 
 
 class LimRec(Slots):
@@ -241,6 +246,7 @@ class Ledger(Slots):
     freewheel_diode = "J", "freewheeling diode"
     store_resistance = "J", "store series resistance"
     store = "J", "into the store's open-circuit voltage ∫ V_oc i_bat dt"
+    friction = "J", "damper mechanism friction ∫ F_f v_rel dt"
     load_resistor = "J", "DC-link load resistor (resistive baseline)"
 
 
@@ -261,6 +267,7 @@ class Power(Slots):
     freewheel_diode = "W", "freewheeling diode"
     store_resistance = "W", "R_bat i_bat²"
     store = "W", "V_oc i_bat"
+    friction = "W", "F_f v_rel"
     load_resistor = "W", "v_dc²/R_load"
     torque_act = "N·m", "T_act"
     force_em = "N", "screw force Q on the wheel"
@@ -272,6 +279,7 @@ class Power(Slots):
     dcm = "1", "averaged: 1 in DCM"
     i_pk = "A", "averaged: ripple ΔI (CCM) or peak current (DCM)"
     i_dcm = "A", "averaged: algebraic DCM inductor current, −1 in CCM"
+    force_fric = "N", "mechanism friction F_f on the body"
 
 
 # ---- per-row sums ---------------------------------------------------------------------
@@ -292,6 +300,7 @@ class PeriodSum(Slots):
     stroke = "m·s", "∫ (x_u − x_s) dt"
     a_rel = "m/s", "∫ (ẍ_u − ẍ_s) dt"
     v_dc_mean = "V·s", "∫ v_dc dt"
+    force_fric = "N·s", "∫ F_f dt"
 
 
 class RowSum(Slots):
@@ -311,6 +320,7 @@ class RowSum(Slots):
     a_rel = "m/s²", "Σ (ẍ_u − ẍ_s)"
     i_pk = "A", "Σ ripple ΔI or DCM peak"
     v_dc_mean = "V", "Σ v_dc (midpoint)"
+    force_fric = "N", "Σ F_f"
 
 
 # ---- controller states --------------------------------------------------------------------

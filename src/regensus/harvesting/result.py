@@ -102,7 +102,8 @@ class HarvestResult:
 
     @property
     def equivalent_damping(self) -> float:
-        """Achieved ``c_eq`` [N·s/m]: ``∫F v dt / ∫v² dt`` over the window, F the EMD force on the body.
+        """Achieved ``c_eq`` [N·s/m]: ``∫F v dt / ∫v² dt`` over the window, F the EMD force on the body
+        (:attr:`damper_force_n`: with the mechanism's friction, when it is set).
 
         For a sinusoidal stroke this is theory §3.5's ``ΔW / (π ω A²)`` per loop
         (``∫ v² dt`` over n periods is ``n π ω A²``); the inerter adds nothing.
@@ -112,15 +113,35 @@ class HarvestResult:
         if "·c_eq" not in cache:
             m = self.window_rows
             v = self.signals["v_rel"][m]
-            F = self.signals["b_a_rel"][m] - self.signals["force_em"][m]
+            F = self.damper_force_n[m]
             den = float(np.sum(v * v))
             cache["·c_eq"] = float(np.sum(F * v)) / den if den > 0 else 0.0
         return cache["·c_eq"]
 
     @property
+    def friction_equivalent_damping(self) -> float:
+        """The mechanism friction's part of :attr:`equivalent_damping` [N·s/m]: ``∫ F_f v dt / ∫ v² dt`` over the
+        window, ``F_f = F_c tanh(ṡ/v_ε) + c_fric ṡ`` (theory §10; 0 without friction)."""
+        self.require_steady()
+        m = self.window_rows
+        v = self.signals["v_rel"][m]
+        den = float(np.sum(v * v))
+        return float(np.sum(self.signals["force_fric"][m] * v)) / den if den > 0 else 0.0
+
+    @property
     def damper_force_n(self) -> np.ndarray:
-        """EMD force on the body ``b (ẍ_u − ẍ_s) − Q`` [N], period means."""
-        return self.signals["b_a_rel"] - self.signals["force_em"]
+        """EMD force on the body ``b (ẍ_u − ẍ_s) − Q`` [N], plus the mechanism's friction ``F_f`` when it is set,
+        period means."""
+        f = self.signals["b_a_rel"] - self.signals["force_em"]
+        if self.has_friction:
+            f = f + self.signals["force_fric"]
+        return f
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether the run's damper mechanism had friction (``F_c`` or ``c_fric`` set, theory §10)."""
+        f = self.signals.get("force_fric")
+        return f is not None and bool(np.any(f != 0.0))
 
     def equivalent_damping_series(self, window_s: float = 0.1) -> np.ndarray:
         """Sliding ``Σ F v / Σ v²`` over ``window_s`` [s] (NaN-free: 0 where the stroke is at rest)."""
@@ -238,6 +259,7 @@ class HarvestResult:
             "equivalent_damping": self.equivalent_damping,
             "energy_residual_j": self.energy_residual_j,
             "energy_relative_residual": self.ledger["relative_residual"],
+            "energy": dict(self.ledger),  # the ledger [J]: every loss its own row (friction: ∫ F_f ṡ dt)
             "torque_tracking_error_rms_nm": self.torque_tracking_error_rms,
             "torque_tracking_error_relative": self.torque_tracking_error_relative,
             "power_generator_w": self.power_in_w,
@@ -315,6 +337,7 @@ def build_result(
         + led["freewheel_diode"]
         + led["store_resistance"]
         + led["load_resistor"]
+        + led["friction"]
     )
     if car is None:  # dynamometer: the shaft supplies the generator power and the screw loss
         led["shaft_work"] = led["generator"] + led["screw_loss"]

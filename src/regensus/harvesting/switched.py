@@ -210,7 +210,11 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
     wheel (``−Q`` on the body) while harvesting (``× η`` when motoring). Both kernels' states
     begin with the :class:`~regensus.harvesting.layout.Mech` slots; writes their rates,
     ``dy[i_theta] = ω`` and the :class:`~regensus.harvesting.layout.Power` channels road_work,
-    screw_loss, damper_cs, tire_ct, force_em, a_s and a_rel.
+    screw_loss, damper_cs, tire_ct, friction, force_em, force_fric, a_s and a_rel.
+
+    The damper mechanism's friction ``F_f = F_c tanh(v_rel/v_ε) + c_fric v_rel`` (the law of
+    :func:`regensus.mechanics.nonlinear.damper_force`) acts on the body (``−F_f`` on the wheel) beside
+    the passive damper; its loss ``F_f v_rel`` is the ledger's ``friction`` row (theory §10).
     """
     G = P[Param.G]
     eta = P[Param.eta_screw]
@@ -221,6 +225,8 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
         Qf = G * torque * eta
         p_screw = -p_gen * (1.0 - eta)
     dy[i_theta] = omega
+    f_fric = 0.0
+    p_fric = 0.0
     if P[Param.dyno] > 0.5:
         for i in range(N_MECH):
             dy[i] = 0.0
@@ -238,6 +244,13 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
         f_s = P[Param.k_s] * rel + cs * v_rel - Qf
         f_tire = P[Param.k_t] * (xg - y[Mech.x_u]) + ct * (slope - y[Mech.v_u])
         f_u = -P[Param.k_s] * rel - cs * v_rel + Qf + f_tire
+        if P[Param.F_c] > 0.0 or P[Param.c_fric] > 0.0:
+            # the damper mechanism's friction between body and wheel (theory §10): apart, so that a run without
+            # it computes exactly as before
+            f_fric = P[Param.F_c] * math.tanh(v_rel * P[Param.inv_v_eps]) + P[Param.c_fric] * v_rel
+            f_s += f_fric
+            f_u -= f_fric
+            p_fric = f_fric * v_rel
         ms = P[Param.m_s]
         mu = P[Param.m_u]
         b = P[Param.b]
@@ -257,6 +270,8 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
     pw[Power.damper_cs] = p_cs
     pw[Power.tire_ct] = p_ct
     pw[Power.force_em] = Qf
+    pw[Power.friction] = p_fric
+    pw[Power.force_fric] = f_fric
     pw[Power.a_s] = a_s
     pw[Power.a_rel] = a_rel
 
@@ -480,6 +495,7 @@ def _period_sums(per, pw, ym, w):
     per[PeriodSum.stroke] += (ym[SwState.x_u] - ym[SwState.x_s]) * w
     per[PeriodSum.a_rel] += pw[Power.a_rel] * w
     per[PeriodSum.v_dc_mean] += ym[SwState.v_dc] * w
+    per[PeriodSum.force_fric] += pw[Power.force_fric] * w
 
 
 @numba.njit(cache=True)
@@ -733,6 +749,7 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
         r[Rec.stroke] = per[PeriodSum.stroke] / T
         r[Rec.a_rel] = per[PeriodSum.a_rel] / T
         r[Rec.v_dc_mean] = per[PeriodSum.v_dc_mean] / T
+        r[Rec.force_fric] = per[PeriodSum.force_fric] / T
     return t
 
 

@@ -115,10 +115,10 @@ def friction_fit_text(result: RigEfficiencyResult) -> str:
     res = ", ".join(f"{r * 1e3:g} mm {d:+.3g}" for r, d in zip(f.amplitude_m, f.residual))
     return (
         f"Friction fit (theory §10): a Coulomb friction F_c = {result.fitted_friction_n:.3g} N in the screw and motor "
-        "(c_fric = 0, least squares over the three amplitudes, added to the chain's force on each run's stroke) "
+        "(c_fric = 0, least squares over the three amplitudes, in the chain's dynamics: the loops re-run with it) "
         f"brings the simulated EMD loops to {', '.join(f'{c:.0f}' for c in f.fitted_emd)} N·s/m against the measured "
         f"{', '.join(f'{c:.0f}' for c in f.measured_emd)}: residuals {res} N·s/m, RMS {_rms(f.residual):.3g} against "
-        f"{_rms(f.residual_without_friction):.3g} without friction. Run with --set F_c=… to add a friction to the loops."
+        f"{_rms(f.residual_without_friction):.3g} without friction. Run with --set F_c=… to run the rig with a friction."
     )
 
 

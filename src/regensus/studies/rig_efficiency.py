@@ -5,8 +5,8 @@ Sine road of 8 mm at 1.5, 2, 3, 4 Hz under a constant reference damping of
 periods in steady state (theory §3.4); and the equivalent damping from the
 force–displacement loop at 3 Hz for road amplitudes of 3, 4 and 5 mm
 (theory §3.5), beside the rig's measured values; the torque tracking error
-per frequency; the mechanism's friction ``F_c tanh(ṡ/v_ε) + c_fric ṡ`` added to
-the loops, and the Coulomb ``F_c`` fitted to the measured EMD loops (theory §10).
+per frequency; the mechanism's friction ``F_c tanh(ṡ/v_ε) + c_fric ṡ`` in the rig's
+dynamics, and the Coulomb ``F_c`` fitted to the measured EMD loops with it (theory §10).
 """
 
 from __future__ import annotations
@@ -203,14 +203,14 @@ def run_rig_efficiency(
     if other:
         raise ParameterError(
             f"the rig study's chain is linear but {', '.join(other)} set a nonlinear damper: only the mechanism's "
-            "friction (F_c, c_fric) is added to the rig loops; leave the others unset"
+            "friction (F_c, c_fric) is in the rig's quarter car; leave the others unset"
         )
-    # the chain runs on the frictionless rig; the friction's force is added to the loops (theory §10)
-    car = QuarterCar.from_preset(preset, **{k: v for k, v in mech.items() if k not in ("F_c", "c_fric")})
+    # the mechanism's friction is in the chain's quarter car (theory §10): every run has it in its dynamics
+    car = full
     el = electrical_parameters(preset, elec)
     ctl = ConstantDamping(reference_damping)
     runs, rows = {}, []
-    n_runs = len(MEASURED_POWER) + len(MEASURED_LOOPS)
+    n_runs = len(MEASURED_POWER) + (2 + FIT_EXPECTED_ROUNDS) * len(MEASURED_LOOPS)
     with progress_bar(n_runs, f"rig efficiency ({fidelity})", progress) as advance:
         for f in MEASURED_POWER["frequency_hz"]:
             r = simulate_harvester(car, el, Sine(0.008, float(f)), ctl, duration_s, fidelity=fidelity)
@@ -222,19 +222,32 @@ def run_rig_efficiency(
             r = simulate_harvester(car, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity)
             runs[f"loop_{a * 1e3:g}mm"] = r
             advance(description=f"rig efficiency ({fidelity}): {a * 1e3:g} mm loop done")
-            chain = r.equivalent_damping
-            unit = coulomb_unit_damping(r, full.params)
-            fric = full.params.F_c * unit + full.params.c_fric
+            total = r.equivalent_damping
+            fric = r.friction_equivalent_damping
             loop_rows.append(
                 {
                     "amplitude_m": a,
-                    "simulated_emd": chain + fric,
+                    "simulated_emd": total,
                     "linear_oil_damper": reference_damping,
-                    "simulated_emd_chain": chain,
+                    "simulated_emd_chain": total - fric,
                     "friction_c_eq": fric,
-                    "coulomb_c_eq_per_newton": unit,
+                    "coulomb_c_eq_per_newton": coulomb_unit_damping(r, full.params),
                 }
             )
+
+        def loops_at(f_c: float) -> list[HarvestResult]:
+            """The three loop runs with the Coulomb friction ``f_c`` [N] (c_fric = 0) in the dynamics."""
+            fitted = car.params.model_copy(update={"F_c": f_c, "c_fric": 0.0})
+            rig = car if (f_c, 0.0) == (car.params.F_c, car.params.c_fric) else QuarterCar(fitted, preset)
+            out = []
+            for a in MEASURED_LOOPS["amplitude_m"]:
+                out.append(simulate_harvester(rig, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity))
+                advance(description=f"rig efficiency ({fidelity}): friction fit, F_c = {f_c:.4g} N, {a * 1e3:g} mm")
+            return out
+
+        fit, f_c, fit_runs = fit_friction_exact(
+            loops_at, full.params, [runs[f"loop_{a * 1e3:g}mm"] for a in MEASURED_LOOPS["amplitude_m"]]
+        )
     for row in rows:
         what = f"rig efficiency at {row['frequency_hz']:g} Hz"
         require_finite(row, what)
@@ -246,8 +259,87 @@ def run_rig_efficiency(
         require_finite(row, f"rig loop at {row['amplitude_m'] * 1e3:g} mm")
     loops = MEASURED_LOOPS.merge(pd.DataFrame(loop_rows), on="amplitude_m")
     tracking = pd.DataFrame([_tracking_row(f, runs[f"power_{f:g}hz"]) for f in MEASURED_POWER["frequency_hz"]])
-    fit, f_c = fit_coulomb_friction(loops)
+    for a, r in zip(MEASURED_LOOPS["amplitude_m"], fit_runs):
+        runs[f"fit_{a * 1e3:g}mm"] = r
     return RigEfficiencyResult(power, loops, runs, fidelity, tracking, fit, f_c)
+
+
+#: the friction fit's re-runs expected (the superposition's estimate, then one exact correction; theory §10)
+FIT_EXPECTED_ROUNDS = 2
+#: the friction fit stops when its next correction would move no loop's c_eq by more than this [N·s/m] (the
+#: measured loops are given to 1 N·s/m)
+FIT_TOLERANCE_NS_M = 0.05
+#: at most this many exact rounds of the friction fit (each three loop runs)
+FIT_MAX_ROUNDS = 5
+
+
+def fit_friction_exact(loops_at, params: SuspensionParameters, runs: list[HarvestResult]):
+    """Least-squares Coulomb ``F_c`` [N] (``c_fric = 0``) with the friction in the chain's dynamics (theory §10).
+
+    Secant Gauss–Newton on ``r_i(F) = c_meas,i − c_i(F)``, ``c_i(F)`` the exact c_eq of the loop run with the
+    friction ``F`` in its dynamics: from the superposition estimate on the frictionless loops
+    (:func:`fit_coulomb_friction`), each round re-runs the three loops at ``F_k`` and corrects
+    ``F_{k+1} = F_k + Σ d_i r_i / Σ d_i²`` with ``d_i = (c_i(F_k) − c_i(0))/F_k`` each loop's slope from the
+    frictionless run; it stops when that correction would move no loop's c_eq by
+    more than :data:`FIT_TOLERANCE_NS_M` N·s/m, and reports ``F_k`` with the values of its own runs. (``c_i`` is
+    nearly linear in ``F``; li2019_rig at 3 s: two rounds.)
+
+    Parameters
+    ----------
+    loops_at : callable
+        ``loops_at(F_c)``: the three loop runs (3, 4, 5 mm at 3 Hz) with the Coulomb friction ``F_c`` [N].
+    params : SuspensionParameters
+        The rig's parameters (its ``F_c``, ``c_fric`` those of ``runs``; ``friction_smoothing_m_s`` the fit's v_ε).
+    runs : list of HarvestResult
+        The study's loop runs with ``params``' friction.
+
+    Returns
+    -------
+    (pandas.DataFrame, float, list of HarvestResult)
+        Per amplitude: ``measured_emd``, ``simulated_emd_chain`` (the frictionless c_eq), ``fitted_emd`` (the
+        exact re-run at the fitted ``F_c``), ``residual`` (measured − fitted) and ``residual_without_friction``
+        [N·s/m]; the fitted ``F_c`` [N]; and the runs at it.
+    """
+    measured = MEASURED_LOOPS["measured_emd"].to_numpy(dtype=float)
+    frictionless = runs if params.F_c == 0.0 and params.c_fric == 0.0 else loops_at(0.0)
+    c0 = np.array([r.equivalent_damping for r in frictionless])
+    a0 = np.array([coulomb_unit_damping(r, params) for r in frictionless])  # the superposition's slopes
+    _, f_c = fit_coulomb_friction(
+        pd.DataFrame(
+            {
+                "amplitude_m": MEASURED_LOOPS["amplitude_m"],
+                "measured_emd": measured,
+                "simulated_emd_chain": c0,
+                "coulomb_c_eq_per_newton": a0,
+            }
+        )
+    )
+    current = frictionless
+    if f_c > 0.0:
+        for k in range(FIT_MAX_ROUNDS):
+            same = params.c_fric == 0.0 and f_c == params.F_c
+            current = runs if same else loops_at(f_c)
+            c = np.array([r.equivalent_damping for r in current])
+            # each loop's dc_eq/dF_c: the secant from the frictionless run (a long base: the secant through the last two
+            # rounds, 0.006 N apart, scattered and made the rounds wander by 0.06 N)
+            d = (c - c0) / f_c
+            step = float(np.sum(d * (measured - c)) / np.sum(d * d))
+            step = max(f_c + step, 0.0) - f_c
+            if float(np.max(np.abs(d * step))) <= FIT_TOLERANCE_NS_M or k == FIT_MAX_ROUNDS - 1:
+                break  # F_c is the value of the runs in `current`
+            f_c += step
+    fitted = np.array([r.equivalent_damping for r in current])
+    fit = pd.DataFrame(
+        {
+            "amplitude_m": MEASURED_LOOPS["amplitude_m"],
+            "measured_emd": measured,
+            "simulated_emd_chain": c0,
+            "fitted_emd": fitted,
+            "residual": measured - fitted,
+            "residual_without_friction": measured - c0,
+        }
+    )
+    return fit, f_c, list(current)
 
 
 #: the nonlinear damper's fields the rig study takes: the mechanism's friction (theory §10)
@@ -257,9 +349,9 @@ FRICTION_FIELDS = ("F_c", "c_fric")
 def coulomb_unit_damping(r: HarvestResult, params: SuspensionParameters) -> float:
     """Equivalent damping [N·s/m per N of F_c] of a unit Coulomb friction ``tanh(ṡ/v_ε)`` on a run's stroke.
 
-    The rig imposes the road, not the stroke: the friction's force is added to the chain's force on the
-    run's own stroke, ``Σ tanh(ṡ/v_ε) ṡ / Σ ṡ²`` over the averaging window. Neglected: the friction's effect
-    on the stroke itself (below 1 % of the friction's part at 3 Hz, theory §10; tests/test_rig_friction.py).
+    ``Σ tanh(ṡ/v_ε) ṡ / Σ ṡ²`` over the averaging window, on the run's own stroke: the superposition estimate of
+    the friction's part (it neglects the friction's effect on the stroke, 2.9 % of that part at 3 mm on li2019_rig),
+    with which the exact friction fit (:func:`fit_friction_exact`) starts.
     For a sine stroke of amplitude X at ω it is ``4/(π ω X)·(1 − (π²/24)(v_ε/(ωX))²)`` to leading order.
 
     Parameters

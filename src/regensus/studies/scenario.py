@@ -23,7 +23,7 @@ from regensus.analysis.loop import ForceLoop, damper_loop
 from regensus.analysis.modal import InertanceSweep, ModalResult, modal_analysis, natural_frequencies_vs_inertance
 from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
 from regensus.checks import require_finite
-from regensus.errors import InputFileError, RegensusError, SettingsError
+from regensus.errors import InputFileError, ParameterError, RegensusError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import SimulationResult, simulate
 from regensus.parameters.suspension import INERTANCE_MAX_KG
@@ -252,6 +252,23 @@ class StudyResult:
         return rows
 
 
+#: the study's analyses that are linear (all of them take the damper as c_s + c_e with the inertance b)
+LINEAR_ANALYSES = ("modes", "frequency response", "harmonic", "random-road", "simulation", "force loops")
+
+
+def require_linear_study(model: QuarterCar) -> None:
+    """:class:`ParameterError` in one line when ``model``'s damper is nonlinear (theory §10.1): every analysis of
+    the study (:data:`LINEAR_ANALYSES`) is linear, so the study refuses it before any runs, naming where the
+    nonlinear damper does run."""
+    p = model.params
+    if not p.damper_is_linear:
+        raise ParameterError(
+            f"suspension '{model.label}': the study's analyses ({', '.join(LINEAR_ANALYSES)}) are linear, but "
+            f"{', '.join(p.nonlinear_elements)} set a nonlinear damper: run it with `regensus simulate` or "
+            '`regensus loop`, or a sweep with analysis = "time_domain"; or leave those unset'
+        )
+
+
 def study_steps(scenario: Scenario | None = None) -> int:
     """Number of stages :func:`run_study` runs for ``scenario``: three per suspension.
 
@@ -329,6 +346,8 @@ def _run_study(sc: Scenario, tick: Callable[[str], None]) -> StudyResult:
     if len(set(labels)) != len(labels):
         raise SettingsError(f"suspension labels must be unique, got {labels}")
     models = [spec.model() for spec in sc.suspensions]  # every preset and override checked before any analysis
+    for m in models:
+        require_linear_study(m)
     results = []
     for m in models:
         tick(f"{m.label}: modes and frequency response")

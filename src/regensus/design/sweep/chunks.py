@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 
-from regensus.design.sweep.spec import TIME_DOMAIN_OUTPUTS, SweepSpec
+from regensus.design.sweep.spec import NONLINEAR_TIME_DOMAIN_OUTPUTS, TIME_DOMAIN_OUTPUTS, SweepSpec
 from regensus.design.variables import design_mapping, random_road_metrics
 
 BLOCK_POINTS = 250_000  # points per harmonic_response call inside a chunk (cache-sized)
@@ -175,26 +175,39 @@ def chunk_columns(spec: SweepSpec, index: int) -> dict[str, np.ndarray]:
     elif spec.is_vehicle:
         table.update(vehicle_time_domain_columns(spec, cols, n))
     else:
-        from regensus.mechanics.nonlinear import simulate_nonlinear
-        from regensus.mechanics.quarter_car import QuarterCar
-        from regensus.mechanics.time_domain import simulate
-        from regensus.roads import parse_road
-
-        td = spec.time_domain
-        road = parse_road(td.road)
-        out = {o: np.empty(n) for o in TIME_DOMAIN_OUTPUTS}
-        for i in range(n):  # one simulation per design (kept small: see time_domain settings)
-            car = QuarterCar(spec.base.with_overrides({k: float(v[i]) for k, v in cols.items()}))
-            run = simulate if car.params.damper_is_linear else simulate_nonlinear  # theory §10.2
-            r = run(car, road, td.duration_s, td.sample_rate_hz, tire_damping_frequency=td.tire_damping_frequency_hz)
-            out["body_acceleration_rms"][i] = r.rms("body_acceleration")
-            out["tire_deflection_rms"][i] = r.rms("tire_deflection")
-            out["suspension_stroke_rms"][i] = r.rms("suspension_stroke")
-            out["tire_load_rms"][i] = r.rms("tire_load")
-            out["power_motor_mean_w"][i] = r.mean_power_motor_w
-            out["energy_relative_residual"][i] = r.energy.relative_residual
-        table.update(out)
+        table.update(time_domain_columns(spec, cols, n))
     return table
+
+
+def time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
+    """One quarter-car run per design (theory §10.2): :func:`~regensus.mechanics.time_domain.simulate` for a
+    linear damper, :func:`~regensus.mechanics.nonlinear.simulate_nonlinear` for a nonlinear one, as the columns of
+    :data:`~regensus.design.sweep.spec.TIME_DOMAIN_OUTPUTS` (and
+    :data:`~regensus.design.sweep.spec.NONLINEAR_TIME_DOMAIN_OUTPUTS` when the sweep's damper is nonlinear)."""
+    from regensus.mechanics.nonlinear import NonlinearSimulationResult, simulate_nonlinear
+    from regensus.mechanics.quarter_car import QuarterCar
+    from regensus.mechanics.time_domain import simulate
+    from regensus.roads import parse_road
+
+    td = spec.time_domain
+    road = parse_road(td.road)
+    extra = NONLINEAR_TIME_DOMAIN_OUTPUTS if spec.has_nonlinear_outputs else ()
+    out = {o: np.empty(n) for o in (*TIME_DOMAIN_OUTPUTS, *extra)}
+    for i in range(n):  # one simulation per design (kept small: see time_domain settings)
+        car = QuarterCar(spec.base.with_overrides({k: float(v[i]) for k, v in cols.items()}))
+        run = simulate if car.params.damper_is_linear else simulate_nonlinear  # theory §10.2
+        r = run(car, road, td.duration_s, td.sample_rate_hz, tire_damping_frequency=td.tire_damping_frequency_hz)
+        out["body_acceleration_rms"][i] = r.rms("body_acceleration")
+        out["tire_deflection_rms"][i] = r.rms("tire_deflection")
+        out["suspension_stroke_rms"][i] = r.rms("suspension_stroke")
+        out["tire_load_rms"][i] = r.rms("tire_load")
+        out["power_motor_mean_w"][i] = r.mean_power_motor_w
+        out["energy_relative_residual"][i] = r.energy.relative_residual
+        if extra:  # a linear design of a nonlinear sweep has neither friction nor stops: exactly 0
+            nl = r if isinstance(r, NonlinearSimulationResult) else None
+            out["power_friction_mean_w"][i] = nl.mean_power_friction_w if nl is not None else 0.0
+            out["stop_contacts"][i] = nl.stop_contacts if nl is not None else 0.0
+    return out
 
 
 def vehicle_time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:

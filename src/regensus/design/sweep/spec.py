@@ -20,7 +20,7 @@ from pydantic import (
     model_validator,
 )
 
-from regensus.design.variables import NUMERIC_PARAMETERS, RANDOM_ROAD_METRICS, check_values
+from regensus.design.variables import NONLINEAR_PARAMETERS, NUMERIC_PARAMETERS, RANDOM_ROAD_METRICS, check_values
 from regensus.errors import InputFileError, SettingsError
 from regensus.parameters.suspension import parameter_names
 from regensus.parameters.validation import Real
@@ -64,6 +64,11 @@ TIME_DOMAIN_OUTPUTS = (
     "power_motor_mean_w",
     "energy_relative_residual",
 )
+#: the columns a quarter-car time-domain sweep adds when its damper is nonlinear (nonlinear elements in ``set``
+#: or as design variables, theory §10.2): the mean power of the mechanism friction from the run's energy ledger
+#: [W] (``dissipated_friction_j`` over the duration) and the stop contact changes the integrator located [-]
+#: (entries and exits; 0 without ``stroke_max``); 0 for a design whose damper is linear
+NONLINEAR_TIME_DOMAIN_OUTPUTS = ("power_friction_mean_w", "stop_contacts")
 #: design-frequency points per chunk of a harmonic sweep, store = "summary": about 0.1 s of kernel per
 #: chunk, so Dask's per-task cost (≈ 10 ms of CPU on the 2-vCPU VM, scheduler and worker together) stays
 #: small; 1 M designs × 50 frequencies is 10 chunks (2.5 M points per chunk measured 1.56-1.60x on
@@ -460,10 +465,14 @@ class SweepSpec(StrictModel):
                         f"car: use quarter-car names ({', '.join(NUMERIC_PARAMETERS)}) or a vehicle preset"
                     )
             if self.analysis != "time_domain":  # the harmonic and spectral kernels are linear
-                from regensus.parameters.suspension import LINEAR_DEFAULTS
+                from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
 
-                base.require_linear_damper(f"a {self.analysis} sweep")
-                swept = [n for n in self.design.parameters if n in LINEAR_DEFAULTS]
+                if not base.damper_is_linear:
+                    raise SettingsError(
+                        f"a {self.analysis} sweep is linear, but set gives {', '.join(base.nonlinear_elements)} (a "
+                        'nonlinear damper): use analysis = "time_domain", or leave them unset'
+                    )
+                swept = [n for n in self.design.parameters if n in LINEAR_DEFAULTS or n in SHAPE_DEFAULTS]
                 if swept:
                     raise SettingsError(
                         f"design parameter '{swept[0]}' is a nonlinear damper element: a {self.analysis} sweep is "
@@ -481,7 +490,7 @@ class SweepSpec(StrictModel):
             if self.is_vehicle:
                 break
             vals = r.values if r.values is not None else [r.min, r.max]
-            check_values(base, name, vals)
+            check_values(base, name, vals, nonlinear=self.analysis == "time_domain")
         if self.analysis == "harmonic":
             self.harmonic.frequencies()
             if base.c_t == "law" and "c_t" not in self.design.parameters and np.any(self.harmonic.frequencies() <= 0):
@@ -628,6 +637,8 @@ class SweepSpec(StrictModel):
         else:
             d[self.analysis] = getattr(self, self.analysis).model_dump(mode="json")
         d["chunk_size"] = self.effective_chunk_size
+        if self.has_nonlinear_outputs:  # absent otherwise: a linear sweep's hash is the one it had before
+            d["nonlinear_outputs"] = list(NONLINEAR_TIME_DOMAIN_OUTPUTS)
         d["resolved_parameters"] = hashed_parameters(self.base.model_dump(mode="json"))
         d["format"] = FORMAT
         d["results_revision"] = RESULTS_REVISION
@@ -650,4 +661,13 @@ class SweepSpec(StrictModel):
             return harvester_outputs(self.harvester.resolved()["drive"] is None)
         if self.is_vehicle:
             return vehicle_time_domain_outputs(self.time_domain.resolved(True)["model"])
-        return list(TIME_DOMAIN_OUTPUTS)
+        return list(TIME_DOMAIN_OUTPUTS) + (list(NONLINEAR_TIME_DOMAIN_OUTPUTS) if self.has_nonlinear_outputs else [])
+
+    @property
+    def has_nonlinear_outputs(self) -> bool:
+        """Whether the sweep is a quarter-car time-domain sweep with a nonlinear damper (nonlinear elements in
+        ``set``, or among the design variables): its table then has the columns of
+        :data:`NONLINEAR_TIME_DOMAIN_OUTPUTS` too."""
+        if self.analysis != "time_domain" or self.is_vehicle:
+            return False
+        return any(n in NONLINEAR_PARAMETERS for n in self.names) or not self.base.damper_is_linear
