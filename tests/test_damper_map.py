@@ -189,3 +189,34 @@ def test_stop_damping_run_closes_its_ledger_with_its_own_row():
     b = _quiet(simulate_nonlinear, QuarterCar.from_preset("li2019_car", c_stop=0.0, **base), ROAD_C, 3.0)
     np.testing.assert_array_equal(a.states, b.states)
     assert "dissipated_stop_j" not in a.energy.to_dict()
+
+
+def test_loop_with_stop_damping_against_quadrature():
+    """The stop dashpot's loop work under s = X sin ωt: the closed form 4 c_stop X² ω (π/4 − θ₀/2 − sin 2θ₀/4) against
+    scipy quad of c_stop ṡ² over the contact intervals |s| > s_max (an independent integration); 1e-9 relative.
+    Before, ``loop`` failed its own resolution check there (the force jumps at contact)."""
+    from scipy.integrate import quad
+
+    from regensus.analysis.loop import parameters_loop
+    from regensus.mechanics.quarter_car import QuarterCar
+
+    p = QuarterCar.from_preset("li2019_car").params.with_overrides(stroke_max=0.02, c_stop=2000.0)
+    f, X = 1.5, 0.03
+    w = 2 * np.pi * f
+    lp = parameters_loop(p, f, X)
+    t0 = np.arcsin(0.02 / X) / w  # contact from t0 to T/2 − t0, and its mirror
+    one, _ = quad(lambda t: 2000.0 * (X * w * np.cos(w * t)) ** 2, t0, 0.5 / f - t0, epsabs=0, epsrel=1e-12)
+    assert lp.work_stop_j == pytest.approx(2 * one, rel=1e-9)
+    # the whole loop: the EM damper's π c_e ω X² plus the stops (the inerter and the stop spring do no net work)
+    assert lp.work_j == pytest.approx(np.pi * p.em_damping * w * X**2 + 2 * one, rel=1e-6)
+
+
+def test_a_map_steeper_than_a_damping_coefficient_is_refused(tmp_path):
+    # a hostile pass: 1e9 N within 1e-6 m/s (a slope of 1e15 N·s/m) was accepted and gave c_eq = 5e14 N·s/m
+    from regensus.errors import InputFileError
+    from regensus.parameters.damper_map import read_damper_map
+
+    p = tmp_path / "steep.csv"
+    p.write_text("velocity_m_s,force_n\n-1,-1000\n1e-6,1e9\n", encoding="utf-8")
+    with pytest.raises(InputFileError, match="above 1e\\+08 N·s/m"):
+        read_damper_map(str(p))

@@ -212,3 +212,25 @@ def test_law_gains_sweep_equals_the_api(tmp_path):
         assert row["check_error"] == ""
         assert row["power_in_w"] == r.summary()["power_in_w"]  # oracle: the API, tolerance 0
     assert df["power_in_w"].nunique() == 2  # the gain reached the law
+
+
+def test_add_gain_sweep_sets_its_c_max(tmp_path):
+    # add:G's gain is its c_max: sweeping c_max of control = "add:3000" runs add:2000 and add:4000 (a hostile pass
+    # found it refused: "add:2000 sets the law's c_max itself, but c_max = 3000 was given"); oracle: the API
+    from regensus.harvesting.references import law_control
+    from regensus.mechanics.control_laws import parse_law
+
+    s = spec({"c_max": {"values": [2000.0, 4000.0]}}, {"control": "add:3000", "duration_s": 12.0})
+    run_sweep(s, tmp_path / "a", serial=True, progress=False)
+    df = load_sweep(tmp_path / "a")
+    car = QuarterCar.from_preset("li2019_rig")
+    el = electrical_parameters("li2019_rig", {"C_in": 47e-6})
+    from regensus.errors import ResultCheckError
+
+    assert sorted(df["c_max"]) == [2000.0, 4000.0]  # both designs ran (none refused)
+    for _, row in df.iterrows():
+        r = simulate_averaged(car, el, parse_road(ROAD), law_control(parse_law(f"add:{row['c_max']:g}")), 12.0)
+        try:
+            assert row["power_in_w"] == r.summary()["power_in_w"]
+        except ResultCheckError as e:  # a switching law may not settle in 12 s: the row carries the API's message
+            assert row["check_error"] == str(e)

@@ -430,6 +430,10 @@ def parameters_loop(
             exact = rectifier_loop_work(params, frequency_hz, amplitude_m)
             work += exact - works["motor"]
             works["motor"] = halves["motor"] = exact
+        if params.c_stop > 0.0 and params.stroke_max is not None:  # the stop dashpot's force jumps at contact
+            exact = stop_loop_work(params, frequency_hz, amplitude_m)  # and the stop spring does no net work
+            work += exact - works["stop"]
+            works["stop"] = halves["stop"] = exact
         if "screw" in forces:  # the screw's loss in closed form (its force jumps at ṡ = 0)
             exact = screw_loop_work(params, frequency_hz, amplitude_m)
             work += exact - works["screw"]
@@ -482,6 +486,18 @@ def rectifier_loop_work(params, frequency_hz: float, amplitude_m: float) -> floa
     em = c_e * amplitude_m**2 * w * ((b - a) / 2 + (np.sin(2 * b) - np.sin(2 * a)) / 4)
     fly = 0.5 * b_g * (amplitude_m * w) ** 2 * (np.cos(b) ** 2 - np.cos(a) ** 2)
     return float(2 * (em + fly))
+
+
+def stop_loop_work(params, frequency_hz: float, amplitude_m: float) -> float:
+    """Work per period [J] of the travel stops under the sine stroke ``s = X sin ωt`` (theory §10.1): the stop spring
+    returns what it takes, the stop dashpot ``c_stop ṡ`` dissipates ``c_stop ∫ ṡ² dt`` over the contact intervals
+    ``|sin ωt| > s_max/X``: ``4 c_stop X² ω (π/4 − θ₀/2 − sin(2θ₀)/4)``, ``θ₀ = asin(s_max/X)``; 0 when ``X <= s_max``."""
+    s_max = params.stroke_max
+    if s_max is None or params.c_stop == 0.0 or amplitude_m <= s_max:
+        return 0.0
+    w = 2 * np.pi * frequency_hz
+    th0 = float(np.arcsin(s_max / amplitude_m))
+    return float(4.0 * params.c_stop * amplitude_m**2 * w * (np.pi / 4 - th0 / 2 - np.sin(2 * th0) / 4))
 
 
 def screw_loop_work(params, frequency_hz: float, amplitude_m: float) -> float:

@@ -116,8 +116,8 @@ class DampingLaw:
         lo = _number(self.c_min, "c_min")
         if lo < 0.0 and not self.bidirectional:
             raise SettingsError(
-                f"c_min = {lo:g} N·s/m < 0 asks the motor to push: passive hardware only brakes; use a "
-                "bidirectional converter (--converter bidirectional) or c_min >= 0"
+                f"c_min = {lo:g} N·s/m < 0 asks the motor to push: passive hardware only brakes; use c_min >= 0, or "
+                "on the ideal semi-active car (a preset without an electrical chain) --converter bidirectional"
             )
         lo = -_gain(-lo, "−c_min") if lo < 0.0 else _gain(lo, "c_min")  # bidirectional: c_min down to −c_max
         if self.law == "add":  # its gain is its c_max: a different c_max (other than the default) is refused
@@ -236,7 +236,7 @@ def parse_law(
     if name == HARVEST_LAW:
         if parts:
             raise SettingsError(f"{HARVEST_LAW} takes no gains (its damping is the machine's matched one): drop ':…'")
-        return max_harvest_law(machine, c_min, c_max)
+        return max_harvest_law(machine, c_min, c_max, bidirectional)
     if name not in LAWS:
         raise SettingsError(
             f"cannot read the damping law '{spec[:60]}': use skyhook:C_SKY, groundhook:C_GND, hybrid:C_SKY:C_GND, "
@@ -376,7 +376,9 @@ def preset_machine(preset: str, params: Any) -> Machine | None:
     return machine_of(params)
 
 
-def max_harvest_law(machine: Machine | None, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX) -> DampingLaw:
+def max_harvest_law(
+    machine: Machine | None, c_min: float = 0.0, c_max: float = DEFAULT_C_MAX, bidirectional: bool = False
+) -> DampingLaw:
     """The harvest-maximising law: the constant matched damping ``c_sc / 2`` of ``machine`` clipped to
     ``[c_min, c_max]`` [N·s/m] (theory §10.10), a ``constant`` :class:`DampingLaw` labelled ``max-harvest``.
 
@@ -392,7 +394,10 @@ def max_harvest_law(machine: Machine | None, c_min: float = 0.0, c_max: float = 
         )
     if not isinstance(machine, Machine):
         raise SettingsError(f"machine must be a Machine (control_laws.pmsm_machine, …), got {type(machine).__name__}")
-    lo, hi = _gain(c_min, "c_min"), _gain(c_max, "c_max")
+    hi = _gain(c_max, "c_max")
+    lo = _number(c_min, "c_min")
     if not lo <= hi:
         raise SettingsError(f"c_min = {lo:g} must not exceed c_max = {hi:g} N·s/m")
-    return DampingLaw("constant", (min(max(machine.c_match, lo), hi),), lo, hi, label=HARVEST_LAW)
+    # the matched damping is > 0: a bidirectional converter's negative c_min never binds it
+    c = min(max(machine.c_match, lo, 0.0), hi)
+    return DampingLaw("constant", (c,), lo, hi, label=HARVEST_LAW, bidirectional=bidirectional)

@@ -651,9 +651,13 @@ def simulate_nonlinear_samples(
             stats = np.zeros(4, dtype=np.int64)
             status = nk.integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
     if status == nk.TOO_MANY_STEPS:
+        if law is not None and law.c_min < 0.0:  # the law switches into negative damping: it chatters, no element
+            fix = f"the law switches into negative damping (c_min = {law.c_min:g} N·s/m) and chatters: raise --c-min towards 0"
+        else:
+            fix = "raise friction_smoothing_m_s, lower k_stop or loosen rtol"
         raise SettingsError(
             f"{what}: the integrator needed more than {MAX_STEPS_PER_SAMPLE} steps per sample (the model is too "
-            "stiff for it): raise friction_smoothing_m_s, lower k_stop or loosen rtol"
+            f"stiff for it): {fix}"
         )
     if status == nk.NOT_FINITE:
         raise ResultCheckError(f"{what}: the state is not finite; bring the parameters back towards physical values")

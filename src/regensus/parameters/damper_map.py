@@ -34,6 +34,8 @@ MAX_MAP_POINTS = 10_000
 MAX_MAP_VELOCITY_M_S = 100.0
 #: largest |force| of a map point [N] (1e8 N·s/m, the parameters' damping bound, at 10 m/s)
 MAX_MAP_FORCE_N = 1e9
+#: steepest segment of a map [N·s/m]: the bound of a damping coefficient such as ``c_s``
+MAX_MAP_SLOPE_NS_M = 1e8
 
 
 @dataclass(frozen=True)
@@ -185,5 +187,11 @@ def _read(abspath: str, mtime_ns: int, size: int, path: str) -> DamperMap:
         raise InputFileError(
             f"{what}: the force falls along the {end} segment, so the map extrapolated beyond its table would turn "
             "active (change sign): add a point beyond it whose force does not fall"
+        )
+    steepest = max(abs(frc[i + 1] - frc[i]) / (vel[i + 1] - vel[i]) for i in range(len(vel) - 1))
+    if steepest > MAX_MAP_SLOPE_NS_M:
+        raise InputFileError(
+            f"{what}: a segment rises at {steepest:.3g} N·s/m, above {MAX_MAP_SLOPE_NS_M:g} N·s/m (the bound of c_s): "
+            "space its velocities further apart"
         )
     return DamperMap(path, tuple(vel), tuple(frc))

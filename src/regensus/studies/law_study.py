@@ -312,7 +312,13 @@ def compare_laws(
     if isinstance(laws, str) or not specs:
         raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
     machine = preset_machine(preset, car.params)
-    built = [build_law(s, c_min, c_max, machine, bidirectional) for s in specs]
+    built = []
+    for spec_i in specs:
+        try:
+            built.append(build_law(spec_i, c_min, c_max, machine, bidirectional))
+        except SettingsError as e:  # name the law whose bounds or gains are refused
+            name = spec_i.strip() if isinstance(spec_i, str) else law_label(spec_i)
+            raise SettingsError(f"law {name}: {e}") from None
     labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
     if len(set(labels)) != len(labels):
         raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")

@@ -156,7 +156,8 @@ def law_with_gains(control, values: dict):
     if law is None or not given:
         return control
     gains = tuple(float(values[n]) if n in values else g for n, g in zip(takes, law.gains))
-    return law_control(DampingLaw(law.law, gains, law.c_min, law.c_max), control.update_period_s)
+    c_max = gains[0] if law.law == "add" else law.c_max  # add:G's gain is its c_max
+    return law_control(DampingLaw(law.law, gains, law.c_min, c_max), control.update_period_s)
 
 
 def validate_harvester(spec: Any) -> None:
