@@ -166,3 +166,21 @@ def test_constant_law_outside_its_bounds_is_refused_at_the_api(c, lo, hi):
     # D16: a constant law above c_max (or below c_min) was clipped silently
     with pytest.raises(SettingsError, match="lies outside --c-min .* would be clipped"):
         DampingLaw("constant", (c,), lo, hi)
+
+
+def test_vehicle_sweep_refuses_a_nonlinear_design_variable_before_writing(tmp_path):
+    # a hostile pass: F_c on a vehicle preset suggested F_c_f/F_c_r, which were refused after the manifest was written
+    spec = tmp_path / "v.toml"
+    spec.write_text(
+        'preset = "generic_sedan"\nanalysis = "time_domain"\n[design]\nmethod = "grid"\n[design.parameters]\n'
+        'F_c = { values = [0.0, 20.0] }\n[time_domain]\nroad = "iso:C:20:1"\nduration_s = 2.0\n',
+        encoding="utf-8",
+    )
+    msg = run_error("sweep", str(spec), "--output", str(tmp_path / "out"), "--serial")
+    assert "nonlinear damper element" in msg and "quarter-car preset" in msg
+    assert not (tmp_path / "out").exists()
+
+
+def test_empty_damper_map_path_is_named():
+    msg = run_error("loop", "-f", "3", "-a", "0.004", "--set", "damper_map=")
+    assert msg == "error: damper_map is empty: give the path of a CSV file (columns velocity_m_s, force_n)"

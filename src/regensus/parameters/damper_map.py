@@ -97,8 +97,10 @@ def read_damper_map(path: str) -> DamperMap:
         wrong header, a malformed or non-finite row, velocities not strictly increasing, a force of the wrong
         sign (active), a force at rest, or an end segment whose extrapolation would turn active.
     """
-    if not isinstance(path, str) or not path.strip():
+    if not isinstance(path, str):
         raise InputFileError(f"damper_map must be the path of a CSV file, got {type(path).__name__}")
+    if not path.strip():
+        raise InputFileError("damper_map is empty: give the path of a CSV file (columns velocity_m_s, force_n)")
     try:
         st = os.stat(path)
     except FileNotFoundError:

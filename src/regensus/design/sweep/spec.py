@@ -531,6 +531,13 @@ class SweepSpec(StrictModel):
         for name, r in self.design.parameters.items():
             if name not in names:
                 if name in parameter_names():
+                    from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
+
+                    if name in LINEAR_DEFAULTS or name in SHAPE_DEFAULTS:  # the vehicle's corners are linear
+                        raise SettingsError(
+                            f"design parameter '{name}' is a nonlinear damper element, and the half and full car take "
+                            'linear dampers: sweep it on a quarter-car preset (analysis = "time_domain")'
+                        )
                     raise SettingsError(
                         f"design parameter '{name}' is a quarter-car name, but preset '{self.preset}' is a vehicle: "
                         f"use the per-axle names {name}_f and {name}_r (or a quarter-car preset)"
