@@ -5,13 +5,13 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from regensus.errors import SettingsError
 from regensus.mechanics.control_laws import DampingLaw, parse_law
 from regensus.mechanics.nonlinear import simulate_nonlinear_samples
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.roads.iso8608 import ISO8608Road
+from semiactive_oracle import semiactive_reference
 
 CAR = QuarterCar.from_preset("li2019_car")  # c_s = 0, c_t = 0: the EMD is the only damper
 ROAD = ISO8608Road("C", 20.0, seed=1)
@@ -25,37 +25,6 @@ def _run(law, n=1001):
         return simulate_nonlinear_samples(CAR, t, g, law=law), t, g
 
 
-def _reference(law, t, g):
-    """solve_ivp DOP853 (rtol 1e-10, atol 1e-13) interval by interval on the piecewise-linear road, the numpy law in a
-    Python right-hand side, plus a fifth state: the energy the store supplies, ∫ max(−c ṡ², 0) dt (integrated, not
-    sampled)."""
-    p = CAR.params
-    ms, mu, ks, kt, b = p.m_s, p.m_u, p.k_s, p.k_t, p.inertance
-    det = ms * mu + b * (ms + mu)
-    y = np.array([g[0], 0.0, g[0], 0.0, 0.0])
-    out = [y.copy()]
-    for k in range(t.size - 1):
-        h, g0, sl = t[k + 1] - t[k], g[k], (g[k + 1] - g[k]) / (t[k + 1] - t[k])
-
-        def f(tau, z, g0=g0, sl=sl):
-            s, v = z[2] - z[0], z[3] - z[1]
-            x_g = g0 + sl * tau
-            c = float(law.damping(z[1], z[3], 0.0))
-            r_s = ks * s + c * v
-            r_u = kt * (x_g - z[2]) - r_s
-            return [
-                z[1],
-                ((mu + b) * r_s + b * r_u) / det,
-                z[3],
-                (b * r_s + (ms + b) * r_u) / det,
-                max(-c * v * v, 0.0),
-            ]
-
-        y = solve_ivp(f, (0.0, h), y, method="DOP853", rtol=1e-10, atol=1e-13).y[:, -1]
-        out.append(y.copy())
-    return np.array(out)
-
-
 LAW = parse_law("hybrid:2500:1000", -3000.0, 3000.0, bidirectional=True)
 
 
@@ -64,7 +33,7 @@ def test_bidirectional_hybrid_against_solve_ivp():
     over 1 s of class C; the energy the store supplies against the solver's integrated fifth state within 2 %
     (the trapezoid of the 1 kHz power samples of a law that switches sign)."""
     r, t, g = _run(LAW)
-    ref = _reference(LAW, t, g)
+    ref = semiactive_reference(LAW, CAR, t, g)
     err = np.max(np.abs(r.states - ref[:, :4]), axis=0) / np.max(np.abs(ref[:, :4]), axis=0)
     assert np.all(err <= 1e-6), err
     spent_ref = ref[-1, 4]
@@ -78,6 +47,10 @@ def test_energy_accounts_and_sign():
     r, _, _ = _run(LAW, 3001)
     assert r.power_motor_min_w < 0.0 and r.energy_spent_j > 0.0
     assert r.energy_harvested_j - r.energy_spent_j == pytest.approx(r.energy.dissipated_motor_j, rel=1e-12)
+    # oracle: an independent quadrature, the trapezoid of the braking part max(c ṡ², 0) of the 1 kHz power samples
+    # against the harvested energy (the ledger's exact net plus the spent part); 1 % (a law that switches sign)
+    braking = np.trapezoid(np.maximum(r["power_motor_w"], 0.0), r.time_s)
+    assert r.energy_harvested_j == pytest.approx(braking, rel=1e-2)
     assert r.net_energy_j == r.energy.dissipated_motor_j
     assert r.self_powered == (r.net_energy_j >= 0.0)
     assert r.energy.relative_residual <= 1e-6

@@ -7,7 +7,6 @@ import warnings
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from cli_helpers import run_error, run_json
 from regensus.errors import SettingsError
@@ -16,6 +15,7 @@ from regensus.mechanics.nonlinear import NONLINEAR_LEDGER_BOUND, law_damping, si
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import simulate
 from regensus.roads import ISO8608Road, Sine
+from semiactive_oracle import semiactive_reference
 
 CAR = QuarterCar.from_preset("li2019_car")
 ROAD_C = ISO8608Road("C", 20.0, seed=1)
@@ -60,33 +60,6 @@ def test_constant_law_is_the_linear_car():
     np.testing.assert_array_equal(r.em_damping_signal, 2000.0)
 
 
-def _reference(law, model, t, g):
-    """solve_ivp DOP853 (rtol 1e-10, atol 1e-13) interval by interval on the same piecewise-linear road, with the
-    numpy law DampingLaw.damping in a Python right-hand side (an independent solver and law code)."""
-    p = model.params
-    ms, mu, ks, kt, b = p.m_s, p.m_u, p.k_s, p.k_t, p.inertance
-    det = ms * mu + b * (ms + mu)
-    assert p.c_s == 0.0 and p.c_t == 0.0  # li2019_car: the RHS below has no passive or tire damper
-    y = np.array([g[0], 0.0, g[0], 0.0])
-    out = [y.copy()]
-    for k in range(t.size - 1):
-        h, g0, sl = t[k + 1] - t[k], g[k], (g[k + 1] - g[k]) / (t[k + 1] - t[k])
-
-        def f(tau, z, g0=g0, sl=sl):
-            s, v = z[2] - z[0], z[3] - z[1]
-            x_g = g0 + sl * tau
-            # the body acceleration with the EM force at c_min (what the add law reads), then the law's c
-            r_min = ks * s + law.c_min * v
-            a_min = ((mu + b) * r_min + b * (kt * (x_g - z[2]) - r_min)) / det
-            r_s = ks * s + float(law.damping(z[1], z[3], a_min)) * v
-            r_u = kt * (x_g - z[2]) - r_s
-            return [z[1], ((mu + b) * r_s + b * r_u) / det, z[3], (b * r_s + (ms + b) * r_u) / det]
-
-        y = solve_ivp(f, (0.0, h), y, method="DOP853", rtol=1e-10, atol=1e-13).y[:, -1]
-        out.append(y.copy())
-    return np.array(out)
-
-
 def test_skyhook_against_solve_ivp():
     # oracle: an independent solver (DOP853, rtol 1e-10) with the numpy law; tolerance 1e-6 of each state's
     # peak over 1 s of ISO class C at 20 m/s (measured in the report)
@@ -96,7 +69,7 @@ def test_skyhook_against_solve_ivp():
     from regensus.mechanics.nonlinear import simulate_nonlinear_samples
 
     r = _quiet(simulate_nonlinear_samples, CAR, t, g, law=law)
-    ref = _reference(law, CAR, t, g)
+    ref = semiactive_reference(law, CAR, t, g)[:, :4]
     err = np.max(np.abs(r.states - ref), axis=0) / np.max(np.abs(ref), axis=0)
     assert np.all(err <= 1e-6), err
 
@@ -111,7 +84,7 @@ def test_add_against_solve_ivp():
     from regensus.mechanics.nonlinear import simulate_nonlinear_samples
 
     r = _quiet(simulate_nonlinear_samples, CAR, t, g, law=law)
-    ref = _reference(law, CAR, t, g)
+    ref = semiactive_reference(law, CAR, t, g)[:, :4]
     err = np.max(np.abs(r.states - ref), axis=0) / np.max(np.abs(ref), axis=0)
     assert np.all(err <= 1e-6), err
 

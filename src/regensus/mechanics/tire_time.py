@@ -25,7 +25,7 @@ import scipy.linalg
 import scipy.signal
 
 from regensus.checks import G_ACC, check_stroke, check_tire_contact, require_finite
-from regensus.errors import ParameterError, ResultCheckError, SettingsError
+from regensus.errors import ParameterError, SettingsError
 from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
 from regensus.mechanics.time_domain import (
     EnergyLedger,
@@ -217,8 +217,6 @@ def _run(model: QuarterCar, aug: AugmentedQuarterCar, t, g, x0, road_description
         float(0.5 * max(aug.k_t_parallel * peak_tire**2, p.k_s * peak_stroke**2, 1e-300)),
     )
     require_finite({f"energy ledger {name}": v for name, v in ledger.to_dict().items()}, what)
-    if not np.isfinite(ledger.relative_residual):
-        raise ResultCheckError(f"{what}: the energy ledger is not finite")
     require_ledger_bound(ledger.relative_residual, Ab[:n, :n], h, what)
     check_tire_contact(float(np.max(np.abs(Y[:, out.index("tire_load")]))), (p.m_s + p.m_u) * G_ACC, what)
     check_stroke(peak_stroke, what)

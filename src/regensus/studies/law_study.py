@@ -399,20 +399,21 @@ def law_row(
 ) -> dict[str, Any]:
     """One row of the study (:data:`COLUMNS`) from the run ``r`` of ``law``."""
     family = law.label or law.law
+    p_el = None if machine is None else electrical_power_mean_w(r, machine)
     return {
         "label": label,
         "law": family,
         "gains": ":".join(f"{g:g}" for g in law.gains),
         "power_harvested_mean_w": float(r.mean_power_motor_w),
         "power_motor_min_w": float(r.power_motor_min_w),
-        "power_electrical_mean_w": None if machine is None else electrical_power_mean_w(r, machine),
+        "power_electrical_mean_w": p_el,
         "body_acceleration_rms": float(r.rms("body_acceleration")),
         "body_acceleration_wk_rms": float(weighted_rms(r.time_s, r["body_acceleration"], "Wk")),
         "tire_load_rms": float(r.rms("tire_load")),
         "suspension_stroke_rms": float(r.rms("suspension_stroke")),
         "energy_spent_j": float(r.energy_spent_j),
         # with the machine known: also its electrical output must be >= 0 (above c_sc it is driven from the store)
-        "self_powered": bool(r.self_powered) and (machine is None or electrical_power_mean_w(r, machine) >= 0.0),
+        "self_powered": bool(r.self_powered) and (p_el is None or p_el >= 0.0),
         "energy_relative_residual": float(r.energy.relative_residual),
         "warnings": "; ".join(msgs),
     }
