@@ -7,6 +7,8 @@ independent oracle for the package's matrices, responses and simulations.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -94,3 +96,74 @@ def wang_car():
     from regensus.mechanics.quarter_car import QuarterCar
 
     return QuarterCar.from_preset("wang_hybrid")
+
+
+# --- the suite writes only to temporary folders (issue 19) -------------------------------------------------
+
+from pathlib import Path as _Path  # noqa: E402
+
+ROOT = _Path(__file__).resolve().parents[1]
+
+#: What a run of the suite may change inside the checkout: caches of the tools themselves (Python's bytecode
+#: and numba's on-disk kernels beside the sources, pytest's and hypothesis's caches) and the virtualenv.
+_TOOL_CACHES = {".git", ".venv", ".pytest_cache", ".hypothesis", "__pycache__", ".mypy_cache", ".ruff_cache"}
+
+
+def checkout_files(root: _Path = ROOT) -> dict[str, tuple[int, int]]:
+    """Every file and folder of the checkout outside the tool caches, with (size, mtime_ns) of the files."""
+    import os
+
+    found: dict[str, tuple[int, int]] = {}
+    for top, dirs, files in os.walk(root):
+        dirs[:] = [d for d in dirs if d not in _TOOL_CACHES and not d.endswith(".egg-info")]
+        rel = os.path.relpath(top, root)
+        found[rel + "/"] = (0, 0)
+        for f in files:
+            st = os.stat(os.path.join(top, f))
+            found[os.path.join(rel, f)] = (st.st_size, st.st_mtime_ns)
+    return found
+
+
+def pytest_sessionstart(session):
+    session.config._checkout_before = checkout_files()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run when a test created, changed or removed anything in the checkout (outside the caches)."""
+    before = getattr(session.config, "_checkout_before", None)
+    if before is None or os.environ.get("REGENSUS_RECORD_GOLDEN") == "1":  # recording rewrites tests/golden
+        return
+    after = checkout_files()
+    changed = sorted(k for k in before.keys() | after.keys() if before.get(k) != after.get(k))
+    if changed:
+        print(
+            f"\nerror: the test suite changed the checkout (a test must write only to a temporary folder): "
+            f"{', '.join(changed[:10])}{' …' if len(changed) > 10 else ''}"
+        )
+        session.exitstatus = 1
+
+
+# --- skips that say why (issue 19) ------------------------------------------------------------------------
+# A test that needs a system package skips with the reason "needs NAME: HOW TO INSTALL"; the run ends with
+# one line per missing package, so a user sees what did not run and how to run it.
+
+
+@pytest.hookimpl(wrapper=True, tryfirst=True)  # the outermost wrapper: after pytest's short summary
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    yield
+    import re
+    from collections import Counter
+
+    needs: Counter[tuple[str, str]] = Counter()
+    other = 0
+    for rep in terminalreporter.stats.get("skipped", []):
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        m = re.search(r"needs ([\w.-]+): (.+)", reason)
+        if m:
+            needs[(m.group(1), m.group(2))] += 1
+        elif "recorded" not in reason:
+            other += 1
+    for (name, how), n in sorted(needs.items()):
+        terminalreporter.write_line(f"skipped {n} test{'s' if n > 1 else ''}: {name} is not installed; {how}")
+    if other:
+        terminalreporter.write_line(f"skipped {other} other test{'s' if other > 1 else ''} (reasons above, -ra)")

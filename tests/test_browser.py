@@ -19,7 +19,9 @@ from regensus.studies.scenario import Scenario, run_study
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 sync_api = pytest.importorskip("playwright.sync_api")
-pytestmark = pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="Debian chromium is not installed (CI installs it)")
+pytestmark = pytest.mark.skipif(
+    not Path(CHROMIUM).exists(), reason="needs chromium: apt-get install chromium chromium-driver (.ci/run installs it)"
+)
 ARGS = [
     "--headless",
     "--no-sandbox",

@@ -22,7 +22,9 @@ from regensus.parameters.presets import electrical_parameters
 
 oracle = pytest.importorskip("oracles.ngspice_dyno")
 
-pytestmark = pytest.mark.skipif(not oracle.ngspice_available(), reason="ngspice is not installed (CI installs it)")
+pytestmark = pytest.mark.skipif(
+    not oracle.ngspice_available(), reason="needs ngspice: apt-get install ngspice (.ci/run installs it)"
+)
 
 
 @pytest.fixture(scope="module")

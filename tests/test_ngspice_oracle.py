@@ -39,7 +39,9 @@ from oracles.ngspice_dyno import (
 )
 
 HAVE_NGSPICE = ngspice_available()
-needs_ngspice = pytest.mark.skipif(not HAVE_NGSPICE, reason="ngspice is not installed (apt-get install ngspice)")
+needs_ngspice = pytest.mark.skipif(
+    not HAVE_NGSPICE, reason="needs ngspice: apt-get install ngspice (.ci/run installs it)"
+)
 
 #: stated tolerance of the energy balance: |generator − Σ losses − P(V_oc) − dE/dt| / generator
 ENERGY_TOL = 1e-3  # measured: 4e-6 (CCM), 3e-5 (DCM)
@@ -65,7 +67,7 @@ def _runs():
 @pytest.fixture(scope="module")
 def runs():
     if not HAVE_NGSPICE:
-        pytest.skip("ngspice is not installed (apt-get install ngspice)")
+        pytest.skip("needs ngspice: apt-get install ngspice (.ci/run installs it)")
     return _runs()
 
 

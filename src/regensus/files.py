@@ -70,12 +70,13 @@ def json_ready(obj: Any) -> Any:
     return obj
 
 
-def output_folder(path: str | Path, what: str = "output folder") -> Path:
-    """Create the folder ``path`` (and its parents) for writing, or raise :class:`OutputError` in one line.
+def check_output_folder(path: str | Path, what: str = "output folder") -> Path:
+    """Check, without creating anything, that ``path`` can become a writable folder; raise :class:`OutputError`.
 
-    Refuses a path that exists as a file, a parent that is a file, a read-only or
-    pseudo filesystem (``/proc``, ``/sys``, ``/dev``), and a folder that cannot be
-    written to.
+    Refuses what :func:`output_folder` refuses (a file in the way, a pseudo filesystem, no write
+    permission on the nearest existing parent). A command calls it before its work, so that a bad
+    ``--output`` is refused at once, and creates the folder only when it writes (a refused run leaves
+    nothing behind).
     """
     import os
 
@@ -91,6 +92,29 @@ def output_folder(path: str | Path, what: str = "output folder") -> Path:
         )
     if p.exists() and not p.is_dir():
         raise OutputError(f"{what} '{p}' exists and is not a folder: choose another path or remove the file")
+    parent = resolved
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputError(f"{what} '{p}': a part of the path is a file, not a folder: choose another path")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        where = "is not writable" if parent == resolved else f"cannot be created in '{parent}' (not writable)"
+        raise OutputError(f"{what} '{p}' {where}: choose a folder you can write")
+    return p
+
+
+def output_folder(path: str | Path, what: str = "output folder") -> Path:
+    """Create the folder ``path`` (and its parents) for writing, or raise :class:`OutputError` in one line.
+
+    Refuses a path that exists as a file, a parent that is a file, a read-only or
+    pseudo filesystem (``/proc``, ``/sys``, ``/dev``), and a folder that cannot be
+    written to (the checks of :func:`check_output_folder`).
+    """
+    import os
+
+    from regensus.errors import OutputError
+
+    p = check_output_folder(path, what)
     try:
         p.mkdir(parents=True, exist_ok=True)
     except FileExistsError:

@@ -259,7 +259,7 @@ def response(
     from regensus.analysis.frequency import BYTES_PER_FREQUENCY, MAX_RESPONSE_FREQUENCY_HZ, frequency_response
     from regensus.checks import require_memory
     from regensus.errors import SettingsError
-    from regensus.files import output_folder
+    from regensus.files import check_output_folder, output_folder
     from regensus.plotting import new_figure, save_figure
     from regensus.roads.checks import check_number
 
@@ -272,8 +272,9 @@ def response(
         float(points) * (BYTES_PER_FREQUENCY + 1024), f"a response at {points} frequencies", "use fewer --points"
     )
     m = model(preset, set_)
-    output = output_folder(output, "--output")
+    check_output_folder(output, "--output")  # refused now; created only when written
     fr = frequency_response(m, np.geomspace(f_min, f_max, points))
+    output = output_folder(output, "--output")
     fr.to_dataframe().to_csv(output / "frequency_response.csv", index=False)
     fig, ax = new_figure(2, 3, figsize=(11, 6))
     fr.plot(axes=ax.ravel()[:5])

@@ -164,9 +164,9 @@ def simulate(
         )
     require_simulation_memory(duration, sample_rate, table=output is not None)  # before anything is allocated
     if output is not None:
-        from regensus.files import output_folder
+        from regensus.files import check_output_folder
 
-        output = output_folder(output, "--output")
+        output = check_output_folder(output, "--output")  # created when written
     band = tire_network_band(tire_damping, tire_damping_frequency, car, law)
     r: SimulationResult
     if band is not None:
@@ -317,7 +317,7 @@ def comfort_wk(time_s, acceleration) -> float | None:
 
 def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sample_rate, output, as_json, fmt):
     """``simulate --preset <vehicle>``: the half or full car on a road, ledger per corner (theory §9.3)."""
-    from regensus.files import output_folder
+    from regensus.files import check_output_folder
     from regensus.mechanics.vehicle_time import require_vehicle_samples, simulate_vehicle
     from regensus.roads import parse_road
     from regensus.roads.iso8608 import ISO8608Road
@@ -333,7 +333,7 @@ def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sampl
         road_in = TwoTrackISORoad(road_in.road_class, road_in.speed, tracks, seed=road_in.seed, band=road_in.band)
     require_vehicle_samples(v, duration, sample_rate)  # before anything is allocated
     if output is not None:
-        output = output_folder(output, "--output")
+        output = check_output_folder(output, "--output")  # created when written
     r = simulate_vehicle(v, road_in, duration, sample_rate)
     data = {
         "preset": preset,
@@ -431,7 +431,9 @@ def check_format(fmt: str) -> None:
 def write_timeseries(df, stem: Path, fmt: str) -> dict:
     """Write the time series ``df`` as ``stem.parquet`` (or ``stem.csv`` for ``fmt == "csv"``); returns the JSON
     keys: ``timeseries`` (the path written), ``format``, and ``csv`` (the CSV path, or None for Parquet)."""
-    path = stem.with_suffix(f".{fmt}")
+    from regensus.files import output_folder
+
+    path = output_folder(stem.parent, "--output") / stem.with_suffix(f".{fmt}").name  # created now, when written
     if fmt == "csv":
         df.to_csv(path, index=False)
     else:  # noisy float64 signals: byte-stream split + zstd, no dictionary (3.4x smaller than CSV, 50x faster)
@@ -455,7 +457,7 @@ def simulate_chain(
 ):
     """``simulate --control/--drive``: the study-A harvesting chain (theory §3); a law's damping within
     ``bounds`` = (``--c-min``, ``--c-max``) [N·s/m]."""
-    from regensus.files import output_folder
+    from regensus.files import check_output_folder
     from regensus.harvesting.chain import require_linear_car, simulate_harvester
     from regensus.harvesting.drives import parse_drive
     from regensus.harvesting.references import parse_control
@@ -485,7 +487,7 @@ def simulate_chain(
             )
         ctl = law_control(semiactive_law(control, *bounds))
     if output is not None:  # before the run: a folder that cannot be written is refused at once
-        output = output_folder(output, "--output")
+        output = check_output_folder(output, "--output")  # created when written
     opts = {"fidelity": fidelity, "progress": not as_json}
     if fidelity == "switched":
         opts["substeps"] = substeps
