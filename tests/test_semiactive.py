@@ -29,8 +29,10 @@ def _quiet(fn, *args, **kw):
 
 
 def test_compiled_laws_equal_the_numpy_laws():
-    # oracle: DampingLaw.damping (numpy) — the compiled twin does the same operations, so bit-for-bit equality;
-    # inputs include exact rest (ṡ = 0), strokes at the rest threshold and sign changes of every product
+    # oracle: DampingLaw.damping (numpy) — the compiled twin does the same operations; on one machine they agree
+    # bit for bit, but numba may contract a*b+c into an FMA where the CPU has one (measured 1.6e-13 relative with
+    # OpenBLAS's and LLVM's AVX-512 paths), so the tolerance is 1e-12 of the law's c_max. Inputs include exact
+    # rest (ṡ = 0), strokes at the rest threshold and sign changes of every product
     rng = np.random.default_rng(7)
     n = 20000
     v_s, v_u, a_s = rng.normal(0, 0.5, n), rng.normal(0, 0.5, n), rng.normal(0, 5.0, n)
@@ -43,7 +45,9 @@ def test_compiled_laws_equal_the_numpy_laws():
             if law == "constant":  # a constant law lies within its bounds (refused otherwise)
                 gains = (min(gains[0], hi),)
             lw = DampingLaw(law, gains, lo, gains[0] if law == "add" else hi)  # add:G's c_max is G
-            np.testing.assert_array_equal(law_damping(lw, v_s, v_u, a_s), lw.damping(v_s, v_u, a_s))
+            np.testing.assert_allclose(
+                law_damping(lw, v_s, v_u, a_s), lw.damping(v_s, v_u, a_s), rtol=0, atol=1e-12 * hi
+            )
 
 
 def test_constant_law_is_the_linear_car():

@@ -103,6 +103,13 @@ def check_output_folder(path: str | Path, what: str = "output folder") -> Path:
     return p
 
 
+def check_report_folder(path: str | Path, what: str = "report folder") -> Path:
+    """:func:`check_output_folder` for a report: the folder and its ``figures`` sub-folder."""
+    p = check_output_folder(path, what)
+    check_output_folder(p / "figures", "figures folder")
+    return p
+
+
 def output_folder(path: str | Path, what: str = "output folder") -> Path:
     """Create the folder ``path`` (and its parents) for writing, or raise :class:`OutputError` in one line.
 

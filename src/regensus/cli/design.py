@@ -58,7 +58,7 @@ def sensitivity(
         sobol_indices,
     )
     from regensus.design.variables import check_count, check_seed
-    from regensus.files import check_output_folder
+    from regensus.files import check_report_folder
 
     if not (0 < f_min < f_max) or points < 2:
         raise SettingsError("need 0 < --f-min < --f-max and --points >= 2")
@@ -67,7 +67,7 @@ def sensitivity(
         check_count("--sobol-samples", sobol_samples, 2, MAX_SOBOL_BASE, "Saltelli's N, a power of 2")
     check_seed(seed)
     if output is not None:
-        check_output_folder(output)  # refuse an unusable --output now; created only when written
+        check_report_folder(output, "output folder")  # refuse an unusable --output now; created only when written
     p = model(preset, set_).params
     p.require_linear_damper("the sensitivity analysis")
     names = [s.strip() for s in parameters.split(",") if s.strip()]
@@ -198,13 +198,13 @@ def optimize(
         pareto_front,
     )
     from regensus.design.variables import check_count, check_seed
-    from regensus.files import check_output_folder, output_folder
+    from regensus.files import check_report_folder, output_folder
 
     check_seed(seed)
     if grid_points:
         check_count("--grid-points", grid_points, 2, MAX_GRID_POINTS, "points per variable of the brute-force check")
     if output is not None:
-        check_output_folder(output)  # refuse an unusable --output now; created only when written
+        check_report_folder(output, "output folder")  # refuse an unusable --output now; created only when written
     overrides = assignments(set_)
     model(preset, set_).params.require_linear_damper("the damping optimisation")  # its goals are harmonic
     if method == "pso":
@@ -350,11 +350,11 @@ def bench_sweep_cmd(
     """Study B's stepped-sine bench (theory §2, §5) per damper setting: RMS body acceleration,
     RMS tire load and the terminal voltage of a supercap charged by the linear motor."""
     from regensus.design.bench_emulation import SupercapHarvester, bench_sweep
-    from regensus.files import check_output_folder, output_folder
+    from regensus.files import check_report_folder, output_folder
     from regensus.roads import SteppedSine
 
     if output is not None:
-        check_output_folder(output)  # refuse an unusable --output now; created only when written
+        check_report_folder(output, "output folder")  # refuse an unusable --output now; created only when written
     p = model(preset, set_).params
     p.require_linear_damper("the bench emulation")
     hv = SupercapHarvester(capacitance, esr, diode_drop, initial_voltage)

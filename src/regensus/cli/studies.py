@@ -18,13 +18,13 @@ def run(
     as_json: bool = JsonOpt,
 ):
     """Run a study (default: li2019_car EMD vs li2019_car_passive) and write its report."""
-    from regensus.files import check_output_folder
+    from regensus.files import check_report_folder
     from regensus.progress import progress_bar
     from regensus.reporting.study_report import REPORT_FIGURES, write_report
     from regensus.studies.scenario import Scenario, run_study, study_steps
 
     sc = Scenario.from_toml(scenario) if scenario is not None else Scenario()
-    check_output_folder(output, "report folder")  # refuse a bad --output now; created only when written
+    check_report_folder(output)  # refuse a bad --output now; created only when written
     # one bar: the study's stages (run_study's messages open a stage and close the one before), then the
     # report's figures
     with progress_bar(study_steps(sc) + REPORT_FIGURES, "study", enabled=not as_json) as advance:
@@ -54,11 +54,11 @@ def rig_efficiency(
     as_json: bool = JsonOpt,
 ):
     """Study A's rig table (1.5–4 Hz, 8 mm) and 3 Hz loops (3/4/5 mm): simulated beside measured (theory §6)."""
-    from regensus.files import check_output_folder
+    from regensus.files import check_report_folder
     from regensus.reporting.rig_report import write_rig_report
     from regensus.studies.rig_efficiency import run_rig_efficiency
 
-    check_output_folder(output, "report folder")  # refuse a bad --output now; created only when written
+    check_report_folder(output)  # refuse a bad --output now; created only when written
     res = run_rig_efficiency(
         preset, assignments(set_), cast(Literal["switched", "averaged"], fidelity), duration, progress=not as_json
     )
@@ -172,13 +172,13 @@ def vehicle_study(
 ):
     """A car with regenerative dampers against a baseline car: modes, responses, per-corner harvest, comfort, road
     holding, a time-domain check and the route energy, in one report (theory §9). --set applies to --preset."""
-    from regensus.files import check_output_folder
+    from regensus.files import check_report_folder
     from regensus.progress import progress_bar
     from regensus.reporting.vehicle_report import VEHICLE_REPORT_FIGURES, write_vehicle_report
     from regensus.studies.route import read_route
     from regensus.studies.vehicle_study import run_vehicle_study
 
-    check_output_folder(output, "report folder")  # refuse a bad --output now; created only when written
+    check_report_folder(output)  # refuse a bad --output now; created only when written
     car = vehicle(preset, set_, model_name)
     base = vehicle(baseline, None, model_name)
     route = read_route(route_file) if route_file is not None else None
@@ -218,12 +218,12 @@ def law_study(
 ):
     """Semi-active laws and gains on one road: harvested power, comfort (Wk), tire load, self-powered, and the
     Pareto front on (power up, Wk RMS down, tire load RMS down) (theory §10.10)."""
-    from regensus.files import check_output_folder
+    from regensus.files import check_report_folder
     from regensus.studies.law_study import check_duration, compare_laws
 
     check_duration(duration)
     if output is not None:  # refuse a bad --output before the runs
-        check_output_folder(output, "report folder")  # created only when written
+        check_report_folder(output)  # created only when written
     specs = None if laws is None else [s.strip() for s in laws.split(",")]
     if specs is not None and not all(specs):
         from regensus.errors import SettingsError
