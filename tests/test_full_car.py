@@ -128,9 +128,10 @@ def test_dynamic_index_one_frequency_response_matches_quarter_car():
 
 def test_dynamic_index_one_random_road_power_is_two_quarter_cars():
     # oracle: random_road_statistics of the two quarter cars (harmonic kernel, theory §4), summed; the wheelbase
-    # delay does not matter when the axles are decoupled; Simpson on the same 4001-point grid: 1e-8 relative
+    # delay does not matter when the axles are decoupled; Simpson on the same 4001-point grid: 1e-8 relative.
+    # The quarter car runs on one track: the half car on identical tracks (its road is the mean of the two)
     v = index_one().half()
-    st = vehicle_random_road_statistics(v, "C", 20.0)
+    st = vehicle_random_road_statistics(v, "C", 20.0, "identical")
     for axle in ("f", "r"):
         q = random_road_statistics(axle_quarter_car(v, axle).params, "C", 20.0)
         c = st.corners[axle]
@@ -144,7 +145,7 @@ def test_full_car_on_identical_tracks_is_the_half_car():
     # car's (theory §9.1), also with anti-roll bars (they act on roll only); 1e-9 relative
     v = Vehicle.from_preset("generic_sedan_emd")
     full = vehicle_random_road_statistics(v, "C", 20.0, "identical")
-    half = vehicle_random_road_statistics(v.half(), "C", 20.0)
+    half = vehicle_random_road_statistics(v.half(), "C", 20.0, "identical")
     for k in ("heave_acceleration", "pitch_acceleration"):
         assert full.rms[k] == pytest.approx(half.rms[k], rel=1e-9)
     # no roll input: the roll response is the rounding of H_roll,left − H_roll,right (~1e-9 of heave)
@@ -224,7 +225,7 @@ def test_seat_comfort_over_an_axle_is_the_quarter_car_comfort():
     v = index_one().half()
     p = v.params
     for axle, x in (("f", p.l_f), ("r", -p.l_r)):
-        st = vehicle_random_road_statistics(v, "C", 20.0, seat_position_m=(x, 0.0))
+        st = vehicle_random_road_statistics(v, "C", 20.0, "identical", seat_position_m=(x, 0.0))
         q = random_road_statistics(axle_quarter_car(v, axle).params, "C", 20.0)
         assert st.body_acceleration_wk_rms == pytest.approx(q.body_acceleration_wk_rms, rel=1e-8)
         assert q.body_acceleration_wk_rms < q.body_acceleration_rms  # |Wk| < 1 below 4 Hz, where BA lives

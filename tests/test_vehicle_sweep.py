@@ -41,9 +41,10 @@ def oracle(i: int, model: str, tracks: str, n_points: int, seat=(0.4, 0.3), base
 @pytest.mark.parametrize("model", ["full", "half"])
 @pytest.mark.parametrize("tracks", ["isotropic", "identical", "independent"])
 def test_kernel_matches_state_space_path(model, tracks):
-    got = vehicle_spectral_statistics(DESIGNS, BASE, "C", 20.0, tracks, model, n_points=401, seat_position_m=(0.4, 0.3))
+    seat = (0.4, 0.3) if model == "full" else (0.4, 0.0)  # the half car has no roll: y = 0 (a y is refused)
+    got = vehicle_spectral_statistics(DESIGNS, BASE, "C", 20.0, tracks, model, n_points=401, seat_position_m=seat)
     for i in range(N):
-        ref = oracle(i, model, tracks, 401)
+        ref = oracle(i, model, tracks, 401, seat=seat)
         d = ref.to_dict()
         # oracle: vehicle_random_road_statistics' own 14x14 (8x8) state-space solves and einsum cross-spectra,
         # same grid: only rounding differs, tolerance 1e-10 relative

@@ -255,13 +255,14 @@ def test_two_track_synthesis_psd_coherence_and_delay():
     assert rel(c2[d + 1 :, 2:], c2[1:-d, :2]) > 5e-3  # not the whole-sample delay
 
 
-def test_half_car_runs_on_the_left_track_with_the_delay():
+def test_half_car_runs_on_the_mean_of_the_tracks_with_the_delay():
     v = Vehicle.from_preset("generic_sedan_emd")
     road = TwoTrackISORoad("C", 20.0, "isotropic", seed=4)
     t = np.arange(4001) / FS
     g_half = vt.corner_roads(v.half(), road, t)
     g_full = vt.corner_roads(v, road, t)
-    # the half car's corners are the full car's left corners (the same synthesis; exact)
-    np.testing.assert_array_equal(g_half, g_full[:, [0, 2]])
+    # the half car's corners are the axles on the mean of their two tracks (theory §9.2; the same synthesis,
+    # one addition and halving: 1e-15 relative)
+    np.testing.assert_allclose(g_half, 0.5 * (g_full[:, [0, 2]] + g_full[:, [1, 3]]), rtol=1e-15, atol=0)
     d = round(v.params.wheelbase / 20.0 * FS)  # 2.7 m at 20 m/s = 135 ms = 135 samples
     assert rel(g_full[d:, 2], g_full[:-d, 0]) < 1e-12

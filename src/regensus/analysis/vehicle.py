@@ -264,7 +264,9 @@ def corner_cross_spectra(vehicle: Vehicle, frequency_hz, road_class: str, speed_
 
     ``S_ij(f) = G_d(f) γ_ij(n) e^{−jω(τ_i − τ_j)}`` with ``n = f/u``, ``γ`` 1 on a track and the track
     coherence (:func:`~regensus.roads.two_track.track_coherence`) across the tracks, and ``τ`` 0 for the
-    front corners, ``(l_f + l_r)/u`` for the rear ones (theory §9.2). The half car runs on one track.
+    front corners, ``(l_f + l_r)/u`` for the rear ones (theory §9.2). The half car's corners are the axles on
+    the mean of their two tracks (:func:`~regensus.mechanics.vehicle_time.corners_from_tracks`), so their
+    coherence is ``(1 + γ)/2`` (1 on identical tracks, ½ on independent ones).
     """
     _check_vehicle(vehicle)
     tracks = check_tracks(tracks)
@@ -280,10 +282,12 @@ def corner_cross_spectra(vehicle: Vehicle, frequency_hz, road_class: str, speed_
     S = np.empty((f.size, len(axles), len(axles)), complex)
     for i in range(len(axles)):
         for j in range(len(axles)):
-            if sides[i] == sides[j] or 0 in (sides[i], sides[j]):
+            w = 0.5 * ((p.w_f if axles[i] == "f" else p.w_r) + (p.w_f if axles[j] == "f" else p.w_r))
+            if sides[i] == 0:  # the half car: the mean of the axles' tracks
+                gamma = 0.5 * (1.0 + track_coherence(n, w, tracks))
+            elif sides[i] == sides[j]:
                 gamma = np.ones_like(n)
             else:
-                w = 0.5 * ((p.w_f if axles[i] == "f" else p.w_r) + (p.w_f if axles[j] == "f" else p.w_r))
                 gamma = track_coherence(n, w, tracks)
             S[:, i, j] = G * gamma * np.exp(-2j * np.pi * f * (tau[i] - tau[j]))
     return S
@@ -355,6 +359,15 @@ class VehicleRandomRoadStatistics:
         return d
 
 
+def check_half_car_seat(model: str, y_seat: float) -> None:
+    """:class:`SettingsError` for a seat off the centre line (``y`` != 0) of the half car, which has no roll."""
+    if model == "half" and y_seat != 0.0:
+        raise SettingsError(
+            f"seat y = {y_seat:g} m: the half car (pitch plane) has no roll, so a seat left or right of the centre "
+            "line changes nothing; give y = 0 or use the full car"
+        )
+
+
 def _seat_coordinate(axis: str, value, bound: float, where: str) -> float:
     """A seat coordinate [m] within ``±bound`` (on the body), else :class:`SettingsError` saying so."""
     v = check_number(f"seat {axis}", value, unit="m")  # a number, finite
@@ -385,14 +398,15 @@ def vehicle_random_road_statistics(
     speed_m_s : float
         Speed [m/s], > 0.
     tracks : {"isotropic", "identical", "independent"}, default "isotropic"
-        Coherence of the left and right tracks (theory §9.2); the half car runs on one track.
+        Coherence of the left and right tracks (theory §9.2); the half car runs on the mean of each axle's two.
     band : tuple of float, default ISO_BAND
         Spatial band ``(n_min, n_max)`` [cycles/m].
     n_points : int, default 4001
         Log-spaced grid size for Simpson's rule in ``ln f``, in [101, 1e6].
     seat_position_m : (float, float), default (0, 0)
         Where the comfort is taken: ``x`` ahead of the centre of gravity and ``y`` to its left [m]; the seat's
-        vertical acceleration ``z̈ + x θ̈ + y φ̈`` is ISO 2631-1 Wk-weighted (``y`` is ignored by the half car).
+        vertical acceleration ``z̈ + x θ̈ + y φ̈`` is ISO 2631-1 Wk-weighted (the half car has no roll: ``y``
+        must be 0).
 
     Returns
     -------
@@ -420,6 +434,7 @@ def vehicle_random_road_statistics(
     p = vehicle.params
     x_seat = _seat_coordinate("x", x_seat, 2 * p.wheelbase, "ahead of the centre of gravity (twice the wheelbase)")
     y_seat = _seat_coordinate("y", y_seat, max(p.w_f, p.w_r), "left of the centre of gravity (the wider track)")
+    check_half_car_seat(vehicle.model, y_seat)
     if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or not 101 <= n_points <= 1_000_001:
         raise SettingsError(f"n_points must be an integer in [101, 1000001], got {n_points!r}")
     lo, hi = (check_number("band", b, lo=0.0, strict=True, unit="cycles/m") for b in band)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
+from regensus.analysis.vehicle import check_half_car_seat
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
@@ -236,16 +237,15 @@ def road_factor(f, G_d, u, tracks, model, w_f, w_r):
     ``D = diag(e^{−jωτ_i})``: the corners' cross-spectral matrix of :func:`~regensus.analysis.vehicle.
     corner_cross_spectra` without its delays (theory §9.2).
 
-    The half car's inputs are one track: one column ``√G_d (1, 1)``. The full car's coherence matrix commutes
+    The half car's inputs are the mean of each axle's two tracks, ``(1 + γ)/2`` of the full car's sum block below
+    (one block, a corner per axle; ``√G_d (1, 1)`` on identical tracks). The full car's coherence matrix commutes
     with the left-right swap, so in the sum and difference of each axle's corners it is two 2×2 blocks,
     ``[[1 ± γ_f, 1 ± γ_x], [1 ± γ_x, 1 ± γ_r]]`` (``γ_f``, ``γ_r`` the coherence at the front and rear track
     width, ``γ_x`` at their mean), each factored as ``L D Lᵀ``; a pivot below 1e-12 of its block drops its column.
     """
     nf = f.size
     sq = np.sqrt(G_d)
-    if model == "half":
-        R = np.broadcast_to(sq[None, :, None, None], (1, nf, 1, 2)).copy()
-        return R, np.ones((1, nf, 1))
+    half = model == "half"
     w_f, w_r = np.atleast_1d(w_f), np.atleast_1d(w_r)
     if np.all(w_f == w_f[0]) and np.all(w_r == w_r[0]):
         w_f, w_r = w_f[:1], w_r[:1]
@@ -256,13 +256,15 @@ def road_factor(f, G_d, u, tracks, model, w_f, w_r):
         return track_coherence(np.outer(w, n_sp), 1.0, tracks)  # γ depends on n·w only
 
     gf, gr, gx = coh(w_f), coh(w_r), coh(0.5 * (w_f + w_r))
-    R = np.zeros((ng, nf, 4, 4))
-    S = np.zeros((ng, nf, 4))
+    nc = 2 if half else 4
+    R = np.zeros((ng, nf, nc, nc))
+    S = np.zeros((ng, nf, nc))
     h = 1.0 / math.sqrt(2.0)
-    for blk, sign in enumerate((1.0, -1.0)):  # sum (fl + fr, rl + rr), then difference
+    for blk, sign in enumerate((1.0,) if half else (1.0, -1.0)):  # sum (fl + fr, rl + rr), then difference
         p, q, s = 1.0 + sign * gf, 1.0 + sign * gx, 1.0 + sign * gr
-        vf = np.array([h, sign * h, 0.0, 0.0])
-        vr = np.array([0.0, 0.0, h, sign * h])
+        # the half car's corners are the axles' means (fl + fr)/2 = (sum mode)/√2
+        vf = np.array([h, 0.0]) if half else np.array([h, sign * h, 0.0, 0.0])
+        vr = np.array([0.0, h]) if half else np.array([0.0, 0.0, h, sign * h])
         with np.errstate(divide="ignore", invalid="ignore"):
             ok = p > 1e-12 * (np.abs(p) + np.abs(s) + 1e-300)
             ell = np.where(ok, q / np.where(ok, p, 1.0), 0.0)
@@ -305,7 +307,7 @@ def vehicle_spectral_statistics(
     speed_m_s : float
         Speed [m/s], > 0.
     tracks : {"isotropic", "identical", "independent"}, default "isotropic"
-        Coherence of the left and right tracks; the half car runs on one track.
+        Coherence of the left and right tracks; the half car runs on the mean of each axle's two.
     model : {"full", "half"}, optional
         Default: the :class:`Vehicle`'s model, or ``"full"`` for parameters.
     band : tuple of float, default ISO_BAND
@@ -375,6 +377,7 @@ def vehicle_spectral_statistics(
         raise SettingsError(f"seat_position_m must be (x, y) [m], got {seat_position_m!r}") from None
     x_seat = check_number("seat x", x_seat, lo=-2 * base.wheelbase, hi=2 * base.wheelbase, unit="m")
     y_seat = check_number("seat y", y_seat, lo=-max(base.w_f, base.w_r), hi=max(base.w_f, base.w_r), unit="m")
+    check_half_car_seat(model, y_seat)
     lo, hi = (check_number("band", b, lo=0.0, strict=True, unit="cycles/m") for b in band)
     if not lo < hi:
         raise SettingsError(f"band must be (n_min, n_max) with n_min < n_max, got {band!r}")

@@ -318,19 +318,21 @@ def comfort_wk(time_s, acceleration) -> float | None:
 def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sample_rate, output, as_json, fmt):
     """``simulate --preset <vehicle>``: the half or full car on a road, ledger per corner (theory §9.3)."""
     from regensus.files import output_folder
-    from regensus.mechanics.vehicle_time import require_vehicle_samples, simulate_vehicle
-    from regensus.roads import parse_road
-    from regensus.roads.iso8608 import ISO8608Road
-    from regensus.roads.two_track import TwoTrackISORoad, check_tracks
+    from regensus.mechanics.vehicle_time import (
+        require_vehicle_samples,
+        simulate_vehicle,
+        vehicle_road_description,
+        wheelbase_delay,
+    )
+    from regensus.roads.parse import parse_vehicle_road
+    from regensus.roads.two_track import check_tracks
 
     v = vehicle(preset, sets, model_name)
     tracks = check_tracks(tracks)
-    road_in = two_track_csv(road) or crg_road(road, v)
-    if road_in is None:
-        road_in = parse_road(road)
+    # one description of both tracks, the rear axle delayed by the wheelbase (theory §9.2); --tracks is read
+    # by iso: roads only (its default passes everywhere)
+    road_in = parse_vehicle_road(road, None if tracks == "isotropic" else tracks, float(v.params.w_f))
     road_in.check_bounds()
-    if isinstance(road_in, ISO8608Road):  # one ISO road, two tracks of the chosen coherence
-        road_in = TwoTrackISORoad(road_in.road_class, road_in.speed, tracks, seed=road_in.seed, band=road_in.band)
     require_vehicle_samples(v, duration, sample_rate)  # before anything is allocated
     if output is not None:
         output = output_folder(output, "--output")
@@ -338,29 +340,14 @@ def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sampl
     data = {
         "preset": preset,
         "model": v.model,
-        "road": road_in.describe(),
+        "road": vehicle_road_description(road_in),
+        "wheelbase_delay_s": wheelbase_delay(v, road_in),
         **r.summary(),
         "body_acceleration_wk_rms": comfort_wk(r.time_s, r["heave_acceleration"]),
     }
     if output is not None:
         data.update(write_timeseries(r.to_dataframe(), output / "simulation", fmt))
-    emit(as_json, data, f"{preset} ({v.model} car): {road_in.describe()}")
-
-
-def two_track_csv(road: str):
-    """The :class:`~regensus.roads.two_track.TwoTrackProfile` of a ``csv:PATH:SPEED`` road whose CSV has three
-    columns (distance, left, right), else None (other roads, and two-column profiles, are ``parse_road``'s)."""
-    from regensus.roads.two_track import TwoTrackProfile, csv_column_count
-
-    kind, _, rest = road.strip().partition(":")
-    path, sep, speed = rest.rpartition(":")
-    if kind.strip().lower() != "csv" or not sep or csv_column_count(path.strip()) != 3:
-        return None
-    try:
-        u = float(speed)
-    except ValueError:
-        return None  # parse_road names the bad SPEED
-    return TwoTrackProfile.from_csv(path.strip(), u)
+    emit(as_json, data, f"{preset} ({v.model} car): {vehicle_road_description(road_in)}")
 
 
 def tire_network_band(spec: str, frequency, car, law) -> tuple[float, float] | None:
@@ -393,27 +380,6 @@ def tire_network_band(spec: str, frequency, car, law) -> tuple[float, float] | N
     except ValueError:
         raise SettingsError(f"--tire-damping network:F_LO:F_HI needs two numbers in Hz, got '{spec[:40]}'") from None
     return lo, hi
-
-
-def crg_road(road: str, v):
-    """The :class:`~regensus.roads.two_track.TwoTrackProfile` of a ``crg:PATH:SPEED`` road (an OpenCRG file, read
-    through the optional ``pycrg`` reader) at the front track width ``w_f`` of vehicle ``v``, else None."""
-    kind, _, rest = road.strip().partition(":")
-    if kind.strip().lower() != "crg":
-        return None
-    from regensus.errors import SettingsError
-    from regensus.roads.crg import read_crg
-
-    path, sep, speed = rest.rpartition(":")
-    try:
-        u = float(speed)
-    except ValueError:
-        u = float("nan")
-    if not sep or not path.strip() or not u == u:
-        raise SettingsError(
-            f"road spec {road[:80]!r}: expected crg:PATH:SPEED_M_S (an OpenCRG file and a speed in m/s)"
-        )
-    return read_crg(path.strip(), u, float(v.params.w_f))
 
 
 #: file formats of ``simulate --output``'s time series (``--format``)

@@ -59,9 +59,9 @@ from regensus.mechanics.vehicle_kernel import (
     vehicle_foh_block,
 )
 from regensus.quantities import column_name
-from regensus.roads import ISO8608Road, Road
+from regensus.roads import Road
 from regensus.roads.checks import check_number, float_array
-from regensus.roads.two_track import TwoTrackISORoad, TwoTrackProfile
+from regensus.roads.two_track import TwoTrackISORoad, as_two_track
 
 #: Samples per block: the kernel fills a block of ledger-basis rows, then one BLAS product adds them to
 #: ``S`` and one gives the block's outputs (22 columns × 2048 rows = 360 KiB, in the L2 cache).
@@ -754,30 +754,48 @@ def require_vehicle_samples(vehicle: Vehicle, duration_s: float, sample_rate_hz:
     return N
 
 
+def corners_from_tracks(vehicle: Vehicle, tracks: np.ndarray) -> np.ndarray:
+    """The road under each corner, ``(N, n_c)``, from the two tracks at both axles ``(N, 4)`` in
+    :data:`~regensus.roads.two_track.CORNER_COLUMNS` order (front left, front right, rear left, rear right).
+
+    The full car takes them as they are. The half car is the pitch plane: each of its corners is an axle (both
+    wheels' springs, dampers and tires, theory §9.1), whose force ``k (z − x_L) + k (z − x_R) = 2k (z − x̄)``
+    is that of the mean ``x̄ = (x_L + x_R) / 2`` of the axle's two tracks; so its road is that mean (theory
+    §9.2), and the half car's heave and pitch are those of a left-right symmetric full car on the same road.
+    """
+    g = np.asarray(tracks, float)
+    if vehicle.model == "full":
+        return np.ascontiguousarray(g)
+    return np.ascontiguousarray(np.column_stack([0.5 * (g[:, 0] + g[:, 1]), 0.5 * (g[:, 2] + g[:, 3])]))
+
+
+def wheelbase_delay(vehicle: Vehicle, road: Road) -> float | None:
+    """The rear axle's delay ``τ = (l_f + l_r) / u`` [s] on a road given in space (speed ``u``), None on a road
+    given in time (every wheel in phase; :func:`~regensus.roads.two_track.as_two_track`)."""
+    two = as_two_track(road)
+    return None if two is None else float(vehicle.params.wheelbase) / two.speed
+
+
 def corner_roads(vehicle: Vehicle, road: Road, t: np.ndarray) -> np.ndarray:
     """Road displacement under each corner [m], ``(N, n_c)``, on the uniform grid ``t`` [s].
 
-    A :class:`~regensus.roads.two_track.TwoTrackISORoad` gives its left and right tracks (track width: the
-    road's, else the mean of the vehicle's ``w_f`` and ``w_r``), a
-    :class:`~regensus.roads.two_track.TwoTrackProfile` its measured ones, the rear corners on the front tracks delayed
-    by ``(l_f + l_r) / u``; the half car runs on the left track. An :class:`~regensus.roads.ISO8608Road` is
-    that road on identical tracks (same class, speed, seed, band). Any other road drives every corner in phase
-    (``x_g(t)`` under each wheel: a heave test rig).
+    Every road given in space is one description of the left and right tracks under the front axle
+    (:func:`~regensus.roads.two_track.as_two_track`: a two-track ISO road, its track width the road's, else the
+    mean of the vehicle's ``w_f`` and ``w_r``; an ISO 8608 road on identical tracks; a measured profile of one
+    or two tracks; a bump or pothole across the lane), and the rear axle meets it ``(l_f + l_r) / u`` later;
+    the half car takes the mean of each axle's two tracks (:func:`corners_from_tracks`). A road given in time
+    (sine, chirp, stepped sine) has no speed: it drives every corner in phase (``x_g(t)`` under each wheel, a
+    four-post rig).
     """
-    if isinstance(road, ISO8608Road):
-        road = TwoTrackISORoad(road.road_class, road.speed, "identical", None, road.seed, road.band)
-    if isinstance(road, TwoTrackISORoad | TwoTrackProfile):
-        p = vehicle.params
-        if isinstance(road, TwoTrackISORoad):
-            width = road.track_width_m if road.track_width_m is not None else 0.5 * (p.w_f + p.w_r)
-            tracks = road.sample_corners(t, p.wheelbase / road.speed, width)
-        else:  # a measured profile has its own tracks
-            tracks = road.sample_corners(t, p.wheelbase / road.speed)
-        if vehicle.model == "full":
-            return tracks
-        return np.ascontiguousarray(tracks[:, [0, 2]])
-    x = np.asarray(road.sample(t), float)
-    return np.ascontiguousarray(np.repeat(x[:, None], len(vehicle.corners), axis=1))
+    two = as_two_track(road)
+    if two is None:
+        x = np.asarray(road.sample(t), float)
+        return np.ascontiguousarray(np.repeat(x[:, None], len(vehicle.corners), axis=1))
+    p = vehicle.params
+    width = 0.5 * (p.w_f + p.w_r)
+    if isinstance(two, TwoTrackISORoad) and two.track_width_m is not None:
+        width = two.track_width_m
+    return corners_from_tracks(vehicle, two.sample_corners(t, p.wheelbase / two.speed, width))
 
 
 def simulate_vehicle(
@@ -790,8 +808,9 @@ def simulate_vehicle(
     vehicle : Vehicle
         The half or full car.
     road : Road
-        A :class:`~regensus.roads.two_track.TwoTrackISORoad` (left and right tracks, the wheelbase delay), an
-        ISO 8608 road (identical tracks) or any road (every corner in phase); see :func:`corner_roads`.
+        A road given in space (two-track ISO road, ISO 8608 road on identical tracks, measured profile, bump or
+        pothole: the rear axle delayed by the wheelbase) or in time (every corner in phase); see
+        :func:`corner_roads`.
     duration_s : float
         Duration [s], > 0.
     sample_rate_hz : float, default 1000.0
@@ -840,7 +859,18 @@ def simulate_vehicle(
             f"{sample_rate_hz / 2:.4g} Hz: use a sample rate above {2 * fmax:.4g} Hz"
         )
     t = np.arange(N) / float(sample_rate_hz)
-    return simulate_vehicle_samples(vehicle, t, corner_roads(vehicle, road, t), x0, road.describe())
+    return simulate_vehicle_samples(vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road))
+
+
+#: what the description of a road given in time says on a vehicle
+IN_PHASE = "under every wheel in phase (a four-post rig: a road given in time has no speed, no wheelbase delay)"
+
+
+def vehicle_road_description(road: Road) -> str:
+    """The road's one line as a vehicle runs it: a road given in space as it is (the two-track form), one given
+    in time with :data:`IN_PHASE`."""
+    two = as_two_track(road)
+    return f"{road.describe()} {IN_PHASE}" if two is None else two.describe()
 
 
 __all__ = [
@@ -848,10 +878,13 @@ __all__ = [
     "VehicleEnergyLedger",
     "VehicleSimulationResult",
     "corner_roads",
+    "corners_from_tracks",
     "ledger_basis",
     "require_vehicle_samples",
     "simulate_vehicle",
     "simulate_vehicle_samples",
     "static_corner_loads",
     "static_equilibrium",
+    "vehicle_road_description",
+    "wheelbase_delay",
 ]

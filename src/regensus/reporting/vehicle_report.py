@@ -215,18 +215,31 @@ FRF_PANELS = (
     ("suspension_stroke_fl", ("fl",), "stroke fl, fl road alone", "mm/mm"),
     ("tire_load_fl", ("fl",), "tire load fl, fl road alone", "N/m"),
 )
+#: the half car's panels: its corners are the axles (the mean of their two tracks, theory §9.2), and it has no roll
+HALF_FRF_PANELS = (
+    ("heave_acceleration", ("f", "r"), "heave acceleration, both axles in phase", "1/s²"),
+    ("pitch_acceleration", ("f",), "pitch acceleration, front axle's road", "rad/(s²·m)"),
+    ("suspension_stroke_f", ("f",), "stroke f, front axle's road alone", "mm/mm"),
+    ("tire_load_f", ("f",), "tire load f (both front tires), front axle's road alone", "N/m"),
+)
+
+
+def frf_panels(model: str) -> tuple[tuple[str, tuple[str, ...], str, str], ...]:
+    """The frequency-response panels of the report for the ``model`` (``"full"`` or ``"half"``): output, the
+    corners whose road moves together (1 m each), title, unit."""
+    return HALF_FRF_PANELS if model == "half" else FRF_PANELS
 
 
 def _frf_figure(result: VehicleStudyResult, figs: FigureList) -> None:
     fig, ax = new_figure(2, 3, figsize=(11, 6.2))
     flat = ax.ravel()
     frames = []
-    for k, (out, inputs, label, unit) in enumerate(FRF_PANELS):
+    half = result.design.vehicle.model == "half"
+    panels = frf_panels("half" if half else "full")
+    for k, (out, inputs, label, unit) in enumerate(panels):
         for j, d in enumerate(result.designs):
             fr = d.frequency_response
-            if out not in fr.outputs:
-                continue
-            h = sum(fr[out, c] for c in inputs if c in fr.corners)
+            h = sum(fr[out, c] for c in inputs)
             mag = np.abs(h)
             flat[k].loglog(fr.frequency_hz, mag, _LINES[j % 4], label=d.label)
             frames.append(
@@ -245,14 +258,21 @@ def _frf_figure(result: VehicleStudyResult, figs: FigureList) -> None:
         flat[k].set_xlabel("frequency [Hz]")
         flat[k].set_ylabel(f"|response| [{unit}]")
         flat[k].legend(loc="lower left")
-    flat[-1].set_visible(False)
+    for a in flat[len(panels) :]:
+        a.set_visible(False)
     figs.add(
         fig,
         "frequency_response",
-        "Frequency responses per metre of road: heave, pitch, roll acceleration; stroke and tire load (fl)",
+        "Frequency responses per metre of road: heave and pitch acceleration; stroke and tire load (f), half car"
+        if half
+        else "Frequency responses per metre of road: heave, pitch, roll acceleration; stroke and tire load (fl)",
         "theory §9.1",
         pd.concat(frames, ignore_index=True),
-        "Body responses to the road under the named wheels moving together (the others flat); corner responses "
+        "Half car (pitch plane): each corner is an axle on the mean of its two tracks; body responses to the road "
+        "under the named axles moving together (the other flat), corner responses to the front axle's road alone. "
+        "Magnitudes per metre of road displacement."
+        if half
+        else "Body responses to the road under the named wheels moving together (the others flat); corner responses "
         "to the front-left road alone. Magnitudes per metre of road displacement.",
     )
 

@@ -84,3 +84,59 @@ def parse_road(spec: str) -> Road:
         return Bump(*vals)
     # stepped
     return SteppedSine.study_b_bench(_num(spec, "STEP_DURATION", fields[0])) if fields else SteppedSine.study_b_bench()
+
+
+#: the road kinds whose ``--tracks`` coherence is read (the others carry their own tracks)
+COHERENCE_KINDS = ("iso",)
+
+
+def parse_vehicle_road(spec: str, tracks: str | None = None, track_width_m: float | None = None) -> Road:
+    """The road a half or full car runs on, from a CLI string (theory §9.2): one description of the left and
+    right tracks under the front axle, which the rear axle meets ``L / u`` later.
+
+    ``iso:`` is a :class:`~regensus.roads.two_track.TwoTrackISORoad` of coherence ``tracks`` (default
+    isotropic); ``csv:PATH:SPEED`` a :class:`~regensus.roads.two_track.TwoTrackProfile` (three columns
+    distance, left, right; two columns give identical tracks); ``crg:PATH:SPEED`` an OpenCRG surface at
+    ``track_width_m``; ``bump``/``pothole`` a :class:`~regensus.roads.two_track.OneTrackRoad` (across the
+    lane). A road given in time (``sine``, ``chirp``, ``stepped``) is returned as it is: it has no speed, and
+    the vehicle runs it under every wheel in phase (a four-post rig).
+
+    Raises
+    ------
+    SettingsError
+        As :func:`parse_road`, and for ``tracks`` given (not None) with a road that is not ``iso:`` (its
+        tracks are the file's, or one profile for both), or an unknown coherence model.
+    InputFileError
+        For a profile or OpenCRG file that cannot be read.
+    """
+    from regensus.roads.two_track import TwoTrackProfile, as_two_track, check_tracks
+
+    if not isinstance(spec, str) or not spec.strip():
+        raise SettingsError(f"road spec must be a non-empty string, got {spec!r}; accepted forms: {FORMS}")
+    kind, _, rest = spec.strip().partition(":")
+    kind = kind.strip().lower()
+    if tracks is not None:
+        tracks = check_tracks(tracks)
+        if kind not in COHERENCE_KINDS:
+            whose = {"csv": "the file's columns", "crg": "the file's surface", "bump": "one profile across the lane"}
+            what = whose.get("bump" if kind == "pothole" else kind)
+            raise SettingsError(
+                f"the track coherence ({tracks}) is read for iso: roads only; "
+                + (f"a {kind}: road's tracks are {what}" if what else f"a {kind or 'this'} road drives every wheel in phase")
+                + ": drop the tracks setting (--tracks)"
+            )
+    if kind in ("csv", "crg"):
+        path, sep, speed = rest.rpartition(":")
+        if not sep or not path.strip():
+            raise SettingsError(f"road spec {spec[:80]!r}: expected {kind}:PATH:SPEED_M_S; accepted forms: {FORMS}")
+        u = _num(spec[:80], "SPEED", speed.strip())
+        if kind == "csv":
+            return TwoTrackProfile.from_csv(path.strip(), u)
+        if track_width_m is None:
+            raise SettingsError("an OpenCRG road needs the vehicle's track width to place its wheels")
+        from regensus.roads.crg import read_crg
+
+        return read_crg(path.strip(), u, track_width_m)
+    road = parse_road(spec)
+    two = as_two_track(road, tracks or "isotropic")
+    return road if two is None else two

@@ -10,7 +10,11 @@ Both tracks have the ISO 8608 displacement PSD ``G_d(n)``. Their cross-PSD is
 * ``"identical"``: ``γ = 1`` (both tracks the same profile: no roll input);
 * ``"independent"``: ``γ = 0``.
 
-The rear wheels follow the front wheels' tracks delayed by ``τ = (l_f + l_r) / u``.
+The rear wheels follow the front wheels' tracks delayed by ``τ = (l_f + l_r) / u``. Every road given in space
+(a speed) reaches a vehicle in this form (:func:`as_two_track`): an ISO 8608 road, a measured profile of one or
+two tracks, an OpenCRG surface, a bump or pothole across the lane (:class:`OneTrackRoad`). A road given in
+time (sine, chirp, stepped sine) has no speed and so no wheelbase delay: :func:`as_two_track` returns None and
+the vehicle runs it under every wheel in phase (a four-post rig, theory §9.2).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import scipy.fft
 
 from regensus.errors import InputFileError, SettingsError
 from regensus.roads.base import Road
+from regensus.roads.deterministic import Bump
 from regensus.roads.checks import (
     EDGE_RTOL,
     GRID_RTOL,
@@ -43,7 +48,7 @@ from regensus.roads.iso8608 import (
     iso8608_psd_temporal,
     synthesis_length,
 )
-from regensus.roads.profile import profile_arrays
+from regensus.roads.profile import Profile, profile_arrays
 
 Tracks = Literal["isotropic", "identical", "independent"]
 TRACK_MODELS: tuple[str, ...] = ("isotropic", "identical", "independent")
@@ -467,3 +472,89 @@ class TwoTrackProfile(Road):
             f"two-track profile{src} ({self.distance.size} points, {self.distance[0]:g}-{self.distance[-1]:g} m) "
             f"at {self.speed:.4g} m/s"
         )
+
+
+# ----------------------------------------------------------------------------- one profile on both tracks
+@dataclass(frozen=True)
+class OneTrackRoad(Road):
+    """A road given in space with one profile across the lane (both tracks), crossed at constant speed
+    (theory §9.2): each axle meets it at its own time, the rear ``τ = L / u`` after the front.
+
+    Parameters
+    ----------
+    road : Bump
+        The profile under the front wheels, ``x(t)`` defined at every time (level road outside the bump),
+        with its ``speed`` [m/s]; the rear wheels see ``x(t − τ)``.
+    """
+
+    road: Bump
+
+    def __post_init__(self):
+        if not isinstance(self.road, Bump):
+            raise SettingsError(f"OneTrackRoad carries a Bump (bump or pothole), got {type(self.road).__name__}")
+
+    @property
+    def speed(self) -> float:
+        return self.road.speed
+
+    @property
+    def amplitude_m(self) -> float | None:
+        return self.road.amplitude_m
+
+    @property
+    def max_frequency(self) -> float | None:
+        return self.road.max_frequency
+
+    def check_bounds(self) -> None:
+        self.road.check_bounds()
+
+    def sample(self, t) -> np.ndarray:
+        """The profile under the front wheels [m] at ``t`` [s]."""
+        return self.road.sample(t)
+
+    def sample_tracks(self, t, track_width_m: float | None = None) -> np.ndarray:
+        """Left and right tracks under the front wheels [m], ``(N, 2)`` (the same profile)."""
+        x = self.road.sample(t)
+        return np.column_stack([x, x])
+
+    def sample_corners(self, t, delay_s: float | None, track_width_m: float | None = None) -> np.ndarray:
+        """Both tracks at the front and, delayed by ``delay_s`` [s] (>= 0), at the rear [m]: ``(N, 4)`` in
+        :data:`CORNER_COLUMNS` order (``(N, 2)`` with ``delay_s`` None); rear ``= x(t − τ)``, level before the
+        bump. ``track_width_m`` is ignored (one profile across the lane)."""
+        x = self.road.sample(t)
+        cols = [x, x]
+        if delay_s is not None:
+            tau = check_number("rear-axle delay", delay_s, lo=0.0, unit="s")
+            xr = self.road.sample(check_times(t) - tau)
+            cols += [xr, xr]
+        return np.column_stack(cols)
+
+    def describe(self) -> str:
+        return f"{self.road.describe()}, both tracks"
+
+
+#: the two-track road types: ``sample_corners(t, delay_s, track_width_m)`` and a ``speed`` [m/s]
+TWO_TRACK_ROADS = (TwoTrackISORoad, TwoTrackProfile, OneTrackRoad)
+
+
+def as_two_track(road: Road, tracks: str = "identical") -> TwoTrackISORoad | TwoTrackProfile | OneTrackRoad | None:
+    """The road as a vehicle meets it: two tracks under the front axle, the rear delayed by the wheelbase.
+
+    A two-track road is returned as it is; an :class:`~regensus.roads.ISO8608Road` becomes a
+    :class:`TwoTrackISORoad` of the same class, speed, seed and band with coherence ``tracks``; a measured
+    :class:`~regensus.roads.profile.Profile` becomes a :class:`TwoTrackProfile` with identical tracks (from its
+    first point at ``t = 0``); a :class:`~regensus.roads.deterministic.Bump` (bump, pothole) a
+    :class:`OneTrackRoad`. A road given in time (sine, chirp, stepped sine, any other) has no speed: None (the
+    vehicle then drives every wheel in phase, a four-post rig; theory §9.2).
+    """
+    from regensus.roads.iso8608 import ISO8608Road
+
+    if isinstance(road, TWO_TRACK_ROADS):
+        return road
+    if isinstance(road, ISO8608Road):
+        return TwoTrackISORoad(road.road_class, road.speed, tracks, None, road.seed, road.band)
+    if isinstance(road, Profile):
+        return TwoTrackProfile(road.distance, road.height, road.height, road.speed, source=road.source)
+    if isinstance(road, Bump):
+        return OneTrackRoad(road)
+    return None

@@ -37,7 +37,12 @@ from regensus.files import read_toml
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import simulate_samples
 from regensus.mechanics.vehicle import Vehicle
-from regensus.mechanics.vehicle_time import bytes_per_sample, simulate_vehicle_samples, static_corner_loads
+from regensus.mechanics.vehicle_time import (
+    bytes_per_sample,
+    corners_from_tracks,
+    simulate_vehicle_samples,
+    static_corner_loads,
+)
 from regensus.parameters.validation import Real
 from regensus.quantities import column_name
 from regensus.roads import ISO_CLASSES
@@ -503,13 +508,11 @@ def _run_iso(model, seg: IsoSegment, static: dict[str, float]) -> SegmentResult:
 
 
 def _corner_columns(model, front_l, front_r, rear_l, rear_r) -> np.ndarray:
-    """The road under each corner, ``(N, n_c)`` in the model's corner order (the half and quarter car on the
-    left track)."""
-    if isinstance(model, Vehicle) and model.model == "full":
-        cols = {"fl": front_l, "fr": front_r, "rl": rear_l, "rr": rear_r}
-        return np.ascontiguousarray(np.column_stack([cols[c] for c in model.corners]))
+    """The road under each corner, ``(N, n_c)`` in the model's corner order: the full car's four, the half car
+    the mean of each axle's tracks (:func:`~regensus.mechanics.vehicle_time.corners_from_tracks`), the quarter
+    car the left track."""
     if isinstance(model, Vehicle):
-        return np.ascontiguousarray(np.column_stack([front_l, rear_l]))
+        return corners_from_tracks(model, np.column_stack([front_l, front_r, rear_l, rear_r]))
     return np.ascontiguousarray(front_l)
 
 

@@ -215,19 +215,20 @@ def vehicle_time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n:
     totals and per-corner values, as the columns of :func:`~regensus.design.sweep.spec.vehicle_time_domain_outputs`."""
     from regensus.mechanics.vehicle import Vehicle
     from regensus.mechanics.vehicle_time import simulate_vehicle
-    from regensus.roads import parse_road
-    from regensus.roads.iso8608 import ISO8608Road
-    from regensus.roads.two_track import TwoTrackISORoad
+    from regensus.roads.parse import parse_vehicle_road
 
     td = spec.time_domain.resolved(True)
-    road = parse_road(td["road"])
-    if isinstance(road, ISO8608Road):  # one ISO road, two tracks of the chosen coherence
-        road = TwoTrackISORoad(road.road_class, road.speed, td["tracks"], seed=road.seed, band=road.band)
+    # one description of both tracks, the rear axle delayed by the wheelbase (theory §9.2); an OpenCRG surface
+    # is sampled at each design's front track width
+    roads: dict[float, object] = {}
     names = spec.outputs()
     out = {o: np.empty(n) for o in names}
     for i in range(n):
         v = Vehicle(spec.base.with_overrides({k: float(c[i]) for k, c in cols.items()}), td["model"])
-        s = simulate_vehicle(v, road, td["duration_s"], td["sample_rate_hz"]).summary()
+        w_f = float(v.params.w_f)
+        if w_f not in roads:
+            roads[w_f] = parse_vehicle_road(td["road"], spec.time_domain.tracks, w_f)
+        s = simulate_vehicle(v, roads[w_f], td["duration_s"], td["sample_rate_hz"]).summary()
         for o in names:
             base, _, corner = o.rpartition("_")
             out[o][i] = s["corners"][corner][base] if corner in s["corners"] else s[o]

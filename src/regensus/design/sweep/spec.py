@@ -502,6 +502,10 @@ class SweepSpec(StrictModel):
                 raise SettingsError(
                     f"random_road.road_class '{self.random_road.road_class}' is not an ISO 8608 class A–H"
                 )
+        elif self.is_vehicle:  # both tracks, the rear axle delayed by the wheelbase (theory §9.2)
+            from regensus.roads.parse import parse_vehicle_road
+
+            parse_vehicle_road(self.time_domain.road, self.time_domain.tracks, float(self.base.w_f))
         else:
             from regensus.roads import parse_road
 
@@ -565,6 +569,11 @@ class SweepSpec(StrictModel):
             raise SettingsError(
                 f"random_road.seat_position_m = [{x:g}, {y:g}] is off the body: give x within ±{lim_x:g} m of the "
                 f"centre of gravity and y within ±{lim_y:g} m"
+            )
+        if model == "half" and y != 0:
+            raise SettingsError(
+                f"random_road.seat_position_m = [{x:g}, {y:g}]: the half car (pitch plane) has no roll, so a seat "
+                'left or right of the centre line changes nothing: give y = 0 or model = "full"'
             )
 
     def levels(self, name: str) -> np.ndarray:
