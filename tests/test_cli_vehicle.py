@@ -53,7 +53,16 @@ def test_random_vehicle_keys_and_totals():
     api = vehicle_random_road_statistics(Vehicle.from_preset("generic_sedan_emd"), "C", 20.0, "isotropic")
     assert d["power_motor_w"] == pytest.approx(api.power_motor_w, rel=1e-15)
     half = run_json(
-        "random", "--preset", "generic_sedan_emd", "--model", "half", "--road-class", "C", "--speed", "20", "--tracks",
+        "random",
+        "--preset",
+        "generic_sedan_emd",
+        "--model",
+        "half",
+        "--road-class",
+        "C",
+        "--speed",
+        "20",
+        "--tracks",
         "identical",
     )
     same = run_json(

@@ -37,8 +37,8 @@ __getattr__, __dir__, __all__ = lazy.attach(
             "iso8608_variance",
         ],
         "iri": ["IRIResult", "gd_for_iri", "iri", "iri_of_iso_class", "iso_class_for_iri", "profile_from_csv"],
-        "parse": ["parse_road"],
-        "two_track": ["TRACK_MODELS", "TwoTrackISORoad", "track_coherence"],
+        "parse": ["parse_road", "parse_vehicle_road"],
+        "two_track": ["TRACK_MODELS", "OneTrackRoad", "TwoTrackISORoad", "as_two_track", "track_coherence"],
         "profile": ["Profile"],
     },
 )
@@ -66,7 +66,10 @@ if TYPE_CHECKING:  # the same names for type checkers (explicit re-exports)
     from regensus.roads.iso8608 import iso8608_psd_temporal as iso8608_psd_temporal
     from regensus.roads.iso8608 import iso8608_variance as iso8608_variance
     from regensus.roads.parse import parse_road as parse_road
+    from regensus.roads.parse import parse_vehicle_road as parse_vehicle_road
     from regensus.roads.profile import Profile as Profile
     from regensus.roads.two_track import TRACK_MODELS as TRACK_MODELS
+    from regensus.roads.two_track import OneTrackRoad as OneTrackRoad
     from regensus.roads.two_track import TwoTrackISORoad as TwoTrackISORoad
+    from regensus.roads.two_track import as_two_track as as_two_track
     from regensus.roads.two_track import track_coherence as track_coherence

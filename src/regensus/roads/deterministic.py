@@ -233,6 +233,13 @@ class Bump(Road):
     def amplitude_m(self) -> float:
         return abs(self.height)
 
+    @property
+    def max_frequency(self) -> float:
+        """``2 u / L`` [Hz]: the end of the main lobe of the raised cosine's spectrum (its first zero, for a
+        crossing of ``T = L / u``), so that a run's Nyquist check asks for at least 4 samples per crossing; a
+        shorter bump would fall between the samples and be missed."""
+        return 2.0 * self.speed / self.length
+
     def check_bounds(self) -> None:
         check_number(f"the speed of the {self.describe()}", self.speed, unit="m/s", hi=MAX_SPEED_M_S)
         super().check_bounds()

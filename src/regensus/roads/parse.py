@@ -122,7 +122,11 @@ def parse_vehicle_road(spec: str, tracks: str | None = None, track_width_m: floa
             what = whose.get("bump" if kind == "pothole" else kind)
             raise SettingsError(
                 f"the track coherence ({tracks}) is read for iso: roads only; "
-                + (f"a {kind}: road's tracks are {what}" if what else f"a {kind or 'this'} road drives every wheel in phase")
+                + (
+                    f"a {kind}: road's tracks are {what}"
+                    if what
+                    else f"a {kind or 'this'} road drives every wheel in phase"
+                )
                 + ": drop the tracks setting (--tracks)"
             )
     if kind in ("csv", "crg"):

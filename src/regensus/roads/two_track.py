@@ -29,7 +29,6 @@ import scipy.fft
 
 from regensus.errors import InputFileError, SettingsError
 from regensus.roads.base import Road
-from regensus.roads.deterministic import Bump
 from regensus.roads.checks import (
     EDGE_RTOL,
     GRID_RTOL,
@@ -40,6 +39,7 @@ from regensus.roads.checks import (
     check_times,
     check_window,
 )
+from regensus.roads.deterministic import Bump
 from regensus.roads.iso8608 import (
     ISO_BAND,
     ISOBandRoad,
@@ -279,7 +279,7 @@ def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> n
             raise InputFileError(f"{kind} '{p}' does not exist or is not a regular file: check the path")
         if p.stat().st_size > MAX_CSV_BYTES:
             raise InputFileError(f"{kind} '{p}' is more than {MAX_CSV_BYTES / 2**20:.0f} MiB: thin or split it")
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark is not data
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"cannot read {kind} '{p}' ({type(exc).__name__}): check it is a text CSV file") from None
     lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
@@ -312,28 +312,6 @@ def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> n
     if len(rows) < 2:
         raise InputFileError(f"{kind} '{p}' needs at least 2 data rows ({names})")
     return np.array(rows, dtype=float)
-
-
-def csv_column_count(path) -> int | None:
-    """The number of columns of the first data row of a CSV file (after comments and one header line), or
-    None when the file cannot be read or has no numeric row (the reader then says why)."""
-    p = Path(path)
-    try:
-        if not p.is_file() or p.stat().st_size > MAX_CSV_BYTES:
-            return None
-        with p.open(encoding="utf-8") as fh:
-            for k, raw in enumerate(fh):
-                ln = raw.split("#", 1)[0].strip()
-                if not ln:
-                    continue
-                try:
-                    return len([float(x) for x in ln.replace(",", " ").split()])
-                except ValueError:
-                    if k > 64:  # not a header line: the reader reports it
-                        return None
-    except (OSError, UnicodeDecodeError):
-        return None
-    return None
 
 
 @dataclass(frozen=True, eq=False)

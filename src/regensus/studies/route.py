@@ -109,11 +109,20 @@ class SegmentSpec(_Strict):
                 raise ValueError("a profile segment needs speed_m_s or speed_km_h (> 0)")
             if self.road_class is not None or length:
                 raise ValueError("a profile segment takes its road and length from the profile: drop road_class/length")
+            if self.tracks is not None or self.seed is not None:  # not read: the profile's columns are the tracks
+                raise ValueError(
+                    "a profile segment takes its tracks from the profile's columns (two give identical tracks): "
+                    "drop tracks/seed"
+                )
         else:
             if self.road_class is None or not speed or not length:
                 raise ValueError(
                     "an ISO segment needs road_class, speed_m_s (or speed_km_h) and length_m (or length_km); "
                     "or give profile = 'file.csv' or speed_trace = 'file.csv'"
+                )
+            if self.seed is not None:  # not read: an ISO segment's statistics are exact spectral
+                raise ValueError(
+                    "an ISO segment is evaluated exactly in the frequency domain (no random road): drop seed"
                 )
         if speed and not self.speed > 0:
             raise ValueError("speed must be > 0 (a stop belongs in a speed_trace)")

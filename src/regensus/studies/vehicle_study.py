@@ -21,6 +21,7 @@ from regensus.analysis.vehicle import (
     VehicleFrequencyResponse,
     VehicleModes,
     VehicleRandomRoadStatistics,
+    check_half_car_seat,
     vehicle_frequency_response,
     vehicle_modes,
     vehicle_random_road_statistics,
@@ -348,7 +349,12 @@ def run_vehicle_study(
     tracks = check_tracks(tracks)
     check_class = _check_classes([check_class])[0]
     u_check = _check_speeds([check_speed_m_s])[0]
-    seat = tuple(float(x) for x in seat_position_m)
+    try:
+        x_seat, y_seat = (float(x) for x in seat_position_m)
+    except (TypeError, ValueError):
+        raise SettingsError(f"seat_position_m must be (x, y) [m], got {seat_position_m!r}") from None
+    check_half_car_seat(car.model, y_seat)  # before any analysis: the half car has no roll
+    seat = (x_seat, y_seat)
     if isinstance(route, str | Path):
         route = read_route(route)
     elif route is not None and not isinstance(route, Route):
