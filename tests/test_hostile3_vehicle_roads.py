@@ -552,9 +552,8 @@ def test_crg_road_is_the_same_tracks_as_a_three_column_csv(tmp_path, model):
     # oracle: the OpenCRG file's tracks at ±w_f/2 written as a 3-column CSV (read_crg's own profile, so only the
     # CSV's 17 significant digits differ: 1e-9 relative) — the same delay and, for the half car, the same mean
     pytest.importorskip("pycrg")
-    from test_roads_crg import V, write_crg
-
     from regensus.roads.crg import read_crg
+    from test_roads_crg import V, write_crg
 
     u = 0.1 * np.arange(200)  # 20 m of road, a different wave under each long section
     z = np.array([[0.005 * np.sin(2 * np.pi * x / 2.0 + 0.7 * j) for j in range(V.size)] for x in u])
