@@ -577,3 +577,53 @@ def test_study_api_seat_refusals(seat, message):
 
     with pytest.raises(SettingsError, match=message.replace("(", r"\(").replace(")", r"\)")):
         run_vehicle_study(seat_position_m=seat, model="half", duration_s=1.0)
+
+
+STUDY_REFUSALS = [
+    (["--tracks", "bogus"], "tracks must be one of"),
+    (["--classes", "Z"], "ISO 8608 classes"),
+    (["--speeds", "-1"], "speeds > 0"),
+    (["--speeds", "nan"], "speeds > 0"),
+    (["--duration", "0"], "duration must be > 0"),
+    (["--route", "missing.toml"], "does not exist"),
+    (["--preset", "li2019_car"], "not a vehicle"),
+    (["--set", "c_e_f=-1"], "c_e_f = -1.0 is invalid"),
+]
+
+
+@pytest.mark.parametrize("args, message", STUDY_REFUSALS)
+def test_study_vehicle_half_car_refusals(tmp_path, args, message):
+    base = ["study", "vehicle", "--classes", "C", "--speeds", "72", "--duration", "2", "--model", "half"]
+    line = run_error(*base, "-o", str(tmp_path / "s"), *args)
+    assert message in line, line
+
+
+@pytest.mark.parametrize("seat, message", [("nan,0", "seat x must be finite"), ("0,inf", "seat y must be finite")])
+def test_half_car_seat_not_finite_refused(seat, message):
+    line = run_error("random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "half", "--seat", seat)
+    assert message in line, line
+
+
+def test_half_car_time_series_road_is_the_mean_of_the_tracks(f, tmp_path):
+    # oracle: the written road columns are the mean of the file's two tracks at the front axle and L/u later at the
+    # rear (np.interp of the file's columns; 1e-12)
+    out = tmp_path / "ts"
+    run_json(
+        "simulate",
+        "-p",
+        SEDAN,
+        "-t",
+        "5",
+        "--model",
+        "half",
+        "--road",
+        f"csv:{f['left']}:8",
+        "-o",
+        str(out),
+        "--format",
+        "csv",
+    )
+    df = pd.read_csv(out / "simulation.csv")
+    x = SPEED * df["time_s"].to_numpy()
+    assert rel(df["road_f_m"], 0.5 * np.interp(x, D, hump(D))) < 1e-12
+    assert rel(df["road_r_m"], 0.5 * np.interp(x - 2.7, D, hump(D))) < 1e-12
