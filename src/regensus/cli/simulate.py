@@ -340,14 +340,14 @@ def simulate_vehicle_cli(preset, sets, model_name, road, tracks, duration, sampl
     data = {
         "preset": preset,
         "model": v.model,
-        "road": vehicle_road_description(road_in),
+        "road": vehicle_road_description(road_in, v.model),
         "wheelbase_delay_s": wheelbase_delay(v, road_in),
         **r.summary(),
         "body_acceleration_wk_rms": comfort_wk(r.time_s, r["heave_acceleration"]),
     }
     if output is not None:
         data.update(write_timeseries(r.to_dataframe(), output / "simulation", fmt))
-    emit(as_json, data, f"{preset} ({v.model} car): {vehicle_road_description(road_in)}")
+    emit(as_json, data, f"{preset} ({v.model} car): {vehicle_road_description(road_in, v.model)}")
 
 
 def tire_network_band(spec: str, frequency, car, law) -> tuple[float, float] | None:

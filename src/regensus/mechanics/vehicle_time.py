@@ -859,18 +859,23 @@ def simulate_vehicle(
             f"{sample_rate_hz / 2:.4g} Hz: use a sample rate above {2 * fmax:.4g} Hz"
         )
     t = np.arange(N) / float(sample_rate_hz)
-    return simulate_vehicle_samples(vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road))
+    return simulate_vehicle_samples(
+        vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road, vehicle.model)
+    )
 
 
 #: what the description of a road given in time says on a vehicle
 IN_PHASE = "under every wheel in phase (a four-post rig: a road given in time has no speed, no wheelbase delay)"
 
 
-def vehicle_road_description(road: Road) -> str:
-    """The road's one line as a vehicle runs it: a road given in space as it is (the two-track form), one given
-    in time with :data:`IN_PHASE`."""
+def vehicle_road_description(road: Road, model: str = "full") -> str:
+    """The road's one line as a vehicle runs it: a road given in space as it is (the two-track form; for the half
+    car ``model`` with the mean of each axle's tracks, :func:`corners_from_tracks`), one given in time with
+    :data:`IN_PHASE`."""
     two = as_two_track(road)
-    return f"{road.describe()} {IN_PHASE}" if two is None else two.describe()
+    if two is None:
+        return f"{road.describe()} {IN_PHASE}"
+    return two.describe() + (", the half car on the mean of each axle's two tracks" if model == "half" else "")
 
 
 __all__ = [

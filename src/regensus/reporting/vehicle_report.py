@@ -219,8 +219,8 @@ FRF_PANELS = (
 HALF_FRF_PANELS = (
     ("heave_acceleration", ("f", "r"), "heave acceleration, both axles in phase", "1/s²"),
     ("pitch_acceleration", ("f",), "pitch acceleration, front axle's road", "rad/(s²·m)"),
-    ("suspension_stroke_f", ("f",), "stroke f, front axle's road alone", "mm/mm"),
-    ("tire_load_f", ("f",), "tire load f (both front tires), front axle's road alone", "N/m"),
+    ("suspension_stroke_f", ("f",), "stroke f, f road alone", "mm/mm"),
+    ("tire_load_f", ("f",), "tire load f (both tires), f road alone", "N/m"),
 )
 
 
