@@ -627,3 +627,29 @@ def test_half_car_time_series_road_is_the_mean_of_the_tracks(f, tmp_path):
     x = SPEED * df["time_s"].to_numpy()
     assert rel(df["road_f_m"], 0.5 * np.interp(x, D, hump(D))) < 1e-12
     assert rel(df["road_r_m"], 0.5 * np.interp(x - 2.7, D, hump(D))) < 1e-12
+
+
+@pytest.mark.parametrize("model", ["full", "half"])
+def test_crg_sweep_samples_each_design_s_track_width(tmp_path, model):
+    # an OpenCRG surface is sampled at each design's front track width (a swept w_f moves the wheels on it).
+    # oracle: simulate_vehicle of that design on the file read at its w_f (exact: the same run)
+    pytest.importorskip("pycrg")
+    from regensus.design.sweep import load_sweep
+    from test_roads_crg import V, write_crg
+
+    u = 0.1 * np.arange(200)
+    z = np.array([[0.005 * np.sin(2 * np.pi * x / 2.0 + 0.7 * j) for j in range(V.size)] for x in u])
+    path = write_crg(tmp_path / "w.crg", z)
+    path.write_text(path.read_text().replace("REFERENCE_LINE_INCREMENT = 0.5", "REFERENCE_LINE_INCREMENT = 0.1"))
+    spec = SWEEP_TD.format(road=f"crg:{path}:10", model=model, duration=1.5, extra="").replace(
+        "c_e_f = { values = [1200.0, 2400.0] }", "w_f = { values = [1.4, 1.6] }"
+    )
+    (tmp_path / "s.toml").write_text(spec)
+    run_json("sweep", str(tmp_path / "s.toml"), "--output", str(tmp_path / "o"), "--serial")
+    df = load_sweep(tmp_path / "o").sort_values("design")
+    got = df["power_motor_mean_w"].to_numpy()
+    for i, w in enumerate((1.4, 1.6)):
+        v = Vehicle.from_preset(SEDAN, model, w_f=w)
+        s = simulate_vehicle(v, parse_vehicle_road(f"crg:{path}:10", None, w), 1.5, 500.0).summary()
+        assert got[i] == pytest.approx(s["power_motor_mean_w"], rel=1e-12)
+    assert abs(got[0] / got[1] - 1) > 1e-3  # the tracks moved with w_f
