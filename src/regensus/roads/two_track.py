@@ -10,7 +10,11 @@ Both tracks have the ISO 8608 displacement PSD ``G_d(n)``. Their cross-PSD is
 * ``"identical"``: ``γ = 1`` (both tracks the same profile: no roll input);
 * ``"independent"``: ``γ = 0``.
 
-The rear wheels follow the front wheels' tracks delayed by ``τ = (l_f + l_r) / u``.
+The rear wheels follow the front wheels' tracks delayed by ``τ = (l_f + l_r) / u``. Every road given in space
+(a speed) reaches a vehicle in this form (:func:`as_two_track`): an ISO 8608 road, a measured profile of one or
+two tracks, an OpenCRG surface, a bump or pothole across the lane (:class:`OneTrackRoad`). A road given in
+time (sine, chirp, stepped sine) has no speed and so no wheelbase delay: :func:`as_two_track` returns None and
+the vehicle runs it under every wheel in phase (a four-post rig, theory §9.2).
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from regensus.roads.checks import (
     check_times,
     check_window,
 )
+from regensus.roads.deterministic import Bump
 from regensus.roads.iso8608 import (
     ISO_BAND,
     ISOBandRoad,
@@ -43,7 +48,7 @@ from regensus.roads.iso8608 import (
     iso8608_psd_temporal,
     synthesis_length,
 )
-from regensus.roads.profile import profile_arrays
+from regensus.roads.profile import Profile, profile_arrays
 
 Tracks = Literal["isotropic", "identical", "independent"]
 TRACK_MODELS: tuple[str, ...] = ("isotropic", "identical", "independent")
@@ -274,7 +279,7 @@ def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> n
             raise InputFileError(f"{kind} '{p}' does not exist or is not a regular file: check the path")
         if p.stat().st_size > MAX_CSV_BYTES:
             raise InputFileError(f"{kind} '{p}' is more than {MAX_CSV_BYTES / 2**20:.0f} MiB: thin or split it")
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark is not data
     except (OSError, UnicodeDecodeError) as exc:
         raise InputFileError(f"cannot read {kind} '{p}' ({type(exc).__name__}): check it is a text CSV file") from None
     lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
@@ -307,28 +312,6 @@ def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> n
     if len(rows) < 2:
         raise InputFileError(f"{kind} '{p}' needs at least 2 data rows ({names})")
     return np.array(rows, dtype=float)
-
-
-def csv_column_count(path) -> int | None:
-    """The number of columns of the first data row of a CSV file (after comments and one header line), or
-    None when the file cannot be read or has no numeric row (the reader then says why)."""
-    p = Path(path)
-    try:
-        if not p.is_file() or p.stat().st_size > MAX_CSV_BYTES:
-            return None
-        with p.open(encoding="utf-8") as fh:
-            for k, raw in enumerate(fh):
-                ln = raw.split("#", 1)[0].strip()
-                if not ln:
-                    continue
-                try:
-                    return len([float(x) for x in ln.replace(",", " ").split()])
-                except ValueError:
-                    if k > 64:  # not a header line: the reader reports it
-                        return None
-    except (OSError, UnicodeDecodeError):
-        return None
-    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -467,3 +450,89 @@ class TwoTrackProfile(Road):
             f"two-track profile{src} ({self.distance.size} points, {self.distance[0]:g}-{self.distance[-1]:g} m) "
             f"at {self.speed:.4g} m/s"
         )
+
+
+# ----------------------------------------------------------------------------- one profile on both tracks
+@dataclass(frozen=True)
+class OneTrackRoad(Road):
+    """A road given in space with one profile across the lane (both tracks), crossed at constant speed
+    (theory §9.2): each axle meets it at its own time, the rear ``τ = L / u`` after the front.
+
+    Parameters
+    ----------
+    road : Bump
+        The profile under the front wheels, ``x(t)`` defined at every time (level road outside the bump),
+        with its ``speed`` [m/s]; the rear wheels see ``x(t − τ)``.
+    """
+
+    road: Bump
+
+    def __post_init__(self):
+        if not isinstance(self.road, Bump):
+            raise SettingsError(f"OneTrackRoad carries a Bump (bump or pothole), got {type(self.road).__name__}")
+
+    @property
+    def speed(self) -> float:
+        return self.road.speed
+
+    @property
+    def amplitude_m(self) -> float | None:
+        return self.road.amplitude_m
+
+    @property
+    def max_frequency(self) -> float | None:
+        return self.road.max_frequency
+
+    def check_bounds(self) -> None:
+        self.road.check_bounds()
+
+    def sample(self, t) -> np.ndarray:
+        """The profile under the front wheels [m] at ``t`` [s]."""
+        return self.road.sample(t)
+
+    def sample_tracks(self, t, track_width_m: float | None = None) -> np.ndarray:
+        """Left and right tracks under the front wheels [m], ``(N, 2)`` (the same profile)."""
+        x = self.road.sample(t)
+        return np.column_stack([x, x])
+
+    def sample_corners(self, t, delay_s: float | None, track_width_m: float | None = None) -> np.ndarray:
+        """Both tracks at the front and, delayed by ``delay_s`` [s] (>= 0), at the rear [m]: ``(N, 4)`` in
+        :data:`CORNER_COLUMNS` order (``(N, 2)`` with ``delay_s`` None); rear ``= x(t − τ)``, level before the
+        bump. ``track_width_m`` is ignored (one profile across the lane)."""
+        x = self.road.sample(t)
+        cols = [x, x]
+        if delay_s is not None:
+            tau = check_number("rear-axle delay", delay_s, lo=0.0, unit="s")
+            xr = self.road.sample(check_times(t) - tau)
+            cols += [xr, xr]
+        return np.column_stack(cols)
+
+    def describe(self) -> str:
+        return f"{self.road.describe()}, both tracks"
+
+
+#: the two-track road types: ``sample_corners(t, delay_s, track_width_m)`` and a ``speed`` [m/s]
+TWO_TRACK_ROADS = (TwoTrackISORoad, TwoTrackProfile, OneTrackRoad)
+
+
+def as_two_track(road: Road, tracks: str = "identical") -> TwoTrackISORoad | TwoTrackProfile | OneTrackRoad | None:
+    """The road as a vehicle meets it: two tracks under the front axle, the rear delayed by the wheelbase.
+
+    A two-track road is returned as it is; an :class:`~regensus.roads.ISO8608Road` becomes a
+    :class:`TwoTrackISORoad` of the same class, speed, seed and band with coherence ``tracks``; a measured
+    :class:`~regensus.roads.profile.Profile` becomes a :class:`TwoTrackProfile` with identical tracks (from its
+    first point at ``t = 0``); a :class:`~regensus.roads.deterministic.Bump` (bump, pothole) a
+    :class:`OneTrackRoad`. A road given in time (sine, chirp, stepped sine, any other) has no speed: None (the
+    vehicle then drives every wheel in phase, a four-post rig; theory §9.2).
+    """
+    from regensus.roads.iso8608 import ISO8608Road
+
+    if isinstance(road, TWO_TRACK_ROADS):
+        return road
+    if isinstance(road, ISO8608Road):
+        return TwoTrackISORoad(road.road_class, road.speed, tracks, None, road.seed, road.band)
+    if isinstance(road, Profile):
+        return TwoTrackProfile(road.distance, road.height, road.height, road.speed, source=road.source)
+    if isinstance(road, Bump):
+        return OneTrackRoad(road)
+    return None
