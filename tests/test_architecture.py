@@ -39,13 +39,19 @@ LAYERS: dict[str, int] = {
     "warmup": 4,
     # 5: studies / reproductions
     "studies": 5,
-    # 6: reporting
+    # 6: reporting, and the FMU export (siblings: neither imports the other)
     "reporting": 6,
+    "fmu": 6,
     # 7: the command line (and ``python -m regensus``, its entry point)
     "cli": 7,
     "__main__": 7,
 }
-SIBLINGS_APART = {("harvesting", "analysis"), ("analysis", "harvesting")}
+SIBLINGS_APART = {
+    ("harvesting", "analysis"),
+    ("analysis", "harvesting"),
+    ("fmu", "reporting"),
+    ("reporting", "fmu"),
+}
 
 
 def _modules() -> dict[str, Path]:
