@@ -16,7 +16,7 @@ from typing import Any
 
 import typer
 
-from regensus.cli import analyses, design, roads, route, simulate, studies
+from regensus.cli import analyses, design, fmu, roads, route, simulate, studies
 from regensus.cli.common import guard
 from regensus.errors import RegensusError
 
@@ -79,6 +79,7 @@ for _name, _fn in COMMANDS:
 for _name, _fn in STUDY_COMMANDS:
     study_app.command(_name)(guard(_fn))
 app.add_typer(study_app, name="study")
+app.add_typer(fmu.app, name="fmu")
 
 
 def main() -> None:

@@ -67,7 +67,8 @@ class FmuExport:
             "inputs": [v.name for v in m.inputs],
             "outputs": [v.name for v in m.outputs],
             "parameters": {p.name: p.value for p in m.parameters},
-            "fixed_at_export": dict(m.fixed),
+            "parameter_units": {p.name: p.unit for p in m.parameters},
+            **({"fixed_at_export": dict(m.fixed)} if m.fixed else {}),
             "harvested_power": m.harvest_note,
         }
 

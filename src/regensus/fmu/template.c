@@ -325,12 +325,6 @@ static double output(const Instance *c, int k) {
     return k == 4 * NC ? c->e_motor : c->e_harvest;
 }
 
-static fmi2Status check(Instance *c, const char *fn) {
-    if (!c) return fmi2Error;
-    (void)fn;
-    return fmi2OK;
-}
-
 /* ------------------------------------------------------------------ FMI 2.0 */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
