@@ -279,7 +279,7 @@ def export_fmu(
     path,
     substeps: int = 1,
     step_size: float = 1e-3,
-    stop_time: float = 10.0,
+    stop_time: float | None = None,
     identifier: str | None = None,
     tire_damping_frequency: float | None = None,
     compiler: str | None = "auto",
@@ -296,7 +296,7 @@ def export_fmu(
         Exact first-order-hold substeps per communication step (the ``substeps`` parameter's start value; the
         stepping is exact at any step, substeps only add states between communication points).
     step_size, stop_time : float
-        The DefaultExperiment's communication step and stop time [s].
+        The DefaultExperiment's communication step and stop time [s] (default: 10 s, or 10 steps if longer).
     identifier : str, optional
         The modelIdentifier (a C identifier). Default: the label (the preset's name), with ``_half`` or
         ``_full`` for a vehicle.
@@ -324,6 +324,8 @@ def export_fmu(
     ----------
     .. [1] regensus theory manual, docs/theory.md §11 (the FMU's stepping), §8.1–§8.2 (exact time stepping).
     """
+    if stop_time is None and isinstance(step_size, (int, float)) and not isinstance(step_size, bool):
+        stop_time = max(10.0, 10.0 * step_size) if math.isfinite(step_size) else 10.0
     p = _check_inputs(path, substeps, step_size, stop_time)
     model = fmu_model(system, identifier, tire_damping_frequency)
     headers = fmi_headers()
