@@ -198,6 +198,38 @@ def test_vehicle_in_fmpy_agrees_with_simulate_vehicle(fmus, key, road):
 
 
 @needs_cc
+@pytest.mark.parametrize("model", ["full", "half"])
+def test_vehicle_motors_motion_ratio_and_harvested_share(tmp_path, model):
+    """A linear motor at the front (c_e_f derived from k_e_f, k_f_f, R_int_f, R_load_f, through a motion ratio 0.8)
+    and c_e_r given with R_int_r, R_load_r at the rear: strokes and the energies as regensus's run and ledger
+    (harvested = Σ_corners R_load/(R_int + R_load) ∫ c_e ṡ² dt)."""
+    v = Vehicle.from_preset(
+        "generic_sedan",
+        model,
+        motion_ratio_f=0.8,
+        c_s_f=300.0,
+        k_e_f=40.0,
+        k_f_f=40.0,
+        R_int_f=0.5,
+        R_load_f=1.5,
+        c_e_r=1200.0,
+        R_int_r=1.0,
+        R_load_r=1.0,
+    )
+    exp = export_fmu(v, tmp_path / "m.fmu")
+    names = {p.name for p in exp.model.parameters}
+    assert {"k_e_f", "k_f_f", "R_int_f", "R_load_f", "c_e_r", "R_int_r", "R_load_r"} <= names
+    assert "c_e_f" not in names and "k_e_r" not in names
+    res = simulate_vehicle(v, TwoTrackISORoad("C", 20.0, seed=11), 2.0, FS)
+    want = _vehicle_oracle(v, res)
+    got = _run_fmpy(exp.path, [x.name for x in exp.model.inputs], res.time_s, res.road_m, [*want, "energy_harvested"])
+    for name, w in want.items():
+        assert _rel_peak(got[name], w) < RTOL_PEAK, name
+    share = np.array([0.75 if c.startswith("f") else 0.5 for c in v.corners])  # 1.5/2 front, 1/2 rear
+    assert got["energy_harvested"][-1] == pytest.approx(float(share @ res.ledger.dissipated_motor_j), rel=1e-9)
+
+
+@needs_cc
 def test_substeps_change_nothing_at_the_communication_points(fmus):
     """The stepping is exact at any step: 7 substeps give the same outputs as 1 (to rounding, 1e-11)."""
     qc, exp = fmus["li2019_car"]

@@ -202,6 +202,16 @@ def test_ok_identifier_is_a_c_name(paths):
     assert _ok(paths, "fmu", "export", "-p", "generic_sedan_emd", "-o", "OUT")["model_identifier"].isidentifier()
 
 
+def test_no_compiler_is_a_warning_line_and_in_the_json(paths, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path))  # no cc on it
+    monkeypatch.delenv("CC", raising=False)
+    res = runner.invoke(app, [*paths((*Q, "-o", "OUT")), "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["binary"] is None and any("no C compiler" in w for w in d["warnings"])
+    assert res.stderr.startswith("warning: no C compiler") and len(res.stderr.strip().splitlines()) == 1
+
+
 def test_fmu_group_without_a_command_shows_help():
     code, out, _ = run_main(["fmu"])
     assert code == 0 and "export" in out
