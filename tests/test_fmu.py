@@ -229,6 +229,30 @@ def test_vehicle_motors_motion_ratio_and_harvested_share(tmp_path, model):
     assert got["energy_harvested"][-1] == pytest.approx(float(share @ res.ledger.dissipated_motor_j), rel=1e-9)
 
 
+STIFF = {
+    "light-wheel-stiff-tire": {"m_u": 1.0, "k_t": 1e8},
+    "heavy-damping": {"m_u": 0.01, "k_t": 1e9, "c_e": 1e6},
+    "at-the-bounds": {"m_u": 1e-3, "k_t": 1e10},
+    "stiff-spring": {"k_s": 1e8, "c_e": 1e7},
+}
+
+
+@needs_cc
+@pytest.mark.parametrize("overrides", list(STIFF.values()), ids=list(STIFF))
+def test_stiff_designs_agree_with_simulate(tmp_path, overrides):
+    """Designs up to the parameters' bounds (‖Ā‖h up to ~3e3 at 1 kHz, ~13 doublings): still within 1e-9 of the
+    peak and of the ledger's energy (measured: ≤ 1.5e-10 of the peak, ≤ 4.6e-10 of the energy at m_u = 1 g,
+    k_t = 1e10 N/m; the C code does not balance Ā, regensus does, theory §11)."""
+    qc = rs.QuarterCar.from_preset("li2019_car", **overrides)
+    exp = export_fmu(qc, tmp_path / "stiff.fmu")
+    res = rs.simulate(qc, ROADS["iso"](), 2.0, FS)
+    want = _quarter_oracle(qc, res)
+    got = _run_fmpy(exp.path, ["x_g", "v_g"], res.time_s, res.road_m, [*want, "energy_motor"])
+    for name, w in want.items():
+        assert _rel_peak(got[name], w) < RTOL_PEAK, name
+    assert got["energy_motor"][-1] == pytest.approx(res.energy.dissipated_motor_j, rel=1e-9)
+
+
 @needs_cc
 def test_substeps_change_nothing_at_the_communication_points(fmus):
     """The stepping is exact at any step: 7 substeps give the same outputs as 1 (to rounding, 1e-11)."""
