@@ -161,6 +161,29 @@ def test_parameters_are_the_presets_tunable_symbols(fmus):
     assert {"k_e", "k_f", "R_int", "R_load", "b"} <= names and "c_e" not in names  # c_e derived in the C code
 
 
+@pytest.mark.parametrize("key", ["li2019_car", "wang_hybrid", "full", "half"])
+def test_every_parameter_has_the_range_regensus_accepts(fmus, key):
+    """min/max of each parameter are its regensus bounds (the C code refuses a value outside them)."""
+    from regensus.parameters.suspension import SuspensionParameters
+    from regensus.parameters.vehicle import VehicleParameters
+
+    md = fmpy.read_model_description(str(fmus[key][1].path))
+    cls = SuspensionParameters if key in ("li2019_car", "wang_hybrid") else VehicleParameters
+    for v in md.modelVariables:
+        if v.causality != "parameter" or v.name == "substeps":
+            continue
+        assert v.min is not None and v.max is not None, v.name
+        lo, hi = float(v.min), float(v.max)
+        assert lo <= float(v.start) <= hi, v.name
+        with pytest.raises(rs.errors.ParameterError):  # just outside the range: regensus refuses it too
+            cls(**{**_set_values(fmus[key][0]), v.name: hi * 1.5 + 1.0})
+
+
+def _set_values(system):
+    p = system.params
+    return {k: val for k, val in p.model_dump().items() if val is not None}
+
+
 # ------------------------------------------------------------------ agreement with regensus (fmpy)
 @needs_cc
 @pytest.mark.parametrize("road", sorted(ROADS))

@@ -272,6 +272,7 @@ FMI_BAD = [
     ("param-above-max", lambda s, vr: s.setReal([vr["k_s"]], [1e11])),
     ("param-inf", lambda s, vr: s.setReal([vr["c_e"]], [math.inf])),
     ("lead-zero", lambda s, vr: s.setReal([vr["lead"]], [0.0])),
+    ("ct-negative", lambda s, vr: s.setReal([vr["c_t"]], [-1.0])),
     ("input-nan", lambda s, vr: s.setReal([vr["x_g"]], [math.nan])),
     ("input-inf", lambda s, vr: s.setReal([vr["v_g"]], [-math.inf])),
     ("set-an-output", lambda s, vr: s.setReal([vr["tire_load"]], [1.0])),

@@ -161,7 +161,7 @@ def _bounds(model_cls, name: str) -> tuple[float, float]:
             v = getattr(m, attr, None)
             if v is not None:
                 hi = float(v)
-    if name.startswith("c_t") and not name.startswith("c_t_"):  # a constant, or 'law' (frozen at export)
+    if name in ("c_t", "c_t_f", "c_t_r"):  # a constant, or 'law' (frozen at export): the constant's range
         lo, hi = 0.0, DAMPING_MAX_NS_M
     if name.startswith("b") and lo == -math.inf:
         lo = 0.0
