@@ -360,6 +360,38 @@ def test_c_importer_without_python_agrees_with_simulate(fmus, tmp_path):
 
 
 @needs_cc
+@pytest.mark.skipif(shutil.which("nm") is None, reason="needs nm (binutils)")
+def test_the_binary_needs_only_libc_and_libm(fmus, tmp_path):
+    """The issue's pythonfmu FMU failed in a C importer on `undefined symbol: _Py_NoneStruct`: this one's
+    undefined symbols are a few of libc's and libm's, none of Python's."""
+    exp = fmus["full"][1]
+    _extract_sources(exp, tmp_path)
+    lib = tmp_path / "binaries" / "linux64" / f"{exp.identifier}.so"
+    out = subprocess.run(["nm", "-D", "--undefined-only", str(lib)], capture_output=True, text=True, check=True)
+    undefined = {ln.split()[-1].split("@")[0] for ln in out.stdout.splitlines() if ln.split()[0] == "U"}
+    assert undefined and not any(u.startswith(("Py", "_Py")) for u in undefined)
+    assert undefined <= {
+        "calloc",
+        "free",
+        "ldexp",
+        "log2",
+        "snprintf",
+        "vsnprintf",
+        "strcmp",
+        "memset",
+        "memcpy",
+        "ceil",
+        "fabs",
+        "pow",
+        "__stack_chk_fail",
+        "__memcpy_chk",
+        "__vsnprintf_chk",
+        "__snprintf_chk",
+        "isfinite",
+    }, undefined
+
+
+@needs_cc
 def test_c_importer_full_car(fmus, tmp_path):
     v, exp = fmus["full"]
     res = simulate_vehicle(v, TwoTrackISORoad("C", 20.0, seed=5), 2.0, FS)
