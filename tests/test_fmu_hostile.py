@@ -141,7 +141,7 @@ def test_ok_ct_law_frozen_at_the_wheel_hop(paths, tmp_path):
     d = _ok(paths, *Q, "-o", "OUT", "--set", "c_t=law")
     p = rs.QuarterCar.from_preset("li2019_car").params
     f = float(rs.mechanics.quarter_car.natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
-    assert d["fixed_at_export"]["tire_damping_frequency"] == pytest.approx(f, rel=1e-12)
+    assert d["fixed_at_export"]["tire_damping_frequency_hz"] == pytest.approx(f, rel=1e-12)
     assert d["parameters"]["c_t"] == pytest.approx(p.c_t_alpha * f**p.c_t_beta, rel=1e-12)
 
 

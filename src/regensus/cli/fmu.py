@@ -69,7 +69,11 @@ def export(
         step_size=step_size,
         tire_damping_frequency=tire_damping_frequency,
     )
-    emit(as_json, result.to_dict(), f"FMU of {preset}")
+    data = result.to_dict()
+    if not as_json:  # a human table: each parameter's value with its unit, in one table
+        units = data.pop("parameter_units")
+        data["parameters"] = {k: f"{v:.6g} {units[k]}" for k, v in data["parameters"].items()}
+    emit(as_json, data, f"FMU of {preset}")
 
 
 app.command("export")(guard(export))

@@ -68,7 +68,7 @@ class FmuExport:
             "outputs": [v.name for v in m.outputs],
             "parameters": {p.name: p.value for p in m.parameters},
             "parameter_units": {p.name: p.unit for p in m.parameters},
-            **({"fixed_at_export": dict(m.fixed)} if m.fixed else {}),
+            **({"fixed_at_export": {f"{k}_hz": v for k, v in m.fixed.items()}} if m.fixed else {}),
             "harvested_power": m.harvest_note,
         }
 
