@@ -548,3 +548,16 @@ def test_cli_export_writes_a_valid_fmu(tmp_path):
     md = fmpy.read_model_description(str(out))
     start = {v.name: v.start for v in md.modelVariables}
     assert float(start["c_s_f"]) == 2100.0
+
+
+def test_the_guid_follows_the_model_description(tmp_path):
+    """The same export twice has one GUID (reproducible); any start value changed gives another (an importer
+    caching binaries by GUID never mixes two models)."""
+    qc = rs.QuarterCar.from_preset("li2019_car")
+    guid = [
+        export_fmu(qc, tmp_path / "a.fmu", compiler=None).guid,
+        export_fmu(qc, tmp_path / "b.fmu", compiler=None).guid,
+        export_fmu(qc.with_overrides(k_s=22001.0), tmp_path / "c.fmu", compiler=None).guid,
+        export_fmu(qc, tmp_path / "d.fmu", substeps=2, compiler=None).guid,
+    ]
+    assert guid[0] == guid[1] and len(set(guid)) == 3

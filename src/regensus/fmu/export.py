@@ -331,7 +331,13 @@ def export_fmu(
     headers = fmi_headers()
     key = hashlib.sha256(
         "|".join(
-            [model.identifier, model.kind, model.rates_c, repr([(q.name, q.value) for q in model.parameters])]
+            [
+                model.identifier,
+                model.kind,
+                model.rates_c,
+                repr([(q.name, q.value) for q in model.parameters]),
+                repr((substeps, float(step_size), float(stop_time))),  # the other start values of the XML
+            ]
         ).encode()
     ).hexdigest()
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"regensus-fmu:{__version__}:{key}")) + "}"
