@@ -241,7 +241,7 @@ def slave(tmp_path_factory):
     from fmpy.fmi2 import FMU2Slave
 
     d = tmp_path_factory.mktemp("hostile")
-    exp = rs.fmu.export_fmu(rs.QuarterCar.from_preset("li2019_car"), d / "q.fmu")
+    exp = rs.export_fmu(rs.QuarterCar.from_preset("li2019_car"), d / "q.fmu")
     unzipped = fmpy.extract(str(exp.path), str(d / "x"))
     md = fmpy.read_model_description(str(exp.path))
     vr = {v.name: v.valueReference for v in md.modelVariables}

@@ -33,7 +33,7 @@ from regensus.version import __version__
 # stay fast: numpy, scipy and numba load only when a model or an analysis is touched.
 __getattr__, _lazy_dir, _LAZY = lazy.attach(
     __name__,
-    submodules=["roads"],
+    submodules=["fmu", "roads"],
     submod_attrs={
         "analysis.frequency": ["FrequencyResponse", "frequency_response"],
         "analysis.harmonic": ["HarmonicResult", "harmonic_response"],
@@ -41,6 +41,7 @@ __getattr__, _lazy_dir, _LAZY = lazy.attach(
         "analysis.modal": ["ModalResult", "modal_analysis", "natural_frequencies", "natural_frequencies_vs_inertance"],
         "analysis.random_road": ["RandomRoadStatistics", "random_road_statistics"],
         "analysis.vehicle": ["vehicle_frequency_response", "vehicle_modes", "vehicle_random_road_statistics"],
+        "fmu.export": ["export_fmu"],
         "mechanics.nonlinear": ["simulate_nonlinear"],
         "mechanics.vehicle": ["Vehicle"],
         "mechanics.vehicle_time": ["VehicleSimulationResult", "simulate_vehicle", "simulate_vehicle_samples"],
@@ -53,7 +54,7 @@ __getattr__, _lazy_dir, _LAZY = lazy.attach(
 )
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
-    from regensus import roads
+    from regensus import fmu, roads
     from regensus.analysis.frequency import FrequencyResponse, frequency_response
     from regensus.analysis.harmonic import HarmonicResult, harmonic_response
     from regensus.analysis.loop import ForceLoop, damper_loop, equivalent_damping, loop_work
@@ -69,6 +70,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         vehicle_modes,
         vehicle_random_road_statistics,
     )
+    from regensus.fmu.export import export_fmu
     from regensus.mechanics.nonlinear import simulate_nonlinear
     from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
     from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate, simulate_samples
@@ -80,7 +82,9 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
 
 
 __all__ = [  # the lazily imported names, then the errors and the version
+    "fmu",
     "roads",
+    "export_fmu",
     "vehicle_frequency_response",
     "vehicle_modes",
     "vehicle_random_road_statistics",
