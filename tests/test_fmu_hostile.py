@@ -342,3 +342,14 @@ def test_fmi_stiff_parameters_at_their_bounds_step(slave):
     assert s.getReal([vr["x_s"], vr["x_u"], vr["energy_motor"]]) == [0.0, 0.0, 0.0]
     s.terminate()
     s.freeInstance()
+
+
+def test_without_fmpy_the_export_says_how_to_get_the_headers(paths, tmp_path, monkeypatch):
+    """The FMI headers come from the installed fmpy: without it, one line naming the extra, and no file."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "fmpy" else real(name, *a))
+    code, out, err = run_main(paths((*Q, "-o", "OUT")))
+    assert code == 2 and err.count("\n") == 1 and "pip install 'regensus[fmu]'" in err, err
+    assert not (tmp_path / "out.fmu").exists()
