@@ -61,8 +61,9 @@ def test_vehicle_options_at_default_pass_on_quarter_car():
 # reproducer: `regensus random -c C -u 20 -p generic_sedan_emd --set c_e_f=0 ... c_t_r=0` (no damping at all)
 # reported a 3σ tire load of ~9e4 N on a 3.4 kN static corner load without a warning (the quarter car warns)
 def test_vehicle_random_warns_when_tire_leaves_road():
-    undamped = [f"--set={n}_{a}=0" for n in ("c_e", "c_s", "c_t") for a in "fr"]
-    out = run_json("random", "-c", "C", "-u", "20", "-p", "generic_sedan_emd", *undamped)
+    # nearly undamped (c_e = 5 N·s/m per corner, ζ ≈ 7e-4: resolved by the refined grid); fully undamped is refused
+    light = [f"--set={n}_{a}={5 if n == 'c_e' else 0}" for n in ("c_e", "c_s", "c_t") for a in "fr"]
+    out = run_json("random", "-c", "C", "-u", "20", "-p", "generic_sedan_emd", *light)
     worst = max(out["corners"].values(), key=lambda c: c["tire_load_rms"])
     # oracle: the check's own criterion, 3σ of the dynamic tire load against the static load (m_s l/(2L) + m_u) g
     assert 3 * worst["tire_load_rms"] > 10 * 3395.0

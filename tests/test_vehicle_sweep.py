@@ -83,7 +83,7 @@ def test_low_damping_needs_a_finer_grid():
     # oracle: state-space path at 8001 points; the grid the message names meets the stated 1e-4
     assert got["power_motor_w"][0] == pytest.approx(ref["power_motor_w"], rel=1e-4)
     assert got["body_acceleration_rms"][0] == pytest.approx(ref["body_acceleration_rms"], rel=1e-4)
-    with pytest.raises(ResultCheckError, match="no suspension damping"):
+    with pytest.raises(ParameterError, match="mode .* is undamped"):  # an infinite variance is refused, exit 2
         vehicle_spectral_statistics({"c_e_f": [0.0], "c_e_r": [0.0]}, BASE, "C", 20.0)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from regensus.checks import require_finite, require_fraction
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar, natural_frequencies
+from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads.checks import check_array, check_number
 
 #: mode names, in ascending order of natural frequency
@@ -146,6 +147,54 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
     for z in result.damping_ratios:  # a passive system's eigenvalues lie in the closed left half-plane
         require_fraction("damping ratio", float(z), what)
     return result
+
+
+def quarter_car_poles(params) -> tuple[np.ndarray, np.ndarray]:
+    """Natural frequencies [Hz] and damping ratios [-] of the body and wheel-hop modes, vectorised over designs.
+
+    ``params`` is a :class:`SuspensionParameters` (arrays of shape ``(2,)``) or a mapping of design arrays of
+    shape ``(n,)`` or ``(n, 1)`` as :func:`regensus.analysis.harmonic.design_arrays` takes (shape ``(n, 2)``).
+    The modes are paired with the eigenvalues of ``A`` in ascending ``|λ|`` as :func:`modal_analysis` does, a
+    tire-damping law evaluated at each mode's undamped natural frequency; ``f_n = |λ| / 2π``, ``ζ = −Re λ / |λ|``
+    (theory §1.3). Used to grade and check the grids of the random-road integrals (theory §2.4).
+    """
+    from regensus.analysis.harmonic import design_arrays
+
+    d0 = design_arrays(params, 1.0)
+    shape = np.broadcast_shapes(*(np.shape(a) for a in d0.values()))
+    d0 = {k: np.broadcast_to(a, shape).reshape(-1) for k, a in d0.items()}
+    with np.errstate(all="ignore"):
+        fn0 = natural_frequencies(d0["m_s"], d0["m_u"], d0["k_s"], d0["k_t"], d0["b"])  # (n, 2)
+        n = fn0.shape[0]
+        fn, zeta = np.empty((n, 2)), np.empty((n, 2))
+        for i in range(2):
+            if isinstance(params, SuspensionParameters):
+                ct = np.broadcast_to(np.asarray(design_arrays(params, fn0[0, i])["c_t"], float), (n,))
+            elif "c_t_alpha" in params:
+                ct = np.broadcast_to(design_arrays(params, fn0[:, i].reshape(shape))["c_t"], shape).reshape(-1)
+            else:
+                ct = d0["c_t"]
+            m_s, m_u, b = d0["m_s"], d0["m_u"], d0["b"]
+            det = m_s * m_u + b * (m_s + m_u)
+            Mi = np.stack([np.stack([m_u + b, b], -1), np.stack([b, m_s + b], -1)], -2) / det[:, None, None]
+            k1, k2, c1 = d0["k_s"], d0["k_t"], d0["c_s"] + d0["c_e"]
+            K = np.stack([np.stack([k1, -k1], -1), np.stack([-k1, k1 + k2], -1)], -2)
+            C = np.stack([np.stack([c1, -c1], -1), np.stack([-c1, c1 + ct], -1)], -2)
+            A = np.zeros((n, 4, 4))
+            A[:, 0, 2] = A[:, 1, 3] = 1.0
+            A[:, 2:, :2] = -Mi @ K
+            A[:, 2:, 2:] = -Mi @ C
+            ok = np.all(np.isfinite(A), axis=(1, 2))
+            ev = np.full((n, 4), np.nan, complex)
+            if np.any(ok):
+                ev[ok] = np.linalg.eigvals(A[ok])
+            ev = np.take_along_axis(ev, np.argsort(np.abs(ev), axis=1), axis=1)
+            lam = ev[:, 2 * i]
+            fn[:, i] = np.abs(lam) / (2 * np.pi)
+            zeta[:, i] = -lam.real / np.abs(lam)
+    if isinstance(params, SuspensionParameters):
+        return fn[0], zeta[0]
+    return fn, zeta
 
 
 def undamped_modes(K: np.ndarray, M: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:

@@ -26,10 +26,16 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.integrate import simpson
-
 from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.harmonic import harmonic_response
+from regensus.analysis.modal import MODES, quarter_car_poles
+from regensus.analysis.spectral_grid import (
+    MIN_DAMPING_RATIO,
+    check_resolution,
+    log_grid,
+    refined_grid,
+    require_damped,
+)
 from regensus.checks import G_ACC, check_speed, check_stroke, plausibility, require_finite, require_memory
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
@@ -216,23 +222,39 @@ def spectral_statistics(
             f"params must be SuspensionParameters or a mapping of design arrays, got {type(params).__name__}"
         )
     f, G = _frequency_grid(road_class, speed_m_s, band, n_points, n_designs)
+    band_hz = (float(f[0]), float(f[-1]))
+    what = f"random-road statistics (ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s)"
     if not isinstance(params, SuspensionParameters):
         params = {
             k: (np.reshape(v, (-1, 1)) if np.ndim(v) > 0 and not isinstance(v, (str, bytes)) else v)
             for k, v in params.items()
         }
+    fn, zeta = quarter_car_poles(params)  # the grid must resolve every mode (theory §2.4)
+    fix = "give it suspension damping (c_s or c_e > 0)"
+    if isinstance(params, SuspensionParameters):
+        require_damped(fn, zeta, MODES, what, fix)
+        f, wts = refined_grid(band_hz, f.size, fn, zeta)  # bisected around lightly damped modes
+        G = iso8608_psd_temporal(f, road_class, speed_m_s)
+        wk2 = weighting_magnitude(f, "Wk") ** 2
+    else:
+        low = np.flatnonzero(~np.all(zeta >= MIN_DAMPING_RATIO, axis=1))
+        if low.size:
+            require_damped(fn[low[0]], zeta[low[0]], MODES, f"{what}: design {int(low[0])}", fix)
+        check_resolution(band_hz, f.size, fn, zeta, what)
+        wts = log_grid(band_hz, f.size)[1]
+        wk2 = _wk_squared(band_hz[0], band_hz[1], f.size)
     h = harmonic_response(params, f, 1.0)
-    Gf, lnf = G * f, np.log(f)
+    Gw = G * wts
 
-    def integral(y2):  # ∫ y² G df = ∫ y² G f d(ln f)
-        return simpson(np.broadcast_to(y2, h.power_motor_w.shape) * Gf, x=lnf, axis=-1)
+    def integral(y2):  # ∫ y² G df = Σ_k w_k y²(f_k) G(f_k): Simpson's rule in ln f
+        return np.sum(np.broadcast_to(y2, h.power_motor_w.shape) * Gw, axis=-1)
 
     with np.errstate(all="ignore"):  # overflow is caught by the check below
         out = {
             "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
             # ISO 2631-1 Wk: σ_w² = ∫ |W_k(f)|² |H_BA(f)|² G_d(f) df (theory §9.4)
             "body_acceleration_wk_rms": np.sqrt(
-                integral(h.body_acceleration_peak**2 * _wk_squared(f[0], f[-1], f.size))
+                integral(h.body_acceleration_peak**2 * wk2)
             ),
             "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
             "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
@@ -243,8 +265,8 @@ def spectral_statistics(
             "power_tire_w": integral(2 * h.power_tire_w),
             "power_load_w": integral(2 * h.power_load_w),
         }
-    require_finite(out, f"random-road statistics (ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s)")
-    return {"band_hz": (float(f[0]), float(f[-1])), **out}
+    require_finite(out, what)
+    return {"band_hz": band_hz, **out}
 
 
 def random_road_statistics(

@@ -18,6 +18,7 @@ import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.modal import undamped_modes
+from regensus.analysis.spectral_grid import refined_grid, require_damped
 from regensus.checks import require_finite, require_fraction, require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import CORNER_OUTPUTS, FULL_CORNERS, HALF_CORNERS, Vehicle
@@ -125,6 +126,14 @@ def vehicle_modes(vehicle: Vehicle) -> VehicleModes:
     ----------
     .. [1] regensus theory manual, docs/theory.md §9.1.
     """
+    out = _vehicle_modes(vehicle)
+    for z in out.damping_ratios:
+        require_fraction("damping ratio", float(z), f"modal analysis of {vehicle.label or 'the vehicle'}")
+    return out
+
+
+def _vehicle_modes(vehicle: Vehicle) -> VehicleModes:
+    """:func:`vehicle_modes` without the check of the damping ratios' range (an undamped mode's may be −1e-16)."""
     _check_vehicle(vehicle)
     what = f"modal analysis of {vehicle.label or 'the vehicle'}"
     M, K = vehicle.mass_matrix(), vehicle.stiffness_matrix()
@@ -161,8 +170,6 @@ def vehicle_modes(vehicle: Vehicle) -> VehicleModes:
     require_finite(
         {"natural frequencies": fn, "damped frequencies": fd, "damping ratios": zeta, "mode shapes": shapes}, what
     )
-    for z in zeta:
-        require_fraction("damping ratio", float(z), what)
     return out
 
 
@@ -409,8 +416,6 @@ def vehicle_random_road_statistics(
     .. [1] regensus theory manual, docs/theory.md §9.2.
     """
     _check_vehicle(vehicle)
-    from scipy.integrate import simpson
-
     tracks = check_tracks(tracks)
     u = check_number("speed", speed_m_s, lo=0.0, strict=True, unit="m/s")
     try:
@@ -425,20 +430,29 @@ def vehicle_random_road_statistics(
     lo, hi = (check_number("band", b, lo=0.0, strict=True, unit="cycles/m") for b in band)
     if not lo < hi:
         raise SettingsError(f"band must be (n_min, n_max) with n_min < n_max, got {band!r}")
-    f = np.geomspace(lo * u, hi * u, int(n_points) | 1)
+    what = f"random-road statistics of {vehicle.label or 'the vehicle'} (class {road_class.upper()} at {u:g} m/s)"
+    band_hz = (lo * u, hi * u)
+    if not (band_hz[0] > 0 and math.isfinite(band_hz[1])):
+        raise SettingsError(f"the band's temporal frequencies n u = {band_hz[0]:.3g}-{band_hz[1]:.3g} Hz are not usable")
+    # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §2.4)
+    modes = _vehicle_modes(vehicle)
+    require_damped(
+        modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names, what,
+        "give every corner suspension damping (c_s_f/c_e_f and c_s_r/c_e_r > 0)",
+    )
+    f, wts = refined_grid(band_hz, int(n_points), modes.natural_frequencies_hz, modes.damping_ratios)
     require_memory(f.size * BYTES_PER_FREQUENCY, "the random-road statistics", "use fewer points")
     H = _transfer(vehicle, f)
     S = corner_cross_spectra(vehicle, f, road_class, u, tracks)
     # diagonal of H S Hᴴ per output: Σ_jk H_yj S_jk conj(H_yk)
     Syy = np.einsum("fyj,fjk,fyk->fy", H, S, H.conj()).real
-    var = simpson(Syy * f[:, None], x=np.log(f), axis=0)
+    var = wts @ Syy  # Simpson's rule in ln f
     names = list(vehicle.outputs)
     seat = H[:, names.index("heave_acceleration")] + x_seat * H[:, names.index("pitch_acceleration")]
     if vehicle.model == "full":
         seat = seat + y_seat * H[:, names.index("roll_acceleration")]
     S_seat = np.einsum("fj,fjk,fk->f", seat, S, seat.conj()).real
-    wk = float(math.sqrt(max(simpson(S_seat * weighting_magnitude(f, "Wk") ** 2 * f, x=np.log(f)), 0.0)))
-    what = f"random-road statistics of {vehicle.label or 'the vehicle'} (class {road_class.upper()} at {u:g} m/s)"
+    wk = float(math.sqrt(max(float(wts @ (S_seat * weighting_magnitude(f, "Wk") ** 2)), 0.0)))
     require_finite({"variances": var}, what)
     if np.any(var < -1e-12 * np.max(np.abs(var))):
         raise ResultCheckError(f"{what}: a negative variance")
@@ -460,11 +474,11 @@ def vehicle_random_road_statistics(
     iw = f[:, None] * 2 * np.pi
     for i, c in enumerate(vehicle.corners):
         Sdd = Syy[:, names.index(f"tire_deflection_{c}")]
-        p_tire = float(r["c_t"][i] * simpson(Sdd * iw[:, 0] ** 2 * f, x=np.log(f)))
+        p_tire = float(r["c_t"][i] * (wts @ (Sdd * iw[:, 0] ** 2)))
         corners[c]["power_tire_w"] = p_tire
         corners[c]["power_absorbed_w"] = corners[c]["power_damper_w"] + corners[c]["power_motor_w"] + p_tire
     return VehicleRandomRoadStatistics(
-        road_class.upper(), u, tracks, (float(f[0]), float(f[-1])), rms, corners, wk, (x_seat, y_seat), vehicle.label
+        road_class.upper(), u, tracks, band_hz, rms, corners, wk, (x_seat, y_seat), vehicle.label
     )
 
 

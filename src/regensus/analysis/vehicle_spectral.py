@@ -16,6 +16,15 @@ from typing import Any
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
+from regensus.analysis.spectral_grid import (
+    DAMPING_PER_SPACING,
+    MIN_DAMPING_RATIO,
+    check_resolution,
+    require_damped,
+    simpson_weights,
+    unresolved,
+)
+from regensus.analysis.vehicle import _vehicle_modes
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
@@ -28,10 +37,11 @@ from regensus.roads.two_track import check_tracks, track_coherence
 #: default log-grid size: relative error ≤ 2e-6 against 8001 points for generic_sedan_emd designs with modal
 #: damping ratios ≥ 0.11 (≤ 1e-4 whenever ζ ≥ :func:`required_damping_ratio`, 0.097 for this grid)
 DEFAULT_N_POINTS = 201
-#: Simpson's rule in ``ln f`` on a log grid of spacing ``Δ = ln(f_max/f_min)/(N − 1)`` integrates a resonance
-#: of damping ratio ζ to a relative error ≤ 1e-4 when ``ζ ≥ DAMPING_PER_SPACING · Δ`` (measured: ζ = 3 Δ gives
-#: ≤ 2.5e-5, ζ = 2 Δ 5e-4; 3.5 leaves room for the per-corner estimate of ζ, ~10 % above the modal one)
-DAMPING_PER_SPACING = 3.5
+#: the per-corner estimate of the damping ratios screens the designs: those it puts below SCREEN times the
+#: ratio the grid resolves get their exact poles (measured on 3000 random generic_sedan_emd designs over
+#: c_e, I_x, I_y, k_arb, m_s, b, k_s, k_t, m_u and the motion ratio: the estimate is 0.29–5.3 times the exact
+#: smallest modal damping ratio; the exact check costs ~25 µs per screened design, measured 3–8 % of a sweep)
+SCREEN = 8.0
 #: designs per kernel call (bounds the per-design matrices and road factors held at once)
 BLOCK = 4096
 #: metrics of the body (the quarter car's names for heave at the centre of gravity)
@@ -85,14 +95,6 @@ def required_damping_ratio(n_points: int, band_hz: tuple[float, float]) -> float
     """The smallest modal damping ratio the grid of ``n_points`` log points over ``band_hz`` [Hz] resolves to
     1e-4: ``DAMPING_PER_SPACING · ln(f_max/f_min) / (N − 1)`` [-]."""
     return DAMPING_PER_SPACING * math.log(band_hz[1] / band_hz[0]) / (n_points - 1)
-
-
-def simpson_weights(n: int, h: float) -> np.ndarray:
-    """Composite Simpson weights of ``n`` (odd) equally spaced points of spacing ``h``."""
-    w = np.full(n, 2.0)
-    w[1::2] = 4.0
-    w[0] = w[-1] = 1.0
-    return w * h / 3.0
 
 
 def design_arrays(designs: Mapping[str, np.ndarray], base: VehicleParameters, validate: bool = True):
@@ -332,13 +334,17 @@ def vehicle_spectral_statistics(
     ------
     ParameterError
         For an unknown name or a value out of range.
+        For a design with an undamped mode (damping ratio below
+        :data:`~regensus.analysis.spectral_grid.MIN_DAMPING_RATIO`), naming the mode.
     SettingsError
-        For bad settings, or a design with a modal damping ratio (estimated per corner: the wheel hop's
-        ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``, the body's ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the
-        corner's static body mass ``m_c``) below :func:`required_damping_ratio` of the grid: it names the
-        ``n_points`` that resolves it.
+        For bad settings, or a design with a mode the grid does not resolve (damping ratio below
+        :func:`required_damping_ratio`, half-power bandwidth under 3.5 grid spacings; theory §2.4): it names the
+        ``n_points`` that resolves it. The designs are screened with a per-corner estimate of the damping
+        ratios (the wheel hop's ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``, the body's
+        ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the corner's static body mass ``m_c``); those below
+        :data:`SCREEN` times the resolved ratio are checked on their exact poles.
     ResultCheckError
-        When a variance is not finite or negative, or a design's dynamic stiffness is singular (undamped).
+        When a variance is not finite or negative, or a design's dynamic stiffness is singular.
 
     Notes
     -----
@@ -403,7 +409,7 @@ def vehicle_spectral_statistics(
         sub = {k: v[s : s + BLOCK] for k, v in cols.items()}
         m = min(BLOCK, n - s)
         K, M, C, r, g, (wb, w_f, w_r) = system_arrays(base, sub, m, model)
-        _check_damping(r, base, sub, m, model, zeta_min, nf, s)
+        _check_damping(r, base, sub, m, model, zeta_min, nf, s, K, M, C, (float(f[0]), float(f[-1])), what)
         R, sgn = road_factor(f, G_d, u, tracks, model, w_f, w_r)
         keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
         R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
@@ -421,8 +427,14 @@ def vehicle_spectral_statistics(
     return res
 
 
-def _check_damping(r, base, cols, n, model, zeta_min, nf, offset) -> None:
-    """:class:`SettingsError` when a design's estimated modal damping ratio is below what the grid resolves."""
+def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> None:
+    """Refuse a design with an undamped mode (:class:`ParameterError`) or a mode the grid does not resolve
+    (:class:`SettingsError` giving the ``n_points`` that would, theory §2.4).
+
+    A per-corner estimate of the damping ratios screens the designs (it costs nothing); the designs it puts
+    below ``SCREEN · zeta_min`` get their exact poles, the eigenvalues of the state matrix ``[[0, I], [−M⁻¹K,
+    −M⁻¹C]]``, and the check of :func:`~regensus.analysis.spectral_grid.check_resolution` on them.
+    """
     c = r["c_s"] + r["c_e"]
     zw = (c + r["c_t"]) / (2.0 * np.sqrt((r["k_s"] + r["k_t"]) * (r["m_u"] + r["b"])))
     m_s = cols["m_s"] if "m_s" in cols else np.full(n, float(base.m_s))
@@ -432,27 +444,36 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset) -> None:
     m_c = (1.0 if model == "full" else 2.0) * m_s[:, None] * share / (2.0 * (l_f + l_r))[:, None]
     k_series = r["k_s"] * r["k_t"] / (r["k_s"] + r["k_t"])
     zb = c / (2.0 * np.sqrt(k_series * m_c))
-    zeta = np.minimum(zw, zb).min(axis=1)
-    low = np.flatnonzero(zeta < zeta_min)
+    with np.errstate(all="ignore"):
+        zeta = np.minimum(zw, zb).min(axis=1)
+    sus = np.flatnonzero(~(zeta >= SCREEN * zeta_min))
+    if not sus.size:
+        return
+    nq = K.shape[1]
+    A = np.zeros((sus.size, 2 * nq, 2 * nq))
+    A[:, :nq, nq:] = np.eye(nq)
+    Mi = np.linalg.inv(M[sus])
+    A[:, nq:, :nq] = -Mi @ K[sus]
+    A[:, nq:, nq:] = -Mi @ C[sus]
+    ev = np.linalg.eigvals(A)
+    ev = np.where(ev.imag >= 0, ev, np.nan)  # one of each conjugate pair
+    with np.errstate(all="ignore"):
+        fn = np.abs(ev) / (2.0 * np.pi)
+        zt = np.where(np.isnan(ev), np.inf, -ev.real / np.abs(ev))
+    low = np.flatnonzero(np.min(zt, axis=1) < MIN_DAMPING_RATIO)
     if low.size:
-        i = int(low[np.argmin(zeta[low])])
-        z = float(zeta[i])
-        need = _points_for(z, nf, zeta_min)
-        if z <= 0:
-            raise ResultCheckError(
-                f"design {offset + i} has no suspension damping (c_s + c_e = 0): its variances are unbounded; "
-                "give it damping"
-            )
-        raise SettingsError(
-            f"design {offset + i} has a damping ratio of about {z:.3g}, below the {zeta_min:.3g} that n_points = "
-            f"{nf} resolves to 1e-4: set n_points to at least {need}, or raise its damping"
-        )
-
-
-def _points_for(z: float, nf: int, zeta_min: float) -> int:
-    if z <= 0:
-        return 100_001
-    return int(min(100_001, math.ceil((nf - 1) * zeta_min / z) + 1)) | 1
+        i = int(sus[low[0]])
+        vehicle = Vehicle(base.with_overrides({k: float(v[i]) for k, v in cols.items()}), model)
+        modes = _vehicle_modes(vehicle)
+        fix = "give every corner suspension damping (c_s/c_e of both axles > 0)"
+        require_damped(modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names,
+                       f"{what}: design {offset + i}", fix)
+        raise ParameterError(f"{what}: design {offset + i} has an undamped mode; {fix}")
+    fn = np.where(np.isfinite(zt), fn, 1.0)
+    bad = np.any(unresolved(band_hz, nf, fn, zt), axis=1)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        check_resolution(band_hz, nf, fn[k : k + 1], zt[k : k + 1], what, offset + int(sus[k]))
 
 
 def _fill(res, out, r, corners, nb, sl, model) -> None:
