@@ -29,6 +29,7 @@ from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_momen
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS, MODELS, Vehicle
+from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
 from regensus.parameters.vehicle import CORNER_SYMBOLS, VehicleParameters, vehicle_parameter_names
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
 from regensus.roads.checks import check_number
@@ -141,6 +142,14 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
     """
     p = base.corner(axle)  # type: ignore[arg-type]
     sw = {s: cols[f"{s}_{axle}"] for s in CORNER_SYMBOLS if f"{s}_{axle}" in cols}
+    nonlinear = [f"{s}_{axle}" for s in p.nonlinear_elements] + [
+        f"{s}_{axle}" for s in sw if s in LINEAR_DEFAULTS or s in SHAPE_DEFAULTS
+    ]
+    if nonlinear:  # the spectral model is linear: the element would be dropped
+        raise ParameterError(
+            f"{', '.join(nonlinear)}: the half and full car take linear dampers (friction, asymmetric dampers, "
+            "stops and the rectifier run on the quarter car: simulate, loop)"
+        )
 
     def get(s: str) -> np.ndarray:
         if s in sw:

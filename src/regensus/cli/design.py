@@ -441,7 +441,12 @@ def sweep(
 
     if workers is not None and workers < 1:
         raise SettingsError("--workers must be >= 1")
-    overrides = assignments(set_)
+    from regensus.parameters.overrides import all_parameter_names, parse_assignment
+    from regensus.parameters.vehicle import vehicle_parameter_names
+
+    # the preset (a quarter car or a vehicle) checks the names: parse against both namespaces here
+    names = sorted(set(all_parameter_names()) | set(vehicle_parameter_names()))
+    overrides = dict(parse_assignment(s, names) for s in (set_ or []))
     spec = SweepSpec.from_toml(sweep_file, preset, overrides)
     run = run_sweep(
         spec,

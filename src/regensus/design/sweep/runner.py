@@ -191,6 +191,11 @@ def check_arguments(spec, out, scheduler, n_workers, serial, progress, client, e
         raise SettingsError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r:.40}")
     if engine == "serial" and (scheduler or client is not None):
         raise SettingsError("give either a scheduler (or client) or engine 'serial', not both")
+    if n_workers is not None and (serial or engine == "serial"):
+        how = "serial=True (--serial)" if serial else "engine 'serial' (--engine serial)"
+        raise SettingsError(
+            f"n_workers (--workers) sizes a Dask cluster, but {how} computes in this process: give one of them"
+        )
     if engine == "dask" and serial:
         raise SettingsError("give either serial=True (--serial) or engine 'dask', not both")
     if command is not None and not isinstance(command, str):

@@ -398,8 +398,20 @@ class SweepSpec(StrictModel):
             return cls(**data)
         except ValidationError as e:
             err = e.errors()[0]
-            loc = ".".join(str(x) for x in err["loc"])
+            # pydantic's validator and union-member names (``function-before[refuse_bool(), float]``) are no keys
+            keys = [str(x) for x in err["loc"] if not any(c in str(x) for c in "[]()")]
+            loc = ".".join(keys)
             msg = err["msg"].replace("Value error, ", "")
+            if len(keys) == 2 and keys[0] == "set" and isinstance(data.get("set"), dict):
+                val = data["set"].get(keys[1])
+                if isinstance(val, (list, dict)):
+                    kind = "a list" if isinstance(val, list) else "a table"
+                    hint = (
+                        ': give the OCV curve as a file, ocv_table = "ocv.csv" (columns soc, ocv_v)'
+                        if keys[1] in ("ocv_soc", "ocv_v")
+                        else ""
+                    )
+                    msg = f"set takes one number, word or none per name, got {kind}{hint}"
             if err["type"] == "extra_forbidden":
                 msg = "unknown key (see examples/sweep_harmonic.toml for the format)"
             raise InputFileError(f"{source}: {loc or 'top level'}: {msg}") from None
@@ -517,6 +529,28 @@ class SweepSpec(StrictModel):
                 f"{-(-self.n_designs // MAX_CHUNKS)}"
             )
 
+    def refuse_vehicle_nonlinear(self) -> None:
+        """:class:`SettingsError` for a nonlinear damper element (friction, asymmetric damper, stops, the motion
+        rectifier, a damper map, screw efficiencies; theory §10.1) in ``set`` or among the design parameters of a
+        vehicle preset: the half and full car take linear dampers, so the element would be dropped."""
+        from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
+
+        where = "friction, asymmetric dampers, stops and the rectifier run on a quarter-car preset"
+        for axle in ("f", "r"):
+            given = [f"{n}_{axle}" for n in self.base.corner(axle).nonlinear_elements]
+            if given:
+                raise SettingsError(
+                    f"set gives {', '.join(given)} (a nonlinear damper), but the half and full car of a "
+                    f"{self.analysis} sweep take linear dampers: remove it ({where})"
+                )
+        for name in self.design.parameters:
+            stem, _, axle = name.rpartition("_")
+            if axle in ("f", "r") and (stem in LINEAR_DEFAULTS or stem in SHAPE_DEFAULTS):
+                raise SettingsError(
+                    f"design parameter '{name}' is a nonlinear damper element, and the half and full car take linear "
+                    f'dampers: sweep it on a quarter-car preset (analysis = "time_domain")'
+                )
+
     def validate_vehicle(self) -> None:
         """The checks of a vehicle preset: the analysis, the parameter names and ranges, the outputs."""
         from regensus.analysis.vehicle_spectral import vehicle_metrics
@@ -550,6 +584,7 @@ class SweepSpec(StrictModel):
             vals = np.asarray(r.values if r.values is not None else [r.min, r.max], float)
             for v in (float(vals.min()), float(vals.max())):
                 self.base.with_overrides({name: v})  # ParameterError naming the parameter and its range
+        self.refuse_vehicle_nonlinear()
         if self.analysis == "time_domain":
             if self.time_domain.tire_damping_frequency_hz is not None:
                 raise SettingsError(
