@@ -14,7 +14,7 @@ from regensus.analysis.vehicle_spectral import (
     vehicle_spectral_statistics,
 )
 from regensus.design.sweep import SweepSpec, load_sweep, run_sweep
-from regensus.errors import ParameterError, ResultCheckError, SettingsError
+from regensus.errors import ParameterError, SettingsError
 from regensus.mechanics.vehicle import Vehicle
 
 BASE = Vehicle.from_preset("generic_sedan_emd")

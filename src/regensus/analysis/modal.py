@@ -156,7 +156,7 @@ def quarter_car_poles(params) -> tuple[np.ndarray, np.ndarray]:
     shape ``(n,)`` or ``(n, 1)`` as :func:`regensus.analysis.harmonic.design_arrays` takes (shape ``(n, 2)``).
     The modes are paired with the eigenvalues of ``A`` in ascending ``|λ|`` as :func:`modal_analysis` does, a
     tire-damping law evaluated at each mode's undamped natural frequency; ``f_n = |λ| / 2π``, ``ζ = −Re λ / |λ|``
-    (theory §1.3). Used to grade and check the grids of the random-road integrals (theory §2.4).
+    (theory §1.3). Used to grade and check the grids of the random-road integrals (theory §8.3).
     """
     from regensus.analysis.harmonic import design_arrays
 

@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
 from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.harmonic import harmonic_response
 from regensus.analysis.modal import MODES, quarter_car_poles
@@ -229,7 +230,7 @@ def spectral_statistics(
             k: (np.reshape(v, (-1, 1)) if np.ndim(v) > 0 and not isinstance(v, (str, bytes)) else v)
             for k, v in params.items()
         }
-    fn, zeta = quarter_car_poles(params)  # the grid must resolve every mode (theory §2.4)
+    fn, zeta = quarter_car_poles(params)  # the grid must resolve every mode (theory §8.3)
     fix = "give it suspension damping (c_s or c_e > 0)"
     if isinstance(params, SuspensionParameters):
         require_damped(fn, zeta, MODES, what, fix)
@@ -253,9 +254,7 @@ def spectral_statistics(
         out = {
             "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
             # ISO 2631-1 Wk: σ_w² = ∫ |W_k(f)|² |H_BA(f)|² G_d(f) df (theory §9.4)
-            "body_acceleration_wk_rms": np.sqrt(
-                integral(h.body_acceleration_peak**2 * wk2)
-            ),
+            "body_acceleration_wk_rms": np.sqrt(integral(h.body_acceleration_peak**2 * wk2)),
             "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
             "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
             "tire_load_rms": np.sqrt(integral(h.tire_load_peak**2)),

@@ -1,4 +1,4 @@
-"""Frequency grids of the random-road spectral integrals that resolve every lightly damped resonance (theory §2.4).
+"""Frequency grids of the random-road spectral integrals that resolve every lightly damped resonance (theory §8.3).
 
 A variance ``σ² = ∫ S_y(f) df`` is integrated with Simpson's rule in ``x = ln f``. Near a mode of natural
 frequency ``f_n`` and damping ratio ``ζ`` the integrand is, in ``x − ln f_n``, a Lorentzian of half-width ``ζ``

@@ -126,14 +126,15 @@ def vehicle_modes(vehicle: Vehicle) -> VehicleModes:
     ----------
     .. [1] regensus theory manual, docs/theory.md §9.1.
     """
-    out = _vehicle_modes(vehicle)
+    out = modes_unchecked(vehicle)
     for z in out.damping_ratios:
         require_fraction("damping ratio", float(z), f"modal analysis of {vehicle.label or 'the vehicle'}")
     return out
 
 
-def _vehicle_modes(vehicle: Vehicle) -> VehicleModes:
-    """:func:`vehicle_modes` without the check of the damping ratios' range (an undamped mode's may be −1e-16)."""
+def modes_unchecked(vehicle: Vehicle) -> VehicleModes:
+    """:func:`vehicle_modes` without the check of the damping ratios' range: an undamped mode's ratio may be
+    −1e-16, which the random-road statistics refuse naming the mode (theory §8.3)."""
     _check_vehicle(vehicle)
     what = f"modal analysis of {vehicle.label or 'the vehicle'}"
     M, K = vehicle.mass_matrix(), vehicle.stiffness_matrix()
@@ -433,11 +434,16 @@ def vehicle_random_road_statistics(
     what = f"random-road statistics of {vehicle.label or 'the vehicle'} (class {road_class.upper()} at {u:g} m/s)"
     band_hz = (lo * u, hi * u)
     if not (band_hz[0] > 0 and math.isfinite(band_hz[1])):
-        raise SettingsError(f"the band's temporal frequencies n u = {band_hz[0]:.3g}-{band_hz[1]:.3g} Hz are not usable")
-    # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §2.4)
-    modes = _vehicle_modes(vehicle)
+        raise SettingsError(
+            f"the band's temporal frequencies n u = {band_hz[0]:.3g}-{band_hz[1]:.3g} Hz are not usable"
+        )
+    # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §8.3)
+    modes = modes_unchecked(vehicle)
     require_damped(
-        modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names, what,
+        modes.natural_frequencies_hz,
+        modes.damping_ratios,
+        modes.mode_names,
+        what,
         "give every corner suspension damping (c_s_f/c_e_f and c_s_r/c_e_r > 0)",
     )
     f, wts = refined_grid(band_hz, int(n_points), modes.natural_frequencies_hz, modes.damping_ratios)

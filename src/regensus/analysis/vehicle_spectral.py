@@ -24,7 +24,7 @@ from regensus.analysis.spectral_grid import (
     simpson_weights,
     unresolved,
 )
-from regensus.analysis.vehicle import _vehicle_modes
+from regensus.analysis.vehicle import modes_unchecked
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
@@ -347,7 +347,7 @@ def vehicle_spectral_statistics(
         :data:`~regensus.analysis.spectral_grid.MIN_DAMPING_RATIO`), naming the mode.
     SettingsError
         For bad settings, or a design with a mode the grid does not resolve (damping ratio below
-        :func:`required_damping_ratio`, half-power bandwidth under 3.5 grid spacings; theory §2.4): it names the
+        :func:`required_damping_ratio`, half-power bandwidth under 3.5 grid spacings; theory §8.3): it names the
         ``n_points`` that resolves it. The designs are screened with a per-corner estimate of the damping
         ratios (the wheel hop's ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``, the body's
         ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the corner's static body mass ``m_c``); those below
@@ -438,7 +438,7 @@ def vehicle_spectral_statistics(
 
 def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> None:
     """Refuse a design with an undamped mode (:class:`ParameterError`) or a mode the grid does not resolve
-    (:class:`SettingsError` giving the ``n_points`` that would, theory §2.4).
+    (:class:`SettingsError` giving the ``n_points`` that would, theory §8.3).
 
     A per-corner estimate of the damping ratios screens the designs (it costs nothing); the designs it puts
     below ``SCREEN · zeta_min`` get their exact poles, the eigenvalues of the state matrix ``[[0, I], [−M⁻¹K,
@@ -473,10 +473,11 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_
     if low.size:
         i = int(sus[low[0]])
         vehicle = Vehicle(base.with_overrides({k: float(v[i]) for k, v in cols.items()}), model)
-        modes = _vehicle_modes(vehicle)
+        modes = modes_unchecked(vehicle)
         fix = "give every corner suspension damping (c_s/c_e of both axles > 0)"
-        require_damped(modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names,
-                       f"{what}: design {offset + i}", fix)
+        require_damped(
+            modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names, f"{what}: design {offset + i}", fix
+        )
         raise ParameterError(f"{what}: design {offset + i} has an undamped mode; {fix}")
     fn = np.where(np.isfinite(zt), fn, 1.0)
     bad = np.any(unresolved(band_hz, nf, fn, zt), axis=1)

@@ -41,7 +41,7 @@ from regensus.design.sweep.store import (
     write_chunk,
     write_json_atomic,
 )
-from regensus.errors import OutputError, RegensusError, ResultCheckError, SettingsError
+from regensus.errors import OutputError, ParameterError, RegensusError, ResultCheckError, SettingsError
 
 #: seconds to wait for a Dask scheduler without workers to get one before refusing
 WORKER_WAIT_S = 10.0
@@ -366,18 +366,27 @@ def run_sweep(
             "lower chunk_size, --workers or n_samples"
             + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else ""),
         )
+    fresh = not Path(out).exists()
     out = output_folder(out, "sweep output folder").resolve()
     output_folder(out / "data", "sweep data folder")
     run_id = new_run_id()
     acquire_lock(out, run_id, note)
+    refused = False
     try:
         return locked_run(
             spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine, command
         )
+    except (SettingsError, ParameterError):
+        refused = True  # a design the analysis refuses (an undamped mode, a grid too coarse): bad input
+        raise
     finally:
         with contextlib.suppress(OSError):
             remove_temps(out, run_id)
         release_lock(out, run_id)
+        if refused and fresh:  # the folder this run created holds nothing of a sweep it refused
+            import shutil
+
+            shutil.rmtree(out, ignore_errors=True)
 
 
 def locked_run(

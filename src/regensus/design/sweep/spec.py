@@ -434,7 +434,18 @@ class SweepSpec(StrictModel):
             from regensus.parameters.overrides import split_overrides
 
             return parameters(self.preset, split_overrides(self.set)[0])
-        return vehicle_parameters(self.preset, self.set) if self.is_vehicle else parameters(self.preset, self.set)
+        if self.is_vehicle:
+            from regensus.parameters.vehicle import vehicle_parameter_names
+
+            names = set(vehicle_parameter_names())
+            for name in self.set:
+                if name not in names and f"{name}_f" in names:
+                    raise SettingsError(
+                        f"set gives '{name}', a quarter-car name, but preset '{self.preset}' is a vehicle: use the "
+                        f"per-axle names {name}_f and {name}_r (or a quarter-car preset)"
+                    )
+            return vehicle_parameters(self.preset, self.set)
+        return parameters(self.preset, self.set)
 
     @functools.cached_property
     def electrical(self):
@@ -562,6 +573,7 @@ class SweepSpec(StrictModel):
                 f"(preset '{self.preset}' is a half/full car)"
             )
         names = vehicle_parameter_names()
+        self.refuse_vehicle_nonlinear()  # before the ranges: an element the model drops is the first problem
         for name, r in self.design.parameters.items():
             if name not in names:
                 if name in parameter_names():
@@ -584,7 +596,6 @@ class SweepSpec(StrictModel):
             vals = np.asarray(r.values if r.values is not None else [r.min, r.max], float)
             for v in (float(vals.min()), float(vals.max())):
                 self.base.with_overrides({name: v})  # ParameterError naming the parameter and its range
-        self.refuse_vehicle_nonlinear()
         if self.analysis == "time_domain":
             if self.time_domain.tire_damping_frequency_hz is not None:
                 raise SettingsError(
