@@ -31,7 +31,7 @@ from regensus.analysis.spectral_grid import log_grid, refined_grid
 from regensus.analysis.vehicle import vehicle_random_road_statistics
 from regensus.analysis.vehicle_spectral import vehicle_spectral_statistics
 from regensus.cli import app
-from regensus.errors import ParameterError, SettingsError
+from regensus.errors import ParameterError
 from regensus.mechanics.vehicle import Vehicle
 from regensus.parameters.presets import parameters
 
@@ -92,20 +92,29 @@ def test_quarter_car_converges_to_lyapunov(c_e):
     assert st.power_motor_w == pytest.approx(injected_power("C", 20.0, p.k_t), rel=2e-4)
 
 
-def test_uniform_grid_alone_was_wrong_and_the_vectorised_path_refuses_it():
-    p = parameters("li2019_car", {"c_e": 10.0})
-    ref = lyapunov(p, "C", 20.0)["body_acceleration"]
-    # the plain 4001-point log grid (what every path used before) is 3 % off at c_e = 10 over this band …
-    d = {k: np.array([v]) for k, v in p.values().items() if k in ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b")}
-    d["c_t"] = np.array([0.0])
-    with pytest.raises(SettingsError, match="set n_points to at least") as e:
-        spectral_statistics(d, "C", 20.0, band=WIDE, n_points=4001)
-    need = int(str(e.value).split("at least ")[1].split()[0].rstrip(","))
+def test_vectorised_quarter_car_refines_the_unresolved_designs():
+    designs = [10.0, 1500.0, 0.05]
+    p = [parameters("li2019_car", {"c_e": c}) for c in designs]
+    d = {k: np.array([q.values()[k] for q in p]) for k in ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b")}
+    d["c_t"] = np.zeros(3)
     f, w = log_grid((WIDE[0] * 20, WIDE[1] * 20), 4001)
-    assert need > 4001
-    # … and the n_points the refusal names meets the stated 1e-4 (plus the 2e-6 tails)
-    got = spectral_statistics(d, "C", 20.0, band=WIDE, n_points=need)
-    assert float(got["body_acceleration_rms"][0]) ** 2 == pytest.approx(ref, rel=2e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        got = spectral_statistics(d, "C", 20.0, band=WIDE, n_points=4001)
+    for i, q in enumerate(p):
+        ref = lyapunov(q, "C", 20.0)
+        # the shared 4001-point grid resolves design 1 only; designs 0 and 2 are integrated again on their own
+        # refined grids: 2e-4 (refined grid 1e-4, band tails < 2e-6) against the Lyapunov solution
+        assert float(got["body_acceleration_rms"][i]) ** 2 == pytest.approx(ref["body_acceleration"], rel=2e-4)
+        assert float(got["suspension_stroke_rms"][i]) ** 2 == pytest.approx(ref["stroke"], rel=2e-4)
+        assert float(got["power_motor_w"][i]) == pytest.approx(injected_power("C", 20.0, q.k_t), rel=2e-4)
+    # the uniform grid alone (what every path used before) is far off at c_e = 10 over this band
+    from regensus.analysis.harmonic import harmonic_response
+    from regensus.roads import iso8608_psd_temporal
+
+    hr = harmonic_response({k: v[:1, None] for k, v in d.items()}, f, 1.0)
+    plain = float(np.sum(hr.body_acceleration_peak[0] ** 2 * iso8608_psd_temporal(f, "C", 20.0) * w))
+    assert abs(plain / lyapunov(p[0], "C", 20.0)["body_acceleration"] - 1) > 0.01
 
 
 def test_refined_grid_stays_small_and_is_the_uniform_grid_when_resolved():
@@ -152,20 +161,20 @@ def test_decoupled_half_car_matches_two_quarter_cars():
     assert st.power_motor_w == pytest.approx(4 * injected_power("C", 20.0, 200000.0), rel=2e-4)
 
 
-def test_vehicle_kernel_refuses_undamped_and_unresolved_and_matches_when_resolved():
+def test_vehicle_kernel_refuses_undamped_and_refines_the_unresolved():
     v = Vehicle.from_preset("generic_sedan_emd")
     with pytest.raises(ParameterError, match="design 1: the .* mode .* undamped"):
         vehicle_spectral_statistics({"c_e_f": [1800.0, 0.0], "c_e_r": [1800.0, 0.0]}, v, "C", 20.0)
-    with pytest.raises(SettingsError, match="design 1 has a mode .* set n_points to at least") as e:
-        vehicle_spectral_statistics({"c_e_f": [1800.0, 100.0], "c_e_r": [1800.0, 100.0]}, v, "C", 20.0)
-    need = int(str(e.value).split("at least ")[1].split(",")[0])
-    got = vehicle_spectral_statistics({"c_e_f": [100.0], "c_e_r": [100.0]}, v, "C", 20.0, n_points=need)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ref = vehicle_random_road_statistics(v.with_overrides(c_e_f=100.0, c_e_r=100.0), "C", 20.0)
-    # the refined single-design path (≤ 1e-4) against the kernel on the grid the refusal names (≤ 1e-4)
-    assert got["body_acceleration_rms"][0] == pytest.approx(ref.rms["heave_acceleration"], rel=2e-4)
-    assert got["power_motor_w"][0] == pytest.approx(ref.power_motor_w, rel=2e-4)
+    got = vehicle_spectral_statistics({"c_e_f": [1800.0, 100.0, 5.0], "c_e_r": [1800.0, 100.0, 5.0]}, v, "C", 20.0)
+    for i, ce in enumerate((1800.0, 100.0, 5.0)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = vehicle_random_road_statistics(v.with_overrides(c_e_f=ce, c_e_r=ce), "C", 20.0, n_points=16001)
+        # the kernel (201 points, refined for designs 1 and 2) against the state-space path on a refined 16001-point
+        # grid: each ≤ 1e-4 of the converged value, so 2e-4
+        assert got["body_acceleration_rms"][i] == pytest.approx(ref.rms["heave_acceleration"], rel=2e-4)
+        assert got["power_motor_w"][i] == pytest.approx(ref.power_motor_w, rel=2e-4)
+        assert got["tire_load_rms"][i] == pytest.approx(ref.worst("tire_load_rms"), rel=2e-4)
 
 
 # ----------------------------------------------------------------------------- the CLI cases
@@ -426,7 +435,7 @@ SWEEP_CASES = [
     ("set table", Q_T("set = { k_s = { a = 1 } }"), [], 2, "got a table"),
     # spectral checks of the sweeps
     ("quarter sweep undamped", Q_T(params="c_e = { values = [0.0, 1000.0] }"), [], 2, "design 0: the body mode"),
-    ("quarter sweep unresolved", Q_T(params="c_e = { values = [10.0, 1000.0] }"), [], 2, "set n_points to at least"),
+    ("quarter sweep refined", Q_T(params="c_e = { values = [10.0, 1000.0] }"), [], 0, None),
     (
         "vehicle sweep undamped",
         V_T(params="c_e_f = { values = [1800.0, 0.0] }\nc_e_r = { values = [0.0] }"),
@@ -434,7 +443,7 @@ SWEEP_CASES = [
         2,
         "undamped",
     ),
-    ("vehicle sweep unresolved", V_T(params="c_e_f = { values = [1800.0, 100.0] }"), [], 2, "set n_points to at least"),
+    ("vehicle sweep refined", V_T(params="c_e_f = { values = [1800.0, 100.0] }"), [], 0, None),
     # bad keys and values
     ("unknown top key", Q_T("bogus = 1"), [], 2, "unknown key"),
     ("n_points 50", Q_T(extra="n_points = 50"), [], 2, "n_points"),

@@ -68,19 +68,12 @@ def test_default_grid_accuracy():
             assert got[k][i] == pytest.approx(ref[k], rel=1e-4), k
 
 
-def test_low_damping_needs_a_finer_grid():
-    light = {"c_e_f": np.array([150.0]), "c_e_r": np.array([150.0])}
-    with pytest.raises(SettingsError, match="set n_points to at least"):
-        vehicle_spectral_statistics(light, BASE, "C", 20.0)
-    msg = ""
-    try:
-        vehicle_spectral_statistics(light, BASE, "C", 20.0)
-    except SettingsError as e:
-        msg = str(e)
-    need = int(msg.split("at least ")[1].split(",")[0])
-    got = vehicle_spectral_statistics(light, BASE, "C", 20.0, n_points=need)
-    ref = oracle(0, "full", "isotropic", 8001, seat=(0.0, 0.0), designs=light).to_dict()
-    # oracle: state-space path at 8001 points; the grid the message names meets the stated 1e-4
+def test_low_damping_is_integrated_on_a_refined_grid():
+    light = {"c_e_f": np.array([150.0, 1800.0]), "c_e_r": np.array([150.0, 1800.0])}
+    got = vehicle_spectral_statistics(light, BASE, "C", 20.0)  # 201 points do not resolve design 0's modes
+    ref = oracle(0, "full", "isotropic", 8001, seat=(0.0, 0.0), designs={k: v[:1] for k, v in light.items()})
+    ref = ref.to_dict()
+    # oracle: state-space path at 8001 points; design 0 is computed again on its own refined grid (≤ 1e-4)
     assert got["power_motor_w"][0] == pytest.approx(ref["power_motor_w"], rel=1e-4)
     assert got["body_acceleration_rms"][0] == pytest.approx(ref["body_acceleration_rms"], rel=1e-4)
     with pytest.raises(ParameterError, match="mode .* is undamped"):  # an infinite variance is refused, exit 2

@@ -30,13 +30,7 @@ import numpy as np
 from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.harmonic import harmonic_response
 from regensus.analysis.modal import MODES, quarter_car_poles
-from regensus.analysis.spectral_grid import (
-    MIN_DAMPING_RATIO,
-    check_resolution,
-    log_grid,
-    refined_grid,
-    require_damped,
-)
+from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, log_grid, refined_grid, require_damped, unresolved
 from regensus.checks import G_ACC, check_speed, check_stroke, plausibility, require_finite, require_memory
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
@@ -191,7 +185,9 @@ def spectral_statistics(
     Raises
     ------
     ParameterError
-        For ``params`` that are neither SuspensionParameters nor a mapping of design arrays.
+        For ``params`` that are neither SuspensionParameters nor a mapping of design arrays, or a design with an
+        undamped mode (damping ratio below :data:`~regensus.analysis.spectral_grid.MIN_DAMPING_RATIO`: its
+        variances are unbounded), naming the mode.
     SettingsError
         For an unknown road class, a speed that is not a number > 0 m/s, a bad
         band, an ``n_points`` that is not an integer in [101, :data:`MAX_N_POINTS`],
@@ -205,7 +201,9 @@ def spectral_statistics(
 
     ``σ_y² = ∫ |H_y(f)|² G_d(f) df``,  with  ``G_d(f) = G_d(n = f/u) / u``,
 
-    integrated over ``f ∈ [n_min u, n_max u]`` with Simpson's rule in ``ln f``.
+    integrated over ``f ∈ [n_min u, n_max u]`` with Simpson's rule in ``ln f``; the grid's panels are bisected
+    around every mode it does not resolve (:func:`~regensus.analysis.spectral_grid.refined_grid`, theory §8.3;
+    for many designs, only for the designs that need it), so each integral is within 1e-4 of its converged value.
     A mean power is ``P = c ∫ ω² |H_x(f)|² G_d(f) df``, with ``x`` the relative
     displacement across the element ``c``. The tire damping ``c_t(f)`` is
     evaluated at each spectral line.
@@ -234,24 +232,38 @@ def spectral_statistics(
     fix = "give it suspension damping (c_s or c_e > 0)"
     if isinstance(params, SuspensionParameters):
         require_damped(fn, zeta, MODES, what, fix)
-        f, wts = refined_grid(band_hz, f.size, fn, zeta)  # bisected around lightly damped modes
-        G = iso8608_psd_temporal(f, road_class, speed_m_s)
-        wk2 = weighting_magnitude(f, "Wk") ** 2
+        fr, wts = refined_grid(band_hz, f.size, fn, zeta)  # bisected around lightly damped modes
+        Gr = G if fr.size == f.size else iso8608_psd_temporal(fr, road_class, speed_m_s)
+        out = _integrals(params, fr, wts, Gr, weighting_magnitude(fr, "Wk") ** 2)
     else:
         low = np.flatnonzero(~np.all(zeta >= MIN_DAMPING_RATIO, axis=1))
         if low.size:
             require_damped(fn[low[0]], zeta[low[0]], MODES, f"{what}: design {int(low[0])}", fix)
-        check_resolution(band_hz, f.size, fn, zeta, what)
-        wts = log_grid(band_hz, f.size)[1]
-        wk2 = _wk_squared(band_hz[0], band_hz[1], f.size)
+        out = _integrals(params, f, log_grid(band_hz, f.size)[1], G, _wk_squared(band_hz[0], band_hz[1], f.size))
+        # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
+        for i in np.flatnonzero(np.any(unresolved(band_hz, f.size, fn, zeta), axis=1)):
+            one = {k: (v[i : i + 1] if np.ndim(v) > 0 and np.shape(v)[0] > 1 else v) for k, v in params.items()}
+            fr, wts = refined_grid(band_hz, f.size, fn[i], zeta[i])
+            d = _integrals(
+                one, fr, wts, iso8608_psd_temporal(fr, road_class, speed_m_s), weighting_magnitude(fr, "Wk") ** 2
+            )
+            for k, v in d.items():
+                out[k][i] = np.ravel(v)[0]
+    require_finite(out, what)
+    return {"band_hz": band_hz, **out}
+
+
+def _integrals(params, f, wts, G, wk2) -> dict[str, np.ndarray]:
+    """The variances and mean powers of :func:`spectral_statistics` on the nodes ``f`` [Hz] with the quadrature
+    weights ``wts`` [Hz] (``∫ S df = Σ w_k S(f_k)``), the road PSD ``G`` and ``|W_k|²`` there."""
     h = harmonic_response(params, f, 1.0)
     Gw = G * wts
 
     def integral(y2):  # ∫ y² G df = Σ_k w_k y²(f_k) G(f_k): Simpson's rule in ln f
         return np.sum(np.broadcast_to(y2, h.power_motor_w.shape) * Gw, axis=-1)
 
-    with np.errstate(all="ignore"):  # overflow is caught by the check below
-        out = {
+    with np.errstate(all="ignore"):  # overflow is caught by the caller's check
+        return {
             "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
             # ISO 2631-1 Wk: σ_w² = ∫ |W_k(f)|² |H_BA(f)|² G_d(f) df (theory §9.4)
             "body_acceleration_wk_rms": np.sqrt(integral(h.body_acceleration_peak**2 * wk2)),
@@ -264,8 +276,6 @@ def spectral_statistics(
             "power_tire_w": integral(2 * h.power_tire_w),
             "power_load_w": integral(2 * h.power_load_w),
         }
-    require_finite(out, what)
-    return {"band_hz": band_hz, **out}
 
 
 def random_road_statistics(

@@ -6,13 +6,11 @@ frequency ``f_n`` and damping ratio ``ζ`` the integrand is, in ``x − ln f_n``
 when ``ζ ≥ DAMPING_PER_SPACING · Δ``: a coarser grid steps over the peak and returns a grid-dependent number
 (an undamped mode's variance is infinite, yet every grid gives a finite one).
 
-Two uses:
-
-* :func:`refined_grid` (single designs): the uniform log grid with its Simpson panels bisected around every
-  under-resolved mode (a graded mesh: spacing ``ζ / DAMPING_PER_SPACING`` at the pole, growing as
-  ``distance / GRADING`` away from it), so the variance converges to :data:`RELATIVE_TOLERANCE` whatever ``ζ``;
-* :func:`check_resolution` (the vectorised sweep kernels, one grid for all designs): a check of the modes
-  only, refusing a design the grid does not resolve with the number of points that would.
+:func:`refined_grid` keeps the uniform log grid and bisects its Simpson panels around every under-resolved
+mode (a graded mesh: spacing ``ζ / DAMPING_PER_SPACING`` at the pole, growing as ``distance / GRADING`` away
+from it), so the variance converges to :data:`RELATIVE_TOLERANCE` whatever ``ζ``. Single designs integrate on
+it directly; the vectorised paths (one grid for many designs) check every design's poles with
+:func:`unresolved` and integrate only the designs the shared grid does not resolve again on their own grid.
 
 Either way a mode with ``ζ <`` :data:`MIN_DAMPING_RATIO` (undamped: its variance is unbounded) is refused
 (:func:`require_damped`).
@@ -74,16 +72,6 @@ def unresolved(band_hz, n_points: int, fn_hz, zeta) -> np.ndarray:
     d = np.maximum(0.0, np.maximum(a - x, x - b))
     z = np.asarray(zeta, float)
     return (z < DAMPING_PER_SPACING * delta) & (d < GRADING * delta)
-
-
-def points_needed(band_hz, fn_hz, zeta) -> int:
-    """The size of the uniform log grid over ``band_hz`` that resolves every given mode (odd)."""
-    a, b = math.log(band_hz[0]), math.log(band_hz[1])
-    x = np.log(np.asarray(fn_hz, float)).ravel()
-    z = np.asarray(zeta, float).ravel()
-    d = np.maximum(0.0, np.maximum(a - x, x - b))
-    h = np.maximum(z / DAMPING_PER_SPACING, d / GRADING)
-    return int(math.ceil((b - a) / max(float(np.min(h)), 1e-300))) + 1 | 1
 
 
 def refined_grid(band_hz, n_points: int, fn_hz, zeta) -> tuple[np.ndarray, np.ndarray]:
@@ -152,32 +140,13 @@ def require_damped(fn_hz, zeta, names, what: str, fix: str) -> None:
         )
 
 
-def check_resolution(band_hz, n_points: int, fn_hz, zeta, what: str, offset: int = 0) -> None:
-    """:class:`SettingsError` when the uniform log grid does not resolve one of the modes (``fn_hz``, ``zeta``
-    of shape ``(n_designs, n_modes)``), naming the first such design (counted from ``offset``) and the
-    ``n_points`` that would."""
-    bad = unresolved(band_hz, n_points, fn_hz, zeta)
-    if np.any(bad):
-        i, j = (int(v[0]) for v in np.nonzero(bad))
-        z = np.asarray(zeta, float)
-        need = points_needed(band_hz, np.asarray(fn_hz)[bad], z[bad])
-        raise SettingsError(
-            f"{what}: design {offset + i} has a mode at {float(np.asarray(fn_hz)[i, j]):.3g} Hz with a damping ratio of "
-            f"{float(z[i, j]):.3g}, which n_points = {int(n_points) | 1} does not resolve (half-power bandwidth "
-            f"below {DAMPING_PER_SPACING:g} grid spacings): set n_points to at least {need}"
-            + (" (at most 100001)" if need > 100_001 else "")
-            + ", or give the design more damping"
-        )
-
-
 __all__ = [
     "DAMPING_PER_SPACING",
     "GRADING",
     "MIN_DAMPING_RATIO",
-    "check_resolution",
     "log_grid",
-    "points_needed",
     "refined_grid",
     "require_damped",
     "simpson_weights",
+    "unresolved",
 ]

@@ -19,7 +19,7 @@ from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.spectral_grid import (
     DAMPING_PER_SPACING,
     MIN_DAMPING_RATIO,
-    check_resolution,
+    refined_grid,
     require_damped,
     simpson_weights,
     unresolved,
@@ -346,17 +346,19 @@ def vehicle_spectral_statistics(
         For a design with an undamped mode (damping ratio below
         :data:`~regensus.analysis.spectral_grid.MIN_DAMPING_RATIO`), naming the mode.
     SettingsError
-        For bad settings, or a design with a mode the grid does not resolve (damping ratio below
-        :func:`required_damping_ratio`, half-power bandwidth under 3.5 grid spacings; theory §8.3): it names the
-        ``n_points`` that resolves it. The designs are screened with a per-corner estimate of the damping
-        ratios (the wheel hop's ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``, the body's
-        ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the corner's static body mass ``m_c``); those below
-        :data:`SCREEN` times the resolved ratio are checked on their exact poles.
+        For bad settings.
     ResultCheckError
         When a variance is not finite or negative, or a design's dynamic stiffness is singular.
 
     Notes
     -----
+    A design with a mode the grid does not resolve (damping ratio below :func:`required_damping_ratio`,
+    half-power bandwidth under 3.5 grid spacings) is integrated again on its own grid, bisected around its
+    modes (:func:`~regensus.analysis.spectral_grid.refined_grid`, theory §8.3). The designs are screened with a
+    per-corner estimate of the damping ratios (the wheel hop's ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``,
+    the body's ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the corner's static body mass ``m_c``); those below
+    :data:`SCREEN` times the resolved ratio get their exact poles.
+
     ``σ_y² = ∫ (H S_u Hᴴ)_yy df`` with ``H`` from ``Z(ω) Q = Uᵀ diag(k_t + jω c_t) x_g``; ``S_u = D (Σ_k sgn_k
     R_k R_kᵀ) D*`` (:func:`road_factor`), so each output's PSD is ``Σ_k sgn_k |h R_k|²`` with one solve per
     column (one for the half car, two for the full car with equal track widths). Simpson's rule in ``ln f``
@@ -402,7 +404,6 @@ def vehicle_spectral_statistics(
     f = np.geomspace(lo * u, hi * u, nf)
     lnf = np.log(f)
     wts = simpson_weights(nf, (lnf[-1] - lnf[0]) / (nf - 1)) * f
-    omega = 2.0 * np.pi * f
     wk2 = weighting_magnitude(f, "Wk") ** 2
     G_d = iso8608_psd_temporal(f, road_class, u)
     corners = tuple(FULL_CORNERS if model == "full" else HALF_CORNERS)
@@ -418,14 +419,21 @@ def vehicle_spectral_statistics(
         sub = {k: v[s : s + BLOCK] for k, v in cols.items()}
         m = min(BLOCK, n - s)
         K, M, C, r, g, (wb, w_f, w_r) = system_arrays(base, sub, m, model)
-        _check_damping(r, base, sub, m, model, zeta_min, nf, s, K, M, C, (float(f[0]), float(f[-1])), what)
-        R, sgn = road_factor(f, G_d, u, tracks, model, w_f, w_r)
-        keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
-        R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
+        band_hz = (float(f[0]), float(f[-1]))
+        fine = _check_damping(r, base, sub, m, model, zeta_min, nf, s, K, M, C, band_hz, what)
         tau = np.zeros((m, nc))
         tau[:, [i for i, c in enumerate(corners) if c[0] == "r"]] = (wb / u)[:, None]
         out = np.empty((m, nb + 1 + PER_CORNER * nc))
-        spectral_moments(K, M, C, r["k_t"], r["c_t"], g, seat, tau, R, sgn, omega, wts, wk2, out)
+
+        block = (K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat)
+        _moments(block, slice(None), f, wts, G_d, wk2, out)
+        # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
+        for i, (fn_i, z_i) in fine.items():
+            fq, wq = refined_grid(band_hz, nf, fn_i, z_i)
+            o = np.empty((1, out.shape[1]))
+            gq, wkq = iso8608_psd_temporal(fq, road_class, u), weighting_magnitude(fq, "Wk") ** 2
+            _moments(block, slice(i, i + 1), fq, wq, gq, wkq, o)
+            out[i] = o[0]
         if np.any(np.isnan(out[:, 0])):
             i = s + int(np.flatnonzero(np.isnan(out[:, 0]))[0])
             raise ResultCheckError(
@@ -436,13 +444,24 @@ def vehicle_spectral_statistics(
     return res
 
 
-def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> None:
-    """Refuse a design with an undamped mode (:class:`ParameterError`) or a mode the grid does not resolve
-    (:class:`SettingsError` giving the ``n_points`` that would, theory §8.3).
+def _moments(block, rows, f, wts, G_d, wk2, out) -> None:
+    """The compiled kernel for the designs ``rows`` of a block on the nodes ``f`` [Hz] with the quadrature weights
+    ``wts`` [Hz], road PSD ``G_d`` and ``|W_k|²`` there, into ``out``."""
+    K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat = block
+    R, sgn = road_factor(f, G_d, u, tracks, model, w_f[rows], w_r[rows])
+    keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
+    R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
+    Kr, Mr, Cr, kt, ct, gr, tr = (np.ascontiguousarray(X[rows]) for X in (K, M, C, r["k_t"], r["c_t"], g, tau))
+    spectral_moments(Kr, Mr, Cr, kt, ct, gr, seat, tr, R, sgn, 2.0 * np.pi * f, wts, wk2, out)
+
+
+def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> dict:
+    """Refuse a design with an undamped mode (:class:`ParameterError`); return ``{row: (f_n, ζ)}`` of the
+    designs with a mode the grid does not resolve (their exact poles, for :func:`refined_grid`, theory §8.3).
 
     A per-corner estimate of the damping ratios screens the designs (it costs nothing); the designs it puts
     below ``SCREEN · zeta_min`` get their exact poles, the eigenvalues of the state matrix ``[[0, I], [−M⁻¹K,
-    −M⁻¹C]]``, and the check of :func:`~regensus.analysis.spectral_grid.check_resolution` on them.
+    −M⁻¹C]]``, checked with :func:`~regensus.analysis.spectral_grid.unresolved`.
     """
     c = r["c_s"] + r["c_e"]
     zw = (c + r["c_t"]) / (2.0 * np.sqrt((r["k_s"] + r["k_t"]) * (r["m_u"] + r["b"])))
@@ -457,7 +476,7 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_
         zeta = np.minimum(zw, zb).min(axis=1)
     sus = np.flatnonzero(~(zeta >= SCREEN * zeta_min))
     if not sus.size:
-        return
+        return {}
     nq = K.shape[1]
     A = np.zeros((sus.size, 2 * nq, 2 * nq))
     A[:, :nq, nq:] = np.eye(nq)
@@ -480,10 +499,8 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_
         )
         raise ParameterError(f"{what}: design {offset + i} has an undamped mode; {fix}")
     fn = np.where(np.isfinite(zt), fn, 1.0)
-    bad = np.any(unresolved(band_hz, nf, fn, zt), axis=1)
-    if np.any(bad):
-        k = int(np.flatnonzero(bad)[0])
-        check_resolution(band_hz, nf, fn[k : k + 1], zt[k : k + 1], what, offset + int(sus[k]))
+    bad = np.flatnonzero(np.any(unresolved(band_hz, nf, fn, zt), axis=1))
+    return {int(sus[k]): (fn[k], zt[k]) for k in bad}
 
 
 def _fill(res, out, r, corners, nb, sl, model) -> None:
