@@ -177,6 +177,38 @@ def test_vehicle_kernel_refuses_undamped_and_refines_the_unresolved():
         assert got["tire_load_rms"][i] == pytest.approx(ref.worst("tire_load_rms"), rel=2e-4)
 
 
+def test_symmetric_split_of_the_full_car_poles_matches_the_full_state_matrix():
+    from regensus.analysis.vehicle_spectral import _poles, _state_eigenvalues, design_arrays, system_arrays
+
+    rng = np.random.default_rng(3)
+    v = Vehicle.from_preset("generic_sedan_emd")
+    d = {
+        "c_e_f": rng.uniform(0, 5000, 64),
+        "I_x": rng.uniform(100, 2000, 64),
+        "k_arb_f": rng.uniform(0, 2e5, 64),
+        "b_r": rng.uniform(0, 100, 64),
+        "w_r": rng.uniform(1.2, 1.8, 64),
+    }
+    cols, n = design_arrays(d, v.params)
+    K, M, C = system_arrays(v.params, cols, n, "full")[:3]
+    a, b = np.sort_complex(_poles(K, M, C, "full")), np.sort_complex(_state_eigenvalues(K, M, C))
+    # oracle: the 14×14 state matrix's eigenvalues; the 8×8 + 6×6 blocks are an exact similarity, so they agree
+    # to rounding (tolerance 1e-9 of the largest |λ|, ~1e4 times the eigenvalue solver's 1e-13)
+    assert np.max(np.abs(a - b)) < 1e-9 * np.max(np.abs(b))
+
+
+def test_tire_damping_law_alone_is_resolved():
+    for ce in (0.0, 10.0):
+        p = parameters("li2019_car", {"c_e": ce, "c_t": "law"})  # the law damps the body mode only weakly
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            a = random_road_statistics(p, "C", 20.0)
+            b = random_road_statistics(p, "C", 20.0, n_points=200001)  # refined too: a 50× finer base grid
+        for k in ("body_acceleration_rms", "tire_load_rms", "power_tire_w"):
+            # both ≤ 1e-4 of the converged value (theory §8.3), so 2e-4 between them
+            assert getattr(a, k) == pytest.approx(getattr(b, k), rel=2e-4), (ce, k)
+
+
 # ----------------------------------------------------------------------------- the CLI cases
 def _run(args):
     return runner.invoke(app, [str(a) for a in args])
@@ -327,6 +359,14 @@ RANDOM_CASES = [
         for c in "AE"
     ],
     ("half bad model", [*V, "--model", "quarter"], 2, "--model"),
+    # other commands on the same spectral path
+    ("modes undamped", ["modes", "-p", "li2019_car", "--set", "c_e=0"], 0, lambda d: None),
+    (
+        "harmonic undamped",
+        ["harmonic", "-p", "li2019_car", "--set", "c_e=0", "-f", "3", "-a", "0.01"],
+        0,
+        lambda d: None,
+    ),
 ]
 
 
@@ -486,3 +526,30 @@ def test_sweep_cli(tmp_path, name, text, extra, code, expect):
     assert expect in lines[0], lines[0]
     assert "function-before" not in lines[0] and "refuse_bool" not in lines[0]
     assert not out.exists(), "a refused sweep wrote its folder"
+
+
+# ----------------------------------------------------------------------------- routes: stationary segments
+ROUTE = '[[segment]]\nroad_class = "C"\nspeed_m_s = 20\nlength_m = 1000\n'
+ROUTE_CASES = [
+    ("route vehicle undamped", ["--set", "c_e_f=0", "--set", "c_e_r=0"], 2, "undamped"),
+    ("route quarter undamped", ["-p", "li2019_car", "--set", "c_e=0"], 2, "body mode"),
+    ("route quarter c_e=1", ["-p", "li2019_car", "--set", "c_e=1"], 0, 192000.0),
+    ("route quarter c_e=1500", ["-p", "li2019_car"], 0, 192000.0),
+]
+
+
+@pytest.mark.parametrize("name, extra, code, expect", ROUTE_CASES, ids=[c[0] for c in ROUTE_CASES])
+def test_route_cli(tmp_path, name, extra, code, expect):
+    f = tmp_path / "r.toml"
+    f.write_text(ROUTE, encoding="utf-8")
+    res = _run(["route", f, *extra, *(["--json"] if code == 0 else [])])
+    assert res.exit_code == code, (res.stdout, res.stderr)
+    assert "Traceback" not in res.output
+    if code == 0:
+        d = json.loads(res.stdout)
+        # the segment's energy over its 50 s is the injected power (R_load = 0: all of P_motor), tolerance 0.3 %
+        # as _power_qc's (the ISO band's cut-offs)
+        assert d["energy_wh"] * 3600 / d["duration_s"] == pytest.approx(injected_power("C", 20.0, expect), rel=3e-3)
+    else:
+        lines = [ln for ln in res.stderr.strip().splitlines() if ln]
+        assert len(lines) == 1 and expect in lines[0], res.stderr

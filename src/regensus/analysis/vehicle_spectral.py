@@ -41,7 +41,7 @@ DEFAULT_N_POINTS = 201
 #: the per-corner estimate of the damping ratios screens the designs: those it puts below SCREEN times the
 #: ratio the grid resolves get their exact poles (measured on 3000 random generic_sedan_emd designs over
 #: c_e, I_x, I_y, k_arb, m_s, b, k_s, k_t, m_u and the motion ratio: the estimate is 0.29–5.3 times the exact
-#: smallest modal damping ratio; the exact check costs ~25 µs per screened design, measured 3–8 % of a sweep)
+#: smallest modal damping ratio; the exact check costs ~18 µs per screened design, +23 % of the kernel at 201 points)
 SCREEN = 8.0
 #: designs per kernel call (bounds the per-design matrices and road factors held at once)
 BLOCK = 4096
@@ -455,6 +455,44 @@ def _moments(block, rows, f, wts, G_d, wk2, out) -> None:
     spectral_moments(Kr, Mr, Cr, kt, ct, gr, seat, tr, R, sgn, 2.0 * np.pi * f, wts, wk2, out)
 
 
+def _state_eigenvalues(K, M, C) -> np.ndarray:
+    """Eigenvalues (n_d, 2 n) of the state matrices ``[[0, I], [−M⁻¹K, −M⁻¹C]]`` [1/s]."""
+    nd, nq = K.shape[0], K.shape[1]
+    A = np.zeros((nd, 2 * nq, 2 * nq))
+    A[:, :nq, nq:] = np.eye(nq)
+    Mi = np.linalg.inv(M)
+    A[:, nq:, :nq] = -Mi @ K
+    A[:, nq:, nq:] = -Mi @ C
+    return np.linalg.eigvals(A)
+
+
+def _poles(K, M, C, model) -> np.ndarray:
+    """Eigenvalues (n_d, 14) of the full car (8 for the half car) [1/s].
+
+    The full car's corners are per axle, so it is symmetric left-right: in the sums and differences of each
+    axle's wheels ``K, M, C`` split into a symmetric block (heave, pitch, wheels in phase) and an antisymmetric
+    one (roll, wheels in anti-phase), whose 8×8 and 6×6 state matrices cost a quarter of the 14×14 one; the
+    split is checked and, if a block coupling is found (above 1e-12 of the matrix), the full matrix is used."""
+    if model != "full":
+        return _state_eigenvalues(K, M, C)
+    h = 1.0 / math.sqrt(2.0)
+    T = np.zeros((7, 7))  # columns: z, θ, fl+fr, rl+rr | φ, fl−fr, rl−rr (coordinates z, θ, φ, fl, fr, rl, rr)
+    T[0, 0] = T[1, 1] = T[2, 4] = 1.0
+    T[3, 2] = T[4, 2] = T[5, 3] = T[6, 3] = h
+    T[3, 5] = T[5, 6] = h
+    T[4, 5] = T[6, 6] = -h
+    Kt, Mt, Ct = (T.T @ X @ T for X in (K, M, C))
+    off = max(
+        float(np.max(np.abs(X[:, :4, 4:]) / (np.max(np.abs(X), axis=(1, 2))[:, None, None] + 1e-300)))
+        for X in (Kt, Mt, Ct)
+    )
+    if off > 1e-12:
+        return _state_eigenvalues(K, M, C)
+    sym = _state_eigenvalues(Kt[:, :4, :4], Mt[:, :4, :4], Ct[:, :4, :4])
+    anti = _state_eigenvalues(Kt[:, 4:, 4:], Mt[:, 4:, 4:], Ct[:, 4:, 4:])
+    return np.concatenate([sym, anti], axis=1)
+
+
 def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> dict:
     """Refuse a design with an undamped mode (:class:`ParameterError`); return ``{row: (f_n, ζ)}`` of the
     designs with a mode the grid does not resolve (their exact poles, for :func:`refined_grid`, theory §8.3).
@@ -477,13 +515,7 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_
     sus = np.flatnonzero(~(zeta >= SCREEN * zeta_min))
     if not sus.size:
         return {}
-    nq = K.shape[1]
-    A = np.zeros((sus.size, 2 * nq, 2 * nq))
-    A[:, :nq, nq:] = np.eye(nq)
-    Mi = np.linalg.inv(M[sus])
-    A[:, nq:, :nq] = -Mi @ K[sus]
-    A[:, nq:, nq:] = -Mi @ C[sus]
-    ev = np.linalg.eigvals(A)
+    ev = _poles(K[sus], M[sus], C[sus], model)
     ev = np.where(ev.imag >= 0, ev, np.nan)  # one of each conjugate pair
     with np.errstate(all="ignore"):
         fn = np.abs(ev) / (2.0 * np.pi)
