@@ -236,7 +236,7 @@ def spectral_statistics(
         Gr = G if fr.size == f.size else iso8608_psd_temporal(fr, road_class, speed_m_s)
         out = _integrals(params, fr, wts, Gr, weighting_magnitude(fr, "Wk") ** 2)
     else:
-        low = np.flatnonzero(~np.all(zeta >= MIN_DAMPING_RATIO, axis=1))
+        low = np.flatnonzero(np.any(zeta < MIN_DAMPING_RATIO, axis=1))  # a non-finite design: require_finite below
         if low.size:
             require_damped(fn[low[0]], zeta[low[0]], MODES, f"{what}: design {int(low[0])}", fix)
         out = _integrals(params, f, log_grid(band_hz, f.size)[1], G, _wk_squared(band_hz[0], band_hz[1], f.size))

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from regensus.errors import ParameterError, SettingsError
+from regensus.errors import ParameterError, ResultCheckError, SettingsError
 
 #: Simpson's rule in ``ln f`` on a log grid of spacing ``Δ`` integrates a resonance of damping ratio ζ to a
 #: relative error ≤ 1e-4 when ``ζ ≥ DAMPING_PER_SPACING · Δ`` (measured on a Lorentzian: ζ = 3 Δ gives
@@ -128,8 +128,13 @@ def refined_grid(band_hz, n_points: int, fn_hz, zeta) -> tuple[np.ndarray, np.nd
 
 def require_damped(fn_hz, zeta, names, what: str, fix: str) -> None:
     """:class:`ParameterError` in one line naming the first mode whose damping ratio is below
-    :data:`MIN_DAMPING_RATIO` (an undamped mode: its random-road variances are unbounded)."""
+    :data:`MIN_DAMPING_RATIO` (an undamped mode: its random-road variances are unbounded);
+    :class:`ResultCheckError` when a mode is not finite (parameters beyond floating point)."""
     z = np.asarray(zeta, float).ravel()
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(np.asarray(fn_hz, float)))):
+        raise ResultCheckError(
+            f"{what}: the modes are not finite in floating point; bring the parameters back towards physical values"
+        )
     low = np.flatnonzero(~(z >= MIN_DAMPING_RATIO))
     if low.size:
         i = int(low[np.argmin(np.nan_to_num(z[low], nan=-1.0))])
