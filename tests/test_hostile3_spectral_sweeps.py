@@ -248,6 +248,19 @@ def _converged(ce, tracks="isotropic", cls="C"):
     return check
 
 
+def _qc_converged(preset, **over):
+    """Check: the CLI's quarter car equals the same car on a 16× finer (also refined) grid to 2e-4 (each ≤ 1e-4)."""
+
+    def check(d):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ref = random_road_statistics(parameters(preset, over), "C", 20.0, n_points=64001).to_dict()
+        for k in ("body_acceleration_rms", "tire_load_rms", "suspension_stroke_rms", "power_motor_w", "power_damper_w"):
+            assert d[k] == pytest.approx(ref[k], rel=2e-4, abs=1e-12), k
+
+    return check
+
+
 def _finite(d):
     assert all(math.isfinite(d[k]) for k in ("body_acceleration_rms", "tire_load_rms", "power_motor_w"))
 
@@ -298,6 +311,16 @@ RANDOM_CASES = [
         )
         for u in (10, 40, 70)
     ],
+    *[
+        (f"preset {p}", ["random", "-p", p, "-c", "C", "-u", "20"], 0, _qc_converged(p))
+        for p in ("li2019_car", "li2019_car_passive", "li2019_rig", "wang_hybrid")
+    ],
+    (
+        "wang_hybrid undamped but the tire law",
+        ["random", "-p", "wang_hybrid", "-c", "C", "-u", "20", "--set", "c_s=0", "--set", "c_e=0"],
+        0,
+        _qc_converged("wang_hybrid", c_s=0.0, c_e=0.0),
+    ),
     ("qc class Z", ["random", "-p", "li2019_car", "-c", "Z", "-u", "20"], 2, "class"),
     ("qc speed 0", ["random", "-p", "li2019_car", "-c", "C", "-u", "0"], 2, "speed"),
     ("qc speed nan", ["random", "-p", "li2019_car", "-c", "C", "-u", "nan"], 2, "speed"),
