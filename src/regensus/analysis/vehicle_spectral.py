@@ -16,11 +16,20 @@ from typing import Any
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
-from regensus.analysis.vehicle import check_half_car_seat
+from regensus.analysis.spectral_grid import (
+    DAMPING_PER_SPACING,
+    MIN_DAMPING_RATIO,
+    refined_grid,
+    require_damped,
+    simpson_weights,
+    unresolved,
+)
+from regensus.analysis.vehicle import check_half_car_seat, modes_unchecked
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS, MODELS, Vehicle
+from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
 from regensus.parameters.vehicle import CORNER_SYMBOLS, VehicleParameters, vehicle_parameter_names
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
 from regensus.roads.checks import check_number
@@ -29,10 +38,11 @@ from regensus.roads.two_track import check_tracks, track_coherence
 #: default log-grid size: relative error ≤ 2e-6 against 8001 points for generic_sedan_emd designs with modal
 #: damping ratios ≥ 0.11 (≤ 1e-4 whenever ζ ≥ :func:`required_damping_ratio`, 0.097 for this grid)
 DEFAULT_N_POINTS = 201
-#: Simpson's rule in ``ln f`` on a log grid of spacing ``Δ = ln(f_max/f_min)/(N − 1)`` integrates a resonance
-#: of damping ratio ζ to a relative error ≤ 1e-4 when ``ζ ≥ DAMPING_PER_SPACING · Δ`` (measured: ζ = 3 Δ gives
-#: ≤ 2.5e-5, ζ = 2 Δ 5e-4; 3.5 leaves room for the per-corner estimate of ζ, ~10 % above the modal one)
-DAMPING_PER_SPACING = 3.5
+#: the per-corner estimate of the damping ratios screens the designs: those it puts below SCREEN times the
+#: ratio the grid resolves get their exact poles (measured on 3000 random generic_sedan_emd designs over
+#: c_e, I_x, I_y, k_arb, m_s, b, k_s, k_t, m_u and the motion ratio: the estimate is 0.29–5.3 times the exact
+#: smallest modal damping ratio; the exact check costs ~18 µs per screened design, +23 % of the kernel at 201 points)
+SCREEN = 8.0
 #: designs per kernel call (bounds the per-design matrices and road factors held at once)
 BLOCK = 4096
 #: metrics of the body (the quarter car's names for heave at the centre of gravity)
@@ -88,14 +98,6 @@ def required_damping_ratio(n_points: int, band_hz: tuple[float, float]) -> float
     return DAMPING_PER_SPACING * math.log(band_hz[1] / band_hz[0]) / (n_points - 1)
 
 
-def simpson_weights(n: int, h: float) -> np.ndarray:
-    """Composite Simpson weights of ``n`` (odd) equally spaced points of spacing ``h``."""
-    w = np.full(n, 2.0)
-    w[1::2] = 4.0
-    w[0] = w[-1] = 1.0
-    return w * h / 3.0
-
-
 def design_arrays(designs: Mapping[str, np.ndarray], base: VehicleParameters, validate: bool = True):
     """The swept parameters as 1-D float arrays of one length ``n``; :class:`ParameterError` /
     :class:`SettingsError` in one line for unknown names, ragged or non-finite arrays, values out of range."""
@@ -140,6 +142,14 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
     """
     p = base.corner(axle)  # type: ignore[arg-type]
     sw = {s: cols[f"{s}_{axle}"] for s in CORNER_SYMBOLS if f"{s}_{axle}" in cols}
+    nonlinear = [f"{s}_{axle}" for s in p.nonlinear_elements] + [
+        f"{s}_{axle}" for s in sw if s in LINEAR_DEFAULTS or s in SHAPE_DEFAULTS
+    ]
+    if nonlinear:  # the spectral model is linear: the element would be dropped
+        raise ParameterError(
+            f"{', '.join(nonlinear)}: the half and full car take linear dampers (friction, asymmetric dampers, "
+            "stops and the rectifier run on the quarter car: simulate, loop)"
+        )
 
     def get(s: str) -> np.ndarray:
         if s in sw:
@@ -334,16 +344,22 @@ def vehicle_spectral_statistics(
     ------
     ParameterError
         For an unknown name or a value out of range.
+        For a design with an undamped mode (damping ratio below
+        :data:`~regensus.analysis.spectral_grid.MIN_DAMPING_RATIO`), naming the mode.
     SettingsError
-        For bad settings, or a design with a modal damping ratio (estimated per corner: the wheel hop's
-        ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``, the body's ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the
-        corner's static body mass ``m_c``) below :func:`required_damping_ratio` of the grid: it names the
-        ``n_points`` that resolves it.
+        For bad settings.
     ResultCheckError
-        When a variance is not finite or negative, or a design's dynamic stiffness is singular (undamped).
+        When a variance is not finite or negative, or a design's dynamic stiffness is singular.
 
     Notes
     -----
+    A design with a mode the grid does not resolve (damping ratio below :func:`required_damping_ratio`,
+    half-power bandwidth under 3.5 grid spacings) is integrated again on its own grid, bisected around its
+    modes (:func:`~regensus.analysis.spectral_grid.refined_grid`, theory §8.3). The designs are screened with a
+    per-corner estimate of the damping ratios (the wheel hop's ``(c + c_t) / (2 √((k_s + k_t)(m_u + b)))``,
+    the body's ``c / (2 √(k_s k_t/(k_s + k_t) m_c))`` with the corner's static body mass ``m_c``); those below
+    :data:`SCREEN` times the resolved ratio get their exact poles.
+
     ``σ_y² = ∫ (H S_u Hᴴ)_yy df`` with ``H`` from ``Z(ω) Q = Uᵀ diag(k_t + jω c_t) x_g``; ``S_u = D (Σ_k sgn_k
     R_k R_kᵀ) D*`` (:func:`road_factor`), so each output's PSD is ``Σ_k sgn_k |h R_k|²`` with one solve per
     column (one for the half car, two for the full car with equal track widths). Simpson's rule in ``ln f``
@@ -390,7 +406,6 @@ def vehicle_spectral_statistics(
     f = np.geomspace(lo * u, hi * u, nf)
     lnf = np.log(f)
     wts = simpson_weights(nf, (lnf[-1] - lnf[0]) / (nf - 1)) * f
-    omega = 2.0 * np.pi * f
     wk2 = weighting_magnitude(f, "Wk") ** 2
     G_d = iso8608_psd_temporal(f, road_class, u)
     corners = tuple(FULL_CORNERS if model == "full" else HALF_CORNERS)
@@ -406,14 +421,21 @@ def vehicle_spectral_statistics(
         sub = {k: v[s : s + BLOCK] for k, v in cols.items()}
         m = min(BLOCK, n - s)
         K, M, C, r, g, (wb, w_f, w_r) = system_arrays(base, sub, m, model)
-        _check_damping(r, base, sub, m, model, zeta_min, nf, s)
-        R, sgn = road_factor(f, G_d, u, tracks, model, w_f, w_r)
-        keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
-        R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
+        band_hz = (float(f[0]), float(f[-1]))
+        fine = _check_damping(r, base, sub, m, model, zeta_min, nf, s, K, M, C, band_hz, what)
         tau = np.zeros((m, nc))
         tau[:, [i for i, c in enumerate(corners) if c[0] == "r"]] = (wb / u)[:, None]
         out = np.empty((m, nb + 1 + PER_CORNER * nc))
-        spectral_moments(K, M, C, r["k_t"], r["c_t"], g, seat, tau, R, sgn, omega, wts, wk2, out)
+
+        block = (K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat)
+        _moments(block, slice(None), f, wts, G_d, wk2, out)
+        # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
+        for i, (fn_i, z_i) in fine.items():
+            fq, wq = refined_grid(band_hz, nf, fn_i, z_i)
+            o = np.empty((1, out.shape[1]))
+            gq, wkq = iso8608_psd_temporal(fq, road_class, u), weighting_magnitude(fq, "Wk") ** 2
+            _moments(block, slice(i, i + 1), fq, wq, gq, wkq, o)
+            out[i] = o[0]
         if np.any(np.isnan(out[:, 0])):
             i = s + int(np.flatnonzero(np.isnan(out[:, 0]))[0])
             raise ResultCheckError(
@@ -424,8 +446,63 @@ def vehicle_spectral_statistics(
     return res
 
 
-def _check_damping(r, base, cols, n, model, zeta_min, nf, offset) -> None:
-    """:class:`SettingsError` when a design's estimated modal damping ratio is below what the grid resolves."""
+def _moments(block, rows, f, wts, G_d, wk2, out) -> None:
+    """The compiled kernel for the designs ``rows`` of a block on the nodes ``f`` [Hz] with the quadrature weights
+    ``wts`` [Hz], road PSD ``G_d`` and ``|W_k|²`` there, into ``out``."""
+    K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat = block
+    R, sgn = road_factor(f, G_d, u, tracks, model, w_f[rows], w_r[rows])
+    keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
+    R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
+    Kr, Mr, Cr, kt, ct, gr, tr = (np.ascontiguousarray(X[rows]) for X in (K, M, C, r["k_t"], r["c_t"], g, tau))
+    spectral_moments(Kr, Mr, Cr, kt, ct, gr, seat, tr, R, sgn, 2.0 * np.pi * f, wts, wk2, out)
+
+
+def _state_eigenvalues(K, M, C) -> np.ndarray:
+    """Eigenvalues (n_d, 2 n) of the state matrices ``[[0, I], [−M⁻¹K, −M⁻¹C]]`` [1/s]."""
+    nd, nq = K.shape[0], K.shape[1]
+    A = np.zeros((nd, 2 * nq, 2 * nq))
+    A[:, :nq, nq:] = np.eye(nq)
+    Mi = np.linalg.inv(M)
+    A[:, nq:, :nq] = -Mi @ K
+    A[:, nq:, nq:] = -Mi @ C
+    return np.linalg.eigvals(A)
+
+
+def _poles(K, M, C, model) -> np.ndarray:
+    """Eigenvalues (n_d, 14) of the full car (8 for the half car) [1/s].
+
+    The full car's corners are per axle, so it is symmetric left-right: in the sums and differences of each
+    axle's wheels ``K, M, C`` split into a symmetric block (heave, pitch, wheels in phase) and an antisymmetric
+    one (roll, wheels in anti-phase), whose 8×8 and 6×6 state matrices cost a quarter of the 14×14 one; the
+    split is checked and, if a block coupling is found (above 1e-12 of the matrix), the full matrix is used."""
+    if model != "full":
+        return _state_eigenvalues(K, M, C)
+    h = 1.0 / math.sqrt(2.0)
+    T = np.zeros((7, 7))  # columns: z, θ, fl+fr, rl+rr | φ, fl−fr, rl−rr (coordinates z, θ, φ, fl, fr, rl, rr)
+    T[0, 0] = T[1, 1] = T[2, 4] = 1.0
+    T[3, 2] = T[4, 2] = T[5, 3] = T[6, 3] = h
+    T[3, 5] = T[5, 6] = h
+    T[4, 5] = T[6, 6] = -h
+    Kt, Mt, Ct = (T.T @ X @ T for X in (K, M, C))
+    off = max(
+        float(np.max(np.abs(X[:, :4, 4:]) / (np.max(np.abs(X), axis=(1, 2))[:, None, None] + 1e-300)))
+        for X in (Kt, Mt, Ct)
+    )
+    if off > 1e-12:
+        return _state_eigenvalues(K, M, C)
+    sym = _state_eigenvalues(Kt[:, :4, :4], Mt[:, :4, :4], Ct[:, :4, :4])
+    anti = _state_eigenvalues(Kt[:, 4:, 4:], Mt[:, 4:, 4:], Ct[:, 4:, 4:])
+    return np.concatenate([sym, anti], axis=1)
+
+
+def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> dict:
+    """Refuse a design with an undamped mode (:class:`ParameterError`); return ``{row: (f_n, ζ)}`` of the
+    designs with a mode the grid does not resolve (their exact poles, for :func:`refined_grid`, theory §8.3).
+
+    A per-corner estimate of the damping ratios screens the designs (it costs nothing); the designs it puts
+    below ``SCREEN · zeta_min`` get their exact poles, the eigenvalues of the state matrix ``[[0, I], [−M⁻¹K,
+    −M⁻¹C]]``, checked with :func:`~regensus.analysis.spectral_grid.unresolved`.
+    """
     c = r["c_s"] + r["c_e"]
     zw = (c + r["c_t"]) / (2.0 * np.sqrt((r["k_s"] + r["k_t"]) * (r["m_u"] + r["b"])))
     m_s = cols["m_s"] if "m_s" in cols else np.full(n, float(base.m_s))
@@ -435,27 +512,29 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset) -> None:
     m_c = (1.0 if model == "full" else 2.0) * m_s[:, None] * share / (2.0 * (l_f + l_r))[:, None]
     k_series = r["k_s"] * r["k_t"] / (r["k_s"] + r["k_t"])
     zb = c / (2.0 * np.sqrt(k_series * m_c))
-    zeta = np.minimum(zw, zb).min(axis=1)
-    low = np.flatnonzero(zeta < zeta_min)
+    with np.errstate(all="ignore"):
+        zeta = np.minimum(zw, zb).min(axis=1)
+    sus = np.flatnonzero(~(zeta >= SCREEN * zeta_min))
+    if not sus.size:
+        return {}
+    ev = _poles(K[sus], M[sus], C[sus], model)
+    ev = np.where(ev.imag >= 0, ev, np.nan)  # one of each conjugate pair
+    with np.errstate(all="ignore"):
+        fn = np.abs(ev) / (2.0 * np.pi)
+        zt = np.where(np.isnan(ev), np.inf, -ev.real / np.abs(ev))
+    low = np.flatnonzero(np.min(zt, axis=1) < MIN_DAMPING_RATIO)
     if low.size:
-        i = int(low[np.argmin(zeta[low])])
-        z = float(zeta[i])
-        need = _points_for(z, nf, zeta_min)
-        if z <= 0:
-            raise ResultCheckError(
-                f"design {offset + i} has no suspension damping (c_s + c_e = 0): its variances are unbounded; "
-                "give it damping"
-            )
-        raise SettingsError(
-            f"design {offset + i} has a damping ratio of about {z:.3g}, below the {zeta_min:.3g} that n_points = "
-            f"{nf} resolves to 1e-4: set n_points to at least {need}, or raise its damping"
+        i = int(sus[low[0]])
+        vehicle = Vehicle(base.with_overrides({k: float(v[i]) for k, v in cols.items()}), model)
+        modes = modes_unchecked(vehicle)
+        fix = "give every corner suspension damping (c_s/c_e of both axles > 0)"
+        require_damped(
+            modes.natural_frequencies_hz, modes.damping_ratios, modes.mode_names, f"{what}: design {offset + i}", fix
         )
-
-
-def _points_for(z: float, nf: int, zeta_min: float) -> int:
-    if z <= 0:
-        return 100_001
-    return int(min(100_001, math.ceil((nf - 1) * zeta_min / z) + 1)) | 1
+        raise ParameterError(f"{what}: design {offset + i} has an undamped mode; {fix}")
+    fn = np.where(np.isfinite(zt), fn, 1.0)
+    bad = np.flatnonzero(np.any(unresolved(band_hz, nf, fn, zt), axis=1))
+    return {int(sus[k]): (fn[k], zt[k]) for k in bad}
 
 
 def _fill(res, out, r, corners, nb, sl, model) -> None:
