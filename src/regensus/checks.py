@@ -83,6 +83,37 @@ def check_tire_contact(peak_dynamic_tire_load_n: float, static_load_n: float, wh
         )
 
 
+def check_gaussian_response(
+    what: str,
+    tire_load_rms_n: Mapping[str, float],
+    static_load_n: Mapping[str, float],
+    stroke_rms_m: Mapping[str, float],
+) -> None:
+    """The plausibility warnings of a random-road (Gaussian) response, one per car and road (theory §8.10).
+
+    The corner whose 3σ dynamic tire load (the probable peak of a Gaussian load) is the largest share of its
+    static load warns when it exceeds it, with the Gaussian probability ½ erfc(F_static / σ√2) that the tire
+    leaves the road; the corner with the largest 3σ stroke warns beyond :data:`TYPICAL_TRAVEL_M`. Corners are
+    named unless there is one. Shared by ``random``, routes' ISO segments and the vehicle study.
+    """
+    one = len(tire_load_rms_n) == 1
+
+    def where(c: str, part: str) -> str:
+        return f"{what} ({part})" if one else f"{what}, corner {c} ({part})"
+
+    c = max(tire_load_rms_n, key=lambda k: tire_load_rms_n[k] / static_load_n[k])
+    sigma, static = float(tire_load_rms_n[c]), float(static_load_n[c])
+    if static > 0 and 3.0 * sigma > static:
+        p = 0.5 * math.erfc(static / (sigma * math.sqrt(2.0)))
+        plausibility(
+            f"{where(c, '3σ')}: 3σ of the dynamic tire load ({3.0 * sigma:.4g} N) exceeds the static load "
+            f"({static:.4g} N): the tire leaves the road {100 * p:.3g} % of the time (Gaussian load), where the "
+            "linear model no longer holds"
+        )
+    c = max(stroke_rms_m, key=lambda k: stroke_rms_m[k])
+    check_stroke(3.0 * float(stroke_rms_m[c]), where(c, "3σ of the stroke"))
+
+
 def check_stroke(stroke_amplitude_m: float, what: str, travel_m: float = TYPICAL_TRAVEL_M) -> None:
     """Warn when the suspension stroke amplitude exceeds a typical travel (the damper would hit its stops)."""
     if stroke_amplitude_m > travel_m:

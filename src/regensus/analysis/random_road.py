@@ -30,7 +30,7 @@ from scipy.integrate import simpson
 
 from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.harmonic import harmonic_response
-from regensus.checks import G_ACC, check_speed, check_stroke, plausibility, require_finite, require_memory
+from regensus.checks import G_ACC, check_gaussian_response, check_speed, require_finite, require_memory
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
@@ -315,13 +315,10 @@ def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -
     """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
-    static = (params.m_s + params.m_u) * G_ACC
-    if 3.0 * s.tire_load_rms > static:
-        # Gaussian dynamic load: the tire leaves the road when F_dyn < −static, with probability ½ erfc(static / σ√2)
-        p = 0.5 * math.erfc(static / (s.tire_load_rms * math.sqrt(2.0)))
-        plausibility(
-            f"{what}: 3σ of the dynamic tire load ({3.0 * s.tire_load_rms:.4g} N) exceeds the static load "
-            f"({static:.4g} N): the tire leaves the road {100 * p:.3g} % of the time (Gaussian load), where the "
-            "linear model no longer holds"
-        )
-    check_stroke(3.0 * s.suspension_stroke_rms, f"{what} (3σ of the stroke)")
+    one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
+    check_gaussian_response(
+        what,
+        {k: s.tire_load_rms for k in one},
+        {k: (params.m_s + params.m_u) * G_ACC for k in one},
+        {k: s.suspension_stroke_rms for k in one},
+    )

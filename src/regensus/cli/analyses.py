@@ -196,14 +196,17 @@ def random_plausibility(v, st, what: str) -> None:
     """Plausibility warnings of a vehicle's random-road statistics, as the quarter car's: the corner whose 3σ
     dynamic tire load (the probable peak of a Gaussian response) is the largest share of its static load, and
     the corner with the largest 3σ suspension stroke (theory §8.10)."""
-    from regensus.checks import check_stroke, check_tire_contact
+    from regensus.checks import check_gaussian_response
     from regensus.mechanics.vehicle_time import static_corner_loads
 
     static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
-    c = max(st.corners, key=lambda k: st.corners[k]["tire_load_rms"] / static[k])
-    check_tire_contact(3.0 * st.corners[c]["tire_load_rms"], static[c], f"{what}, corner {c} (3σ)")
-    c = max(st.corners, key=lambda k: st.corners[k]["suspension_stroke_rms"])
-    check_stroke(3.0 * st.corners[c]["suspension_stroke_rms"], f"{what}, corner {c} (3σ)")
+    corners = st.corners
+    check_gaussian_response(
+        what,
+        {c: corners[c]["tire_load_rms"] for c in corners},
+        static,
+        {c: corners[c]["suspension_stroke_rms"] for c in corners},
+    )
 
 
 def loop(

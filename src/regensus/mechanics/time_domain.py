@@ -29,7 +29,6 @@ from regensus.checks import (
     check_road_amplitude,
     check_stroke,
     check_tire_contact,
-    plausibility,
     require_finite,
     require_memory,
     require_residual,
@@ -39,7 +38,8 @@ from regensus.mechanics.kernel import LedgerBasis, Peak, grid_check, ledger_basi
 from regensus.mechanics.quarter_car import OUTPUTS, STATES, QuarterCar, natural_frequencies
 from regensus.quantities import QUARTER_CAR_STATE_UNITS, column_name
 from regensus.roads import Road
-from regensus.roads.checks import check_number, float_array
+from regensus.roads.checks import FOH_POWER_LOSS_WARN as FOH_POWER_LOSS_WARN
+from regensus.roads.checks import check_number, check_sample_rate, float_array
 
 #: Relative residual of the energy ledger [-] above which a run fails its own check (ResultCheckError).
 #: Measured: ≤ 5e-13 over c_e 1e2–1e7 N·s/m × m_u 0.1–100 kg × k_t 1e5–1e8 N/m at 1 kHz (≤ 4e-12 for
@@ -61,8 +61,6 @@ TABLE_BYTES_PER_SAMPLE = 400
 #: Relative displacement [-] at which positions are rounding: the ledger's energy scale is at least the spring
 #: energy of this fraction of the road's largest height (theory §8.2).
 ROUNDING_DISPLACEMENT = 1e-9
-#: Fraction of a sine road's power that the first-order hold may lose before ``simulate`` warns [-].
-FOH_POWER_LOSS_WARN = 0.01
 MAX_SAMPLES = 200_000_000
 
 _BLAS_PIN: dict = {"lock": threading.Lock(), "controller": None, "depth": 0, "limiter": None}
@@ -599,8 +597,9 @@ def road_samples(model: QuarterCar, road: Road, duration_s: float, sample_rate_h
     Refuses (:class:`SettingsError`) a ``road`` that is not a :class:`~regensus.roads.Road`, a bad duration or
     sample rate or too many samples (:func:`require_simulation_memory`, before anything is allocated), and road
     content above the Nyquist frequency; freezes a ``c_t(f)`` law at the road's frequency or the wheel hop (theory
-    §1.2); warns for a road amplitude beyond the plausible and for a sine whose first-order hold loses more than
-    :data:`FOH_POWER_LOSS_WARN` of its power (sinc⁴(f/fs)).
+    §1.2); warns for a road amplitude beyond the plausible and when the first-order hold loses more than
+    :data:`FOH_POWER_LOSS_WARN` of the power at the sine's frequency or, for other roads, near the wheel hop
+    (sinc⁴(f/fs); :func:`~regensus.roads.checks.check_sample_rate`, shared with routes and vehicle runs).
     """
     if not isinstance(road, Road):
         raise SettingsError(
@@ -609,32 +608,28 @@ def road_samples(model: QuarterCar, road: Road, duration_s: float, sample_rate_h
         )
     tire_damping_frequency = _tire_damping_frequency(tire_damping_frequency)
     N = require_simulation_memory(duration_s, sample_rate_hz)
-    fmax = road.max_frequency
-    if fmax is not None and fmax > sample_rate_hz / 2:
-        raise SettingsError(
-            f"the road has content up to {fmax:.4g} Hz, above the Nyquist frequency "
-            f"{sample_rate_hz / 2:.4g} Hz: use a sample rate above {2 * fmax:.4g} Hz"
-        )
-    if model.params.c_t == "law" and tire_damping_frequency is None:
-        tire_damping_frequency = road.dominant_frequency
-        if tire_damping_frequency is None:
-            p = model.params
-            tire_damping_frequency = float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
-    if road.amplitude_m is not None:
-        check_road_amplitude(road.amplitude_m, f"simulation on the {road.describe()}")
     f_sine = road.dominant_frequency
-    if f_sine is not None:
-        # the first-order hold of a sampled sine keeps sinc²(f h) of its amplitude (the triangle kernel's
-        # transfer function), so mean powers scale by sinc⁴(f h): warn when that loses more than 1 %
-        kept = float(np.sinc(f_sine / sample_rate_hz)) ** 4
-        if kept < 1.0 - FOH_POWER_LOSS_WARN:
-            plausibility(
-                f"simulation on the {road.describe()}: {sample_rate_hz / f_sine:.3g} samples per period; the "
-                f"piecewise-linear road keeps about {kept:.1%} of the sine's power (sinc⁴(f/fs)): raise the sample "
-                f"rate to at least {20 * f_sine:.4g} Hz"
-            )
+    f_hop = wheel_hop_frequency_hz(model)
+    what = f"simulation on the {road.describe()}"
+    check_sample_rate(sample_rate_hz, road.max_frequency, what, key_frequency_hz=f_sine or f_hop, sine=bool(f_sine))
+    if model.params.c_t == "law" and tire_damping_frequency is None:
+        tire_damping_frequency = f_sine if f_sine is not None else f_hop
+    if road.amplitude_m is not None:
+        check_road_amplitude(road.amplitude_m, what)
     t = np.arange(N) / sample_rate_hz
     return t, road.sample(t), tire_damping_frequency
+
+
+def wheel_hop_frequency_hz(model) -> float:
+    """The wheel-hop frequency [Hz] of a quarter car (its second undamped mode), or the highest of a half or full
+    car's corners, ``√((k_s + k_t) / (m_u + b)) / 2π`` at the wheel (the body held still): where a broadband
+    road's harvest is made, the key frequency of :func:`~regensus.roads.checks.check_sample_rate`."""
+    with np.errstate(all="ignore"):  # parameters beyond floating point: the run's own checks refuse them
+        if hasattr(model, "corner_rates"):  # a Vehicle (half or full car)
+            r = model.corner_rates()
+            return float(np.max(np.sqrt((r["k_s"] + r["k_t"]) / (r["m_u"] + r["b"])))) / (2.0 * math.pi)
+        p = model.params
+        return float(natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)[1])
 
 
 def require_simulation_memory(duration_s: float, sample_rate_hz: float, table: bool = False) -> int:

@@ -49,6 +49,7 @@ from regensus.mechanics.time_domain import (
     require_ledger_bound,
     single_thread_blas,
     transition_matrix,
+    wheel_hop_frequency_hz,
 )
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_kernel import (
@@ -60,7 +61,7 @@ from regensus.mechanics.vehicle_kernel import (
 )
 from regensus.quantities import column_name
 from regensus.roads import ISO8608Road, Road
-from regensus.roads.checks import check_number, float_array
+from regensus.roads.checks import check_number, check_sample_rate, float_array
 from regensus.roads.two_track import TwoTrackISORoad, TwoTrackProfile
 
 #: Samples per block: the kernel fills a block of ledger-basis rows, then one BLAS product adds them to
@@ -833,12 +834,15 @@ def simulate_vehicle(
     road.check_bounds()
     if road.amplitude_m is not None:  # the quarter car's warning (beyond any real road), on every track
         check_road_amplitude(road.amplitude_m, f"vehicle simulation on the {road.describe()}")
-    fmax = road.max_frequency
-    if fmax is not None and fmax > sample_rate_hz / 2:
-        raise SettingsError(
-            f"the road has content up to {fmax:.4g} Hz, above the Nyquist frequency "
-            f"{sample_rate_hz / 2:.4g} Hz: use a sample rate above {2 * fmax:.4g} Hz"
-        )
+    f_sine = road.dominant_frequency  # the one sample-rate check of every time-domain run (theory §8.1)
+    key = f_sine or wheel_hop_frequency_hz(vehicle)
+    check_sample_rate(
+        sample_rate_hz,
+        road.max_frequency,
+        f"vehicle simulation on the {road.describe()}",
+        key_frequency_hz=key,
+        sine=bool(f_sine),
+    )
     t = np.arange(N) / float(sample_rate_hz)
     return simulate_vehicle_samples(vehicle, t, corner_roads(vehicle, road, t), x0, road.describe())
 

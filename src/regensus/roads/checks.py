@@ -124,4 +124,71 @@ def check_window(t: np.ndarray, start: float, end: float, what: str) -> np.ndarr
     return np.clip(t, start, end)
 
 
+#: Fraction of the power at the key frequency the first-order hold of the samples may lose before a run warns [-]
+FOH_POWER_LOSS_WARN = 0.01
+#: How a run's sample rate is set, named by the refusal when no more specific option is given
+SAMPLE_RATE_OPTION = "--sample-rate (sample_rate_hz in Python and in sweep files)"
+
+
+def check_sample_rate(
+    sample_rate_hz: float,
+    max_frequency_hz: float | None,
+    what: str,
+    option: str = SAMPLE_RATE_OPTION,
+    *,
+    key_frequency_hz: float | None = None,
+    sine: bool = False,
+) -> float:
+    """The one sample-rate check of every time-domain run (``simulate``, routes, time-domain sweeps; theory §8.1).
+
+    Refuses (:class:`SettingsError`, one line naming the rate needed and ``option``) a rate whose Nyquist
+    frequency lies below the road's highest frequency ``max_frequency_hz`` [Hz] (None: unknown, not checked).
+    Warns (:class:`~regensus.errors.PlausibilityWarning`) when the first-order hold of the samples keeps less
+    than ``1 − FOH_POWER_LOSS_WARN`` of the power at ``key_frequency_hz`` [Hz]: the hold's triangle kernel has the
+    transfer function sinc²(f/fs), so a mean power at f scales by sinc⁴(f/fs). ``key_frequency_hz`` is a sine's
+    frequency (``sine=True``) or, for a broadband road, where the harvest is made (the wheel hop, capped at the
+    road's top). Returns the sample rate as a float.
+    """
+    fs = check_number("sample rate", sample_rate_hz, lo=0.0, strict=True, unit="Hz")
+    if max_frequency_hz is not None and max_frequency_hz > fs / 2 * (1.0 + GRID_RTOL):  # rounding of the grid
+        raise SettingsError(
+            f"{what}: the road has content up to {max_frequency_hz:.4g} Hz, above the Nyquist frequency "
+            f"{fs / 2:.4g} Hz: use a sample rate of at least {ceil_digits(2 * max_frequency_hz)} Hz: set {option}"
+        )
+    f = key_frequency_hz
+    if f is not None and max_frequency_hz is not None and not sine:
+        f = min(f, max_frequency_hz)
+    if f is not None and math.isfinite(f) and f > 0:
+        kept = float(np.sinc(f / fs)) ** 4
+        if kept < 1.0 - FOH_POWER_LOSS_WARN:
+            from regensus.checks import plausibility
+
+            power = "the sine's power" if sine else f"the power near {f:.3g} Hz (the wheel hop)"
+            plausibility(
+                f"{what}: {fs / f:.3g} samples per period; the piecewise-linear road keeps about {kept:.1%} of "
+                f"{power} (sinc⁴(f/fs)): raise the sample rate to at least {math.ceil(f / FOH_KEEP_X):.0f} Hz: "
+                f"set {option}"
+            )
+    return fs
+
+
+def ceil_digits(x: float, digits: int = 4) -> str:
+    """``x`` > 0 rounded up to ``digits`` significant digits, as text (a rate named as needed is never too low)."""
+    e = math.floor(math.log10(x)) - digits + 1
+    return f"{math.ceil(x / 10.0**e * (1 - 1e-12)) * 10.0**e:.10g}"
+
+
+def _foh_keep_x() -> float:
+    """``x = f/fs`` at which sinc⁴(x) = 1 − :data:`FOH_POWER_LOSS_WARN` (bisection; sinc⁴ falls on [0, 0.5])."""
+    lo, hi = 0.0, 0.5
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if float(np.sinc(mid)) ** 4 > 1.0 - FOH_POWER_LOSS_WARN else (lo, mid)
+    return lo
+
+
+#: ``f/fs`` at which the first-order hold keeps 1 − :data:`FOH_POWER_LOSS_WARN` of the power (≈ 1/25.7)
+FOH_KEEP_X = _foh_keep_x()
+
+
 # --------------------------------------------------------------------------- ISO 8608 PSD

@@ -20,7 +20,9 @@ TOML (:func:`read_route`); :func:`run_route` evaluates it and returns a :class:`
 
 from __future__ import annotations
 
+import contextlib
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -31,17 +33,17 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from regensus.analysis.comfort import MIN_SAMPLE_RATE_HZ, weighted_rms
 from regensus.analysis.random_road import random_road_statistics
 from regensus.analysis.vehicle import vehicle_random_road_statistics
-from regensus.checks import G_ACC, require_memory
-from regensus.errors import ParameterError, SettingsError
+from regensus.checks import G_ACC, check_gaussian_response, check_speed, plausibility, require_memory
+from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.files import read_toml
 from regensus.mechanics.quarter_car import QuarterCar
-from regensus.mechanics.time_domain import simulate_samples
+from regensus.mechanics.time_domain import simulate_samples, wheel_hop_frequency_hz
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_time import bytes_per_sample, simulate_vehicle_samples, static_corner_loads
 from regensus.parameters.validation import Real
 from regensus.quantities import column_name
 from regensus.roads import ISO_CLASSES
-from regensus.roads.checks import MAX_SPEED_M_S
+from regensus.roads.checks import MAX_SPEED_M_S, check_sample_rate
 from regensus.roads.iso8608 import ISO_BAND
 from regensus.roads.two_track import MAX_CSV_BYTES as MAX_CSV_BYTES
 from regensus.roads.two_track import TRACK_MODELS, TwoTrackISORoad, check_tracks, read_csv_columns
@@ -56,6 +58,8 @@ SPATIAL_STEP_M = 0.02
 MIN_SYNTHESIS_LENGTH_M = 2.0 / ISO_BAND[0]
 #: bytes per point of the spatial synthesis (four corner columns, the FFT's real output and spectrum)
 SYNTHESIS_BYTES_PER_POINT = 8 * 4 + 24
+#: highest time step of a route's profile and speed-trace segments [Hz]
+MAX_ROUTE_RATE_HZ = 20000.0
 #: seconds per hour, joules per watt-hour
 J_PER_WH = 3600.0
 
@@ -65,6 +69,33 @@ Length = Annotated[Real, Field(gt=0, le=1e8)]
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+#: the keys of a ``[[segment]]`` table
+SEGMENT_KEYS = (
+    "label", "road_class", "speed_m_s", "speed_km_h", "length_m", "length_km", "profile", "speed_trace", "tracks",
+    "seed",
+)  # fmt: skip
+#: the keys each kind of segment reads; any other is refused (an option a run does not read is refused)
+SEGMENT_KEYS_READ = {
+    "iso": ("label", "road_class", "speed_m_s", "speed_km_h", "length_m", "length_km", "tracks"),
+    "profile": ("label", "profile", "speed_m_s", "speed_km_h"),
+    "speed_trace": ("label", "speed_trace", "road_class", "tracks", "seed"),
+}
+SEGMENT_KIND_NAMES = {"iso": "an ISO segment", "profile": "a profile segment", "speed_trace": "a speed_trace segment"}
+#: why a kind does not read a key, for the refusal
+UNREAD_WHY = {
+    ("iso", "seed"): "its statistics are the exact spectral ones, with no random realisation to seed",
+    ("profile", "tracks"): "the profile's columns are its tracks (one height column gives identical tracks)",
+    ("profile", "seed"): "a measured profile is not synthesised",
+    ("profile", "road_class"): "the profile is the road",
+    ("profile", "length_m"): "its length is the profile's",
+    ("profile", "length_km"): "its length is the profile's",
+    ("speed_trace", "speed_m_s"): "its speeds are the trace's",
+    ("speed_trace", "speed_km_h"): "its speeds are the trace's",
+    ("speed_trace", "length_m"): "its length is the distance driven, ∫ u dt",
+    ("speed_trace", "length_km"): "its length is the distance driven, ∫ u dt",
+}
 
 
 class SegmentSpec(_Strict):
@@ -86,6 +117,15 @@ class SegmentSpec(_Strict):
         kinds = [k for k in ("profile", "speed_trace") if getattr(self, k) is not None]
         if len(kinds) > 1:
             raise ValueError("give one of profile or speed_trace, not both")
+        kind = "speed_trace" if self.speed_trace is not None else "profile" if self.profile is not None else "iso"
+        unread = [k for k in SEGMENT_KEYS if k in self.model_fields_set and k not in SEGMENT_KEYS_READ[kind]]
+        if unread:
+            k = unread[0]
+            why = UNREAD_WHY.get((kind, k), "")
+            raise ValueError(
+                f"'{k}' is not read by {SEGMENT_KIND_NAMES[kind]}{': ' + why if why else ''}; drop it "
+                f"(it takes {', '.join(SEGMENT_KEYS_READ[kind])})"
+            )
         if self.speed_m_s is not None and self.speed_km_h is not None:
             raise ValueError("give speed_m_s or speed_km_h, not both")
         if self.length_m is not None and self.length_km is not None:
@@ -126,8 +166,23 @@ class RouteSpec(_Strict):
     consumption_wh_per_km: Annotated[Real, Field(gt=0, le=1e5)] | None = None
     tracks: Literal["isotropic", "identical", "independent"] = "isotropic"
     seed: Annotated[int, Field(ge=0, le=2**62)] = 0
-    sample_rate_hz: Annotated[Real, Field(ge=50, le=20000)] = 1000.0
+    sample_rate_hz: Annotated[Real, Field(ge=50, le=MAX_ROUTE_RATE_HZ)] = 1000.0
     segment: list[SegmentSpec] = Field(default_factory=list, max_length=MAX_SEGMENTS)
+
+    @model_validator(mode="after")
+    def _read(self):
+        kinds = {"speed_trace" if s.speed_trace else "profile" if s.profile else "iso" for s in self.segment}
+        if not self.segment:
+            return self
+        readers = {
+            "seed": ({"speed_trace"}, "the seeds of the speed-trace segments' synthesised roads"),
+            "sample_rate_hz": ({"profile", "speed_trace"}, "the time step of profile and speed-trace segments"),
+            "tracks": ({"iso", "speed_trace"}, "the coherence of ISO and speed-trace segments' tracks"),
+        }
+        for key, (by, what) in readers.items():
+            if key in self.model_fields_set and not kinds & by:
+                raise ValueError(f"'{key}' ({what}) is not read by this route, which has no such segment: drop it")
+        return self
 
 
 # ----------------------------------------------------------------------------- segments
@@ -256,7 +311,7 @@ class Route:
         object.__setattr__(self, "segments", segs)
         if self.consumption_wh_per_km is not None:
             _positive("consumption_wh_per_km", self.consumption_wh_per_km, "Wh/km", 1e5)
-        _positive("sample_rate_hz", self.sample_rate_hz, "Hz", 20000.0)
+        _positive("sample_rate_hz", self.sample_rate_hz, "Hz", MAX_ROUTE_RATE_HZ)
 
 
 def _positive(name: str, value, unit: str, hi: float) -> float:
@@ -274,9 +329,15 @@ def _positive(name: str, value, unit: str, hi: float) -> float:
 read_columns = read_csv_columns
 
 
-def _first_error(e: ValidationError) -> str:
+def _first_error(e: ValidationError, raw: Any = None) -> str:
     err = e.errors()[0]
-    loc = ".".join(str(x) for x in err["loc"]) or "top level"
+    parts = list(err["loc"])
+    if len(parts) >= 2 and parts[0] == "segment" and isinstance(parts[1], int):  # 1-based, with its label
+        i = parts[1]
+        seg = raw.get("segment") if isinstance(raw, dict) else None
+        label = seg[i].get("label") if isinstance(seg, list) and i < len(seg) and isinstance(seg[i], dict) else None
+        parts[:2] = [f"segment {i + 1}" + (f" ({label!r})" if isinstance(label, str) else "")]
+    loc = ".".join(str(x) for x in parts) or "top level"
     got = err.get("input")
     shown = f" (got {got!r})" if isinstance(got, int | float) and not isinstance(got, bool) else ""
     return f"{loc}: {err['msg'].replace('Value error, ', '')}{shown}"
@@ -311,7 +372,7 @@ def read_route(path) -> Route:
     try:
         spec = RouteSpec.model_validate(raw)
     except ValidationError as e:
-        raise SettingsError(f"route file '{path}': {_first_error(e)}") from None
+        raise SettingsError(f"route file '{path}': {_first_error(e, raw)}") from None
     if not spec.segment:
         raise SettingsError(f"route file '{path}' has no segments: add at least one [[segment]]")
     base = Path(path).parent
@@ -486,10 +547,41 @@ def _static_loads(model) -> dict[str, float]:
     return {"quarter_car": float((p.m_s + p.m_u) * G_ACC)}
 
 
+@contextlib.contextmanager
+def _segment_warnings(label: str):
+    """Re-emit the plausibility warnings raised inside with the segment's label in front (other warnings pass)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlausibilityWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, PlausibilityWarning):
+            plausibility(f"route segment '{label}': {w.message}")
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+
+
+@contextlib.contextmanager
+def _segment_errors(label: str):
+    """Name the segment in a refusal raised inside."""
+    try:
+        yield
+    except SettingsError as e:
+        raise SettingsError(f"route segment '{label}': {e}") from None
+
+
 def _run_iso(model, seg: IsoSegment, static: dict[str, float]) -> SegmentResult:
     T = seg.length_m / seg.speed_m_s
     if isinstance(model, Vehicle):
         s = vehicle_random_road_statistics(model, seg.road_class, seg.speed_m_s, seg.tracks)
+        # the warnings of a Gaussian response, as ``random`` gives them (the quarter car's come with its statistics)
+        what = f"ISO 8608 class {seg.road_class} at {seg.speed_m_s:g} m/s"
+        check_speed(seg.speed_m_s, what)
+        check_gaussian_response(
+            what,
+            {c: s.corners[c]["tire_load_rms"] for c in model.corners},
+            static,
+            {c: s.corners[c]["suspension_stroke_rms"] for c in model.corners},
+        )
         energy = {c: s.corners[c]["power_motor_w"] * T for c in model.corners}
         ratio = {c: s.corners[c]["tire_load_rms"] / static[c] for c in model.corners}
         wk = s.body_acceleration_wk_rms
@@ -538,15 +630,40 @@ def _simulate(model, t, road, static, seg, desc) -> SegmentResult:
     return SegmentResult(seg.label, seg.kind, "time-domain", seg.length_m, float(t[-1] - t[0]), energy, ratio, wk, desc)
 
 
+#: how a route's time step is set, named by the sample-rate refusal and warning
+ROUTE_RATE_OPTION = "sample_rate_hz at the top of the route file"
+
+
+def _check_rate(model, seg, fs: float, max_frequency_hz: float, what: str) -> None:
+    """The shared sample-rate check (:func:`~regensus.roads.checks.check_sample_rate`) of a time-domain segment:
+    refused below twice the road's highest frequency, a warning when the first-order hold loses more than 1 % of
+    the power near the wheel hop."""
+    option = ROUTE_RATE_OPTION
+    if 2.0 * max_frequency_hz > MAX_ROUTE_RATE_HZ:
+        option += (
+            f" (at most {MAX_ROUTE_RATE_HZ:g} Hz: beyond, resample the profile to a coarser spacing or lower the speed)"
+        )
+    check_sample_rate(fs, max_frequency_hz, what, option, key_frequency_hz=wheel_hop_frequency_hz(model))
+
+
 def _run_profile(model, seg: ProfileSegment, fs: float, static) -> SegmentResult:
     d, h = seg.distance_m, seg.heights_m
     T = seg.length_m / seg.speed_m_s
+    # the profile's points carry content up to u / (2 min Δd), their Nyquist limit at speed u (as simulate's Profile)
+    fmax = seg.speed_m_s / (2.0 * float(np.min(np.diff(d))))
+    _check_rate(
+        model,
+        seg,
+        fs,
+        fmax,
+        f"the profile of {seg.speed_m_s:.4g} m/s, spacing down to {float(np.min(np.diff(d))):.4g} m",
+    )
     n = int(math.floor(T * fs)) + 1
     if n < 3:
         raise SettingsError(
-            f"{seg.label}: the profile is crossed in {T:.3g} s, fewer than 3 samples at {fs:g} Hz: raise sample_rate_hz"
+            f"the profile is crossed in {T:.3g} s, fewer than 3 samples at {fs:g} Hz: raise sample_rate_hz"
         )
-    _require_run_memory(model, n, f"the profile segment '{seg.label}' ({n} samples)")
+    _require_run_memory(model, n, f"the profile segment ({n} samples)")
     t = np.arange(n) / fs
     x = d[0] + seg.speed_m_s * t
     xr = x - _wheelbase(model)  # np.interp holds the first heights before the profile: a level lead-in
@@ -569,16 +686,20 @@ def trace_positions(time_s: np.ndarray, speed_m_s: np.ndarray, t: np.ndarray) ->
 
 def _run_trace(model, seg: TraceSegment, fs: float, static, width: float) -> SegmentResult:
     t0, t1 = float(seg.time_s[0]), float(seg.time_s[-1])
+    u_max = float(np.max(seg.speed_m_s))
+    _check_rate(
+        model, seg, fs, ISO_BAND[1] * u_max, f"the ISO 8608 band (to {ISO_BAND[1]:g} cycles/m) at up to {u_max:.4g} m/s"
+    )
     n = int(math.floor((t1 - t0) * fs)) + 1
     if n < 3:
-        raise SettingsError(f"{seg.label}: the trace lasts {t1 - t0:.3g} s, fewer than 3 samples at {fs:g} Hz")
+        raise SettingsError(f"the trace lasts {t1 - t0:.3g} s, fewer than 3 samples at {fs:g} Hz: raise sample_rate_hz")
     L = _wheelbase(model)
     length = seg.length_m
     m = int(math.ceil(max(length, MIN_SYNTHESIS_LENGTH_M) / SPATIAL_STEP_M)) + 2
-    _require_run_memory(model, n, f"the speed-trace segment '{seg.label}' ({n} samples)")
+    _require_run_memory(model, n, f"the speed-trace segment ({n} samples)")
     require_memory(
         float(m + L / SPATIAL_STEP_M) * SYNTHESIS_BYTES_PER_POINT,
-        f"the road of the speed-trace segment '{seg.label}' ({length / 1000:.4g} km at {SPATIAL_STEP_M} m)",
+        f"the road of the speed-trace segment ({length / 1000:.4g} km at {SPATIAL_STEP_M} m)",
         "split the trace into shorter segments",
     )
     t = t0 + np.arange(n) / fs
@@ -647,13 +768,17 @@ def run_route(route: Route, model) -> RouteResult:
     else:
         width, kind = 1.5, "quarter"
     out = []
-    for seg in route.segments:
-        if isinstance(seg, IsoSegment):
-            out.append(_run_iso(model, seg, static))
-        elif isinstance(seg, ProfileSegment):
-            out.append(_run_profile(model, seg, route.sample_rate_hz, static))
-        else:
-            out.append(_run_trace(model, seg, route.sample_rate_hz, static, width))
+    for i, seg in enumerate(route.segments):
+        label = seg.label or f"segment {i + 1}"
+        with _segment_warnings(label), _segment_errors(label):
+            if isinstance(seg, IsoSegment):
+                out.append(_run_iso(model, seg, static))
+            elif isinstance(seg, ProfileSegment):
+                check_speed(seg.speed_m_s, seg.kind + " segment")
+                out.append(_run_profile(model, seg, route.sample_rate_hz, static))
+            else:
+                check_speed(float(np.max(seg.speed_m_s)), "the speed trace's top speed")
+                out.append(_run_trace(model, seg, route.sample_rate_hz, static, width))
     return RouteResult(route.title, kind, tuple(out), route.consumption_wh_per_km, getattr(model, "label", "") or "")
 
 

@@ -25,7 +25,7 @@ from regensus.analysis.vehicle import (
     vehicle_modes,
     vehicle_random_road_statistics,
 )
-from regensus.checks import check_stroke, check_tire_contact, require_finite, require_fraction
+from regensus.checks import check_gaussian_response, require_finite, require_fraction
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_vehicle, static_corner_loads
@@ -253,10 +253,12 @@ def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
     if s.power_absorbed_w > 0:
         require_fraction("harvest fraction (harvested / absorbed)", s.power_motor_w / s.power_absorbed_w, what)
     # one warning per car and road: the worst corner (3σ, the probable peak of a Gaussian response)
-    c = max(s.corners, key=lambda k: s.corners[k]["tire_load_rms"] / d.static_loads_n[k])
-    check_tire_contact(3.0 * s.corners[c]["tire_load_rms"], d.static_loads_n[c], f"{what}, corner {c} (3σ)")
-    c = max(s.corners, key=lambda k: s.corners[k]["suspension_stroke_rms"])
-    check_stroke(3.0 * s.corners[c]["suspension_stroke_rms"], f"{what}, corner {c} (3σ)")
+    check_gaussian_response(
+        what,
+        {c: s.corners[c]["tire_load_rms"] for c in s.corners},
+        d.static_loads_n,
+        {c: s.corners[c]["suspension_stroke_rms"] for c in s.corners},
+    )
 
 
 def study_steps(n_conditions: int, route: bool) -> int:
