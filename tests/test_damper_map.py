@@ -118,7 +118,7 @@ def test_the_point_zero_is_inserted_and_end_extrapolation_is_linear(tmp_path):
         (b"", "is empty"),
         (b"speed,force\n1,2\n", "the header must be"),
         (b"velocity_m_s,force_n\n", "has no rows"),
-        (b"velocity_m_s,force_n\n1,2,3\n", "expected 2 numbers"),
+        (b"velocity_m_s,force_n\n1,2,3\n", "exactly 2 columns"),
         (b"velocity_m_s,force_n\nSECRET,2\n", "must be numbers"),
         (b"velocity_m_s,force_n\nnan,2\n", "must be finite"),
         (b"velocity_m_s,force_n\n1,inf\n", "must be finite"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -121,3 +122,205 @@ def os_error_message(e: OSError, path: str | Path | None = None) -> str:
         errno.EEXIST: "it already exists",
     }
     return f"cannot write{where}: {fixes.get(e.errno or 0, e.strerror or str(e))}"
+
+
+# ----------------------------------------------------------------------------- numeric CSV files
+#: the UTF-8 byte-order mark a text file may start with
+_UTF8_BOM = b"\xef\xbb\xbf"
+
+
+def read_text(path: str | Path, kind: str, max_bytes: int, what: str = "a text CSV file") -> str:
+    """The text of the file ``path`` (a ``kind`` file, e.g. "road profile"), for the numeric readers.
+
+    UTF-8 with or without a byte-order mark (the mark is dropped); raises
+    :class:`InputFileError` in one line naming the file and the fix, never echoing its content, for a path that
+    is not a string or path, does not exist or is not a regular file, a file over ``max_bytes``, a binary file
+    (NUL bytes) and text in another encoding (Latin-1, Windows-1252: save it as UTF-8).
+    """
+    import os
+
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputFileError(f"a {kind} must be given as the path of {what}, got {type(path).__name__}")
+    p = Path(path)
+    if not str(path).strip():
+        raise InputFileError(f"the {kind} path is empty: give the path of {what}")
+    try:
+        if not p.exists():
+            raise InputFileError(
+                f"cannot read {kind} '{p}': it does not exist; check the path (a route's paths are relative to the "
+                "route file)"
+            )
+        if not p.is_file():
+            raise InputFileError(f"{kind} '{p}' is not a regular file: give the path of {what}")
+        size = p.stat().st_size
+        if size > max_bytes:
+            raise InputFileError(
+                f"{kind} '{p}' is {size / 2**20:.3g} MiB, more than the {max_bytes / 2**20:.3g} MiB read into "
+                "memory: thin or split it"
+            )
+        with p.open("rb") as f:
+            raw = f.read(max_bytes + 1)
+    except InputFileError:
+        raise
+    except OSError as e:
+        raise InputFileError(f"cannot read {kind} '{p}': {e.strerror or type(e).__name__}; check the path") from None
+    if len(raw) > max_bytes:
+        raise InputFileError(f"{kind} '{p}' is larger than {max_bytes / 2**20:.3g} MiB: thin or split it")
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        raise InputFileError(f"{kind} '{p}' is UTF-16, not UTF-8 text (a 'Unicode text' export): save it as UTF-8")
+    if raw.startswith(_UTF8_BOM):  # a spreadsheet's 'CSV UTF-8' starts with a byte-order mark: not data
+        raw = raw[len(_UTF8_BOM) :]
+    if b"\x00" in raw:
+        raise InputFileError(f"{kind} '{p}' is not a text file (it holds NUL bytes): give {what}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise InputFileError(
+            f"{kind} '{p}' is not UTF-8 text (byte {e.start} is not UTF-8; Latin-1 or Windows-1252?): save it as "
+            "UTF-8 (a spreadsheet's 'CSV UTF-8')"
+        ) from None
+    return text
+
+
+def _cells(line: str) -> list[str]:
+    """The cells of a data line: comma, semicolon or whitespace (spaces, tabs) separated (a comma or semicolon line keeps its
+    empty cells, so that a missing value is not read as the next one)."""
+    for sep in (",", ";"):
+        if sep in line:
+            return [c.strip() for c in line.split(sep)]
+    return line.split()
+
+
+def _number(cell: str) -> float | None:
+    try:
+        return float(cell)
+    except ValueError:
+        return None
+
+
+@dataclass(frozen=True)
+class NumericTable:
+    """The numbers of a CSV file: ``data`` (N, k) and the file's ``lines`` (1-based) they came from."""
+
+    data: np.ndarray
+    lines: tuple[int, ...]
+    header: tuple[str, ...] | None = None
+
+    def line(self, row: int) -> int:
+        """The file line (1-based) of data row ``row`` (0-based)."""
+        return self.lines[row]
+
+
+def read_numeric_csv(
+    path: str | Path,
+    kind: str,
+    columns: tuple[int, ...],
+    names: str,
+    max_bytes: int,
+    *,
+    min_rows: int = 2,
+    header: tuple[str, ...] | None = None,
+) -> NumericTable:
+    """The one reader of the package's numeric CSV files (road profiles, speed traces, OCV tables, damper maps).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file: UTF-8, with or without a byte-order mark (:func:`read_text`).
+    kind : str
+        What the file is, for messages ("road profile").
+    columns : tuple of int
+        The accepted column counts (every data row has the same).
+    names : str
+        The columns' names and units, for messages.
+    max_bytes : int
+        The largest file read into memory.
+    min_rows : int, default 2
+        The fewest data rows.
+    header : tuple of str, optional
+        A header that must be present, as these column names (case-insensitive). Without it, the first
+        non-comment line is a header when none of its cells is a number; a line with some numeric cells is
+        data, so a header never takes a data row with it.
+
+    Cells are separated by commas, semicolons, tabs or spaces; ``#`` starts a comment; blank lines are skipped.
+    Raises :class:`InputFileError` in one line, naming the file and the line, never echoing the content: for
+    what :func:`read_text` refuses, a cell that is not a number, an empty cell, a NaN or infinite value, a
+    decimal comma, a row of another column count, a missing or wrong required header, and too few rows.
+    """
+    text = read_text(path, kind, max_bytes)
+    p = Path(path)
+    want = " or ".join(map(str, columns))
+    rows: list[list[float]] = []
+    lines: list[int] = []
+    head: tuple[str, ...] | None = None
+    width = None
+    for n, raw_line in enumerate(text.splitlines(), start=1):
+        line = raw_line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = _cells(line)
+        values = [_number(c) for c in cells]
+        if not rows and head is None and (header is not None or all(v is None for v in values)):
+            head = tuple(c.strip().strip('"').strip("'") for c in cells)
+            if header is not None and tuple(h.lower() for h in head) != tuple(h.lower() for h in header):
+                raise InputFileError(f"{kind} '{p}', line {n}: the header must be '{','.join(header)}' ({names})")
+            continue
+        if any(c == "" for c in cells):
+            raise InputFileError(
+                f"cannot parse {kind} '{p}' at line {n}: an empty cell; every row must have {want} numbers ({names})"
+            )
+        if any(v is None for v in values):
+            col = next(j for j, v in enumerate(values) if v is None) + 1
+            hint = " (a header line has no numbers)" if not rows and head is None else ""
+            if ";" in line and "," in line:
+                hint = " (decimal commas? use '.' for decimals)"
+            elif rows or head is not None:
+                hint = " (only the first line may be a header)"
+            raise InputFileError(
+                f"cannot parse {kind} '{p}' at line {n} (data row {len(rows)}, column {col}): the cells must be "
+                f"numbers{hint}; expected numeric columns {names}"
+            )
+        if not all(math.isfinite(v) for v in values):  # type: ignore[arg-type]
+            raise InputFileError(
+                f"{kind} '{p}', line {n}: values must be finite (no NaN or inf); remove or fill that row"
+            )
+        if width is None:
+            width = len(values)
+        if len(values) != width or width not in columns:
+            raise InputFileError(
+                f"{kind} '{p}' must have exactly {want} columns ({names}) on every row; line {n} has {len(values)}"
+            )
+        rows.append(values)  # type: ignore[arg-type]
+        lines.append(n)
+    if header is not None and head is None:
+        raise InputFileError(f"{kind} '{p}' is empty: give the header '{','.join(header)}' and rows ({names})")
+    if not rows:
+        raise InputFileError(
+            f"{kind} '{p}' has no rows of numbers (no data rows after the header and comments); expected numeric columns {names}"
+        )
+    if len(rows) < min_rows:
+        raise InputFileError(
+            f"{kind} '{p}' has {len(rows)} data row{'s' if len(rows) != 1 else ''}, fewer than {min_rows}: "
+            f"give at least {min_rows} rows ({names})"
+        )
+    data = np.array(rows, dtype=float)
+    data.setflags(write=False)
+    return NumericTable(data, tuple(lines), head)
+
+
+def numeric_csv_columns(path: str | Path, max_bytes: int) -> int | None:
+    """The column count of the first data row of a numeric CSV file (by the rules of :func:`read_numeric_csv`),
+    or None when the file cannot be read or has no numeric row (the reader then says why)."""
+    try:
+        text = read_text(path, "file", max_bytes)
+    except InputFileError:
+        return None
+    for raw_line in text.splitlines():
+        line = raw_line.split("#", 1)[0].strip()
+        if line:
+            cells = _cells(line)
+            if all(_number(c) is not None for c in cells):
+                return len(cells)
+            if any(_number(c) is not None for c in cells):
+                return None
+    return None

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from regensus.errors import InputFileError
+from regensus.files import read_numeric_csv
 
 #: the CSV header of a map (column names, in order)
 MAP_COLUMNS = ("velocity_m_s", "force_n")
@@ -120,37 +121,14 @@ def read_damper_map(path: str) -> DamperMap:
 def _read(abspath: str, mtime_ns: int, size: int, path: str) -> DamperMap:
     del mtime_ns, size  # the cache key: a changed file is read again
     what = f"damper_map '{path}'"
-    try:
-        with open(abspath, "rb") as fh:
-            raw = fh.read(MAX_MAP_BYTES + 1)
-    except OSError as e:
-        raise InputFileError(f"cannot read {what}: {e.strerror or 'unreadable'}") from None
-    if len(raw) > MAX_MAP_BYTES:
-        raise InputFileError(f"{what} has more than {MAX_MAP_BYTES} bytes: a map needs a few rows")
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputFileError(f"{what} is not UTF-8 text: save it as a UTF-8 CSV file") from None
+    # the package's one numeric CSV reader: UTF-8 with or without a byte-order mark, the header required
+    table = read_numeric_csv(
+        path, "damper_map", (2,), "stroke velocity [m/s], force [N]", MAX_MAP_BYTES, min_rows=1, header=MAP_COLUMNS
+    )
+    if table.data.shape[0] > MAX_MAP_POINTS:
+        raise InputFileError(f"{what} has more than {MAX_MAP_POINTS} rows")
     rows: list[tuple[int, float, float]] = []
-    header_seen = False
-    for n, line in enumerate(text.splitlines(), start=1):
-        line = line.strip()
-        if not line or line.startswith("#"):
-            continue
-        cells = [c.strip() for c in line.split(",")]
-        if not header_seen:
-            if tuple(c.lower() for c in cells) != MAP_COLUMNS:
-                raise InputFileError(
-                    f"{what}, line {n}: the header must be '{','.join(MAP_COLUMNS)}' (stroke velocity [m/s], force [N])"
-                )
-            header_seen = True
-            continue
-        if len(cells) != 2:
-            raise InputFileError(f"{what}, line {n}: expected 2 numbers (velocity_m_s, force_n), got {len(cells)}")
-        try:
-            v, f = float(cells[0]), float(cells[1])
-        except ValueError:
-            raise InputFileError(f"{what}, line {n}: velocity_m_s and force_n must be numbers") from None
+    for n, (v, f) in zip(table.lines, table.data.tolist()):
         if not (math.isfinite(v) and math.isfinite(f)):
             raise InputFileError(f"{what}, line {n}: velocity and force must be finite (no NaN or inf)")
         if abs(v) > MAX_MAP_VELOCITY_M_S or abs(f) > MAX_MAP_FORCE_N:
@@ -170,12 +148,6 @@ def _read(abspath: str, mtime_ns: int, size: int, path: str) -> DamperMap:
         if rows and not v > rows[-1][1]:
             raise InputFileError(f"{what}, line {n}: velocity_m_s must be strictly increasing")
         rows.append((n, v, f))
-        if len(rows) > MAX_MAP_POINTS:
-            raise InputFileError(f"{what} has more than {MAX_MAP_POINTS} rows")
-    if not header_seen:
-        raise InputFileError(f"{what} is empty: give the header '{','.join(MAP_COLUMNS)}' and rows")
-    if not rows:
-        raise InputFileError(f"{what} has no rows: give at least one point besides (0, 0)")
     vel = [v for _, v, _ in rows]
     frc = [f for _, _, f in rows]
     if 0.0 not in vel:  # a passive damper gives no force at rest: the point (0, 0) is inserted

@@ -7,7 +7,6 @@ parameters (the two sets share one namespace; see ``docs/nomenclature.md``).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -238,46 +237,20 @@ def check_ocv_table(
 
 
 def read_ocv_table(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """Read a battery OCV table from CSV: two columns soc [1], ocv_v [V], comma or whitespace separated,
-    at most one header line, ``#`` starts a comment.
+    """Read a battery OCV table from CSV: two columns soc [1], ocv_v [V], by the rules of
+    :func:`regensus.files.read_numeric_csv` (a first line without numbers is a header, ``#`` starts a comment).
 
     Raises ValueError in one line (never echoing the file's content) for a file that is missing, not a regular
     file, too large, not UTF-8 text, malformed, or a table :func:`check_ocv_table` refuses.
     """
-    p = Path(path)
-    what = f"OCV table '{p}'"
-    try:
-        if not p.exists():
-            raise ValueError(f"{what} does not exist: give the path of a CSV file with the columns soc, ocv_v")
-        if not p.is_file():
-            raise ValueError(f"{what} is not a regular file: give the path of a CSV file")
-        if p.stat().st_size > MAX_OCV_TABLE_BYTES:
-            raise ValueError(f"{what} is larger than {MAX_OCV_TABLE_BYTES // 2**20} MiB: is it the right file?")
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ValueError(f"cannot read {what}: {e.strerror or type(e).__name__}") from None
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{what} is not UTF-8 text (byte {e.start}): save it as a UTF-8 CSV file") from None
-    lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
-    lines = [ln for ln in lines if ln]
-    if lines:
-        try:
-            [float(x) for x in lines[0].replace(",", " ").split()]
-        except ValueError:  # a header line
-            lines = lines[1:]
-    if not lines:
-        raise ValueError(f"{what} has no data rows: expected two numeric columns soc [1], ocv_v [V]")
-    delim = "," if "," in lines[0] else None
-    try:
-        data = np.loadtxt(lines, delimiter=delim, ndmin=2, dtype=float)
-    except ValueError as exc:
-        where = re.search(r"row \d+, column \d+", str(exc))
-        raise ValueError(
-            f"cannot parse {what}{' at data ' + where.group(0) if where else ''}: expected two numeric columns "
-            "soc [1], ocv_v [V], comma or whitespace separated, at most one header line"
-        ) from None
-    if data.shape[1] != 2:
-        raise ValueError(f"{what} must have exactly 2 columns (soc [1], ocv_v [V]), got {data.shape[1]}")
+    from regensus.errors import InputFileError
+    from regensus.files import read_numeric_csv
+
+    what = f"OCV table '{Path(path)}'"
+    try:  # the package's one numeric CSV reader (UTF-8 with or without a byte-order mark, one-line messages)
+        data = read_numeric_csv(path, "OCV table", (2,), "soc [1], ocv_v [V]", MAX_OCV_TABLE_BYTES, min_rows=1).data
+    except InputFileError as e:
+        raise ValueError(str(e)) from None
     return check_ocv_table(data[:, 0].tolist(), data[:, 1].tolist(), what + " (data rows counted from 0)")
 
 

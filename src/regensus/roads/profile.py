@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from regensus.errors import InputFileError, SettingsError
+from regensus.files import read_numeric_csv
 from regensus.roads.base import Road
 from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_SPEED_M_S, check_number, check_times, check_window
 
@@ -65,61 +65,14 @@ class Profile(Road):
 
     @classmethod
     def from_csv(cls, path, speed: float) -> Profile:
-        """Read two columns distance [m], height [m] (comma or whitespace separated).
-
-        One header line is allowed; ``#`` starts a comment.
-        """
+        """Read two columns distance [m], height [m] by the rules of :func:`regensus.files.read_numeric_csv`
+        (UTF-8 with or without a byte-order mark; comma, semicolon or whitespace separated; ``#`` starts a
+        comment; a first line without numbers is a header)."""
         speed = check_number("Profile speed", speed, lo=0.0, strict=True, unit="m/s")
+        table = read_numeric_csv(path, "road profile", (2,), "distance [m], height [m]", MAX_PROFILE_BYTES)
         p = Path(path)
-        if p.exists() and not p.is_file():
-            raise InputFileError(f"road profile {str(p)!r} is not a regular file: give the path of a CSV file")
-        if p.is_file() and p.stat().st_size > MAX_PROFILE_BYTES:
-            raise InputFileError(
-                f"road profile {str(p)!r} is {p.stat().st_size / 2**20:.0f} MiB, more than the "
-                f"{MAX_PROFILE_BYTES / 2**20:.0f} MiB read into memory: thin or split the profile"
-            )
         try:
-            text = p.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputFileError(
-                f"cannot read road profile {str(p)!r}: {type(exc).__name__}: "
-                f"{one_line(exc)}; check the path and that it is a text CSV file"
-            ) from None
-        lines = text.splitlines()
-        rows = (i for i, ln in enumerate(lines) if ln.split("#", 1)[0].strip())
-        first, second = next(rows, None), next(rows, None)  # the first two non-comment lines only
-        if first is None:
-            raise InputFileError(f"road profile {str(p)!r} has no data; expected two columns distance [m], height [m]")
-        tokens = lines[first].split("#", 1)[0].replace(",", " ").split()
-        try:
-            [float(x) for x in tokens]
-        except ValueError:  # a header line: drop it, take the delimiter from the next line
-            del lines[first]
-            if second is None:
-                raise InputFileError(
-                    f"road profile {str(p)!r} has a header but no data rows; expected two "
-                    "numeric columns distance [m], height [m]"
-                ) from None
-            first = second - 1
-        delim = "," if "," in lines[first].split("#", 1)[0] else None
-        try:
-            data = np.loadtxt(lines, delimiter=delim, comments="#", ndmin=2, dtype=float)
-        except ValueError as exc:
-            # say where, never what: the offending text is the user's file content (it may not be a CSV at all)
-            where = re.search(r"row \d+, column \d+", str(exc))
-            raise InputFileError(
-                f"cannot parse road profile {str(p)!r}"
-                f"{' at data ' + where.group(0) if where else ''}: expected two numeric "
-                "columns distance [m], height [m], comma or whitespace separated, "
-                "at most one header line"
-            ) from None
-        if data.shape[0] < 2 or data.shape[1] != 2:
-            raise InputFileError(
-                f"road profile {str(p)!r} must have exactly 2 columns and >= 2 rows "
-                f"(distance [m], height [m]), got {data.shape[0]} rows x {data.shape[1]} columns"
-            )
-        try:
-            d, h = profile_arrays(data[:, 0], data[:, 1])
+            d, h = profile_arrays(table.data[:, 0], table.data[:, 1])
         except SettingsError as exc:
             raise InputFileError(f"road profile {str(p)!r}: {exc} (data rows counted from 0)") from None
         return cls(d, h, speed, source=str(p))

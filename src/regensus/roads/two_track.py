@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 import scipy.fft
 
 from regensus.errors import InputFileError, SettingsError
+from regensus.files import numeric_csv_columns, read_numeric_csv
 from regensus.roads.base import Road
 from regensus.roads.checks import (
     EDGE_RTOL,
@@ -247,8 +247,9 @@ MAX_CSV_BYTES = 256 * 2**20
 def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> np.ndarray:
     """Numeric CSV columns as ``(N, k)``, ``k`` one of ``columns``, ``N >= 2``.
 
-    Comma or whitespace separated, ``#`` starts a comment, at most one header line (the first non-comment
-    line, when it is not numeric); every data row has the same number of columns.
+    By the rules of :func:`regensus.files.read_numeric_csv` (UTF-8 with or without a byte-order mark; comma,
+    semicolon or whitespace separated; ``#`` starts a comment; a first line without numbers is a header);
+    every data row has the same number of columns.
 
     Parameters
     ----------
@@ -268,67 +269,13 @@ def read_csv_columns(path, kind: str, columns: tuple[int, ...], names: str) -> n
         (more than :data:`MAX_CSV_BYTES`), a row that does not parse, a column count not in ``columns``, or
         fewer than 2 data rows.
     """
-    p = Path(path)
-    try:
-        if not p.is_file():
-            raise InputFileError(f"{kind} '{p}' does not exist or is not a regular file: check the path")
-        if p.stat().st_size > MAX_CSV_BYTES:
-            raise InputFileError(f"{kind} '{p}' is more than {MAX_CSV_BYTES / 2**20:.0f} MiB: thin or split it")
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputFileError(f"cannot read {kind} '{p}' ({type(exc).__name__}): check it is a text CSV file") from None
-    lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
-    lines = [ln for ln in lines if ln]
-    if lines:
-        try:
-            [float(x) for x in lines[0].replace(",", " ").split()]
-        except ValueError:
-            lines = lines[1:]  # one header line
-    if not lines:
-        raise InputFileError(f"{kind} '{p}' has no data rows; expected columns {names}")
-    rows = []
-    width = None
-    for i, ln in enumerate(lines):
-        try:
-            row = [float(x) for x in ln.replace(",", " ").split()]
-        except ValueError:
-            raise InputFileError(
-                f"cannot parse {kind} '{p}' at data row {i}: expected numeric columns {names}, "
-                "comma or whitespace separated, at most one header line"
-            ) from None
-        if width is None:
-            width = len(row)
-        if len(row) != width or width not in columns:
-            raise InputFileError(
-                f"{kind} '{p}' must have {' or '.join(map(str, columns))} columns ({names}) on every row; "
-                f"data row {i} has {len(row)}"
-            )
-        rows.append(row)
-    if len(rows) < 2:
-        raise InputFileError(f"{kind} '{p}' needs at least 2 data rows ({names})")
-    return np.array(rows, dtype=float)
+    return read_numeric_csv(path, kind, columns, names, MAX_CSV_BYTES).data
 
 
 def csv_column_count(path) -> int | None:
-    """The number of columns of the first data row of a CSV file (after comments and one header line), or
+    """The number of columns of the first data row of a CSV file (after comments and a header line), or
     None when the file cannot be read or has no numeric row (the reader then says why)."""
-    p = Path(path)
-    try:
-        if not p.is_file() or p.stat().st_size > MAX_CSV_BYTES:
-            return None
-        with p.open(encoding="utf-8") as fh:
-            for k, raw in enumerate(fh):
-                ln = raw.split("#", 1)[0].strip()
-                if not ln:
-                    continue
-                try:
-                    return len([float(x) for x in ln.replace(",", " ").split()])
-                except ValueError:
-                    if k > 64:  # not a header line: the reader reports it
-                        return None
-    except (OSError, UnicodeDecodeError):
-        return None
-    return None
+    return numeric_csv_columns(path, MAX_CSV_BYTES)
 
 
 @dataclass(frozen=True, eq=False)
