@@ -450,3 +450,66 @@ def test_simulate_warns_near_nyquist_and_the_loss_is_real(preset):
     ratio = low["power_motor_mean_w"] / ref["power_motor_mean_w"]
     # oracle: sinc⁴ at the wheel hop, as above (measured 0.966 against 0.961 on li2019_car)
     assert kept - 0.005 <= ratio < 0.99
+
+
+# ============================================================================ more hostile inputs
+def test_quarter_car_refuses_tracks(tmp_path):
+    # a quarter car has one track: a route's tracks would be silently ignored
+    code, _, lines = route(tmp_path, f"tracks = 'independent'\n[[segment]]\n{ISO}", "-p", "li2019_car")
+    assert code == 2 and len(lines) == 1 and "which a quarter car (one track) does not read" in lines[0]
+
+
+def test_quarter_car_route_without_tracks_runs(tmp_path):
+    code, out, _ = route(tmp_path, f"[[segment]]\n{ISO}\n[[segment]]\n{PROF}\n[[segment]]\n{TRACE}", "-p", "li2019_car")
+    assert code == 0 and out["model"] == "quarter" and out["segment_count"] == 3
+    # oracle: energies add over segments (definition; rounding, rel 1e-12)
+    assert out["energy_wh"] == pytest.approx(sum(s["energy_wh"] for s in out["segments"]), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["iri", "{three}"], "has 3 columns (distance, left, right)"),
+        (["simulate", "-p", "li2019_car", "--road", "csv:{three}:10", "--duration", "1"], "has 3 columns"),
+        (["iri", "{bom_only}"], "no rows of numbers"),
+        (["iri", "/dev/null"], "not a regular file"),
+        (["iri", "{folder}"], "not a regular file"),
+        (["simulate", "-p", "li2019_car", "--road", "csv:{bom_only}:10", "--duration", "1"], "no rows of numbers"),
+        (
+            ["simulate", "-p", "li2019_car", "--road", "csv:{plain}:10", "--duration", "1", "--sample-rate", "150"],
+            "at least 200 Hz: set --sample-rate",
+        ),
+        (
+            [
+                "simulate",
+                "-p",
+                "generic_sedan_emd",
+                "--road",
+                "csv:{three}:10",
+                "--duration",
+                "1",
+                "--sample-rate",
+                "100",
+            ],
+            "at least 200 Hz: set --sample-rate",
+        ),
+    ],
+)
+def test_more_csv_refusals(tmp_path, args, needle):
+    three = tmp_path / "three.csv"
+    three.write_text("\n".join(["d,l,r", *_rows(np.c_[PROFILE_D, PROFILE_H, PROFILE_H])]) + "\n")
+    plain = tmp_path / "plain.csv"
+    plain.write_text("\n".join(["d,h", *_rows(np.c_[PROFILE_D, PROFILE_H])]) + "\n")
+    (tmp_path / "bom.csv").write_bytes(b"\xef\xbb\xbf")
+    names = {"three": three, "plain": plain, "bom_only": tmp_path / "bom.csv", "folder": tmp_path}
+    refused(needle, *[a.format(**names) for a in args])
+
+
+def test_route_api_checks_the_rate_too():
+    from regensus.errors import SettingsError
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.studies.route import ProfileSegment, Route, run_route
+
+    seg = ProfileSegment(PROFILE_D, PROFILE_H, 10.0, "hump")
+    with pytest.raises(SettingsError, match="route segment 'hump'.*at least 200 Hz"):
+        run_route(Route((seg,), sample_rate_hz=150.0), Vehicle.from_preset("generic_sedan_emd"))

@@ -69,8 +69,14 @@ class Profile(Road):
         (UTF-8 with or without a byte-order mark; comma, semicolon or whitespace separated; ``#`` starts a
         comment; a first line without numbers is a header)."""
         speed = check_number("Profile speed", speed, lo=0.0, strict=True, unit="m/s")
-        table = read_numeric_csv(path, "road profile", (2,), "distance [m], height [m]", MAX_PROFILE_BYTES)
+        names = "distance [m], height [m]; distance, left, right for a vehicle"
+        table = read_numeric_csv(path, "road profile", (2, 3), names, MAX_PROFILE_BYTES)
         p = Path(path)
+        if table.data.shape[1] == 3:
+            raise InputFileError(
+                f"road profile {str(p)!r} has 3 columns (distance, left, right): this one-track road (a quarter car, "
+                "the IRI) takes 2, distance [m], height [m]; give one track, or a vehicle preset for two tracks"
+            )
         try:
             d, h = profile_arrays(table.data[:, 0], table.data[:, 1])
         except SettingsError as exc:

@@ -298,6 +298,7 @@ class Route:
     consumption_wh_per_km: float | None = None
     seed: int = 0
     sample_rate_hz: float = 1000.0  #: time step of the profile and speed-trace segments [Hz]
+    tracks_given: bool = False  #: whether the route file names ``tracks`` (refused on a quarter car: one track)
 
     def __post_init__(self):
         segs = tuple(self.segments)
@@ -395,7 +396,8 @@ def read_route(path) -> Route:
                 segs.append(IsoSegment(str(s.road_class), s.speed, length, tracks, label))
         except SettingsError as exc:
             raise SettingsError(f"route file '{path}', {label}: {exc}") from None
-    return Route(tuple(segs), spec.title, spec.consumption_wh_per_km, spec.seed, float(spec.sample_rate_hz))
+    given = "tracks" in spec.model_fields_set or any("tracks" in s.model_fields_set for s in spec.segment)
+    return Route(tuple(segs), spec.title, spec.consumption_wh_per_km, spec.seed, float(spec.sample_rate_hz), given)
 
 
 # ----------------------------------------------------------------------------- results
@@ -759,6 +761,13 @@ def run_route(route: Route, model) -> RouteResult:
         )
     if not isinstance(route, Route):
         raise SettingsError(f"route must be a Route (read one with read_route(path)), got {type(route).__name__}")
+    if isinstance(model, QuarterCar) and (
+        route.tracks_given or any(getattr(s, "tracks", "isotropic") != "isotropic" for s in route.segments)
+    ):
+        raise SettingsError(
+            "the route sets tracks (the coherence of the left and right tracks), which a quarter car (one track) "
+            "does not read: drop tracks or choose a vehicle preset (generic_sedan, generic_sedan_emd)"
+        )
     static = _static_loads(model)
     kind: str
     if isinstance(model, Vehicle):
