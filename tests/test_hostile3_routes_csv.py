@@ -161,6 +161,15 @@ SAME_VARIANTS = {
     "tabs-no-final-newline": lambda h, rows: "\n".join(
         [h.replace(",", "\t"), *[r.replace(",", "\t") for r in rows]]
     ).encode(),
+    "excel-sep-line-quoted": lambda h, rows: (
+        "\n".join(
+            [
+                "sep=,",
+                ",".join(f'"{c}"' for c in h.split(",")),
+                *[",".join(f'"{c}"' for c in r.split(",")) for r in rows],
+            ]
+        )
+    ).encode(),
     "utf8-header-with-units": lambda h, rows: ("\n".join(["distance (m) – höhe (m) °", *rows]) + "\n").encode("utf-8"),
 }
 

@@ -187,8 +187,14 @@ def _cells(line: str) -> list[str]:
     empty cells, so that a missing value is not read as the next one)."""
     for sep in (",", ";"):
         if sep in line:
-            return [c.strip() for c in line.split(sep)]
-    return line.split()
+            return [_unquote(c) for c in line.split(sep)]
+    return [_unquote(c) for c in line.split()]
+
+
+def _unquote(cell: str) -> str:
+    """A cell without its spaces and one pair of surrounding double quotes (a spreadsheet may quote numbers)."""
+    c = cell.strip()
+    return c[1:-1].strip() if len(c) >= 2 and c[0] == c[-1] == '"' else c
 
 
 def _number(cell: str) -> float | None:
@@ -242,7 +248,8 @@ def read_numeric_csv(
         non-comment line is a header when none of its cells is a number; a line with some numeric cells is
         data, so a header never takes a data row with it.
 
-    Cells are separated by commas, semicolons, tabs or spaces; ``#`` starts a comment; blank lines are skipped.
+    Cells are separated by commas, semicolons, tabs or spaces, and may be double-quoted; ``#`` starts a comment;
+    blank lines and a spreadsheet's ``sep=`` first line are skipped.
     Raises :class:`InputFileError` in one line, naming the file and the line, never echoing the content: for
     what :func:`read_text` refuses, a cell that is not a number, an empty cell, a NaN or infinite value, a
     decimal comma, a row of another column count, a missing or wrong required header, and too few rows.
@@ -256,12 +263,12 @@ def read_numeric_csv(
     width = None
     for n, raw_line in enumerate(text.splitlines(), start=1):
         line = raw_line.split("#", 1)[0].strip()
-        if not line:
+        if not line or (not rows and head is None and line.lower().startswith("sep=")):  # a spreadsheet's hint
             continue
         cells = _cells(line)
         values = [_number(c) for c in cells]
         if not rows and head is None and (header is not None or all(v is None for v in values)):
-            head = tuple(c.strip().strip('"').strip("'") for c in cells)
+            head = tuple(cells)
             if header is not None and tuple(h.lower() for h in head) != tuple(h.lower() for h in header):
                 raise InputFileError(f"{kind} '{p}', line {n}: the header must be '{','.join(header)}' ({names})")
             continue
@@ -317,7 +324,7 @@ def numeric_csv_columns(path: str | Path, max_bytes: int) -> int | None:
         return None
     for raw_line in text.splitlines():
         line = raw_line.split("#", 1)[0].strip()
-        if line:
+        if line and not line.lower().startswith("sep="):
             cells = _cells(line)
             if all(_number(c) is not None for c in cells):
                 return len(cells)
