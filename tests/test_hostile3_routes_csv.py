@@ -522,3 +522,37 @@ def test_route_api_checks_the_rate_too():
     seg = ProfileSegment(PROFILE_D, PROFILE_H, 10.0, "hump")
     with pytest.raises(SettingsError, match="route segment 'hump'.*at least 200 Hz"):
         run_route(Route((seg,), sample_rate_hz=150.0), Vehicle.from_preset("generic_sedan_emd"))
+
+
+def test_route_file_with_a_byte_order_mark_reads_the_same(tmp_path):
+    code, plain, _ = route(tmp_path, f"[[segment]]\n{ISO}")
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + f"[[segment]]\n{ISO}".encode())
+    code2, bom, lines = invoke("route", tmp_path / "bom.toml")
+    # oracle: the same route, the same numbers (rel 1e-15)
+    assert code == code2 == 0 and bom["energy_wh"] == pytest.approx(plain["energy_wh"], rel=1e-15), lines
+
+
+def test_latin1_route_file_is_refused(tmp_path):
+    (tmp_path / "l1.toml").write_bytes(f"title = 'Straße'\n[[segment]]\n{ISO}".encode("latin-1"))
+    refused("is not UTF-8 text", "route", tmp_path / "l1.toml")
+
+
+@pytest.mark.parametrize(
+    "speeds, needle",
+    [
+        ([0, 5, -1, 5], "speed must be in [0, 150] m/s"),
+        ([0, 5, 200, 5], "divide km/h by 3.6"),
+        ([0, 0, 0, 0], "every speed is 0"),
+        ([0, 5, float("nan"), 5], "finite"),
+    ],
+)
+def test_bad_speed_traces(tmp_path, speeds, needle):
+    (tmp_path / "bad.csv").write_text("t,u\n" + "\n".join(f"{i},{u}" for i, u in enumerate(speeds)) + "\n")
+    refused(needle, "route", _route(tmp_path, "[[segment]]\nspeed_trace = 'bad.csv'\nroad_class = 'B'\n"))
+
+
+def test_profile_too_fine_for_any_route_rate_says_to_resample(tmp_path):
+    d = np.round(np.arange(0.0, 2.0 + 1e-9, 0.001), 3)  # 1 mm spacing at 30 m/s: 30 kHz needed
+    (tmp_path / "fine.csv").write_text("\n".join(["d,h", *_rows(np.c_[d, 0.001 * np.sin(d)])]) + "\n")
+    msg = refused("at least 30000 Hz", "route", _route(tmp_path, "[[segment]]\nprofile = 'fine.csv'\nspeed_m_s = 30\n"))
+    assert "resample the profile to a coarser spacing" in msg

@@ -41,7 +41,7 @@ def read_toml(path: str | Path, kind: str) -> dict:
             raw = f.read(MAX_TOML_BYTES + 1)
         if len(raw) > MAX_TOML_BYTES:  # grew while being read
             raise InputFileError(f"{kind} file '{p}' is larger than {MAX_TOML_BYTES / 2**20:.0f} MiB")
-        text = raw.decode("utf-8")
+        text = raw.decode("utf-8-sig")  # a byte-order mark (Notepad, spreadsheets) is not TOML
     except InputFileError:
         raise
     except OSError as e:
