@@ -232,7 +232,11 @@ class ProfileSegment:
         if not (np.all(np.isfinite(d)) and np.all(np.isfinite(h))):
             raise SettingsError("a profile segment's distances and heights must be finite (no NaN or inf)")
         if np.any(np.diff(d) <= 0):
-            raise SettingsError("a profile segment's distance must be strictly increasing [m]")
+            k = int(np.argmax(np.diff(d) <= 0)) + 1
+            raise SettingsError(
+                f"a profile segment's distance must be strictly increasing [m], but data row {k} ({d[k]:g} m) follows "
+                f"{d[k - 1]:g} m (rows counted from 0): sort the points and remove duplicates"
+            )
         object.__setattr__(self, "distance_m", d)
         object.__setattr__(self, "heights_m", h)
         _positive("profile segment speed", self.speed_m_s, "m/s", MAX_SPEED_M_S)
@@ -636,7 +640,7 @@ def _simulate(model, t, road, static, seg, desc) -> SegmentResult:
 ROUTE_RATE_OPTION = "sample_rate_hz at the top of the route file"
 
 
-def _check_rate(model, seg, fs: float, max_frequency_hz: float, what: str) -> None:
+def _check_rate(model, fs: float, max_frequency_hz: float, what: str) -> None:
     """The shared sample-rate check (:func:`~regensus.roads.checks.check_sample_rate`) of a time-domain segment:
     refused below twice the road's highest frequency, a warning when the first-order hold loses more than 1 % of
     the power near the wheel hop."""
@@ -653,13 +657,7 @@ def _run_profile(model, seg: ProfileSegment, fs: float, static) -> SegmentResult
     T = seg.length_m / seg.speed_m_s
     # the profile's points carry content up to u / (2 min Δd), their Nyquist limit at speed u (as simulate's Profile)
     fmax = seg.speed_m_s / (2.0 * float(np.min(np.diff(d))))
-    _check_rate(
-        model,
-        seg,
-        fs,
-        fmax,
-        f"the profile of {seg.speed_m_s:.4g} m/s, spacing down to {float(np.min(np.diff(d))):.4g} m",
-    )
+    _check_rate(model, fs, fmax, f"the profile at {seg.speed_m_s:.4g} m/s, spacing down to {np.min(np.diff(d)):.4g} m")
     n = int(math.floor(T * fs)) + 1
     if n < 3:
         raise SettingsError(
@@ -690,7 +688,7 @@ def _run_trace(model, seg: TraceSegment, fs: float, static, width: float) -> Seg
     t0, t1 = float(seg.time_s[0]), float(seg.time_s[-1])
     u_max = float(np.max(seg.speed_m_s))
     _check_rate(
-        model, seg, fs, ISO_BAND[1] * u_max, f"the ISO 8608 band (to {ISO_BAND[1]:g} cycles/m) at up to {u_max:.4g} m/s"
+        model, fs, ISO_BAND[1] * u_max, f"the ISO 8608 band (to {ISO_BAND[1]:g} cycles/m) at up to {u_max:.4g} m/s"
     )
     n = int(math.floor((t1 - t0) * fs)) + 1
     if n < 3:
