@@ -556,3 +556,16 @@ def test_profile_too_fine_for_any_route_rate_says_to_resample(tmp_path):
     (tmp_path / "fine.csv").write_text("\n".join(["d,h", *_rows(np.c_[d, 0.001 * np.sin(d)])]) + "\n")
     msg = refused("at least 30000 Hz", "route", _route(tmp_path, "[[segment]]\nprofile = 'fine.csv'\nspeed_m_s = 30\n"))
     assert "resample the profile to a coarser spacing" in msg
+
+
+@pytest.mark.parametrize("height, outcome", [(20.0, "warn"), (50.0, "refuse")])
+def test_profile_heights_in_millimetres(tmp_path, height, outcome):
+    # heights typed in mm: simulate warns beyond 0.3 m and refuses beyond 10 m (half the peak-to-peak); so does a route
+    h = np.where((PROFILE_D > 5) & (PROFILE_D < 5.5), height, 0.0)
+    (tmp_path / "mm.csv").write_text("\n".join(["d,h", *_rows(np.c_[PROFILE_D, h])]) + "\n")
+    path = _route(tmp_path, "[[segment]]\nprofile = 'mm.csv'\nspeed_m_s = 10\n")
+    if outcome == "refuse":
+        refused("must be <= 10 m, got 25 m", "route", path)
+    else:
+        code, out, _ = invoke("route", path)
+        assert code == 0 and any("a road amplitude of 10 m is beyond any road" in w for w in out["warnings"])

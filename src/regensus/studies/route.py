@@ -33,7 +33,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from regensus.analysis.comfort import MIN_SAMPLE_RATE_HZ, weighted_rms
 from regensus.analysis.random_road import random_road_statistics
 from regensus.analysis.vehicle import vehicle_random_road_statistics
-from regensus.checks import G_ACC, check_gaussian_response, check_speed, plausibility, require_memory
+from regensus.checks import (
+    G_ACC,
+    check_gaussian_response,
+    check_road_amplitude,
+    check_speed,
+    plausibility,
+    require_memory,
+)
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.files import read_toml
 from regensus.mechanics.quarter_car import QuarterCar
@@ -43,7 +50,7 @@ from regensus.mechanics.vehicle_time import bytes_per_sample, simulate_vehicle_s
 from regensus.parameters.validation import Real
 from regensus.quantities import column_name
 from regensus.roads import ISO_CLASSES
-from regensus.roads.checks import MAX_SPEED_M_S, check_sample_rate
+from regensus.roads.checks import MAX_AMPLITUDE_M, MAX_SPEED_M_S, check_number, check_sample_rate
 from regensus.roads.iso8608 import ISO_BAND
 from regensus.roads.two_track import MAX_CSV_BYTES as MAX_CSV_BYTES
 from regensus.roads.two_track import TRACK_MODELS, TwoTrackISORoad, check_tracks, read_csv_columns
@@ -655,6 +662,10 @@ def _check_rate(model, fs: float, max_frequency_hz: float, what: str) -> None:
 def _run_profile(model, seg: ProfileSegment, fs: float, static) -> SegmentResult:
     d, h = seg.distance_m, seg.heights_m
     T = seg.length_m / seg.speed_m_s
+    # the bounds and the plausibility of simulate's profiles: half the largest peak-to-peak height of a track
+    amplitude = 0.5 * float(np.max(np.ptp(h, axis=0)))
+    check_number("half the peak-to-peak height of the profile", amplitude, unit="m", hi=MAX_AMPLITUDE_M)
+    check_road_amplitude(amplitude, "the profile")
     # the profile's points carry content up to u / (2 min Δd), their Nyquist limit at speed u (as simulate's Profile)
     fmax = seg.speed_m_s / (2.0 * float(np.min(np.diff(d))))
     _check_rate(model, fs, fmax, f"the profile at {seg.speed_m_s:.4g} m/s, spacing down to {np.min(np.diff(d)):.4g} m")
