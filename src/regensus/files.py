@@ -289,7 +289,8 @@ def read_numeric_csv(
             )
         if not all(math.isfinite(v) for v in values):  # type: ignore[arg-type]
             raise InputFileError(
-                f"{kind} '{p}', line {n}: values must be finite (no NaN or inf); remove or fill that row"
+                f"{kind} '{p}', line {n} (data row {len(rows)}): values must be finite (no NaN or inf); remove or fill "
+                "that row"
             )
         if width is None:
             width = len(values)
