@@ -157,7 +157,6 @@ SAME_VARIANTS = {
     "crlf-comments-blank": lambda h, rows: (
         "# a comment line\r\n\r\n" + "\r\n".join([h, *[r + "  # trailing note" for r in rows]]) + "\r\n\r\n"
     ).encode(),
-    "semicolons": lambda h, rows: ("\n".join([h.replace(",", ";"), *[r.replace(",", ";") for r in rows]])).encode(),
     "tabs-no-final-newline": lambda h, rows: "\n".join(
         [h.replace(",", "\t"), *[r.replace(",", "\t") for r in rows]]
     ).encode(),
@@ -212,7 +211,8 @@ REFUSED_VARIANTS = {
         "only the first line may be a header",
     ),
     "mixed-first-line": (lambda h, rows: "\n".join(["0,abc", *rows]).encode(), "a header line has no numbers"),
-    "decimal-commas": (lambda h, rows: "\n".join([h, *rows, "1000,5;0"]).encode(), "decimal commas"),
+    "decimal-commas": (lambda h, rows: "\n".join([h, *rows, "1000,5;0"]).encode(), "separated by ';'"),
+    "semicolons": (lambda h, rows: "\n".join([h, *[r.replace(",", ";") for r in rows]]).encode(), "separated by ';'"),
     "column-count": (lambda h, rows: "\n".join([h, *rows[:2], rows[2] + ",7,8", *rows[3:]]).encode(), "columns"),
     "missing": (None, "does not exist"),
 }

@@ -183,11 +183,10 @@ def read_text(path: str | Path, kind: str, max_bytes: int, what: str = "a text C
 
 
 def _cells(line: str) -> list[str]:
-    """The cells of a data line: comma, semicolon or whitespace (spaces, tabs) separated (a comma or semicolon line keeps its
-    empty cells, so that a missing value is not read as the next one)."""
-    for sep in (",", ";"):
-        if sep in line:
-            return [_unquote(c) for c in line.split(sep)]
+    """The cells of a data line: comma or whitespace (spaces, tabs) separated (a comma line keeps its empty cells,
+    so that a missing value is not read as the next one)."""
+    if "," in line:
+        return [_unquote(c) for c in line.split(",")]
     return [_unquote(c) for c in line.split()]
 
 
@@ -248,11 +247,12 @@ def read_numeric_csv(
         non-comment line is a header when none of its cells is a number; a line with some numeric cells is
         data, so a header never takes a data row with it.
 
-    Cells are separated by commas, semicolons, tabs or spaces, and may be double-quoted; ``#`` starts a comment;
+    Cells are separated by commas, tabs or spaces (a semicolon, a decimal-comma locale's separator, is refused),
+    and may be double-quoted; ``#`` starts a comment;
     blank lines and a spreadsheet's ``sep=`` first line are skipped.
     Raises :class:`InputFileError` in one line, naming the file and the line, never echoing the content: for
     what :func:`read_text` refuses, a cell that is not a number, an empty cell, a NaN or infinite value, a
-    decimal comma, a row of another column count, a missing or wrong required header, and too few rows.
+    semicolon, a row of another column count, a missing or wrong required header, and too few rows.
     """
     text = read_text(path, kind, max_bytes)
     p = Path(path)
@@ -265,6 +265,11 @@ def read_numeric_csv(
         line = raw_line.split("#", 1)[0].strip()
         if not line or (not rows and head is None and line.lower().startswith("sep=")):  # a spreadsheet's hint
             continue
+        if ";" in line:  # a decimal-comma locale's separator: "1,5;2" cannot be read unambiguously
+            raise InputFileError(
+                f"cannot parse {kind} '{p}' at line {n}: cells separated by ';' (a decimal-comma locale?): separate "
+                f"them by commas, tabs or spaces and use '.' for decimals ({names})"
+            )
         cells = _cells(line)
         values = [_number(c) for c in cells]
         if not rows and head is None and (header is not None or all(v is None for v in values)):
@@ -279,9 +284,7 @@ def read_numeric_csv(
         if any(v is None for v in values):
             col = next(j for j, v in enumerate(values) if v is None) + 1
             hint = " (a header line has no numbers)" if not rows and head is None else ""
-            if ";" in line and "," in line:
-                hint = " (decimal commas? use '.' for decimals)"
-            elif rows or head is not None:
+            if rows or head is not None:
                 hint = " (only the first line may be a header)"
             raise InputFileError(
                 f"cannot parse {kind} '{p}' at line {n} (data row {len(rows)}, column {col}): the cells must be "
@@ -289,8 +292,8 @@ def read_numeric_csv(
             )
         if not all(math.isfinite(v) for v in values):  # type: ignore[arg-type]
             raise InputFileError(
-                f"{kind} '{p}', line {n} (data row {len(rows)}): values must be finite (no NaN or inf); remove or fill "
-                "that row"
+                f"{kind} '{p}', line {n} (data row {len(rows)}): a NaN or infinite value; values must be finite: remove "
+                "or fill that row"
             )
         if width is None:
             width = len(values)
@@ -309,7 +312,7 @@ def read_numeric_csv(
     if len(rows) < min_rows:
         raise InputFileError(
             f"{kind} '{p}' has {len(rows)} data row{'s' if len(rows) != 1 else ''}, fewer than {min_rows}: "
-            f"give at least {min_rows} rows ({names})"
+            f"give at least {min_rows} data rows ({names})"
         )
     data = np.array(rows, dtype=float)
     data.setflags(write=False)

@@ -129,8 +129,9 @@ class SegmentSpec(_Strict):
         if unread:
             k = unread[0]
             why = UNREAD_WHY.get((kind, k), "")
+            drop = "tracks/seed" if kind == "profile" and k in ("tracks", "seed") else k
             raise ValueError(
-                f"'{k}' is not read by {SEGMENT_KIND_NAMES[kind]}{': ' + why if why else ''}; drop it "
+                f"'{k}' is not read by {SEGMENT_KIND_NAMES[kind]}{': ' + why if why else ''}; drop {drop} "
                 f"(it takes {', '.join(SEGMENT_KEYS_READ[kind])})"
             )
         if self.speed_m_s is not None and self.speed_km_h is not None:
