@@ -569,3 +569,26 @@ def test_profile_heights_in_millimetres(tmp_path, height, outcome):
     else:
         code, out, _ = invoke("route", path)
         assert code == 0 and any("a road amplitude of 10 m is beyond any road" in w for w in out["warnings"])
+
+
+def _chain_with_ocv(path):
+    return invoke(
+        "simulate", "-p", "li2019_rig", "--drive", "constant-speed:64", "--control", "fixed-duty:0.4",
+        "--duration", "0.3", "--fidelity", "averaged", "--set", f"ocv_table={path}", "--set", "Q_bat=0.001",
+        "--set", "SOC_0=0.3",
+    )  # fmt: skip
+
+
+def test_ocv_table_through_set_with_and_without_a_mark(tmp_path):
+    # before: --set ocv_table=... was refused ("the value must be a number"): the table was unreachable from the CLI
+    rows = _rows(OCV_ROWS)
+    plain = _write(tmp_path, "plain.csv", ("\n".join(["soc,ocv_v", *rows]) + "\n").encode())
+    bom = _write(tmp_path, "bom.csv", b"\xef\xbb\xbf" + ("\n".join(rows) + "\n").encode())
+    c1, a, l1 = _chain_with_ocv(plain)
+    c2, b, l2 = _chain_with_ocv(bom)
+    assert c1 == c2 == 0, (l1, l2)
+    # oracle: the same table, the same run (rel 1e-15)
+    assert b["power_stored_w"] == pytest.approx(a["power_stored_w"], rel=1e-15)
+    latin = _write(tmp_path, "l1.csv", ("# Ladezustand à 25 °C\n" + "\n".join(rows)).encode("latin-1"))
+    code, _, lines = _chain_with_ocv(latin)
+    assert code == 2 and len(lines) == 1 and "is not UTF-8 text" in lines[0] and "l1.csv" in lines[0], lines

@@ -14,8 +14,8 @@ from regensus.parameters.electrical import electrical_names
 from regensus.parameters.suspension import parameter_names
 from regensus.parameters.validation import check_names
 
-#: the names whose value is a file's path (theory §10.1: the damper's force–velocity map)
-PATH_NAMES = ("damper_map", "damper_map_f", "damper_map_r")
+#: the names whose value is a file's path (theory §10.1: the damper's force–velocity map; the battery's OCV table)
+PATH_NAMES = ("damper_map", "damper_map_f", "damper_map_r", "ocv_table")
 
 
 def all_parameter_names() -> list[str]:
