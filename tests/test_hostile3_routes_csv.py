@@ -592,3 +592,11 @@ def test_ocv_table_through_set_with_and_without_a_mark(tmp_path):
     latin = _write(tmp_path, "l1.csv", ("# Ladezustand à 25 °C\n" + "\n".join(rows)).encode("latin-1"))
     code, _, lines = _chain_with_ocv(latin)
     assert code == 2 and len(lines) == 1 and "is not UTF-8 text" in lines[0] and "l1.csv" in lines[0], lines
+
+
+@pytest.mark.parametrize("key", ["label", "title"])
+def test_multi_line_labels_are_refused(tmp_path, key):
+    # a label goes into every one-line message and warning of its segment: a line break would split them
+    where = "[[segment]]\nlabel = '''a\nb'''\n" + ISO if key == "label" else "title = '''a\nb'''\n[[segment]]\n" + ISO
+    code, _, lines = route(tmp_path, where)
+    assert code == 2 and len(lines) == 1 and f"{key} must be one line" in lines[0], lines

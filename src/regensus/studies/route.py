@@ -105,6 +105,11 @@ UNREAD_WHY = {
 }
 
 
+def _one_line(text: str) -> bool:
+    """Whether ``text`` has no control characters (line breaks, tabs, escapes): labels go into one-line messages."""
+    return not any(ord(c) < 32 or ord(c) == 127 for c in text)
+
+
 class SegmentSpec(_Strict):
     """One ``[[segment]]`` of a route file (see :func:`read_route`)."""
 
@@ -121,6 +126,8 @@ class SegmentSpec(_Strict):
 
     @model_validator(mode="after")
     def _kind(self):
+        if self.label is not None and not _one_line(self.label):
+            raise ValueError("label must be one line of text (no line breaks or control characters)")
         kinds = [k for k in ("profile", "speed_trace") if getattr(self, k) is not None]
         if len(kinds) > 1:
             raise ValueError("give one of profile or speed_trace, not both")
@@ -179,6 +186,8 @@ class RouteSpec(_Strict):
 
     @model_validator(mode="after")
     def _read(self):
+        if not _one_line(self.title):
+            raise ValueError("title must be one line of text (no line breaks or control characters)")
         kinds = {"speed_trace" if s.speed_trace else "profile" if s.profile else "iso" for s in self.segment}
         if not self.segment:
             return self
