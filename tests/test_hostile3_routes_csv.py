@@ -600,3 +600,20 @@ def test_multi_line_labels_are_refused(tmp_path, key):
     where = "[[segment]]\nlabel = '''a\nb'''\n" + ISO if key == "label" else "title = '''a\nb'''\n[[segment]]\n" + ISO
     code, _, lines = route(tmp_path, where)
     assert code == 2 and len(lines) == 1 and f"{key} must be one line" in lines[0], lines
+
+
+def test_trace_accelerating_beyond_a_road_vehicle_warns(tmp_path):
+    # 0 to 10 m/s in 1 µs (times typed in the wrong unit): 1e7 m/s², beyond any road vehicle's 15 m/s²
+    (tmp_path / "fast.csv").write_text("t,u\n0,0\n1e-6,10\n2,10\n")
+    code, out, _ = invoke("route", _route(tmp_path, "[[segment]]\nspeed_trace = 'fast.csv'\nroad_class = 'C'\n"))
+    assert code == 0 and any("accelerates or brakes at up to 1e+07 m/s²" in w for w in out["warnings"]), out
+
+
+def test_example_trace_is_silent(tmp_path):
+    # the shipped example trace (urban start, stop, 90 km/h): a plausible trace warns about nothing of its own
+    from pathlib import Path
+
+    ex = Path(__file__).resolve().parents[1] / "examples" / "speed_trace_example.csv"
+    (tmp_path / "ex.csv").write_bytes(ex.read_bytes())
+    code, out, _ = invoke("route", _route(tmp_path, "[[segment]]\nspeed_trace = 'ex.csv'\nroad_class = 'A'\n"))
+    assert code == 0 and not [w for w in out["warnings"] if "accelerates" in w or "wheel hop" in w], out["warnings"]

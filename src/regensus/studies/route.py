@@ -570,6 +570,20 @@ def _static_loads(model) -> dict[str, float]:
     return {"quarter_car": float((p.m_s + p.m_u) * G_ACC)}
 
 
+#: acceleration or braking [m/s²] beyond which a speed trace is not a road vehicle's (≈ 1.5 g; hard braking ≈ 1 g)
+MAX_PLAUSIBLE_ACCELERATION_M_S2 = 15.0
+
+
+def _check_trace_acceleration(seg: TraceSegment) -> None:
+    """Warn when the trace's speed changes faster than a road vehicle can (times in ms, speeds in km/h?)."""
+    a = float(np.max(np.abs(np.diff(seg.speed_m_s) / np.diff(seg.time_s))))
+    if a > MAX_PLAUSIBLE_ACCELERATION_M_S2:
+        plausibility(
+            f"the speed trace accelerates or brakes at up to {a:.4g} m/s² ({a / G_ACC:.3g} g), beyond a road "
+            f"vehicle's (> {MAX_PLAUSIBLE_ACCELERATION_M_S2:g} m/s²): are its times in seconds and speeds in m/s?"
+        )
+
+
 @contextlib.contextmanager
 def _segment_warnings(label: str):
     """Re-emit the plausibility warnings raised inside with the segment's label in front (other warnings pass)."""
@@ -806,6 +820,7 @@ def run_route(route: Route, model) -> RouteResult:
                 out.append(_run_profile(model, seg, route.sample_rate_hz, static))
             else:
                 check_speed(float(np.max(seg.speed_m_s)), "the speed trace's top speed")
+                _check_trace_acceleration(seg)
                 out.append(_run_trace(model, seg, route.sample_rate_hz, static, width))
     return RouteResult(route.title, kind, tuple(out), route.consumption_wh_per_km, getattr(model, "label", "") or "")
 
