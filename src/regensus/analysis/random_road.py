@@ -24,6 +24,7 @@ import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,13 @@ from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.harmonic import harmonic_response
 from regensus.analysis.modal import MODES, quarter_car_poles
 from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, log_grid, refined_grid, require_damped, unresolved
-from regensus.checks import G_ACC, check_speed, check_stroke, plausibility, require_finite, require_memory
+from regensus.checks import (
+    G_ACC,
+    check_gaussian_response,
+    check_speed,
+    require_finite,
+    require_memory,
+)
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
@@ -149,7 +156,7 @@ def _wk_squared(f_lo: float, f_hi: float, n: int) -> np.ndarray:
 
 def spectral_statistics(
     params, road_class: str, speed_m_s: float, band=ISO_BAND, n_points: int = 4001
-) -> dict[str, np.ndarray]:
+) -> dict[str, Any]:
     """RMS responses and mean powers on an ISO 8608 road, vectorised over designs.
 
     These are the integrals behind :class:`RandomRoadStatistics`.
@@ -346,13 +353,10 @@ def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -
     """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
-    static = (params.m_s + params.m_u) * G_ACC
-    if 3.0 * s.tire_load_rms > static:
-        # Gaussian dynamic load: the tire leaves the road when F_dyn < −static, with probability ½ erfc(static / σ√2)
-        p = 0.5 * math.erfc(static / (s.tire_load_rms * math.sqrt(2.0)))
-        plausibility(
-            f"{what}: 3σ of the dynamic tire load ({3.0 * s.tire_load_rms:.4g} N) exceeds the static load "
-            f"({static:.4g} N): the tire leaves the road {100 * p:.3g} % of the time (Gaussian load), where the "
-            "linear model no longer holds"
-        )
-    check_stroke(3.0 * s.suspension_stroke_rms, f"{what} (3σ of the stroke)")
+    one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
+    check_gaussian_response(
+        what,
+        {k: s.tire_load_rms for k in one},
+        {k: (params.m_s + params.m_u) * G_ACC for k in one},
+        {k: s.suspension_stroke_rms for k in one},
+    )

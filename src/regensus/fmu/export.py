@@ -327,6 +327,7 @@ def export_fmu(
     if stop_time is None and isinstance(step_size, (int, float)) and not isinstance(step_size, bool):
         stop_time = max(10.0, 10.0 * step_size) if math.isfinite(step_size) else 10.0
     p = _check_inputs(path, substeps, step_size, stop_time)
+    assert step_size is not None and stop_time is not None  # _check_inputs refuses None
     model = fmu_model(system, identifier, tire_damping_frequency)
     headers = fmi_headers()
     key = hashlib.sha256(

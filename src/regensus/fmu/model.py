@@ -170,7 +170,7 @@ def _bounds(model_cls, name: str) -> tuple[float, float]:
 
 def _info(model_cls, name: str) -> tuple[str, str]:
     f = model_cls.model_fields[name]
-    return str(f.json_schema_extra["unit"]), str(f.description)  # type: ignore[index]
+    return str(f.json_schema_extra["unit"]), str(f.description)
 
 
 def _corner_rates(P, sp: SuspensionParameters, sfx: str, scale: str, ratio: str, i: int, ct_value: str) -> list[str]:

@@ -5,11 +5,15 @@ from __future__ import annotations
 import functools
 import math
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from regensus.design.sweep.spec import NONLINEAR_TIME_DOMAIN_OUTPUTS, TIME_DOMAIN_OUTPUTS, SweepSpec
 from regensus.design.variables import design_mapping, random_road_metrics
+
+if TYPE_CHECKING:
+    from regensus.roads import Road
 
 BLOCK_POINTS = 250_000  # points per harmonic_response call inside a chunk (cache-sized)
 
@@ -220,7 +224,7 @@ def vehicle_time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n:
     td = spec.time_domain.resolved(True)
     # one description of both tracks, the rear axle delayed by the wheelbase (theory §9.2); an OpenCRG surface
     # is sampled at each design's front track width
-    roads: dict[float, object] = {}
+    roads: dict[float, Road] = {}
     names = spec.outputs()
     out = {o: np.empty(n) for o in names}
     for i in range(n):
