@@ -26,6 +26,7 @@ from regensus.cli.common import (
 
 
 def simulate(
+    ctx: typer.Context,
     road: str = typer.Option(
         "iso:C:16.667:1",
         "--road",
@@ -137,6 +138,9 @@ def simulate(
         assert control is not None
         law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_), converter)
     elif control is not None or drive is not None:
+        refuse_unread_chain_options(
+            ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output
+        )
         return simulate_chain(
             preset,
             set_,
@@ -153,10 +157,8 @@ def simulate(
         )
     refuse_chain_options(fidelity, substeps, c_min, c_max, law=law is not None)
     car, road_in = model(preset, set_), parse_road(road)
-    if law is not None and any(a.split("=")[0].strip() == "c_e" for a in set_ or []):
-        from regensus.errors import SettingsError
-
-        raise SettingsError("--control sets the EM damping c_e by its law: drop --set c_e=… (or drop --control)")
+    if law is not None:
+        refuse_unread_semiactive_options(ctx, law, set_, car, tire_damping_frequency, output)
     road_in.check_bounds()
     if tire_damping_frequency is not None:
         check_number(
@@ -265,6 +267,76 @@ def refuse_chain_options(fidelity, substeps, c_min: float, c_max: float, law: bo
         raise SettingsError(f"{opt} bounds a --control law, and none is given: add --control LAW or drop {opt}")
 
 
+def option_given(ctx, name: str) -> bool:
+    """Whether the command's parameter ``name`` was given (on the command line or from the environment), not
+    left at its default (``ctx`` the command's :class:`typer.Context`, None outside a command line): an option
+    that equals its default can still be one a run does not read."""
+    if ctx is None:
+        return False
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name in ("COMMANDLINE", "ENVIRONMENT", "PROMPT")
+
+
+def refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output) -> None:
+    """:class:`SettingsError` in one line for an option the harvesting chain's run (``--control``/``--drive`` on a
+    preset with an electrical chain) does not read: ``--road`` beside ``--drive``, ``--sample-rate`` (the chain
+    steps at its PWM and records its own rows), ``--tire-damping``/``--tire-damping-frequency`` (a constant c_t),
+    ``--substeps`` at averaged fidelity and ``--format`` without ``--output``."""
+    from regensus.errors import SettingsError
+
+    if drive is not None and option_given(ctx, "road"):
+        raise SettingsError(
+            "--road drives the quarter car, and --drive runs the chain alone on the dynamometer: give one of them"
+        )
+    if option_given(ctx, "sample_rate"):
+        raise SettingsError(
+            "--sample-rate sets the linear car's samples, and the harvesting chain steps at its PWM (f_pwm) and "
+            "records its own rows: drop --sample-rate"
+        )
+    if tire_damping != "frozen" or tire_damping_frequency is not None:
+        opt = "--tire-damping" if tire_damping != "frozen" else "--tire-damping-frequency"
+        raise SettingsError(
+            f"{opt} sets a c_t(f) law in the time domain, and the harvesting chain takes a constant c_t: drop {opt} "
+            "(set c_t, N·s/m)"
+        )
+    if substeps is not None and fidelity == "averaged":
+        raise SettingsError(
+            "--substeps sets the switched model's steps per switch state, and --fidelity averaged has none: drop "
+            "--substeps (or use --fidelity switched)"
+        )
+    if output is None and option_given(ctx, "fmt"):
+        raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
+
+
+def refuse_unread_semiactive_options(ctx, law, sets, car, tire_damping_frequency, output) -> None:
+    """:class:`SettingsError` in one line for an option the ideal semi-active car's run does not read: ``--set c_e``
+    (the law sets the EMD's damping), the linear motor's ``k_e``/``k_f``/``R_int`` but under ``max-harvest`` (whose
+    machine they are) and its ``R_load`` always (the law's damping replaces ``k_e k_f/(R_int + R_load)``),
+    ``--tire-damping-frequency`` with a constant c_t and ``--format`` without ``--output``."""
+    from regensus.errors import SettingsError
+
+    names = [a.split("=")[0].strip() for a in sets or []]
+    if "c_e" in names:
+        raise SettingsError("--control sets the EM damping c_e by its law: drop --set c_e=… (or drop --control)")
+    motor = [n for n in names if n == "R_load" or (n in ("k_e", "k_f", "R_int") and law.label != "max-harvest")]
+    if motor:
+        n = motor[0]
+        what = "the matched damping of max-harvest reads k_e, k_f and R_int only" if law.label else (
+            "only max-harvest reads the linear motor (its matched damping k_e k_f / 2 R_int)"
+        )
+        raise SettingsError(
+            f"--set {n} sets the linear motor's c_e = k_e k_f/(R_int + R_load), and --control sets the damping by its "
+            f"law ({what}): drop --set {n}"
+        )
+    if tire_damping_frequency is not None and car.params.c_t != "law":
+        raise SettingsError(
+            "--tire-damping-frequency freezes a c_t(f) law, and this preset's c_t is a constant: drop it (or add "
+            "--set c_t=law with c_t_alpha, c_t_beta)"
+        )
+    if output is None and option_given(ctx, "fmt"):
+        raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
+
+
 def semiactive_machine(control: str, preset: str, sets):
     """The EMD's :class:`~regensus.mechanics.control_laws.Machine` for ``--control max-harvest`` (None for other
     forms, and for a preset whose EMD has no winding resistance: the law then refuses)."""
@@ -285,7 +357,14 @@ def semiactive_law(control: str, c_min: float, c_max: float, machine=None, conve
 
     if converter not in CONVERTERS:
         raise SettingsError(f"--converter must be {' or '.join(CONVERTERS)}, got '{str(converter)[:40]}'")
+    if converter == "bidirectional" and c_min >= 0.0:
+        raise SettingsError(BIDIRECTIONAL_UNREAD)
     law = parse_law(control, c_min, c_max, machine, bidirectional=converter == "bidirectional")
+    if law.bidirectional and law.law == "constant" and law.gains[0] >= 0.0:
+        raise SettingsError(
+            f"--converter bidirectional drives the motor only where the damping is below 0, and {law.label or 'constant'}"
+            f" holds c = {law.gains[0]:g} N·s/m: drop --converter (or give a law whose damping goes below 0)"
+        )
     if law.law == "add" and c_max not in (DEFAULT_C_MAX, law.c_max):
         raise SettingsError(
             f"add:{law.c_max:g} sets the law's c_max itself, but --c-max {c_max:g} was given: drop --c-max or make "
@@ -296,6 +375,12 @@ def semiactive_law(control: str, c_min: float, c_max: float, machine=None, conve
 
 #: the ideal semi-active car's converters (``--converter``): one that only brakes, or one that can drive the motor
 CONVERTERS = ("passive", "bidirectional")
+#: the refusal of ``--converter bidirectional`` with ``--c-min >= 0``: the law's damping is then never negative,
+#: so the converter never drives the motor and the run is the passive one
+BIDIRECTIONAL_UNREAD = (
+    "--converter bidirectional drives the motor only where a law's damping is below 0, and --c-min >= 0 never lets "
+    "it: give --c-min < 0 (down to -c_max), or drop --converter"
+)
 
 
 def json_number(v):
@@ -439,6 +524,32 @@ def write_timeseries(df, stem: Path, fmt: str) -> dict:
     return {"csv": str(path) if fmt == "csv" else None, "timeseries": str(path), "format": fmt}
 
 
+def refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, bounds, ctl) -> None:
+    """:class:`SettingsError` in one line for a setting the chain's run does not read: a ``--set`` name
+    (:func:`~regensus.harvesting.chain.unread_parameter`), ``--c-min``/``--c-max`` beside a reference that is not a
+    law (``constant``, ``piecewise``, ``fixed-duty`` give the damping or duty themselves), and a law on the
+    dynamometer (its signals are the car's motion, which ``--drive`` has not)."""
+    from regensus.errors import SettingsError
+    from regensus.harvesting.chain import unread_parameter
+    from regensus.mechanics.control_laws import DEFAULT_C_MAX
+
+    why = unread_parameter(mech, elec, el, fidelity, ctl, drive is not None)
+    if why is not None:
+        raise SettingsError(why)
+    kind = control.strip().partition(":")[0].strip().lower()
+    if kind in ("constant", "piecewise", "fixed-duty") and tuple(bounds) != (0.0, DEFAULT_C_MAX):
+        opt = "--c-min" if bounds[0] != 0.0 else "--c-max"
+        raise SettingsError(
+            f"{opt} bounds a semi-active law's damping (or max-harvest's), and {kind} sets the reference itself: "
+            f"drop {opt}"
+        )
+    if drive is not None and semiactive_form(control) and kind not in ("constant", "max-harvest"):
+        raise SettingsError(
+            f"--control {kind} reads the car's motion, and --drive runs the chain alone on the dynamometer: give "
+            "constant:C or fixed-duty:D there (or run the law on a --road)"
+        )
+
+
 def simulate_chain(
     preset,
     sets,
@@ -469,6 +580,7 @@ def simulate_chain(
     if not harvest:
         ctl = parse_control(control)  # a form that cannot be read is named before a missing chain
     el = electrical_parameters(preset, elec)
+    refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, bounds, None if harvest else ctl)
     require_linear_car(car.params)  # its mechanics are linear: no silent ignoring
     if harvest:  # the matched damping of the chain's PMSM behind its bridge (theory §10.10)
         from regensus.harvesting.references import chain_machine

@@ -179,7 +179,16 @@ def vehicle_study(
     from regensus.studies.vehicle_study import run_vehicle_study
 
     output_folder(output_folder(output, "report folder") / "figures", "figures folder")  # refuse a bad --output now
+    if preset == baseline and not set_:
+        from regensus.errors import SettingsError
+
+        raise SettingsError(
+            f"--preset and --baseline are both '{preset}': compare the car with another vehicle preset "
+            "(see `regensus presets`) or change it with --set NAME=VALUE"
+        )
     car = vehicle(preset, set_, model_name)
+    if preset == baseline:  # the same preset changed by --set: its label says how
+        car = car.with_overrides(label=f"{preset} with {', '.join(a.strip() for a in set_ or [])}"[:120])
     base = vehicle(baseline, None, model_name)
     route = read_route(route_file) if route_file is not None else None
     speeds_m_s = [u / 3.6 for u in floats(speeds, "--speeds")]
@@ -233,6 +242,11 @@ def law_study(
         from regensus.errors import SettingsError
 
         raise SettingsError(f"--converter must be passive or bidirectional, got '{converter[:40]}'")
+    if converter == "bidirectional" and c_min >= 0.0:
+        from regensus.cli.simulate import BIDIRECTIONAL_UNREAD
+        from regensus.errors import SettingsError
+
+        raise SettingsError(BIDIRECTIONAL_UNREAD)
     result = compare_laws(preset, road, specs, duration, c_min, c_max, bidirectional=converter == "bidirectional")
     data = result.summary()
     if output is not None:

@@ -161,7 +161,7 @@ def param_vector(
 
 
 # ------------------------------------------------------------------------------------------- inputs
-def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[float, float | None]:
+def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_load=None) -> tuple[float, float | None]:
     """Types and ranges shared by both fidelities; returns (duration [s], lead [m/rev] or None)."""
     if car is not None and not isinstance(car, QuarterCar):
         raise SettingsError(f"car must be a QuarterCar or None (dynamometer), got {guards.kind_of(car)}")
@@ -193,6 +193,10 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
         require_linear_car(car.params)
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
+    if not dyno and resistive_load is None:
+        zero = zero_reference_refusal(electrical, control, duration)
+        if zero is not None:
+            raise SettingsError(zero)
     if isinstance(control, PiecewiseDamping):
         late = [t for t in control.times if t >= duration]
         if late:
@@ -201,6 +205,37 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
                 f"run's end ({duration:g} s) and never apply"
             )
     return duration, lead
+
+
+def zero_reference_refusal(el: ElectricalParameters, control: Control, duration: float) -> str | None:
+    """The one-line refusal of a zero reference on a road (``constant:0``, ``fixed-duty:0``, or a piecewise one
+    ending at 0 in the run) with ``duty_min = 0`` and no ``V_dc_max``, else None.
+
+    The converter then stays off: nothing reaches the store, and the generator's only work charges the DC link
+    ``C_in`` to the stroke's highest peak so far. That peak keeps rising on a random road, so all the energy
+    generated in any window is stored in the circuit and no window is in steady state however long the run
+    (li2019_rig, ISO C, averaged: 97 % of the window's energy at 20 s, and the window rule asks for twice the
+    run each time). The run's answer is known without it: 0 W harvested.
+    """
+    if el.duty_min > 0.0 or el.V_dc_max is not None:
+        return None  # the converter still runs (at duty_min, or above V_dc_max)
+    if isinstance(control, ConstantDamping):
+        zero, form = control.c_eq == 0.0, "constant:0"
+    elif isinstance(control, FixedDuty):
+        zero, form = control.duty == 0.0, "fixed-duty:0"
+    elif isinstance(control, PiecewiseDamping):
+        last = [c for t, c in zip(control.times, control.c_eq) if t < duration][-1]
+        zero, form = last == 0.0, "a piecewise reference ending at 0"
+    else:
+        return None
+    if not zero:
+        return None
+    return (
+        f"{form} on a road keeps the converter off (duty_min = 0): nothing reaches the store and the generator only "
+        "charges the DC link to ever higher stroke peaks, so no averaging window settles however long the run (it "
+        "harvests 0 W): give a reference > 0 (constant:C, fixed-duty:D), or run the car without the chain (drop "
+        "--control, --set c_e=0)"
+    )
 
 
 #: the nonlinear damper's fields the chain's quarter car takes: the mechanism's friction (theory §10)
@@ -228,6 +263,78 @@ def require_linear_car(params) -> None:
         f"the harvesting chain (--control/--drive) has no {names}: drop --control to run the nonlinear car "
         f"(regensus simulate without --control, or loop), or unset {unset}"
     )
+
+
+#: the quarter car's parameters the chain does not read on a road, and what to set instead: the ideal EMD's damping
+#: and linear motor (the chain's PMSM gives the damping under the --control reference, theory §3.1, §3.3) and the
+#: c_t(f) law's (the chain takes a constant c_t)
+CHAIN_UNREAD_CAR = {
+    "c_e": "the ideal EMD's damping, and the chain's PMSM gives the damping under its --control reference: give "
+    "--control constant:C (N·s/m) instead",
+    "k_e": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
+    "k_f": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
+    "R_int": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's r_s (Ω) instead",
+    "R_load": "the ideal EMD's load resistor, and the chain's converter and store are its load: give the damping as "
+    "--control constant:C (N·s/m) instead",
+    "c_t_alpha": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
+    "c_t_beta": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
+}
+#: the electrical parameters the averaged model does not read (no encoder or ADC quantisation, the controller runs
+#: once per step, theory §3.2)
+AVERAGED_UNREAD = ("encoder_lines", "speed_window", "adc_bits", "adc_range", "f_ctrl")
+#: the electrical parameters a fixed-duty run does not read: the torque controller's and the limits on its reference
+FIXED_DUTY_UNREAD = ("K_p", "K_i", "duty_min", "T_max", "I_charge_max")
+
+
+def unread_parameter(
+    mech: Any, elec: Any, electrical: ElectricalParameters, fidelity: str, control: Control, dyno: bool
+) -> str | None:
+    """One line naming the first of the given parameter names (``mech``: the quarter car's, ``elec``: the chain's,
+    as set by the user) that the harvesting chain's run does not read, and what to set instead; None when it reads
+    them all. No silent ignoring: the caller refuses the run with it.
+
+    On the dynamometer (``dyno``) only the ball-screw ``lead`` of the car is read; on a road the ideal EMD's
+    ``c_e``/``k_e``/``k_f``/``R_int``/``R_load`` and the c_t(f) law's ``c_t_alpha``/``c_t_beta`` are not
+    (:data:`CHAIN_UNREAD_CAR`). Of the chain's: ``C_sc`` with a battery, ``V_oc`` with an OCV table (it is
+    OCV(SOC_0)), :data:`AVERAGED_UNREAD` at averaged fidelity, ``speed_window`` without an encoder and
+    ``adc_range`` without an ADC (switched), :data:`FIXED_DUTY_UNREAD` and ``duty_max`` (unless ``V_dc_max`` is set)
+    under a fixed duty.
+    """
+    mech, elec = list(mech), list(elec)
+    for name in mech:
+        if dyno and name != "lead":
+            return (
+                f"--set {name} sets the quarter car, and --drive runs the chain alone on the dynamometer (the rotor "
+                f"at a set speed, only the car's lead is read): drop --set {name}, or run the car on a --road"
+            )
+        if not dyno and name in CHAIN_UNREAD_CAR:
+            return f"--set {name} is not read by the harvesting chain: it is {CHAIN_UNREAD_CAR[name]}"
+    el = electrical
+    for name in elec:
+        why = None
+        if name == "C_sc" and el.store != "supercap":
+            why = "the supercapacitor's capacitance, and the store is a battery: add --set store=supercap or drop it"
+        elif name == "V_oc" and el.has_ocv_table:
+            why = "set from the OCV table (its value at SOC_0): set SOC_0 to move along the table, or drop V_oc"
+        elif fidelity == "averaged" and name in AVERAGED_UNREAD:
+            why = (
+                "a switched-fidelity setting (the averaged model has no encoder or ADC quantisation and runs its "
+                "controller once per step): use --fidelity switched, or drop it"
+            )
+        elif fidelity == "switched" and name == "speed_window" and el.encoder_lines == 0:
+            why = "the encoder's speed window, and encoder_lines = 0 (the ideal angle): set encoder_lines, or drop it"
+        elif fidelity == "switched" and name == "adc_range" and el.adc_bits == 0:
+            why = "the ADC's full scale, and adc_bits = 0 (ideal current sensing): set adc_bits, or drop it"
+        elif isinstance(control, FixedDuty) and (
+            name in FIXED_DUTY_UNREAD or (name == "duty_max" and el.V_dc_max is None)
+        ):
+            why = (
+                "the torque controller's (or a limit on its reference), and a fixed duty bypasses the controller: "
+                "give a damping reference (--control constant:C), or drop it"
+            )
+        if why is not None:
+            return f"--set {name} is not read by this run of the harvesting chain: it is {why}"
+    return None
 
 
 def _control_duty(control: Control) -> float | None:
@@ -305,7 +412,7 @@ def simulate_harvester(
                 f"unknown averaged option(s) {', '.join(map(str, unknown))}: use step_s, record_every_s"
             )
         return simulate_averaged(car, electrical, drive, control, duration_s, lead, **opts, progress=progress)
-    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead)
+    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_load)
     assert lead is not None
     if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
         raise SettingsError(f"substeps must be an integer, got {guards.kind_of(substeps)}")
@@ -669,6 +776,13 @@ def _self_check(
             fix=f"{soc_note}: the converter stopped, so the window has no steady state: raise soc_max or Q_bat, "
             "or shorten the run",
         )
+    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_output_w(s, r.window_s) == 0.0:
+        steady = dataclasses.replace(  # a longer run cannot help: the converter passes nothing (see zero_reference_refusal)
+            steady,
+            fix="the store receives no power in the window (P_out = 0 W): the converter stays off, so the generator "
+            "only charges the DC link and a longer run does not settle; give a reference or duty that runs the "
+            "converter (or lower duty_min / set V_dc_max)",
+        )
     r = r.checked(steady, what, window_means)
     if not steady.ok:
         return r
@@ -684,6 +798,15 @@ def _self_check(
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
     _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def _window_output_w(s: dict[str, np.ndarray], window: tuple[float, float]) -> float:
+    """Largest |store-terminal power| [W] of the record rows in ``window``, as 0.0 below
+    :data:`~regensus.harvesting.guards.POWER_FLOOR_W` (nothing reached the store)."""
+    t = s["t_s"]
+    m = (t >= window[0] - 1e-12) & (t < window[1] - 1e-12)
+    peak = float(np.max(np.abs(s["p_out"][m]))) if np.any(m) else math.nan
+    return 0.0 if peak <= guards.POWER_FLOOR_W else peak
 
 
 def soc_max_note(r: HarvestResult, el: ElectricalParameters) -> str:

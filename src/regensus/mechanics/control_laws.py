@@ -400,4 +400,22 @@ def max_harvest_law(
         raise SettingsError(f"c_min = {lo:g} must not exceed c_max = {hi:g} N·s/m")
     # the matched damping is > 0: a bidirectional converter's negative c_min never binds it
     c = min(max(machine.c_match, lo, 0.0), hi)
+    note = harvest_clip_note(machine, c)
+    if note is not None:
+        from regensus.checks import plausibility
+
+        plausibility(note)
     return DampingLaw("constant", (c,), lo, hi, label=HARVEST_LAW, bidirectional=bidirectional)
+
+
+def harvest_clip_note(machine: Machine, c: float) -> str | None:
+    """The warning when ``max-harvest`` runs at ``c`` [N·s/m] instead of the machine's matched damping ``c_sc/2``
+    (clipped to the bounds ``c_min``/``c_max``: the run then does not harvest the most), else None."""
+    if c == machine.c_match:
+        return None
+    bound = "c_max" if c < machine.c_match else "c_min"
+    return (
+        f"{HARVEST_LAW} runs at c = {c:.6g} N·s/m, its {bound}, not at the machine's matched damping c_sc/2 = "
+        f"{machine.c_match:.6g} N·s/m: {'raise' if bound == 'c_max' else 'lower'} --{bound.replace('_', '-')} to "
+        f"{machine.c_match:.6g} to harvest the most"
+    )

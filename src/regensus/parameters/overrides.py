@@ -14,8 +14,14 @@ from regensus.parameters.electrical import electrical_names
 from regensus.parameters.suspension import parameter_names
 from regensus.parameters.validation import check_names
 
-#: the names whose value is a file's path (theory §10.1: the damper's force–velocity map)
-PATH_NAMES = ("damper_map", "damper_map_f", "damper_map_r")
+#: the names whose value is a file's path (theory §10.1: the damper's force–velocity map; §10.5: the battery's OCV
+#: table, a CSV file with the columns soc, ocv_v)
+PATH_NAMES = ("damper_map", "damper_map_f", "damper_map_r", "ocv_table")
+#: the names whose value is a list, given on the command line through a file (name: how)
+LIST_NAMES = {
+    "ocv_soc": "--set ocv_table=FILE.csv (a CSV file with the columns soc, ocv_v)",
+    "ocv_v": "--set ocv_table=FILE.csv (a CSV file with the columns soc, ocv_v)",
+}
 
 
 def all_parameter_names() -> list[str]:
@@ -50,6 +56,8 @@ def parse_assignment(text: str, names: list[str] | None = None) -> tuple[str, An
         return name, low
     if name in PATH_NAMES:  # a file's path, as given (case kept)
         return name, raw
+    if name in LIST_NAMES:
+        raise ParameterError(f"--set {name}: {name} is a list of values; give the OCV table as {LIST_NAMES[name]}")
     try:
         return name, float(raw)
     except ValueError:

@@ -312,25 +312,28 @@ def compare_laws(
     if isinstance(laws, str) or not specs:
         raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
     machine = preset_machine(preset, car.params)
-    built = []
+    built, notes = [], []
     for spec_i in specs:
         try:
-            built.append(build_law(spec_i, c_min, c_max, machine, bidirectional))
+            with warnings.catch_warnings(record=True) as caught:  # max-harvest clipped to the bounds: its row says so
+                warnings.simplefilter("always", PlausibilityWarning)
+                built.append(build_law(spec_i, c_min, c_max, machine, bidirectional))
         except SettingsError as e:  # name the law whose bounds or gains are refused
             name = spec_i.strip() if isinstance(spec_i, str) else law_label(spec_i)
             raise SettingsError(f"law {name}: {e}") from None
+        notes.append([str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)])
     labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
     if len(set(labels)) != len(labels):
         raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
     rows, runs = [], {}
-    for label, law in zip(labels, built):
+    for label, law, note in zip(labels, built, notes):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", PlausibilityWarning)
             try:
                 r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
             except SettingsError as e:  # name the law that failed (an unstable active law, a stiff design)
                 raise SettingsError(f"law {label}: {e}") from None
-        msgs = [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
+        msgs = note + [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
         beyond = beyond_short_circuit(r, machine)
         if beyond is not None:
             msgs.append(beyond)

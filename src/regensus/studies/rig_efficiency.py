@@ -19,7 +19,7 @@ import pandas as pd
 
 from regensus.checks import require_finite, require_fraction
 from regensus.errors import ParameterError, SettingsError
-from regensus.harvesting.chain import simulate_harvester
+from regensus.harvesting.chain import simulate_harvester, unread_parameter
 from regensus.harvesting.references import ConstantDamping
 from regensus.harvesting.result import HarvestResult
 from regensus.mechanics.nonlinear import damper_force
@@ -198,6 +198,12 @@ def run_rig_efficiency(
         raise SettingsError(f"reference_damping must be a number [N·s/m], got {type(reference_damping).__name__}")
 
     mech, elec = split_overrides(overrides or {})
+    if "c_e" in mech or "R_load" in mech:
+        name = "c_e" if "c_e" in mech else "R_load"
+        raise SettingsError(
+            f"{name} is not read by the rig study: its chain runs at the rig's reference damping of "
+            f"{float(reference_damping):g} N·s/m (the measurements'), and its PMSM replaces the ideal EMD: drop {name}"
+        )
     full = QuarterCar.from_preset(preset, **mech)
     other = [k for k in full.params.nonlinear_elements if k not in FRICTION_FIELDS]
     if other:
@@ -209,6 +215,9 @@ def run_rig_efficiency(
     car = full
     el = electrical_parameters(preset, elec)
     ctl = ConstantDamping(reference_damping)
+    unread = unread_parameter(mech, elec, el, fidelity, ctl, dyno=False)  # every run is on a sine road
+    if unread is not None:
+        raise SettingsError(unread.replace("this run of the harvesting chain", "the rig study's chain"))
     runs, rows = {}, []
     n_runs = len(MEASURED_POWER) + (2 + FIT_EXPECTED_ROUNDS) * len(MEASURED_LOOPS)
     with progress_bar(n_runs, f"rig efficiency ({fidelity})", progress) as advance:
