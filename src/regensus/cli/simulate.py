@@ -138,9 +138,7 @@ def simulate(
         assert control is not None
         law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_), converter)
     elif control is not None or drive is not None:
-        refuse_unread_chain_options(
-            ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output
-        )
+        refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output)
         return simulate_chain(
             preset,
             set_,
@@ -321,8 +319,10 @@ def refuse_unread_semiactive_options(ctx, law, sets, car, tire_damping_frequency
     motor = [n for n in names if n == "R_load" or (n in ("k_e", "k_f", "R_int") and law.label != "max-harvest")]
     if motor:
         n = motor[0]
-        what = "the matched damping of max-harvest reads k_e, k_f and R_int only" if law.label else (
-            "only max-harvest reads the linear motor (its matched damping k_e k_f / 2 R_int)"
+        what = (
+            "the matched damping of max-harvest reads k_e, k_f and R_int only"
+            if law.label
+            else ("only max-harvest reads the linear motor (its matched damping k_e k_f / 2 R_int)")
         )
         raise SettingsError(
             f"--set {n} sets the linear motor's c_e = k_e k_f/(R_int + R_load), and --control sets the damping by its "

@@ -253,18 +253,15 @@ def read_ocv_table(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ..
             raise ValueError(f"{what} is not a regular file: give the path of a CSV file")
         if p.stat().st_size > MAX_OCV_TABLE_BYTES:
             raise ValueError(f"{what} is larger than {MAX_OCV_TABLE_BYTES // 2**20} MiB: is it the right file?")
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark (spreadsheet exports) is not the first row's
     except OSError as e:
         raise ValueError(f"cannot read {what}: {e.strerror or type(e).__name__}") from None
     except UnicodeDecodeError as e:
         raise ValueError(f"{what} is not UTF-8 text (byte {e.start}): save it as a UTF-8 CSV file") from None
     lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
     lines = [ln for ln in lines if ln]
-    if lines:
-        try:
-            [float(x) for x in lines[0].replace(",", " ").split()]
-        except ValueError:  # a header line
-            lines = lines[1:]
+    if lines and not any(_is_number(x) for x in lines[0].replace(",", " ").split()):
+        lines = lines[1:]  # a header line: no field of it is a number (a half-numeric row is a bad row, named below)
     if not lines:
         raise ValueError(f"{what} has no data rows: expected two numeric columns soc [1], ocv_v [V]")
     delim = "," if "," in lines[0] else None
@@ -279,6 +276,14 @@ def read_ocv_table(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ..
     if data.shape[1] != 2:
         raise ValueError(f"{what} must have exactly 2 columns (soc [1], ocv_v [V]), got {data.shape[1]}")
     return check_ocv_table(data[:, 0].tolist(), data[:, 1].tolist(), what + " (data rows counted from 0)")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def electrical_names() -> list[str]:
