@@ -46,6 +46,20 @@ def _files(tmp_path):
         p = tmp_path / f"{name}.csv"
         p.write_text(text, encoding="utf-8")
         out[name] = str(p)
+    sweep = (
+        'preset = "li2019_rig"\nanalysis = "harvester"\n{extra}\n[design]\nmethod = "grid"\n'
+        "[design.parameters]\n{param} = {{ values = [{values}] }}\n[harvester]\n{drive}\nduration_s = 0.5\n"
+    )
+    road, dyno = 'road = "sine:2:0.008"', 'drive = "constant-speed:100"\ncontrol = "fixed-duty:0.4"'
+    for name, extra, param, values, drive in (
+        ("sweep_c_e", "set = { c_e = 500.0 }", "c_ref", "800.0, 1200.0", road),
+        ("sweep_C_sc", "set = { C_sc = 3.0 }", "c_ref", "800.0", road),
+        ("sweep_encoder", "", "encoder_lines", "100, 200", road),
+        ("sweep_dyno_m_s", "set = { m_s = 50.0 }", "K_e", "0.3", dyno),
+    ):
+        p = tmp_path / f"{name}.toml"
+        p.write_text(sweep.format(extra=extra, param=param, values=values, drive=drive), encoding="utf-8")
+        out[name] = str(p)
     out["dir"] = str(tmp_path)
     out["missing"] = str(tmp_path / "none.csv")
     return out
@@ -69,7 +83,7 @@ REFUSED = [
     ("format-without-output-drive", [*DUTY, "--format", "parquet"], "--output"),
     ("format-bad", [*CHAIN, "--format", "xlsx"], "--format must be"),
     # --- the ideal EMD's symbols on the chain (its PMSM gives the damping)
-    ("c_e-constant", [*CHAIN, "--set", "c_e=500"], "--control constant:C"),
+    ("c_e-constant", [*CHAIN, "--set", "c_e=500"], "reference constant:C"),
     ("c_e-averaged", [*AVG, "--set", "c_e=500"], "c_e"),
     ("c_e-law", [*ROAD, "--control", "skyhook:1000", "--set", "c_e=500"], "c_e"),
     ("c_e-max-harvest", [*ROAD, "--control", "max-harvest", "--set", "c_e=500"], "c_e"),
@@ -78,7 +92,7 @@ REFUSED = [
     ("k_f", [*CHAIN, "--set", "k_f=20"], "K_e"),
     ("R_int", [*CHAIN, "--set", "R_int=2"], "r_s"),
     ("linear-motor", [*CHAIN, "--set", "k_e=20", "--set", "k_f=20", "--set", "R_int=2"], "PMSM"),
-    ("R_load", [*AVG, "--set", "R_load=5"], "--control constant:C"),
+    ("R_load", [*AVG, "--set", "R_load=5"], "reference constant:C"),
     ("c_t_alpha", [*CHAIN, "--set", "c_t_alpha=100"], "constant c_t"),
     ("c_t_beta", [*CHAIN, "--set", "c_t_beta=0.5"], "constant c_t"),
     ("c_t-law", [*CHAIN, "--set", "c_t=law"], "constant c_t"),
@@ -204,6 +218,11 @@ REFUSED = [
     ("rig-stroke-stops", [*RIGEFF, "--set", "stroke_max=0.05"], "nonlinear"),
     ("rig-no-chain", [*RIGEFF, "--preset", "li2019_car"], "electrical chain"),
     ("rig-ocv-list", [*RIGEFF, "--set", "ocv_soc=0,1"], "--set ocv_table=FILE.csv"),
+    # --- harvester sweeps: a set or design name the averaged chain does not read
+    ("sweep-set-c_e", ["sweep", "{sweep_c_e}", "--serial", "--no-report"], "set/design name c_e"),
+    ("sweep-set-C_sc", ["sweep", "{sweep_C_sc}", "--serial", "--no-report"], "store=supercap"),
+    ("sweep-design-encoder", ["sweep", "{sweep_encoder}", "--serial", "--no-report"], "switched fidelity"),
+    ("sweep-dyno-set-m_s", ["sweep", "{sweep_dyno_m_s}", "--serial", "--no-report"], "dynamometer"),
     # --- study vehicle: the same preset twice names the fix
     ("vehicle-same-preset", ["study", "vehicle", "-p", "generic_sedan", "-b", "generic_sedan"], "--set NAME=VALUE"),
 ]
@@ -213,7 +232,7 @@ REFUSED = [
 def test_refused_in_one_line(case, args, expected, tmp_path):
     files = _files(tmp_path)
     args = [a.format(**files) if "{" in a else a for a in args]
-    if args[:2] in (["study", "rig-efficiency"], ["study", "vehicle"]):
+    if args[:2] in (["study", "rig-efficiency"], ["study", "vehicle"]) or args[0] == "sweep":
         args = [*args, "--output", str(tmp_path / "out")]
     line = run_error(*args)
     assert expected in line, line

@@ -269,13 +269,13 @@ def require_linear_car(params) -> None:
 #: and linear motor (the chain's PMSM gives the damping under the --control reference, theory §3.1, §3.3) and the
 #: c_t(f) law's (the chain takes a constant c_t)
 CHAIN_UNREAD_CAR = {
-    "c_e": "the ideal EMD's damping, and the chain's PMSM gives the damping under its --control reference: give "
-    "--control constant:C (N·s/m) instead",
+    "c_e": "the ideal EMD's damping, and the chain's PMSM gives the damping under its control reference: give the "
+    "reference constant:C (N·s/m) instead",
     "k_e": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
     "k_f": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
     "R_int": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's r_s (Ω) instead",
     "R_load": "the ideal EMD's load resistor, and the chain's converter and store are its load: give the damping as "
-    "--control constant:C (N·s/m) instead",
+    "the reference constant:C (N·s/m) instead",
     "c_t_alpha": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
     "c_t_beta": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
 }
@@ -287,7 +287,13 @@ FIXED_DUTY_UNREAD = ("K_p", "K_i", "duty_min", "T_max", "I_charge_max")
 
 
 def unread_parameter(
-    mech: Any, elec: Any, electrical: ElectricalParameters, fidelity: str, control: Control, dyno: bool
+    mech: Any,
+    elec: Any,
+    electrical: ElectricalParameters,
+    fidelity: str,
+    control: Control,
+    dyno: bool,
+    prefix: str = "--set ",
 ) -> str | None:
     """One line naming the first of the given parameter names (``mech``: the quarter car's, ``elec``: the chain's,
     as set by the user) that the harvesting chain's run does not read, and what to set instead; None when it reads
@@ -298,28 +304,28 @@ def unread_parameter(
     (:data:`CHAIN_UNREAD_CAR`). Of the chain's: ``C_sc`` with a battery, ``V_oc`` with an OCV table (it is
     OCV(SOC_0)), :data:`AVERAGED_UNREAD` at averaged fidelity, ``speed_window`` without an encoder and
     ``adc_range`` without an ADC (switched), :data:`FIXED_DUTY_UNREAD` and ``duty_max`` (unless ``V_dc_max`` is set)
-    under a fixed duty.
+    under a fixed duty. ``prefix`` is how the message names a parameter (``--set NAME`` on the command line).
     """
     mech, elec = list(mech), list(elec)
     for name in mech:
         if dyno and name != "lead":
             return (
-                f"--set {name} sets the quarter car, and --drive runs the chain alone on the dynamometer (the rotor "
-                f"at a set speed, only the car's lead is read): drop --set {name}, or run the car on a --road"
+                f"{prefix}{name} sets the quarter car, and the drive runs the chain alone on the dynamometer (the "
+                f"rotor at a set speed, only the car's lead is read): drop {prefix}{name}, or run the car on a road"
             )
         if not dyno and name in CHAIN_UNREAD_CAR:
-            return f"--set {name} is not read by the harvesting chain: it is {CHAIN_UNREAD_CAR[name]}"
+            return f"{prefix}{name} is not read by the harvesting chain: it is {CHAIN_UNREAD_CAR[name]}"
     el = electrical
     for name in elec:
         why = None
         if name == "C_sc" and el.store != "supercap":
-            why = "the supercapacitor's capacitance, and the store is a battery: add --set store=supercap or drop it"
+            why = "the supercapacitor's capacitance, and the store is a battery: set store=supercap, or drop it"
         elif name == "V_oc" and el.has_ocv_table:
             why = "set from the OCV table (its value at SOC_0): set SOC_0 to move along the table, or drop V_oc"
         elif fidelity == "averaged" and name in AVERAGED_UNREAD:
             why = (
                 "a switched-fidelity setting (the averaged model has no encoder or ADC quantisation and runs its "
-                "controller once per step): use --fidelity switched, or drop it"
+                "controller once per step): use the switched fidelity (--fidelity switched), or drop it"
             )
         elif fidelity == "switched" and name == "speed_window" and el.encoder_lines == 0:
             why = "the encoder's speed window, and encoder_lines = 0 (the ideal angle): set encoder_lines, or drop it"
@@ -330,10 +336,10 @@ def unread_parameter(
         ):
             why = (
                 "the torque controller's (or a limit on its reference), and a fixed duty bypasses the controller: "
-                "give a damping reference (--control constant:C), or drop it"
+                "give a damping reference (constant:C), or drop it"
             )
         if why is not None:
-            return f"--set {name} is not read by this run of the harvesting chain: it is {why}"
+            return f"{prefix}{name} is not read by this run of the harvesting chain: it is {why}"
     return None
 
 

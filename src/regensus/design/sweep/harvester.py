@@ -247,6 +247,22 @@ def validate_harvester(spec: Any) -> None:
                 f"{', '.join(CHAIN_CAR_PARAMETERS)}, the chain's parameters (`regensus presets`, docs/nomenclature.md) "
                 f"and c_ref, duty or a law's gains ({', '.join(LAW_GAINS)})"
             )
+    refuse_unread_set(spec, el, control, dyno)
+
+
+def refuse_unread_set(spec: Any, el, control, dyno: bool) -> None:
+    """:class:`SettingsError` for a ``set`` name or chain design parameter the sweep's runs do not read (the rule of
+    :func:`regensus.harvesting.chain.unread_parameter`: the ideal EMD's ``c_e``, ``k_e`` … on a road, the car on a
+    dynamometer, ``C_sc`` with a battery, the switched model's quantisation settings at averaged fidelity …)."""
+    from regensus.harvesting.chain import unread_parameter
+    from regensus.parameters.electrical import electrical_names
+    from regensus.parameters.overrides import split_overrides
+
+    mech, elec = split_overrides(dict(spec.set or {}))
+    designed = [n for n in spec.design.parameters if n in electrical_names()]
+    why = unread_parameter(mech, [*elec, *designed], el, spec.harvester.fidelity, control, dyno, "set/design name ")
+    if why is not None:
+        raise SettingsError(why)
 
 
 def window_rms(r, name: str) -> float:
