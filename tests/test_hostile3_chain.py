@@ -206,6 +206,21 @@ REFUSED = [
     ("laws-constant-outside", [*LAWS, "--laws", "constant:9000"], "c_max"),
     ("laws-vehicle", [*LAWS, "--preset", "generic_sedan"], "vehicle"),
     ("laws-bad-road", [*LAWS, "--road", "warp:9"], "road"),
+    ("laws-c-max-all-add", [*LAWS, "--laws", "add:2000,add:3000", "--c-max", "3000"], "takes G as its c_max"),
+    # --- chain-only references on a preset without a chain
+    ("piecewise-no-chain", [*SEMI, "--control", "piecewise:0:1000,0.2:500"], "has none ([electrical] table)"),
+    ("fixed-duty-no-chain", [*SEMI, "--control", "fixed-duty:0.3"], "ideal semi-active car"),
+    ("drive-no-chain", [*CAR, "--drive", "constant-speed:64"], "--drive runs the harvesting chain"),
+    ("bad-form-no-chain", [*SEMI, "--control", "bogus:3"], "cannot read control"),
+    ("drive-zero-speed", [*RIG, "--drive", "constant-speed:0", "--control", "fixed-duty:0.4"], "> 0"),
+    ("drive-nan-speed", [*RIG, "--drive", "constant-speed:nan", "--control", "fixed-duty:0.4"], "finite"),
+    ("duration-inf", [*RIG, "--drive", "constant-speed:64", "--control", "fixed-duty:0.4", "-t", "inf"], "finite"),
+    (
+        "duration-huge-switched",
+        [*RIG, "--drive", "constant-speed:64", "--control", "fixed-duty:0.4", "-t", "1e9"],
+        "PWM",
+    ),
+    ("duration-below-two-periods", [*RIG, "--road", "sine:3:0.008", "--control", "constant:1000", "-t", "1e-4"], "PWM"),
     # --- study rig-efficiency
     ("rig-c_e", [*RIGEFF, "--set", "c_e=500"], "reference damping"),
     ("rig-R_load", [*RIGEFF, "--set", "R_load=5"], "reference damping"),

@@ -579,6 +579,14 @@ def simulate_chain(
     harvest = control.strip().partition(":")[0].strip().lower() == "max-harvest"
     if not harvest:
         ctl = parse_control(control)  # a form that cannot be read is named before a missing chain
+    if not has_chain(preset):  # only piecewise, fixed-duty and --drive come here without a chain
+        from regensus.errors import SettingsError
+
+        what = "--drive" if drive is not None else f"--control {control.strip().partition(':')[0].strip()[:20]}"
+        raise SettingsError(
+            f"{what} runs the harvesting chain, and preset '{preset}' has none ([electrical] table): use li2019_rig, "
+            "or on this preset a law (constant:C, skyhook:C_SKY, …, max-harvest) for the ideal semi-active car"
+        )
     el = electrical_parameters(preset, elec)
     refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, bounds, None if harvest else ctl)
     require_linear_car(car.params)  # its mechanics are linear: no silent ignoring

@@ -242,6 +242,13 @@ def law_study(
         from regensus.errors import SettingsError
 
         raise SettingsError(f"--converter must be passive or bidirectional, got '{converter[:40]}'")
+    if specs is not None and c_max != 5000.0 and all(x.lower().startswith("add:") for x in specs):
+        from regensus.errors import SettingsError
+
+        raise SettingsError(
+            "--c-max bounds the laws' damping, and every law given is add:G, which takes G as its c_max: drop "
+            "--c-max (or add a law it bounds)"
+        )
     if converter == "bidirectional" and c_min >= 0.0:
         from regensus.cli.simulate import BIDIRECTIONAL_UNREAD
         from regensus.errors import SettingsError
