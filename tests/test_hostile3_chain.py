@@ -56,6 +56,7 @@ def _files(tmp_path):
         ("sweep_C_sc", "set = { C_sc = 3.0 }", "c_ref", "800.0", road),
         ("sweep_encoder", "", "encoder_lines", "100, 200", road),
         ("sweep_dyno_m_s", "set = { m_s = 50.0 }", "K_e", "0.3", dyno),
+        ("sweep_c_ref_0", "", "c_ref", "0.0, 1000.0", road),
     ):
         p = tmp_path / f"{name}.toml"
         p.write_text(sweep.format(extra=extra, param=param, values=values, drive=drive), encoding="utf-8")
@@ -238,6 +239,9 @@ REFUSED = [
     ("sweep-set-C_sc", ["sweep", "{sweep_C_sc}", "--serial", "--no-report"], "store=supercap"),
     ("sweep-design-encoder", ["sweep", "{sweep_encoder}", "--serial", "--no-report"], "switched fidelity"),
     ("sweep-dyno-set-m_s", ["sweep", "{sweep_dyno_m_s}", "--serial", "--no-report"], "dynamometer"),
+    ("sweep-c_ref-from-0", ["sweep", "{sweep_c_ref_0}", "--serial", "--no-report"], "start c_ref above 0"),
+    ("skyhook-0", [*ROAD, "--control", "skyhook:0", "--fidelity", "averaged"], "its damping is 0 everywhere"),
+    ("add-0", [*ROAD, "--control", "add:0"], "its damping is 0 everywhere"),
     # --- study vehicle: the same preset twice names the fix
     ("vehicle-same-preset", ["study", "vehicle", "-p", "generic_sedan", "-b", "generic_sedan"], "--set NAME=VALUE"),
 ]

@@ -208,8 +208,9 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_l
 
 
 def zero_reference_refusal(el: ElectricalParameters, control: Control, duration: float) -> str | None:
-    """The one-line refusal of a zero reference on a road (``constant:0``, ``fixed-duty:0``, or a piecewise one
-    ending at 0 in the run) with ``duty_min = 0`` and no ``V_dc_max``, else None.
+    """The one-line refusal of a zero reference on a road (``constant:0``, ``fixed-duty:0``, a piecewise one
+    ending at 0 in the run, or a law whose damping is 0 everywhere) with ``duty_min = 0`` and no ``V_dc_max``, else
+    None.
 
     The converter then stays off: nothing reaches the store, and the generator's only work charges the DC link
     ``C_in`` to the stroke's highest peak so far. That peak keeps rising on a random road, so all the energy
@@ -226,6 +227,10 @@ def zero_reference_refusal(el: ElectricalParameters, control: Control, duration:
     elif isinstance(control, PiecewiseDamping):
         last = [c for t, c in zip(control.times, control.c_eq) if t < duration][-1]
         zero, form = last == 0.0, "a piecewise reference ending at 0"
+    elif law_of(control) is not None:  # a law whose damping is 0 everywhere: zero gains and c_min = 0, or c_max = 0
+        law = law_of(control)
+        zero = law.c_max == 0.0 or (law.c_min == 0.0 and all(g == 0.0 for g in law.gains))
+        form = f"{law.law}:{':'.join(f'{g:g}' for g in law.gains)} (its damping is 0 everywhere)"
     else:
         return None
     if not zero:

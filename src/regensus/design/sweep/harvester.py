@@ -263,6 +263,16 @@ def refuse_unread_set(spec: Any, el, control, dyno: bool) -> None:
     why = unread_parameter(mech, [*elec, *designed], el, spec.harvester.fidelity, control, dyno, "set/design name ")
     if why is not None:
         raise SettingsError(why)
+    if not dyno and not any(n in spec.design.parameters for n in ("duty_min", "V_dc_max")):
+        from regensus.harvesting.chain import zero_reference_refusal
+        from regensus.harvesting.references import ConstantDamping, FixedDuty
+
+        for name, zero in (("c_ref", ConstantDamping(0.0)), ("duty", FixedDuty(0.0))):
+            r = spec.design.parameters.get(name)
+            if r is not None and float(np.min(r.values if r.values is not None else [r.min, r.max])) == 0.0:
+                why = zero_reference_refusal(el, zero, 1.0)
+                if why is not None:  # refused before any design runs, not at that design
+                    raise SettingsError(f"design parameter {name} = 0: {why}; start {name} above 0")
 
 
 def window_rms(r, name: str) -> float:
