@@ -364,3 +364,26 @@ def test_vehicle_study_same_preset_with_set_is_labelled(tmp_path):
     )  # fmt: skip
     designs = [row["design"] for row in data["summary"]]
     assert designs[0] == "generic_sedan with c_s_f=1500" and designs[1] == "generic_sedan"
+
+
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        # a law whose reference is 0 only at times is not refused up front; gain 0 and c_min 0 is (above)
+        ([*RIG, "--road", "sine:3:0.008", "--control", "constant:1000", "--set", "I_max=1e-3", "--fidelity",
+          "averaged", "--duration", "2"], "a longer run does not settle"),
+    ],
+)  # fmt: skip
+def test_window_that_cannot_settle_says_so(args, expected):
+    """A window in which nothing is generated (a 1 mA converter limit holds the chain at ~0 W) asked for a run of
+    2.2e3 s, then 4.8e3 s …: the refusal (exit 3, the result's own check) now says that no run length helps."""
+    res = CliRunner().invoke(app, [*args, "--json"])
+    lines = [ln for ln in res.stderr.splitlines() if ln]
+    assert res.exit_code == 3 and len(lines) == 1 and "Traceback" not in res.output, res.output
+    assert expected in lines[0] and "run at least" not in lines[0], lines[0]
+
+
+def test_max_harvest_clipped_up_by_c_min_says_so():
+    """--c-min above the matched damping lifts max-harvest to c_min: the warning names the bound and the value."""
+    data, lines = _run(*SEMI, "--control", "max-harvest", "--c-min", "9000")
+    assert any("max-harvest runs at c = 9000 N·s/m, its c_min" in ln and "lower --c-min" in ln for ln in lines)

@@ -787,7 +787,15 @@ def _self_check(
             fix=f"{soc_note}: the converter stopped, so the window has no steady state: raise soc_max or Q_bat, "
             "or shorten the run",
         )
-    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_output_w(s, r.window_s) == 0.0:
+    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_peak_w(s, "p_gen", r.window_s) == 0.0:
+        steady = dataclasses.replace(  # nothing generated: no run length makes the circuit's drift small beside it
+            steady,
+            fix="the generator delivers no power in the window (P_in below "
+            f"{guards.POWER_FLOOR_W:g} W), so the circuit's stored-energy drift cannot be measured against it and a "
+            "longer run does not settle: the chain harvests about 0 W here; check the reference and the limits "
+            "(I_max, T_max, I_charge_max, soc_max, duty_max)",
+        )
+    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_peak_w(s, "p_out", r.window_s) == 0.0:
         steady = dataclasses.replace(  # a longer run cannot help: the converter passes nothing (see zero_reference_refusal)
             steady,
             fix="the store receives no power in the window (P_out = 0 W): the converter stays off, so the generator "
@@ -811,12 +819,12 @@ def _self_check(
     return r
 
 
-def _window_output_w(s: dict[str, np.ndarray], window: tuple[float, float]) -> float:
-    """Largest |store-terminal power| [W] of the record rows in ``window``, as 0.0 below
-    :data:`~regensus.harvesting.guards.POWER_FLOOR_W` (nothing reached the store)."""
+def _window_peak_w(s: dict[str, np.ndarray], name: str, window: tuple[float, float]) -> float:
+    """Largest |power| [W] of the record rows' ``name`` (``p_out``: at the store's terminals, ``p_gen``: the
+    generator's) in ``window``, as 0.0 below :data:`~regensus.harvesting.guards.POWER_FLOOR_W` (none flowed)."""
     t = s["t_s"]
     m = (t >= window[0] - 1e-12) & (t < window[1] - 1e-12)
-    peak = float(np.max(np.abs(s["p_out"][m]))) if np.any(m) else math.nan
+    peak = float(np.max(np.abs(s[name][m]))) if np.any(m) else math.nan
     return 0.0 if peak <= guards.POWER_FLOOR_W else peak
 
 
