@@ -335,10 +335,12 @@ def test_max_harvest_clipped_by_c_max_says_so():
     assert any("max-harvest runs at c = 5000" in w for w in clipped["warnings"])
 
 
-def test_study_laws_names_the_max_harvest_clip():
-    """study laws ran max-harvest at its c_max of 5000 without saying so: the JSON's warnings and the row's
-    warnings (the report's warning table) now name the clip; the row's gains are the damping run, 5000."""
-    data, lines = _run(*LAWS, "--laws", "max-harvest,constant:1000")
+def test_study_laws_names_the_max_harvest_clip(tmp_path):
+    """study laws ran max-harvest at its c_max of 5000 without saying so: the JSON's warnings, the row's warnings
+    and the report's warning table now name the clip; the row's gains are the damping run, 5000."""
+    data, lines = _run(*LAWS, "--laws", "max-harvest,constant:1000", "--output", str(tmp_path / "laws"))
+    report = (tmp_path / "laws" / "report.html").read_text(encoding="utf-8")
+    assert "max-harvest runs at c = 5000" in report
     row = next(r for r in data["laws"] if r["law"] == "max-harvest")
     assert row["gains"] == "5000"
     assert "runs at c = 5000 N·s/m, its c_max" in row["warnings"]
