@@ -128,6 +128,10 @@ REFUSED = [
     ("add-on-dyno", [*DYNO, "--control", "add:3000"], "dynamometer"),
     ("hybrid-on-dyno", [*DYNO, "--control", "hybrid:1000:1000"], "dynamometer"),
     ("converter-on-chain", [*CHAIN, "--converter", "bidirectional"], "drop --converter"),
+    ("converter-passive-given-on-chain", [*CHAIN, "--converter", "passive"], "drop --converter"),
+    ("tire-frozen-given-on-chain", [*CHAIN, "--tire-damping", "frozen"], "constant c_t"),
+    ("c-max-default-given-constant", [*CHAIN, "--c-max", "10000"], "drop --c-max"),
+    ("c-min-default-given-drive", [*RIG, "--drive", "constant-speed:64", "--c-min", "0"], "drop --c-min"),
     ("fidelity-on-semiactive", [*SEMI, "--control", "skyhook:1000", "--fidelity", "averaged"], "--fidelity"),
     ("substeps-on-semiactive", [*SEMI, "--control", "skyhook:1000", "--substeps", "4"], "--substeps"),
     # --- a zero reference on a road: no steady state exists (the converter is off), said at once

@@ -138,7 +138,9 @@ def simulate(
         assert control is not None
         law = semiactive_law(control, c_min, c_max, semiactive_machine(control, preset, set_), converter)
     elif control is not None or drive is not None:
-        refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output)
+        refuse_unread_chain_options(
+            ctx, drive, control, tire_damping, tire_damping_frequency, fidelity, substeps, output, (c_min, c_max)
+        )
         return simulate_chain(
             preset,
             set_,
@@ -275,12 +277,26 @@ def option_given(ctx, name: str) -> bool:
     return source is not None and source.name in ("COMMANDLINE", "ENVIRONMENT", "PROMPT")
 
 
-def refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency, fidelity, substeps, output) -> None:
+def refuse_unread_chain_options(
+    ctx, drive, control, tire_damping, tire_damping_frequency, fidelity, substeps, output, bounds
+) -> None:
     """:class:`SettingsError` in one line for an option the harvesting chain's run (``--control``/``--drive`` on a
-    preset with an electrical chain) does not read: ``--road`` beside ``--drive``, ``--sample-rate`` (the chain
-    steps at its PWM and records its own rows), ``--tire-damping``/``--tire-damping-frequency`` (a constant c_t),
-    ``--substeps`` at averaged fidelity and ``--format`` without ``--output``."""
+    preset with an electrical chain) does not read, given or away from its default: ``--road`` beside ``--drive``,
+    ``--sample-rate`` (the chain steps at its PWM and records its own rows), ``--tire-damping``/
+    ``--tire-damping-frequency`` (a constant c_t), ``--substeps`` at averaged fidelity, ``--format`` without
+    ``--output``, and ``--c-min``/``--c-max`` beside ``constant``, ``piecewise`` or ``fixed-duty`` (they set the
+    reference themselves)."""
     from regensus.errors import SettingsError
+    from regensus.mechanics.control_laws import DEFAULT_C_MAX
+
+    kind = (control or "constant").strip().partition(":")[0].strip().lower()
+    for opt, name, default in (("--c-min", "c_min", 0.0), ("--c-max", "c_max", DEFAULT_C_MAX)):
+        value = bounds[0] if name == "c_min" else bounds[1]
+        if kind in ("constant", "piecewise", "fixed-duty") and (option_given(ctx, name) or value != default):
+            raise SettingsError(
+                f"{opt} bounds a semi-active law's damping (or max-harvest's), and {kind} sets the reference itself: "
+                f"drop {opt}"
+            )
 
     if drive is not None and option_given(ctx, "road"):
         raise SettingsError(
@@ -291,8 +307,8 @@ def refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency
             "--sample-rate sets the linear car's samples, and the harvesting chain steps at its PWM (f_pwm) and "
             "records its own rows: drop --sample-rate"
         )
-    if tire_damping != "frozen" or tire_damping_frequency is not None:
-        opt = "--tire-damping" if tire_damping != "frozen" else "--tire-damping-frequency"
+    if option_given(ctx, "tire_damping") or tire_damping != "frozen" or tire_damping_frequency is not None:
+        opt = "--tire-damping-frequency" if tire_damping_frequency is not None else "--tire-damping"
         raise SettingsError(
             f"{opt} sets a c_t(f) law in the time domain, and the harvesting chain takes a constant c_t: drop {opt} "
             "(set c_t, N·s/m)"
@@ -304,6 +320,11 @@ def refuse_unread_chain_options(ctx, drive, tire_damping, tire_damping_frequency
         )
     if output is None and option_given(ctx, "fmt"):
         raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
+    if option_given(ctx, "converter"):
+        raise SettingsError(
+            "--converter sets the ideal semi-active car's converter (a law on a preset without an electrical chain), "
+            "and the harvesting chain has its own buck-boost: drop --converter"
+        )
 
 
 def refuse_unread_semiactive_options(ctx, law, sets, car, tire_damping_frequency, output) -> None:
@@ -524,25 +545,17 @@ def write_timeseries(df, stem: Path, fmt: str) -> dict:
     return {"csv": str(path) if fmt == "csv" else None, "timeseries": str(path), "format": fmt}
 
 
-def refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, bounds, ctl) -> None:
+def refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, ctl) -> None:
     """:class:`SettingsError` in one line for a setting the chain's run does not read: a ``--set`` name
-    (:func:`~regensus.harvesting.chain.unread_parameter`), ``--c-min``/``--c-max`` beside a reference that is not a
-    law (``constant``, ``piecewise``, ``fixed-duty`` give the damping or duty themselves), and a law on the
-    dynamometer (its signals are the car's motion, which ``--drive`` has not)."""
+    (:func:`~regensus.harvesting.chain.unread_parameter`) and a law on the dynamometer (its signals are the car's
+    motion, which ``--drive`` has not)."""
     from regensus.errors import SettingsError
     from regensus.harvesting.chain import unread_parameter
-    from regensus.mechanics.control_laws import DEFAULT_C_MAX
 
     why = unread_parameter(mech, elec, el, fidelity, ctl, drive is not None)
     if why is not None:
         raise SettingsError(why)
     kind = control.strip().partition(":")[0].strip().lower()
-    if kind in ("constant", "piecewise", "fixed-duty") and tuple(bounds) != (0.0, DEFAULT_C_MAX):
-        opt = "--c-min" if bounds[0] != 0.0 else "--c-max"
-        raise SettingsError(
-            f"{opt} bounds a semi-active law's damping (or max-harvest's), and {kind} sets the reference itself: "
-            f"drop {opt}"
-        )
     if drive is not None and semiactive_form(control) and kind not in ("constant", "max-harvest"):
         raise SettingsError(
             f"--control {kind} reads the car's motion, and --drive runs the chain alone on the dynamometer: give "
@@ -588,7 +601,7 @@ def simulate_chain(
             "or on this preset a law (constant:C, skyhook:C_SKY, …, max-harvest) for the ideal semi-active car"
         )
     el = electrical_parameters(preset, elec)
-    refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, bounds, None if harvest else ctl)
+    refuse_unread_chain_settings(control, drive, mech, elec, el, fidelity, None if harvest else ctl)
     require_linear_car(car.params)  # its mechanics are linear: no silent ignoring
     if harvest:  # the matched damping of the chain's PMSM behind its bridge (theory §10.10)
         from regensus.harvesting.references import chain_machine
