@@ -201,6 +201,13 @@ REFUSED = [
     # --- study laws
     ("laws-bidirectional-c-min-0", [*LAWS, "--converter", "bidirectional"], "--c-min < 0"),
     ("laws-converter-bogus", [*LAWS, "--converter", "active"], "passive or bidirectional"),
+    (
+        "laws-bidirectional-constants-only",
+        [*LAWS, "--converter", "bidirectional", "--c-min", "-1000", "--laws", "constant:1000,max-harvest"],
+        "drop the bidirectional converter",
+    ),
+    ("laws-c-min-negative-passive", [*LAWS, "--laws", "skyhook:1000", "--c-min", "-100"], "passive hardware"),
+    ("laws-output-is-a-file", [*LAWS, "--output", "{good}"], "not a folder"),
     ("laws-empty-entry", [*LAWS, "--laws", "skyhook:1000,,add:2000"], "empty entry"),
     ("laws-repeat", [*LAWS, "--laws", "skyhook:1000,skyhook:1000"], "repeat"),
     ("laws-c-min-above", [*LAWS, "--laws", "skyhook:1000", "--c-min", "6000"], "c_min"),

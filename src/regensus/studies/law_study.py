@@ -322,6 +322,11 @@ def compare_laws(
             name = spec_i.strip() if isinstance(spec_i, str) else law_label(spec_i)
             raise SettingsError(f"law {name}: {e}") from None
         notes.append([str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)])
+    if bidirectional and all(b.law == "constant" and b.gains[0] >= 0.0 for b in built):
+        raise SettingsError(
+            "a bidirectional converter drives the motor only where a law's damping is below 0, and every law given "
+            "holds a constant c >= 0: drop the bidirectional converter (--converter), or add a law that goes below 0"
+        )
     labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
     if len(set(labels)) != len(labels):
         raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
