@@ -146,7 +146,7 @@ def simulate(
             set_,
             road,
             drive,
-            control or "constant:1000",
+            control if control is not None else "constant:1000",
             fidelity or "switched",
             duration,
             output,

@@ -143,7 +143,17 @@ class LawReference:
 def law_control(law, update_period_s: float = 1e-3) -> CallableDamping:
     """The chain's damping reference from a semi-active law, updated every ``update_period_s`` [s] from the
     latest measured signals (both fidelities: the switched one calls the law on its last record row, the
-    averaged one runs its compiled twin in the kernel on the same signals of its last step, theory §10.8)."""
+    averaged one runs its compiled twin in the kernel on the same signals of its last step, theory §10.8).
+
+    A law whose ``c_max`` exceeds the reference's range (:data:`MAX_REFERENCE_DAMPING`) is refused at once (it was
+    refused mid-run, at the first update that reached it)."""
+    c_max = getattr(law, "c_max", None)
+    if isinstance(c_max, float) and c_max > MAX_REFERENCE_DAMPING:
+        raise SettingsError(
+            f"{law.describe()} may ask for up to {c_max:g} N·s/m, above the chain's reference range of "
+            f"{MAX_REFERENCE_DAMPING:g} N·s/m: lower its c_max (--c-max, or add's gain) to at most "
+            f"{MAX_REFERENCE_DAMPING:g}"
+        )
     return CallableDamping(LawReference(law), update_period_s)
 
 
