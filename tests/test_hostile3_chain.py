@@ -163,6 +163,7 @@ REFUSED = [
     ("add-with-other-c-max", [*SEMI, "--control", "add:3000", "--c-max", "2000"], "add gain"),
     # --- fidelity, substeps, limits
     ("fidelity-bogus", [*CHAIN, "--fidelity", "exact"], "fidelity"),
+    ("fidelity-empty", [*CHAIN, "--fidelity", ""], "got ''"),
     ("substeps-1", [*CHAIN, "--substeps", "1"], "substeps"),
     ("substeps-huge", [*CHAIN, "--substeps", "1000000000"], "substeps"),
     ("T_max-nan", [*CHAIN, "--set", "T_max=nan"], "T_max"),

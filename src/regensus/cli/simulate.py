@@ -147,7 +147,7 @@ def simulate(
             road,
             drive,
             control if control is not None else "constant:1000",
-            fidelity or "switched",
+            fidelity if fidelity is not None else "switched",
             duration,
             output,
             as_json,
