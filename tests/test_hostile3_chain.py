@@ -24,6 +24,7 @@ AVG = [*CHAIN, "--fidelity", "averaged"]
 DYNO = [*RIG, "--drive", "constant-speed:64", "--duration", "0.2"]
 DUTY = [*DYNO, "--control", "fixed-duty:0.4"]
 SEMI = [*CAR, "--road", "iso:C:20:1", "--duration", "0.5"]
+ISO = [*RIG, "--road", "iso:C:20:1", "--duration", "0.5"]  # a random road (refused before any run)
 LAWS = ["study", "laws", "--duration", "1"]
 RIGEFF = ["study", "rig-efficiency", "--duration", "0.5"]
 
@@ -56,7 +57,7 @@ def _files(tmp_path):
         ("sweep_C_sc", "set = { C_sc = 3.0 }", "c_ref", "800.0", road),
         ("sweep_encoder", "", "encoder_lines", "100, 200", road),
         ("sweep_dyno_m_s", "set = { m_s = 50.0 }", "K_e", "0.3", dyno),
-        ("sweep_c_ref_0", "", "c_ref", "0.0, 1000.0", road),
+        ("sweep_c_ref_0", "", "c_ref", "0.0, 1000.0", 'road = "iso:C:20:1"'),
     ):
         p = tmp_path / f"{name}.toml"
         p.write_text(sweep.format(extra=extra, param=param, values=values, drive=drive), encoding="utf-8")
@@ -135,10 +136,10 @@ REFUSED = [
     ("fidelity-on-semiactive", [*SEMI, "--control", "skyhook:1000", "--fidelity", "averaged"], "--fidelity"),
     ("substeps-on-semiactive", [*SEMI, "--control", "skyhook:1000", "--substeps", "4"], "--substeps"),
     # --- a zero reference on a road: no steady state exists (the converter is off), said at once
-    ("constant-0-switched", [*ROAD, "--control", "constant:0"], "keeps the converter off"),
-    ("constant-0-averaged", [*ROAD, "--control", "constant:0", "--fidelity", "averaged"], "reference > 0"),
-    ("fixed-duty-0-road", [*ROAD, "--control", "fixed-duty:0"], "keeps the converter off"),
-    ("piecewise-ending-0", [*ROAD, "--control", "piecewise:0:1000,0.2:0"], "piecewise reference ending at 0"),
+    ("constant-0-switched", [*ISO, "--control", "constant:0"], "keeps the converter off"),
+    ("constant-0-averaged", [*ISO, "--control", "constant:0", "--fidelity", "averaged"], "reference > 0"),
+    ("fixed-duty-0-road", [*ISO, "--control", "fixed-duty:0"], "keeps the converter off"),
+    ("piecewise-ending-0", [*ISO, "--control", "piecewise:0:1000,0.2:0"], "piecewise reference ending at 0"),
     # --- control laws with bad gains and bounds
     ("skyhook-negative", [*ROAD, "--control", "skyhook:-100"], "skyhook"),
     ("skyhook-nan", [*ROAD, "--control", "skyhook:nan"], "skyhook gain"),
@@ -255,8 +256,8 @@ REFUSED = [
     ("sweep-design-encoder", ["sweep", "{sweep_encoder}", "--serial", "--no-report"], "switched fidelity"),
     ("sweep-dyno-set-m_s", ["sweep", "{sweep_dyno_m_s}", "--serial", "--no-report"], "dynamometer"),
     ("sweep-c_ref-from-0", ["sweep", "{sweep_c_ref_0}", "--serial", "--no-report"], "start c_ref above 0"),
-    ("skyhook-0", [*ROAD, "--control", "skyhook:0", "--fidelity", "averaged"], "its damping is 0 everywhere"),
-    ("add-0", [*ROAD, "--control", "add:0"], "its damping is 0 everywhere"),
+    ("skyhook-0", [*ISO, "--control", "skyhook:0", "--fidelity", "averaged"], "its damping is 0 everywhere"),
+    ("add-0", [*ISO, "--control", "add:0"], "its damping is 0 everywhere"),
     # --- study vehicle: the same preset twice names the fix
     ("vehicle-same-preset", ["study", "vehicle", "-p", "generic_sedan", "-b", "generic_sedan"], "--set NAME=VALUE"),
 ]
@@ -383,21 +384,31 @@ def test_vehicle_study_same_preset_with_set_is_labelled(tmp_path):
     assert designs[0] == "generic_sedan with c_s_f=1500" and designs[1] == "generic_sedan"
 
 
-@pytest.mark.parametrize(
-    "args,expected",
-    [
-        # a law whose reference is 0 only at times is not refused up front; gain 0 and c_min 0 is (above)
-        ([*RIG, "--road", "sine:3:0.008", "--control", "constant:1000", "--set", "I_max=1e-3", "--fidelity",
-          "averaged", "--duration", "2"], "a longer run does not settle"),
-    ],
-)  # fmt: skip
-def test_window_that_cannot_settle_says_so(args, expected):
-    """A window in which nothing is generated (a 1 mA converter limit holds the chain at ~0 W) asked for a run of
-    2.2e3 s, then 4.8e3 s …: the refusal (exit 3, the result's own check) now says that no run length helps."""
-    res = CliRunner().invoke(app, [*args, "--json"])
+def test_zero_reference_on_a_sine_road_keeps_the_length_advice():
+    """A zero reference on a sine road is not refused up front: its EMF peak is fixed and the run settles (0 W at
+    2, 8 and 20 s, li2019_rig 3 Hz 8 mm averaged); a run too short gets the usual advice (exit 3, one line)."""
+    res = CliRunner().invoke(app, [*ROAD, "--control", "constant:0", "--fidelity", "averaged", "--json"])
     lines = [ln for ln in res.stderr.splitlines() if ln]
     assert res.exit_code == 3 and len(lines) == 1 and "Traceback" not in res.output, res.output
-    assert expected in lines[0] and "run at least" not in lines[0], lines[0]
+    assert "run at least" in lines[0] and "does not settle" not in lines[0], lines[0]
+
+
+def test_window_with_nothing_reaching_the_store_on_a_random_road_says_so():
+    """A reference that is 0 at every update (here a callable, which the up-front rule cannot see) on an ISO road:
+    the window fails rule 1 (the DC link charges to ever higher peaks) and the error says that a longer run does
+    not settle it, instead of asking for twice the run each time."""
+    from regensus.errors import ResultCheckError
+    from regensus.harvesting import simulate_harvester
+    from regensus.harvesting.references import CallableDamping
+    from regensus.mechanics.quarter_car import QuarterCar
+    from regensus.parameters.presets import electrical_parameters
+    from regensus.roads import parse_road
+
+    car, el = QuarterCar.from_preset("li2019_rig"), electrical_parameters("li2019_rig")
+    r = simulate_harvester(car, el, parse_road("iso:C:20:1"), CallableDamping(lambda t, s: 0.0), 0.5)
+    with pytest.raises(ResultCheckError, match="a longer run does not settle") as err:
+        r.power_in_w
+    assert "run at least" not in str(err.value)
 
 
 def test_max_harvest_clipped_up_by_c_min_says_so():

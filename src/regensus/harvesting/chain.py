@@ -194,7 +194,7 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_l
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
     if not dyno and resistive_load is None:
-        zero = zero_reference_refusal(electrical, control, duration)
+        zero = zero_reference_refusal(electrical, control, duration, drive)
         if zero is not None:
             raise SettingsError(zero)
     if isinstance(control, PiecewiseDamping):
@@ -207,17 +207,22 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_l
     return duration, lead
 
 
-def zero_reference_refusal(el: ElectricalParameters, control: Control, duration: float) -> str | None:
-    """The one-line refusal of a zero reference on a road (``constant:0``, ``fixed-duty:0``, a piecewise one
+def zero_reference_refusal(el: ElectricalParameters, control: Control, duration: float, drive=None) -> str | None:
+    """The one-line refusal of a zero reference on a random road (``constant:0``, ``fixed-duty:0``, a piecewise one
     ending at 0 in the run, or a law whose damping is 0 everywhere) with ``duty_min = 0`` and no ``V_dc_max``, else
-    None.
+    None. ``drive`` None stands for an ISO 8608 road (a sweep's check before its designs).
 
     The converter then stays off: nothing reaches the store, and the generator's only work charges the DC link
     ``C_in`` to the stroke's highest peak so far. That peak keeps rising on a random road, so all the energy
     generated in any window is stored in the circuit and no window is in steady state however long the run
     (li2019_rig, ISO C, averaged: 97 % of the window's energy at 20 s, and the window rule asks for twice the
-    run each time). The run's answer is known without it: 0 W harvested.
+    run each time). The run's answer is known without it: 0 W harvested. On a sine road the peak is fixed and
+    the run settles (li2019_rig, 3 Hz, 8 mm, averaged: refused at 4 s, 0 W at 20 s), so it is not refused.
     """
+    from regensus.roads.iso8608 import ISO8608Road
+
+    if drive is not None and not isinstance(drive, ISO8608Road):
+        return None
     if el.duty_min > 0.0 or el.V_dc_max is not None:
         return None  # the converter still runs (at duty_min, or above V_dc_max)
     if isinstance(control, ConstantDamping):
@@ -236,8 +241,8 @@ def zero_reference_refusal(el: ElectricalParameters, control: Control, duration:
     if not zero:
         return None
     return (
-        f"{form} on a road keeps the converter off (duty_min = 0): nothing reaches the store and the generator only "
-        "charges the DC link to ever higher stroke peaks, so no averaging window settles however long the run (it "
+        f"{form} on a random road keeps the converter off (duty_min = 0): nothing reaches the store and the generator "
+        "only charges the DC link to ever higher stroke peaks, so no averaging window settles however long the run (it "
         "harvests 0 W): give a reference > 0 (constant:C, fixed-duty:D), or run the car without the chain (drop "
         "--control, --set c_e=0)"
     )
@@ -492,7 +497,23 @@ def simulate_harvester(
         f"{drive.describe()}; {control.describe()}",
     )
     return _self_check(
-        r, rec, lrec, "switched", el, mech, lead, control, resistive_load, modes, y, E, n_sub, T, period, duration_s
+        r,
+        rec,
+        lrec,
+        "switched",
+        el,
+        mech,
+        lead,
+        control,
+        resistive_load,
+        modes,
+        y,
+        E,
+        n_sub,
+        T,
+        period,
+        duration_s,
+        random_road=_random_road(drive),
     )
 
 
@@ -660,7 +681,23 @@ def simulate_averaged(
         extra_stored=extra,
     )
     return _self_check(
-        r, rec, lrec, "averaged", el, mech, lead, control, None, modes, y, E, h, h * rec_every, period, duration_s
+        r,
+        rec,
+        lrec,
+        "averaged",
+        el,
+        mech,
+        lead,
+        control,
+        None,
+        modes,
+        y,
+        E,
+        h,
+        h * rec_every,
+        period,
+        duration_s,
+        random_road=_random_road(drive),
     )
 
 
@@ -701,6 +738,7 @@ def _self_check(
     row_dt: float,
     period: float | None,
     duration: float,
+    random_road: bool = False,
 ) -> HarvestResult:
     """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
 
@@ -781,13 +819,17 @@ def _self_check(
         s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change
     )
     soc_note = soc_max_note(r, el)
+    tol = guards.STEADY_TOLERANCE
+    # on a random road a window that fails rule 1 with nothing generated, or nothing reaching the store, does not
+    # settle with a longer run: the DC link charges to ever higher peaks (on a sine, a bump or the dynamometer the
+    # peak is fixed and a longer run may pass, li2019_rig 3 Hz at c = 0: 20 s pass)
     if not steady.ok and soc_note:  # the full battery, not the run's length, ended the steady state
         steady = dataclasses.replace(
             steady,
             fix=f"{soc_note}: the converter stopped, so the window has no steady state: raise soc_max or Q_bat, "
             "or shorten the run",
         )
-    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_peak_w(s, "p_gen", r.window_s) == 0.0:
+    elif not steady.ok and random_road and steady.storage > tol and _window_peak_w(s, "p_gen", r.window_s) == 0.0:
         steady = dataclasses.replace(  # nothing generated: no run length makes the circuit's drift small beside it
             steady,
             fix="the generator delivers no power in the window (P_in below "
@@ -795,12 +837,12 @@ def _self_check(
             "longer run does not settle: the chain harvests about 0 W here; check the reference and the limits "
             "(I_max, T_max, I_charge_max, soc_max, duty_max)",
         )
-    elif not steady.ok and steady.storage > guards.STEADY_TOLERANCE and _window_peak_w(s, "p_out", r.window_s) == 0.0:
+    elif not steady.ok and random_road and steady.storage > tol and _window_peak_w(s, "p_out", r.window_s) == 0.0:
         steady = dataclasses.replace(  # a longer run cannot help: the converter passes nothing (see zero_reference_refusal)
             steady,
             fix="the store receives no power in the window (P_out = 0 W): the converter stays off, so the generator "
-            "only charges the DC link and a longer run does not settle; give a reference or duty that runs the "
-            "converter (or lower duty_min / set V_dc_max)",
+            "only charges the DC link to ever higher peaks of the road and a longer run does not settle; give a "
+            "reference or duty that runs the converter (or raise duty_min / set V_dc_max)",
         )
     r = r.checked(steady, what, window_means)
     if not steady.ok:
@@ -817,6 +859,13 @@ def _self_check(
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
     _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def _random_road(drive) -> bool:
+    """True for an ISO 8608 random road, whose peaks keep rising with the run's length."""
+    from regensus.roads.iso8608 import ISO8608Road
+
+    return isinstance(drive, ISO8608Road)
 
 
 def _window_peak_w(s: dict[str, np.ndarray], name: str, window: tuple[float, float]) -> float:

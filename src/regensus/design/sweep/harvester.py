@@ -247,17 +247,19 @@ def validate_harvester(spec: Any) -> None:
                 f"{', '.join(CHAIN_CAR_PARAMETERS)}, the chain's parameters (`regensus presets`, docs/nomenclature.md) "
                 f"and c_ref, duty or a law's gains ({', '.join(LAW_GAINS)})"
             )
-    refuse_unread_set(spec, el, control, dyno)
+    refuse_unread_set(spec, el, control, drive)
 
 
-def refuse_unread_set(spec: Any, el, control, dyno: bool) -> None:
+def refuse_unread_set(spec: Any, el, control, drive) -> None:
     """:class:`SettingsError` for a ``set`` name or chain design parameter the sweep's runs do not read (the rule of
     :func:`regensus.harvesting.chain.unread_parameter`: the ideal EMD's ``c_e``, ``k_e`` … on a road, the car on a
     dynamometer, ``C_sc`` with a battery, the switched model's quantisation settings at averaged fidelity …)."""
     from regensus.harvesting.chain import unread_parameter
+    from regensus.harvesting.drives import ConstantSpeed
     from regensus.parameters.electrical import electrical_names
     from regensus.parameters.overrides import split_overrides
 
+    dyno = isinstance(drive, ConstantSpeed)
     mech, elec = split_overrides(dict(spec.set or {}))
     designed = [n for n in spec.design.parameters if n in electrical_names()]
     why = unread_parameter(mech, [*elec, *designed], el, spec.harvester.fidelity, control, dyno, "set/design name ")
@@ -270,7 +272,7 @@ def refuse_unread_set(spec: Any, el, control, dyno: bool) -> None:
         for name, zero in (("c_ref", ConstantDamping(0.0)), ("duty", FixedDuty(0.0))):
             r = spec.design.parameters.get(name)
             if r is not None and float(np.min(r.values if r.values is not None else [r.min, r.max])) == 0.0:
-                why = zero_reference_refusal(el, zero, 1.0)
+                why = zero_reference_refusal(el, zero, 1.0, drive)
                 if why is not None:  # refused before any design runs, not at that design
                     raise SettingsError(f"design parameter {name} = 0: {why}; start {name} above 0")
 
