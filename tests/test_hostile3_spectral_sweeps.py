@@ -137,8 +137,9 @@ def test_decoupled_half_car_matches_two_quarter_cars():
     v = Vehicle.from_preset("generic_sedan_emd", "half", c_e_f=10.0, c_e_r=10.0, I_y=1400 * 1.2 * 1.5)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        st = vehicle_random_road_statistics(v, "C", 20.0, band=WIDE)
-    # I_y = m_s l_f l_r: each axle is a quarter car with m_s l_r / L (front) on its two wheels (rates ×2)
+        st = vehicle_random_road_statistics(v, "C", 20.0, "identical", band=WIDE)
+    # identical tracks (the half car runs on the mean of each axle's tracks, theory §9.2: identical tracks make
+    # that mean the one track); I_y = m_s l_f l_r: each axle is a quarter car with m_s l_r / L (front) on its two wheels (rates ×2)
     for c, share in (("f", 1.5 / 2.7), ("r", 1.2 / 2.7)):
         w = v.params.wheel_rates(c)  # the preset's corner at the wheel (motion ratio 1)
         corner = parameters(

@@ -161,7 +161,7 @@ def param_vector(
 
 
 # ------------------------------------------------------------------------------------------- inputs
-def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[float, float | None]:
+def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_load=None) -> tuple[float, float | None]:
     """Types and ranges shared by both fidelities; returns (duration [s], lead [m/rev] or None)."""
     if car is not None and not isinstance(car, QuarterCar):
         raise SettingsError(f"car must be a QuarterCar or None (dynamometer), got {guards.kind_of(car)}")
@@ -193,6 +193,10 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
         require_linear_car(car.params)
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
+    if not dyno and resistive_load is None:
+        zero = zero_reference_refusal(electrical, control, duration, drive)
+        if zero is not None:
+            raise SettingsError(zero)
     if isinstance(control, PiecewiseDamping):
         late = [t for t in control.times if t >= duration]
         if late:
@@ -201,6 +205,47 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead) -> tuple[fl
                 f"run's end ({duration:g} s) and never apply"
             )
     return duration, lead
+
+
+def zero_reference_refusal(el: ElectricalParameters, control: Control, duration: float, drive=None) -> str | None:
+    """The one-line refusal of a zero reference on a random road (``constant:0``, ``fixed-duty:0``, a piecewise one
+    ending at 0 in the run, or a law whose damping is 0 everywhere) with ``duty_min = 0`` and no ``V_dc_max``, else
+    None. ``drive`` None stands for an ISO 8608 road (a sweep's check before its designs).
+
+    The converter then stays off: nothing reaches the store, and the generator's only work charges the DC link
+    ``C_in`` to the stroke's highest peak so far. That peak keeps rising on a random road, so all the energy
+    generated in any window is stored in the circuit and no window is in steady state however long the run
+    (li2019_rig, ISO C, averaged: 97 % of the window's energy at 20 s, and the window rule asks for twice the
+    run each time). The run's answer is known without it: 0 W harvested. On a sine road the peak is fixed and
+    the run settles (li2019_rig, 3 Hz, 8 mm, averaged: refused at 4 s, 0 W at 20 s), so it is not refused.
+    """
+    from regensus.roads.iso8608 import ISO8608Road
+
+    if drive is not None and not isinstance(drive, ISO8608Road):
+        return None
+    if el.duty_min > 0.0 or el.V_dc_max is not None:
+        return None  # the converter still runs (at duty_min, or above V_dc_max)
+    if isinstance(control, ConstantDamping):
+        zero, form = control.c_eq == 0.0, "constant:0"
+    elif isinstance(control, FixedDuty):
+        zero, form = control.duty == 0.0, "fixed-duty:0"
+    elif isinstance(control, PiecewiseDamping):
+        last = [c for t, c in zip(control.times, control.c_eq) if t < duration][-1]
+        zero, form = last == 0.0, "a piecewise reference ending at 0"
+    elif law_of(control) is not None:  # a law whose damping is 0 everywhere: zero gains and c_min = 0, or c_max = 0
+        law = law_of(control)
+        zero = law.c_max == 0.0 or (law.c_min == 0.0 and all(g == 0.0 for g in law.gains))
+        form = f"{law.law}:{':'.join(f'{g:g}' for g in law.gains)} (its damping is 0 everywhere)"
+    else:
+        return None
+    if not zero:
+        return None
+    return (
+        f"{form} on a random road keeps the converter off (duty_min = 0): nothing reaches the store and the generator "
+        "only charges the DC link to ever higher stroke peaks, so no averaging window settles however long the run (it "
+        "harvests 0 W): give a reference > 0 (constant:C, fixed-duty:D), or run the car without the chain (drop "
+        "--control, --set c_e=0)"
+    )
 
 
 #: the nonlinear damper's fields the chain's quarter car takes: the mechanism's friction (theory §10)
@@ -228,6 +273,84 @@ def require_linear_car(params) -> None:
         f"the harvesting chain (--control/--drive) has no {names}: drop --control to run the nonlinear car "
         f"(regensus simulate without --control, or loop), or unset {unset}"
     )
+
+
+#: the quarter car's parameters the chain does not read on a road, and what to set instead: the ideal EMD's damping
+#: and linear motor (the chain's PMSM gives the damping under the --control reference, theory §3.1, §3.3) and the
+#: c_t(f) law's (the chain takes a constant c_t)
+CHAIN_UNREAD_CAR = {
+    "c_e": "the ideal EMD's damping, and the chain's PMSM gives the damping under its control reference: give the "
+    "reference constant:C (N·s/m) instead",
+    "k_e": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
+    "k_f": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's K_e (V·s/rad) instead",
+    "R_int": "the ideal EMD's linear motor, which the chain replaces by its PMSM: set the PMSM's r_s (Ω) instead",
+    "R_load": "the ideal EMD's load resistor, and the chain's converter and store are its load: give the damping as "
+    "the reference constant:C (N·s/m) instead",
+    "c_t_alpha": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
+    "c_t_beta": "a c_t(f) law's, and the chain takes a constant c_t: set c_t (N·s/m) instead",
+}
+#: the electrical parameters the averaged model does not read (no encoder or ADC quantisation, the controller runs
+#: once per step, theory §3.2)
+AVERAGED_UNREAD = ("encoder_lines", "speed_window", "adc_bits", "adc_range", "f_ctrl")
+#: the electrical parameters a fixed-duty run does not read: the torque controller's and the limits on its reference
+FIXED_DUTY_UNREAD = ("K_p", "K_i", "duty_min", "T_max", "I_charge_max")
+
+
+def unread_parameter(
+    mech: Any,
+    elec: Any,
+    electrical: ElectricalParameters,
+    fidelity: str,
+    control: Control,
+    dyno: bool,
+    prefix: str = "--set ",
+) -> str | None:
+    """One line naming the first of the given parameter names (``mech``: the quarter car's, ``elec``: the chain's,
+    as set by the user) that the harvesting chain's run does not read, and what to set instead; None when it reads
+    them all. No silent ignoring: the caller refuses the run with it.
+
+    On the dynamometer (``dyno``) only the ball-screw ``lead`` of the car is read; on a road the ideal EMD's
+    ``c_e``/``k_e``/``k_f``/``R_int``/``R_load`` and the c_t(f) law's ``c_t_alpha``/``c_t_beta`` are not
+    (:data:`CHAIN_UNREAD_CAR`). Of the chain's: ``C_sc`` with a battery, ``V_oc`` with an OCV table (it is
+    OCV(SOC_0)), :data:`AVERAGED_UNREAD` at averaged fidelity, ``speed_window`` without an encoder and
+    ``adc_range`` without an ADC (switched), :data:`FIXED_DUTY_UNREAD` and ``duty_max`` (unless ``V_dc_max`` is set)
+    under a fixed duty. ``prefix`` is how the message names a parameter (``--set NAME`` on the command line).
+    """
+    mech, elec = list(mech), list(elec)
+    for name in mech:
+        if dyno and name != "lead":
+            return (
+                f"{prefix}{name} sets the quarter car, and the drive runs the chain alone on the dynamometer (the "
+                f"rotor at a set speed, only the car's lead is read): drop {prefix}{name}, or run the car on a road"
+            )
+        if not dyno and name in CHAIN_UNREAD_CAR:
+            return f"{prefix}{name} is not read by the harvesting chain: it is {CHAIN_UNREAD_CAR[name]}"
+    el = electrical
+    for name in elec:
+        why = None
+        if name == "C_sc" and el.store != "supercap":
+            why = "the supercapacitor's capacitance, and the store is a battery: set store=supercap, or drop it"
+        elif name == "V_oc" and el.has_ocv_table:
+            why = "set from the OCV table (its value at SOC_0): set SOC_0 to move along the table, or drop V_oc"
+        elif fidelity == "averaged" and name in AVERAGED_UNREAD:
+            why = (
+                "a switched-fidelity setting (the averaged model has no encoder or ADC quantisation and runs its "
+                "controller once per step): use the switched fidelity (--fidelity switched), or drop it"
+            )
+        elif fidelity == "switched" and name == "speed_window" and el.encoder_lines == 0:
+            why = "the encoder's speed window, and encoder_lines = 0 (the ideal angle): set encoder_lines, or drop it"
+        elif fidelity == "switched" and name == "adc_range" and el.adc_bits == 0:
+            why = "the ADC's full scale, and adc_bits = 0 (ideal current sensing): set adc_bits, or drop it"
+        elif isinstance(control, FixedDuty) and (
+            name in FIXED_DUTY_UNREAD or (name == "duty_max" and el.V_dc_max is None)
+        ):
+            why = (
+                "the torque controller's (or a limit on its reference), and a fixed duty bypasses the controller: "
+                "give a damping reference (constant:C), or drop it"
+            )
+        if why is not None:
+            return f"{prefix}{name} is not read by this run of the harvesting chain: it is {why}"
+    return None
 
 
 def _control_duty(control: Control) -> float | None:
@@ -305,7 +428,7 @@ def simulate_harvester(
                 f"unknown averaged option(s) {', '.join(map(str, unknown))}: use step_s, record_every_s"
             )
         return simulate_averaged(car, electrical, drive, control, duration_s, lead, **opts, progress=progress)
-    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead)
+    duration_s, lead = _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_load)
     assert lead is not None
     if isinstance(substeps, bool) or not isinstance(substeps, int | np.integer):
         raise SettingsError(f"substeps must be an integer, got {guards.kind_of(substeps)}")
@@ -374,7 +497,23 @@ def simulate_harvester(
         f"{drive.describe()}; {control.describe()}",
     )
     return _self_check(
-        r, rec, lrec, "switched", el, mech, lead, control, resistive_load, modes, y, E, n_sub, T, period, duration_s
+        r,
+        rec,
+        lrec,
+        "switched",
+        el,
+        mech,
+        lead,
+        control,
+        resistive_load,
+        modes,
+        y,
+        E,
+        n_sub,
+        T,
+        period,
+        duration_s,
+        random_road=_random_road(drive),
     )
 
 
@@ -542,7 +681,23 @@ def simulate_averaged(
         extra_stored=extra,
     )
     return _self_check(
-        r, rec, lrec, "averaged", el, mech, lead, control, None, modes, y, E, h, h * rec_every, period, duration_s
+        r,
+        rec,
+        lrec,
+        "averaged",
+        el,
+        mech,
+        lead,
+        control,
+        None,
+        modes,
+        y,
+        E,
+        h,
+        h * rec_every,
+        period,
+        duration_s,
+        random_road=_random_road(drive),
     )
 
 
@@ -583,6 +738,7 @@ def _self_check(
     row_dt: float,
     period: float | None,
     duration: float,
+    random_road: bool = False,
 ) -> HarvestResult:
     """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
 
@@ -663,11 +819,30 @@ def _self_check(
         s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change
     )
     soc_note = soc_max_note(r, el)
+    tol = guards.STEADY_TOLERANCE
+    # on a random road a window that fails rule 1 with nothing generated, or nothing reaching the store, does not
+    # settle with a longer run: the DC link charges to ever higher peaks (on a sine, a bump or the dynamometer the
+    # peak is fixed and a longer run may pass, li2019_rig 3 Hz at c = 0: 20 s pass)
     if not steady.ok and soc_note:  # the full battery, not the run's length, ended the steady state
         steady = dataclasses.replace(
             steady,
             fix=f"{soc_note}: the converter stopped, so the window has no steady state: raise soc_max or Q_bat, "
             "or shorten the run",
+        )
+    elif not steady.ok and random_road and steady.storage > tol and _window_peak_w(s, "p_gen", r.window_s) == 0.0:
+        steady = dataclasses.replace(  # nothing generated: no run length makes the circuit's drift small beside it
+            steady,
+            fix="the generator delivers no power in the window (P_in below "
+            f"{guards.POWER_FLOOR_W:g} W), so the circuit's stored-energy drift cannot be measured against it and a "
+            "longer run does not settle: the chain harvests about 0 W here; check the reference and the limits "
+            "(I_max, T_max, I_charge_max, soc_max, duty_max)",
+        )
+    elif not steady.ok and random_road and steady.storage > tol and _window_peak_w(s, "p_out", r.window_s) == 0.0:
+        steady = dataclasses.replace(  # a longer run cannot help: the converter passes nothing (see zero_reference_refusal)
+            steady,
+            fix="the store receives no power in the window (P_out = 0 W): the converter stays off, so the generator "
+            "only charges the DC link to ever higher peaks of the road and a longer run does not settle; give a "
+            "reference or duty that runs the converter (or raise duty_min / set V_dc_max)",
         )
     r = r.checked(steady, what, window_means)
     if not steady.ok:
@@ -684,6 +859,22 @@ def _self_check(
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
     _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def _random_road(drive) -> bool:
+    """True for an ISO 8608 random road, whose peaks keep rising with the run's length."""
+    from regensus.roads.iso8608 import ISO8608Road
+
+    return isinstance(drive, ISO8608Road)
+
+
+def _window_peak_w(s: dict[str, np.ndarray], name: str, window: tuple[float, float]) -> float:
+    """Largest |power| [W] of the record rows' ``name`` (``p_out``: at the store's terminals, ``p_gen``: the
+    generator's) in ``window``, as 0.0 below :data:`~regensus.harvesting.guards.POWER_FLOOR_W` (none flowed)."""
+    t = s["t_s"]
+    m = (t >= window[0] - 1e-12) & (t < window[1] - 1e-12)
+    peak = float(np.max(np.abs(s[name][m]))) if np.any(m) else math.nan
+    return 0.0 if peak <= guards.POWER_FLOOR_W else peak
 
 
 def soc_max_note(r: HarvestResult, el: ElectricalParameters) -> str:

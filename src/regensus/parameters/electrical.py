@@ -254,6 +254,14 @@ def read_ocv_table(path: str | Path) -> tuple[tuple[float, ...], tuple[float, ..
     return check_ocv_table(data[:, 0].tolist(), data[:, 1].tolist(), what + " (data rows counted from 0)")
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def electrical_names() -> list[str]:
     """The electrical-chain parameter names (part of the ``--set`` namespace)."""
     return list(ElectricalParameters.model_fields)
