@@ -268,7 +268,15 @@ def _finite(d):
 
 Q = ["random", "-p", "li2019_car", "-c", "C", "-u", "20"]
 V = ["random", "-p", "generic_sedan_emd", "-c", "C", "-u", "20"]
-HALF = [*V, "--model", "half", "--set", "I_y=2520"]
+HALF = [
+    *V,
+    "--model",
+    "half",
+    "--set",
+    "I_y=2520",
+    "--tracks",
+    "identical",
+]  # the mean of identical tracks is the one track (theory §9.2)
 
 
 def both(ce):
@@ -375,6 +383,8 @@ RANDOM_CASES = [
                 "half",
                 "--set",
                 "I_y=2520",
+                "--tracks",
+                "identical",
                 *both(10),
             ],
             0,

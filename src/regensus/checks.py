@@ -98,15 +98,16 @@ def check_gaussian_response(
     """
     one = len(tire_load_rms_n) == 1
 
-    def where(c: str, part: str) -> str:
-        return f"{what} ({part})" if one else f"{what}, corner {c} ({part})"
+    def where(c: str, part: str = "") -> str:
+        at = what if one else f"{what}, corner {c}"
+        return f"{at} ({part})" if part else at
 
     c = max(tire_load_rms_n, key=lambda k: tire_load_rms_n[k] / static_load_n[k])
     sigma, static = float(tire_load_rms_n[c]), float(static_load_n[c])
     if static > 0 and 3.0 * sigma > static:
         p = 0.5 * math.erfc(static / (sigma * math.sqrt(2.0)))
         plausibility(
-            f"{where(c, '3σ')}: 3σ of the dynamic tire load ({3.0 * sigma:.4g} N) exceeds the static load "
+            f"{where(c)}: 3σ of the dynamic tire load ({3.0 * sigma:.4g} N) exceeds the static load "
             f"({static:.4g} N): the tire leaves the road {100 * p:.3g} % of the time (Gaussian load), where the "
             "linear model no longer holds"
         )
