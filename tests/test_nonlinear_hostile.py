@@ -88,7 +88,7 @@ def test_the_chain_with_a_law_refuses_set_c_e():
     msg = run_error(
         "simulate", "--preset", "li2019_rig", "-t", "0.05", "--control", "skyhook:2500", "--set", "c_e=1000"
     )
-    assert "drop --set c_e" in msg
+    assert "--set c_e is not read by the harvesting chain" in msg and "constant:C" in msg
 
 
 @pytest.mark.parametrize(
