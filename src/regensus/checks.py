@@ -8,9 +8,11 @@ CLI shows on stderr and lists under ``warnings`` in its JSON.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -68,8 +70,36 @@ def require_residual(relative_residual: float, bound: float, what: str, fix: str
         )
 
 
+#: per thread: the lists :func:`collected_plausibility` blocks collect into, innermost last
+_COLLECTORS = threading.local()
+
+
+@contextlib.contextmanager
+def collected_plausibility() -> Iterator[list[str]]:
+    """Collect the plausibility warnings this thread raises inside the block, instead of emitting them.
+
+    Yields a list that receives each message once, in the order first raised (an inner block collects its
+    own). Unlike :class:`warnings.catch_warnings`, which swaps process-wide state, this is per thread and
+    ignores the warning filters, so every task of a multi-threaded Dask worker gets exactly its own warnings,
+    however often the process raised the same one before (how a sweep chunk carries its warnings back).
+    """
+    stack = _COLLECTORS.__dict__.setdefault("stack", [])
+    got: list[str] = []
+    stack.append(got)
+    try:
+        yield got
+    finally:
+        stack.pop()
+
+
 def plausibility(message: str) -> None:
-    """Emit a :class:`PlausibilityWarning` (shown by the CLI as ``warning: message``)."""
+    """Emit a :class:`PlausibilityWarning` (shown by the CLI as ``warning: message``), or add it to the list of
+    the innermost :func:`collected_plausibility` block of this thread."""
+    stack = getattr(_COLLECTORS, "stack", None)
+    if stack:
+        if message not in stack[-1]:
+            stack[-1].append(message)
+        return
     warnings.warn(message, PlausibilityWarning, stacklevel=3)
 
 

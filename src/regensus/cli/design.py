@@ -421,6 +421,18 @@ def sweep(
     sweep_file: Path = typer.Argument(..., help="sweep TOML file (see examples/sweep_harmonic.toml)"),
     output: Path = typer.Option(Path("out/sweep"), "--output", "-o", help="dataset folder (resumable)"),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="address of an existing Dask scheduler"),
+    scheduler_file: Optional[Path] = typer.Option(
+        None, "--scheduler-file", help="the JSON file of a running Dask scheduler (dask scheduler --scheduler-file)"
+    ),
+    wait_workers: Optional[float] = typer.Option(
+        None,
+        "--wait-workers",
+        help="with --scheduler/--scheduler-file: seconds to wait for workers (one, or --workers) to join "
+        "(default 10; a batch-queue cluster starts with none)",
+    ),
+    tls_ca_file: Optional[Path] = typer.Option(None, "--tls-ca-file", help="a tls:// scheduler's CA (PEM)"),
+    tls_cert: Optional[Path] = typer.Option(None, "--tls-cert", help="this client's TLS certificate (PEM)"),
+    tls_key: Optional[Path] = typer.Option(None, "--tls-key", help="this client's TLS private key (PEM)"),
     workers: Optional[int] = typer.Option(
         None, "--workers", help="worker processes of the local Dask cluster (default 2; at most the CPUs)"
     ),
@@ -438,6 +450,7 @@ def sweep(
 ):
     """Evaluate a design sweep in chunks (here or on Dask) into a Parquet dataset; rerun to resume."""
     from regensus.design.sweep import SweepSpec, run_sweep
+    from regensus.design.sweep.runner import tls_security
 
     if workers is not None and workers < 1:
         raise SettingsError("--workers must be >= 1")
@@ -452,6 +465,9 @@ def sweep(
         progress=not as_json,
         engine=engine,
         command=command_line(),
+        scheduler_file=scheduler_file,
+        wait_workers=wait_workers,
+        security=tls_security(tls_ca_file, tls_cert, tls_key),
     )
     data: dict[str, Any] = {
         "title": spec.title,
@@ -481,6 +497,14 @@ def sweep(
             a.set_xlabel(spec.names[0])
             a.set_ylabel(o)
         sec.paragraphs.append(sweep_commands_html(run))
+        if run.chunk_warnings:  # raised on the workers too, each once (the JSON's warnings list)
+            import pandas as pd
+
+            sec.table(
+                "sweep_warnings",
+                "Plausibility warnings of the designs this run computed",
+                pd.DataFrame({"warning": list(run.chunk_warnings)}),
+            )
         sec.figure(fig, "sweep_scatter", f"Outputs against {spec.names[0]} (up to 20 000 designs shown).")
         sec.table("sweep_describe", "Statistics of the dataset", df.describe().T.reset_index(names="column"))
         (Path(output) / "figures").mkdir(parents=True, exist_ok=True)

@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import difflib
 import math
-import warnings
 from typing import Any
 
 import numpy as np
 
-from regensus.errors import ParameterError, PlausibilityWarning, ResultCheckError, SettingsError
+from regensus.checks import collected_plausibility
+from regensus.errors import ParameterError, ResultCheckError, SettingsError
 
 #: the suspension parameters the harvesting chain reads (the car's masses, stiffnesses, passive damping, the
 #: tire's constant damping, the inertance and the ball screw); the others (``c_e``, ``k_e``, the nonlinear
@@ -314,8 +314,7 @@ def harvester_columns(spec: Any, cols: dict[str, np.ndarray], idx: np.ndarray) -
             el = make_electrical({**el_dump, **elec}) if elec else el0
             if harvest and (mech or elec):  # this design's machine (K_e, r_s, R_d, lead) sets its matched damping
                 ctl = max_harvest_control(hs["control"], el, car.params.lead)
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", PlausibilityWarning)
+            with collected_plausibility() as kept:  # this design's own warnings, per thread
                 try:
                     if dyno:
                         r = simulate_averaged(None, el, drive, ctl, hs["duration_s"], lead=car.params.lead, **opts)
@@ -330,13 +329,7 @@ def harvester_columns(spec: Any, cols: dict[str, np.ndarray], idx: np.ndarray) -
                         out[o][i] = v
                 except ResultCheckError as e:
                     texts["check_error"][i] = str(e)
-            kept = []
-            for w in caught:
-                if issubclass(w.category, PlausibilityWarning):
-                    kept.append(str(w.message))
-                else:  # not ours to keep: pass it on
-                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-            texts["check_warning"][i] = "; ".join(dict.fromkeys(kept))
+            texts["check_warning"][i] = "; ".join(kept)
         except (SettingsError, ParameterError) as e:
             shown = ", ".join(f"{k}={v:.6g}" for k, v in values.items())
             raise type(e)(f"harvester sweep design {int(idx[i])} ({shown}): {e}") from None

@@ -13,14 +13,17 @@ in the manifest before renaming it into place (:func:`~regensus.design.sweep.sto
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import json
+import math
 import os
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from regensus.checks import collected_plausibility, plausibility
 from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
 from regensus.design.sweep.cluster import CLUSTER_STARTUP_S, choose_engine, local_cluster, warm_process, warm_workers
 from regensus.design.sweep.harvester import failed_designs
@@ -43,8 +46,10 @@ from regensus.design.sweep.store import (
 )
 from regensus.errors import OutputError, RegensusError, ResultCheckError, SettingsError
 
-#: seconds to wait for a Dask scheduler without workers to get one before refusing
+#: seconds to wait for a Dask scheduler without workers to get one before refusing (``--wait-workers`` sets it)
 WORKER_WAIT_S = 10.0
+#: the longest ``--wait-workers`` [s]: a day (a batch queue may take hours to start a worker job)
+MAX_WORKER_WAIT_S = 86400.0
 #: values of ``run_sweep(engine=...)`` / ``regensus sweep --engine``
 ENGINES = ("auto", "serial", "dask")
 
@@ -58,16 +63,18 @@ def spec_from_json(text: str) -> SweepSpec:
 def run_chunk_task(spec_json: str, index: int, out_dir: str, run_id: str) -> ChunkFile:
     """Compute chunk ``index`` and write it under run ``run_id``'s temporary name (the Dask task).
 
-    Returns its :class:`~regensus.design.sweep.store.ChunkFile` (rows, size, SHA-256, temporary name);
-    the caller records and renames it.
+    Returns its :class:`~regensus.design.sweep.store.ChunkFile` (rows, size, SHA-256, temporary name, and
+    the plausibility warnings its computation raised, each once); the caller records and renames it and
+    raises the warnings in its own process.
     """
     spec = spec_from_json(spec_json)
-    columns = chunk_columns(spec, index)
+    with collected_plausibility() as raised:  # returned with the chunk, not left in a worker's log
+        columns = chunk_columns(spec, index)
     chunk = write_chunk(Path(out_dir), index, columns, run_id, failed_designs(columns))
     rows = spec.chunk_length(index) * spec.rows_per_design
     if chunk.rows != rows:
         raise ResultCheckError(f"sweep chunk {index}: {chunk.rows} rows computed, not its {rows}")
-    return chunk
+    return dataclasses.replace(chunk, warnings=tuple(raised))
 
 
 def available_cpus() -> int:
@@ -105,6 +112,9 @@ class SweepRun:
     #: designs computed by this run whose result failed its own check (harvester sweeps: NaN outputs and the
     #: message in the ``check_error`` column)
     designs_failed: int = 0
+    #: the plausibility warnings raised while computing this run's chunks (on its workers too), each once, in chunk
+    #: order: the same list whichever engine computed them
+    chunk_warnings: tuple[str, ...] = ()
 
     @property
     def designs_per_s(self) -> float:
@@ -121,6 +131,7 @@ class SweepRun:
 
         d = asdict(self)
         d["notes"] = list(self.notes)
+        d["chunk_warnings"] = list(self.chunk_warnings)
         d["chunk_commands"] = [{"command": c, "chunks": n} for c, n in self.chunk_commands]
         return {**d, "designs_per_s": self.designs_per_s, "evaluations_per_s": self.evaluations_per_s}
 
@@ -216,9 +227,101 @@ def describe_call(out, scheduler, n_workers, serial, client, engine) -> str:
     return f"run_sweep(spec, {', '.join(opts)}) from {script}"
 
 
-def connect(scheduler: str):
-    """A ``distributed.Client`` of the scheduler at ``scheduler``; :class:`SettingsError` in one line."""
-    from distributed import Client
+#: the dask settings that give a client its TLS files when no ``security`` is passed (``dask config``)
+TLS_CONFIG = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert", "distributed.comm.tls.client.key")
+#: what a ``tls://`` address needs, in the words of the CLI and of dask's config
+TLS_FIX = (
+    "give --tls-ca-file, --tls-cert and --tls-key (PEM files; run_sweep(security=distributed.Security(...))), or set "
+    "dask's config distributed.comm.tls.ca-file, distributed.comm.tls.client.cert and distributed.comm.tls.client.key"
+)
+
+
+def check_cluster_arguments(scheduler, scheduler_file, wait_workers, security, serial, client, engine) -> None:
+    """:class:`SettingsError` for :func:`run_sweep`'s scheduler connection arguments of the wrong type, or given to a
+    run that does not read them (``scheduler_file``, ``wait_workers``, ``security``)."""
+    if scheduler_file is not None:
+        if not isinstance(scheduler_file, (str, os.PathLike)):
+            raise SettingsError(
+                f"scheduler_file must be a path (str or pathlib.Path), got {type(scheduler_file).__name__}"
+            )
+        if scheduler or client is not None:
+            raise SettingsError("give one of --scheduler ADDRESS, --scheduler-file PATH and a client, not two")
+    remote = bool(scheduler) or scheduler_file is not None
+    if wait_workers is not None:
+        if isinstance(wait_workers, bool) or not isinstance(wait_workers, (int, float)):
+            raise SettingsError(f"--wait-workers must be a number of seconds, got {type(wait_workers).__name__}")
+        if not (math.isfinite(wait_workers) and 0 <= wait_workers <= MAX_WORKER_WAIT_S):
+            raise SettingsError(
+                f"--wait-workers must be seconds in [0, {MAX_WORKER_WAIT_S:g}] (a day), got {wait_workers!r:.40}"
+            )
+        if not remote and client is None:
+            raise SettingsError(
+                "--wait-workers is read only with --scheduler, --scheduler-file or a client (a local cluster starts "
+                "its own workers): drop it"
+            )
+    if security is not None:
+        from distributed import Security
+
+        if not isinstance(security, Security):
+            raise SettingsError(f"security must be a distributed.Security, got {type(security).__name__}")
+        if not remote:
+            raise SettingsError(
+                "TLS settings (--tls-ca-file/--tls-cert/--tls-key, security) are read only with --scheduler or "
+                "--scheduler-file (a client carries its own): drop them"
+            )
+    if remote and (serial or engine == "serial"):
+        raise SettingsError("give either a scheduler (--scheduler-file) or --serial / engine 'serial', not both")
+
+
+def tls_security(ca_file, cert, key):
+    """The ``distributed.Security`` of the CLI's ``--tls-ca-file/--tls-cert/--tls-key`` (all three, or none: None)."""
+    given = {"--tls-ca-file": ca_file, "--tls-cert": cert, "--tls-key": key}
+    if all(v is None for v in given.values()):
+        return None
+    missing = [k for k, v in given.items() if v is None]
+    if missing:
+        raise SettingsError(
+            f"TLS needs all of --tls-ca-file, --tls-cert and --tls-key (PEM files); missing {', '.join(missing)}"
+        )
+    for flag, v in given.items():
+        if not Path(v).is_file():
+            raise SettingsError(f"{flag} '{str(v)[:200]}' is not a file: give the PEM file's path")
+    from distributed import Security
+
+    return Security(
+        tls_ca_file=str(ca_file), tls_client_cert=str(cert), tls_client_key=str(key), require_encryption=True
+    )
+
+
+def scheduler_address(scheduler_file) -> str:
+    """The address in a scheduler file (the JSON ``dask scheduler --scheduler-file PATH`` writes)."""
+    path = Path(scheduler_file)
+    fix = "give the file `dask scheduler --scheduler-file PATH` writes (its scheduler must be running)"
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise SettingsError(f"--scheduler-file '{str(path)[:200]}' does not exist: {fix}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SettingsError(f"--scheduler-file '{str(path)[:200]}' cannot be read ({e}): {fix}") from None
+    try:
+        address = json.loads(text)["address"]
+    except (ValueError, KeyError, TypeError, RecursionError):
+        address = None
+    if not isinstance(address, str) or not address:
+        raise SettingsError(
+            f"--scheduler-file '{str(path)[:200]}' is not a Dask scheduler file (JSON with an \"address\"): {fix}"
+        )
+    return address
+
+
+def connect(scheduler: str, security=None, what: str = "--scheduler"):
+    """A ``distributed.Client`` of the scheduler at ``scheduler``; :class:`SettingsError` in one line.
+
+    A ``tls://`` address needs TLS files: ``security`` (the CLI's ``--tls-*``), else dask's config
+    (:data:`TLS_CONFIG`); TLS settings with another address are refused."""
+    import ssl
+
+    from distributed import Client, Security
     from distributed.comm import parse_address
     from distributed.comm.registry import get_backend
 
@@ -229,31 +332,56 @@ def connect(scheduler: str):
             backend.get_address_host_port(location)
     except (ValueError, TypeError) as e:
         raise SettingsError(
-            f"--scheduler '{scheduler[:200]}' is not a Dask scheduler address ({e}): give it as tcp://HOST:PORT"
+            f"{what} '{scheduler[:200]}' is not a Dask scheduler address ({e}): give it as tcp://HOST:PORT"
         ) from None
-    try:
-        return Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as e:
-        raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}") from None
-
-
-def check_cluster(client, where: str, n_workers: int | None, spec: SweepSpec) -> None:
-    """Refuse a cluster without workers (the sweep would wait forever), fewer workers than ``n_workers``,
-    or workers whose memory limit is below what a chunk needs."""
-    workers = client.scheduler_info().get("workers", {})
-    if not workers:
-        try:
-            client.wait_for_workers(1, timeout=WORKER_WAIT_S)
-        except (TimeoutError, OSError):
+    if scheme == "tls":
+        sec = security if security is not None else Security()  # Security() reads dask's config
+        if not (sec.tls_ca_file and sec.tls_client_cert):
             raise SettingsError(
-                f"the Dask scheduler at {where} has no workers (waited {WORKER_WAIT_S:g} s): start some with "
-                "`dask worker ADDRESS --nthreads 1`, or run with --serial"
-            ) from None
-        workers = client.scheduler_info().get("workers", {})
+                f"the Dask scheduler '{scheduler[:200]}' is a tls:// address, but no TLS files are set: {TLS_FIX}"
+            )
+        try:
+            sec.get_connection_args("client")  # loads the files: a wrong path or a bad PEM fails here
+        except (OSError, ssl.SSLError, ValueError, TypeError) as e:
+            raise SettingsError(f"the TLS files for '{scheduler[:200]}' cannot be used ({e}): {TLS_FIX}") from None
+    elif security is not None:
+        raise SettingsError(
+            f"TLS settings were given, but the scheduler address '{scheduler[:200]}' is {scheme}://: give its "
+            "tls:// address, or drop --tls-ca-file/--tls-cert/--tls-key"
+        )
+    else:
+        sec = None
+    try:
+        return Client(scheduler, timeout="10s", security=sec)
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
+        hint = " (a TLS handshake that fails, e.g. a certificate of another CA, looks like this)" if sec else ""
+        raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}{hint}") from None
+
+
+def check_cluster(client, where: str, n_workers: int | None, spec: SweepSpec, wait_s: float | None = None) -> None:
+    """Refuse a cluster without workers (the sweep would wait forever), fewer workers than ``n_workers``,
+    or workers whose memory limit is below what a chunk needs. Waits up to ``wait_s`` (default
+    :data:`WORKER_WAIT_S`) for the workers to join (one, or ``n_workers``): an adaptive or batch-queue cluster
+    (dask-jobqueue, dask-kubernetes) starts with none."""
+    wait_s = WORKER_WAIT_S if wait_s is None else wait_s
+    want = n_workers or 1
+    workers = client.scheduler_info().get("workers", {})
+    if len(workers) < want:
+        try:
+            client.wait_for_workers(want, timeout=wait_s if wait_s > 0 else 1e-3)
+        except (TimeoutError, OSError):
+            pass
+        workers = client.scheduler_info(n_workers=-1).get("workers", {})
+    if not workers:
+        raise SettingsError(
+            f"the Dask scheduler at {where} has no workers (waited {wait_s:g} s): start some with "
+            "`dask worker ADDRESS --nthreads 1`, wait longer with --wait-workers SECONDS, or run with --serial"
+        )
     if n_workers is not None and n_workers > len(workers):
         raise SettingsError(
-            f"--workers {n_workers}: the Dask scheduler at {where} reports {len(workers)} workers; give at most "
-            f"{len(workers)}, or leave --workers out (it sets the size of a local cluster)"
+            f"--workers {n_workers}: the Dask scheduler at {where} reports {len(workers)} workers after waiting "
+            f"{wait_s:g} s; give at most {len(workers)}, wait longer with --wait-workers SECONDS, or leave --workers "
+            "out (it sets the size of a local cluster)"
         )
     limits = [w.get("memory_limit") or 0 for w in workers.values()]
     need = process_memory_bytes(spec)
@@ -274,6 +402,9 @@ def run_sweep(
     client=None,
     engine: str = "auto",
     command: str | None = None,
+    scheduler_file: str | os.PathLike | None = None,
+    wait_workers: float | None = None,
+    security=None,
 ) -> SweepRun:
     """Evaluate ``spec`` into the dataset folder ``out``, skipping chunks already on disk and verified.
 
@@ -307,6 +438,16 @@ def run_sweep(
         The command line of this run, recorded in the manifest with each chunk it computes (the CLI gives
         ``regensus sweep …``). Default: a description of the call, ``run_sweep(spec, out='…', serial=True) from
         SCRIPT``. :attr:`SweepRun.chunk_commands` lists the commands that computed the dataset's chunks.
+    scheduler_file : str or path-like, optional
+        The scheduler file a running scheduler wrote (``dask scheduler --scheduler-file PATH``,
+        ``dask-jobqueue``/``dask-mpi`` on a shared file system): its address is used as ``scheduler``.
+    wait_workers : float, optional
+        With ``scheduler``, ``scheduler_file`` or ``client``: seconds to wait for the cluster's workers to join
+        (one, or ``n_workers`` if given) before refusing; default :data:`WORKER_WAIT_S`. A batch-queue or
+        Kubernetes cluster starts with none: give the time its first worker needs to start.
+    security : distributed.Security, optional
+        TLS settings for a ``tls://`` scheduler (the CLI's ``--tls-ca-file/--tls-cert/--tls-key``); without it a
+        ``tls://`` address needs dask's config ``distributed.comm.tls.ca-file``, ``…client.cert`` and ``…client.key``.
 
     Returns
     -------
@@ -328,11 +469,20 @@ def run_sweep(
     -----
     Chunks found on disk but unusable (hash mismatch, file missing, not recorded) are recomputed, each
     announced on stderr as ``note: chunk 5: hash mismatch, recomputing``.
+
+    The plausibility warnings a chunk raises travel back with it from the worker and are raised in this process
+    (a :class:`~regensus.errors.PlausibilityWarning` each, once), in chunk order: a run on a cluster gives the
+    serial run's list (:attr:`SweepRun.chunk_warnings`).
     """
     from regensus.checks import require_memory
     from regensus.files import output_folder
 
     check_arguments(spec, out, scheduler, n_workers, serial, progress, client, engine, command)
+    check_cluster_arguments(scheduler, scheduler_file, wait_workers, security, serial, client, engine)
+    remote = {"security": security, "wait_s": wait_workers, "what": "--scheduler"}
+    if scheduler_file is not None:
+        scheduler = scheduler_address(scheduler_file)
+        remote["what"] = f"the address in --scheduler-file '{str(scheduler_file)[:200]}'"
     if command is None:
         command = describe_call(out, scheduler, n_workers, serial, client, engine)
     serial = serial or engine == "serial"
@@ -367,7 +517,20 @@ def run_sweep(
     acquire_lock(out, run_id, note)
     try:
         return locked_run(
-            spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine, command
+            spec,
+            out,
+            run_id,
+            scheduler,
+            workers,
+            n_workers,
+            serial,
+            progress,
+            client,
+            note,
+            notes,
+            engine,
+            command,
+            remote,
         )
     finally:
         with contextlib.suppress(OSError):
@@ -376,7 +539,20 @@ def run_sweep(
 
 
 def locked_run(
-    spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine="auto", command=None
+    spec,
+    out,
+    run_id,
+    scheduler,
+    workers,
+    n_workers,
+    serial,
+    progress,
+    client,
+    note,
+    notes,
+    engine="auto",
+    command=None,
+    remote=None,
 ) -> SweepRun:
     """The part of :func:`run_sweep` that runs holding the folder's lock."""
     manifest = prepare_output(spec, out)
@@ -408,6 +584,21 @@ def locked_run(
     clock = {"startup": 0.0}  # start-up so far (kernels loaded here, cluster started) [s]
     designs = failed = 0
     label = "serial"
+    raised: list[str] = []  # the chunks' warnings, each once
+    held: dict[int, tuple[str, ...]] = {}  # warnings of chunks finished before an earlier one (Dask)
+    order = iter(todo)
+    due = [next(order, None)]  # the chunk whose warnings are raised next
+
+    def release(chunk: ChunkFile) -> None:
+        """Raise each chunk's warnings here once its predecessors' are: chunk order, whatever the engine."""
+        held[chunk.index] = chunk.warnings
+        while due[0] is not None and due[0] in held:
+            for text in held.pop(due[0]):
+                if text not in raised:
+                    raised.append(text)
+                    plausibility(text)
+            due[0] = next(order, None)
+
     ok = False
     try:
         with progress_bar(n_chunks, n_chunks - len(todo), show) as bar:
@@ -416,6 +607,7 @@ def locked_run(
             def finished(chunk: ChunkFile) -> None:
                 nonlocal designs, failed
                 committer.add(chunk)
+                release(chunk)
                 failed += chunk.failed
                 designs += spec.chunk_length(chunk.index)
                 dt = time.perf_counter() - t0 - clock["startup"]  # as SweepRun.designs_per_s
@@ -451,7 +643,7 @@ def locked_run(
                     finished(run_chunk_task(spec_json, i, str(out), run_id))
             else:
                 label = on_dask(
-                    spec, out, run_id, spec_json, rest, scheduler, workers, n_workers, client, finished, clock
+                    spec, out, run_id, spec_json, rest, scheduler, workers, n_workers, client, finished, clock, remote
                 )
             committer.flush()
         ok = True
@@ -461,8 +653,6 @@ def locked_run(
                 committer.flush()
     elapsed = time.perf_counter() - t0
     if failed:
-        from regensus.checks import plausibility
-
         plausibility(
             f"{failed} of the {designs} designs this run computed failed their own check: their outputs are NaN, "
             "the reason in the column check_error (e.g. a run too short for its averaging window: raise duration_s)"
@@ -488,13 +678,16 @@ def locked_run(
         command or "",
         tuple(chunk_commands(manifest)),
         failed,
+        tuple(raised),
     )
 
 
-def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished, clock):
+def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished, clock, remote=None):
     """Compute the chunks ``todo`` on Dask, calling ``finished(chunk)`` for each as it completes.
     Adds the start-up (connecting or starting the cluster, loading the kernels on its workers) to
-    ``clock["startup"]`` [s]; returns the scheduler's label."""
+    ``clock["startup"]`` [s]; returns the scheduler's label. ``remote``: ``security``, ``wait_s`` and ``what``
+    (the option that named the scheduler) for a scheduler or client."""
+    remote = remote or {}
     t_start = time.perf_counter()
     from distributed import Client, as_completed
 
@@ -502,7 +695,7 @@ def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, c
     try:
         if client is None:
             if scheduler:
-                client = own_client = connect(scheduler)
+                client = own_client = connect(scheduler, remote.get("security"), remote.get("what", "--scheduler"))
                 label = where = scheduler
             else:
                 own_cluster = local_cluster(workers)
@@ -512,7 +705,7 @@ def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, c
         else:
             label, where = "dask client", "the client's cluster"
         if own_cluster is None:
-            check_cluster(client, where, n_workers, spec)
+            check_cluster(client, where, n_workers, spec, remote.get("wait_s"))
         warm_workers(client, spec.analysis)
         clock["startup"] += time.perf_counter() - t_start
         futs = [

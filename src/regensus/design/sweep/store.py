@@ -96,6 +96,8 @@ class ChunkFile:
     sha256: str
     temp: str  #: temporary file name (in ``data/``)
     failed: int = 0  #: designs whose result failed its own check (harvester sweeps; not recorded)
+    #: plausibility warnings raised while computing the chunk, each once, in order (not recorded)
+    warnings: tuple[str, ...] = ()
 
     def record(self) -> dict:
         return {"rows": self.rows, "size": self.size, "sha256": self.sha256}
