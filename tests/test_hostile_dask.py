@@ -21,6 +21,7 @@ import time
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from tests.cli_helpers import run_error, runner
@@ -142,6 +143,26 @@ def serial_run(sweep_file, tmp_path_factory):
     return json.loads(res.stdout), load_sweep(out), time.perf_counter() - t
 
 
+@pytest.fixture(scope="module")
+def pems(tmp_path_factory) -> dict[str, Path]:
+    """Two self-signed certificates for 127.0.0.1 made with openssl (each its own CA): a.pem/a.key, b.pem/b.key."""
+    openssl = shutil.which("openssl")
+    if openssl is None:
+        pytest.skip("openssl not installed")
+    folder = tmp_path_factory.mktemp("pems")
+    for n in ("a", "b"):
+        subprocess.run(
+            [openssl, "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(folder / f"{n}.key"), "-out",
+             str(folder / f"{n}.pem"), "-days", "1", "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1"],
+            check=True, capture_output=True, timeout=30,
+        )  # fmt: skip
+    return {f"{n}.{ext}": folder / f"{n}.{ext}" for n in ("a", "b") for ext in ("pem", "key")}
+
+
+def _tls(pems: dict[str, Path], ca: str, cert: str, key: str) -> list[str]:
+    return ["--tls-ca-file", str(pems[ca]), "--tls-cert", str(pems[cert]), "--tls-key", str(pems[key])]
+
+
 def _address(file: Path) -> str:
     return json.loads(file.read_text())["address"]
 
@@ -189,31 +210,6 @@ def test_wait_workers_zero_on_a_cluster_with_workers(cluster, sweep_file, tmp_pa
     )  # fmt: skip
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["chunks_computed"] == 4
-
-
-def test_scheduler_without_workers_waits_for_one(sweep_file, serial_run, tmp_path):
-    """The dask-jobqueue case: a scheduler that starts with no workers. Refused after --wait-workers when none
-    come; with a worker starting late (after the sweep began) the run waits for it and gives the serial result."""
-    procs: list[subprocess.Popen] = []
-    try:
-        file = _scheduler(tmp_path, procs)
-        t = time.perf_counter()
-        line = run_error("sweep", str(sweep_file), "-o", str(tmp_path / "o"), "--scheduler-file", str(file),
-                         "--wait-workers", "1")  # fmt: skip
-        waited = time.perf_counter() - t
-        assert "has no workers (waited 1 s)" in line and "--wait-workers" in line
-        assert 1.0 <= waited < BOUND_S  # it did wait, and no longer than bounded
-        _worker(file, tmp_path, procs, "late")  # joins while the sweep waits (2-5 s here)
-        res = runner.invoke(
-            app,
-            ["sweep", str(sweep_file), "-o", str(tmp_path / "o"), "--scheduler-file", str(file), "--wait-workers",
-             str(BOUND_S), "--no-report", "--json"],
-        )  # fmt: skip
-        assert res.exit_code == 0, res.output
-        assert json.loads(res.stdout)["warnings"] == serial_run[0]["warnings"]
-        pd.testing.assert_frame_equal(load_sweep(tmp_path / "o"), serial_run[1], check_exact=True)
-    finally:
-        _stop(procs)
 
 
 # ---------------------------------------------------------------- the warnings transport
@@ -280,7 +276,7 @@ def test_threaded_client_gives_the_serial_warnings(sweep_file, serial_run, tmp_p
         warnings.catch_warnings(),
     ):
         warnings.simplefilter("ignore", PlausibilityWarning)
-        run = run_sweep(spec, tmp_path / "t", client=c, progress=False, wait_workers=5)
+        run = run_sweep(spec, tmp_path / "t", client=c, progress=False, wait_workers=np.float64(5))
     assert list(run.chunk_warnings) == serial_run[0]["warnings"]
     pd.testing.assert_frame_equal(load_sweep(tmp_path / "t"), serial_run[1], check_exact=True)
 
@@ -372,12 +368,16 @@ def test_bad_scheduler_file(kind, msg, sweep_file, tmp_path):
             "give its tls:// address",
         ),  # fmt: skip
         (["--tls-ca-file", "GOOD", "--tls-cert", "GOOD", "--tls-key", "GOOD"], "read only with --scheduler"),
+        (["--scheduler", ""], "--scheduler is empty"),
+        (["--scheduler", "   "], "--scheduler is empty"),
+        (["--scheduler-file", "tls.json"], "no TLS files are set"),  # the file names a tls:// scheduler
         (["--serial", "--tls-ca-file", "GOOD", "--tls-cert", "GOOD", "--tls-key", "GOOD"], "read only with"),
     ],
 )
 def test_cli_refusals(extra, msg, sweep_file, tmp_path):
     good = tmp_path / "garbage.pem"  # a file, but no PEM in it
     good.write_text("not a certificate\n")
+    (tmp_path / "tls.json").write_text('{"address": "tls://127.0.0.1:8786"}')
     args = [str(good) if a == "GOOD" else a for a in extra]
     args = [str(tmp_path / a) if a.endswith((".json", ".pem")) and not a.startswith("/") else a for a in args]
     t = time.perf_counter()
@@ -417,6 +417,10 @@ def test_tls_from_dask_config_is_read(sweep_file, tmp_path):
         ({"wait_workers": "5", "scheduler": "tcp://127.0.0.1:8786"}, "a number of seconds"),
         ({"wait_workers": float("nan"), "scheduler": "tcp://127.0.0.1:8786"}, "must be seconds"),
         ({"wait_workers": 5.0}, "read only with"),
+        ({"wait_workers": np.int64(-1), "scheduler": "tcp://127.0.0.1:8786"}, "must be seconds"),  # a number, < 0
+        ({"wait_workers": np.float64("inf"), "scheduler": "tcp://127.0.0.1:8786"}, "must be seconds"),
+        ({"wait_workers": 1 + 0j, "scheduler": "tcp://127.0.0.1:8786"}, "a number of seconds"),
+        ({"scheduler": ""}, "is empty"),
         ({"scheduler_file": 5}, "must be a path"),
         ({"scheduler_file": "s.json", "scheduler": "tcp://127.0.0.1:8786"}, "not two"),
         ({"security": "tls", "scheduler": "tls://127.0.0.1:8786"}, "distributed.Security"),
@@ -444,19 +448,18 @@ def test_api_refuses_security_and_scheduler_file_with_a_client(sweep_file, tmp_p
             run_sweep(spec, tmp_path / "o", client=c, scheduler_file="x.json", progress=False)
 
 
-def test_tls_cluster_end_to_end(sweep_file, serial_run, tmp_path):
-    """A real tls:// scheduler and worker (a self-signed certificate made with openssl, CA = cert): the triple
-    connects and the run equals serial; without the triple the address is refused in one line."""
-    openssl = shutil.which("openssl")
-    if openssl is None:
-        pytest.skip("openssl not installed")
-    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
-    subprocess.run(
-        [openssl, "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out", str(cert), "-days",
-         "1", "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1"],
-        check=True, capture_output=True, timeout=30,
-    )  # fmt: skip
-    tls = ["--tls-ca-file", str(cert), "--tls-cert", str(cert), "--tls-key", str(key)]
+def test_tls_key_not_the_certificates_is_refused(pems, sweep_file, tmp_path):
+    line = run_error("sweep", str(sweep_file), "-o", str(tmp_path / "o"), "--scheduler", "tls://127.0.0.1:8786",
+                     *_tls(pems, "a.pem", "a.pem", "b.key"))  # fmt: skip
+    assert "cannot be used" in line and "KEY_VALUES_MISMATCH" in line
+
+
+def test_tls_cluster_end_to_end(pems, sweep_file, serial_run, tmp_path):
+    """A real tls:// scheduler (certificate a, its own CA) that starts without workers, as a dask-jobqueue one does.
+    Without the TLS triple its address is refused in one line, and so is a client of another CA (b); with it and
+    no worker, refused after --wait-workers 1; with a worker starting late (while the sweep waits for it) the run
+    gives the serial run's dataset and warnings."""
+    tls = _tls(pems, "a.pem", "a.pem", "a.key")
     file = tmp_path / "scheduler.json"
     procs: list[subprocess.Popen] = []
     try:
@@ -466,14 +469,26 @@ def test_tls_cluster_end_to_end(sweep_file, serial_run, tmp_path):
         while not (file.exists() and file.stat().st_size > 0):
             assert time.monotonic() < deadline and procs[0].poll() is None, (tmp_path / "s.log").read_text()
             time.sleep(0.1)
+        time.sleep(0.2)
         address = _address(file)
         assert address.startswith("tls://")
+        out = str(tmp_path / "o")
+        line = run_error("sweep", str(sweep_file), "-o", out, "--scheduler", address)
+        assert "tls:// address, but no TLS files are set" in line and "--tls-ca-file" in line
+        line = run_error("sweep", str(sweep_file), "-o", out, "--scheduler-file", str(file),
+                         *_tls(pems, "b.pem", "b.pem", "b.key"))  # fmt: skip
+        assert "cannot reach the Dask scheduler" in line and "TLS certificate does not match" in line
+        assert "--tls-ca-file is the CA" in line
+        t = time.perf_counter()
+        line = run_error("sweep", str(sweep_file), "-o", out, "--scheduler-file", str(file), *tls,
+                         "--wait-workers", "1")  # fmt: skip
+        waited = time.perf_counter() - t
+        assert "has no workers (waited 1 s)" in line and "--wait-workers" in line
+        assert 1.0 <= waited < BOUND_S  # it did wait, and no longer than bounded
         procs.append(_start(["worker", address, "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1", *tls],
                             tmp_path / "w.log"))  # fmt: skip
-        line = run_error("sweep", str(sweep_file), "-o", str(tmp_path / "o"), "--scheduler", address)
-        assert "tls:// address, but no TLS files are set" in line and "--tls-ca-file" in line
-        res = runner.invoke(app, ["sweep", str(sweep_file), "-o", str(tmp_path / "o"), "--scheduler-file", str(file),
-                                  *tls, "--wait-workers", str(BOUND_S), "--no-report", "--json"])  # fmt: skip
+        res = runner.invoke(app, ["sweep", str(sweep_file), "-o", out, "--scheduler-file", str(file), *tls,
+                                  "--wait-workers", str(BOUND_S), "--no-report", "--json"])  # fmt: skip
         assert res.exit_code == 0, res.output
         assert json.loads(res.stdout)["warnings"] == serial_run[0]["warnings"]
         pd.testing.assert_frame_equal(load_sweep(tmp_path / "o"), serial_run[1], check_exact=True)

@@ -17,6 +17,7 @@ import dataclasses
 import functools
 import json
 import math
+import numbers
 import os
 import sys
 import time
@@ -246,11 +247,13 @@ def check_cluster_arguments(scheduler, scheduler_file, wait_workers, security, s
             )
         if scheduler or client is not None:
             raise SettingsError("give one of --scheduler ADDRESS, --scheduler-file PATH and a client, not two")
+    if isinstance(scheduler, str) and not scheduler.strip():
+        raise SettingsError("--scheduler is empty: give the scheduler's address, e.g. tcp://HOST:8786, or leave it out")
     remote = bool(scheduler) or scheduler_file is not None
     if wait_workers is not None:
-        if isinstance(wait_workers, bool) or not isinstance(wait_workers, (int, float)):
+        if isinstance(wait_workers, bool) or not isinstance(wait_workers, numbers.Real):
             raise SettingsError(f"--wait-workers must be a number of seconds, got {type(wait_workers).__name__}")
-        if not (math.isfinite(wait_workers) and 0 <= wait_workers <= MAX_WORKER_WAIT_S):
+        if not (math.isfinite(float(wait_workers)) and 0 <= wait_workers <= MAX_WORKER_WAIT_S):
             raise SettingsError(
                 f"--wait-workers must be seconds in [0, {MAX_WORKER_WAIT_S:g}] (a day), got {wait_workers!r:.40}"
             )
@@ -354,7 +357,11 @@ def connect(scheduler: str, security=None, what: str = "--scheduler"):
     try:
         return Client(scheduler, timeout="10s", security=sec)
     except (OSError, TimeoutError, ValueError, TypeError) as e:
-        hint = " (a TLS handshake that fails, e.g. a certificate of another CA, looks like this)" if sec else ""
+        hint = (
+            ": check that --tls-ca-file is the CA of the scheduler's certificate and --tls-cert one it accepts"
+            if sec is not None
+            else ""
+        )
         raise SettingsError(f"cannot reach the Dask scheduler at '{scheduler}': {e}{hint}") from None
 
 
@@ -363,7 +370,7 @@ def check_cluster(client, where: str, n_workers: int | None, spec: SweepSpec, wa
     or workers whose memory limit is below what a chunk needs. Waits up to ``wait_s`` (default
     :data:`WORKER_WAIT_S`) for the workers to join (one, or ``n_workers``): an adaptive or batch-queue cluster
     (dask-jobqueue, dask-kubernetes) starts with none."""
-    wait_s = WORKER_WAIT_S if wait_s is None else wait_s
+    wait_s = WORKER_WAIT_S if wait_s is None else float(wait_s)
     want = n_workers or 1
     workers = client.scheduler_info().get("workers", {})
     if len(workers) < want:
