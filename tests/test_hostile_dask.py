@@ -300,6 +300,12 @@ def _bad_file(tmp: Path, kind: str) -> Path:
         return tmp / "nope.json"
     if kind == "directory":
         return tmp
+    if kind == "fifo":
+        os.mkfifo(p)  # reading it would block for ever
+        return p
+    if kind == "huge":
+        p.write_text('{"address": "tcp://127.0.0.1:8786", "pad": "' + "x" * 2_000_000 + '"}')
+        return p
     if kind == "latin1":
         p.write_bytes(b'{"address": "\xff"}')
         return p
@@ -319,6 +325,8 @@ def _bad_file(tmp: Path, kind: str) -> Path:
         ("number-address", "is not a Dask scheduler file"),
         ("empty-address", "is not a Dask scheduler file"),
         ("latin1", "cannot be read"),
+        ("fifo", "not a regular file"),
+        ("huge", "a scheduler file has < 1 kB"),
         ("bad-address", "is not a Dask scheduler address"),
         ("bad-scheme", "is not a Dask scheduler address"),
     ],
@@ -369,6 +377,10 @@ def test_bad_scheduler_file(kind, msg, sweep_file, tmp_path):
         ),  # fmt: skip
         (["--tls-ca-file", "GOOD", "--tls-cert", "GOOD", "--tls-key", "GOOD"], "read only with --scheduler"),
         (["--scheduler", ""], "--scheduler is empty"),
+        (["--scheduler", "tcp://127.0.0.1:99999"], "a host and a port 1-65535"),  # at once, not after 10 s
+        (["--scheduler", "tcp://127.0.0.1:0"], "a host and a port 1-65535"),
+        (["--scheduler", "tcp://:8786"], "a host and a port 1-65535"),
+        (["--scheduler", "ucx://127.0.0.1:8786"], "transport cannot be used here"),  # was a NotImplementedError
         (["--scheduler", "   "], "--scheduler is empty"),
         (["--scheduler-file", "tls.json"], "no TLS files are set"),  # the file names a tls:// scheduler
         (["--serial", "--tls-ca-file", "GOOD", "--tls-cert", "GOOD", "--tls-key", "GOOD"], "read only with"),
@@ -435,6 +447,20 @@ def test_api_refusals(kwargs, msg, sweep_file, tmp_path):
     with pytest.raises(SettingsError, match=msg):
         run_sweep(spec, tmp_path / "o", progress=False, **kwargs)
     assert not (tmp_path / "o").exists()  # refused before the folder is made
+
+
+def test_client_without_workers_refused_after_wait_workers(sweep_file, tmp_path):
+    """client= on a cluster that has no workers yet (an adaptive one before it scales): refused after
+    wait_workers, before the output folder is written to."""
+    from distributed import Client, LocalCluster
+
+    spec = SweepSpec.from_toml(sweep_file)
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cl, Client(cl) as c:
+        t = time.perf_counter()
+        with pytest.raises(SettingsError, match=r"has no workers \(waited 0.3 s\)"):
+            run_sweep(spec, tmp_path / "o", client=c, progress=False, wait_workers=0.3)
+        assert 0.3 <= time.perf_counter() - t < BOUND_S
+    assert not list((tmp_path / "o" / "data").glob("chunk-*"))
 
 
 def test_api_refuses_security_and_scheduler_file_with_a_client(sweep_file, tmp_path):

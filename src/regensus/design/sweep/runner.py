@@ -49,6 +49,8 @@ from regensus.errors import OutputError, RegensusError, ResultCheckError, Settin
 
 #: seconds to wait for a Dask scheduler without workers to get one before refusing (``--wait-workers`` sets it)
 WORKER_WAIT_S = 10.0
+#: the largest scheduler file read [bytes] (Dask writes about 300 B)
+SCHEDULER_FILE_MAX_BYTES = 1_000_000
 #: the longest ``--wait-workers`` [s]: a day (a batch queue may take hours to start a worker job)
 MAX_WORKER_WAIT_S = 86400.0
 #: values of ``run_sweep(engine=...)`` / ``regensus sweep --engine``
@@ -301,6 +303,10 @@ def scheduler_address(scheduler_file) -> str:
     path = Path(scheduler_file)
     fix = "give the file `dask scheduler --scheduler-file PATH` writes (its scheduler must be running)"
     try:
+        if path.exists() and not path.is_file():
+            raise OSError("not a regular file")  # a folder, a FIFO or a device: never read
+        if path.exists() and path.stat().st_size > SCHEDULER_FILE_MAX_BYTES:
+            raise OSError(f"{path.stat().st_size} bytes, a scheduler file has < 1 kB")
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise SettingsError(f"--scheduler-file '{str(path)[:200]}' does not exist: {fix}") from None
@@ -317,25 +323,32 @@ def scheduler_address(scheduler_file) -> str:
     return address
 
 
-def connect(scheduler: str, security=None, what: str = "--scheduler"):
-    """A ``distributed.Client`` of the scheduler at ``scheduler``; :class:`SettingsError` in one line.
+def check_address(scheduler: str, security=None, what: str = "--scheduler"):
+    """Check a scheduler's address and its TLS settings before anything is started or written; return the
+    ``distributed.Security`` to connect with (None for a plain address). :class:`SettingsError` in one line.
 
     A ``tls://`` address needs TLS files: ``security`` (the CLI's ``--tls-*``), else dask's config
     (:data:`TLS_CONFIG`); TLS settings with another address are refused."""
     import ssl
 
-    from distributed import Client, Security
+    from distributed import Security
     from distributed.comm import parse_address
     from distributed.comm.registry import get_backend
 
+    fix = "give it as tcp://HOST:PORT (or tls://HOST:PORT)"
     try:
         scheme, location = parse_address(scheduler)
         backend = get_backend(scheme)
         if scheme != "inproc":
-            backend.get_address_host_port(location)
+            host, port = backend.get_address_host_port(location)
+            if not host or not (isinstance(port, int) and 0 < port < 65536):
+                raise ValueError(f"host '{host}', port {port}: a host and a port 1-65535 are needed")
     except (ValueError, TypeError) as e:
+        raise SettingsError(f"{what} '{scheduler[:200]}' is not a Dask scheduler address ({e}): {fix}") from None
+    except (NotImplementedError, ImportError) as e:
         raise SettingsError(
-            f"{what} '{scheduler[:200]}' is not a Dask scheduler address ({e}): give it as tcp://HOST:PORT"
+            f"{what} '{scheduler[:200]}': Dask's {scheme}:// transport cannot be used here ({type(e).__name__}"
+            f"{': ' + str(e) if str(e) else ''}): {fix}"
         ) from None
     if scheme == "tls":
         sec = security if security is not None else Security()  # Security() reads dask's config
@@ -354,6 +367,15 @@ def connect(scheduler: str, security=None, what: str = "--scheduler"):
         )
     else:
         sec = None
+    return sec
+
+
+def connect(scheduler: str, security=None, what: str = "--scheduler"):
+    """A ``distributed.Client`` of the scheduler at ``scheduler`` (checked by :func:`check_address`);
+    :class:`SettingsError` in one line."""
+    from distributed import Client
+
+    sec = check_address(scheduler, security, what)
     try:
         return Client(scheduler, timeout="10s", security=sec)
     except (OSError, TimeoutError, ValueError, TypeError) as e:
@@ -490,6 +512,8 @@ def run_sweep(
     if scheduler_file is not None:
         scheduler = scheduler_address(scheduler_file)
         remote["what"] = f"the address in --scheduler-file '{str(scheduler_file)[:200]}'"
+    if scheduler:  # a bad address or TLS setting: refused before the output folder is made
+        check_address(scheduler, security, remote["what"])
     if command is None:
         command = describe_call(out, scheduler, n_workers, serial, client, engine)
     serial = serial or engine == "serial"
