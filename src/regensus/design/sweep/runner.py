@@ -47,7 +47,7 @@ from regensus.design.sweep.store import (
 )
 from regensus.errors import OutputError, RegensusError, ResultCheckError, SettingsError
 
-#: seconds to wait for a Dask scheduler without workers to get one before refusing (``--wait-workers`` sets it)
+#: seconds to wait for a Dask scheduler without workers to get one before refusing
 WORKER_WAIT_S = 10.0
 #: the largest scheduler file read [bytes] (Dask writes about 300 B)
 SCHEDULER_FILE_MAX_BYTES = 1_000_000
@@ -514,6 +514,7 @@ def run_sweep(
         remote["what"] = f"the address in --scheduler-file '{str(scheduler_file)[:200]}'"
     if scheduler:  # a bad address or TLS setting: refused before the output folder is made
         check_address(scheduler, security, remote["what"])
+    locked = functools.partial(locked_run, remote=remote)  # the connection's settings, for on_dask
     if command is None:
         command = describe_call(out, scheduler, n_workers, serial, client, engine)
     serial = serial or engine == "serial"
@@ -547,21 +548,8 @@ def run_sweep(
     run_id = new_run_id()
     acquire_lock(out, run_id, note)
     try:
-        return locked_run(
-            spec,
-            out,
-            run_id,
-            scheduler,
-            workers,
-            n_workers,
-            serial,
-            progress,
-            client,
-            note,
-            notes,
-            engine,
-            command,
-            remote,
+        return locked(
+            spec, out, run_id, scheduler, workers, n_workers, serial, progress, client, note, notes, engine, command
         )
     finally:
         with contextlib.suppress(OSError):
