@@ -70,7 +70,7 @@ def require_residual(relative_residual: float, bound: float, what: str, fix: str
         )
 
 
-#: per thread: the lists :func:`collected_plausibility` blocks collect into, innermost last
+#: per thread: the (list, set of its messages) of each :func:`collected_plausibility` block, innermost last
 _COLLECTORS = threading.local()
 
 
@@ -85,7 +85,7 @@ def collected_plausibility() -> Iterator[list[str]]:
     """
     stack = _COLLECTORS.__dict__.setdefault("stack", [])
     got: list[str] = []
-    stack.append(got)
+    stack.append((got, set()))
     try:
         yield got
     finally:
@@ -97,8 +97,10 @@ def plausibility(message: str) -> None:
     the innermost :func:`collected_plausibility` block of this thread."""
     stack = getattr(_COLLECTORS, "stack", None)
     if stack:
-        if message not in stack[-1]:
-            stack[-1].append(message)
+        got, seen = stack[-1]
+        if message not in seen:
+            seen.add(message)
+            got.append(message)
         return
     warnings.warn(message, PlausibilityWarning, stacklevel=3)
 

@@ -604,6 +604,7 @@ def locked_run(
     designs = failed = 0
     label = "serial"
     raised: list[str] = []  # the chunks' warnings, each once
+    seen: set[str] = set()  # the same, for a membership test in O(1) (a design's values are in its warnings' text)
     held: dict[int, tuple[str, ...]] = {}  # warnings of chunks finished before an earlier one (Dask)
     order = iter(todo)
     due = [next(order, None)]  # the chunk whose warnings are raised next
@@ -613,7 +614,8 @@ def locked_run(
         held[chunk.index] = chunk.warnings
         while due[0] is not None and due[0] in held:
             for text in held.pop(due[0]):
-                if text not in raised:
+                if text not in seen:
+                    seen.add(text)
                     raised.append(text)
                     plausibility(text)
             due[0] = next(order, None)
