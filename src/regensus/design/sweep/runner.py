@@ -23,6 +23,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from regensus.checks import collected_plausibility, plausibility
 from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
@@ -260,7 +261,7 @@ def check_cluster_arguments(scheduler, scheduler_file, wait_workers, security, s
     if wait_workers is not None:
         if isinstance(wait_workers, bool) or not isinstance(wait_workers, numbers.Real):
             raise SettingsError(f"--wait-workers must be a number of seconds, got {type(wait_workers).__name__}")
-        if not (math.isfinite(float(wait_workers)) and 0 <= wait_workers <= MAX_WORKER_WAIT_S):
+        if not (math.isfinite(float(wait_workers)) and 0 <= float(wait_workers) <= MAX_WORKER_WAIT_S):
             raise SettingsError(
                 f"--wait-workers must be seconds in [0, {MAX_WORKER_WAIT_S:g}] (a day), got {wait_workers!r:.40}"
             )
@@ -356,7 +357,7 @@ def check_address(scheduler: str, security=None, what: str = "--scheduler"):
             f"{': ' + str(e) if str(e) else ''}): {fix}"
         ) from None
     if scheme == "tls":
-        sec = security if security is not None else Security()  # Security() reads dask's config
+        sec: Any = security if security is not None else Security()  # Security() reads dask's config
         if not (sec.tls_ca_file and sec.tls_client_cert):
             raise SettingsError(
                 f"the Dask scheduler '{scheduler[:200]}' is a tls:// address, but no TLS files are set: {TLS_FIX}"
