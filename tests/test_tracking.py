@@ -59,14 +59,13 @@ def rig_run(**elec) -> HarvestResult:
 
 
 def test_issue_measurement_and_the_dc_link_trend():
-    # oracle: the issue's measurement at 2 Hz, 8 mm, 1000 N·s/m with the preset's C_in = 470 µF: 0.093 N·m RMS
-    # (tolerance 0.002 N·m, the issue's last digit), and with 47 µF 0.021 N·m (same tolerance); relative to RMS T_ref
-    # (0.17 N·m) the 470 µF error is more than 3× the 47 µF one (measured 0.55 against 0.12)
+    # issue 22: the preset's DC link (22 µF, chosen by the rule of theory §3.3) with the current loop tracks at 2 Hz,
+    # 8 mm, 1000 N·s/m: relative error <= 0.15 (measured 0.071; main's PI on 470 µF had 0.553); the old 470 µF with
+    # the same controller holds v_dc flat so the bridge conducts in pulses: more than 3× worse (measured 0.68)
     preset = rig_run()
-    assert preset.torque_tracking_error_rms == pytest.approx(0.093, abs=0.002)
-    small = rig_run(C_in=47e-6)
-    assert small.torque_tracking_error_rms == pytest.approx(0.021, abs=0.002)
-    assert preset.torque_tracking_error_relative > 3 * small.torque_tracking_error_relative
+    assert preset.torque_tracking_error_relative <= 0.15
+    large = rig_run(C_in=470e-6)
+    assert large.torque_tracking_error_relative > 3 * preset.torque_tracking_error_relative
 
 
 def test_cli_reports_both_keys():

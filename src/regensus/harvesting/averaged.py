@@ -279,24 +279,31 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
             t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
                 P, t_ref, omega, y[AvState.v_out]
             )
-        if P[Param.fixed_duty] > 0.5:
-            duty = P[Param.duty]
-        else:
-            err = abs(t_ref) - abs(t_meas)
-            u_pi = P[Param.K_p] * err + ctrl[AvCtrl.integrator]
-            if not ((u_pi >= P[Param.duty_max] and err > 0.0) or (u_pi <= P[Param.duty_min] and err < 0.0)):
-                ctrl[AvCtrl.integrator] += P[Param.K_i] * err * h
-            duty = min(max(P[Param.K_p] * err + ctrl[AvCtrl.integrator], P[Param.duty_min]), P[Param.duty_max])
+        duty, ctrl[AvCtrl.integrator], ctrl[AvCtrl.v_filt], vflag, sflag = sw.damping_controller(
+            P,
+            t_ref,
+            t_meas,
+            omega,
+            y[AvState.v_dc],
+            y[AvState.v_out],
+            y[AvState.i_L],
+            y[AvState.q_store],
+            ctrl[AvCtrl.integrator],
+            ctrl[AvCtrl.v_filt],
+            h,
+            ctrl[AvCtrl.current_limited],
+        )
         if limits:
-            duty, lim[LimRec.voltage_limited], lim[LimRec.soc_limited] = sw.protect_duty(
-                P, duty, y[AvState.v_dc], y[AvState.q_store]
-            )
+            lim[LimRec.voltage_limited] = vflag
+            lim[LimRec.soc_limited] = sflag
             lim[LimRec.current_limited] = 0.0
+            ctrl[AvCtrl.current_limited] = 0.0
             if P[Param.I_max] > 0.0 and duty > 0.0:
                 d_cap = peak_limit_duty(P, y[AvState.i_L], y[AvState.v_dc])
                 if d_cap < duty:
                     duty = d_cap
                     lim[LimRec.current_limited] = 1.0
+                    ctrl[AvCtrl.current_limited] = 1.0
         if kp % rec_every == 0:
             row += 1
             sw.record_start(

@@ -29,6 +29,7 @@ from regensus.harvesting import averaged as av
 from regensus.harvesting import guards
 from regensus.harvesting import switched as sw
 from regensus.harvesting.drives import ConstantSpeed, drive_samples
+from regensus.harvesting.control_loop import controller_gains
 from regensus.harvesting.layout import (
     N_AV_CTRL,
     N_AV_STATE,
@@ -130,7 +131,8 @@ def param_vector(
     P[Param.V_oc], P[Param.R_bat] = el.V_oc, el.R_bat
     P[Param.inv_C_sc] = 1.0 / el.C_sc if el.store == "supercap" else 0.0
     P[Param.eta_screw] = el.eta_screw
-    P[Param.K_p], P[Param.K_i], P[Param.duty_min], P[Param.duty_max] = el.K_p, el.K_i, el.duty_min, el.duty_max
+    P[Param.K_p], P[Param.K_i], P[Param.omega_v] = controller_gains(el)  # the rule's where unset (theory §3.3)
+    P[Param.duty_min], P[Param.duty_max] = el.duty_min, el.duty_max
     P[Param.encoder_lines] = el.encoder_lines
     P[Param.speed_window] = el.speed_window
     P[Param.adc_step] = 2 * el.adc_range / 2**el.adc_bits if el.adc_bits > 0 else 0.0

@@ -90,8 +90,8 @@ class Param(Slots):
     R_bat = "Ω", "store series resistance"
     inv_C_sc = "1/F", "1/C_sc of a supercapacitor store (0: battery)"
     eta_screw = "1", "ball-screw efficiency η"
-    K_p = "1/(N·m)", "torque PI controller, proportional gain (duty per N·m)"
-    K_i = "1/(N·m·s)", "torque PI controller, integral gain"
+    K_p = "1", "current loop, proportional gain (converter input current per generator-current error)"
+    K_i = "1/s", "current loop, integral gain"
     duty_min = "1", "duty lower limit"
     duty_max = "1", "duty upper limit"
     encoder_lines = "1", "encoder lines (0: ideal angle)"
@@ -105,6 +105,7 @@ class Param(Slots):
     duty = "1", "open-loop duty"
     R_load = "Ω", "resistor on the DC link instead of converter and store (0: none)"
     n_ctrl = "1", "PWM periods per controller sample"
+    omega_v = "rad/s", "corner of the controller's DC-link voltage filter (theory §3.3)"
     # reciprocals, filled by fill_reciprocals (multiplications are much cheaper than divisions in the kernels)
     inv_L_s = "1/H", "1/L_s"
     inv_C_in = "1/F", "1/C_in"
@@ -331,7 +332,7 @@ class SwCtrl(Slots):
     the ring of the ``speed_window`` latest quantised encoder angles.
     """
 
-    integrator = "1", "PI integrator (duty)"
+    integrator = "A", "current-loop integrator (converter input current)"
     duty = "1", "duty applied until the next sample (set the initial duty here)"
     filled = "1", "ring slots filled so far (up to speed_window)"
     ring_index = "1", "angles written to the ring so far (next slot: theta_ring + ring_index % speed_window)"
@@ -341,6 +342,8 @@ class SwCtrl(Slots):
     torque_limited = "1", "1 if the last sample clipped T_ref to ±T_max"
     voltage_limited = "1", "1 if the last sample found v_dc > V_dc_max"
     soc_limited = "1", "1 if the last sample found SOC >= soc_max"
+    current_limited = "1", "1 if I_max ended the last period's on-time (the controller's integrator holds)"
+    v_filt = "V", "the DC-link voltage low-passed at omega_v (the controller's conductance schedule)"
     charge_limited = "1", "1 if the last sample capped T_ref for I_charge_max"
     theta_ring = "rad", "first of speed_window slots: the latest encoder angles"
 
@@ -348,8 +351,10 @@ class SwCtrl(Slots):
 class AvCtrl(Slots):
     """Averaged kernel's controller state ``ctrl`` (one sample per step, no quantisation)."""
 
-    integrator = "1", "PI integrator (duty)"
+    integrator = "A", "current-loop integrator (converter input current)"
     t_meas = "N·m", "mean T_act over the previous step"
+    current_limited = "1", "1 if I_max capped the previous step's duty (the controller's integrator holds)"
+    v_filt = "V", "the DC-link voltage low-passed at omega_v (the controller's conductance schedule)"
 
 
 def sw_ctrl_length(speed_window: int) -> int:

@@ -190,6 +190,100 @@ def protect_duty(P, duty, vdc, q):
     return duty, vl, sl
 
 
+#: rectifier's mean torque per DC ampere over K_e: the 6-pulse average k_r = (3√3/π) K_e (theory §3.3, §8.7)
+K_RECT = 3.0 * math.sqrt(3.0) / math.pi
+
+
+@numba.njit(cache=True)
+def converter_duty(P, g_cmd, vdc, vo, i_L):
+    """The duty [-] at which the buck-boost's mean input current is ``g_cmd v_dc``: it loads the DC link as the
+    conductance ``g_cmd`` [S] (theory §3.3). In DCM its input is the conductance ``d² T / (2 L_f)``, so
+    ``d = √(2 L_f g_cmd / T)``, while ``d`` is below the CCM boundary ``d_b = (v_o + V_f)/(v_dc + v_o + V_f)``;
+    beyond it (CCM, ``i_sw = d ī``) the boundary duty plus half the one-period dead-beat correction of the
+    inductor's mean current ``i_L`` [A] towards ``g_cmd v_dc / d_b``. Unclipped (the caller clips)."""
+    if g_cmd <= 0.0:
+        return 0.0
+    T = P[Param.T_pwm]
+    d = math.sqrt(2.0 * P[Param.L_f] * g_cmd / T)
+    if vdc <= 0.0:
+        return d
+    vout = max(vo, 0.0) + P[Param.V_f]
+    d_b = vout / (vdc + vout)
+    if d <= d_b:
+        return d
+    return d_b + 0.5 * P[Param.L_f] * (g_cmd * vdc / d_b - i_L) / ((vdc + vout) * T)
+
+
+#: least DC-link voltage [V] the controller divides by (an empty link: the conductance saturates instead)
+V_FILT_MIN = 0.05
+
+
+@numba.njit(cache=True)
+def damping_controller(P, t_ref, t_meas, omega, vdc, vo, i_L, q, integ, v_filt, dt, hold):
+    """The damping controller of both fidelities (theory §3.3): one implementation, called by the switched
+    kernel once per control sample and by the averaged kernel once per step.
+
+    Outer torque loop: the braking torque reference ``|T_ref|`` [N·m] becomes the generator's DC-current
+    reference ``I_ref = |T_ref| / k_r`` (``k_r = (3√3/π) K_e``, the rectifier's mean torque per ampere). Inner
+    current loop: the generator current ``I_g = |T_meas| / k_r`` from the measured torque; the converter's input
+    current command ``i_cmd = I_ref + K_p e + ∫ K_i e dt``, ``e = I_ref − I_g`` [A] (feedforward of the
+    reference plus a PI in amperes per ampere), scheduled by the DC-link voltage: the converter is asked for the
+    conductance ``g = i_cmd / v_f`` (:func:`converter_duty`), ``v_f`` the DC-link voltage low-passed at
+    ``omega_v``, so the loop's gain does not grow with ``v_dc`` and above ``omega_v`` the converter loads the
+    DC link as a resistor (damping the L_s–C_in resonance). Then clipped to ``[duty_min, duty_max]``, then the
+    store's and DC link's protections (:func:`protect_duty`).
+
+    Anti-windup: the integrator holds while the duty is clipped in the error's direction, while the SOC limit
+    disables the converter, while the over-voltage clamp raises the duty, and (``hold`` > 0: the I_max current
+    limit cut the last period or step) while the error is positive. ``dt`` [s]: the sample interval. Returns
+    (duty, integrator [A], filtered v_dc [V], over-voltage flag, SOC-limit flag). ``omega`` [rad/s]: the
+    measured rotor speed (for the DC-link drain).
+    """
+    a = P[Param.omega_v] * dt
+    v_filt += (vdc - v_filt) * (a if a < 1.0 else 1.0)
+    if P[Param.fixed_duty] > 0.5:
+        duty = P[Param.duty]
+        vl = 0.0
+        sl = 0.0
+        if has_limits(P):
+            duty, vl, sl = protect_duty(P, duty, vdc, q)
+        return duty, integ, v_filt, vl, sl
+    kr = K_RECT * P[Param.K_e]
+    i_ref = abs(t_ref) / kr
+    err = i_ref - abs(t_meas) / kr
+    i_cmd = i_ref + P[Param.K_p] * err + integ
+    g_cmd = i_cmd / max(v_filt, V_FILT_MIN)
+    # DC-link drain: above the bridge's peak line EMF less its two diodes, v_pk = √3 K_e |ω| − 2 V_f, the bridge
+    # is blocked, so drawing C_in down to v_pk costs no torque and leaves the link ready for the next reference
+    v_pk = max(math.sqrt(3.0) * P[Param.K_e] * abs(omega) - 2.0 * P[Param.V_f], 0.0)
+    if vdc > v_pk and vdc > 0.0:
+        g_cmd += P[Param.C_in] * P[Param.omega_v] * (vdc - v_pk) / vdc
+    d_raw = converter_duty(P, g_cmd, vdc, vo, i_L)
+    dmin = P[Param.duty_min]
+    dmax = P[Param.duty_max]
+    high = d_raw >= dmax
+    low = d_raw <= dmin
+    duty = min(max(d_raw, dmin), dmax)
+    vl = 0.0
+    sl = 0.0
+    if has_limits(P):
+        d0 = duty
+        duty, vl, sl = protect_duty(P, duty, vdc, q)
+        if sl > 0.0:
+            high = True
+            low = True
+        if duty > d0:
+            low = True
+        if hold > 0.0:
+            high = True
+    if not ((high and err > 0.0) or (low and err < 0.0)):
+        integ += P[Param.K_i] * err * dt
+        # the correction never asks the converter to push current back (it only draws): i_cmd >= 0
+        if i_ref + integ < 0.0:
+            integ = -i_ref
+    return duty, integ, v_filt, vl, sl
+
+
 @numba.njit(cache=True, inline="always")
 def has_limits(P):
     """True if any limit of the chain is set (the kernels skip their limit code otherwise)."""
@@ -671,21 +765,35 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
                 t_ref, ctrl[SwCtrl.torque_limited], ctrl[SwCtrl.charge_limited] = limit_reference(
                     P, t_ref, om_m, y[SwState.v_out]
                 )
-            if P[Param.fixed_duty] > 0.5:
-                duty = P[Param.duty]
+            # the inductor's mean current over the last period, for the controller's CCM branch: the period-start
+            # current plus half the ripple (CCM: the current never returned to zero), else the DCM mean
+            iL0 = y[SwState.i_L]
+            d_prev = ctrl[SwCtrl.duty]
+            vdc0 = y[SwState.v_dc]
+            ipk = max(vdc0, 0.0) * d_prev * T * P[Param.inv_L_f]
+            if iL0 > 0.0:
+                iL_mean = iL0 + 0.5 * ipk
             else:
-                err = abs(t_ref) - abs(t_meas)
-                integ = ctrl[SwCtrl.integrator]
-                u_pi = P[Param.K_p] * err + integ
-                if not ((u_pi >= P[Param.duty_max] and err > 0.0) or (u_pi <= P[Param.duty_min] and err < 0.0)):
-                    integ += P[Param.K_i] * err * T * n_ctrl
-                    ctrl[SwCtrl.integrator] = integ
-                u_pi = P[Param.K_p] * err + integ
-                duty = min(max(u_pi, P[Param.duty_min]), P[Param.duty_max])
+                vout = max(y[SwState.v_out], 0.0) + P[Param.V_f]
+                d2 = min(d_prev * max(vdc0, 0.0) / vout, 1.0 - d_prev) if vout > 0.0 else 1.0 - d_prev
+                iL_mean = 0.5 * (d_prev + d2) * ipk
+            duty, ctrl[SwCtrl.integrator], ctrl[SwCtrl.v_filt], vflag, sflag = damping_controller(
+                P,
+                t_ref,
+                t_meas,
+                om_m,
+                vdc0,
+                y[SwState.v_out],
+                iL_mean,
+                y[SwState.q_store],
+                ctrl[SwCtrl.integrator],
+                ctrl[SwCtrl.v_filt],
+                T * n_ctrl,
+                ctrl[SwCtrl.current_limited],
+            )
             if limits:
-                duty, ctrl[SwCtrl.voltage_limited], ctrl[SwCtrl.soc_limited] = protect_duty(
-                    P, duty, y[SwState.v_dc], y[SwState.q_store]
-                )
+                ctrl[SwCtrl.voltage_limited] = vflag
+                ctrl[SwCtrl.soc_limited] = sflag
             ctrl[SwCtrl.duty] = duty
             ctrl[SwCtrl.t_ref] = t_ref
             ctrl[SwCtrl.t_meas] = t_meas
@@ -726,11 +834,13 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
             lr[LimRec.soc_limited] = ctrl[SwCtrl.soc_limited]
             lr[LimRec.current_limited] = 0.0
         dcm = 0.0
+        ctrl[SwCtrl.current_limited] = 0.0
         if t_on > 0.0:
             t, d1 = _segment(P, y, t, t_on / nsub, nsub, g[kp], slope, t0, 1.0, cond, E, per, work, i_cap)
             if d1 > 0.0:  # the switch turned off when i_L reached I_max (cycle-by-cycle current limit)
                 t_on = t - t0
                 lrec[kp, LimRec.current_limited] = 1.0
+                ctrl[SwCtrl.current_limited] = 1.0
         if T - t_on > 0.0:
             t, d2 = _segment(P, y, t, (T - t_on) / nsub, nsub, g[kp], slope, t0, 0.0, cond, E, per, work, 0.0)
             dcm = d2

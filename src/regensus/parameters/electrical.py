@@ -87,8 +87,20 @@ class ElectricalParameters(BaseModel):
     # mechanics of the transducer
     eta_screw: float = field(0.90, "1", "ball-screw efficiency (theory §3.4)", gt=0, le=1)
     # controller (theory §3.3)
-    K_p: float = field(0.2, "1/(N·m)", "PI proportional gain from torque error to duty", ge=0, le=1e4)
-    K_i: float = field(150.0, "1/(N·m·s)", "PI integral gain from torque error to duty", ge=0, le=1e8)
+    K_p: float | None = field(
+        None,
+        "1",
+        "current loop's proportional gain, A of converter current per A of error (default: the rule)",
+        ge=0,
+        le=1e4,
+    )
+    K_i: float | None = field(
+        None,
+        "1/s",
+        "current loop's integral gain (default: the rule of theory §3.3 from L_s, C_in, f_pwm)",
+        ge=0,
+        le=1e8,
+    )
     duty_min: float = field(0.0, "1", "lowest duty the controller may set", ge=0, lt=1)
     duty_max: float = field(0.9, "1", "highest duty the controller may set", gt=0, lt=1)
     f_ctrl: float | None = field(

@@ -1,0 +1,195 @@
+"""The damping controller's design: its gain rule, its small-signal model and the dead zone's error floor
+(theory §3.3, §10.6).
+
+The controller itself runs in the compiled kernels (:func:`regensus.harvesting.switched.damping_controller`,
+called by both fidelities); this module gives its default gains and DC-link filter from ``L_s``, ``C_in`` and
+``f_pwm``, the averaged converter's linearisation around an operating point (for loop-gain Bode plots), and the
+part of the RMS tracking error the diode bridge's dead zone forces.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from regensus.parameters.electrical import ElectricalParameters
+
+#: the rectifier's mean torque per DC ampere over K_e, k_r = (3√3/π) K_e (the kernels' K_RECT)
+K_RECT = 3.0 * math.sqrt(3.0) / math.pi
+#: integral gain as a share of the L_s–C_in resonance's damping rate ζ₀ω₀ (gain margin 1/share at ω₀, theory §3.3)
+INTEGRAL_SHARE = 1.0
+#: proportional gain of the rule [A/A]: the largest (0.1 steps) whose linear loop keeps GM >= 2, PM >= 45° on li2019_rig
+PROPORTIONAL_GAIN = 0.7
+#: loop crossover at most f_pwm / this (the sample-and-hold's delay ≈ 1.5 T_pwm costs ≤ 360°·1.5/this of phase)
+PWM_BANDWIDTH_RATIO = 20.0
+#: DC-link filter corner ω_v as a share of the resonance ω₀ (the converter acts as a resistor above it)
+FILTER_SHARE = 1.0 / 3.0
+
+
+@dataclass(frozen=True)
+class LoopDesign:
+    """The rule's values for one chain (theory §3.3)."""
+
+    omega_0: float  #: L_s–C_in resonance 1/√(2 L_s C_in) [rad/s]
+    zeta_0: float  #: its damping by the bridge's resistance, (r_s + R_d) √(C_in / (2 L_s)) [-]
+    K_p: float  #: proportional gain [A/A]
+    K_i: float  #: integral gain [1/s]
+    omega_v: float  #: DC-link filter corner [rad/s]
+
+    def describe(self) -> str:
+        return (
+            f"ω₀ = 1/√(2 L_s C_in) = {self.omega_0:.4g} rad/s ({self.omega_0 / (2 * math.pi):.4g} Hz), ζ₀ = "
+            f"{self.zeta_0:.3g}; K_i = min(ζ₀ω₀, 2π f_pwm/{PWM_BANDWIDTH_RATIO:g}) = {self.K_i:.4g} 1/s, "
+            f"K_p = {self.K_p:g}, ω_v = ω₀/3 = {self.omega_v:.4g} rad/s"
+        )
+
+
+def loop_design(el: ElectricalParameters) -> LoopDesign:
+    """The controller's gains and filter from ``L_s``, ``C_in`` and ``f_pwm`` (theory §3.3, the rule).
+
+    With the converter's conductance scheduled by the DC-link voltage, the plant from the converter's current
+    command to the generator's current is the L_s–C_in filter ``1/(2 L_s C_in s² + 2 (r_s + R_d) C_in s + 1)``
+    (resistive load aside), whose resonance ``ω₀`` peaks at ``1/(2ζ₀)``. An integral loop ``K_i/s`` crosses over
+    at ``K_i`` and meets the resonance's −180° with the gain ``K_i/(2ζ₀ω₀)``: ``K_i = ζ₀ω₀ = (r_s + R_d)/(2 L_s)``
+    leaves a gain margin of 2 (6 dB), independent of C_in; the crossover is kept below ``f_pwm/20`` for the
+    sample delay. ``ω_v = ω₀/3``: the converter acts as a resistor across the resonance.
+    """
+    omega_0 = 1.0 / math.sqrt(2.0 * el.L_s * el.C_in)
+    zeta_0 = (el.r_s + el.R_d) * math.sqrt(el.C_in / (2.0 * el.L_s))
+    k_i = min(INTEGRAL_SHARE * zeta_0 * omega_0, 2.0 * math.pi * el.f_pwm / PWM_BANDWIDTH_RATIO)
+    return LoopDesign(omega_0, zeta_0, PROPORTIONAL_GAIN, k_i, FILTER_SHARE * omega_0)
+
+
+def controller_gains(el: ElectricalParameters) -> tuple[float, float, float]:
+    """``(K_p, K_i, ω_v)`` the kernels run with: the electrical parameters' K_p and K_i where set, else the rule's
+    (:func:`loop_design`)."""
+    d = loop_design(el)
+    return (d.K_p if el.K_p is None else el.K_p, d.K_i if el.K_i is None else el.K_i, d.omega_v)
+
+
+def bridge_torque_capacity(el: ElectricalParameters, omega) -> np.ndarray:
+    """The largest braking torque [N·m] the diode bridge can give at the rotor speed ``omega`` [rad/s]: its DC
+    current with the DC link at zero, ``I_sc = (k_r|ω| − 2 V_f)⁺ / (2 r_s + 2 R_d + k_c|ω|)``, times the torque
+    per ampere ``k_r − k_c I_sc`` (the 6-pulse average, ``k_r = (3√3/π) K_e``, ``k_c = 3 p L_s/π``; theory §8.7).
+    Zero in the dead zone ``k_r|ω| < 2 V_f``, where the bridge conducts nothing."""
+    w = np.abs(np.asarray(omega, float))
+    kr = K_RECT * el.K_e
+    kc = 3.0 * el.p * el.L_s / math.pi
+    i_sc = np.maximum(kr * w - 2.0 * el.V_f, 0.0) / (2.0 * el.r_s + 2.0 * el.R_d + kc * w)
+    return (kr - kc * i_sc) * i_sc
+
+
+def tracking_floor(result, el: ElectricalParameters) -> float | None:
+    """The part of the relative RMS tracking error [-] the bridge forces, from the run's speed (the EMF's
+    waveform ``K_e ω``) and its reference: ``RMS((|T_ref| − T_cap(ω))⁺) / RMS(T_ref)`` over the averaging window,
+    ``T_cap`` the :func:`bridge_torque_capacity` (in the dead zone near zero stroke velocity no torque at all).
+    No controller can track below it. None when the reference is zero (theory §10.6)."""
+    ref, _ = result.torque_tracking_error()
+    m = result.window_rows
+    w = result.signals["omega"]
+    if result.fidelity == "averaged" and w.size > 1:  # paired as the reference: at the row's middle
+        w = 0.5 * (w + np.append(w[1:], w[-1]))
+    w = w[m]
+    rms_ref = float(np.sqrt(np.mean(ref * ref))) if ref.size else 0.0
+    if rms_ref <= 0.0:
+        return None
+    short = np.maximum(np.abs(ref) - bridge_torque_capacity(el, w), 0.0)
+    return float(np.sqrt(np.mean(short * short))) / rms_ref
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The averaged chain at a constant rotor speed under a constant reference (theory §3.3)."""
+
+    omega: float  #: rotor speed [rad/s]
+    i_dc: float  #: generator (bridge DC) current I₀ [A]
+    v_dc: float  #: DC-link voltage v₀ [V]
+    r_dc: float  #: the bridge's DC-side resistance 2 r_s + 2 R_d + k_c ω [Ω]
+    conductance: float  #: the converter's conductance g₀ = I₀ / v₀ [S]
+
+
+def operating_point(el: ElectricalParameters, lead: float, omega: float, c_ref: float) -> OperatingPoint:
+    """The averaged chain's steady state at rotor speed ``omega`` [rad/s] under the reference ``c_ref`` [N·s/m]
+    (ball-screw lead ``lead`` [m/rev]): ``T_ref = c_ref ω / G²``, ``(k_r − k_c I₀) I₀ = T_ref``,
+    ``v₀ = k_r ω − 2 V_f − (2 r_s + 2 R_d + k_c ω) I₀``."""
+    G = 2.0 * math.pi / lead
+    kr = K_RECT * el.K_e
+    kc = 3.0 * el.p * el.L_s / math.pi
+    t_ref = c_ref * abs(omega) / G**2
+    disc = kr * kr - 4.0 * kc * t_ref
+    i0 = (kr - math.sqrt(disc)) / (2.0 * kc) if kc > 0 and disc >= 0 else t_ref / kr
+    r_dc = 2.0 * el.r_s + 2.0 * el.R_d + kc * abs(omega)
+    v0 = kr * abs(omega) - 2.0 * el.V_f - r_dc * i0
+    if v0 <= 0.0:
+        raise ValueError(f"the bridge cannot carry {i0:.3g} A at {omega:g} rad/s: no operating point")
+    return OperatingPoint(float(omega), i0, v0, r_dc, i0 / v0)
+
+
+def plant_state_space(el: ElectricalParameters, op: OperatingPoint, delay_s: float | None = None):
+    """The averaged converter's small-signal model around ``op``, from the controller's correction ``u`` [A]
+    (added to the converter's current command) to the measured generator current ``ΔI_g`` [A], as a
+    python-control system (theory §3.3):
+
+        2 L_s dΔI/dt = −R ΔI − Δv,   C_in dΔv/dt = ΔI − Δi_sw,   Δi_sw = u + g₀ (Δv − Δv_f),
+        dΔv_f/dt = ω_v (Δv − Δv_f),   ΔI_g = (1 − 2 k_c I₀ / k_r) ΔI
+
+    (the conductance schedule ``i_sw = (i_cmd / v_f) v``), times a first-order Padé delay of ``delay_s``
+    (default 1.5 T_pwm: the sample at the period start and the duty held over it)."""
+    import control
+
+    _, _, omega_v = controller_gains(el)
+    kr = K_RECT * el.K_e
+    kc = 3.0 * el.p * el.L_s / math.pi
+    L2 = 2.0 * el.L_s
+    g0 = op.conductance
+    A = np.array(
+        [
+            [-op.r_dc / L2, -1.0 / L2, 0.0],
+            [1.0 / el.C_in, -g0 / el.C_in, g0 / el.C_in],
+            [0.0, omega_v, -omega_v],
+        ]
+    )
+    B = np.array([[0.0], [-1.0 / el.C_in], [0.0]])
+    C = np.array([[1.0 - 2.0 * kc * op.i_dc / kr, 0.0, 0.0]])
+    sys = control.ss(A, B, C, np.zeros((1, 1)))
+    tau = 1.5 / el.f_pwm if delay_s is None else delay_s
+    if tau > 0:
+        num, den = control.pade(tau, 1)
+        sys = sys * control.tf(num, den)
+    return sys
+
+
+def loop_transfer(el: ElectricalParameters, lead: float, omega: float, c_ref: float):
+    """The current loop's gain ``L(s) = (K_p + K_i/s) P(s)`` at the operating point (:func:`operating_point`,
+    :func:`plant_state_space`), a python-control system: its margins and crossover are the loop's stability
+    margins and bandwidth (theory §3.3)."""
+    import control
+
+    k_p, k_i, _ = controller_gains(el)
+    plant = plant_state_space(el, operating_point(el, lead, omega, c_ref))
+    return control.tf([k_p, k_i], [1.0, 0.0]) * plant
+
+
+def closed_loop_response(el: ElectricalParameters, lead: float, omega: float, c_ref: float):
+    """The closed loop from the generator-current reference to the generator current, with the feedforward of
+    the reference (``i_cmd = I_ref + (K_p + K_i/s) e``): ``(1 + C) P / (1 + C P)``, a python-control system."""
+    import control
+
+    k_p, k_i, _ = controller_gains(el)
+    plant = plant_state_space(el, operating_point(el, lead, omega, c_ref))
+    ctrl = control.tf([k_p, k_i], [1.0, 0.0])
+    return (1 + ctrl) * plant / (1 + ctrl * plant)
+
+
+def closed_loop_step_rise_time(el: ElectricalParameters, lead: float, omega: float, c_ref: float) -> float:
+    """10–90 % rise time [s] of :func:`closed_loop_response`'s step response."""
+    import control
+
+    sys = control.minreal(closed_loop_response(el, lead, omega, c_ref), verbose=False)
+    t = np.linspace(0.0, 0.05, 20001)
+    _, y = control.step_response(sys, t)
+    y = np.asarray(y).ravel()
+    final = y[-1]
+    return float(t[np.argmax(y >= 0.9 * final)] - t[np.argmax(y >= 0.1 * final)])

@@ -1,0 +1,148 @@
+"""The damping controller of issue 22 (theory §3.3, §10.6): the current loop with the DC-link conductance schedule,
+its gain rule and small-signal margins, the bridge's tracking floor, and the tracking targets at both fidelities."""
+
+import math
+
+import numpy as np
+import pytest
+
+from regensus.harvesting.chain import simulate_harvester
+from regensus.harvesting.control_loop import (
+    bridge_torque_capacity,
+    loop_design,
+    loop_transfer,
+    tracking_floor,
+)
+from regensus.harvesting.references import ConstantDamping
+from regensus.mechanics.quarter_car import QuarterCar
+from regensus.parameters.presets import electrical_parameters
+from regensus.roads import Sine
+from regensus.roads.parse import parse_road
+
+EL = electrical_parameters("li2019_rig")
+CAR = QuarterCar.from_preset("li2019_rig")
+
+
+def rig(f_hz: float, fidelity: str, **elec):
+    el = electrical_parameters("li2019_rig", elec) if elec else EL
+    return simulate_harvester(CAR, el, Sine(0.008, f_hz), ConstantDamping(1000.0), 3.0, fidelity=fidelity)
+
+
+@pytest.fixture(scope="module")
+def rig_runs():
+    return {(f, fid): rig(f, fid) for f in (1.0, 1.5, 2.0, 3.0, 4.0) for fid in ("switched", "averaged")}
+
+
+@pytest.mark.parametrize("f_hz", [1.0, 1.5, 2.0, 3.0, 4.0])
+def test_rig_tracking_target_both_fidelities(rig_runs, f_hz):
+    # issue 22 target: relative RMS tracking error <= 0.15 on the rig's 8 mm sines at 1000 N·s/m, at both
+    # fidelities (measured switched 0.12/0.05/0.06/0.10/0.12 at 1/1.5/2/3/4 Hz; main had 0.28/0.30/0.55/0.55/0.58),
+    # or within 0.05 of the bridge's floor where that is higher (it is not: at most 0.08 at 1 Hz)
+    for fid in ("switched", "averaged"):
+        r = rig_runs[(f_hz, fid)]
+        floor = tracking_floor(r, EL)
+        assert r.torque_tracking_error_relative <= max(0.15, floor + 0.05), (fid, f_hz)
+        assert r.torque_tracking_error_relative >= floor - 1e-9  # no controller tracks below the floor
+
+
+@pytest.mark.parametrize("f_hz", [1.0, 1.5, 2.0, 3.0, 4.0])
+def test_rig_fidelities_agree_in_power(rig_runs, f_hz):
+    # issue 22: the two fidelities within 2 % of each other in P_in (measured <= 1.1 %, at 4 Hz)
+    p_sw = rig_runs[(f_hz, "switched")].power_in_w
+    p_av = rig_runs[(f_hz, "averaged")].power_in_w
+    assert p_av == pytest.approx(p_sw, rel=0.02)
+
+
+def test_iso_c_constant_damping_target():
+    # ISO C at 20 m/s, constant:1000, 10 s: <= 0.25 at both fidelities (measured switched 0.13, averaged 0.04; main
+    # 0.57, 0.54) and P_in within 2 % (measured 15.78 / 15.77 W)
+    road = parse_road("iso:C:20:1")
+    runs = {
+        fid: simulate_harvester(CAR, EL, road, ConstantDamping(1000.0), 10.0, fidelity=fid)
+        for fid in ("switched", "averaged")
+    }
+    for fid, r in runs.items():
+        assert r.torque_tracking_error_relative <= 0.25, fid
+    assert runs["averaged"].power_in_w == pytest.approx(runs["switched"].power_in_w, rel=0.02)
+
+
+def test_floor_of_a_sine_speed_in_closed_form():
+    # oracle (closed form): for ω = W sin t and T_ref = k ω with k far below the bridge's short-circuit damping
+    # k_r²/(2 r_s + 2 R_d) ≈ 0.1 N·m·s, the bridge gives nothing while k_r|ω| < 2 V_f (|sin t| < a,
+    # a = 2V_f/(k_r W)) and, past a sliver of relative width ≈ k R/k_r² = 1e-3, more than k|ω| elsewhere. The floor
+    # is then sqrt of the dead zone's share of the mean square, (2φ − sin 2φ)/π with φ = asin a; tolerance 1e-2
+    # relative (the sliver, 1e-3, and the quadrature on 200000 points)
+    class R:
+        fidelity = "switched"
+
+    t = np.linspace(0.0, 2 * np.pi, 200000, endpoint=False)
+    W = 10.0
+    k = 1e-4
+    kr = 3 * math.sqrt(3) / math.pi * EL.K_e
+    a = 2 * EL.V_f / (kr * W)
+    omega = W * np.sin(t)
+    r = R()
+    r.window_rows = slice(None)
+    r.signals = {"omega": omega}
+    r.torque_tracking_error = lambda: (k * omega, np.zeros_like(omega))
+    phi = math.asin(a)
+    expected = math.sqrt((2 * phi - math.sin(2 * phi)) / math.pi)
+    on = np.abs(omega) * kr > 2 * EL.V_f * 1.01  # past the sliver the capacity exceeds the reference
+    assert np.all(bridge_torque_capacity(EL, omega[on]) >= k * np.abs(omega[on]))
+    assert np.all(bridge_torque_capacity(EL, omega[np.abs(omega) * kr < 2 * EL.V_f]) == 0.0)
+    assert tracking_floor(r, EL) == pytest.approx(expected, rel=1e-2)
+
+
+def test_gain_rule_margins_at_low_and_high_dc_link():
+    # the rule's loop (theory §3.3) at the rig's low (1 Hz, ~1.5 V) and high (4 Hz, ~45 V) DC link: python-control's
+    # margins; the design asks for a gain margin >= 2 (6 dB) and a phase margin >= 45° at both, and a bandwidth
+    # (crossover) below the L_s–C_in resonance ω₀; the scheduling makes the margins nearly independent of v_dc
+    # (measured GM 2.51 / 2.55, PM 55.7° / 61.4°: within 15 % of each other)
+    import control
+
+    d = loop_design(EL)
+    got = []
+    for omega in (15.0, 80.0):
+        gm, pm, wcg, wcp = control.margin(loop_transfer(EL, 0.016, omega, 1000.0))
+        assert gm >= 2.0
+        assert pm >= 45.0
+        assert wcp <= d.omega_0
+        got.append((gm, pm))
+    assert got[0][0] == pytest.approx(got[1][0], rel=0.15)
+    assert got[0][1] == pytest.approx(got[1][1], rel=0.15)
+
+
+def test_linearisation_against_a_switched_step():
+    # oracle: the averaged small-signal model from the converter's current command to the generator current,
+    # against a switched step of the reference on the dynamometer at 60 rad/s (0.2 → 0.3 N·m): the switched current's
+    # 10-90 % rise time, both averaged over the bridge's 6-pulse period (which the linear model averages out),
+    # within 30 % of each other (the ripple left after the average blurs the switched edge)
+    import control
+
+    from regensus.harvesting.control_loop import closed_loop_response
+    from regensus.harvesting.drives import ConstantSpeed
+    from regensus.harvesting.references import PiecewiseDamping
+
+    w = 60.0
+    G = 2 * math.pi / 0.016
+    c0, c1 = 0.2 / w * G * G, 0.3 / w * G * G
+    r = simulate_harvester(
+        None, EL, ConstantSpeed(w), PiecewiseDamping((0.0, 0.1), (c0, c1)), 0.2, lead=0.016, fidelity="switched"
+    )
+    s = r.signals
+    t, T = s["t_s"], -s["torque_act"]
+    # the 6-pulse ripple averaged over its period (6 p ω / 2π)
+    n = max(int(round(2 * math.pi / (6 * EL.p * w) / (t[1] - t[0]))), 1)
+    Tm = np.convolve(T, np.ones(n) / n, mode="same")
+    lo, hi = np.mean(Tm[(t > 0.07) & (t < 0.095)]), np.mean(Tm[(t > 0.17) & (t < 0.195)])
+    after = (t >= 0.1) & (t < 0.16)
+    frac = (Tm[after] - lo) / (hi - lo)
+    tt = t[after]
+    rise_sw = tt[np.argmax(frac >= 0.9)] - tt[np.argmax(frac >= 0.1)]
+    tl = np.arange(0.0, 0.06, t[1] - t[0])
+    _, y = control.step_response(control.minreal(closed_loop_response(EL, 0.016, w, c0), verbose=False), tl)
+    y = np.asarray(y).ravel()
+    ym = np.convolve(np.concatenate([np.zeros(n), y, np.full(n, y[-1])]), np.ones(n) / n, mode="same")[n:-n]
+    ym = ym / y[-1]
+    rise_lin = tl[np.argmax(ym >= 0.9)] - tl[np.argmax(ym >= 0.1)]
+    assert rise_sw == pytest.approx(rise_lin, rel=0.3)
