@@ -23,10 +23,9 @@ from regensus.parameters.electrical import make_electrical
 from regensus.parameters.presets import electrical_parameters
 from regensus.roads import Sine
 
-# the rig's chain with a DC link and controller that track the torque reference (C_in 47 µF, K_p 0.05, K_i 75), pinned
-# so that the limits, not the tracking error, are what the tests see and the measured values quoted do not move with
-# the preset's tuning
-EL = make_electrical({**electrical_parameters("li2019_rig").model_dump(), "C_in": 47e-6, "K_p": 0.05, "K_i": 75.0})
+# the rig's preset chain: its 22 µF DC link and the current loop with the rule's gains (theory §3.3), which track the
+# torque reference, so that the limits, not the tracking error, are what the tests see
+EL = electrical_parameters("li2019_rig")
 CAR = rs.QuarterCar.from_preset("li2019_rig")
 # the rig with a 2000 kg body on a 1e7 N/m tire: the wheel follows the road and the body barely moves
 # (2.6 % at 3 Hz), so the stroke velocity is a sine even when the damping force is clipped
@@ -135,12 +134,17 @@ def test_limited_fidelities_agree(over):
 @pytest.mark.parametrize("fidelity", ["switched", "averaged"])
 def test_overvoltage_clamp(fidelity):
     v_max = 20.0  # the unlimited DC link peaks near 30 V
+    # on 47 µF: the clamp acts on the DC link sampled at the period start, and on the preset's 22 µF the PWM ripple
+    # ΔV/v_dc ≈ α² T²/(2 L_f C_in) reaches 0.5 at the clamp's duty (measured: the switched link peaks at 30.2 V,
+    # period mean 25.3 V, and its window is not steady at 3 s; averaged 21.9 V)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = simulate_harvester(
-            CAR, el_with(V_dc_max=v_max), Sine(0.008, 3.0), ConstantDamping(C_REF), 3.0, fidelity=fidelity
+            CAR, el_with(V_dc_max=v_max, C_in=47e-6), Sine(0.008, 3.0), ConstantDamping(C_REF), 3.0, fidelity=fidelity
         )
-    base = simulate_harvester(CAR, EL, Sine(0.008, 3.0), ConstantDamping(C_REF), 3.0, fidelity=fidelity)
+    base = simulate_harvester(
+        CAR, el_with(C_in=47e-6), Sine(0.008, 3.0), ConstantDamping(C_REF), 3.0, fidelity=fidelity
+    )
     m = r.window_rows
     assert np.max(base.signals["v_dc"][m]) > 1.3 * v_max
     # the proportional clamp holds the DC link within its band (10 % above V_dc_max: measured 20.9 V averaged);

@@ -85,7 +85,9 @@ def test_park_transform_by_hand():
 def test_ccm_conversion_ratio():
     # near-ideal converter in CCM: mean v_out / v_dc → α/(1 − α) (theory §3.2); tolerance 1 %
     # for the remaining resistive drops (R_on = R_Lf = 1 mΩ) and the voltage ripple
-    r = dyno(duty=0.4, duration=0.4, R_on=1e-3, R_Lf=1e-3, V_f=0.0, R_d=0.0)
+    # on a 470 µF DC link: the preset's 22 µF ripples by α²T²/(2 L_f C_in) ≈ 17 % of v_dc per period at α = 0.4,
+    # which the ratio of the means does not see
+    r = dyno(duty=0.4, duration=0.4, R_on=1e-3, R_Lf=1e-3, V_f=0.0, R_d=0.0, C_in=470e-6)
     assert r.conduction_mode == "ccm"
     ratio = r.mean("v_out") / r.mean("v_dc")
     assert ratio == pytest.approx(0.4 / 0.6, rel=0.01)

@@ -24,6 +24,7 @@ NOTEBOOKS = (
     "study_b_energy_split.ipynb",
     "vehicle_harvest.ipynb",
     "real_dampers.ipynb",
+    "control_loop.ipynb",
 )
 #: per-cell limit [s]: generous, since a fresh install compiles the numba kernels on first use
 CELL_TIMEOUT_S = 600

@@ -28,8 +28,8 @@ from regensus.errors import ParameterError, SettingsError
 from regensus.harvesting import averaged as av
 from regensus.harvesting import guards
 from regensus.harvesting import switched as sw
-from regensus.harvesting.drives import ConstantSpeed, drive_samples
 from regensus.harvesting.control_loop import controller_gains
+from regensus.harvesting.drives import ConstantSpeed, drive_samples
 from regensus.harvesting.layout import (
     N_AV_CTRL,
     N_AV_STATE,
@@ -718,7 +718,7 @@ def _tracking_notes(r: HarvestResult, el: ElectricalParameters, what: str, fidel
                 f"{100.0 * (i_bat / el.I_charge_max - 1.0):.2g} % above I_charge_max = {el.I_charge_max:g} A: the "
                 "limit caps the torque reference at the lossless power I_charge_max u_bat/|ω| (theory §10.5), and "
                 f"the generator's torque overshoots that reference ({track}; {how}); lower I_charge_max by that "
-                "margin, or lower C_in or the PI gains K_p, K_i for tracking"
+                "margin, or choose C_in and the gains K_p, K_i by the rule of theory §3.3 for tracking"
             )
     if e_rel is not None and e_rel > 1.0:
         clip = (
@@ -728,9 +728,9 @@ def _tracking_notes(r: HarvestResult, el: ElectricalParameters, what: str, fidel
         )
         plausibility(
             f"{what}: the generator's torque does not follow its reference: the RMS tracking error is "
-            f"{e_rel:.3g} of the reference's RMS{clip}, more than with no torque at all: where the back-EMF is high "
-            "the PI overshoots a small reference and the bridge conducts in pulses on C_in; lower K_p and K_i, or "
-            "C_in"
+            f"{e_rel:.3g} of the reference's RMS{clip}, more than with no torque at all: check C_in, K_p and K_i "
+            "against the rule of theory §3.3 (the L_s–C_in resonance above the bridge's 6-pulse frequency, "
+            "K_i <= (r_s + R_d)/(2 L_s); unset K_p, K_i take the rule's values)"
         )
 
 

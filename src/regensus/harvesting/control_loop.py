@@ -69,33 +69,52 @@ def controller_gains(el: ElectricalParameters) -> tuple[float, float, float]:
     return (d.K_p if el.K_p is None else el.K_p, d.K_i if el.K_i is None else el.K_i, d.omega_v)
 
 
-def bridge_torque_capacity(el: ElectricalParameters, omega) -> np.ndarray:
-    """The largest braking torque [N·m] the diode bridge can give at the rotor speed ``omega`` [rad/s]: its DC
-    current with the DC link at zero, ``I_sc = (k_r|ω| − 2 V_f)⁺ / (2 r_s + 2 R_d + k_c|ω|)``, times the torque
-    per ampere ``k_r − k_c I_sc`` (the 6-pulse average, ``k_r = (3√3/π) K_e``, ``k_c = 3 p L_s/π``; theory §8.7).
-    Zero in the dead zone ``k_r|ω| < 2 V_f``, where the bridge conducts nothing."""
+def lowest_dc_link(el: ElectricalParameters, omega, v_store) -> np.ndarray:
+    """The lowest DC-link voltage [V] the converter can hold at the rotor speed ``omega`` [rad/s], at its highest
+    duty. Below ``v_min = (v_o + V_f)(1 − duty_max)/duty_max`` (``v_store`` [V] the store's terminal voltage v_o;
+    1.41 V on li2019_rig's 12 V battery at duty_max 0.9) it runs in DCM, an input conductance of at most
+    ``g_max = duty_max² T/(2 L_f)``, so the bridge's EMF ``E = k_r|ω| − 2 V_f`` behind ``R = 2 r_s + 2 R_d + k_c|ω|``
+    settles at ``v* = E/(1 + R g_max)``; at ``v_min`` CCM may draw any current. Returns ``min(v*, v_min)``."""
+    v_min = (np.maximum(np.asarray(v_store, float), 0.0) + el.V_f) * (1.0 - el.duty_max) / el.duty_max
+    w = np.abs(np.asarray(omega, float))
+    e = np.maximum(K_RECT * el.K_e * w - 2.0 * el.V_f, 0.0)
+    r = 2.0 * el.r_s + 2.0 * el.R_d + 3.0 * el.p * el.L_s / math.pi * w
+    g_max = el.duty_max**2 / (2.0 * el.L_f * el.f_pwm)
+    return np.minimum(e / (1.0 + r * g_max), v_min)
+
+
+def bridge_torque_capacity(el: ElectricalParameters, omega, v_link=0.0) -> np.ndarray:
+    """The largest braking torque [N·m] the diode bridge can give at the rotor speed ``omega`` [rad/s] with the DC
+    link held at ``v_link`` [V]: its DC current ``I = (k_r|ω| − 2 V_f − v_link)⁺ / (2 r_s + 2 R_d + k_c|ω|)`` times
+    the torque per ampere ``k_r − k_c I`` (the 6-pulse average, ``k_r = (3√3/π) K_e``, ``k_c = 3 p L_s/π``;
+    theory §8.7). Zero in the dead zone ``k_r|ω| < 2 V_f + v_link``, where the bridge conducts nothing."""
     w = np.abs(np.asarray(omega, float))
     kr = K_RECT * el.K_e
     kc = 3.0 * el.p * el.L_s / math.pi
-    i_sc = np.maximum(kr * w - 2.0 * el.V_f, 0.0) / (2.0 * el.r_s + 2.0 * el.R_d + kc * w)
+    i_sc = np.maximum(kr * w - 2.0 * el.V_f - np.asarray(v_link, float), 0.0) / (2.0 * el.r_s + 2.0 * el.R_d + kc * w)
     return (kr - kc * i_sc) * i_sc
 
 
 def tracking_floor(result, el: ElectricalParameters) -> float | None:
-    """The part of the relative RMS tracking error [-] the bridge forces, from the run's speed (the EMF's
-    waveform ``K_e ω``) and its reference: ``RMS((|T_ref| − T_cap(ω))⁺) / RMS(T_ref)`` over the averaging window,
-    ``T_cap`` the :func:`bridge_torque_capacity` (in the dead zone near zero stroke velocity no torque at all).
-    No controller can track below it. None when the reference is zero (theory §10.6)."""
+    """The part of the relative RMS tracking error [-] the bridge and the converter force, from the run's speed
+    (the EMF's waveform ``K_e ω``), its store voltage and its reference: ``RMS((|T_ref| − T_cap)⁺) / RMS(T_ref)``
+    over the averaging window, ``T_cap`` the :func:`bridge_torque_capacity` with the DC link at the converter's
+    :func:`lowest_dc_link` (no torque at all in the dead zone near zero stroke velocity, where the bridge's EMF is
+    below 2 V_f). No controller can track below it. None when the reference is zero (theory
+    §10.6)."""
     ref, _ = result.torque_tracking_error()
     m = result.window_rows
     w = result.signals["omega"]
+    v_o = result.signals.get("v_out")
+    if v_o is None:
+        v_o = np.full(w.shape, el.V_oc)
     if result.fidelity == "averaged" and w.size > 1:  # paired as the reference: at the row's middle
         w = 0.5 * (w + np.append(w[1:], w[-1]))
     w = w[m]
     rms_ref = float(np.sqrt(np.mean(ref * ref))) if ref.size else 0.0
     if rms_ref <= 0.0:
         return None
-    short = np.maximum(np.abs(ref) - bridge_torque_capacity(el, w), 0.0)
+    short = np.maximum(np.abs(ref) - bridge_torque_capacity(el, w, lowest_dc_link(el, w, v_o[m])), 0.0)
     return float(np.sqrt(np.mean(short * short))) / rms_ref
 
 

@@ -20,6 +20,7 @@ import pandas as pd
 from regensus.checks import require_finite, require_fraction
 from regensus.errors import ParameterError, SettingsError
 from regensus.harvesting.chain import simulate_harvester
+from regensus.harvesting.control_loop import tracking_floor
 from regensus.harvesting.references import ConstantDamping
 from regensus.harvesting.result import HarvestResult
 from regensus.mechanics.nonlinear import damper_force
@@ -55,7 +56,7 @@ class RigEfficiencyResult:
     loops: pd.DataFrame  #: per amplitude: simulated EMD c_eq, linear oil damper c_eq, measured [N·s/m]
     runs: dict[str, HarvestResult]  #: every simulation, keyed "power_<f>hz" / "loop_<A>mm"
     fidelity: str
-    #: per frequency: RMS T_ref, RMS tracking error T_brake − T_ref [N·m] and their ratio [-]
+    #: per frequency: RMS T_ref, RMS tracking error T_brake − T_ref [N·m], their ratio [-] and the bridge's floor [-]
     tracking: pd.DataFrame = field(default_factory=pd.DataFrame)
     #: per amplitude: measured and frictionless simulated c_eq, the fitted friction's c_eq and the residual [N·s/m]
     friction_fit: pd.DataFrame = field(default_factory=pd.DataFrame)
@@ -258,7 +259,7 @@ def run_rig_efficiency(
     for row in loop_rows:
         require_finite(row, f"rig loop at {row['amplitude_m'] * 1e3:g} mm")
     loops = MEASURED_LOOPS.merge(pd.DataFrame(loop_rows), on="amplitude_m")
-    tracking = pd.DataFrame([_tracking_row(f, runs[f"power_{f:g}hz"]) for f in MEASURED_POWER["frequency_hz"]])
+    tracking = pd.DataFrame([_tracking_row(f, runs[f"power_{f:g}hz"], el) for f in MEASURED_POWER["frequency_hz"]])
     for a, r in zip(MEASURED_LOOPS["amplitude_m"], fit_runs):
         runs[f"fit_{a * 1e3:g}mm"] = r
     return RigEfficiencyResult(power, loops, runs, fidelity, tracking, fit, f_c)
@@ -404,15 +405,18 @@ def fit_coulomb_friction(loops: pd.DataFrame) -> tuple[pd.DataFrame, float]:
     return fit, f_c
 
 
-def _tracking_row(frequency_hz: float, r: HarvestResult) -> dict:
-    """One row of the tracking table: RMS T_ref, the RMS tracking error and their ratio."""
+def _tracking_row(frequency_hz: float, r: HarvestResult, el) -> dict:
+    """One row of the tracking table: RMS T_ref, the RMS tracking error, their ratio and beside it the floor the
+    bridge forces (:func:`~regensus.harvesting.control_loop.tracking_floor`, theory §10.6)."""
     ref, _ = r.torque_tracking_error()
     rel = r.torque_tracking_error_relative
+    floor = tracking_floor(r, el)
     return {
         "frequency_hz": frequency_hz,
         "torque_ref_rms_nm": float(np.sqrt(np.mean(ref * ref))) if ref.size else 0.0,
         "tracking_error_rms_nm": r.torque_tracking_error_rms,
         "tracking_error_relative": rel if rel is not None else 0.0,  # 0: a zero reference (nothing to track)
+        "tracking_floor_relative": floor if floor is not None else 0.0,
     }
 
 
