@@ -20,14 +20,21 @@ CAR = rs.QuarterCar.from_preset("li2019_rig")
 ROAD = ISO8608Road("C", 20.0, seed=1)  # the CLI's iso:C:20:1
 
 
+# skyhook with c_min = 1000 N·s/m: the rig has no passive or tire damping, and a skyhook law with c_min = 0 that the
+# chain tracks (issue 22) leaves the wheel hop undamped, so its stroke grows until the rotor passes 1000 rad/s (the
+# ideal semi-active rig of tests/semiactive_oracle.py, perfect tracking, reaches 2000 rad/s on this road)
 @pytest.mark.parametrize("spec", ["skyhook:2500", "add:3000"])
 def test_averaged_law_agrees_with_switched(spec):
-    ctl = law_control(parse_law(spec))
-    # substeps 10: this road drives the rotor to 350 rad/s, where the switched run asks for at least 9
-    sw = simulate_harvester(CAR, EL, ROAD, ctl, 20.0, substeps=10)
+    law = parse_law(spec)
+    if law.law == "skyhook":
+        law = DampingLaw("skyhook", law.gains, c_min=1000.0, c_max=law.c_max)
+    ctl = law_control(law)
+    # substeps 12: this road drives the rotor to about 400 rad/s, where the switched run asks for at least 10
+    sw = simulate_harvester(CAR, EL, ROAD, ctl, 20.0, substeps=12)
     av = simulate_harvester(CAR, EL, ROAD, ctl, 20.0, fidelity="averaged")
     # oracle: the switched model; the tolerances of test_averaged.py's switched/averaged comparison
-    # (measured: skyhook P_in +1.2 %, P_out −2.7 %; add P_in −1.5 %, P_out −3.5 %)
+    # (measured with the current loop of issue 22: skyhook (c_min 1000) P_in +0.3 %, P_out −0.2 %; add P_in −1.5 %,
+    # P_out +3.9 %)
     assert av.power_in_w == pytest.approx(sw.power_in_w, rel=0.03)
     assert av.power_out_w == pytest.approx(sw.power_out_w, rel=0.06)
     # energy balance of the averaged run within 3 % as in test_averaged.py (measured 2.4e-3, 9.6e-4)
@@ -84,12 +91,24 @@ def test_law_of_and_refusals():
 
 
 def test_cli_averaged_law_reports_the_switched_keys():
-    args = ["simulate", "--preset", "li2019_rig", "--road", "iso:C:20:1", "--control", "skyhook:2500"]
+    # c_min 1000: see test_averaged_law_agrees_with_switched (with c_min 0 the tracked skyhook leaves the rig's
+    # wheel hop undamped)
+    args = [
+        "simulate",
+        "--preset",
+        "li2019_rig",
+        "--road",
+        "iso:C:20:1",
+        "--control",
+        "skyhook:2500",
+        "--c-min",
+        "1000",
+    ]
     av = run_json(*args, "--fidelity", "averaged", "--duration", "20")
-    sw = run_json(*args, "--duration", "20", "--substeps", "10")
+    sw = run_json(*args, "--duration", "20", "--substeps", "12")
     assert set(av) == set(sw)  # the same JSON keys at both fidelities
     assert av["fidelity"] == "averaged"
     # oracle: the switched run, test_averaged.py's tolerance
     assert av["power_in_w"] == pytest.approx(sw["power_in_w"], rel=0.03)
-    line = run_error(*args, "--fidelity", "averaged", "--duration", "20", "--c-min", "5000", "--c-max", "100")
+    line = run_error(*args[:-2], "--fidelity", "averaged", "--duration", "20", "--c-min", "5000", "--c-max", "100")
     assert "must not exceed" in line

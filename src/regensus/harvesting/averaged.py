@@ -283,7 +283,6 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
             P,
             t_ref,
             t_meas,
-            omega,
             y[AvState.v_dc],
             y[AvState.v_out],
             y[AvState.i_L],

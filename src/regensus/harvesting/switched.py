@@ -219,7 +219,7 @@ V_FILT_MIN = 0.05
 
 
 @numba.njit(cache=True)
-def damping_controller(P, t_ref, t_meas, omega, vdc, vo, i_L, q, integ, v_filt, dt, hold):
+def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hold):
     """The damping controller of both fidelities (theory §3.3): one implementation, called by the switched
     kernel once per control sample and by the averaged kernel once per step.
 
@@ -236,8 +236,7 @@ def damping_controller(P, t_ref, t_meas, omega, vdc, vo, i_L, q, integ, v_filt, 
     Anti-windup: the integrator holds while the duty is clipped in the error's direction, while the SOC limit
     disables the converter, while the over-voltage clamp raises the duty, and (``hold`` > 0: the I_max current
     limit cut the last period or step) while the error is positive. ``dt`` [s]: the sample interval. Returns
-    (duty, integrator [A], filtered v_dc [V], over-voltage flag, SOC-limit flag). ``omega`` [rad/s]: the
-    measured rotor speed (for the DC-link drain).
+    (duty, integrator [A], filtered v_dc [V], over-voltage flag, SOC-limit flag).
     """
     a = P[Param.omega_v] * dt
     v_filt += (vdc - v_filt) * (a if a < 1.0 else 1.0)
@@ -253,11 +252,6 @@ def damping_controller(P, t_ref, t_meas, omega, vdc, vo, i_L, q, integ, v_filt, 
     err = i_ref - abs(t_meas) / kr
     i_cmd = i_ref + P[Param.K_p] * err + integ
     g_cmd = i_cmd / max(v_filt, V_FILT_MIN)
-    # DC-link drain: above the bridge's peak line EMF less its two diodes, v_pk = √3 K_e |ω| − 2 V_f, the bridge
-    # is blocked, so drawing C_in down to v_pk costs no torque and leaves the link ready for the next reference
-    v_pk = max(math.sqrt(3.0) * P[Param.K_e] * abs(omega) - 2.0 * P[Param.V_f], 0.0)
-    if vdc > v_pk and vdc > 0.0:
-        g_cmd += P[Param.C_in] * P[Param.omega_v] * (vdc - v_pk) / vdc
     d_raw = converter_duty(P, g_cmd, vdc, vo, i_L)
     dmin = P[Param.duty_min]
     dmax = P[Param.duty_max]
@@ -781,7 +775,6 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
                 P,
                 t_ref,
                 t_meas,
-                om_m,
                 vdc0,
                 y[SwState.v_out],
                 iL_mean,
