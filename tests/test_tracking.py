@@ -61,7 +61,7 @@ def rig_run(**elec) -> HarvestResult:
 def test_issue_measurement_and_the_dc_link_trend():
     # issue 22: the preset's DC link (22 µF, chosen by the rule of theory §3.3) with the current loop tracks at 2 Hz,
     # 8 mm, 1000 N·s/m: relative error <= 0.15 (measured 0.071; main's PI on 470 µF had 0.553); the old 470 µF with
-    # the same controller holds v_dc flat so the bridge conducts in pulses: more than 3× worse (measured 0.68)
+    # the same controller holds v_dc flat so the bridge conducts in pulses: more than 3× worse (measured 0.50)
     preset = rig_run()
     assert preset.torque_tracking_error_relative <= 0.15
     large = rig_run(C_in=470e-6)

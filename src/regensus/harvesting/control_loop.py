@@ -87,11 +87,13 @@ def bridge_torque_capacity(el: ElectricalParameters, omega, v_link=0.0) -> np.nd
     """The largest braking torque [N·m] the diode bridge can give at the rotor speed ``omega`` [rad/s] with the DC
     link held at ``v_link`` [V]: its DC current ``I = (k_r|ω| − 2 V_f − v_link)⁺ / (2 r_s + 2 R_d + k_c|ω|)`` times
     the torque per ampere ``k_r − k_c I`` (the 6-pulse average, ``k_r = (3√3/π) K_e``, ``k_c = 3 p L_s/π``;
-    theory §8.7). Zero in the dead zone ``k_r|ω| < 2 V_f + v_link``, where the bridge conducts nothing."""
+    theory §8.7), at most the torque's maximum ``k_r²/(4 k_c)`` at ``I = k_r/(2 k_c)``. Zero in the dead zone ``k_r|ω| < 2 V_f + v_link``, where the bridge conducts nothing."""
     w = np.abs(np.asarray(omega, float))
     kr = K_RECT * el.K_e
     kc = 3.0 * el.p * el.L_s / math.pi
     i_sc = np.maximum(kr * w - 2.0 * el.V_f - np.asarray(v_link, float), 0.0) / (2.0 * el.r_s + 2.0 * el.R_d + kc * w)
+    if kc > 0:  # past I = k_r/(2 k_c) the commutation overlap lowers the torque: a smaller current gives more
+        i_sc = np.minimum(i_sc, kr / (2.0 * kc))
     return (kr - kc * i_sc) * i_sc
 
 
