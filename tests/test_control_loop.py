@@ -142,37 +142,48 @@ def test_gain_rule_margins_at_low_and_high_dc_link():
     assert got[0][1] == pytest.approx(got[1][1], rel=0.15)
 
 
+def _crossing(t, y, level):
+    """First time [s] where ``y`` reaches ``level``, linearly interpolated between samples."""
+    k = int(np.argmax(y >= level))
+    return t[k - 1] + (level - y[k - 1]) * (t[k] - t[k - 1]) / (y[k] - y[k - 1]) if k > 0 else t[0]
+
+
 def test_linearisation_against_a_switched_step():
-    # oracle: the averaged small-signal model from the converter's current command to the generator current,
-    # against a switched step of the reference on the dynamometer at 60 rad/s (0.2 → 0.3 N·m): the switched current's
-    # 10-90 % rise time, both averaged over the bridge's 6-pulse period (which the linear model averages out),
-    # within 30 % of each other (the ripple left after the average blurs the switched edge)
+    # oracle: the averaged small-signal model (theory §3.3, control_loop.closed_loop_response) against a switched
+    # step of the reference on the dynamometer at 60 rad/s (0.2 → 0.3 N·m at 0.1 s). The bridge's torque ripples
+    # with the rotor angle; the angle's path is the same in a run without the step, so the ratio of the two runs'
+    # torques, (T_step/T_base − 1)/(0.3/0.2 − 1), is the normalised current step without the ripple; the linear
+    # step response is averaged over the same PWM periods. Measured: 10–90 % rise 0.25 ms switched, 0.33 ms linear;
+    # peak 1.61 at 0.8 ms against 1.90 at 1.0 ms (the feedforward rings the L_s–C_in resonance, 438 Hz, in both);
+    # settled 0.93 against 1. Tolerances: rise and peak time 35 %, peak 25 %, settled 10 % (the linear model's
+    # 1.5-period Padé delay and the bridge's commutation that the average leaves out)
     import control
 
     from regensus.harvesting.control_loop import closed_loop_response
     from regensus.harvesting.drives import ConstantSpeed
     from regensus.harvesting.references import PiecewiseDamping
 
-    w = 60.0
-    G = 2 * math.pi / 0.016
+    w, lead = 60.0, 0.016
+    G = 2 * math.pi / lead
     c0, c1 = 0.2 / w * G * G, 0.3 / w * G * G
-    r = simulate_harvester(
-        None, EL, ConstantSpeed(w), PiecewiseDamping((0.0, 0.1), (c0, c1)), 0.2, lead=0.016, fidelity="switched"
-    )
-    s = r.signals
-    t, T = s["t_s"], -s["torque_act"]
-    # the 6-pulse ripple averaged over its period (6 p ω / 2π)
-    n = max(int(round(2 * math.pi / (6 * EL.p * w) / (t[1] - t[0]))), 1)
-    Tm = np.convolve(T, np.ones(n) / n, mode="same")
-    lo, hi = np.mean(Tm[(t > 0.07) & (t < 0.095)]), np.mean(Tm[(t > 0.17) & (t < 0.195)])
-    after = (t >= 0.1) & (t < 0.16)
-    frac = (Tm[after] - lo) / (hi - lo)
-    tt = t[after]
-    rise_sw = tt[np.argmax(frac >= 0.9)] - tt[np.argmax(frac >= 0.1)]
-    tl = np.arange(0.0, 0.06, t[1] - t[0])
-    _, y = control.step_response(control.minreal(closed_loop_response(EL, 0.016, w, c0), verbose=False), tl)
+    base = simulate_harvester(None, EL, ConstantSpeed(w), ConstantDamping(c0), 0.2, lead=lead)
+    step = simulate_harvester(None, EL, ConstantSpeed(w), PiecewiseDamping((0.0, 0.1), (c0, c1)), 0.2, lead=lead)
+    t = step.signals["t_s"]
+    k0 = int(np.argmax(t >= 0.1 - 1e-12))
+    rows = slice(k0, k0 + 60)
+    y_sw = (step.signals["torque_act"][rows] / base.signals["torque_act"][rows] - 1) / (c1 / c0 - 1)
+    tr = t[rows] - t[k0]
+    T = tr[1] - tr[0]
+    tf = np.linspace(0.0, tr[-1] + T, 6001)
+    _, y = control.step_response(control.minreal(closed_loop_response(EL, lead, w, c0), verbose=False), tf)
     y = np.asarray(y).ravel()
-    ym = np.convolve(np.concatenate([np.zeros(n), y, np.full(n, y[-1])]), np.ones(n) / n, mode="same")[n:-n]
-    ym = ym / y[-1]
-    rise_lin = tl[np.argmax(ym >= 0.9)] - tl[np.argmax(ym >= 0.1)]
-    assert rise_sw == pytest.approx(rise_lin, rel=0.3)
+    y_lin = np.array([np.mean(y[(tf >= a) & (tf < a + T)]) for a in tr])
+    # the rows hold period means: place them at the periods' middles
+    tm = tr + 0.5 * T
+    rise_sw = _crossing(tm, y_sw, 0.9) - _crossing(tm, y_sw, 0.1)
+    rise_lin = _crossing(tm, y_lin, 0.9) - _crossing(tm, y_lin, 0.1)
+    assert rise_sw == pytest.approx(rise_lin, rel=0.35)
+    first = slice(0, 20)  # the first overshoot, within 2 ms
+    assert tm[np.argmax(y_sw[first])] == pytest.approx(tm[np.argmax(y_lin[first])], rel=0.35)
+    assert np.max(y_sw[first]) == pytest.approx(np.max(y_lin[first]), rel=0.25)
+    assert np.mean(y_sw[30:]) == pytest.approx(np.mean(y_lin[30:]), rel=0.1)
