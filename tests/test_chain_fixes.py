@@ -29,8 +29,10 @@ SINE = parse_road("sine:2:0.008")
 
 
 def rig(fidelity, duration, **el):
-    """The hostile user's runs: li2019_rig on the 2 Hz, 8 mm sine at constant 1000 N·s/m."""
-    electrical = electrical_parameters("li2019_rig", el)
+    """The hostile user's runs: li2019_rig on the 2 Hz, 8 mm sine at constant 1000 N·s/m, on the 470 µF DC link the
+    preset had before issue 22 (its flat v_dc makes the bridge conduct in pulses: the overshoots these messages are
+    about; the preset's 22 µF link with the current loop tracks, theory §10.6)."""
+    electrical = electrical_parameters("li2019_rig", {"C_in": 470e-6, **el})
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PlausibilityWarning)
         r = simulate_harvester(CAR, electrical, SINE, ConstantDamping(1000.0), duration, fidelity=fidelity)
@@ -39,7 +41,7 @@ def rig(fidelity, duration, **el):
 
 def test_charge_limit_exceeded_is_stated_with_its_margin():
     # D2: the cap on the torque reference is a lossless power bound; where the torque overshoots it the mean
-    # battery current exceeds I_charge_max (measured 0.1044 A), and the run must say by how much and why
+    # battery current exceeds I_charge_max (measured 0.119 A), and the run must say by how much and why
     r, notes = rig("averaged", 16.0, I_charge_max=0.1)
     i_bat = r.summary()["battery_current_mean_a"]
     assert i_bat > 0.1  # the reproducer: the limit is exceeded
@@ -63,7 +65,7 @@ def test_soc_max_names_the_full_battery_switched():
     with pytest.raises(ResultCheckError) as e:
         r.summary()
     msg = str(e.value)
-    assert re.search(r"the battery reached soc_max = 0\.50003 at t = 2\.9\d* s: the converter stopped", msg), msg
+    assert re.search(r"the battery reached soc_max = 0\.50003 at t = 2\.73\d* s: the converter stopped", msg), msg
     assert "raise soc_max or Q_bat, or shorten the run" in msg
     assert "run at least" not in msg
 
@@ -74,7 +76,7 @@ def test_soc_max_names_the_full_battery_averaged():
     s = r.summary()
     assert s["power_in_w"] == 0.0  # exact: the converter is disabled through the window
     none = [n for n in notes if "delivers no power" in n]
-    assert len(none) == 1 and "soc_max = 0.50003 at t = 2.8" in none[0], notes
+    assert len(none) == 1 and "soc_max = 0.50003 at t = 2.70" in none[0], notes
     assert "check the speed or stroke" not in none[0]
     # D4: the converter disabled, the controller's reference is zero: no relative error (was 1.0)
     assert s["torque_tracking_error_relative"] is None
@@ -91,7 +93,8 @@ def test_tracking_error_is_against_the_clipped_reference():
     m = r.window_rows
     assert np.array_equal(err, -r.signals["torque_act"][m] - r.signals["torque_ref"][m])
     # with the clip the absolute error is of the order of the free run's (measured 0.065 against 0.093 N·m);
-    # the relative one is larger because the clipped reference is smaller (measured 1.38 against 0.55)
+    # the relative one is larger because the clipped reference is smaller (measured 1.33; with the duty PI before
+    # issue 22 1.38 against 0.55)
     e_free = free.summary()["torque_tracking_error_rms_nm"]
     assert 0.3 * e_free < r.summary()["torque_tracking_error_rms_nm"] < 1.5 * e_free
     e_rel = r.summary()["torque_tracking_error_relative"]

@@ -17,7 +17,9 @@ from regensus.harvesting.references import ConstantDamping
 from regensus.parameters.presets import electrical_parameters
 from regensus.roads import Sine
 
-EL = electrical_parameters("li2019_rig")
+# the 470 µF DC link the preset had before issue 22: its 0.2 ms averaged step divides 1 s into whole rows, so the 1 s
+# run's record is the longer run's first second bit for bit (the preset's 22 µF link takes 33 µs steps)
+EL = electrical_parameters("li2019_rig", {"C_in": 470e-6})
 F_HZ = 3.0
 OMEGA = 2 * math.pi * F_HZ
 GOLDEN = Path(__file__).parent / "golden"
@@ -82,8 +84,9 @@ def test_ledger_closes_with_friction(fidelity):
 
 def test_fidelities_agree_with_friction():
     car = rs.QuarterCar.from_preset("li2019_rig", F_c=3.44)
-    sw = simulate_harvester(car, EL, Sine(0.008, F_HZ), ConstantDamping(1000.0), 3.0)
-    av = simulate_harvester(car, EL, Sine(0.008, F_HZ), ConstantDamping(1000.0), 3.0, fidelity="averaged")
+    el = electrical_parameters("li2019_rig")  # the preset's chain, whose loop tracks (on 470 µF P_in is 3.2 % apart)
+    sw = simulate_harvester(car, el, Sine(0.008, F_HZ), ConstantDamping(1000.0), 3.0)
+    av = simulate_harvester(car, el, Sine(0.008, F_HZ), ConstantDamping(1000.0), 3.0, fidelity="averaged")
     # oracle: the switched model; the repo's tolerances for the averaged model (tests/test_averaged.py: P_in 3 %,
     # c_eq 4 %; measured −0.16 % and −0.04 %), the friction being the same law in the same shared mechanics
     assert av.power_in_w == pytest.approx(sw.power_in_w, rel=0.03)

@@ -83,6 +83,8 @@ def test_dynamometer_mode(tmp_path):
         "0.3",
         "--set",
         "L_f=300e-6",
+        "--set",
+        "C_in=470e-6",  # the ramp law below holds to 1 % where v_dc is flat over the on-time (the preset's 22 µF ripples)
         "--output",
         str(tmp_path),
     )

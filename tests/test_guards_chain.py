@@ -26,7 +26,9 @@ from regensus.parameters.electrical import ElectricalParameters, make_electrical
 from regensus.parameters.presets import electrical_parameters
 from regensus.roads import Sine
 
-RIG = electrical_parameters("li2019_rig")
+# the guards' numbers below were derived on the 470 µF DC link the preset had before issue 22 (its fastest modes, step
+# counts and energy bounds); the preset's 22 µF link is checked in test_preset_keeps_its_steps
+RIG = electrical_parameters("li2019_rig", {"C_in": 470e-6})
 CAR = rs.QuarterCar.from_preset("li2019_rig")
 SIM = ["simulate", "--preset", "li2019_rig"]
 SINE = [*SIM, "--road", "sine:3:0.008", "--control", "constant:1000", "--duration", "1"]
@@ -69,12 +71,22 @@ def test_stiff_parameters_are_refused_with_cause_and_fix(args, needles):
 
 
 def test_preset_keeps_its_steps():
-    # the presets run exactly as before: 8 steps per switch state, 0.2 ms averaged steps
+    # the 470 µF chain runs exactly as before: 8 steps per switch state, 0.2 ms averaged steps
     for car, omega in ((CAR, None), (None, 64.0)):
         m = guards.fastest_modes(RIG, car, 0.016, omega, None, "switched", None)
         assert guards.switched_substeps(8, RIG, m) == 8
         m = guards.fastest_modes(RIG, car, 0.016, omega, None, "averaged", None)
         assert guards.averaged_step(None, m, 600.0) == guards.AVERAGED_DEFAULT_STEP_S
+    # the preset's 22 µF link (issue 22) costs steps: its L_f–C_in and L_s–C_in resonances ask for 15 steps per switch
+    # state and a 33 µs averaged step (h |λ| <= the guards' bound), so the switched runs take about 2x and the
+    # averaged ones 6x the time of the 470 µF chain
+    preset = electrical_parameters("li2019_rig")
+    assert preset.C_in == 22e-6
+    for car, omega in ((CAR, None), (None, 64.0)):
+        m = guards.fastest_modes(preset, car, 0.016, omega, None, "switched", None)
+        assert guards.switched_substeps(8, preset, m) == 15
+        m = guards.fastest_modes(preset, car, 0.016, omega, None, "averaged", None)
+        assert guards.averaged_step(None, m, 600.0) == pytest.approx(3.3e-5, rel=1e-9)
 
 
 def test_mode_matrix_against_closed_form_rlc():
@@ -242,7 +254,7 @@ def test_every_electrical_parameter_has_an_upper_bound_and_presets_fit():
             continue
         kinds = {type(m).__name__ for m in f.metadata}
         assert kinds & {"Le", "Lt"}, name
-    assert electrical_parameters("li2019_rig") == RIG  # the preset validates
+    assert electrical_parameters("li2019_rig", {"C_in": 470e-6}) == RIG  # the preset validates
     for name, value in (("L_s", 2.0), ("C_in", 11.0), ("r_s", 1e3), ("V_oc", 1e4), ("K_i", 1e9)):
         with pytest.raises(ParameterError, match=name):
             el_with(**{name: value})
@@ -252,11 +264,12 @@ def test_every_electrical_parameter_has_an_upper_bound_and_presets_fit():
 
 def test_duration_is_capped_and_memory_estimated_before_allocating(monkeypatch):
     monkeypatch.setattr(checks, "memory_budget_bytes", lambda: 2 * 1024**3)
-    line = run_error(*SIM, "--road", "sine:3:0.008", "--control", "constant:1000", "--duration", "4999")
+    c470 = ["--set", "C_in=470e-6"]  # the numbers below: the 470 µF chain (8 substeps, 0.2 ms averaged steps)
+    line = run_error(*SIM, *c470, "--road", "sine:3:0.008", "--control", "constant:1000", "--duration", "4999")
     assert "needs about 31.3 GiB, more than the 2 GiB" in line  # 5e7 periods x 672 B
-    line = run_error(*SINE[:-1], "1e9", "--fidelity", "averaged")
+    line = run_error(*SINE[:-1], "1e9", "--fidelity", "averaged", *c470)
     assert "5e+12 averaged steps" in line and "at most 200000 s" in line
-    assert "PWM periods" in run_error(*SINE[:-1], "6000")
+    assert "PWM periods" in run_error(*SINE[:-1], "6000", *c470)
 
 
 # ------------------------------------------------------------------ reproducer 5: plausibility warnings
