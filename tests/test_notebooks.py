@@ -25,6 +25,7 @@ NOTEBOOKS = (
     "vehicle_harvest.ipynb",
     "real_dampers.ipynb",
     "fmu_export.ipynb",
+    "control_loop.ipynb",
 )
 #: per-cell limit [s]: generous, since a fresh install compiles the numba kernels on first use
 CELL_TIMEOUT_S = 600

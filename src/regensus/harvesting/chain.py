@@ -28,6 +28,7 @@ from regensus.errors import ParameterError, SettingsError
 from regensus.harvesting import averaged as av
 from regensus.harvesting import guards
 from regensus.harvesting import switched as sw
+from regensus.harvesting.control_loop import controller_gains
 from regensus.harvesting.drives import ConstantSpeed, drive_samples
 from regensus.harvesting.layout import (
     N_AV_CTRL,
@@ -130,7 +131,8 @@ def param_vector(
     P[Param.V_oc], P[Param.R_bat] = el.V_oc, el.R_bat
     P[Param.inv_C_sc] = 1.0 / el.C_sc if el.store == "supercap" else 0.0
     P[Param.eta_screw] = el.eta_screw
-    P[Param.K_p], P[Param.K_i], P[Param.duty_min], P[Param.duty_max] = el.K_p, el.K_i, el.duty_min, el.duty_max
+    P[Param.K_p], P[Param.K_i], P[Param.omega_v] = controller_gains(el)  # the rule's where unset (theory §3.3)
+    P[Param.duty_min], P[Param.duty_max] = el.duty_min, el.duty_max
     P[Param.encoder_lines] = el.encoder_lines
     P[Param.speed_window] = el.speed_window
     P[Param.adc_step] = 2 * el.adc_range / 2**el.adc_bits if el.adc_bits > 0 else 0.0
@@ -907,7 +909,7 @@ def _tracking_notes(r: HarvestResult, el: ElectricalParameters, what: str, fidel
                 f"{100.0 * (i_bat / el.I_charge_max - 1.0):.2g} % above I_charge_max = {el.I_charge_max:g} A: the "
                 "limit caps the torque reference at the lossless power I_charge_max u_bat/|ω| (theory §10.5), and "
                 f"the generator's torque overshoots that reference ({track}; {how}); lower I_charge_max by that "
-                "margin, or lower C_in or the PI gains K_p, K_i for tracking"
+                "margin, or choose C_in and the gains K_p, K_i by the rule of theory §3.3 for tracking"
             )
     if e_rel is not None and e_rel > 1.0:
         clip = (
@@ -917,9 +919,9 @@ def _tracking_notes(r: HarvestResult, el: ElectricalParameters, what: str, fidel
         )
         plausibility(
             f"{what}: the generator's torque does not follow its reference: the RMS tracking error is "
-            f"{e_rel:.3g} of the reference's RMS{clip}, more than with no torque at all: where the back-EMF is high "
-            "the PI overshoots a small reference and the bridge conducts in pulses on C_in; lower K_p and K_i, or "
-            "C_in"
+            f"{e_rel:.3g} of the reference's RMS{clip}, more than with no torque at all: check C_in, K_p and K_i "
+            "against the rule of theory §3.3 (the L_s–C_in resonance above the bridge's 6-pulse frequency, "
+            "K_i <= (r_s + R_d)/(2 L_s); unset K_p, K_i take the rule's values)"
         )
 
 
