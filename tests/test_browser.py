@@ -1,7 +1,7 @@
 """The default study's report as a person sees it: served on localhost, opened in headless Chromium.
 
 Checks that every figure loaded with a non-zero size, that the summary table holds finite
-numbers, and saves a screenshot (pytest's tmp folder, and out/test-screenshots/ when writable).
+numbers, and saves a screenshot in pytest's tmp folder (the suite writes nowhere else).
 Needs Debian's chromium (installed by .ci/run) and the playwright package (test extras).
 """
 
@@ -68,9 +68,4 @@ def test_report_in_headless_chromium(served, tmp_path):
         page.screenshot(path=str(shot), full_page=False)
         assert shot.stat().st_size > 10_000
         browser.close()
-    try:
-        dest = Path("out/test-screenshots")
-        dest.mkdir(parents=True, exist_ok=True)
-        shutil.copy(shot, dest / "default-study-report.png")
-    except OSError:
-        pass
+    print(f"screenshot: {shot}")  # the suite writes only to temporary folders (issue 19)

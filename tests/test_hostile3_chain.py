@@ -369,7 +369,8 @@ def test_study_laws_names_the_max_harvest_clip(tmp_path):
 def test_chain_max_harvest_at_its_matched_damping_on_the_dynamometer():
     """max-harvest on the chain under the default bounds (0 … 1e4) is not clipped: no warning, and the reference
     is the closed-form c_sc/2 (1e-9 relative)."""
-    data, lines = _run(*DYNO, "--control", "max-harvest")
+    # 1 s: the designed current loop (theory §3.3) settles the DC link later than 0.2 s on the dynamometer
+    data, lines = _run(*RIG, "--drive", "constant-speed:64", "--duration", "1", "--control", "max-harvest")
     assert math.isclose(data["c_matched_ns_m"], _matched_damping_rig(), rel_tol=1e-9)
     assert not any("max-harvest runs at" in ln for ln in lines)
 
