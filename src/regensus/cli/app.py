@@ -10,6 +10,7 @@ registered here, explicitly.
 
 from __future__ import annotations
 
+import inspect
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -74,12 +75,20 @@ STUDY_COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("laws", studies.law_study),
 )
 
+
+def short_help(fn: Callable[..., Any]) -> str:
+    """A command's line in its group's listing: the first paragraph of its docstring, whole (click otherwise
+    cuts it at about 45-60 characters with '...', mid-sentence)."""
+    doc = inspect.getdoc(fn) or ""
+    return " ".join(doc.split("\n\n")[0].split())
+
+
 for _name, _fn in COMMANDS:
-    app.command(_name)(guard(_fn))
+    app.command(_name, short_help=short_help(_fn))(guard(_fn))
 for _name, _fn in STUDY_COMMANDS:
-    study_app.command(_name)(guard(_fn))
+    study_app.command(_name, short_help=short_help(_fn))(guard(_fn))
 app.add_typer(study_app, name="study")
-app.add_typer(fmu.app, name="fmu")
+app.add_typer(fmu.app, name="fmu", short_help=fmu.HELP)
 
 
 def main() -> None:

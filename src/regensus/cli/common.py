@@ -100,7 +100,9 @@ def assignments(sets: Optional[list[str]]) -> dict[str, Any]:
 VEHICLE_COMMANDS = ("presets", "modes", "random", "simulate", "route", "sweep")
 
 ModelOpt = typer.Option(
-    "full", "--model", help="vehicle presets (generic_sedan …): full (7 DOF) or half (4 DOF, pitch plane)"
+    "full",
+    "--model",
+    help="vehicle presets (generic_sedan, generic_sedan_emd): full (7 DOF) or half (4 DOF, pitch plane)",
 )
 
 

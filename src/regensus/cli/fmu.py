@@ -10,11 +10,9 @@ import typer
 from regensus.cli.common import JsonOpt, SetOpt, emit, guard, is_vehicle, model, vehicle
 from regensus.errors import SettingsError
 
-app = typer.Typer(
-    no_args_is_help=True,
-    rich_markup_mode=None,
-    help="Export a linear model as a native FMI 2.0 co-simulation FMU (no Python needed to run it).",
-)
+#: the group's help, and its line in `regensus --help` (whole: click would cut it with '...')
+HELP = "Export a linear model as a native FMI 2.0 co-simulation FMU (no Python needed to run it)."
+app = typer.Typer(no_args_is_help=True, rich_markup_mode=None, help=HELP)
 
 #: --model values: the quarter car of a quarter-car preset, the half or full car of a vehicle preset
 FMU_MODELS = ("quarter", "half", "full")
@@ -76,4 +74,4 @@ def export(
     emit(as_json, data, f"FMU of {preset}")
 
 
-app.command("export")(guard(export))
+app.command("export", short_help=" ".join((export.__doc__ or "").split("\n\n")[0].split()))(guard(export))

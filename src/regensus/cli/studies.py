@@ -165,7 +165,12 @@ def vehicle_study(
     model_name: str = ModelOpt,
     classes: str = typer.Option("ABCD", "--classes", help="ISO 8608 road classes, e.g. ABCD"),
     speeds: str = typer.Option("36,72,108", "--speeds", help="speeds [km/h], comma-separated"),
-    tracks: str = typer.Option("isotropic", "--tracks", help="left/right tracks: isotropic | identical | independent"),
+    tracks: str = typer.Option(
+        "isotropic",
+        "--tracks",
+        help="left/right tracks of the spectral tables and the time-domain check: isotropic | identical | "
+        "independent (a --route keeps its file's tracks, isotropic when it names none)",
+    ),
     duration: float = typer.Option(60.0, "--duration", "-t", help="time-domain check on class C at 72 km/h [s]"),
     output: Path = typer.Option(Path("out/vehicle-study"), "--output", "-o", help="folder for the report"),
     as_json: bool = JsonOpt,

@@ -262,6 +262,9 @@ def _check_inputs(path, substeps, step_size, stop_time) -> Path:
         raise SettingsError(f"the FMU's file name must end in .fmu, got '{p.name}'")
     if p.is_dir():
         raise SettingsError(f"'{p}' is a folder: give a file name ending in .fmu")
+    from regensus.files import check_output_folder
+
+    check_output_folder(p.parent, "the FMU's folder")  # a file in the way, /proc, /sys, /dev, not writable
     if not p.parent.is_dir():
         raise SettingsError(f"the folder '{p.parent}' does not exist: create it first or write the FMU elsewhere")
     if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= MAX_SUBSTEPS:

@@ -297,9 +297,10 @@ def run_vehicle_study(
     speeds_m_s : sequence of float, default (10, 20, 30)
         Speeds [m/s] (36, 72, 108 km/h).
     tracks : {"isotropic", "identical", "independent"}, default "isotropic"
-        Left/right track coherence (theory §9.2).
+        Left/right track coherence (theory §9.2) of the spectral tables and the time-domain check.
     route : path or Route, optional
-        A route file (:func:`~regensus.studies.route.read_route`) or a Route: its energy for both cars.
+        A route file (:func:`~regensus.studies.route.read_route`) or a Route: its energy for both cars, on the
+        route's own tracks (its ``tracks``, isotropic when it names none; ``tracks`` here does not change them).
     duration_s : float, default 60.0
         Length of the time-domain check [s], > 0.
     check_class : str, default "C"

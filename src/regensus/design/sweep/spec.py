@@ -462,6 +462,12 @@ class SweepSpec(StrictModel):
 
     def validate_all(self) -> None:
         """Check every parameter range against params.py, the analysis settings and the road."""
+        both = [n for n in self.design.parameters if n in self.set]
+        if both:  # the swept values replaced the set one, silently
+            raise SettingsError(
+                f"'{both[0]}' is both set (set = {{...}} in the file, or --set) and swept in [design.parameters]: "
+                "the design's values would replace the set one; drop one of them"
+            )
         if self.analysis == "harvester":
             from regensus.design.sweep.harvester import validate_harvester
 

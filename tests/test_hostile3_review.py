@@ -1,0 +1,604 @@
+"""Hostile review of the merged issues 19, 20 (parts A-D) and 23 (part 1), at their seams: every new or changed
+option (--tracks, --model, --seat, --sample-rate, --output, CSV roads with 2/3 columns and byte-order marks, sweep
+files, ``fmu export``) tried in every command that accepts it, quarter car, half car and full car.
+
+Each case is CLI arguments run in-process (tests/cli_helpers.py) with its expected outcome: exit 0 with a value
+checked against an independent oracle (another command's answer, linearity, symmetry), exit 0 with a ``warning:``
+line that is also in the JSON ``warnings``, or exit 2 with exactly one stderr line naming the problem, no traceback,
+and (for a command given ``--output``) nothing created.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import zipfile
+from pathlib import Path
+
+import click
+import pandas as pd
+import pytest
+import typer
+
+from cli_helpers import run_error, run_json, runner
+from regensus.cli import app
+
+QC, SEDAN, RIG = "li2019_car", "generic_sedan_emd", "li2019_rig"
+
+
+def rel(a: float, b: float) -> float:
+    return abs(a / b - 1.0)
+
+
+@pytest.fixture(scope="module")
+def d(tmp_path_factory) -> Path:
+    """A folder with the profiles, maps, tables, routes and sweep files of the cases."""
+    import numpy as np
+
+    root = tmp_path_factory.mktemp("review")
+    x = np.arange(801) * 0.05  # a 75 mm, 3.7 m hump at 10 m on a 40 m profile
+    h = np.where((x >= 10) & (x <= 13.7), 0.5 * 0.075 * (1 - np.cos(2 * np.pi * (x - 10) / 3.7)), 0.0)
+    np.savetxt(root / "h2.csv", np.column_stack([x, h]), delimiter=",")
+    np.savetxt(root / "h3.csv", np.column_stack([x, h, h]), delimiter=",")
+    np.savetxt(root / "left.csv", np.column_stack([x, h, 0 * h]), delimiter=",")
+    t2, t3 = (root / "h2.csv").read_text(), (root / "h3.csv").read_text()
+    (root / "h2bom.csv").write_bytes(("\ufeffdistance_m,height_m\n" + t2).encode())
+    (root / "h3bom.csv").write_bytes(("\ufeff" + t3).encode())
+    xi = np.arange(0, 200, 0.25)  # IRI profile: 200 m of a 3 mm, 10 m sine
+    zi = 0.003 * np.sin(2 * np.pi * xi / 10)
+    np.savetxt(root / "iri2.csv", np.column_stack([xi, zi]), delimiter=",")
+    np.savetxt(root / "iri3.csv", np.column_stack([xi, zi, zi]), delimiter=",")
+    ti = (root / "iri2.csv").read_text()
+    (root / "iri2bom.csv").write_bytes(("\ufeff" + ti).encode())
+    (root / "iri2bomh.csv").write_bytes(("\ufeffdistance_m,height_m\n" + ti).encode())
+    (root / "iri2utf16.csv").write_bytes(("distance_m,height_m\n" + ti).encode("utf-16"))
+    (root / "map.csv").write_text("velocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
+    (root / "mapbom.csv").write_bytes(b"\xef\xbb\xbfvelocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
+    (root / "map3.csv").write_text("velocity_m_s,force_n,x\n-1,-1000,0\n0,0,0\n1,1000,0\n")
+    (root / "ocvbom.csv").write_bytes(b"\xef\xbb\xbfsoc,ocv_v\n0,10\n1,14\n")
+    (root / "ocv3.csv").write_text("soc,ocv_v,x\n0,10,1\n1,14,1\n")
+    (root / "afile").write_text("x\n")
+    iso = '[[segment]]\nroad_class = "C"\nspeed_m_s = 20.0\nlength_m = 1000.0\n'
+    routes = {
+        "r_iso": 'title = "iso"\n' + iso,
+        "r_iso_identical": 'title = "iso"\ntracks = "identical"\n' + iso,
+        "r_iso_rate": 'title = "iso"\nsample_rate_hz = 500.0\n' + iso,
+        "r_p_low": f'title = "p"\nsample_rate_hz = 5.0\n[[segment]]\nprofile = "{root}/h2bom.csv"\nspeed_m_s = 8.0\n',
+        "r_p_50": f'title = "p"\nsample_rate_hz = 50.0\n[[segment]]\nprofile = "{root}/h2bom.csv"\nspeed_m_s = 8.0\n',
+        "r_p_bom": f'title = "p"\n[[segment]]\nprofile = "{root}/h2bom.csv"\nspeed_m_s = 8.0\n',
+        "r_p_left": f'title = "p"\n[[segment]]\nprofile = "{root}/left.csv"\nspeed_m_s = 8.0\n',
+    }
+    for name, text in routes.items():
+        (root / f"{name}.toml").write_text(text)
+    grid_q = '[design]\nmethod = "grid"\n[design.parameters]\nc_e = { values = [1000.0, 2000.0] }\n'
+    grid_v = '[design]\nmethod = "grid"\n[design.parameters]\nc_e_f = { values = [1000.0, 2000.0] }\n'
+    td_q = f'preset = "{QC}"\nanalysis = "time_domain"\n' + grid_q + "[time_domain]\nduration_s = 2.0\n"
+    td_v = f'preset = "{SEDAN}"\nanalysis = "time_domain"\n' + grid_v + "[time_domain]\nduration_s = 2.0\n"
+    sweeps = {
+        "s_q_low": td_q + 'road = "iso:C:20:1"\nsample_rate_hz = 10.0\n',
+        "s_v_low": td_v + 'road = "bump:0.05:0.5:10"\nsample_rate_hz = 10.0\n',
+        "s_q_sine": td_q + 'road = "sine:3:0.01"\nsample_rate_hz = 20.0\n',
+        "s_q_csv3": td_q + f'road = "csv:{root}/h3.csv:8"\n',
+        "s_q_csvbom": td_q + f'road = "csv:{root}/h2bom.csv:8"\nsample_rate_hz = 1000.0\n',
+        "s_q_tracks": td_q + 'road = "iso:C:20:1"\ntracks = "identical"\n',
+        "s_q_model": td_q + 'road = "iso:C:20:1"\nmodel = "half"\n',
+        "s_v_half": td_v + 'road = "iso:C:20:2"\nsample_rate_hz = 1000.0\nmodel = "half"\ntracks = "independent"\n',
+        "s_h_rate": f'preset = "{RIG}"\nanalysis = "harvester"\n' + grid_q + "[harvester]\n"
+        'road = "sine:3:0.008"\nduration_s = 2.0\nsample_rate_hz = 100.0\n',
+        "s_v_rr_half": f'preset = "{SEDAN}"\nanalysis = "random_road"\n' + grid_v + "[random_road]\n"
+        'road_class = "C"\nspeed_m_s = 20.0\nmodel = "half"\ntracks = "identical"\nseat_position_m = [0.3, 0.0]\n'
+        'outputs = ["power_motor_w", "body_acceleration_wk_rms", "pitch_acceleration_rms"]\n',
+        "s_q_rr_seat": f'preset = "{QC}"\nanalysis = "random_road"\n' + grid_q + "[random_road]\n"
+        'road_class = "C"\nspeed_m_s = 20.0\nseat_position_m = [0.3, 0.0]\n',
+        "s_q_rr_model": f'preset = "{QC}"\nanalysis = "random_road"\n' + grid_q + "[random_road]\n"
+        'road_class = "C"\nspeed_m_s = 20.0\nmodel = "half"\n',
+        "s_q_set_swept": f'preset = "{QC}"\nanalysis = "random_road"\nset = {{ c_e = 5.0 }}\n'
+        + grid_q
+        + '[random_road]\nroad_class = "C"\nspeed_m_s = 20.0\n',
+    }
+    for name, text in sweeps.items():
+        (root / f"{name}.toml").write_text(text)
+    return root
+
+
+def fill(args, d: Path) -> list[str]:
+    return [a.format(d=d) for a in args]
+
+
+# --------------------------------------------------------------------------- refusals: exit 2, one line
+NEW = "{d}/new_out"  # an --output that must not exist after a refused run
+
+REFUSALS = [
+    # --tracks / --model / --seat on a quarter car, in every command that takes them
+    (["simulate", "-p", QC, "--road", "iso:C:20:1", "--tracks", "identical", "-t", "2"], "--tracks applies to vehicle"),
+    (["simulate", "-p", QC, "--road", "iso:C:20:1", "--model", "half", "-t", "2"], "--model applies to vehicle"),
+    (["simulate", "-p", RIG, "--road", "sine:3:0.008", "-t", "1", "--tracks", "identical"], "is a quarter car"),
+    (["simulate", "-p", RIG, "--road", "sine:3:0.008", "-t", "1", "--model", "half"], "is a quarter car"),
+    (["random", "-p", QC, "-c", "C", "-u", "20", "--tracks", "identical"], "--tracks applies to vehicle"),
+    (["random", "-p", QC, "-c", "C", "-u", "20", "--model", "half"], "--model applies to vehicle"),
+    (["random", "-p", QC, "-c", "C", "-u", "20", "--seat", "0.1,0"], "--seat applies to vehicle"),
+    (["random", "-p", RIG, "-c", "C", "-u", "20", "--tracks", "identical"], "--tracks applies to vehicle"),
+    (["modes", "-p", QC, "--model", "half"], "--model applies to vehicle"),
+    (["modes", "-p", SEDAN, "--model", "quarter"], "--model must be full or half"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "quarter"], "--model must be full or half"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "HALF"], "--model must be full or half"),
+    (["route", "{d}/r_iso.toml", "-p", QC, "--model", "half"], "--model applies to vehicle"),
+    (["route", "{d}/r_iso_identical.toml", "-p", QC], "a quarter car (one track)"),
+    (["study", "vehicle", "-p", SEDAN, "--tracks", "bogus", "-o", NEW], "tracks must be one of"),
+    (["study", "vehicle", "-p", SEDAN, "--model", "quarter", "-o", NEW], "--model must be full or half"),
+    (["study", "vehicle", "-p", QC, "-o", NEW], "is a quarter car, not a vehicle"),
+    (["simulate", "-p", SEDAN, "--road", "iso:C:20:1", "--tracks", "bogus", "-t", "1", "-o", NEW], "tracks must be"),
+    # --seat forms
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", "1"], "--seat must be X,Y"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", "1,2,3"], "--seat must be X,Y"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", "a,b"], "--seat must be X,Y"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", ""], "--seat must be X,Y"),
+    (["random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", "100,0"], "off the body"),
+    # --sample-rate: Nyquist below the road's content, not positive, not finite; the chain does not read it
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "5"], "at least 6 Hz"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "0"], "must be > 0 Hz"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "-5"], "must be > 0 Hz"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "nan"], "must be finite"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "inf"], "must be finite"),
+    (["simulate", "-p", QC, "--road", "iso:C:20:1", "-t", "2", "--sample-rate", "10"], "at least 113.2 Hz"),
+    (["simulate", "-p", QC, "--road", "bump:0.05:0.5:10", "-t", "2", "--sample-rate", "10"], "at least 80 Hz"),
+    (["simulate", "-p", QC, "--road", "pothole:0.05:0.5:10", "-t", "2", "--sample-rate", "30"], "at least 80 Hz"),
+    (["simulate", "-p", QC, "--road", "chirp:0.01:1:20:2", "-t", "2", "--sample-rate", "30"], "at least 40 Hz"),
+    (["simulate", "-p", QC, "--road", "stepped", "-t", "2", "--sample-rate", "10"], "at least 30 Hz"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h2.csv:8", "-t", "2", "--sample-rate", "10"], "at least 160 Hz"),
+    (["simulate", "-p", SEDAN, "--road", "iso:C:20:1", "-t", "2", "--sample-rate", "10"], "at least 113.2 Hz"),
+    (["simulate", "-p", SEDAN, "--road", "bump:0.05:0.5:10", "-t", "2", "--sample-rate", "10"], "at least 80 Hz"),
+    (["simulate", "-p", SEDAN, "--road", "csv:{d}/h2.csv:8", "-t", "2", "--sample-rate", "10"], "at least 160 Hz"),
+    (["simulate", "-p", SEDAN, "--road", "stepped", "-t", "2", "--sample-rate", "10"], "at least 30 Hz"),
+    (
+        ["simulate", "-p", SEDAN, "--model", "half", "--road", "iso:C:20:1", "-t", "2", "--sample-rate", "10"],
+        "at least 113.2 Hz",
+    ),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "--sample-rate", "1", "-o", NEW], "at least 3 samples"),
+    (
+        [
+            "simulate",
+            "-p",
+            RIG,
+            "--road",
+            "sine:3:0.008",
+            "-t",
+            "0.5",
+            "--control",
+            "constant:1000",
+            "--sample-rate",
+            "37",
+        ],
+        "drop --sample-rate",
+    ),
+    (
+        [
+            "simulate",
+            "-p",
+            RIG,
+            "--road",
+            "sine:3:0.008",
+            "-t",
+            "0.5",
+            "--control",
+            "constant:1000",
+            "--fidelity",
+            "averaged",
+            "--sample-rate",
+            "37",
+        ],
+        "drop --sample-rate",
+    ),
+    (["simulate", "-p", RIG, "--drive", "constant-speed:50", "-t", "0.5", "--sample-rate", "37"], "drop --sample-rate"),
+    (["route", "{d}/r_p_low.toml", "-p", QC], "greater than or equal to 50"),
+    (["route", "{d}/r_p_50.toml", "-p", QC], "at least 160 Hz: set sample_rate_hz at the top of the route file"),
+    (["route", "{d}/r_p_50.toml", "-p", SEDAN], "at least 160 Hz: set sample_rate_hz at the top of the route file"),
+    (["route", "{d}/r_p_50.toml", "-p", SEDAN, "--model", "half"], "at least 160 Hz: set sample_rate_hz"),
+    (["route", "{d}/r_iso_rate.toml", "-p", SEDAN], "'sample_rate_hz' (the time step of profile"),
+    (["study", "vehicle", "-p", SEDAN, "--route", "{d}/r_p_low.toml", "-o", NEW], "greater than or equal to 50"),
+    # CSV roads: 3 columns on one track, UTF-16, wrong speed, missing, a folder
+    (["simulate", "-p", QC, "--road", "csv:{d}/h3.csv:8", "-t", "2"], "has 3 columns"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h3bom.csv:8", "-t", "2"], "has 3 columns"),
+    (["iri", "{d}/iri3.csv"], "has 3 columns"),
+    (["iri", "{d}/h3bom.csv"], "has 3 columns"),
+    (["iri", "{d}/iri2utf16.csv"], "is UTF-16, not UTF-8"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h2.csv:0", "-t", "2"], "must be > 0 m/s"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h2.csv:nan", "-t", "2"], "must be finite"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h2.csv:1e6", "-t", "2"], "must be <= 150 m/s"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/nope.csv:8", "-t", "2"], "does not exist"),
+    (["simulate", "-p", QC, "--road", "csv:{d}:8", "-t", "2"], "is not a regular file"),
+    (
+        [
+            "simulate",
+            "-p",
+            QC,
+            "--set",
+            "damper_map={d}/map3.csv",
+            "--set",
+            "c_s=0",
+            "--road",
+            "sine:2:0.01",
+            "-t",
+            "3",
+        ],
+        "the header must be 'velocity_m_s,force_n'",
+    ),
+    (
+        ["harmonic", "-p", QC, "--set", "damper_map={d}/map.csv", "--set", "c_s=0", "-f", "2", "-a", "0.01"],
+        "the harmonic response is linear",
+    ),
+    (
+        ["simulate", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv", "--road", "bump:0.05:0.5:10", "-t", "2"],
+        "the half and full car take linear dampers",
+    ),
+    (
+        [
+            "simulate",
+            "-p",
+            RIG,
+            "--set",
+            "ocv_table={d}/ocv3.csv",
+            "--road",
+            "sine:3:0.008",
+            "--control",
+            "constant:1000",
+            "-t",
+            "2",
+        ],
+        "must have exactly 2 columns",
+    ),
+    (
+        ["simulate", "-p", RIG, "--set", "ocv_table={d}/ocvbom.csv", "--road", "sine:3:0.008", "-t", "2"],
+        "apply only to `regensus simulate --control/--drive`",
+    ),
+    (["random", "-p", RIG, "--set", "ocv_table={d}/ocvbom.csv", "-c", "C", "-u", "20"], "electrical-chain"),
+    # sweep files: the same checks as simulate/random, vehicle-only keys on a quarter car, a set name also swept
+    (["sweep", "{d}/s_q_low.toml", "--serial", "--no-report", "-o", NEW], "at least 113.2 Hz"),
+    (["sweep", "{d}/s_v_low.toml", "--serial", "--no-report", "-o", NEW], "at least 80 Hz"),
+    (["sweep", "{d}/s_q_csv3.toml", "--serial", "--no-report", "-o", NEW], "has 3 columns"),
+    (["sweep", "{d}/s_q_tracks.toml", "--serial", "--no-report", "-o", NEW], "time_domain.tracks is for vehicle"),
+    (["sweep", "{d}/s_q_model.toml", "--serial", "--no-report", "-o", NEW], "time_domain.model is for vehicle"),
+    (["sweep", "{d}/s_h_rate.toml", "--serial", "--no-report", "-o", NEW], "harvester.sample_rate_hz: unknown key"),
+    (["sweep", "{d}/s_q_rr_seat.toml", "--serial", "--no-report", "-o", NEW], "seat_position_m is for vehicle"),
+    (["sweep", "{d}/s_q_rr_model.toml", "--serial", "--no-report", "-o", NEW], "random_road.model is for vehicle"),
+    (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "-p", SEDAN, "-o", NEW], "use the per-axle names"),
+    (["sweep", "{d}/s_v_half.toml", "--serial", "--no-report", "-p", QC, "-o", NEW], "is a vehicle parameter"),
+    (["sweep", "{d}/s_q_sine.toml", "--serial", "--workers", "2", "-o", NEW], "give one of them"),
+    # reproducer: the swept values silently replaced --set c_e=5 (and a file's set = { c_e = 5 })
+    (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "--set", "c_e=5", "-o", NEW], "is both set"),
+    (["sweep", "{d}/s_q_set_swept.toml", "--serial", "--no-report", "-o", NEW], "is both set"),
+    # --output in the way, for every command that writes
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "-o", "{d}/afile/sub"], "a part of the path is a file"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "-o", "/proc/x"], "pseudo-filesystem"),
+    (["simulate", "-p", SEDAN, "--road", "iso:C:20:1", "-t", "1", "-o", "/sys/x"], "pseudo-filesystem"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "-1", "-o", NEW], "duration must be > 0 s"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "--format", "xlsx", "-o", NEW], "--format must be"),
+    (["response", "-p", QC, "--f-min", "-1", "-o", NEW], "--f-min must be > 0 Hz"),
+    (["response", "-p", QC, "--points", "1", "-o", NEW], "--points >= 2"),
+    (["response", "-p", QC, "--set", "m_s=-1", "-o", NEW], "m_s = -1.0 is invalid"),
+    (["response", "-p", SEDAN, "-o", NEW], "takes a quarter car"),
+    (["response", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
+    (["study", "vehicle", "-p", SEDAN, "-o", "{d}/afile"], "exists and is not a folder"),
+    (["study", "vehicle", "-p", SEDAN, "--speeds", "0", "-o", NEW], "speeds > 0"),
+    (["study", "vehicle", "-p", SEDAN, "--classes", "Z", "-o", NEW], "ISO 8608 classes"),
+    (["study", "laws", "-p", QC, "--laws", "bogus:1", "-o", NEW], "cannot read the damping law"),
+    (["study", "laws", "-p", QC, "-t", "0", "-o", NEW], "must be > 0"),
+    (["study", "laws", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
+    (["study", "laws", "-p", QC, "-o", "/dev/x"], "pseudo-filesystem"),
+    (["study", "rig-efficiency", "-t", "0", "-o", NEW], "duration must be finite and > 0 s"),
+    (["study", "rig-efficiency", "--fidelity", "bogus", "-o", NEW], "fidelity must be"),
+    (["study", "rig-efficiency", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["study", "rig-efficiency", "-o", "/proc/x"], "pseudo-filesystem"),
+    (["run", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["run", "-o", "{d}/afile/x"], "a part of the path is a file"),
+    (["sensitivity", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
+    (["sensitivity", "-p", QC, "--set", "m_s=nan", "-o", NEW], "m_s = nan is invalid"),
+    (["optimize", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
+    (["optimize", "-p", QC, "--set", "m_s=nan", "-o", NEW], "m_s = nan is invalid"),
+    (["bench-sweep", "-p", "wang_hybrid", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["bench-sweep", "-p", QC, "--set", "m_s=nan", "-o", NEW], "m_s = nan is invalid"),
+    (["gallery", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "-o", "{d}/afile"], "exists and is not a folder"),
+    (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "-o", "{d}/afile/x"], "a part of the path is a file"),
+    (["sweep", "{d}/nonexist.toml", "-o", NEW], "does not exist"),
+    # fmu export: its options, and its --output
+    (["fmu", "export", "-p", QC, "-o", "{d}/f.zip"], "must end in .fmu"),
+    (["fmu", "export", "-p", QC, "-o", "{d}"], "must end in .fmu"),
+    (["fmu", "export", "-p", QC, "-o", "{d}/nodir/f.fmu"], "does not exist: create it first"),
+    # reproducers: a file in the way was called a folder that 'does not exist'; /proc failed on a '.part' file
+    (["fmu", "export", "-p", QC, "-o", "{d}/afile/f.fmu"], "'{d}/afile' exists and is not a folder"),
+    (["fmu", "export", "-p", QC, "-o", "/proc/f.fmu"], "pseudo-filesystem"),
+    (["fmu", "export", "-p", QC, "--model", "half", "-o", "{d}/new_f.fmu"], "--model half applies to vehicle"),
+    (["fmu", "export", "-p", QC, "--model", "full", "-o", "{d}/new_f.fmu"], "--model full applies to vehicle"),
+    (["fmu", "export", "-p", SEDAN, "--model", "quarter", "-o", "{d}/new_f.fmu"], "is a vehicle: --model half"),
+    (["fmu", "export", "-p", SEDAN, "--model", "bogus", "-o", "{d}/new_f.fmu"], "quarter, half or full"),
+    (["fmu", "export", "-p", SEDAN, "--tire-damping-frequency", "10", "-o", "{d}/new_f.fmu"], "constant c_t"),
+    (["fmu", "export", "-p", QC, "--tire-damping-frequency", "0", "-o", "{d}/new_f.fmu"], "leave it unset"),
+    (["fmu", "export", "-p", QC, "--substeps", "0", "-o", "{d}/new_f.fmu"], "substeps must be a whole number"),
+    (["fmu", "export", "-p", QC, "--substeps", "100000000", "-o", "{d}/new_f.fmu"], "substeps must be"),
+    (["fmu", "export", "-p", QC, "--step-size", "0", "-o", "{d}/new_f.fmu"], "step_size must be a number > 0 s"),
+    (["fmu", "export", "-p", QC, "--step-size", "nan", "-o", "{d}/new_f.fmu"], "step_size must be a number > 0 s"),
+    (["fmu", "export", "-p", QC, "--set", "m_s=-3", "-o", "{d}/new_f.fmu"], "m_s = -3.0 is invalid"),
+    (["fmu", "export", "-p", QC, "--set", "bogus=3", "-o", "{d}/new_f.fmu"], "unknown parameter 'bogus'"),
+    (["fmu", "export", "-p", QC, "--set", "damper_map={d}/h2.csv", "-o", "{d}/new_f.fmu"], "the header must be"),
+    (["fmu", "export", "-p", "nope", "-o", "{d}/new_f.fmu"], "unknown preset 'nope'"),
+]
+
+
+@pytest.mark.parametrize(
+    "args, message", REFUSALS, ids=[" ".join(a[:3]) + f" #{i}" for i, (a, _) in enumerate(REFUSALS)]
+)
+def test_refused_in_one_line_and_nothing_written(d, args, message):
+    line = run_error(*fill(args, d))
+    assert line.startswith("error: ") and message.format(d=d) in line, line
+    assert not (d / "new_out").exists() and not (d / "new_f.fmu").exists()  # a refused run creates nothing
+
+
+# --------------------------------------------------------------------------- warnings: stderr and JSON
+@pytest.mark.parametrize(
+    "args, text",
+    [
+        (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "6.1"], "about 17.5%"),
+        (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "20"], "about 86.1%"),
+        (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "-o", "{d}/sw_sine"], "about 86.1%"),
+    ],
+)
+def test_low_sample_rate_warns_with_the_sinc4_share(d, args, text):
+    # oracle: the first-order hold keeps sinc⁴(f/fs) of a sine's power: sinc⁴(3/20) = 0.861, sinc⁴(3/6.1) = 0.175
+    res = runner.invoke(app, [*fill(args, d), "--json"])
+    assert res.exit_code == 0, res.output
+    warn = [ln for ln in res.stderr.splitlines() if ln.startswith("warning: ")]
+    assert len(warn) == 1 and text in warn[0]
+    assert any(text in w for w in json.loads(res.stdout)["warnings"])
+
+
+# --------------------------------------------------------------------------- right answers against oracles
+def test_byte_order_mark_and_header_are_not_data_in_simulate(d):
+    # oracle: the same numbers without the BOM and header (identical samples: 1e-12 relative)
+    a = run_json("simulate", "-p", QC, "--road", f"csv:{d}/h2bom.csv:8", "-t", "2")
+    b = run_json("simulate", "-p", QC, "--road", f"csv:{d}/h2.csv:8", "-t", "2")
+    assert rel(a["power_motor_mean_w"], b["power_motor_mean_w"]) < 1e-12 and a["power_motor_mean_w"] > 1.0
+
+
+def test_half_car_three_columns_with_bom_are_the_two_column_profile(d):
+    # oracle: a 2-column profile is both tracks identical (theory §9.2), so h3bom (h, h) == h2 (1e-12)
+    a = run_json("simulate", "-p", SEDAN, "--model", "half", "--road", f"csv:{d}/h3bom.csv:8", "-t", "2")
+    b = run_json("simulate", "-p", SEDAN, "--model", "half", "--road", f"csv:{d}/h2.csv:8", "-t", "2")
+    assert rel(a["power_motor_mean_w"], b["power_motor_mean_w"]) < 1e-12
+
+
+@pytest.mark.parametrize("name", ["iri2bom.csv", "iri2bomh.csv"])
+def test_iri_of_a_bom_file_is_the_plain_file_s(d, name):
+    a, b = run_json("iri", str(d / name)), run_json("iri", str(d / "iri2.csv"))
+    assert rel(a["iri_m_per_km"], b["iri_m_per_km"]) < 1e-12 and a["n_points"] == b["n_points"] == 800
+
+
+def test_linear_damper_map_with_bom_is_the_linear_damper(d):
+    # oracle: a map through (-1, -1000), (0, 0), (1, 1000) is c_s = 1000 N·s/m (measured 3.4e-11: 1e-8)
+    a = run_json(
+        "simulate",
+        "-p",
+        QC,
+        "--set",
+        f"damper_map={d}/mapbom.csv",
+        "--set",
+        "c_s=0",
+        "--road",
+        "sine:2:0.01",
+        "-t",
+        "3",
+    )
+    b = run_json("simulate", "-p", QC, "--set", "c_s=1000", "--road", "sine:2:0.01", "-t", "3")
+    for k in ("body_acceleration_rms", "power_motor_mean_w", "suspension_stroke_rms"):
+        assert rel(a[k], b[k]) < 1e-8, k
+
+
+def test_ocv_table_with_bom_reaches_the_chain(d):
+    # the chain runs (exit 0) with a BOM'd OCV table; the ledger closes
+    res = runner.invoke(
+        app,
+        [
+            "simulate",
+            "-p",
+            RIG,
+            "--set",
+            f"ocv_table={d}/ocvbom.csv",
+            "--road",
+            "sine:3:0.008",
+            "--control",
+            "constant:1000",
+            "-t",
+            "2",
+            "--json",
+        ],
+    )
+    assert res.exit_code == 0, res.output
+
+
+def test_linearity_of_the_sample_rate_run():
+    # oracle: the linear car from rest is linear in the road: twice the amplitude, 4x the power (1e-9)
+    a = run_json("simulate", "-p", QC, "--road", "sine:2:0.01", "-t", "3")
+    b = run_json("simulate", "-p", QC, "--road", "sine:2:0.02", "-t", "3")
+    assert rel(b["power_motor_mean_w"], 4 * a["power_motor_mean_w"]) < 1e-9
+    assert rel(b["body_acceleration_rms"], 2 * a["body_acceleration_rms"]) < 1e-9
+
+
+@pytest.mark.parametrize("preset, model", [(QC, None), (SEDAN, "half"), (SEDAN, "full")])
+def test_route_iso_segment_is_random_times_its_duration(d, preset, model):
+    # oracle: an ISO segment is exact spectral, E = P̄ L/u (theory §9.6): 1000 m at 20 m/s = 50 s (1e-9)
+    extra = ["--model", model] if model else []
+    r = run_json("route", str(d / "r_iso.toml"), "-p", preset, *extra)
+    p = run_json("random", "-p", preset, "-c", "C", "-u", "20", *extra)
+    assert rel(r["energy_wh"], p["power_motor_w"] * 50.0 / 3600.0) < 1e-9
+
+
+def test_tracks_name_is_case_insensitive_and_identical_has_no_roll():
+    # oracle: identical tracks on a left/right-symmetric car excite no roll (0 to 1e-12); the spelling is one
+    a = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--tracks", "Identical")
+    b = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--tracks", "identical")
+    assert a["roll_acceleration_rms"] == pytest.approx(0.0, abs=1e-12)
+    assert rel(a["power_motor_w"], b["power_motor_w"]) < 1e-12
+
+
+def test_half_car_on_identical_tracks_harvests_what_the_full_car_does():
+    # oracle: with identical tracks the symmetric full car does not roll, so it is the half car (1e-9)
+    h = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "half", "--tracks", "identical")
+    f = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--tracks", "identical")
+    assert rel(h["power_motor_w"], f["power_motor_w"]) < 1e-9
+
+
+def test_full_car_seat_is_the_api_s():
+    # oracle: the API's spectral statistics at the same seat (the CLI is a thin layer; 1e-12)
+    from regensus.analysis.vehicle import vehicle_random_road_statistics
+    from regensus.mechanics.vehicle import Vehicle
+
+    a = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--seat", "0.5, 0.3")
+    st = vehicle_random_road_statistics(Vehicle.from_preset(SEDAN), "C", 20.0, seat_position_m=(0.5, 0.3))
+    assert rel(a["body_acceleration_wk_rms"], st.body_acceleration_wk_rms) < 1e-12
+
+
+def sweep_rows(d: Path, name: str) -> pd.DataFrame:
+    out = d / f"out_{name}"
+    res = runner.invoke(app, ["sweep", str(d / f"{name}.toml"), "--serial", "--no-report", "-o", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    return pd.concat(pd.read_parquet(p) for p in sorted((out / "data").glob("*.parquet"))).sort_values("design")
+
+
+def test_half_car_time_domain_sweep_is_simulate(d):
+    # oracle: `simulate` of the same car, road, tracks and rate (the sweep calls the same stepping; 1e-9)
+    rows = sweep_rows(d, "s_v_half")
+    for c_e_f, row in zip((1000.0, 2000.0), rows.itertuples(), strict=True):
+        s = run_json(
+            "simulate",
+            "-p",
+            SEDAN,
+            "--model",
+            "half",
+            "--tracks",
+            "independent",
+            "--road",
+            "iso:C:20:2",
+            "-t",
+            "2",
+            "--set",
+            f"c_e_f={c_e_f}",
+        )
+        assert rel(row.power_motor_mean_w, s["power_motor_mean_w"]) < 1e-9
+
+
+def test_half_car_random_sweep_with_seat_is_random(d):
+    rows = sweep_rows(d, "s_v_rr_half")
+    for c_e_f, row in zip((1000.0, 2000.0), rows.itertuples(), strict=True):
+        r = run_json(
+            "random",
+            "-p",
+            SEDAN,
+            "-c",
+            "C",
+            "-u",
+            "20",
+            "--model",
+            "half",
+            "--tracks",
+            "identical",
+            "--seat",
+            "0.3,0",
+            "--set",
+            f"c_e_f={c_e_f}",
+        )
+        assert rel(row.power_motor_w, r["power_motor_w"]) < 1e-6  # the sweep's 201-point grid vs refined: 1e-6
+        assert rel(row.body_acceleration_wk_rms, r["body_acceleration_wk_rms"]) < 1e-6
+
+
+def test_quarter_car_sweep_on_a_bom_profile_is_simulate(d):
+    rows = sweep_rows(d, "s_q_csvbom")
+    for c_e, row in zip((1000.0, 2000.0), rows.itertuples(), strict=True):
+        s = run_json("simulate", "-p", QC, "--road", f"csv:{d}/h2.csv:8", "-t", "2", "--set", f"c_e={c_e}")
+        assert rel(row.power_motor_mean_w, s["power_motor_mean_w"]) < 1e-9
+
+
+def test_study_vehicle_route_keeps_its_file_s_tracks(d):
+    # the study's --tracks sets its spectral tables; its route runs on the route file's tracks (help says so).
+    # oracle: `route` of the same file (1e-9)
+    s = run_json(
+        "study",
+        "vehicle",
+        "-p",
+        SEDAN,
+        "--route",
+        str(d / "r_iso_identical.toml"),
+        "--tracks",
+        "independent",
+        "--classes",
+        "C",
+        "--speeds",
+        "72",
+        "-t",
+        "2",
+        "-o",
+        str(d / "sv"),
+    )
+    r = run_json("route", str(d / "r_iso_identical.toml"), "-p", SEDAN)
+    assert rel(s["summary"][0]["route_energy_wh"], r["energy_wh"]) < 1e-9
+    assert "a --route keeps its file's tracks" in " ".join(
+        runner.invoke(app, ["study", "vehicle", "--help"]).output.split()
+    )
+
+
+@pytest.mark.parametrize(
+    "preset, model", [(QC, None), ("wang_hybrid", None), (SEDAN, "half"), (SEDAN, "full"), ("generic_sedan", None)]
+)
+def test_fmu_export_writes_the_model_asked(d, preset, model):
+    out = d / f"{preset}_{model}.fmu"
+    extra = ["--model", model] if model else []
+    e = run_json("fmu", "export", "-p", preset, *extra, "-o", str(out))
+    assert e["model"] == (model or ("full" if "sedan" in preset else "quarter"))
+    with zipfile.ZipFile(out) as z:
+        assert "modelDescription.xml" in z.namelist()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="route runs a quarter car on a 3-column profile's left track and drops the "
+    "right one silently (theory §9.6); simulate and sweeps refuse the same file for a quarter car "
+    "('has 3 columns ... give one track'): the seam disagrees; left for the route's owner",
+)
+def test_route_quarter_car_on_two_different_tracks_is_refused_as_simulate(d):
+    line = run_error("route", str(d / "r_p_left.toml"), "-p", QC)
+    assert "3 columns" in line
+
+
+# --------------------------------------------------------------------------- help: nothing cut
+def all_commands() -> list[list[str]]:
+    root = typer.main.get_command(app)
+    ctx = click.Context(root)
+    out = [[]]
+    for n in root.list_commands(ctx):
+        sub = root.get_command(ctx, n)
+        out.append([n])
+        if isinstance(sub, click.Group):
+            out += [[n, m] for m in sub.list_commands(click.Context(sub))]
+    return out
+
+
+@pytest.mark.parametrize("command", all_commands(), ids=lambda c: " ".join(c) or "regensus")
+def test_help_renders_without_cut_text(command):
+    # reproducer: group listings cut each command's line mid-sentence ("Natural frequencies ... named...")
+    res = runner.invoke(app, [*command, "--help"])
+    assert res.exit_code == 0, res.output
+    body = [ln for ln in res.output.splitlines() if not ln.startswith("Usage:")]
+    assert not any(ln.rstrip().endswith("...") or "…" in ln for ln in body), res.output
+
+
+@pytest.mark.parametrize("group", [[], ["study"], ["fmu"]], ids=lambda g: " ".join(g) or "regensus")
+def test_group_listing_shows_each_first_paragraph_whole(group):
+    root = typer.main.get_command(app)
+    grp = root
+    for g in group:
+        grp = grp.get_command(click.Context(grp), g)
+    text = "".join(runner.invoke(app, [*group, "--help"]).output.split())  # wrapping may break at hyphens
+    for n in grp.list_commands(click.Context(grp)):
+        cmd = grp.get_command(click.Context(grp), n)
+        first = "".join((inspect.cleandoc(cmd.help or "")).split("\n\n")[0].split())
+        assert first and first in text, (n, first)
