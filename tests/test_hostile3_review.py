@@ -80,6 +80,7 @@ def d(tmp_path_factory) -> Path:
         "s_q_sine": td_q + 'road = "sine:3:0.01"\nsample_rate_hz = 20.0\n',
         "s_q_csv3": td_q + f'road = "csv:{root}/h3.csv:8"\n',
         "s_q_csvbom": td_q + f'road = "csv:{root}/h2bom.csv:8"\nsample_rate_hz = 1000.0\n',
+        "s_q_tdf": td_q + 'road = "sine:3:0.01"\nsample_rate_hz = 500.0\ntire_damping_frequency_hz = 7.0\n',
         "s_q_tracks": td_q + 'road = "iso:C:20:1"\ntracks = "identical"\n',
         "s_q_model": td_q + 'road = "iso:C:20:1"\nmodel = "half"\n',
         "s_v_half": td_v + 'road = "iso:C:20:2"\nsample_rate_hz = 1000.0\nmodel = "half"\ntracks = "independent"\n',
@@ -267,6 +268,44 @@ REFUSALS = [
     # reproducer: the swept values silently replaced --set c_e=5 (and a file's set = { c_e = 5 })
     (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "--set", "c_e=5", "-o", NEW], "is both set"),
     (["sweep", "{d}/s_q_set_swept.toml", "--serial", "--no-report", "-o", NEW], "is both set"),
+    # reproducers: options the run did not read, accepted silently (c_t_used 0 N·s/m; no file written)
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--tire-damping-frequency", "7"], "c_t is a constant"),
+    (
+        ["simulate", "-p", QC, "--set", "c_t=300", "--road", "iso:C:20:1", "-t", "2", "--tire-damping-frequency", "7"],
+        "c_t is a constant",
+    ),
+    (
+        [
+            "simulate",
+            "-p",
+            QC,
+            "--road",
+            "sine:3:0.01",
+            "-t",
+            "2",
+            "--control",
+            "skyhook:100",
+            "--tire-damping-frequency",
+            "3",
+        ],
+        "c_t is a constant",
+    ),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--format", "csv"], "add --output DIR"),
+    (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--format", "parquet"], "add --output DIR"),
+    (["simulate", "-p", SEDAN, "--road", "iso:C:20:1", "-t", "2", "--format", "csv"], "add --output DIR"),
+    (
+        ["simulate", "-p", SEDAN, "--model", "half", "--road", "bump:0.05:0.5:10", "-t", "2", "--format", "csv"],
+        "add --output DIR",
+    ),
+    (
+        ["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--control", "skyhook:100", "--format", "csv"],
+        "add --output DIR",
+    ),
+    (
+        ["simulate", "-p", RIG, "--road", "sine:3:0.008", "-t", "2", "--control", "constant:1000", "--format", "csv"],
+        "add --output DIR",
+    ),
+    (["sweep", "{d}/s_q_tdf.toml", "--serial", "--no-report", "-o", NEW], "has the constant c_t = 0 N·s/m"),
     # --output in the way, for every command that writes
     (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "-o", "{d}/afile"], "exists and is not a folder"),
     (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "-o", "{d}/afile/sub"], "a part of the path is a file"),
@@ -516,6 +555,47 @@ def test_quarter_car_sweep_on_a_bom_profile_is_simulate(d):
     for c_e, row in zip((1000.0, 2000.0), rows.itertuples(), strict=True):
         s = run_json("simulate", "-p", QC, "--road", f"csv:{d}/h2.csv:8", "-t", "2", "--set", f"c_e={c_e}")
         assert rel(row.power_motor_mean_w, s["power_motor_mean_w"]) < 1e-9
+
+
+def test_frozen_tire_law_sweep_is_simulate(d):
+    # the sweep's tire_damping_frequency_hz is read when c_t is a law. oracle: `simulate` at the same frequency (1e-9)
+    out = d / "out_tdf"
+    args = ["sweep", str(d / "s_q_tdf.toml"), "--serial", "--no-report", "--set", "c_t=law", "-o", str(out), "--json"]
+    assert runner.invoke(app, args).exit_code == 0
+    rows = pd.concat(pd.read_parquet(p) for p in sorted((out / "data").glob("*.parquet"))).sort_values("design")
+    for c_e, row in zip((1000.0, 2000.0), rows.itertuples(), strict=True):
+        s = run_json(
+            "simulate",
+            "-p",
+            QC,
+            "--set",
+            "c_t=law",
+            "--set",
+            f"c_e={c_e}",
+            "--road",
+            "sine:3:0.01",
+            "-t",
+            "2",
+            "--sample-rate",
+            "500",
+            "--tire-damping-frequency",
+            "7",
+        )
+        assert rel(row.power_motor_mean_w, s["power_motor_mean_w"]) < 1e-9
+
+
+def test_fmu_frozen_tire_damping_is_the_power_law(d):
+    # oracle: c_t = α f^β (theory §1.2) at the given frequency, and by default at the undamped wheel-hop frequency
+    # that `modes` reports (1e-12)
+    from regensus.parameters.presets import parameters
+
+    p = parameters("wang_hybrid")
+    e = run_json("fmu", "export", "-p", "wang_hybrid", "--tire-damping-frequency", "10", "-o", str(d / "w10.fmu"))
+    assert rel(e["parameters"]["c_t"], p.c_t_alpha * 10.0**p.c_t_beta) < 1e-12
+    f_hop = run_json("modes", "-p", "wang_hybrid")["natural_frequencies_hz"][1]
+    e = run_json("fmu", "export", "-p", "wang_hybrid", "-o", str(d / "w.fmu"))
+    assert rel(e["fixed_at_export"]["tire_damping_frequency_hz"], f_hop) < 1e-12
+    assert rel(e["parameters"]["c_t"], p.c_t_alpha * f_hop**p.c_t_beta) < 1e-12
 
 
 def test_study_vehicle_route_keeps_its_file_s_tracks(d):

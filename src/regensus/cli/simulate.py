@@ -103,6 +103,10 @@ def simulate(
     from regensus.roads.checks import MAX_FREQUENCY_HZ, check_number
 
     check_format(fmt)
+    if output is None and option_given(ctx, "fmt"):  # every run: the vehicle's, the chain's, the linear car's
+        from regensus.errors import SettingsError
+
+        raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
     refuse_vehicle_options(preset, model=(model_name, "full"), tracks=(tracks, "isotropic"))
     if is_vehicle(preset):
         if control is not None or drive is not None:
@@ -163,6 +167,13 @@ def simulate(
     if tire_damping_frequency is not None:
         check_number(
             "--tire-damping-frequency", tire_damping_frequency, lo=0.0, strict=True, unit="Hz", hi=MAX_FREQUENCY_HZ
+        )
+    if tire_damping_frequency is not None and car.params.c_t != "law":  # the linear car read it silently
+        from regensus.errors import SettingsError
+
+        raise SettingsError(
+            "--tire-damping-frequency freezes a c_t(f) law, and this preset's c_t is a constant: drop it (or add "
+            "--set c_t=law with c_t_alpha, c_t_beta)"
         )
     require_simulation_memory(duration, sample_rate, table=output is not None)  # before anything is allocated
     if output is not None:
@@ -318,8 +329,6 @@ def refuse_unread_chain_options(
             "--substeps sets the switched model's steps per switch state, and --fidelity averaged has none: drop "
             "--substeps (or use --fidelity switched)"
         )
-    if output is None and option_given(ctx, "fmt"):
-        raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
     if option_given(ctx, "converter"):
         raise SettingsError(
             "--converter sets the ideal semi-active car's converter (a law on a preset without an electrical chain), "
@@ -330,8 +339,9 @@ def refuse_unread_chain_options(
 def refuse_unread_semiactive_options(ctx, law, sets, car, tire_damping_frequency, output) -> None:
     """:class:`SettingsError` in one line for an option the ideal semi-active car's run does not read: ``--set c_e``
     (the law sets the EMD's damping), the linear motor's ``k_e``/``k_f``/``R_int`` but under ``max-harvest`` (whose
-    machine they are) and its ``R_load`` always (the law's damping replaces ``k_e k_f/(R_int + R_load)``),
-    ``--tire-damping-frequency`` with a constant c_t and ``--format`` without ``--output``."""
+    machine they are) and its ``R_load`` always (the law's damping replaces ``k_e k_f/(R_int + R_load)``).
+    (``--tire-damping-frequency`` with a constant c_t and ``--format`` without ``--output`` are refused for every
+    run by :func:`simulate`.)"""
     from regensus.errors import SettingsError
 
     names = [a.split("=")[0].strip() for a in sets or []]
@@ -349,13 +359,6 @@ def refuse_unread_semiactive_options(ctx, law, sets, car, tire_damping_frequency
             f"--set {n} sets the linear motor's c_e = k_e k_f/(R_int + R_load), and --control sets the damping by its "
             f"law ({what}): drop --set {n}"
         )
-    if tire_damping_frequency is not None and car.params.c_t != "law":
-        raise SettingsError(
-            "--tire-damping-frequency freezes a c_t(f) law, and this preset's c_t is a constant: drop it (or add "
-            "--set c_t=law with c_t_alpha, c_t_beta)"
-        )
-    if output is None and option_given(ctx, "fmt"):
-        raise SettingsError("--format sets the file format of --output's time series: add --output DIR or drop it")
 
 
 def semiactive_machine(control: str, preset: str, sets):

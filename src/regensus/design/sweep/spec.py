@@ -515,6 +515,12 @@ class SweepSpec(StrictModel):
                     f"time_domain.{td_given[0]} is for vehicle presets (half and full car); preset '{self.preset}' "
                     "is a quarter car: remove it"
                 )
+            tdf = self.time_domain.tire_damping_frequency_hz
+            if self.analysis == "time_domain" and tdf is not None and base.c_t != "law":  # it was ignored silently
+                raise SettingsError(
+                    f"time_domain.tire_damping_frequency_hz freezes a c_t(f) law, and preset '{self.preset}' has the "
+                    f'constant c_t = {base.c_t:g} N·s/m: remove it (or set c_t = "law" with c_t_alpha, c_t_beta)'
+                )
         for name, r in self.design.parameters.items():
             if self.is_vehicle:
                 break
