@@ -15,7 +15,6 @@ import json
 import zipfile
 from pathlib import Path
 
-import click
 import pandas as pd
 import pytest
 import typer
@@ -649,16 +648,35 @@ def test_route_quarter_car_on_two_different_tracks_is_refused_as_simulate(d):
     assert "3 columns" in line
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="`--model full` (or --tracks isotropic, --seat 0,0) typed on a quarter-car preset runs the quarter car "
+    "silently: refuse_vehicle_options compares with the default only. A fix (typer's parameter source, as "
+    "simulate's option_given) is one line per command, but test_vehicle_hostile.py::"
+    "test_vehicle_options_at_default_pass_on_quarter_car asserts the opposite on purpose: left for the lead",
+)
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["modes", "-p", QC, "--model", "full"],
+        ["random", "-p", QC, "-c", "C", "-u", "20", "--model", "full"],
+        ["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "--model", "full"],
+    ],
+)
+def test_vehicle_option_typed_at_its_default_on_a_quarter_car_is_refused(args):
+    assert "applies to vehicle presets" in run_error(*args)
+
+
 # --------------------------------------------------------------------------- help: nothing cut
 def all_commands() -> list[list[str]]:
     root = typer.main.get_command(app)
-    ctx = click.Context(root)
+    ctx = typer.Context(root)
     out = [[]]
     for n in root.list_commands(ctx):
         sub = root.get_command(ctx, n)
         out.append([n])
-        if isinstance(sub, click.Group):
-            out += [[n, m] for m in sub.list_commands(click.Context(sub))]
+        if hasattr(sub, "list_commands"):  # a group (typer's own click, not the click package)
+            out += [[n, m] for m in sub.list_commands(typer.Context(sub))]
     return out
 
 
@@ -676,9 +694,9 @@ def test_group_listing_shows_each_first_paragraph_whole(group):
     root = typer.main.get_command(app)
     grp = root
     for g in group:
-        grp = grp.get_command(click.Context(grp), g)
+        grp = grp.get_command(typer.Context(grp), g)
     text = "".join(runner.invoke(app, [*group, "--help"]).output.split())  # wrapping may break at hyphens
-    for n in grp.list_commands(click.Context(grp)):
-        cmd = grp.get_command(click.Context(grp), n)
+    for n in grp.list_commands(typer.Context(grp)):
+        cmd = grp.get_command(typer.Context(grp), n)
         first = "".join((inspect.cleandoc(cmd.help or "")).split("\n\n")[0].split())
         assert first and first in text, (n, first)

@@ -216,7 +216,7 @@ def law_study(
     laws: Optional[str] = typer.Option(
         None,
         "--laws",
-        help="comma-separated laws (skyhook:2500,add:4000,max-harvest,…); default the study's grid of 15",
+        help="comma-separated laws, e.g. skyhook:2500,add:4000,max-harvest; default the study's grid of 15",
     ),
     duration: float = typer.Option(60.0, "--duration", "-t", help="simulated time per law [s]"),
     c_min: float = typer.Option(0.0, "--c-min", help="least damping a law may give [N·s/m]"),
