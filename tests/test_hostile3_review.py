@@ -51,6 +51,11 @@ def d(tmp_path_factory) -> Path:
     (root / "iri2bom.csv").write_bytes(("\ufeff" + ti).encode())
     (root / "iri2bomh.csv").write_bytes(("\ufeffdistance_m,height_m\n" + ti).encode())
     (root / "iri2utf16.csv").write_bytes(("distance_m,height_m\n" + ti).encode("utf-16"))
+    np.savetxt(root / "iri2x.csv", np.column_stack([xi, 2 * zi]), delimiter=",")
+    np.savetxt(root / "iriflat.csv", np.column_stack([xi, 0 * xi]), delimiter=",")
+    np.savetxt(root / "irishort.csv", np.column_stack([xi[:40], zi[:40]]), delimiter=",")
+    xn = np.sort(np.r_[xi, [0.1]])
+    np.savetxt(root / "irinonuni.csv", np.column_stack([xn, 0 * xn]), delimiter=",")
     (root / "map.csv").write_text("velocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
     (root / "mapbom.csv").write_bytes(b"\xef\xbb\xbfvelocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
     (root / "map3.csv").write_text("velocity_m_s,force_n,x\n-1,-1000,0\n0,0,0\n1,1000,0\n")
@@ -252,6 +257,14 @@ REFUSALS = [
         "apply only to `regensus simulate --control/--drive`",
     ),
     (["random", "-p", RIG, "--set", "ocv_table={d}/ocvbom.csv", "-c", "C", "-u", "20"], "electrical-chain"),
+    (["iri", "{d}/irishort.csv"], "needs at least 11.25 m"),
+    (["iri", "{d}/irinonuni.csv"], "spacing is not uniform"),
+    (["iri", "{d}/afile"], "has no rows of numbers"),
+    (["iri", "{d}"], "is not a regular file"),
+    (["simulate", "-p", RIG, "--road", "csv:{d}/h3bom.csv:8", "-t", "2", "--control", "constant:1000"], "3 columns"),
+    (["simulate", "-p", QC, "--road", "csv:{d}/h3bom.csv:8", "-t", "2", "--control", "skyhook:2000"], "3 columns"),
+    (["study", "laws", "-p", QC, "-r", "csv:{d}/h3bom.csv:8", "-t", "2", "-o", NEW], "has 3 columns"),
+    (["study", "laws", "-p", SEDAN, "-r", "iso:C:20:1", "-t", "2", "-o", NEW], "use a quarter-car preset"),
     # sweep files: the same checks as simulate/random, vehicle-only keys on a quarter car, a set name also swept
     (["sweep", "{d}/s_q_low.toml", "--serial", "--no-report", "-o", NEW], "at least 113.2 Hz"),
     (["sweep", "{d}/s_v_low.toml", "--serial", "--no-report", "-o", NEW], "at least 80 Hz"),
@@ -380,6 +393,27 @@ def test_refused_in_one_line_and_nothing_written(d, args, message):
         (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "6.1"], "about 17.5%"),
         (["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "20"], "about 86.1%"),
         (["sweep", "{d}/s_q_sine.toml", "--serial", "--no-report", "-o", "{d}/sw_sine"], "about 86.1%"),
+        (["simulate", "-p", SEDAN, "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "20"], "about 86.1%"),
+        (
+            ["simulate", "-p", SEDAN, "--model", "half", "--road", "sine:3:0.01", "-t", "2", "--sample-rate", "20"],
+            "about 86.1%",
+        ),
+        (
+            [
+                "simulate",
+                "-p",
+                QC,
+                "--road",
+                "sine:3:0.01",
+                "-t",
+                "2",
+                "--control",
+                "skyhook:2000",
+                "--sample-rate",
+                "20",
+            ],
+            "about 86.1%",
+        ),
     ],
 )
 def test_low_sample_rate_warns_with_the_sinc4_share(d, args, text):
@@ -410,6 +444,40 @@ def test_half_car_three_columns_with_bom_are_the_two_column_profile(d):
 def test_iri_of_a_bom_file_is_the_plain_file_s(d, name):
     a, b = run_json("iri", str(d / name)), run_json("iri", str(d / "iri2.csv"))
     assert rel(a["iri_m_per_km"], b["iri_m_per_km"]) < 1e-12 and a["n_points"] == b["n_points"] == 800
+
+
+def test_iri_is_linear_in_the_heights_and_zero_on_a_flat_road(d):
+    # oracle: the golden car is linear and the IRI its mean rectified slope: 2x heights, 2x IRI; flat, 0 (1e-12)
+    a, b = run_json("iri", str(d / "iri2.csv")), run_json("iri", str(d / "iri2x.csv"))
+    assert rel(b["iri_m_per_km"], 2 * a["iri_m_per_km"]) < 1e-12 and a["iri_m_per_km"] > 0.5
+    assert run_json("iri", str(d / "iriflat.csv"))["iri_m_per_km"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_route_quarter_car_profile_with_bom_is_simulate(d):
+    # oracle: a profile segment is `simulate` from rest over its length/speed (40 m / 8 m/s = 5 s), E = P̄ T (1e-12)
+    r = run_json("route", str(d / "r_p_bom.toml"), "-p", QC)
+    s = run_json("simulate", "-p", QC, "--road", f"csv:{d}/h2.csv:8", "-t", "5")
+    assert r["duration_s"] == pytest.approx(5.0, rel=1e-12)
+    assert rel(r["energy_wh"], s["power_motor_mean_w"] * 5.0 / 3600.0) < 1e-12
+
+
+@pytest.mark.parametrize("control", ["constant:1000", "skyhook:2000"])
+def test_chain_and_semi_active_car_read_a_bom_profile(d, control):
+    # oracle: the BOM and header are not data: every number of the run on the plain file (1e-12)
+    preset = RIG if control.startswith("constant") else QC
+    a = run_json("simulate", "-p", preset, "--road", f"csv:{d}/h2bom.csv:8", "-t", "2", "--control", control)
+    b = run_json("simulate", "-p", preset, "--road", f"csv:{d}/h2.csv:8", "-t", "2", "--control", control)
+    numbers = [k for k, v in a.items() if isinstance(v, float) and "elapsed" not in k]
+    assert len(numbers) >= 5
+    for k in numbers:
+        assert a[k] == pytest.approx(b[k], rel=1e-12, abs=1e-15), k
+
+
+def test_failed_self_check_leaves_no_report_folder(d):
+    # exit 3 (the averaging window is not settled at 1 s) must not leave an empty report folder behind
+    res = runner.invoke(app, ["study", "rig-efficiency", "-t", "1", "-o", str(d / "new_out"), "--json"])
+    assert res.exit_code == 3 and "failed its own check" in res.stderr
+    assert not (d / "new_out").exists()
 
 
 def test_linear_damper_map_with_bom_is_the_linear_damper(d):
