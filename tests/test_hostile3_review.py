@@ -768,3 +768,26 @@ def test_group_listing_shows_each_first_paragraph_whole(group):
         cmd = grp.get_command(typer.Context(grp), n)
         first = "".join((inspect.cleandoc(cmd.help or "")).split("\n\n")[0].split())
         assert first and first in text, (n, first)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["presets", QC],
+        ["presets", SEDAN],
+        ["presets", "wang_hybrid"],
+        ["route", "{d}/r_p_bom.toml", "-p", QC],
+        ["route", "{d}/r_iso.toml", "-p", SEDAN, "--model", "half"],
+        ["route", "{d}/r_p_bom.toml", "-p", SEDAN],
+        ["random", "-c", "C", "-u", "20", "-p", SEDAN],
+        ["simulate", "-p", SEDAN, "--model", "half", "--road", "bump:0.05:0.5:10", "-t", "2"],
+        ["fmu", "export", "-p", SEDAN, "-o", "{d}/human.fmu"],
+    ],
+    ids=lambda a: " ".join(a[:3]),
+)
+def test_human_tables_cut_no_value(d, args):
+    # reproducer: at 80 columns route's segments table printed '13.…', '551…' for 13.8195 Wh and 551.322 Wh/100 km,
+    # and presets cut symbols ('friction_smoot…'): a too-wide list is now a table per item, presets fold their text
+    res = runner.invoke(app, fill(args, d))
+    assert res.exit_code == 0, res.output
+    assert "…" not in res.stdout, res.stdout

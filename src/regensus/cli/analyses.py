@@ -70,7 +70,8 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
 
     table = Table(title=f"{p.name}: {p.title}", caption=f"source: {p.source}")
     for col in ("symbol", "value", "unit", "description", "source"):
-        table.add_column(col, justify="right" if col == "value" else "left")
+        # fold: a long symbol or word wraps onto the next line instead of being cut with '…' ("friction_smoot…")
+        table.add_column(col, justify="right" if col == "value" else "left", overflow="fold")
     for k, r in rows.items():
         table.add_row(
             k, fmt(r["value"]), r["unit"], r["description"], r["source"] + (" (assumed)" if r["assumed"] else "")

@@ -184,9 +184,9 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
 
     def rows_table(name: str, items: list[tuple[str, Any]]):
         t = Table(title=name or None, show_header=True, title_justify="left")
-        t.add_column("quantity")
-        t.add_column("value", justify="right")
-        t.add_column("unit")
+        t.add_column("quantity", overflow="fold")  # fold: a long key or path wraps, never cut with '…'
+        t.add_column("value", justify="right", overflow="fold")
+        t.add_column("unit", overflow="fold")
         for k, v in items:
             number = isinstance(v, (int, float)) and not isinstance(v, bool)
             t.add_row(k, fmt(v), key_unit(k.rsplit(".", 1)[-1]) if number else "")
@@ -217,8 +217,25 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
             for x in v:
                 x = x if isinstance(x, dict) else {cols[0]: x}
                 t.add_row(*(fmt(x.get(c, "")) for c in cols))
-            tables.append(t)
+            if _fits(t):
+                tables.append(t)
+            else:  # too wide for the terminal: rich would cut every number ("13.…"); a table per item instead
+                for i, x in enumerate(v, 1):
+                    x = x if isinstance(x, dict) else {cols[0]: x}
+                    first = next(iter(x.values()), "")
+                    label = f"{i}" + (f" ({first})" if isinstance(first, str) and first else "")
+                    tables.append(rows_table(f"{name} {label}", flat("", x) or [("(none)", "")]))
     return tables
+
+
+def _fits(table) -> bool:
+    """Whether a rich table fits the terminal's width at its widest cells (else rich cuts them with '…')."""
+    from rich.console import Console
+    from rich.measure import Measurement
+
+    console = Console()
+    wide = console.options.update(max_width=1_000_000)  # measured unclipped: rich clips to the terminal otherwise
+    return Measurement.get(console, wide, table).maximum <= console.width
 
 
 def _nested(v) -> bool:
