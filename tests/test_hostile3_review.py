@@ -374,6 +374,17 @@ REFUSALS = [
     (["fmu", "export", "-p", QC, "--set", "bogus=3", "-o", "{d}/new_f.fmu"], "unknown parameter 'bogus'"),
     (["fmu", "export", "-p", QC, "--set", "damper_map={d}/h2.csv", "-o", "{d}/new_f.fmu"], "the header must be"),
     (["fmu", "export", "-p", "nope", "-o", "{d}/new_f.fmu"], "unknown preset 'nope'"),
+    (["fmu", "export", "-p", RIG, "--set", "ocv_table={d}/ocvbom.csv", "-o", "{d}/new_f.fmu"], "electrical-chain"),
+    (["fmu", "export", "-p", RIG, "--set", "f_pwm=20000", "-o", "{d}/new_f.fmu"], "electrical-chain"),
+    (["fmu", "export", "-p", QC, "--set", "F_c=50", "-o", "{d}/new_f.fmu"], "the FMU is linear"),
+    (["fmu", "export", "-p", QC, "--set", "stroke_max=0.1", "-o", "{d}/new_f.fmu"], "the FMU is linear"),
+    (["fmu", "export", "-p", QC, "--set", "transmission=rectifier", "-o", "{d}/new_f.fmu"], "the FMU is linear"),
+    (["fmu", "export", "-p", SEDAN, "--model", "half", "--set", "c_e=2000", "-o", "{d}/new_f.fmu"], "did you mean"),
+    (["fmu", "export", "-p", SEDAN, "--set", "damper_map_f={d}/map.csv", "-o", "{d}/new_f.fmu"], "linear dampers"),
+    (["fmu", "export", "-p", QC, "--step-size", "inf", "-o", "{d}/new_f.fmu"], "step_size must be a number > 0 s"),
+    (["fmu", "export", "-p", QC, "-o", "{d}/new_f.fmu "], "must end in .fmu"),
+    (["fmu", "export", "-p", "wang_hybrid", "--tire-damping-frequency", "nan", "-o", "{d}/new_f.fmu"], "> 0 Hz"),
+    (["fmu", "export", "-p", "wang_hybrid", "--tire-damping-frequency", "-1", "-o", "{d}/new_f.fmu"], "> 0 Hz"),
 ]
 
 
@@ -615,6 +626,25 @@ def test_half_car_random_sweep_with_seat_is_random(d):
         )
         assert rel(row.power_motor_w, r["power_motor_w"]) < 1e-6  # the sweep's 201-point grid vs refined: 1e-6
         assert rel(row.body_acceleration_wk_rms, r["body_acceleration_wk_rms"]) < 1e-6
+
+
+@pytest.mark.parametrize("preset, name", [(QC, "c_e"), (SEDAN, "c_e_f")])
+def test_lightly_damped_random_sweep_is_random(d, tmp_path, preset, name):
+    # oracle: `random` (the refined spectral grid) at c_e = 30 N·s/m (a lightly damped corner) and 1500 N·s/m;
+    # the sweep's grid agrees to 5.4e-7 measured: 1e-5
+    sweep_file = tmp_path / "light.toml"
+    sweep_file.write_text(
+        f'preset = "{preset}"\nanalysis = "random_road"\n[design]\nmethod = "grid"\n[design.parameters]\n'
+        f'{name} = {{ values = [30.0, 1500.0] }}\n[random_road]\nroad_class = "C"\nspeed_m_s = 20.0\n'
+        'outputs = ["power_motor_w", "body_acceleration_rms", "tire_load_rms"]\n'
+    )
+    res = runner.invoke(app, ["sweep", str(sweep_file), "--serial", "--no-report", "-o", str(tmp_path / "o"), "--json"])
+    assert res.exit_code == 0, res.output
+    rows = pd.concat(pd.read_parquet(p) for p in sorted((tmp_path / "o" / "data").glob("*.parquet")))
+    for v, row in zip((30.0, 1500.0), rows.sort_values("design").itertuples(), strict=True):
+        r = run_json("random", "-p", preset, "-c", "C", "-u", "20", "--set", f"{name}={v}")
+        for k in ("power_motor_w", "body_acceleration_rms", "tire_load_rms"):
+            assert rel(getattr(row, k), r[k]) < 1e-5, (v, k)
 
 
 def test_quarter_car_sweep_on_a_bom_profile_is_simulate(d):
