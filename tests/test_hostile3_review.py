@@ -565,6 +565,16 @@ def test_half_car_on_identical_tracks_harvests_what_the_full_car_does():
     assert rel(h["power_motor_w"], f["power_motor_w"]) < 1e-9
 
 
+def test_half_car_on_independent_tracks_takes_half_the_power_of_identical_ones():
+    # oracle: the half car runs on the mean of two tracks; of two independent tracks of PSD S the mean has S/2 at
+    # both axles (the wheelbase delay acts on both alike): powers halve, RMS values scale by 1/√2 (1e-12)
+    a = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "half", "--tracks", "independent")
+    b = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "half", "--tracks", "identical")
+    assert rel(a["power_motor_w"], 0.5 * b["power_motor_w"]) < 1e-12
+    for k in ("body_acceleration_rms", "pitch_acceleration_rms", "body_acceleration_wk_rms"):
+        assert rel(a[k], b[k] / 2**0.5) < 1e-12, k
+
+
 def test_full_car_seat_is_the_api_s():
     # oracle: the API's spectral statistics at the same seat (the CLI is a thin layer; 1e-12)
     from regensus.analysis.vehicle import vehicle_random_road_statistics
@@ -735,15 +745,12 @@ def test_fmu_export_writes_the_model_asked(d, preset, model):
         assert "modelDescription.xml" in z.namelist()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="route runs a quarter car on a 3-column profile's left track and drops the "
-    "right one silently (theory §9.6); simulate and sweeps refuse the same file for a quarter car "
-    "('has 3 columns ... give one track'): the seam disagrees; left for the route's owner",
-)
 def test_route_quarter_car_on_two_different_tracks_is_refused_as_simulate(d):
+    # reproducer: route ran a quarter car on a 3-column profile's left track and dropped the right one silently,
+    # where simulate refuses the file for a quarter car; identical tracks (no data lost) still run
     line = run_error("route", str(d / "r_p_left.toml"), "-p", QC)
-    assert "3 columns" in line
+    assert "left and right tracks differ" in line and "segment 1" in line
+    assert run_json("route", str(d / "r_p_left.toml"), "-p", SEDAN)["energy_wh"] > 0
 
 
 @pytest.mark.xfail(

@@ -697,6 +697,12 @@ def _check_rate(model, fs: float, max_frequency_hz: float, what: str) -> None:
 
 def _run_profile(model, seg: ProfileSegment, fs: float, static) -> SegmentResult:
     d, h = seg.distance_m, seg.heights_m
+    if not isinstance(model, Vehicle) and not np.array_equal(h[:, 0], h[:, 1]):  # the right track was dropped
+        raise SettingsError(
+            "the profile's left and right tracks differ, and a quarter car runs on one track: give the profile as "
+            "distance, height (the track to run on), as simulate takes it, or choose a vehicle preset "
+            "(generic_sedan, generic_sedan_emd)"
+        )
     T = seg.length_m / seg.speed_m_s
     # the bounds and the plausibility of simulate's profiles: half the largest peak-to-peak height of a track
     amplitude = 0.5 * float(np.max(np.ptp(h, axis=0)))
