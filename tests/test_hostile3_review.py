@@ -59,6 +59,9 @@ def d(tmp_path_factory) -> Path:
     (root / "map.csv").write_text("velocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
     (root / "mapbom.csv").write_bytes(b"\xef\xbb\xbfvelocity_m_s,force_n\n-1,-1000\n0,0\n1,1000\n")
     (root / "map3.csv").write_text("velocity_m_s,force_n,x\n-1,-1000,0\n0,0,0\n1,1000,0\n")
+    (root / "mapsemi.csv").write_text("velocity_m_s;force_n\n-1;-1000\n0;0\n1;1000\n")
+    (root / "mapdesc.csv").write_text("velocity_m_s,force_n\n1,1000\n0,0\n-1,-1000\n")
+    (root / "mapneg.csv").write_text("velocity_m_s,force_n\n-1,1000\n0,0\n1,-1000\n")
     (root / "ocvbom.csv").write_bytes(b"\xef\xbb\xbfsoc,ocv_v\n0,10\n1,14\n")
     (root / "ocv3.csv").write_text("soc,ocv_v,x\n0,10,1\n1,14,1\n")
     (root / "afile").write_text("x\n")
@@ -93,6 +96,8 @@ def d(tmp_path_factory) -> Path:
         "s_v_rr_half": f'preset = "{SEDAN}"\nanalysis = "random_road"\n' + grid_v + "[random_road]\n"
         'road_class = "C"\nspeed_m_s = 20.0\nmodel = "half"\ntracks = "identical"\nseat_position_m = [0.3, 0.0]\n'
         'outputs = ["power_motor_w", "body_acceleration_wk_rms", "pitch_acceleration_rms"]\n',
+        "s_v_rr_seatoff": f'preset = "{SEDAN}"\nanalysis = "random_road"\n' + grid_v + "[random_road]\n"
+        'road_class = "C"\nspeed_m_s = 20.0\nseat_position_m = [0.3, 5.0]\n',
         "s_q_rr_seat": f'preset = "{QC}"\nanalysis = "random_road"\n' + grid_q + "[random_road]\n"
         'road_class = "C"\nspeed_m_s = 20.0\nseat_position_m = [0.3, 0.0]\n',
         "s_q_rr_model": f'preset = "{QC}"\nanalysis = "random_road"\n' + grid_q + "[random_road]\n"
@@ -329,6 +334,59 @@ REFUSALS = [
     (["response", "-p", QC, "--points", "1", "-o", NEW], "--points >= 2"),
     (["response", "-p", QC, "--set", "m_s=-1", "-o", NEW], "m_s = -1.0 is invalid"),
     (["response", "-p", SEDAN, "-o", NEW], "takes a quarter car"),
+    # the list of commands that take a vehicle named neither study vehicle nor fmu export
+    (["harmonic", "-p", "generic_sedan", "-f", "2", "-a", "0.01"], "sweep / study vehicle / fmu export`"),
+    (["loop", "-p", "generic_sedan", "-f", "2", "-a", "0.01"], "study vehicle / fmu export"),
+    (["sensitivity", "-p", "generic_sedan", "-o", NEW], "study vehicle / fmu export"),
+    (["sweep", "{d}/s_v_rr_seatoff.toml", "--serial", "--no-report", "-o", NEW], "is off the body"),
+    (
+        [
+            "simulate",
+            "-p",
+            QC,
+            "--set",
+            "damper_map={d}/mapsemi.csv",
+            "--set",
+            "c_s=0",
+            "--road",
+            "sine:2:0.01",
+            "-t",
+            "1",
+        ],
+        "separated by ';'",
+    ),
+    (
+        [
+            "simulate",
+            "-p",
+            QC,
+            "--set",
+            "damper_map={d}/mapdesc.csv",
+            "--set",
+            "c_s=0",
+            "--road",
+            "sine:2:0.01",
+            "-t",
+            "1",
+        ],
+        "strictly increasing",
+    ),
+    (
+        [
+            "simulate",
+            "-p",
+            QC,
+            "--set",
+            "damper_map={d}/mapneg.csv",
+            "--set",
+            "c_s=0",
+            "--road",
+            "sine:2:0.01",
+            "-t",
+            "1",
+        ],
+        "a passive damper only brakes",
+    ),
     (["response", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
     (["study", "vehicle", "-p", SEDAN, "-o", "{d}/afile"], "exists and is not a folder"),
     (["study", "vehicle", "-p", SEDAN, "--speeds", "0", "-o", NEW], "speeds > 0"),

@@ -97,7 +97,7 @@ def assignments(sets: Optional[list[str]]) -> dict[str, Any]:
 
 
 #: the commands that take a vehicle preset (half and full car)
-VEHICLE_COMMANDS = ("presets", "modes", "random", "simulate", "route", "sweep")
+VEHICLE_COMMANDS = ("presets", "modes", "random", "simulate", "route", "sweep", "study vehicle", "fmu export")
 
 ModelOpt = typer.Option(
     "full",
