@@ -75,6 +75,18 @@ def d(tmp_path_factory) -> Path:
         "r_p_bom": f'title = "p"\n[[segment]]\nprofile = "{root}/h2bom.csv"\nspeed_m_s = 8.0\n',
         "r_p_left": f'title = "p"\n[[segment]]\nprofile = "{root}/left.csv"\nspeed_m_s = 8.0\n',
     }
+    (root / "trace.csv").write_bytes(b"\xef\xbb\xbftime_s,speed_m_s\r\n0,0\r\n10,10\r\n20,10\r\n")
+    routes.update(
+        {
+            "r_t_50": f'title = "t"\nsample_rate_hz = 50.0\n[[segment]]\nspeed_trace = "{root}/trace.csv"\n'
+            'road_class = "B"\n',
+            "r_cons": 'title = "t"\nconsumption_wh_per_km = -5\n' + iso,
+            "r_seg_tracks": 'title = "t"\n' + iso + 'tracks = "independent"\n',
+            "r_seg_seed": 'title = "t"\n' + iso + "seed = 3\n",
+            "r_seed": 'title = "t"\nseed = 3\n' + iso,
+            "r_p_len": f'title = "p"\n[[segment]]\nprofile = "{root}/h2.csv"\nspeed_m_s = 8.0\nlength_m = 40.0\n',
+        }
+    )
     for name, text in routes.items():
         (root / f"{name}.toml").write_text(text)
     grid_q = '[design]\nmethod = "grid"\n[design.parameters]\nc_e = { values = [1000.0, 2000.0] }\n'
@@ -206,6 +218,13 @@ REFUSALS = [
     (["route", "{d}/r_p_50.toml", "-p", SEDAN, "--model", "half"], "at least 160 Hz: set sample_rate_hz"),
     (["route", "{d}/r_iso_rate.toml", "-p", SEDAN], "'sample_rate_hz' (the time step of profile"),
     (["study", "vehicle", "-p", SEDAN, "--route", "{d}/r_p_low.toml", "-o", NEW], "greater than or equal to 50"),
+    (["route", "{d}/r_t_50.toml", "-p", QC], "at least 56.6 Hz: set sample_rate_hz"),
+    (["route", "{d}/r_t_50.toml", "-p", SEDAN, "--model", "half"], "at least 56.6 Hz: set sample_rate_hz"),
+    (["route", "{d}/r_cons.toml", "-p", QC], "consumption_wh_per_km: Input should be greater than 0"),
+    (["route", "{d}/r_seg_tracks.toml", "-p", QC], "a quarter car (one track) does not read"),
+    (["route", "{d}/r_seg_seed.toml", "-p", SEDAN], "'seed' is not read by an ISO segment"),
+    (["route", "{d}/r_seed.toml", "-p", SEDAN], "'seed' (the seeds of the speed-trace"),
+    (["route", "{d}/r_p_len.toml", "-p", SEDAN], "'length_m' is not read by a profile segment"),
     # CSV roads: 3 columns on one track, UTF-16, wrong speed, missing, a folder
     (["simulate", "-p", QC, "--road", "csv:{d}/h3.csv:8", "-t", "2"], "has 3 columns"),
     (["simulate", "-p", QC, "--road", "csv:{d}/h3bom.csv:8", "-t", "2"], "has 3 columns"),
@@ -605,6 +624,13 @@ def test_route_iso_segment_is_random_times_its_duration(d, preset, model):
     extra = ["--model", model] if model else []
     r = run_json("route", str(d / "r_iso.toml"), "-p", preset, *extra)
     p = run_json("random", "-p", preset, "-c", "C", "-u", "20", *extra)
+    assert rel(r["energy_wh"], p["power_motor_w"] * 50.0 / 3600.0) < 1e-9
+
+
+def test_route_iso_segment_tracks_are_random_s_tracks(d):
+    # oracle: a segment's own tracks = `random --tracks` of the half car, times its 50 s (1e-9)
+    r = run_json("route", str(d / "r_seg_tracks.toml"), "-p", SEDAN, "--model", "half")
+    p = run_json("random", "-p", SEDAN, "-c", "C", "-u", "20", "--model", "half", "--tracks", "independent")
     assert rel(r["energy_wh"], p["power_motor_w"] * 50.0 / 3600.0) < 1e-9
 
 
