@@ -912,3 +912,18 @@ def test_human_tables_cut_no_value(d, args):
     res = runner.invoke(app, fill(args, d))
     assert res.exit_code == 0, res.output
     assert "…" not in res.stdout, res.stdout
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="a resumed sweep with nothing left to compute reports no warnings: the sample-rate warning of its "
+    "time-domain runs is raised inside each run (chunks.py), so the JSON of the rerun says warnings=[] for a "
+    "dataset computed at a lossy rate; raising the check once from the spec needs the road and the car's wheel "
+    "hop there (not a small change): left",
+)
+def test_resumed_sweep_repeats_its_settings_warning(d, tmp_path):
+    args = ["sweep", str(d / "s_q_sine.toml"), "--serial", "--no-report", "-o", str(tmp_path / "o"), "--json"]
+    first = runner.invoke(app, args)
+    assert first.exit_code == 0 and any("about 86.1%" in w for w in json.loads(first.stdout)["warnings"])
+    again = runner.invoke(app, args)
+    assert again.exit_code == 0 and any("about 86.1%" in w for w in json.loads(again.stdout)["warnings"])
