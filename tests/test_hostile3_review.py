@@ -84,6 +84,7 @@ def d(tmp_path_factory) -> Path:
             "r_seg_tracks": 'title = "t"\n' + iso + 'tracks = "independent"\n',
             "r_seg_seed": 'title = "t"\n' + iso + "seed = 3\n",
             "r_seed": 'title = "t"\nseed = 3\n' + iso,
+            "r_p_huge": f'title = "p"\nsample_rate_hz = 1e9\n[[segment]]\nprofile = "{root}/h2.csv"\nspeed_m_s = 8.0\n',
             "r_p_len": f'title = "p"\n[[segment]]\nprofile = "{root}/h2.csv"\nspeed_m_s = 8.0\nlength_m = 40.0\n',
         }
     )
@@ -100,6 +101,7 @@ def d(tmp_path_factory) -> Path:
         "s_q_csv3": td_q + f'road = "csv:{root}/h3.csv:8"\n',
         "s_q_csvbom": td_q + f'road = "csv:{root}/h2bom.csv:8"\nsample_rate_hz = 1000.0\n',
         "s_q_tdf": td_q + 'road = "sine:3:0.01"\nsample_rate_hz = 500.0\ntire_damping_frequency_hz = 7.0\n',
+        "s_q_huge": td_q + 'road = "sine:3:0.01"\nsample_rate_hz = 1e9\n',
         "s_q_tracks": td_q + 'road = "iso:C:20:1"\ntracks = "identical"\n',
         "s_q_model": td_q + 'road = "iso:C:20:1"\nmodel = "half"\n',
         "s_v_half": td_v + 'road = "iso:C:20:2"\nsample_rate_hz = 1000.0\nmodel = "half"\ntracks = "independent"\n',
@@ -293,6 +295,13 @@ REFUSALS = [
     (["sweep", "{d}/s_q_low.toml", "--serial", "--no-report", "-o", NEW], "at least 113.2 Hz"),
     (["sweep", "{d}/s_v_low.toml", "--serial", "--no-report", "-o", NEW], "at least 80 Hz"),
     (["sweep", "{d}/s_q_csv3.toml", "--serial", "--no-report", "-o", NEW], "has 3 columns"),
+    (["sweep", "{d}/s_q_huge.toml", "--serial", "--no-report", "-o", NEW], "2 s x 1e+09 Hz per run"),
+    (
+        ["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "10", "--sample-rate", "1e9", "-o", NEW],
+        "more than 200000000",
+    ),
+    (["simulate", "-p", SEDAN, "--road", "iso:C:20:1", "-t", "10", "--sample-rate", "1e9"], "more than 200000000"),
+    (["route", "{d}/r_p_huge.toml", "-p", SEDAN], "less than or equal to 20000"),
     (["sweep", "{d}/s_q_tracks.toml", "--serial", "--no-report", "-o", NEW], "time_domain.tracks is for vehicle"),
     (["sweep", "{d}/s_q_model.toml", "--serial", "--no-report", "-o", NEW], "time_domain.model is for vehicle"),
     (["sweep", "{d}/s_h_rate.toml", "--serial", "--no-report", "-o", NEW], "harvester.sample_rate_hz: unknown key"),

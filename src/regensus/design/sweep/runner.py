@@ -364,7 +364,14 @@ def run_sweep(
             f"{min(spec.effective_chunk_size, spec.n_designs)} designs"
             f"{' and the whole Latin-hypercube sample' if spec.design.method == 'lhs' else ''} each)",
             "lower chunk_size, --workers or n_samples"
-            + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else ""),
+            + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else "")
+            # a time-domain run holds its steps whatever the chunk: 1e9 Hz x 2 s asked 745 GiB for "chunk_size"
+            + (
+                f", or time_domain.duration_s x sample_rate_hz ({spec.time_domain.duration_s:g} s x "
+                f"{spec.time_domain.sample_rate_hz:g} Hz per run)"
+                if spec.analysis == "time_domain"
+                else ""
+            ),
         )
     fresh = not Path(out).exists()
     out = output_folder(out, "sweep output folder").resolve()
