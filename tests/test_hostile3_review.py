@@ -668,6 +668,33 @@ def test_half_car_on_independent_tracks_takes_half_the_power_of_identical_ones()
         assert rel(a[k], b[k] / 2**0.5) < 1e-12, k
 
 
+def test_half_car_modes_are_the_full_car_s_symmetric_ones():
+    # oracle: the left/right-symmetric full car's heave, pitch and in-phase wheel hops do not couple to roll or axle
+    # tramp, so they are the half car's modes (frequencies and damping ratios, 1e-12)
+    h = run_json("modes", "-p", SEDAN, "--model", "half")
+    f = run_json("modes", "-p", SEDAN)
+    pairs = [
+        ("heave", "heave"),
+        ("pitch", "pitch"),
+        ("wheel_hop_f", "wheel_hop_front"),
+        ("wheel_hop_r", "wheel_hop_rear"),
+    ]
+    for hn, fn in pairs:
+        i, j = h["mode_names"].index(hn), f["mode_names"].index(fn)
+        assert rel(h["natural_frequencies_hz"][i], f["natural_frequencies_hz"][j]) < 1e-12, hn
+        assert rel(h["damping_ratios"][i], f["damping_ratios"][j]) < 1e-12, hn
+
+
+def test_seat_y_does_nothing_without_roll_and_the_half_car_agrees():
+    # oracle: on identical tracks the symmetric full car does not roll, so a seat's y changes nothing and the
+    # full car's Wk at (x, y) is the half car's at x (1e-12)
+    base = ("random", "-p", SEDAN, "-c", "C", "-u", "20", "--tracks", "identical", "--seat")
+    a = run_json(*base, "0.3,0")["body_acceleration_wk_rms"]
+    b = run_json(*base, "0.3,0.5")["body_acceleration_wk_rms"]
+    c = run_json(*base, "0.3,0", "--model", "half")["body_acceleration_wk_rms"]
+    assert rel(b, a) < 1e-12 and rel(c, a) < 1e-12
+
+
 def test_full_car_seat_is_the_api_s():
     # oracle: the API's spectral statistics at the same seat (the CLI is a thin layer; 1e-12)
     from regensus.analysis.vehicle import vehicle_random_road_statistics
