@@ -963,3 +963,16 @@ def test_resumed_sweep_repeats_its_settings_warning(d, tmp_path):
     assert first.exit_code == 0 and any("about 86.1%" in w for w in json.loads(first.stdout)["warnings"])
     again = runner.invoke(app, args)
     assert again.exit_code == 0 and any("about 86.1%" in w for w in json.loads(again.stdout)["warnings"])
+
+
+@pytest.mark.parametrize("preset, road", [(QC, "sine:3:0.01"), (SEDAN, "bump:0.05:0.5:10")])
+def test_rerun_in_the_other_format_leaves_one_time_series(tmp_path, preset, road):
+    # reproducer: parquet, then --format csv into the same --output left both files, the parquet an earlier run's
+    out = tmp_path / "o"
+    base = ["simulate", "-p", preset, "--road", road, "-t", "1", "-o", str(out)]
+    run_json(*base)
+    d = run_json(*base, "--set", "c_e_f=2000" if preset == SEDAN else "c_e=2000", "--format", "csv")
+    assert (out / "simulation.csv").exists() and not (out / "simulation.parquet").exists()
+    assert d["timeseries"] == str(out / "simulation.csv")
+    run_json(*base)
+    assert (out / "simulation.parquet").exists() and not (out / "simulation.csv").exists()

@@ -504,8 +504,9 @@ def check_format(fmt: str) -> None:
 
 
 def write_timeseries(df, stem: Path, fmt: str) -> dict:
-    """Write the time series ``df`` as ``stem.parquet`` (or ``stem.csv`` for ``fmt == "csv"``); returns the JSON
-    keys: ``timeseries`` (the path written), ``format``, and ``csv`` (the CSV path, or None for Parquet)."""
+    """Write the time series ``df`` as ``stem.parquet`` (or ``stem.csv`` for ``fmt == "csv"``), removing the
+    other format's file of the same stem (a previous run's series, which would contradict this one); returns the
+    JSON keys: ``timeseries`` (the path written), ``format``, and ``csv`` (the CSV path, or None for Parquet)."""
     from regensus.files import output_folder
 
     path = output_folder(stem.parent, "--output") / stem.with_suffix(f".{fmt}").name  # created now, when written
@@ -513,6 +514,8 @@ def write_timeseries(df, stem: Path, fmt: str) -> dict:
         df.to_csv(path, index=False)
     else:  # noisy float64 signals: byte-stream split + zstd, no dictionary (3.4x smaller than CSV, 50x faster)
         df.to_parquet(path, index=False, compression="zstd", use_dictionary=False, use_byte_stream_split=True)
+    # a run with --format csv after one without left simulation.parquet of the earlier run beside the new CSV
+    path.with_suffix(".parquet" if fmt == "csv" else ".csv").unlink(missing_ok=True)
     return {"csv": str(path) if fmt == "csv" else None, "timeseries": str(path), "format": fmt}
 
 
