@@ -165,7 +165,12 @@ def vehicle_study(
     model_name: str = ModelOpt,
     classes: str = typer.Option("ABCD", "--classes", help="ISO 8608 road classes, e.g. ABCD"),
     speeds: str = typer.Option("36,72,108", "--speeds", help="speeds [km/h], comma-separated"),
-    tracks: str = typer.Option("isotropic", "--tracks", help="left/right tracks: isotropic | identical | independent"),
+    tracks: str = typer.Option(
+        "isotropic",
+        "--tracks",
+        help="left/right tracks of the spectral tables and the time-domain check: isotropic | identical | "
+        "independent (a --route keeps its file's tracks, isotropic when it names none)",
+    ),
     duration: float = typer.Option(60.0, "--duration", "-t", help="time-domain check on class C at 72 km/h [s]"),
     output: Path = typer.Option(Path("out/vehicle-study"), "--output", "-o", help="folder for the report"),
     as_json: bool = JsonOpt,
@@ -211,7 +216,7 @@ def law_study(
     laws: Optional[str] = typer.Option(
         None,
         "--laws",
-        help="comma-separated laws (skyhook:2500,add:4000,max-harvest,…); default the study's grid of 15",
+        help="comma-separated laws, e.g. skyhook:2500,add:4000,max-harvest; default the study's grid of 15",
     ),
     duration: float = typer.Option(60.0, "--duration", "-t", help="simulated time per law [s]"),
     c_min: float = typer.Option(0.0, "--c-min", help="least damping a law may give [N·s/m]"),
