@@ -1,6 +1,10 @@
 """Shared helpers of the CLI tests: run a command through typer's runner."""
 
+import contextlib
+import io
 import json
+import sys
+from unittest import mock
 
 from typer.testing import CliRunner
 
@@ -23,3 +27,18 @@ def run_error(*args):
     lines = [ln for ln in res.stderr.strip().splitlines() if ln]
     assert len(lines) == 1 and "Traceback" not in res.output, res.stderr
     return lines[0]
+
+
+def run_main(args: list[str]) -> tuple[int, str, str]:
+    """``regensus ARGS`` in-process through the console entry point (whose usage errors are one line)."""
+    from regensus.cli.app import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code: object = 0
+    with mock.patch.object(sys, "argv", ["regensus", *args]), contextlib.redirect_stdout(out):
+        with contextlib.redirect_stderr(err):
+            try:
+                main()
+            except SystemExit as e:
+                code = e.code
+    return (code if isinstance(code, int) else 1), out.getvalue(), err.getvalue()

@@ -8,20 +8,17 @@ a crash.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import os
 import shutil
-import sys
 import zipfile
-from unittest import mock
 
 import pytest
 from typer.testing import CliRunner
 
 import regensus as rs
+from cli_helpers import run_main
 from regensus.cli import app
 
 runner = CliRunner()
@@ -95,21 +92,6 @@ def paths(tmp_path):
         return [str(tmp_path / "out.fmu") if a == "OUT" else a.replace("TMP", str(tmp_path)) for a in args]
 
     return sub
-
-
-def run_main(args: list[str]) -> tuple[int, str, str]:
-    """``regensus ARGS`` in-process through the console entry point (whose usage errors are one line)."""
-    from regensus.cli.app import main
-
-    out, err = io.StringIO(), io.StringIO()
-    code: object = 0
-    with mock.patch.object(sys, "argv", ["regensus", *args]), contextlib.redirect_stdout(out):
-        with contextlib.redirect_stderr(err):
-            try:
-                main()
-            except SystemExit as e:
-                code = e.code
-    return (code if isinstance(code, int) else 1), out.getvalue(), err.getvalue()
 
 
 @pytest.mark.parametrize("args, needle", [c[1:] for c in REFUSED], ids=[c[0] for c in REFUSED])

@@ -30,25 +30,22 @@ how many examples were refused and answered per property.
 from __future__ import annotations
 
 import atexit
-import contextlib
 import dataclasses
 import functools
-import io
 import json
 import math
 import os
 import shutil
-import sys
 import tempfile
 import warnings
 from pathlib import Path
-from unittest import mock
 
 import numpy as np
 from hypothesis import HealthCheck, Phase, event, example, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
+from cli_helpers import run_main
 from regensus.errors import PlausibilityWarning, RegensusError
 from regensus.parameters.electrical import electrical_names
 from regensus.parameters.suspension import parameter_names
@@ -799,21 +796,6 @@ def walk_json(obj, path: str = "$") -> None:
             walk_json(v, f"{path}[{i}]")
     elif isinstance(obj, float):
         assert math.isfinite(obj), f"JSON {path} = {obj}"
-
-
-def run_main(args: list[str]) -> tuple[int, str, str]:
-    """``regensus ARGS`` through the console entry point (its usage errors are one line)."""
-    from regensus.cli.app import main
-
-    out, err = io.StringIO(), io.StringIO()
-    code: object = 0
-    with mock.patch.object(sys, "argv", ["regensus", *args]), contextlib.redirect_stdout(out):
-        with contextlib.redirect_stderr(err):
-            try:
-                main()
-            except SystemExit as e:
-                code = e.code
-    return (code if isinstance(code, int) else 1), out.getvalue(), err.getvalue()
 
 
 def error_lines(stderr: str, args: list[str]) -> None:

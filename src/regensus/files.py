@@ -26,28 +26,7 @@ def read_toml(path: str | Path, kind: str) -> dict:
     if not isinstance(path, (str, Path)):
         raise InputFileError(f"a {kind} file must be given as a path, got {type(path).__name__}")
     p = Path(path)
-    try:
-        if not p.exists():
-            raise InputFileError(f"{kind} file '{p}' does not exist")
-        if not p.is_file():
-            raise InputFileError(f"{kind} file '{p}' is not a regular file: give the path of a TOML file")
-        size = p.stat().st_size
-        if size > MAX_TOML_BYTES:
-            raise InputFileError(
-                f"{kind} file '{p}' is {size / 2**20:.0f} MiB, more than the {MAX_TOML_BYTES / 2**20:.0f} MiB "
-                f"a {kind} file may have: is it the right file?"
-            )
-        with p.open("rb") as f:
-            raw = f.read(MAX_TOML_BYTES + 1)
-        if len(raw) > MAX_TOML_BYTES:  # grew while being read
-            raise InputFileError(f"{kind} file '{p}' is larger than {MAX_TOML_BYTES / 2**20:.0f} MiB")
-        text = raw.decode("utf-8-sig")  # a byte-order mark (Notepad, spreadsheets) is not TOML
-    except InputFileError:
-        raise
-    except OSError as e:
-        raise InputFileError(f"cannot read {kind} file '{p}': {e.strerror or type(e).__name__}") from None
-    except UnicodeDecodeError as e:
-        raise InputFileError(f"{kind} file '{p}' is not UTF-8 text (byte {e.start}): save it as UTF-8") from None
+    text = read_text(p, f"{kind} file", MAX_TOML_BYTES, "a TOML file", missing_hint="")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -160,7 +139,13 @@ def os_error_message(e: OSError, path: str | Path | None = None) -> str:
 _UTF8_BOM = b"\xef\xbb\xbf"
 
 
-def read_text(path: str | Path, kind: str, max_bytes: int, what: str = "a text CSV file") -> str:
+def read_text(
+    path: str | Path,
+    kind: str,
+    max_bytes: int,
+    what: str = "a text CSV file",
+    missing_hint: str = " (a route's paths are relative to the route file)",
+) -> str:
     """The text of the file ``path`` (a ``kind`` file, e.g. "road profile"), for the numeric readers.
 
     UTF-8 with or without a byte-order mark (the mark is dropped); raises
@@ -177,10 +162,7 @@ def read_text(path: str | Path, kind: str, max_bytes: int, what: str = "a text C
         raise InputFileError(f"the {kind} path is empty: give the path of {what}")
     try:
         if not p.exists():
-            raise InputFileError(
-                f"cannot read {kind} '{p}': it does not exist; check the path (a route's paths are relative to the "
-                "route file)"
-            )
+            raise InputFileError(f"cannot read {kind} '{p}': it does not exist; check the path{missing_hint}")
         if not p.is_file():
             raise InputFileError(f"{kind} '{p}' is not a regular file: give the path of {what}")
         size = p.stat().st_size
