@@ -873,19 +873,15 @@ def test_route_quarter_car_on_two_different_tracks_is_refused_as_simulate(d):
     assert run_json("route", str(d / "r_p_left.toml"), "-p", SEDAN)["energy_wh"] > 0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="`--model full` (or --tracks isotropic, --seat 0,0) typed on a quarter-car preset runs the quarter car "
-    "silently: refuse_vehicle_options compares with the default only. A fix (typer's parameter source, as "
-    "simulate's option_given) is one line per command, but test_vehicle_hostile.py::"
-    "test_vehicle_options_at_default_pass_on_quarter_car asserts the opposite on purpose: left for the lead",
-)
 @pytest.mark.parametrize(
     "args",
     [
         ["modes", "-p", QC, "--model", "full"],
         ["random", "-p", QC, "-c", "C", "-u", "20", "--model", "full"],
         ["simulate", "-p", QC, "--road", "sine:3:0.01", "-t", "1", "--model", "full"],
+        ["random", "-p", QC, "-c", "C", "-u", "20", "--tracks", "isotropic"],
+        ["random", "-p", QC, "-c", "C", "-u", "20", "--seat", "0,0"],
+        ["route", "examples/route_mixed.toml", "-p", QC, "--model", "full"],
     ],
 )
 def test_vehicle_option_typed_at_its_default_on_a_quarter_car_is_refused(args):

@@ -51,9 +51,10 @@ def test_vehicle_options_refused_on_quarter_car(args, flag):
     assert flag in line and "vehicle presets" in line and "li2019_car" in line, line
 
 
-def test_vehicle_options_at_default_pass_on_quarter_car():
-    # the defaults are not "given": a quarter-car run with them still works (and still has no 'model' key)
-    out = run_json("modes", "-p", "li2019_car", "--model", "full")
+def test_vehicle_options_left_out_pass_on_quarter_car():
+    # an option left out is not "given": a quarter-car run works and has no 'model' key; typed, even at its
+    # default, it is refused (tests/test_hostile3_review.py: a run refuses an option it does not read)
+    out = run_json("modes", "-p", "li2019_car")
     assert "model" not in out
 
 

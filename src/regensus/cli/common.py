@@ -113,12 +113,41 @@ def is_vehicle(preset: str) -> bool:
     return load_preset(preset).model == "vehicle"
 
 
+def option_given(ctx, name: str) -> bool:
+    """Whether the command's parameter ``name`` was given (on the command line or from the environment), not
+    left at its default (``ctx`` the command's :class:`typer.Context`, None outside a command line): an option
+    that equals its default can still be one a run does not read."""
+    if ctx is None:
+        return False
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name in ("COMMANDLINE", "ENVIRONMENT", "PROMPT")
+
+
+def flag_typed(flag: str) -> bool:
+    """Whether the option ``flag`` (e.g. ``--model``) of the running command was given (:func:`option_given`);
+    False outside a command line (an API call has no flags)."""
+    try:  # typer >= 0.2x runs its own copy of click; earlier versions run click itself
+        from typer._click.globals import get_current_context
+    except ImportError:
+        from click import get_current_context  # type: ignore[no-redef]
+
+    ctx = get_current_context(silent=True)
+    if ctx is None:
+        return False
+    return any(option_given(ctx, p.name) for p in ctx.command.params if flag in p.opts and p.name)
+
+
 def refuse_vehicle_options(preset: str, **given: tuple[Any, Any]) -> None:
     """:class:`SettingsError` when a vehicle-only option was given on a quarter-car ``preset``.
 
     ``given`` maps each option's flag name (``model="--model"`` style keys, underscores for dashes) to
-    ``(value, default)``; an option left at its default passes (its value is simply not used)."""
-    changed = [f"--{k.replace('_', '-')}" for k, (value, default) in given.items() if value != default]
+    ``(value, default)``; an option is given when its value differs from its default or when it was typed (at
+    its default value too: a run refuses an option it does not read, theory §8.10). An option left out passes."""
+    changed = [
+        f"--{k.replace('_', '-')}"
+        for k, (value, default) in given.items()
+        if value != default or flag_typed(f"--{k.replace('_', '-')}")
+    ]
     if changed and not is_vehicle(preset):
         from regensus.parameters.presets import preset_names
 

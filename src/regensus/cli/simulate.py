@@ -19,6 +19,7 @@ from regensus.cli.common import (
     emit,
     is_vehicle,
     model,
+    option_given,
     overrides,
     refuse_vehicle_options,
     vehicle,
@@ -276,16 +277,6 @@ def refuse_chain_options(fidelity, substeps, c_min: float, c_max: float, law: bo
     if not law and (c_min != 0.0 or c_max != DEFAULT_C_MAX):
         opt = "--c-min" if c_min != 0.0 else "--c-max"
         raise SettingsError(f"{opt} bounds a --control law, and none is given: add --control LAW or drop {opt}")
-
-
-def option_given(ctx, name: str) -> bool:
-    """Whether the command's parameter ``name`` was given (on the command line or from the environment), not
-    left at its default (``ctx`` the command's :class:`typer.Context`, None outside a command line): an option
-    that equals its default can still be one a run does not read."""
-    if ctx is None:
-        return False
-    source = ctx.get_parameter_source(name)
-    return source is not None and source.name in ("COMMANDLINE", "ENVIRONMENT", "PROMPT")
 
 
 def refuse_unread_chain_options(
