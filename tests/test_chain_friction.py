@@ -102,18 +102,25 @@ def test_fidelities_agree_with_friction():
 
 
 @pytest.mark.parametrize("fidelity", FIDELITIES)
-def test_no_friction_is_bit_for_bit_the_frictionless_chain(fidelity):
-    # oracle: the golden outputs recorded before the friction existed (tests/golden/simulate_<fidelity>.json, JSON
-    # floats exact): every value equal, bit for bit; the friction row exactly 0
+def test_no_friction_is_the_frictionless_chain(fidelity):
+    # oracles: (1) the golden outputs recorded before the friction existed (tests/golden/simulate_<fidelity>.json),
+    # at the golden files' tolerance for the chain commands (test_golden_cli.COMMAND_RTOL: 1e-5, since another
+    # CPU's kernels can move one branch decision of the chain); (2) in this process, F_c = 0 given explicitly is the
+    # default run bit for bit (the same kernels, the same inputs: on one machine identity is the property);
+    # the friction row exactly 0
+    from test_golden_cli import assert_matches
+
     name = f"simulate_{fidelity}"
     ref = json.loads((GOLDEN / f"{name}.json").read_text())
     duration = "1" if fidelity == "switched" else "2"
-    got = run_json(
-        "simulate", "--preset", "li2019_rig", "--road", "sine:3:0.008", "--control", "constant:1000",
-        "--fidelity", fidelity, "--duration", duration,
-    )  # fmt: skip
-    for key in ("power_in_w", "power_out_w", "equivalent_damping", "energy_residual_j", "energy_relative_residual"):
-        assert got[key] == ref[key]
+    args = ["simulate", "--preset", "li2019_rig", "--road", "sine:3:0.008", "--control", "constant:1000",
+            "--fidelity", fidelity, "--duration", duration]  # fmt: skip
+    got = run_json(*args)
+    keys = ("power_in_w", "power_out_w", "equivalent_damping", "energy_residual_j", "energy_relative_residual")
+    assert_matches({k: got[k] for k in keys}, {k: ref[k] for k in keys}, name)
+    explicit = run_json(*args, "--set", "F_c=0")
+    for key in keys:
+        assert explicit[key] == got[key]
     assert got["energy"]["friction"] == 0.0
 
 
