@@ -295,8 +295,9 @@ def test_road_given_in_time_is_a_four_post_rig_and_says_so(road):
     d = sim("--road", road, duration="4")
     assert d["wheelbase_delay_s"] is None and "every wheel in phase" in d["road"], d["road"]
     # oracle: in phase under every wheel on identical corners left and right: no roll, and the front corners'
-    # powers are equal (1e-9)
-    assert d["roll_acceleration_rms"] < 1e-8 * d["body_acceleration_rms"]
+    # powers are equal (1e-9). The roll left is rounding noise of the modal recursion, whose size depends on the
+    # BLAS kernel (1.8e-8 of the heave with OPENBLAS_CORETYPE=Prescott): 1e-6, far below any real roll
+    assert d["roll_acceleration_rms"] < 1e-6 * d["body_acceleration_rms"]
     c = d["corners"]
     assert c["fl"]["power_motor_mean_w"] == pytest.approx(c["fr"]["power_motor_mean_w"], rel=1e-9)
 
