@@ -68,7 +68,11 @@ class FmuExport:
             "outputs": [v.name for v in m.outputs],
             "parameters": {p.name: p.value for p in m.parameters},
             "parameter_units": {p.name: p.unit for p in m.parameters},
-            **({"fixed_at_export": {f"{k}_hz": v for k, v in m.fixed.items()}} if m.fixed else {}),
+            **(
+                {"fixed_at_export": {f"{k}_hz" if k.endswith("frequency") else k: v for k, v in m.fixed.items()}}
+                if m.fixed
+                else {}
+            ),
             "harvested_power": m.harvest_note,
         }
 
@@ -106,23 +110,21 @@ def _c_float(v: float) -> str:
     return repr(float(v))
 
 
-def c_source(model: FmuModel, guid: str, substeps: int) -> str:
-    """The FMU's C source for ``model``."""
-    text = TEMPLATE.read_text(encoding="utf-8")
+def c_source(model, guid: str, substeps: int) -> str:
+    """The FMU's C source for ``model`` (its template, ``template.c`` or ``template_chain.c``)."""
+    text = TEMPLATE.with_name(model.template).read_text(encoding="utf-8")
     pars = model.parameters
     subs = {
         "IDENT": model.identifier,
         "VERSION": __version__,
         "GUID": guid,
-        "NB": str(len(model.body_outputs)),
-        "NC": str(len(model.corners)),
         "NP": str(len(pars)),
         "PAR_NAMES": ", ".join(f'"{p.name}"' for p in pars),
         "PAR_LO": ", ".join(_c_float(p.lo) for p in pars),
         "PAR_HI": ", ".join(_c_float(p.hi) for p in pars),
         "PAR_START": ", ".join(_c_float(p.value) for p in pars),
-        "RATES": model.rates_c,
         "SUBSTEPS": str(substeps),
+        **model.c_subs(),
     }
     for k, v in subs.items():
         text = text.replace(f"@@{k}@@", v)
@@ -172,7 +174,7 @@ def model_description(model: FmuModel, guid: str, substeps: int, step_size: floa
     index += 1
     rows.append(
         f'    <ScalarVariable name="substeps" valueReference="0" causality="parameter" variability="tunable" '
-        f'initial="exact" description="exact first-order-hold substeps per communication step">\n'
+        f'initial="exact" description={q(model.substeps_note)}>\n'
         f'      <Integer start="{substeps}" min="1" max="{MAX_SUBSTEPS}"/>\n    </ScalarVariable>'
     )
     used = sorted(
@@ -183,13 +185,11 @@ def model_description(model: FmuModel, guid: str, substeps: int, step_size: floa
     units = []
     for name in used:
         exps = by_name[name]
-        base = " ".join(f'{k}="{v}"' for k, v in exps.items())
+        base = " ".join(f'{k}="{v}"' for k, v in exps.items() if k != "factor")
+        if "factor" in exps:
+            base += f' factor="{exps["factor"]}"'
         units.append(f"    <Unit name={q(name)}><BaseUnit {base}/></Unit>" if base else f"    <Unit name={q(name)}/>")
-    title = {"quarter": "quarter car", "half": "half car (pitch plane)", "full": "full car (7 DOF)"}[model.kind]
-    desc = (
-        f"regensus {title} {model.label}: linear model, exact first-order-hold stepping of the road "
-        f"(x_g + v_g·t inside a communication step); harvested power: {model.harvest_note}"
-    )
+    desc = model.describe()
     now = datetime.datetime.now(datetime.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
     outs = "\n".join(f'      <Unknown index="{i}"/>' for i in outputs_idx)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
@@ -286,6 +286,7 @@ def export_fmu(
     identifier: str | None = None,
     tire_damping_frequency: float | None = None,
     compiler: str | None = "auto",
+    electrical=None,
 ) -> FmuExport:
     """Write an FMI 2.0 co-simulation FMU of ``system`` to ``path``.
 
@@ -308,6 +309,11 @@ def export_fmu(
     compiler : str or None, default "auto"
         The C compiler for the binary: "auto" (``$CC`` or ``cc`` on the PATH), a command, or None for a
         sources-only FMU. With "auto" and no compiler found the export warns and writes sources only.
+    electrical : ElectricalParameters, optional
+        The harvesting chain of a quarter car (``electrical_parameters(preset)``): the FMU then runs the averaged
+        chain (PMSM, bridge, buck-boost, store and the damping controller, theory §3.2, §11.5) as regensus's averaged
+        model does, with the damping reference ``c_ref`` an input; ``substeps`` are then its least midpoint steps per
+        communication step (raised to keep each at most the ``step_max`` parameter).
 
     Returns
     -------
@@ -331,14 +337,24 @@ def export_fmu(
         stop_time = max(10.0, 10.0 * step_size) if math.isfinite(step_size) else 10.0
     p = _check_inputs(path, substeps, step_size, stop_time)
     assert step_size is not None and stop_time is not None  # _check_inputs refuses None
-    model = fmu_model(system, identifier, tire_damping_frequency)
+    if electrical is not None:
+        from regensus.fmu.chain import chain_model
+
+        if tire_damping_frequency is not None:
+            raise SettingsError(
+                "tire_damping_frequency freezes the linear model's c_t(f) law, and the harvesting chain takes a "
+                "constant c_t: leave it unset"
+            )
+        model = chain_model(system, electrical, identifier)
+    else:
+        model = fmu_model(system, identifier, tire_damping_frequency)
     headers = fmi_headers()
     key = hashlib.sha256(
         "|".join(
             [
                 model.identifier,
                 model.kind,
-                model.rates_c,
+                model.code,
                 repr([(q.name, q.value) for q in model.parameters]),
                 repr((substeps, float(step_size), float(stop_time))),  # the other start values of the XML
             ]

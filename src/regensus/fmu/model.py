@@ -48,6 +48,18 @@ UNITS: dict[str, tuple[str, dict[str, int]]] = {
     "N/A": ("N/A", {"kg": 1, "m": 1, "s": -2, "A": -1}),
     "Ω": ("Ohm", {"kg": 1, "m": 2, "s": -3, "A": -2}),
     "1": ("1", {}),
+    # the harvesting chain's (a "factor" scales to the SI base units)
+    "s": ("s", {"s": 1}),
+    "1/s": ("1/s", {"s": -1}),
+    "Hz": ("Hz", {"s": -1}),
+    "A": ("A", {"A": 1}),
+    "V": ("V", {"kg": 1, "m": 2, "s": -3, "A": -1}),
+    "H": ("H", {"kg": 1, "m": 2, "s": -2, "A": -2}),
+    "F": ("F", {"kg": -1, "m": -2, "s": 4, "A": 2}),
+    "C": ("C", {"s": 1, "A": 1}),
+    "A·h": ("A.h", {"s": 1, "A": 1, "factor": 3600}),
+    "N·m": ("N.m", {"kg": 1, "m": 2, "s": -2}),
+    "V·s/rad": ("V.s/rad", {"kg": 1, "m": 2, "s": -2, "A": -1}),
 }
 
 
@@ -110,6 +122,28 @@ class FmuModel:
             Variable("energy_harvested", "J", "∫ Σ harvested power dt since initialisation, exact per step"),
         ]
         return tuple(out)
+
+    def describe(self) -> str:
+        """The modelDescription's description."""
+        title = {"quarter": "quarter car", "half": "half car (pitch plane)", "full": "full car (7 DOF)"}[self.kind]
+        return (
+            f"regensus {title} {self.label}: linear model, exact first-order-hold stepping of the road "
+            f"(x_g + v_g·t inside a communication step); harvested power: {self.harvest_note}"
+        )
+
+    #: the Integer parameter's description
+    substeps_note = "exact first-order-hold substeps per communication step"
+
+    def c_subs(self) -> dict[str, str]:
+        """The model's substitutions into its C template."""
+        return {"NB": str(len(self.body_outputs)), "NC": str(len(self.corners)), "RATES": self.rates_c}
+
+    template = "template.c"
+
+    @property
+    def code(self) -> str:
+        """The generated model code (part of the GUID's key)."""
+        return self.rates_c
 
     def _suffixes(self) -> list[tuple[str, str]]:
         if self.kind == "quarter":
