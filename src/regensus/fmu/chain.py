@@ -64,6 +64,7 @@ class ChainModel:
                 "N·s/m",
                 f"damping reference c_eq of the controller, T_ref = ω c_ref/G² (held over the step; in [0, "
                 f"{MAX_REFERENCE_DAMPING:g}])",
+                C_REF_START,
             ),
         )
 

@@ -155,7 +155,7 @@ def model_description(model: FmuModel, guid: str, substeps: int, step_size: floa
 
     vr = 0
     for v in model.inputs:
-        var(v.name, vr, "input", "continuous", v.description, v.unit, start=0.0)
+        var(v.name, vr, "input", "continuous", v.description, v.unit, start=v.start)
         vr += 1
     for v in model.outputs:
         outputs_idx.append(var(v.name, vr, "output", "continuous", v.description, v.unit, initial="calculated"))

@@ -82,6 +82,7 @@ class Variable:
     name: str
     unit: str
     description: str
+    start: float = 0.0  #: an input's start value
 
 
 @dataclass
