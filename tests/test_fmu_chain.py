@@ -199,9 +199,13 @@ def test_chain_ledger_closes_inside_the_fmu(fmus):
     n = int(round(1.0 / h))
     t, g, s = _road(ROADS["iso"](), h, n)
     terms = [f"energy_{t.name}" for t in Ledger if t is not Ledger.load_resistor]
-    got = _fmpy(exp.path, t, g, s, [*terms, "energy_stored_change", "energy_residual", "energy_motor", "energy_harvested"])
+    got = _fmpy(
+        exp.path, t, g, s, [*terms, "energy_stored_change", "energy_residual", "energy_motor", "energy_harvested"]
+    )
     e = {k: got[k][-1] for k in got.dtype.names}
-    losses = sum(e[f"energy_{k}"] for k in ("screw_loss", "damper_cs", "tire_ct", "copper", "rectifier_diodes", "switch"))
+    losses = sum(
+        e[f"energy_{k}"] for k in ("screw_loss", "damper_cs", "tire_ct", "copper", "rectifier_diodes", "switch")
+    )
     losses += sum(e[f"energy_{k}"] for k in ("inductor", "freewheel_diode", "store_resistance", "friction"))
     residual = e["energy_road_work"] - e["energy_stored_change"] - losses - e["energy_store"]
     assert e["energy_residual"] == pytest.approx(residual, rel=1e-12, abs=1e-12 * e["energy_road_work"])
@@ -284,7 +288,9 @@ def _run_importer(tmp_path, exp, u, H, substeps, args=()):
         np.savetxt(f, u, fmt="%.17g")
     lib = tmp_path / "binaries" / "linux64" / f"{exp.identifier}.so"
     res = subprocess.run(
-        [str(exe), str(lib), exp.guid, str(inp), repr(H), str(substeps), *args], capture_output=True, text=True,
+        [str(exe), str(lib), exp.guid, str(inp), repr(H), str(substeps), *args],
+        capture_output=True,
+        text=True,
         timeout=120,
     )
     assert res.returncode == 0, res.stderr

@@ -61,7 +61,9 @@ def chain_unread(mech, elec, el) -> str | None:
                 f"--set {n} is a switched-fidelity setting, and the chain FMU runs the averaged model (no encoder or "
                 "ADC quantisation, the controller once per step): drop it"
             )
-    return unread_parameter([], [n for n in elec if n not in AVERAGED_UNREAD], el, "averaged", ConstantDamping(1.0), False)
+    return unread_parameter(
+        [], [n for n in elec if n not in AVERAGED_UNREAD], el, "averaged", ConstantDamping(1.0), False
+    )
 
 
 def export(
@@ -120,6 +122,16 @@ def export(
                 f"'{preset}' is a quarter car: use --model quarter or leave --model out"
             )
         return export_chain(preset, sets, output, substeps, step_size, tire_damping_frequency, as_json)
+    if chain == "none":
+        from regensus.cli.common import overrides
+
+        elec = overrides(sets)[1]
+        if elec:
+            name = next(iter(elec))
+            raise SettingsError(
+                f"--set {name} sets the harvesting chain, and --chain none exports the linear model without it: drop "
+                f"--set {name}, or drop --chain none"
+            )
     if vehicle_preset:
         if model_name == "quarter":
             raise SettingsError(

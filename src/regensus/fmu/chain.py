@@ -85,7 +85,9 @@ class ChainModel:
             Variable("store_open_circuit_voltage", "V", "store open-circuit voltage V_oc(q)"),
             Variable("store_charge", "C", "charge into the store since initialisation q"),
             Variable("duty", "1", "the converter's duty over the last midpoint step"),
-            Variable("torque_reference", "N·m", "T_ref at the last controller sample (after the T_max, I_charge_max limits)"),
+            Variable(
+                "torque_reference", "N·m", "T_ref at the last controller sample (after the T_max, I_charge_max limits)"
+            ),
             Variable("energy_motor", "J", "∫ P_M dt since initialisation (the ledger's generator term)"),
             Variable("energy_harvested", "J", "∫ u_bat i_bat dt since initialisation (store + store_resistance)"),
         ]
@@ -139,6 +141,8 @@ class ChainModel:
             "OCV_V": ", ".join(_c_float(x) for x in v),
             "SOC_OUT": "0" if self.supercap else "1",
             "PAR_WHOLE": ", ".join("1" if p.name == "p" else "0" for p in self.parameters),
+            "PAR_LO_OPEN": ", ".join("1" if p.lo_open else "0" for p in self.parameters),
+            "PAR_HI_OPEN": ", ".join("1" if p.hi_open else "0" for p in self.parameters),
             "C_REF": repr(C_REF_START),
             "C_REF_MAX": repr(MAX_REFERENCE_DAMPING),
         }
@@ -240,13 +244,22 @@ def chain_model(qc: QuarterCar, el: ElectricalParameters, identifier: str | None
     )
 
 
+def _open_bounds(name: str) -> tuple[bool, bool]:
+    """Whether an electrical parameter's lower and upper bounds are strict (``gt``, ``lt``)."""
+    lo_open = hi_open = False
+    for m in ElectricalParameters.model_fields[name].metadata:
+        lo_open |= getattr(m, "gt", None) is not None
+        hi_open |= getattr(m, "lt", None) is not None
+    return lo_open, hi_open
+
+
 def _chain_parameter(p: Parameter, el: ElectricalParameters) -> Parameter:
     """A chain parameter with the FMU's meaning where it differs from regensus's: a limit's 0 is off, an unset
-    gain is the rule's value at export."""
+    gain is the rule's value at export; a strict bound of regensus's (K_e > 0, duty_max < 1) stays strict."""
+    lo_open, hi_open = _open_bounds(p.name)
     if p.name in LIMITS:
-        return Parameter(p.name, p.value, p.unit, f"{p.description} (0: off)", 0.0, p.hi)
+        return Parameter(p.name, p.value, p.unit, f"{p.description} (0: off)", 0.0, p.hi, False, hi_open)
+    desc = p.description
     if p.name in ("K_p", "K_i") and getattr(el, p.name) is None:
         desc = f"{p.description.split(' (default')[0]}: the rule of theory §3.3 at export"
-        return Parameter(p.name, p.value, p.unit, desc, p.lo, p.hi)
-    return p
-
+    return Parameter(p.name, p.value, p.unit, desc, p.lo, p.hi, lo_open, hi_open)

@@ -73,6 +73,8 @@ class Parameter:
     description: str
     lo: float
     hi: float
+    lo_open: bool = False  #: the value must be above lo (not equal)
+    hi_open: bool = False  #: the value must be below hi (not equal)
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,8 @@ static const double PAR_LO[NP] = {@@PAR_LO@@};
 static const double PAR_HI[NP] = {@@PAR_HI@@};
 static const double PAR_START[NP] = {@@PAR_START@@};
 static const int PAR_WHOLE[NP] = {@@PAR_WHOLE@@}; /* 1: a whole number (pole pairs) */
+static const int PAR_LO_OPEN[NP] = {@@PAR_LO_OPEN@@}; /* 1: strictly above the lower bound */
+static const int PAR_HI_OPEN[NP] = {@@PAR_HI_OPEN@@}; /* 1: strictly below the upper bound */
 #if N_OCV > 0
 static const double OCV_SOC[N_OCV] = {@@OCV_SOC@@};
 static const double OCV_V[N_OCV] = {@@OCV_V@@};
@@ -572,9 +574,12 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             c->u[v] = x;
         } else if (v >= VR_PAR && v < VR_END) {
             int k = (int)(v - VR_PAR);
-            if (!(isfinite(x) && x >= PAR_LO[k] && x <= PAR_HI[k]) || (PAR_WHOLE[k] && x != floor(x))) {
-                logmsg(c, fmi2Error, "fmi2SetReal: %s must be a %s in [%g, %g], got %g", PAR_NAMES[k],
-                       PAR_WHOLE[k] ? "whole number" : "number", PAR_LO[k], PAR_HI[k], x);
+            int lo_ok = PAR_LO_OPEN[k] ? x > PAR_LO[k] : x >= PAR_LO[k];
+            int hi_ok = PAR_HI_OPEN[k] ? x < PAR_HI[k] : x <= PAR_HI[k];
+            if (!(isfinite(x) && lo_ok && hi_ok) || (PAR_WHOLE[k] && x != floor(x))) {
+                logmsg(c, fmi2Error, "fmi2SetReal: %s must be a %s in %c%g, %g%c, got %g", PAR_NAMES[k],
+                       PAR_WHOLE[k] ? "whole number" : "number", PAR_LO_OPEN[k] ? '(' : '[', PAR_LO[k], PAR_HI[k],
+                       PAR_HI_OPEN[k] ? ')' : ']', x);
                 return fmi2Error;
             }
             c->p[k] = x;
@@ -684,6 +689,19 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real H, fmi2Boolean no
     }
     int ns = (int)n;
     double h = H / ns;
+    /* the midpoint rule's necessary step condition |h lambda| <= 1 (regensus.harvesting.guards.KAPPA_REAL) on the
+       circuit's and the wheel's fastest natural modes; regensus's own step (step_max at export) also bounds the
+       modes' growth over a run */
+    const char *what[3] = {"the L_f-C_in resonance 1/sqrt(L_f C_in)", "the L_s-C_in resonance 1/sqrt(2 L_s C_in)",
+                           "the wheel hop sqrt((k_s + k_t)/m_u)"};
+    double rate[3] = {1.0 / sqrt(P->L_f * P->C_in), 1.0 / sqrt(2.0 * P->L_s * P->C_in),
+                      sqrt((P->k_s + P->k_t) / P->m_u)};
+    for (int i = 0; i < 3; i++)
+        if (!(h * rate[i] <= 1.0)) {
+            logmsg(c, fmi2Error, "fmi2DoStep: midpoint steps of %g s are too long for %s = %g rad/s (h w <= 1): lower "
+                   "step_max (regensus's averaged step at export) or the communication step", h, what[i], rate[i]);
+            return fmi2Error;
+        }
     double tau = P->R_bat * P->C_out;
     double e_store = exp(-h / tau), f_store = tau / h * (1.0 - e_store);
     double xg = c->u[0], vg = c->u[1], cref = c->u[2], ts = t;
