@@ -1,4 +1,4 @@
-"""The chain FMU (the quarter car with its averaged harvesting chain, theory §11.5) against regensus's averaged model.
+"""The chain FMU (the quarter car with its averaged harvesting chain, theory §11) against regensus's averaged model.
 
 Oracles: :func:`regensus.harvesting.chain.simulate_harvester` at averaged fidelity (its record's states at each
 row's start and its energy ledger), the averaged kernel itself stepped once per communication step
@@ -43,6 +43,10 @@ HERE = Path(__file__).parent / "fmu_c"
 RTOL_PEAK = 1e-9
 #: the FMU's ledger against regensus's, relative to the road's work (measured ≤ 1.4e-14)
 RTOL_ENERGY = 1e-9
+#: the C importer with substeps against the kernel fed samples of the same linear road: the kernel recomputes each
+#: midpoint step's slope from the samples (relative rounding ~1e-13), which the bridge's conduction onsets amplify
+#: (measured ≤ 4.6e-10 of the peak, generator current; the issue's bound 1e-4)
+RTOL_SUBSTEPS = 1e-7
 C_REF = 1000.0
 STATES = ("x_s", "v_s", "x_u", "v_u", "v_dc", "i_L", "v_out", "q_store")
 
@@ -171,6 +175,8 @@ def test_chain_in_fmpy_agrees_with_simulate_harvester(fmus, key, road):
     ledger term at the end."""
     r, got, n = _agreement(fmus, key, road, 1.0 if key == "rig" else 0.6)
     sig = r.signals
+    worst = max(_rel_peak(got[name][:n], sig[name][:n]) for name in STATES)
+    print(f"chain FMU {key} on {road}: largest state error {worst:.2g} of the peak")
     for name in STATES:
         assert _rel_peak(got[name][:n], sig[name][:n]) < RTOL_PEAK, name
     # the duty the FMU reports after step k is the one the record's row k applied
@@ -262,8 +268,9 @@ def test_c_importer_without_python_runs_the_chain_with_substeps(fmus, tmp_path, 
     n_sub = max(substeps, int(np.ceil(H / exp.model.step * (1 - 1e-12))))
     assert n_sub == (31 if substeps == 1 else 40)
     want = _kernel_oracle(qc, el, H, n_sub, t, g, s)
+    print(f"importer, {n_sub} midpoint steps:", {k: f"{_rel_peak(got[k], w):.2g}" for k, w in want.items()})
     for name, w in want.items():
-        assert _rel_peak(got[name], w) < RTOL_PEAK, name
+        assert _rel_peak(got[name], w) < RTOL_SUBSTEPS, name
     assert 0 < us < 1e4  # µs per communication step (measured ≈ 8 µs for 31 midpoint steps): a broken timer or a hang
     print(f"chain FMU in the C importer: {us:.3g} µs per 1 ms step ({n_sub} midpoint steps)")
 

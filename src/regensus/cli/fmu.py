@@ -24,7 +24,7 @@ FMU_CHAINS = ("averaged", "none")
 
 
 def chain_refusal(preset: str, chain: str | None, vehicle_preset: bool, has_chain: bool) -> str | None:
-    """The one-line refusal of ``--chain`` on ``preset``, or None (theory §11.5)."""
+    """The one-line refusal of ``--chain`` on ``preset``, or None (theory §11)."""
     if chain is None:
         return None
     if chain not in FMU_CHAINS:

@@ -1,4 +1,4 @@
-"""The FMU's view of a quarter car with its averaged harvesting chain (theory §3.2, §11.5; ``template_chain.c``).
+"""The FMU's view of a quarter car with its averaged harvesting chain (theory §3.2, §11; ``template_chain.c``).
 
 The C code runs the averaged kernel's step (:func:`regensus.harvesting.averaged.run_averaged`) as it is: the same
 states, the same explicit midpoint step, the same damping controller, limits and store step, and the same ledger.
@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from regensus.errors import SettingsError
-from regensus.fmu.model import Parameter, Variable, _bounds, _identifier, _info, _Params
+from regensus.fmu.model import Parameter, ParameterSet, Variable, c_float, c_identifier, field_bounds, field_unit_info
 from regensus.harvesting.guards import AVERAGED_MAX_STEP_S, MAX_REFERENCE_DAMPING
 from regensus.harvesting.layout import Ledger
 from regensus.mechanics.quarter_car import QuarterCar
@@ -124,21 +124,19 @@ class ChainModel:
         store = "supercapacitor" if self.supercap else "battery" + (" with an OCV(SOC) table" if self.ocv else "")
         return (
             f"regensus quarter car {self.label} with its averaged harvesting chain (PMSM, diode bridge, buck-boost, "
-            f"{store}, the damping controller; theory §3.2, §11.5): explicit midpoint steps as regensus's averaged "
+            f"{store}, the damping controller; theory §3.2, §11): explicit midpoint steps as regensus's averaged "
             "model, the road first-order hold inside a communication step"
         )
 
     def c_subs(self) -> dict[str, str]:
-        from regensus.fmu.export import _c_float
-
         soc, v = self.ocv if self.ocv else ((), ())
         return {
             "NOUT": str(len(self.outputs)),
             "CHAIN": self.code_c,
             "SUPERCAP": "1" if self.supercap else "0",
             "N_OCV": str(len(soc)),
-            "OCV_SOC": ", ".join(_c_float(x) for x in soc),
-            "OCV_V": ", ".join(_c_float(x) for x in v),
+            "OCV_SOC": ", ".join(c_float(x) for x in soc),
+            "OCV_V": ", ".join(c_float(x) for x in v),
             "SOC_OUT": "0" if self.supercap else "1",
             "PAR_WHOLE": ", ".join("1" if p.name == "p" else "0" for p in self.parameters),
             "PAR_LO_OPEN": ", ".join("1" if p.lo_open else "0" for p in self.parameters),
@@ -170,10 +168,10 @@ def chain_model(qc: QuarterCar, el: ElectricalParameters, identifier: str | None
     if sp.lead is None:
         raise SettingsError("the ball-screw lead is needed (set lead, m/rev) to couple the PMSM")
     mech = sp.values()
-    P = _Params(
+    P = ParameterSet(
         mech,
-        lambda n: _info(SuspensionParameters, n),
-        lambda n: _bounds(SuspensionParameters, n),
+        lambda n: field_unit_info(SuspensionParameters, n),
+        lambda n: field_bounds(SuspensionParameters, n),
         SuspensionParameters.model_fields,
     )
     lines = [f"k->{n} = {P(n)};" for n in ("m_s", "m_u", "k_s", "k_t", "c_s", "c_t")]
@@ -190,10 +188,10 @@ def chain_model(qc: QuarterCar, el: ElectricalParameters, identifier: str | None
     K_p, K_i, _ = controller_gains(el)
     ev = {n: getattr(el, n) for n in ElectricalParameters.model_fields}
     ev.update({"K_p": K_p, "K_i": K_i, **{n: ev[n] or 0.0 for n in LIMITS}})
-    E = _Params(
+    E = ParameterSet(
         ev,
-        lambda n: _info(ElectricalParameters, n),
-        lambda n: _bounds(ElectricalParameters, n),
+        lambda n: field_unit_info(ElectricalParameters, n),
+        lambda n: field_bounds(ElectricalParameters, n),
         ElectricalParameters.model_fields,
     )
     el_lines = [f"k->{n} = {E(n)};" for n in ("r_s", "L_s", "K_e", "p", "C_in", "V_f", "R_d", "L_f", "R_Lf", "R_on")]
@@ -233,7 +231,7 @@ def chain_model(qc: QuarterCar, el: ElectricalParameters, identifier: str | None
         ocv = (tuple(el.ocv_soc), tuple(el.ocv_v))
         fixed["ocv_points"] = float(len(el.ocv_soc))
     return ChainModel(
-        identifier=_identifier(identifier or f"{qc.label or 'quarter_car'}_chain"),
+        identifier=c_identifier(identifier or f"{qc.label or 'quarter_car'}_chain"),
         label=qc.label,
         code_c=code,
         supercap=el.store == "supercap",

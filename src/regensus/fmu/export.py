@@ -28,7 +28,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 from regensus.checks import plausibility
 from regensus.errors import RegensusError, SettingsError
-from regensus.fmu.model import UNITS, FmuModel, fmu_model
+from regensus.fmu.model import UNITS, FmuModel, c_float, fmu_model
 from regensus.version import __version__
 
 #: the FMI 2.0 headers an FMU's sources include
@@ -104,12 +104,6 @@ def platform_folder() -> tuple[str, str] | None:
     return None
 
 
-def _c_float(v: float) -> str:
-    if math.isinf(v):
-        return "HUGE_VAL" if v > 0 else "-HUGE_VAL"
-    return repr(float(v))
-
-
 def c_source(model, guid: str, substeps: int) -> str:
     """The FMU's C source for ``model`` (its template, ``template.c`` or ``template_chain.c``)."""
     text = TEMPLATE.with_name(model.template).read_text(encoding="utf-8")
@@ -120,9 +114,9 @@ def c_source(model, guid: str, substeps: int) -> str:
         "GUID": guid,
         "NP": str(len(pars)),
         "PAR_NAMES": ", ".join(f'"{p.name}"' for p in pars),
-        "PAR_LO": ", ".join(_c_float(p.lo) for p in pars),
-        "PAR_HI": ", ".join(_c_float(p.hi) for p in pars),
-        "PAR_START": ", ".join(_c_float(p.value) for p in pars),
+        "PAR_LO": ", ".join(c_float(p.lo) for p in pars),
+        "PAR_HI": ", ".join(c_float(p.hi) for p in pars),
+        "PAR_START": ", ".join(c_float(p.value) for p in pars),
         "SUBSTEPS": str(substeps),
         **model.c_subs(),
     }
@@ -311,7 +305,7 @@ def export_fmu(
         sources-only FMU. With "auto" and no compiler found the export warns and writes sources only.
     electrical : ElectricalParameters, optional
         The harvesting chain of a quarter car (``electrical_parameters(preset)``): the FMU then runs the averaged
-        chain (PMSM, bridge, buck-boost, store and the damping controller, theory §3.2, §11.5) as regensus's averaged
+        chain (PMSM, bridge, buck-boost, store and the damping controller, theory §3.2, §11) as regensus's averaged
         model does, with the damping reference ``c_ref`` an input; ``substeps`` are then its least midpoint steps per
         communication step (raised to keep each at most the ``step_max`` parameter).
 

@@ -154,7 +154,13 @@ class FmuModel:
         return [(f"_{c}", f", corner {c}") for c in self.corners]
 
 
-class _Params:
+def c_float(v: float) -> str:
+    if math.isinf(v):
+        return "HUGE_VAL" if v > 0 else "-HUGE_VAL"
+    return repr(float(v))
+
+
+class ParameterSet:
     """Collects the parameters the generated C code reads, in the order first used."""
 
     def __init__(self, values, info, bounds, names):
@@ -186,7 +192,7 @@ class _Params:
         return out
 
 
-def _bounds(model_cls, name: str) -> tuple[float, float]:
+def field_bounds(model_cls, name: str) -> tuple[float, float]:
     f = model_cls.model_fields[name]
     lo, hi = -math.inf, math.inf
     for m in f.metadata:
@@ -205,7 +211,7 @@ def _bounds(model_cls, name: str) -> tuple[float, float]:
     return lo, hi
 
 
-def _info(model_cls, name: str) -> tuple[str, str]:
+def field_unit_info(model_cls, name: str) -> tuple[str, str]:
     f = model_cls.model_fields[name]
     return str(f.json_schema_extra["unit"]), str(f.description)
 
@@ -243,7 +249,7 @@ def _harvest_note(corners: list[SuspensionParameters]) -> str:
     return "R_load/(R_int + R_load) of the motor's power where R_int is given, else all of it"
 
 
-def _identifier(text: str) -> str:
+def c_identifier(text: str) -> str:
     ident = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in text) or "regensus_model"
     if ident[0].isdigit():
         ident = "m_" + ident
@@ -291,10 +297,10 @@ def _quarter(qc: QuarterCar, identifier: str | None, tdf: float | None) -> FmuMo
     values = sp.values()
     if sp.c_t == "law":
         values["c_t"] = float(qc.tire_damping(fixed["tire_damping_frequency"]))
-    P = _Params(
+    P = ParameterSet(
         values,
-        lambda n: _info(SuspensionParameters, n),
-        lambda n: _bounds(SuspensionParameters, n),
+        lambda n: field_unit_info(SuspensionParameters, n),
+        lambda n: field_bounds(SuspensionParameters, n),
         SuspensionParameters.model_fields,
     )
     lines = [f"r->m0[0] = {P('m_s')};", "r->a[0] = 0.0;", "r->e[0] = 0.0;"]
@@ -316,7 +322,7 @@ def _quarter(qc: QuarterCar, identifier: str | None, tdf: float | None) -> FmuMo
             for p in params
         ]
     return FmuModel(
-        identifier=_identifier(identifier or qc.label or "quarter_car"),
+        identifier=c_identifier(identifier or qc.label or "quarter_car"),
         kind="quarter",
         label=qc.label,
         corners=("",),
@@ -339,10 +345,10 @@ def _vehicle(v: Vehicle, identifier: str | None) -> FmuModel:
     for axle in ("f", "r"):
         v.params.wheel_rates(axle)  # refuses nonlinear dampers and the c_t law, naming the axle
     values = {k: val for k, val in vp.values().items()}
-    P = _Params(
+    P = ParameterSet(
         values,
-        lambda n: _info(VehicleParameters, n),
-        lambda n: _bounds(VehicleParameters, n),
+        lambda n: field_unit_info(VehicleParameters, n),
+        lambda n: field_bounds(VehicleParameters, n),
         VehicleParameters.model_fields,
     )
     full = v.model == "full"
@@ -380,7 +386,7 @@ def _vehicle(v: Vehicle, identifier: str | None) -> FmuModel:
         Variable(f"v_{d}", units.get(d, "m") + "/s", f"rate of {d}") for d in dofs
     )
     return FmuModel(
-        identifier=_identifier(identifier or f"{v.label or 'vehicle'}_{v.model}"),
+        identifier=c_identifier(identifier or f"{v.label or 'vehicle'}_{v.model}"),
         kind=v.model,
         label=v.label,
         corners=tuple(table),
