@@ -304,3 +304,18 @@ def _run_importer(tmp_path, exp, u, H, substeps, args=()):
     y = np.loadtxt(res.stdout.splitlines()).reshape(len(u), ny)
     us = float(res.stderr.split("us_per_step")[1].split()[0])
     return {v.name: y[:, i] for i, v in enumerate(exp.model.outputs)}, us
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("nm") is None, reason="needs nm (binutils)")
+def test_the_chain_binary_needs_only_libc_and_libm(fmus, tmp_path):
+    exp = fmus["limits-supercap-friction"][2]
+    with zipfile.ZipFile(exp.path) as z:
+        z.extract(f"binaries/linux64/{exp.identifier}.so", tmp_path)
+    lib = tmp_path / "binaries" / "linux64" / f"{exp.identifier}.so"
+    out = subprocess.run(["nm", "-D", "--undefined-only", str(lib)], capture_output=True, text=True, check=True)
+    undefined = {ln.split()[-1].split("@")[0] for ln in out.stdout.splitlines() if ln.split()[0] == "U"}
+    assert undefined and not any(u.startswith(("Py", "_Py")) for u in undefined)
+    libc_m = {"calloc", "free", "snprintf", "vsnprintf", "strcmp", "memset", "memcpy", "exp", "sqrt", "tanh", "ceil"}
+    libc_m |= {"floor", "fabs", "pow", "__stack_chk_fail", "__memcpy_chk", "__vsnprintf_chk", "__snprintf_chk"}
+    assert undefined <= libc_m, undefined

@@ -363,3 +363,54 @@ def test_chain_fmi_reset_returns_to_the_start_values(slave):
     s.reset()
     assert s.getReal([vr["K_e"], vr["c_ref"], vr["energy_road_work"]]) == [0.3, 1000.0, 0.0]
     s.freeInstance()
+
+
+# ------------------------------------------------------------------ the API's refusals (export_fmu(electrical=...))
+def _api_cases():
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.parameters.presets import electrical_parameters
+
+    el = electrical_parameters("li2019_rig")
+    rig = rs.QuarterCar.from_preset("li2019_rig")
+    return [
+        ("electrical-dict", lambda p: rs.export_fmu(rig, p, electrical={"K_e": 0.3}), "ElectricalParameters"),
+        (
+            "vehicle-with-chain",
+            lambda p: rs.export_fmu(Vehicle.from_preset("generic_sedan"), p, electrical=el),
+            "quarter car",
+        ),
+        ("tdf-with-chain", lambda p: rs.export_fmu(rig, p, electrical=el, tire_damping_frequency=3.0), "constant c_t"),
+        ("ct-law-car", lambda p: rs.export_fmu(rig.with_overrides(c_t="law"), p, electrical=el), "constant c_t"),
+        ("stops-car", lambda p: rs.export_fmu(rig.with_overrides(stroke_max=0.1), p, electrical=el), "stroke_max"),
+        ("bad-path", lambda p: rs.export_fmu(rig, p.with_suffix(".zip"), electrical=el), "must end in .fmu"),
+        ("substeps-bool", lambda p: rs.export_fmu(rig, p, electrical=el, substeps=True), "substeps"),
+    ]
+
+
+API = [
+    "electrical-dict",
+    "vehicle-with-chain",
+    "tdf-with-chain",
+    "ct-law-car",
+    "stops-car",
+    "bad-path",
+    "substeps-bool",
+]
+
+
+@pytest.mark.parametrize("case", API)
+def test_chain_api_refusals_are_settings_errors(tmp_path, case):
+    name, call, needle = next(c for c in _api_cases() if c[0] == case)
+    with pytest.raises((rs.errors.SettingsError, rs.errors.ParameterError), match=needle):
+        call(tmp_path / "a.fmu")
+    assert not (tmp_path / "a.fmu").exists()
+
+
+def test_chain_api_li2019_car_with_a_chain_exports(tmp_path):
+    """A car without a preset chain takes one through the API (li2019_car's mechanics, li2019_rig's chain)."""
+    from regensus.parameters.presets import electrical_parameters
+
+    e = rs.export_fmu(
+        rs.QuarterCar.from_preset("li2019_car"), tmp_path / "a.fmu", electrical=electrical_parameters("li2019_rig")
+    )
+    assert e.kind == "chain" and e.model.parameters[0].name == "m_s" and e.model.parameters[0].value == 317.5
