@@ -319,3 +319,34 @@ def test_the_chain_binary_needs_only_libc_and_libm(fmus, tmp_path):
     libc_m = {"calloc", "free", "snprintf", "vsnprintf", "strcmp", "memset", "memcpy", "exp", "sqrt", "tanh", "ceil"}
     libc_m |= {"floor", "fabs", "pow", "__stack_chk_fail", "__memcpy_chk", "__vsnprintf_chk", "__snprintf_chk"}
     assert undefined <= libc_m, undefined
+
+
+@needs_cc
+def test_start_values_change_the_chain_as_regensus_predicts(fmus):
+    """Start values of the car's and the chain's symbols (b derived from J_M, ω_v from L_s and C_in, the K_i the rule
+    would not give, a limit switched on): the FMU against regensus's run of the changed chain."""
+    qc, el, exp = fmus["rig"]
+    mech = {"k_s": 6000.0, "J_M": 6e-5}
+    elec = {"K_e": 0.35, "L_s": 4e-3, "C_in": 3e-5, "K_i": 150.0, "T_max": 0.4, "R_bat": 0.08, "Q_bat": 5.0}
+    qc2 = qc.with_overrides(**mech)
+    el2 = electrical_parameters("li2019_rig", elec)
+    h, duration = exp.model.step, 0.6
+    road = ROADS["iso"]()
+    r = simulate_harvester(
+        qc2,
+        el2,
+        road,
+        ConstantDamping(C_REF),
+        duration,
+        fidelity="averaged",
+        averaged_options={"step_s": h, "record_every_s": h},
+    )
+    n = int(round(duration / h))
+    t, g, s = _road(road, h, n)
+    got = _fmpy(exp.path, t, g, s, [*STATES, "state_of_charge"], {**mech, **elec})
+    base = _fmpy(exp.path, t, g, s, ["v_dc"])
+    assert _rel_peak(base["v_dc"][:n], r.signals["v_dc"][:n]) > 1e-2  # the change matters
+    for name in STATES:
+        assert _rel_peak(got[name][:n], r.signals[name][:n]) < RTOL_PEAK, name
+    soc = el2.SOC_0 + r.signals["q_store"][:n] / (3600.0 * el2.Q_bat)
+    assert _rel_peak(got["state_of_charge"][:n] - el2.SOC_0, soc - el2.SOC_0) < RTOL_PEAK

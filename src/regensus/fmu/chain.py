@@ -22,6 +22,9 @@ from regensus.parameters.suspension import SuspensionParameters
 
 #: the damping reference's start value [N·s/m]: `regensus simulate`'s default reference, constant:1000
 C_REF_START = 1000.0
+#: the run length [s] for which regensus's step guard chooses step_max (`regensus simulate`'s default duration; the
+#: guard bounds each mode's growth over the run)
+GUARD_RUN_S = 10.0
 #: the chain's limits: 0 in the FMU is "off" (None in regensus)
 LIMITS = ("T_max", "I_max", "V_dc_max", "I_charge_max", "soc_max")
 #: the ledger's terms the FMU integrates (the averaged model has no load resistor)
@@ -212,14 +215,14 @@ def chain_model(qc: QuarterCar, el: ElectricalParameters, identifier: str | None
     for i in reversed(range(len(E.order))):  # the electrical parameters follow the mechanical ones in p[]
         el_code = el_code.replace(f"p[{i}]", f"p[{i + n_mech}]")
     modes = guards.fastest_modes(el, qc, sp.lead, None, None, "averaged", None)
-    step = guards.averaged_step(None, modes, 10.0)
+    step = guards.averaged_step(None, modes, GUARD_RUN_S)
     i_step = n_mech + len(el_params)
     step_param = Parameter(
         "step_max",
         step,
         "s",
         "longest explicit midpoint step [s] (0: substeps only); at export regensus's averaged step for these "
-        "parameters, stable and resolving the circuit's fastest mode",
+        f"parameters and a {GUARD_RUN_S:g} s run, stable and resolving the circuit's fastest mode",
         0.0,
         AVERAGED_MAX_STEP_S,
     )
