@@ -49,11 +49,12 @@ def test_other_packages_compiles_are_not_announced():
 
 
 def test_cli_announces_a_compile_on_a_terminal(tmp_path):
-    # stderr on a pseudo-terminal and a fresh numba cache: the harmonic kernel compiles, and says so
+    # stderr on a pseudo-terminal and a fresh numba cache: the nonlinear damper's kernel compiles, and says so
+    # (a friction damper: `regensus harmonic` on one design runs its kernel interpreted, see regensus.jit)
     import os
 
-    code = 'import runpy, sys; sys.argv = ["regensus", "harmonic", "-f", "1", "-a", "0.01", "--json"]; ' + (
-        'runpy.run_module("regensus.cli", run_name="__main__")'
+    code = 'import runpy, sys; sys.argv = ["regensus", "loop", "-f", "3", "-a", "0.004", "--set", "F_c=50", ' + (
+        '"--json"]; runpy.run_module("regensus.cli", run_name="__main__")'
     )
     primary, secondary = os.openpty()
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
@@ -72,16 +73,16 @@ def test_cli_announces_a_compile_on_a_terminal(tmp_path):
     os.close(primary)
     err = b"".join(chunks).decode()
     assert proc.returncode == 0, err
-    assert "compiling regensus.analysis.harmonic." in err and "(first run only" in err, err
+    assert "compiling regensus.mechanics." in err and "(first run only" in err, err
     assert out.startswith(b"{")  # stdout (the JSON) is untouched
 
 
 def test_cli_output_is_unchanged_when_piped(tmp_path):
-    # a fresh numba cache dir: the harmonic kernel compiles, but stderr is a pipe, so nothing is printed
+    # a fresh numba cache dir: the friction damper's kernel compiles, but stderr is a pipe, so nothing is printed
     code = textwrap.dedent(
         """
         import os, runpy, sys
-        sys.argv = ["regensus", "harmonic", "-f", "1", "-a", "0.01", "--json"]
+        sys.argv = ["regensus", "loop", "-f", "3", "-a", "0.004", "--set", "F_c=50", "--json"]
         runpy.run_module("regensus.cli", run_name="__main__")
         """
     )
@@ -106,7 +107,8 @@ def test_warm_compiles_or_loads_every_kernel():
 
 
 def test_warm_knows_every_module_with_a_kernel():
-    # the source is the oracle: every module with an @numba.njit is in warmup.KERNEL_MODULES (and only those)
+    # the source is the oracle: every module with an @numba.njit (or regensus.jit's lazy @njit) is in
+    # warmup.KERNEL_MODULES (and only those)
     from pathlib import Path
 
     from regensus import warmup
@@ -115,7 +117,7 @@ def test_warm_knows_every_module_with_a_kernel():
     found = {
         ".".join(p.relative_to(src).with_suffix("").parts)
         for p in (src / "regensus").rglob("*.py")
-        if re.search(r"^@numba\.njit", p.read_text(encoding="utf-8"), re.MULTILINE)
+        if re.search(r"^@(numba\.)?njit\(", p.read_text(encoding="utf-8"), re.MULTILINE)
     }
     assert found == set(warmup.KERNEL_MODULES)
 

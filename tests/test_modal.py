@@ -97,3 +97,30 @@ def test_damped_modes_with_tire_law_use_each_modes_frequency(wang_car):
         # rtol 1e-10 (same eigenproblem, different matrix assembly)
         assert r.damped_frequencies_hz[i] == pytest.approx(abs(ev.imag) / (2 * np.pi), rel=1e-10)
         assert r.damping_ratios[i] == pytest.approx(-ev.real / abs(ev), rel=1e-10)
+
+
+def test_closed_form_mode_shapes_match_scipy_eigh():
+    # oracle: scipy.linalg.eigh(K, M) (LAPACK's generalised symmetric solver), each column scaled so that its
+    # largest entry is +1; 200 random designs over 4 decades of masses, stiffnesses and inertance.
+    # Tolerance 1e-9 absolute on entries of size <= 1: the null vector of the rank-1 K − λM is conditioned by the
+    # gap between the modes; for these designs both solvers agree to ~1e-15 (measured 3e-17 on the presets).
+    import scipy.linalg
+
+    from regensus.analysis.modal import mode_shapes_2dof
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        m_s, m_u = 10 ** rng.uniform(1.5, 3.0), 10 ** rng.uniform(0.5, 2.0)
+        k_s, k_t, b = (
+            10 ** rng.uniform(3.5, 5.5),
+            10 ** rng.uniform(4.5, 6.5),
+            rng.choice([0.0, 10 ** rng.uniform(-1, 2)]),
+        )
+        model = QuarterCar.from_preset("li2019_car", m_s=m_s, m_u=m_u, k_s=k_s, k_t=k_t, b=b)
+        K, M = model.stiffness_matrix(), model.mass_matrix()
+        lam, vec = scipy.linalg.eigh(K, M)
+        ref = (vec / vec[np.argmax(np.abs(vec), axis=0), [0, 1]]).T
+        got = mode_shapes_2dof(K, M, lam)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9)
+        r = modal_analysis(model)
+        np.testing.assert_allclose(r.mode_shapes, ref, rtol=0, atol=1e-9)

@@ -21,7 +21,7 @@ from typing import IO, Any
 import numpy as np
 
 from regensus.errors import RegensusError
-from regensus.jit import announce_compiles
+from regensus.jit import announce_compiles, prefer_compiled
 
 # the modules that define numba kernels (tests/test_warmup checks the list against the source)
 KERNEL_MODULES = (
@@ -175,6 +175,7 @@ def warm(stream: IO[str] | None = None) -> dict[str, float]:
     """
     stream = sys.stderr if stream is None else stream
     announce_compiles(stream, only_interactive=False)
+    prefer_compiled()  # the tiny inputs below would otherwise run interpreted (regensus.jit.interpret)
     times = {}
     for label, run in GROUPS:
         t0 = time.perf_counter()

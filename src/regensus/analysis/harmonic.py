@@ -12,7 +12,8 @@ The inerter ``b`` of study A enters ``M`` (theory §1.3) and stores but does not
 dissipate energy. Everything broadcasts: design parameters and frequencies
 may be arrays of any broadcast-compatible shapes (``(n_designs, 1)`` against
 ``(n_freq,)`` gives ``(n_designs, n_freq)``). The kernel is compiled (numba), reads broadcast views
-without copying and solves the 2×2 system in closed form (Cramer's rule).
+without copying and solves the 2×2 system in closed form (Cramer's rule); a small problem in a process
+that has not loaded numba runs the same source interpreted (:mod:`regensus.jit`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
-import numba
 import numpy as np
 
 from regensus.checks import (
@@ -34,12 +34,10 @@ from regensus.checks import (
     require_fraction,
 )
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
-from regensus.jit import announce_compiles
+from regensus.jit import interpret, interpreted, njit
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.quantities import column_name
 from regensus.roads.checks import check_array
-
-announce_compiles()  # "compiling … (first run only)" on an interactive stderr
 
 #: design variables of the harmonic kernel, in argument order
 DESIGN_VARIABLES = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b", "c_t")
@@ -76,12 +74,12 @@ class _Reduction(enum.IntEnum):
     max = 1  #: maximum over the frequencies
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@numba.njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3):
     """The 2×2 system ``D Z = [0, (k_t + jω c_t) z3]ᵀ`` of theory §4 at ω = ``w`` [rad/s], solved by Cramer's
     rule: returns (d11, d12, d22, k_t + jω c_t, det D, z1, z2). The division by det D is a multiplication by
@@ -97,7 +95,7 @@ def solve_point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, w, z3):
     return d11, d12, d22, kt_c, det, -d12 * g, d11 * g
 
 
-@numba.njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
 def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     """The quantities of one point (:class:`HarmonicOutput`: amplitudes, powers, η; :func:`solve_point`) into ``v``."""
     w = 2.0 * math.pi * f
@@ -131,7 +129,7 @@ def _point(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, v):
     v[HarmonicOutput.tire_load_peak] = math.sqrt(_abs2(kt_c)) * x2
 
 
-@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
+@njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
 def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
     """:func:`_point` at every point of 2-D inputs (broadcast views, zero strides: nothing is copied).
 
@@ -166,7 +164,7 @@ def _harmonic_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, out):
     return total, eta_lo, eta_hi
 
 
-@numba.njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
+@njit(cache=True, boundscheck=False, fastmath=True, nogil=True, error_model="numpy")
 def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, out):
     """Mean and maximum over the frequencies ``f`` (nf,) of selected quantities, per design.
 
@@ -196,6 +194,19 @@ def _summary_kernel(m_s, m_u, k_s, k_t, c_s, c_e, b, c_t, f, z3, rows, scale, ou
             out[_Reduction.max, q, i] = top[q]
 
 
+def _solve(views, out) -> tuple[float, float, float]:
+    """The kernel over 2-D views into ``out``: interpreted for a small problem while numba is not loaded
+    (:func:`regensus.jit.interpret`: `regensus harmonic` and `random` answer without loading numba), compiled
+    otherwise or on an edge the interpreter signals where numba's arithmetic gives inf/NaN."""
+    if interpret(out[0].size):
+        try:
+            with np.errstate(all="ignore"):  # numba's error_model="numpy": inf and NaN, no warnings
+                return interpreted(_harmonic_kernel)(*views, out)
+        except (ZeroDivisionError, OverflowError, ValueError):
+            pass
+    return _harmonic_kernel(*views, out)
+
+
 def _run_kernel(arrays, what: str = "harmonic response") -> np.ndarray:
     """Broadcast the inputs, view them as 2-D (no copy where possible), run the kernel, check its outputs
     (finite, 0 <= η <= 1: ResultCheckError)."""
@@ -210,7 +221,7 @@ def _run_kernel(arrays, what: str = "harmonic response") -> np.ndarray:
     shape2 = (int(np.prod(shape[:-1], dtype=np.int64)), shape[-1]) if len(shape) >= 1 else (1, 1)
     views = [np.broadcast_to(a, shape).reshape(shape2) for a in arrays]
     out = np.empty((_N_OUT,) + shape2)
-    total, eta_lo, eta_hi = _harmonic_kernel(*views, out)  # type: ignore[call-arg]  # numba dispatcher: arity checked at run time
+    total, eta_lo, eta_hi = _solve(views, out)
     out = out.reshape((_N_OUT,) + shape)
     if not math.isfinite(total):  # name what is not finite (one more pass, only on failure)
         require_finite({q.name: out[q] for q in HarmonicOutput}, what)
@@ -507,7 +518,7 @@ def harmonic_summary(params, frequency_hz, amplitude_m, outputs) -> dict[str, tu
     rows = np.array([slot for slot, _ in slots], dtype=np.int64)
     scale = np.array([lf if sc is None else sc for _, sc in slots])
     out = np.empty((len(_Reduction), len(outputs), n))
-    _summary_kernel(*design, ct, np.require(f, float, ["C", "W"]), z3, rows, scale, out)  # type: ignore[call-arg]  # numba dispatcher
+    _summary_kernel(*design, ct, np.require(f, float, ["C", "W"]), z3, rows, scale, out)
     with np.errstate(all="ignore"):
         if not np.isfinite(float(np.sum(np.abs(out)))):
             require_finite({o: out[:, q] for q, o in enumerate(outputs)}, "harmonic summary")

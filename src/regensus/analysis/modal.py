@@ -40,7 +40,7 @@ class ModalResult:
     natural_frequencies_hz: np.ndarray  #: (n_modes,) undamped, ascending (body, wheel-hop) [Hz]
     damped_frequencies_hz: np.ndarray  #: (n_modes,) |Im λ|/2π of the eigenvalues of A, ascending [Hz]
     damping_ratios: np.ndarray  #: (n_modes,) −Re λ / |λ| for the same modes [-]
-    mode_shapes: np.ndarray  #: (n_modes, 2) undamped mode shapes, columns [x_s, x_u], max |·| = 1 per mode [-]
+    mode_shapes: np.ndarray  #: (n_modes, 2) undamped mode shapes, columns [x_s, x_u], largest entry +1 per mode [-]
     label: str = ""
 
     def to_dict(self) -> dict:
@@ -84,7 +84,7 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
     ModalResult
         Undamped natural frequencies [Hz] from the closed form, damped frequencies
         [Hz] and damping ratios [-] from the eigenvalues of ``A``, and the
-        undamped mode shapes ``(n_modes, 2)`` [-], each scaled to max ``|·|`` = 1.
+        undamped mode shapes ``(n_modes, 2)`` [-], each scaled so that its largest entry is +1.
 
     Raises
     ------
@@ -99,7 +99,8 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
 
     Notes
     -----
-    The undamped modes solve the generalised eigenproblem ``K φ = ω² M φ`` with
+    The undamped modes solve the generalised eigenproblem ``K φ = ω² M φ`` (shapes in closed form,
+    :func:`mode_shapes_2dof`) with
     ``M = [[m_s + b, −b], [−b, m_u + b]]`` and ``K = [[k_s, −k_s], [−k_s, k_s + k_t]]``.
     For an eigenvalue ``λ`` of the state matrix ``A`` of the damped model, the
     damped frequency is ``|Im λ| / 2π`` and the damping ratio is ``ζ = −Re λ / |λ|``.
@@ -122,8 +123,7 @@ def modal_analysis(model: QuarterCar, tire_damping_frequency=None) -> ModalResul
         fn = natural_frequencies(p.m_s, p.m_u, p.k_s, p.k_t, p.inertance)
         K, M = model.stiffness_matrix(), model.mass_matrix()
         require_finite({"natural frequencies": fn, "stiffness matrix": K, "mass matrix": M}, what)
-        lam, vec = undamped_modes(K, M, what)
-        shapes = (vec / np.max(np.abs(vec), axis=0)).T  # eigh: one mode per column → one mode per row
+        shapes = mode_shapes_2dof(K, M, (2.0 * np.pi * fn) ** 2)
         fd, zeta = [], []
         for i, f_mode in enumerate(fn):
             fr = f_mode if (p.c_t == "law" and tire_damping_frequency is None) else tire_damping_frequency
@@ -195,6 +195,23 @@ def quarter_car_poles(params) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(params, SuspensionParameters):
         return fn[0], zeta[0]
     return fn, zeta
+
+
+def mode_shapes_2dof(K: np.ndarray, M: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Undamped mode shapes of a 2-DOF system in closed form: one mode per row, largest entry exactly +1.
+
+    For each eigenvalue ``λ = ω²`` of ``K φ = λ M φ`` the matrix ``S = K − λ M`` has rank 1, so ``φ`` is
+    orthogonal to its rows: ``φ = [−S_r1, S_r0]`` from the row ``r`` of larger norm (the other row may have
+    lost its digits to cancellation). The same null space ``scipy.linalg.eigh(K, M)`` returns (up to scale
+    and sign), without loading scipy: the quarter car's ``modes`` command starts with numpy alone.
+    """
+    shapes = np.empty((lam.size, 2))
+    for i, lam_i in enumerate(lam):
+        S = K - lam_i * M
+        r = int(np.argmax(np.hypot(S[:, 0], S[:, 1])))
+        phi = np.array([-S[r, 1], S[r, 0]])
+        shapes[i] = phi / phi[np.argmax(np.abs(phi))]
+    return shapes
 
 
 def undamped_modes(K: np.ndarray, M: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:

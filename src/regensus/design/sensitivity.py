@@ -25,7 +25,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from regensus.analysis.harmonic import DESIGN_VARIABLES, design_arrays, harmonic_response, solve_point
+from regensus.analysis import harmonic as _harmonic
+from regensus.analysis.harmonic import DESIGN_VARIABLES, design_arrays, harmonic_response
 from regensus.checks import plausibility, require_finite, require_fraction, require_memory
 from regensus.design.variables import (
     as_parameters,
@@ -39,11 +40,12 @@ from regensus.design.variables import (
     random_road_metrics,
 )
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
-from regensus.jit import announce_compiles
+from regensus.jit import announce_compiles, compiled
 from regensus.parameters.suspension import SuspensionParameters
 from regensus.progress import progress_bar
 
 announce_compiles()  # "compiling … (first run only)" on an interactive stderr
+solve_point = compiled(_harmonic.solve_point)  # numba's dispatcher: _derivative_kernel inlines it
 
 #: parameters of theory §5's sensitivity study (m_t of study B is m_u)
 DEFAULT_PARAMETERS = ("m_s", "m_u", "c_s", "k_s", "k_t")

@@ -13,7 +13,6 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.fft
 
 from regensus.errors import SettingsError
 from regensus.roads.base import Road
@@ -44,6 +43,8 @@ def synthesis_length(n: int) -> int:
     over N = 6.5e4-2e8, and by a few % for short records, e.g. 3001 -> 3072), where
     pocketfft's inverse FFT runs at full speed.
     """
+    import scipy.fft  # here, not at import: the spectral statistics (`regensus random`) need only the PSD
+
     return int(scipy.fft.next_fast_len(int(n), real=True))
 
 
@@ -251,6 +252,8 @@ class ISO8608Road(ISOBandRoad):
         # irfft: x_j = (1/M) Σ' X_k e^{2πi kj/M}; X_k = (M/2) A_k e^{iφ_k} gives Σ A_k cos(2π f_k t_j + φ_k)
         spectrum = np.zeros(m // 2 + 1, dtype=complex)
         spectrum[k_lo : k_hi + 1] = 0.5 * m * amp * np.exp(1j * phase)
+        import scipy.fft
+
         return scipy.fft.irfft(spectrum, n=m, overwrite_x=True)[:n]
 
     def synthesize(self, duration: float, sample_rate: float) -> tuple[np.ndarray, np.ndarray]:
