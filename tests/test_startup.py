@@ -238,3 +238,48 @@ def test_lazy_api_names_resolve_and_are_listed():
         check=True,
     )
     assert json.loads(res.stdout) == [True, True, False, False]
+
+
+def test_an_interpreter_error_falls_back_to_the_compiled_kernel(monkeypatch):
+    # where Python raises (a division by an exact 0.0 of Python floats) numba's error_model="numpy" gives inf/NaN:
+    # harmonic_response then runs the compiled kernel; oracle: the compiled dispatcher called directly (1e-12
+    # relative would also cover an interpreted reference: fastmath rounding)
+    import numpy as np
+
+    from regensus.analysis import harmonic as H
+    from regensus.jit import compiled
+    from regensus.mechanics.quarter_car import QuarterCar
+
+    params = QuarterCar.from_preset("li2019_car").params
+    raised = []
+
+    def raising(kernel):
+        def run(*args):
+            raised.append(kernel)
+            raise ZeroDivisionError("float division by zero")
+
+        return run
+
+    monkeypatch.setattr(H, "interpret", lambda n: True)
+    monkeypatch.setattr(H, "interpreted", raising)
+    got = H.harmonic_response(params, [1.0, 2.0], 0.01)
+    assert raised  # the interpreted run was tried first
+    d = H.design_arrays(params, [1.0, 2.0])
+    views = [np.broadcast_to(np.asarray(d[k], float), (1, 2)) for k in H.DESIGN_VARIABLES]
+    views += [np.array([[1.0, 2.0]]), np.full((1, 2), 0.01)]
+    out = np.empty((H._N_OUT, 1, 2))
+    compiled(H._harmonic_kernel)(*views, out)
+    np.testing.assert_allclose(got.power_motor_w, out[H.HarmonicOutput.power_motor_w, 0], rtol=1e-12, atol=0)
+
+
+def test_compiling_rebinds_the_module_names_to_numba_dispatchers():
+    # warmup.kernels() and numba's own callee resolution read the module's globals: after the first compiled call
+    # they hold numba's dispatchers, and the Kernel's attributes are the dispatcher's
+    from numba.core.registry import CPUDispatcher
+
+    from regensus.analysis import harmonic as H
+    from regensus.jit import compiled
+
+    dispatcher = compiled(H._harmonic_kernel)
+    assert isinstance(dispatcher, CPUDispatcher) and isinstance(vars(H)["_point"], CPUDispatcher)
+    assert vars(H)["_harmonic_kernel"] is dispatcher and compiled(dispatcher) is dispatcher

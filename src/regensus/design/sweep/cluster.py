@@ -96,7 +96,9 @@ def warm_process(analysis: str | None = None) -> bool:
     import pyarrow.parquet as pq
 
     from regensus.analysis.harmonic import harmonic_response, harmonic_summary
+    from regensus.jit import prefer_compiled
 
+    prefer_compiled()  # a worker runs large chunks: load the compiled kernels now, not interpret the tiny run
     design = {"m_s": np.ones(2), "m_u": 1.0, "k_s": 1.0, "k_t": 1.0, "c_s": 1.0}
     harmonic_response({**design, "m_s": np.ones((2, 1))}, np.ones(2))
     harmonic_summary(design, np.ones(2), 0.01, ["efficiency"])
