@@ -26,11 +26,11 @@ def _cli():
     with the same ``guard`` (so the exit codes and one-line errors are those of the real command)."""
     import typer
 
-    from regensus.cli import app
+    from regensus.cli.app import COMMANDS
     from regensus.cli.common import guard
     from regensus.cli.route import route_command
 
-    if not any(c.name == "route" for c in app.registered_commands):
+    if not any(name == "route" for name, *_ in COMMANDS):  # the app's commands, registered by name
         local = typer.Typer()
         local.command("route")(guard(route_command))
         local.command("version")(lambda: None)  # two commands: typer keeps the command name
