@@ -17,7 +17,7 @@ def test_modes_full_and_half():
     api = vehicle_modes(Vehicle.from_preset("generic_sedan"))
     assert d["natural_frequencies_hz"] == pytest.approx(api.natural_frequencies_hz.tolist(), rel=1e-15)  # same call
     h = run_json("modes", "--preset", "generic_sedan", "--model", "half")
-    assert h["mode_names"] == ["heave", "pitch", "wheel_hop_f", "wheel_hop_r"]
+    assert h["mode_names"] == ["heave", "pitch", "wheel_hop_front", "wheel_hop_rear"]
     q = run_json("modes", "--preset", "li2019_car")
     assert q["mode_names"] == ["body", "wheel_hop"]
 

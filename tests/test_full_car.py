@@ -171,7 +171,7 @@ def test_full_car_modes_named_and_matched():
         "wheel_hop_rear",
         "axle_tramp_rear",
     )
-    assert half.mode_names == ("heave", "pitch", "wheel_hop_f", "wheel_hop_r")
+    assert half.mode_names == ("heave", "pitch", "wheel_hop_front", "wheel_hop_rear")
     by_name = dict(zip(full.mode_names, full.natural_frequencies_hz))
     for hn, fname in zip(half.mode_names, ("heave", "pitch", "wheel_hop_front", "wheel_hop_rear")):
         assert by_name[fname] == pytest.approx(dict(zip(half.mode_names, half.natural_frequencies_hz))[hn], rel=1e-10)

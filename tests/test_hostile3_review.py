@@ -676,8 +676,8 @@ def test_half_car_modes_are_the_full_car_s_symmetric_ones():
     pairs = [
         ("heave", "heave"),
         ("pitch", "pitch"),
-        ("wheel_hop_f", "wheel_hop_front"),
-        ("wheel_hop_r", "wheel_hop_rear"),
+        ("wheel_hop_front", "wheel_hop_front"),
+        ("wheel_hop_rear", "wheel_hop_rear"),
     ]
     for hn, fn in pairs:
         i, j = h["mode_names"].index(hn), f["mode_names"].index(fn)

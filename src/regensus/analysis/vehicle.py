@@ -43,7 +43,8 @@ class VehicleModes:
     """Modes of a half or full car, ascending in undamped natural frequency.
 
     ``mode_names[i]`` names mode ``i`` by where its kinetic energy is: ``heave``,
-    ``pitch``, ``roll`` (the body), ``wheel_hop_<axle>`` (an axle's wheels in phase),
+    ``pitch``, ``roll`` (the body), ``wheel_hop_front``/``wheel_hop_rear`` (an axle's wheels in phase; the
+    half car's wheel, which is its axle),
     ``axle_tramp_<axle>`` (in anti-phase), or ``wheel_hop_<corner>`` (one wheel).
     ``mode_shapes[i]`` holds mode ``i``'s coordinates in ``dofs`` order, max ``|·|`` = 1.
     """
@@ -90,7 +91,9 @@ def _mode_name(fractions: np.ndarray, shape: np.ndarray, vehicle: Vehicle) -> st
     wheel = fractions[nb:] / fractions[nb:].sum()
     corners = vehicle.corners
     top = int(np.argmax(wheel))
-    if vehicle.model == "half" or wheel[top] > 0.9:
+    if vehicle.model == "half":  # the half car's wheel is its axle: named as the full car's in-phase wheel hop
+        return f"wheel_hop_{'front' if corners[top] == 'f' else 'rear'}"
+    if wheel[top] > 0.9:
         return f"wheel_hop_{corners[top]}"
     axle = corners[top][0]
     i, j = corners.index(axle + "l"), corners.index(axle + "r")

@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from regensus.cli.common import (
+    SPEED_HELP,
     JsonOpt,
     ModelOpt,
     PresetOpt,
@@ -17,6 +18,7 @@ from regensus.cli.common import (
     fmt,
     is_vehicle,
     model,
+    parse_speed,
     refuse_vehicle_options,
     vehicle,
 )
@@ -145,7 +147,7 @@ def harmonic(
 
 def random_road(
     road_class: str = typer.Option(..., "--road-class", "-c", help="ISO 8608 class A–H"),
-    speed: float = typer.Option(..., "--speed", "-u", help="vehicle speed [m/s]"),
+    speed_text: str = typer.Option(..., "--speed", "-u", help=SPEED_HELP),
     preset: str = PresetOpt,
     set_: Optional[list[str]] = SetOpt,
     model_name: str = ModelOpt,
@@ -164,13 +166,12 @@ def random_road(
 ):
     """RMS responses and mean powers on an ISO 8608 random road (spectral integration of the PSD); for a
     vehicle preset per corner and in total, on two tracks with the wheelbase delay (theory §9.2)."""
-    from regensus.roads.checks import MAX_SPEED_M_S, check_number
-
-    check_number("--speed", speed, lo=0.0, strict=True, unit="m/s", hi=MAX_SPEED_M_S)
+    speed = parse_speed(speed_text, "--speed")
     refuse_vehicle_options(preset, model=(model_name, "full"), tracks=(tracks, "isotropic"), seat=(seat, "0,0"))
     if is_vehicle(preset):
         from regensus.analysis.vehicle import vehicle_random_road_statistics
         from regensus.errors import SettingsError
+        from regensus.quantities import WORST_CORNER_KEYS
 
         try:
             xy = tuple(float(v) for v in seat.split(","))
@@ -185,6 +186,7 @@ def random_road(
             as_json,
             {"preset": preset, "model": v.model, **st.to_dict()},
             f"{preset} ({v.model} car): ISO 8608 class {st.road_class} at {speed:g} m/s, {st.tracks} tracks",
+            renames=WORST_CORNER_KEYS,  # the top-level stroke, deflection and tire load are the worst corner's
         )
         return
     from regensus.analysis.random_road import random_road_statistics

@@ -20,6 +20,8 @@ PresetOpt = typer.Option("li2019_car", "--preset", "-p", help="parameter preset 
 DesignPresetOpt = typer.Option("wang_hybrid", "--preset", "-p", help="parameter preset (see `regensus presets`)")
 SetOpt = typer.Option(None, "--set", "-s", help="override a parameter, NAME=VALUE in SI units (repeatable)")
 JsonOpt = typer.Option(False, "--json", help="print the result as JSON on stdout, nothing else")
+#: help of every speed option: one parser, :func:`parse_speed`
+SPEED_HELP = "[m/s]; km/h with the suffix kmh (60kmh)"
 OutOpt = typer.Option(None, "--output", "-o", help="folder for tables, figures, summary.json and report.html")
 
 
@@ -190,18 +192,22 @@ def model(preset: str, sets: Optional[list[str]]):
     return QuarterCar.from_preset(preset, **mech)
 
 
-def emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
+def emit(as_json: bool, data: dict[str, Any], title: str = "", renames: Optional[dict[str, str]] = None) -> None:
     """Print ``data`` as JSON alone on stdout, or as rich tables: quantity, value, unit; each nested result
-    (a mapping, or a list of mappings) in a table of its own, never a raw dict."""
+    (a mapping, or a list of mappings) in a table of its own, never a raw dict.
+
+    Renamed keys (:data:`regensus.quantities.RENAMED_KEYS`, and ``renames`` at the top level): the JSON carries
+    the new key beside the old one, and ``deprecated_keys`` maps old to new; the tables show the new names."""
     from regensus.files import json_ready
+    from regensus.quantities import with_deprecations, with_new_keys
 
     if as_json:
-        typer.echo(json.dumps(json_ready({**data, "warnings": raised_warnings()})))
+        typer.echo(json.dumps(json_ready({**with_deprecations(data, renames), "warnings": raised_warnings()})))
         return
     from rich.console import Console
 
     console = Console()
-    for table in human_tables(data, title):
+    for table in human_tables(with_new_keys(data, renames, keep_old=False)[0], title):
         console.print(table)
 
 
@@ -217,7 +223,7 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
         t.add_column("value", justify="right", overflow="fold")
         t.add_column("unit", overflow="fold")
         for k, v in items:
-            number = isinstance(v, (int, float)) and not isinstance(v, bool)
+            number = _numeric(v) or (isinstance(v, (list, tuple)) and bool(v) and all(_numeric(x) for x in v))
             t.add_row(k, fmt(v), key_unit(k.rsplit(".", 1)[-1]) if number else "")
         return t
 
@@ -255,6 +261,10 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
                     label = f"{i}" + (f" ({first})" if isinstance(first, str) and first else "")
                     tables.append(rows_table(f"{name} {label}", flat("", x) or [("(none)", "")]))
     return tables
+
+
+def _numeric(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def _fits(table) -> bool:
@@ -303,6 +313,13 @@ def fmt(v) -> str:
 def command_line() -> str:
     """The command as typed (recorded in reports)."""
     return "regensus " + " ".join(sys.argv[1:])
+
+
+def parse_speed(text: str, what: str = "--speed") -> float:
+    """A speed option [m/s]: a bare number in m/s, ``60kmh`` in km/h (:func:`regensus.roads.checks.parse_speed`)."""
+    from regensus.roads.checks import parse_speed as parse
+
+    return parse(text, what)
 
 
 def floats(text: str, what: str) -> list[float]:

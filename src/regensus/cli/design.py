@@ -12,6 +12,7 @@ from typing import Any, Literal, Optional, cast
 import typer
 
 from regensus.cli.common import (
+    SPEED_HELP,
     DesignPresetOpt,
     JsonOpt,
     OutOpt,
@@ -19,8 +20,10 @@ from regensus.cli.common import (
     assignments,
     command_line,
     emit,
+    flag_typed,
     floats,
     model,
+    parse_speed,
     ranges,
 )
 from regensus.errors import SettingsError
@@ -41,7 +44,7 @@ def sensitivity(
     sobol_samples: int = typer.Option(256, help="Saltelli base sample N (power of 2); 0 skips Sobol"),
     sobol_frequencies: str = typer.Option("1,10", help="frequencies [Hz] of the Sobol η outputs"),
     road_class: str = typer.Option("C", "--road-class", help="ISO 8608 class of the Sobol random-road outputs"),
-    speed: float = typer.Option(16.667, "--speed", help="vehicle speed [m/s] of the random road"),
+    speed_text: str = typer.Option("16.667", "--speed", help="vehicle speed of the Sobol random road: " + SPEED_HELP),
     seed: int = typer.Option(1, help="seed of the Sobol sample"),
     output: Optional[Path] = OutOpt,
     as_json: bool = JsonOpt,
@@ -66,6 +69,11 @@ def sensitivity(
     if sobol_samples:
         check_count("--sobol-samples", sobol_samples, 2, MAX_SOBOL_BASE, "Saltelli's N, a power of 2")
     check_seed(seed)
+    speed = parse_speed(speed_text, "--speed")
+    if not sobol_samples:
+        for flag in ("--speed", "--road-class", "--sobol-frequencies", "--range"):
+            if flag_typed(flag):
+                raise SettingsError(f"{flag} sets the Sobol indices, which --sobol-samples 0 skips: drop {flag}")
     if output is not None:
         check_report_folder(output, "output folder")  # refuse an unusable --output now; created only when written
     p = model(preset, set_).params
@@ -183,7 +191,7 @@ def optimize(
     frequencies: str = typer.Option("1,10", help="NSGA-II harmonic: frequencies [Hz]"),
     amplitudes: str = typer.Option("0.015,0.005", help="NSGA-II harmonic: amplitudes [m]"),
     road_class: str = typer.Option("C", "--road-class", help="NSGA-II random: ISO 8608 class"),
-    speed: float = typer.Option(16.667, "--speed", help="NSGA-II random: speed [m/s]"),
+    speed_text: str = typer.Option("16.667", "--speed", help="NSGA-II random: speed, " + SPEED_HELP),
     output: Optional[Path] = OutOpt,
     as_json: bool = JsonOpt,
 ):
@@ -201,6 +209,10 @@ def optimize(
     from regensus.files import check_report_folder, output_folder
 
     check_seed(seed)
+    speed = parse_speed(speed_text, "--speed")
+    if (method != "nsga2" or criterion != "random") and flag_typed("--speed"):
+        raise SettingsError("--speed is the speed of the NSGA-II random criterion: use it with --method nsga2 "
+                            "--criterion random, or drop it")
     if grid_points:
         check_count("--grid-points", grid_points, 2, MAX_GRID_POINTS, "points per variable of the brute-force check")
     if output is not None:

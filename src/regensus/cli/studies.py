@@ -164,14 +164,18 @@ def vehicle_study(
     set_: Optional[list[str]] = SetOpt,
     model_name: str = ModelOpt,
     classes: str = typer.Option("ABCD", "--classes", help="ISO 8608 road classes, e.g. ABCD"),
-    speeds: str = typer.Option("36,72,108", "--speeds", help="speeds [km/h], comma-separated"),
+    speeds: str = typer.Option(
+        "10,20,30",
+        "--speeds",
+        help="speeds, comma-separated, [m/s] (a bare number is m/s); km/h with the suffix kmh (36kmh,72kmh)",
+    ),
     tracks: str = typer.Option(
         "isotropic",
         "--tracks",
         help="left/right tracks of the spectral tables and the time-domain check: isotropic | identical | "
         "independent (a --route keeps its file's tracks, isotropic when it names none)",
     ),
-    duration: float = typer.Option(60.0, "--duration", "-t", help="time-domain check on class C at 72 km/h [s]"),
+    duration: float = typer.Option(60.0, "--duration", "-t", help="time-domain check on class C at 20 m/s (72 km/h) [s]"),
     output: Path = typer.Option(Path("out/vehicle-study"), "--output", "-o", help="folder for the report"),
     as_json: bool = JsonOpt,
 ):
@@ -196,10 +200,20 @@ def vehicle_study(
         car = car.with_overrides(label=f"{preset} with {', '.join(a.strip() for a in set_ or [])}"[:120])
     base = vehicle(baseline, None, model_name)
     route = read_route(route_file) if route_file is not None else None
-    speeds_m_s = [u / 3.6 for u in floats(speeds, "--speeds")]
+    from regensus.roads.checks import parse_speeds
+
+    speeds_m_s = parse_speeds(speeds, "--speeds")
     # two bars of counted steps: the analyses (run_vehicle_study's), then the report's figures
     result = run_vehicle_study(
-        car, base, tuple(classes.replace(",", "").strip()), speeds_m_s, tracks, route, duration, progress=not as_json
+        car,
+        base,
+        tuple(classes.replace(",", "").strip()),
+        speeds_m_s,
+        tracks,
+        route,
+        duration,
+        progress=not as_json,
+        presets=(preset, baseline),
     )
     with progress_bar(VEHICLE_REPORT_FIGURES, "vehicle report", enabled=not as_json) as advance:
         path = write_vehicle_report(result, output, command=command_line(), progress=lambda msg: advance(1, msg))

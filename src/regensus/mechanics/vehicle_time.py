@@ -326,8 +326,8 @@ class VehicleSimulationResult:
 
     def summary(self) -> dict:
         """The run's numbers for the CLI: totals (body at the centre of gravity, powers summed over the corners
-        [W]), ``corners`` (each corner's powers [W], RMS stroke [m], tire deflection [m], tire load [N]) and
-        ``energy_relative_residual`` [-]."""
+        [W]), ``corners`` (each corner's powers [W], RMS stroke [m], tire deflection [m], tire load [N]), the ledger ``energy``
+        (:meth:`VehicleEnergyLedger.to_dict` [J], nested as the quarter car's) and ``energy_relative_residual`` [-]."""
         p = {t: self.mean_power_w(t) for t in ("motor", "damper", "tire", "road")}
         d: dict[str, Any] = {
             "duration_s": self.duration_s,
@@ -345,6 +345,7 @@ class VehicleSimulationResult:
                 "road_power_mean_w": float(np.sum(p["road"])),
                 "energy_residual_j": self.ledger.residual_j,
                 "energy_relative_residual": self.ledger.relative_residual,
+                "energy": self.ledger.to_dict(),  # the ledger [J], nested as the quarter car's
             }
         )
         d["corners"] = {

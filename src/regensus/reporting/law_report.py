@@ -86,5 +86,5 @@ def law_table(df: pd.DataFrame) -> pd.DataFrame:
     a table of its own); the gains and family columns, which the label repeats, are left out (``summary.json`` and
     the API's ``to_dataframe`` have every column)."""
     out = df[list(REPORT_COLUMNS)].rename(columns=REPORT_COLUMNS)
-    out["warnings"] = [len([w for w in str(x).split("; ") if w]) for x in df["warnings"]]
+    out["warning_count"] = [len([w for w in str(x).split("; ") if w]) for x in df["warnings"]]  # a count, named so
     return out

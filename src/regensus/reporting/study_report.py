@@ -275,7 +275,9 @@ def write_report(
             "energy_ledger": ledgers,
         }
     )
-    (out / "summary.json").write_text(json.dumps(payload, indent=2), encoding="utf-8")
+    from regensus.quantities import with_deprecations
+
+    (out / "summary.json").write_text(json.dumps(with_deprecations(payload), indent=2), encoding="utf-8")
 
     html = (
         environment()

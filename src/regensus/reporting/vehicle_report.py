@@ -510,7 +510,9 @@ def write_vehicle_report(
             "route": {d.label: d.route.to_dict() for d in result.designs if d.route is not None},
         }
     )
-    (out / "summary.json").write_text(json.dumps(payload, indent=2), encoding="utf-8")
+    from regensus.quantities import with_deprecations
+
+    (out / "summary.json").write_text(json.dumps(with_deprecations(payload), indent=2), encoding="utf-8")
     html = (
         environment()
         .get_template("vehicle_report.html")

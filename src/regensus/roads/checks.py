@@ -192,3 +192,64 @@ FOH_KEEP_X = _foh_keep_x()
 
 
 # --------------------------------------------------------------------------- ISO 8608 PSD
+
+
+#: a bare speed above this [m/s] (252 km/h) looks like km/h typed without its suffix: a warning says how it is read
+KMH_LOOKALIKE_M_S = 70.0
+#: unit suffixes a speed string may carry → factor to m/s (a bare number is in m/s)
+_SPEED_UNITS: tuple[tuple[str, float], ...] = (("km/h", 1.0 / 3.6), ("kmh", 1.0 / 3.6), ("m/s", 1.0), ("m_s", 1.0))
+
+
+def parse_speed(text, what: str = "--speed") -> float:
+    """A vehicle speed [m/s] from a CLI string: a bare number is in m/s (``16.667``), a number with the suffix
+    ``kmh`` (or ``km/h``) in km/h (``60kmh`` = 16.6667 m/s), ``m/s`` may be written out. The one parser of every
+    speed option and road string (theory §2).
+
+    Raises
+    ------
+    SettingsError
+        For a string that is not such a speed, or a speed that is not finite, > 0 and <= :data:`MAX_SPEED_M_S`.
+    """
+    raw = str(text).strip()
+    s = raw.lower().replace(" ", "")
+    factor, bare = 1.0, True
+    for suffix, f in _SPEED_UNITS:
+        if s.endswith(suffix):
+            s, factor, bare = s[: -len(suffix)], f, False
+            break
+    try:
+        value = float(s)
+    except ValueError:
+        value = None
+    if value is None:
+        raise SettingsError(
+                f"{what} must be a speed in m/s (e.g. 16.667) or in km/h with the suffix kmh (e.g. 60kmh), "
+                f"got {raw[:40]!r}"
+            )
+    u = value * factor
+    if not math.isfinite(u):
+        raise SettingsError(f"{what} must be a finite speed, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
+    if not u > 0:
+        raise SettingsError(f"{what} must be > 0 m/s, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
+    if u > MAX_SPEED_M_S:
+        raise SettingsError(f"{what} must be <= {MAX_SPEED_M_S:g} m/s, got {raw[:40]!r}: {beyond(MAX_SPEED_M_S, 'm/s')}")
+    if bare and u > KMH_LOOKALIKE_M_S:
+        import warnings
+
+        from regensus.errors import PlausibilityWarning
+
+        warnings.warn(
+            f"{what} {raw} is read as {u:g} m/s ({u * 3.6:.4g} km/h): a bare speed is in m/s; "
+            f"for km/h write {raw}kmh",
+            PlausibilityWarning,
+            stacklevel=2,
+        )
+    return u
+
+
+def parse_speeds(text, what: str = "--speeds") -> list[float]:
+    """Comma-separated speeds [m/s] (:func:`parse_speed`; ``16.667,20`` or ``36kmh,72kmh``)."""
+    items = [x for x in str(text).split(",") if x.strip()]
+    if not items:
+        raise SettingsError(f"{what} is empty: give comma-separated speeds in m/s (e.g. 10,20) or km/h (36kmh,72kmh)")
+    return [parse_speed(x, what) for x in items]

@@ -12,7 +12,7 @@ FORMS = (
     "sine:FREQ_HZ:AMP_M[:PHASE_RAD], iso:CLASS:SPEED_M_S[:SEED], "
     "chirp:AMP_M:F0_HZ:F1_HZ:DURATION_S[:linear|logarithmic], bump:HEIGHT_M:LENGTH_M:SPEED_M_S[:START_S], "
     "pothole:DEPTH_M:LENGTH_M:SPEED_M_S[:START_S], csv:PATH:SPEED_M_S, stepped[:STEP_DURATION_S]; "
-    "vehicle presets also crg:PATH:SPEED_M_S (an OpenCRG file)"
+    "vehicle presets also crg:PATH:SPEED_M_S (an OpenCRG file); a SPEED in km/h carries the suffix kmh (60kmh)"
 )
 
 
@@ -21,6 +21,13 @@ def _num(spec: str, name: str, text: str) -> float:
         return float(text)
     except ValueError:
         raise SettingsError(f"road spec {spec!r}: {name} {text!r} is not a number; accepted forms: {FORMS}") from None
+
+
+def _speed(spec: str, text: str) -> float:
+    """A road string's SPEED field [m/s]: a bare number in m/s or with the suffix kmh (``iso:C:60kmh``)."""
+    from regensus.roads.checks import parse_speed
+
+    return parse_speed(text.strip(), f"road spec {spec!r}: SPEED")
 
 
 def parse_road(spec: str) -> Road:
@@ -40,7 +47,7 @@ def parse_road(spec: str) -> Road:
         path, sep, speed = rest.rpartition(":")
         if not sep or not path.strip():
             raise SettingsError(f"road spec {spec!r}: expected csv:PATH:SPEED_M_S; accepted forms: {FORMS}")
-        return Profile.from_csv(path.strip(), _num(spec, "SPEED", speed.strip()))
+        return Profile.from_csv(path.strip(), _speed(spec, speed))
     if kind == "crg":
         raise SettingsError(
             f"road spec {spec[:80]!r}: an OpenCRG road has two tracks: use it with a vehicle preset (e.g. --preset "
@@ -66,14 +73,14 @@ def parse_road(spec: str) -> Road:
                 seed = int(fields[2])
             except ValueError:
                 raise SettingsError(f"road spec {spec!r}: SEED {fields[2]!r} must be an integer >= 0") from None
-        return ISO8608Road(fields[0], _num(spec, "SPEED", fields[1]), seed=seed)
+        return ISO8608Road(fields[0], _speed(spec, fields[1]), seed=seed)
     if kind == "chirp":
         names = ("AMP", "F0", "F1", "DURATION")
         a, f0, f1, dur = (_num(spec, n, v) for n, v in zip(names, fields[:4], strict=True))
         return Chirp(a, f0, f1, dur, method=fields[4] if len(fields) > 4 else "linear")
     if kind in ("bump", "pothole"):
         names = ("HEIGHT" if kind == "bump" else "DEPTH", "LENGTH", "SPEED", "START")
-        vals = [_num(spec, n, v) for n, v in zip(names, fields)]
+        vals = [_speed(spec, v) if n == "SPEED" else _num(spec, n, v) for n, v in zip(names, fields)]
         if kind == "pothole":
             if not vals[0] > 0:
                 raise SettingsError(
@@ -133,7 +140,7 @@ def parse_vehicle_road(spec: str, tracks: str | None = None, track_width_m: floa
         path, sep, speed = rest.rpartition(":")
         if not sep or not path.strip():
             raise SettingsError(f"road spec {spec[:80]!r}: expected {kind}:PATH:SPEED_M_S; accepted forms: {FORMS}")
-        u = _num(spec[:80], "SPEED", speed.strip())
+        u = _speed(spec[:80], speed)
         if kind == "csv":
             return TwoTrackProfile.from_csv(path.strip(), u)
         if track_width_m is None:

@@ -283,6 +283,7 @@ def run_vehicle_study(
     seat_position_m=(0.0, 0.0),
     model: str = "full",
     progress: bool = False,
+    presets: tuple[str, str] | None = None,
 ) -> VehicleStudyResult:
     """A car with regenerative dampers against a baseline car: modes, responses, harvest, comfort, routes.
 
@@ -315,6 +316,9 @@ def run_vehicle_study(
         Where the ISO 2631-1 Wk comfort is taken: ahead of and left of the centre of gravity [m].
     model : {"full", "half"}, default "full"
         The model of the cars named by preset.
+    presets : (str, str), optional
+        The preset names of ``vehicle`` and ``baseline`` when they are given as Vehicles built from presets
+        (the summary's ``preset``; "" otherwise).
     progress : bool, default False
         Show a progress bar of counted steps (:func:`study_steps`) on stderr.
 
@@ -341,6 +345,8 @@ def run_vehicle_study(
     started = time.perf_counter()
     car, car_preset = _vehicle(vehicle, model, "vehicle")
     base, base_preset = _vehicle(baseline, model, "baseline")
+    if presets is not None:  # Vehicles built from presets (and --set): the summary names their presets
+        car_preset, base_preset = (str(p) for p in presets)
     if car.model != base.model:
         raise SettingsError(f"the vehicle is a {car.model} car and the baseline a {base.model} car: use the same model")
     if (car.label or "vehicle") == (base.label or "vehicle"):
