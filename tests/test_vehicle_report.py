@@ -52,8 +52,9 @@ def report(tmp_path_factory):
     page = path.read_text(encoding="utf-8")
     tags = _Tags()
     tags.feed(page)
-    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))["summary"]
-    return SimpleNamespace(out=out, page=page, tags=tags, summary=summary, result=result)
+    payload = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    summary, deprecated = payload["summary"], payload.get("deprecated_keys", {})
+    return SimpleNamespace(out=out, page=page, tags=tags, summary=summary, result=result, deprecated=deprecated)
 
 
 def test_contents_anchors_exist(report):
@@ -119,7 +120,10 @@ def test_files_are_linked_and_tidy(report):
             assert (report.out / "figures" / f"{stem}.{ext}").is_file()
     df = pd.read_csv(report.out / "summary.csv", keep_default_na=False)
     assert list(df.columns) == ["design", "quantity", "condition", "value", "unit"]
-    want = [(r["design"], float(v)) for r in report.summary for k, v in r.items() if k not in ("design", "preset")]
+    new = set(report.deprecated.values())  # summary.json's new names of renamed keys repeat the old keys' values
+    want = [
+        (r["design"], float(v)) for r in report.summary for k, v in r.items() if k not in ("design", "preset", *new)
+    ]
     assert list(zip(df["design"], df["value"])) == want  # summary.json's numbers, bit for bit
     assert not df.duplicated(["design", "quantity", "condition"]).any() and (df["unit"] != "").all()
     for p in [*report.out.glob("*.csv"), *(report.out / "figures").glob("*.csv")]:

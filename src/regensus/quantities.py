@@ -60,6 +60,9 @@ _KEY_SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
     ("_ns_m", "N·s/m"),
     ("_m_s", "m/s"),
     ("_kg", "kg"),
+    ("_nm", "N·m"),
+    ("_deg", "°"),
+    ("_ohm", "Ω"),
     ("_hz", "Hz"),
     ("_mm", "mm"),
     ("_wh", "Wh"),
@@ -94,7 +97,7 @@ def unit_of_key(key: str) -> str:
     if registered and registered[0]:
         return registered[0]
     k = strip_condition(key).lower()
-    if k.endswith("wh_per_100km"):
+    if k.endswith(("wh_per_100km", "wh_100km")):  # the JSON's and the column rule's spelling of Wh/100 km
         return "Wh/100 km"
     for suffix, unit in _KEY_SUFFIX_UNITS:
         if k.endswith(suffix) and len(k) > len(suffix):
@@ -167,6 +170,8 @@ def _registry() -> dict[str, tuple[str, str]]:
             "low": ("", "lower bound of the parameter (its own unit)"),
             "high": ("", "upper bound of the parameter (its own unit)"),
             "wh_per_100km": ("Wh/100 km", "energy per 100 km"),
+            "relative_change": ("1", "design over baseline, minus 1"),
+            "capacitance_f": ("F", "capacitance of the bench's supercapacitor"),
             "harvest_fraction": ("1", "motor power over all absorbed power, tires included"),
             "charge_limited_fraction": ("1", "share of the run with the charge-current limit active"),
             "current_limited_fraction": ("1", "share of the run with the converter current limit active"),
@@ -188,26 +193,143 @@ def _registry() -> dict[str, tuple[str, str]]:
             **{
                 f"{k}_j": ("J", f"energy: {k.replace('_', ' ')}")
                 for k in (
-                    "copper", "damper_cs", "freewheel_diode", "friction", "generator", "inductor", "load_resistor",
-                    "rectifier_diodes", "screw_loss", "shaft_work", "store", "store_resistance", "switch", "tire_ct",
+                    "copper",
+                    "damper_cs",
+                    "freewheel_diode",
+                    "friction",
+                    "generator",
+                    "inductor",
+                    "load_resistor",
+                    "rectifier_diodes",
+                    "screw_loss",
+                    "shaft_work",
+                    "store",
+                    "store_resistance",
+                    "switch",
+                    "tire_ct",
                 )
             },
         }
     )
     #: text, counts, flags, paths and containers: no unit
     for name in (
-        "preset", "model", "name", "title", "notes", "source", "description", "road", "road_class", "tracks",
-        "fidelity", "conduction_mode", "mode_names", "samples", "format", "csv", "png", "svg", "timeseries",
-        "report", "output", "files", "summary", "warnings", "deprecated_keys", "corners", "energy", "segments",
-        "segment_count", "label", "kind", "method", "law", "gains", "design", "suspension", "case", "feasible",
-        "on_bound", "settings", "goal_definition", "goal_terms", "grid", "pso", "pareto", "runs", "harvester",
-        "parameters", "sobol", "output", "normalised_coefficients", "efficiency_normalised", "friction_fit",
-        "loops", "power", "tracking", "n_points", "profile", "route", "iso_class_equivalent", "n_evaluations",
-        "dataset", "result", "rows", "schema", "values", "chunk_warnings", "chunks_computed", "chunks_recomputed",
-        "chunks_skipped", "designs_computed", "designs_failed", "engine", "engine_reason", "evaluations",
-        "manifest", "n_chunks", "n_designs", "outputs", "scheduler", "machine", "self_powered", "algorithm",
-        "n_gen", "pop_size", "seed", "adaptive", "points_per_variable", "c1", "c2", "w", "version", "created",
-        "fmu", "variables", "substeps", "figures", "tables", "parameter",
+        "preset",
+        "model",
+        "name",
+        "title",
+        "notes",
+        "source",
+        "description",
+        "road",
+        "road_class",
+        "tracks",
+        "fidelity",
+        "conduction_mode",
+        "mode_names",
+        "samples",
+        "format",
+        "csv",
+        "png",
+        "svg",
+        "timeseries",
+        "report",
+        "output",
+        "files",
+        "summary",
+        "warnings",
+        "deprecated_keys",
+        "corners",
+        "energy",
+        "segments",
+        "segment_count",
+        "label",
+        "kind",
+        "method",
+        "law",
+        "gains",
+        "design",
+        "suspension",
+        "case",
+        "feasible",
+        "on_bound",
+        "settings",
+        "goal_definition",
+        "goal_terms",
+        "grid",
+        "pso",
+        "pareto",
+        "runs",
+        "harvester",
+        "parameters",
+        "sobol",
+        "output",
+        "normalised_coefficients",
+        "efficiency_normalised",
+        "friction_fit",
+        "loops",
+        "power",
+        "tracking",
+        "n_points",
+        "profile",
+        "route",
+        "iso_class_equivalent",
+        "n_evaluations",
+        "dataset",
+        "result",
+        "rows",
+        "schema",
+        "values",
+        "chunk_warnings",
+        "chunks_computed",
+        "chunks_recomputed",
+        "chunks_skipped",
+        "designs_computed",
+        "designs_failed",
+        "engine",
+        "engine_reason",
+        "evaluations",
+        "manifest",
+        "n_chunks",
+        "n_designs",
+        "outputs",
+        "scheduler",
+        "machine",
+        "self_powered",
+        "algorithm",
+        "n_gen",
+        "pop_size",
+        "seed",
+        "adaptive",
+        "points_per_variable",
+        "c1",
+        "c2",
+        "w",
+        "version",
+        "created",
+        "fmu",
+        "variables",
+        "substeps",
+        "figures",
+        "tables",
+        "parameter",
+        "corner",
+        "mode",
+        "metric",
+        # long (tidy) tables: the value's unit is the row's ``unit``
+        "quantity",
+        "condition",
+        "value",
+        "unit",
+        "value_design",
+        "value_baseline",
+        "derivative",
+        "normalised",
+        "integrator_steps",
+        "rejected_steps",
+        "laws",
+        "index",
+        "pareto_labels",
+        "pareto_objectives",
     ):
         q.setdefault(name, ("", name.replace("_", " ")))
     return q
@@ -218,14 +340,25 @@ QUANTITIES: dict[str, tuple[str, str]] = _registry()
 
 #: the unit suffixes of the column rule (:func:`unit_suffix`) and their units, longest first
 UNIT_SUFFIXES: tuple[tuple[str, str], ...] = tuple(
-    (s, u) for s, u in _KEY_SUFFIX_UNITS if s != "_ns_per_m"  # "_ns_per_m" is the deprecated spelling of "_ns_m"
+    (s, u)
+    for s, u in _KEY_SUFFIX_UNITS
+    if s != "_ns_per_m"  # "_ns_per_m" is the deprecated spelling of "_ns_m"
 )
 
 #: endings of dimensionless names (the column rule gives them no unit suffix)
 DIMENSIONLESS_SUFFIXES: tuple[str, ...] = (
-    "_damping_ratio", "_ratio", "_fraction", "_relative", "_relative_residual", "_relative_difference",
-    "_efficiency", "_normalised",
+    "_damping_ratio",
+    "_ratio",
+    "_fraction",
+    "_relative",
+    "_relative_residual",
+    "_relative_difference",
+    "_efficiency",
+    "_normalised",
 )
+
+#: the statistics a sweep takes of each output over its frequencies or runs (``efficiency_mean``)
+_SWEEP_AGGREGATES: tuple[str, ...] = ("_mean", "_max", "_min", "_std")
 
 #: a condition tag at the end of a summary key: ``_C_at_16.667_m_s``, ``_sine_2hz``, ``_3mm``, ``_at_1hz``
 _CONDITION_TAG = re.compile(r"_(?:[A-H]_at_[0-9.]+_m_s|sine_[0-9.]+hz|[0-9.]+mm|at_[0-9.]+hz)$")
@@ -242,9 +375,12 @@ def follows_column_rule(key: str) -> bool:
     base = strip_condition(key)
     if base in QUANTITIES or key in QUANTITIES:
         return True
+    for agg in _SWEEP_AGGREGATES:  # a sweep's window statistic of an output: power_motor_w_mean
+        if base.endswith(agg) and len(base) > len(agg) and follows_column_rule(base[: -len(agg)]):
+            return True
     k = base.lower()
-    if k.endswith("wh_per_100km") or k.endswith(DIMENSIONLESS_SUFFIXES):
-        return True
+    if k.endswith(("wh_per_100km", "wh_100km")) or k.endswith(DIMENSIONLESS_SUFFIXES) or k.startswith("shape_"):
+        return True  # shape_<dof>: a mode shape's component, max |·| = 1
     return any(k.endswith(s) and len(k) > len(s) for s, _ in UNIT_SUFFIXES)
 
 
@@ -272,9 +408,23 @@ RENAMED_KEYS: dict[str, str] = {
     **{
         f"energy.{k}": f"energy.{k}_j"
         for k in (
-            "copper", "damper_cs", "freewheel_diode", "friction", "generator", "inductor", "load_resistor",
-            "rectifier_diodes", "screw_loss", "shaft_work", "store", "store_resistance", "switch", "tire_ct",
-            "road_work", "stored_change", "residual",
+            "copper",
+            "damper_cs",
+            "freewheel_diode",
+            "friction",
+            "generator",
+            "inductor",
+            "load_resistor",
+            "rectifier_diodes",
+            "screw_loss",
+            "shaft_work",
+            "store",
+            "store_resistance",
+            "switch",
+            "tire_ct",
+            "road_work",
+            "stored_change",
+            "residual",
         )
     },
 }
@@ -292,6 +442,9 @@ RENAMED_PREFIXES: dict[str, str] = {
     "stroke_rms_m_": "suspension_stroke_rms_max_corner_m_",
     "tire_load_ratio_max_": "tire_load_rms_ratio_max_corner_",
 }
+
+#: CSV columns renamed, old → new: the old column is kept beside the new one for one release
+DEPRECATED_COLUMNS: dict[str, str] = {}
 
 #: a half or full car's top-level random-road statistics are its worst corner's (``random`` on a vehicle preset)
 WORST_CORNER_KEYS: dict[str, str] = {

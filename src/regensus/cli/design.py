@@ -211,8 +211,10 @@ def optimize(
     check_seed(seed)
     speed = parse_speed(speed_text, "--speed")
     if (method != "nsga2" or criterion != "random") and flag_typed("--speed"):
-        raise SettingsError("--speed is the speed of the NSGA-II random criterion: use it with --method nsga2 "
-                            "--criterion random, or drop it")
+        raise SettingsError(
+            "--speed is the speed of the NSGA-II random criterion: use it with --method nsga2 "
+            "--criterion random, or drop it"
+        )
     if grid_points:
         check_count("--grid-points", grid_points, 2, MAX_GRID_POINTS, "points per variable of the brute-force check")
     if output is not None:

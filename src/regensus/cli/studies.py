@@ -9,7 +9,7 @@ from typing import Literal, Optional, cast
 
 import typer
 
-from regensus.cli.common import JsonOpt, ModelOpt, SetOpt, assignments, command_line, emit, floats, vehicle
+from regensus.cli.common import JsonOpt, ModelOpt, SetOpt, assignments, command_line, emit, vehicle
 
 
 def run(
@@ -175,7 +175,9 @@ def vehicle_study(
         help="left/right tracks of the spectral tables and the time-domain check: isotropic | identical | "
         "independent (a --route keeps its file's tracks, isotropic when it names none)",
     ),
-    duration: float = typer.Option(60.0, "--duration", "-t", help="time-domain check on class C at 20 m/s (72 km/h) [s]"),
+    duration: float = typer.Option(
+        60.0, "--duration", "-t", help="time-domain check on class C at 20 m/s (72 km/h) [s]"
+    ),
     output: Path = typer.Option(Path("out/vehicle-study"), "--output", "-o", help="folder for the report"),
     as_json: bool = JsonOpt,
 ):
@@ -280,7 +282,7 @@ def law_study(
 
         data["report"] = write_law_report(result, output, command=command_line())["report"]
     if as_json:
-        emit(True, data)
+        emit(True, data, renames={"c_min": "c_min_ns_m", "c_max": "c_max_ns_m"})  # the bounds' unit in the name
         return
     from rich.console import Console
     from rich.table import Table

@@ -67,15 +67,16 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
     return sec.write(output_dir, result.summary(), command)
 
 
-#: the study's columns as the report shows them: unit-suffixed names (the CSV's columns)
+#: the study's columns as the report shows them: the quantities' names with their unit suffix (the CSV's columns,
+#: quantities.column_name; until issue 24 p_harvested_w, p_electrical_w, a_rms_m_s2, a_wk_rms_m_s2, stroke_rms_m)
 REPORT_COLUMNS = {
     "label": "law",
-    "power_harvested_mean_w": "p_harvested_w",
-    "power_electrical_mean_w": "p_electrical_w",
-    "body_acceleration_rms": "a_rms_m_s2",
-    "body_acceleration_wk_rms": "a_wk_rms_m_s2",
+    "power_harvested_mean_w": "power_harvested_mean_w",
+    "power_electrical_mean_w": "power_electrical_mean_w",
+    "body_acceleration_rms": "body_acceleration_rms_m_s2",
+    "body_acceleration_wk_rms": "body_acceleration_wk_rms_m_s2",
     "tire_load_rms": "tire_load_rms_n",
-    "suspension_stroke_rms": "stroke_rms_m",
+    "suspension_stroke_rms": "suspension_stroke_rms_m",
     "self_powered": "self_powered",
 }
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 
 import numpy as np
 
@@ -196,6 +197,8 @@ FOH_KEEP_X = _foh_keep_x()
 
 #: a bare speed above this [m/s] (252 km/h) looks like km/h typed without its suffix: a warning says how it is read
 KMH_LOOKALIKE_M_S = 70.0
+#: a plain decimal number (ASCII digits, optional sign, fraction and exponent)
+_PLAIN_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?", re.ASCII)
 #: unit suffixes a speed string may carry → factor to m/s (a bare number is in m/s)
 _SPEED_UNITS: tuple[tuple[str, float], ...] = (("km/h", 1.0 / 3.6), ("kmh", 1.0 / 3.6), ("m/s", 1.0), ("m_s", 1.0))
 
@@ -211,36 +214,33 @@ def parse_speed(text, what: str = "--speed") -> float:
         For a string that is not such a speed, or a speed that is not finite, > 0 and <= :data:`MAX_SPEED_M_S`.
     """
     raw = str(text).strip()
-    s = raw.lower().replace(" ", "")
+    s = raw.lower()
     factor, bare = 1.0, True
     for suffix, f in _SPEED_UNITS:
         if s.endswith(suffix):
-            s, factor, bare = s[: -len(suffix)], f, False
+            s, factor, bare = s[: -len(suffix)].rstrip(), f, False  # "60 kmh": one space before the unit
             break
-    try:
-        value = float(s)
-    except ValueError:
-        value = None
+    value = float(s) if _PLAIN_NUMBER.fullmatch(s) else None  # not float()'s "1_0", "６０", "inf"
     if value is None:
         raise SettingsError(
-                f"{what} must be a speed in m/s (e.g. 16.667) or in km/h with the suffix kmh (e.g. 60kmh), "
-                f"got {raw[:40]!r}"
-            )
+            f"{what} must be a speed in m/s (e.g. 16.667) or in km/h with the suffix kmh (e.g. 60kmh), got {raw[:40]!r}"
+        )
     u = value * factor
     if not math.isfinite(u):
         raise SettingsError(f"{what} must be a finite speed, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
     if not u > 0:
         raise SettingsError(f"{what} must be > 0 m/s, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
     if u > MAX_SPEED_M_S:
-        raise SettingsError(f"{what} must be <= {MAX_SPEED_M_S:g} m/s, got {raw[:40]!r}: {beyond(MAX_SPEED_M_S, 'm/s')}")
+        raise SettingsError(
+            f"{what} must be <= {MAX_SPEED_M_S:g} m/s, got {raw[:40]!r}: {beyond(MAX_SPEED_M_S, 'm/s')}"
+        )
     if bare and u > KMH_LOOKALIKE_M_S:
         import warnings
 
         from regensus.errors import PlausibilityWarning
 
         warnings.warn(
-            f"{what} {raw} is read as {u:g} m/s ({u * 3.6:.4g} km/h): a bare speed is in m/s; "
-            f"for km/h write {raw}kmh",
+            f"{what} {raw} is read as {u:g} m/s ({u * 3.6:.4g} km/h): a bare speed is in m/s; for km/h write {raw}kmh",
             PlausibilityWarning,
             stacklevel=2,
         )
@@ -249,7 +249,9 @@ def parse_speed(text, what: str = "--speed") -> float:
 
 def parse_speeds(text, what: str = "--speeds") -> list[float]:
     """Comma-separated speeds [m/s] (:func:`parse_speed`; ``16.667,20`` or ``36kmh,72kmh``)."""
-    items = [x for x in str(text).split(",") if x.strip()]
-    if not items:
+    items = [x.strip() for x in str(text).split(",")]
+    if not any(items):
         raise SettingsError(f"{what} is empty: give comma-separated speeds in m/s (e.g. 10,20) or km/h (36kmh,72kmh)")
+    if not all(items):
+        raise SettingsError(f"{what} has an empty entry in {str(text)[:60]!r}: give speeds separated by single commas")
     return [parse_speed(x, what) for x in items]
