@@ -379,7 +379,7 @@ def test_vehicle_study_same_preset_with_set_is_labelled(tmp_path):
     """-p X -b X with --set compares the changed car with the preset: the car's row is labelled with the change."""
     data, _ = _run(
         "study", "vehicle", "-p", "generic_sedan", "-b", "generic_sedan", "--set", "c_s_f=1500",
-        "--classes", "C", "--speeds", "72", "--duration", "2", "--output", str(tmp_path / "v"),
+        "--classes", "C", "--speeds", "72kmh", "--duration", "2", "--output", str(tmp_path / "v"),
     )  # fmt: skip
     designs = [row["design"] for row in data["summary"]]
     assert designs[0] == "generic_sedan with c_s_f=1500" and designs[1] == "generic_sedan"

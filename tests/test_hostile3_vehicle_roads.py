@@ -517,7 +517,7 @@ def test_study_vehicle_half_car_writes_its_report(tmp_path, route):
         "--classes",
         "C",
         "--speeds",
-        "72",
+        "72kmh",
         "--duration",
         "5",
         "--model",
@@ -583,8 +583,8 @@ def test_study_api_seat_refusals(seat, message):
 STUDY_REFUSALS = [
     (["--tracks", "bogus"], "tracks must be one of"),
     (["--classes", "Z"], "ISO 8608 classes"),
-    (["--speeds", "-1"], "speeds > 0"),
-    (["--speeds", "nan"], "speeds > 0"),
+    (["--speeds", "-1"], "--speeds must be > 0 m/s"),
+    (["--speeds", "nan"], "--speeds must be finite"),
     (["--duration", "0"], "duration must be > 0"),
     (["--route", "missing.toml"], "does not exist"),
     (["--preset", "li2019_car"], "not a vehicle"),
@@ -594,7 +594,7 @@ STUDY_REFUSALS = [
 
 @pytest.mark.parametrize("args, message", STUDY_REFUSALS)
 def test_study_vehicle_half_car_refusals(tmp_path, args, message):
-    base = ["study", "vehicle", "--classes", "C", "--speeds", "72", "--duration", "2", "--model", "half"]
+    base = ["study", "vehicle", "--classes", "C", "--speeds", "72kmh", "--duration", "2", "--model", "half"]
     line = run_error(*base, "-o", str(tmp_path / "s"), *args)
     assert message in line, line
 

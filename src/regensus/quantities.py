@@ -401,6 +401,11 @@ RENAMED_KEYS: dict[str, str] = {
     "c_s_ns_per_m": "c_s_ns_m",
     "c_e_ns_per_m": "c_e_ns_m",
     "c_t_ns_per_m": "c_t_ns_m",
+    # route (and study vehicle's route_*): the mean motor power ∫ c_e ṡ² dt / T named as everywhere else; the
+    # largest tire load ratio is the worst corner's
+    "mean_power_w": "power_motor_w",
+    "route_mean_power_w": "route_power_motor_w",
+    "tire_load_rms_ratio_max": "tire_load_rms_ratio_max_corner",
     # run: the summary's names are the quantities' own
     "sim_ba_rms_m_s2": "sim_body_acceleration_rms_m_s2",
     "sim_mean_power_motor_w": "sim_power_motor_w",

@@ -220,14 +220,15 @@ def parse_speed(text, what: str = "--speed") -> float:
         if s.endswith(suffix):
             s, factor, bare = s[: -len(suffix)].rstrip(), f, False  # "60 kmh": one space before the unit
             break
-    value = float(s) if _PLAIN_NUMBER.fullmatch(s) else None  # not float()'s "1_0", "６０", "inf"
+    value = float(s) if _PLAIN_NUMBER.fullmatch(s) or s.lstrip("+-") in ("inf", "infinity", "nan") else None
     if value is None:
         raise SettingsError(
-            f"{what} must be a speed in m/s (e.g. 16.667) or in km/h with the suffix kmh (e.g. 60kmh), got {raw[:40]!r}"
+            f"{what} {raw[:40]!r} is not a number: give a speed in m/s (e.g. 16.667) or in km/h with the suffix "
+            "kmh (e.g. 60kmh)"
         )
-    u = value * factor
+    u = value * factor  # float() alone would also take "1_0" and "６０"
     if not math.isfinite(u):
-        raise SettingsError(f"{what} must be a finite speed, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
+        raise SettingsError(f"{what} must be finite, got {raw[:40]!r}; give a speed such as 16.667 (m/s) or 60kmh")
     if not u > 0:
         raise SettingsError(f"{what} must be > 0 m/s, got {raw[:40]!r}; e.g. 16.667 (m/s) or 60kmh")
     if u > MAX_SPEED_M_S:

@@ -27,7 +27,7 @@ def _speed(spec: str, text: str) -> float:
     """A road string's SPEED field [m/s]: a bare number in m/s or with the suffix kmh (``iso:C:60kmh``)."""
     from regensus.roads.checks import parse_speed
 
-    return parse_speed(text.strip(), f"road spec {spec!r}: SPEED")
+    return parse_speed(text.strip(), f"road spec {spec!r}: speed")
 
 
 def parse_road(spec: str) -> Road:
