@@ -21,7 +21,9 @@ def _help(*args):
     [
         (["harmonic"], "road displacement amplitude [m]"),
         (["harmonic"], "excitation frequency [Hz]"),
-        (["random"], "vehicle speed [m/s]"),
+        (["random"], "vehicle speed [m/s]; km/h with the suffix kmh (60kmh)"),
+        (["study", "vehicle"], "a bare number is m/s"),
+        (["sensitivity"], "[m/s]; km/h with the suffix kmh"),
         (["loop"], "stroke amplitude [m]"),
         (["simulate"], "simulated time [s]"),
         (["simulate"], "chirp:A:F0:F1:T"),  # not turned into an emoji

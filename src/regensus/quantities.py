@@ -449,7 +449,10 @@ RENAMED_PREFIXES: dict[str, str] = {
 }
 
 #: CSV columns renamed, old → new: the old column is kept beside the new one for one release
-DEPRECATED_COLUMNS: dict[str, str] = {}
+DEPRECATED_COLUMNS: dict[str, str] = {
+    "c_s_ns_per_m": "c_s_ns_m",  # bench-sweep: bench_steps.csv, bench_energy.csv, bench_signals.parquet
+    "c_t_ns_per_m": "c_t_ns_m",  # bench-sweep: bench_steps.csv
+}
 
 #: a half or full car's top-level random-road statistics are its worst corner's (``random`` on a vehicle preset)
 WORST_CORNER_KEYS: dict[str, str] = {

@@ -147,7 +147,7 @@ def harmonic(
 
 def random_road(
     road_class: str = typer.Option(..., "--road-class", "-c", help="ISO 8608 class A–H"),
-    speed_text: str = typer.Option(..., "--speed", "-u", help=SPEED_HELP),
+    speed_text: str = typer.Option(..., "--speed", "-u", help="vehicle speed " + SPEED_HELP),
     preset: str = PresetOpt,
     set_: Optional[list[str]] = SetOpt,
     model_name: str = ModelOpt,

@@ -415,7 +415,7 @@ def bench_sweep_cmd(
         sec.table(
             "bench_energy",
             "Energy ledger per setting [J]",
-            pd.DataFrame([{"c_s_ns_per_m": r.c_s, **r.ledger.to_dict()} for r in res.runs]),
+            pd.DataFrame([{"c_s_ns_per_m": r.c_s, "c_s_ns_m": r.c_s, **r.ledger.to_dict()} for r in res.runs]),
         )
         sig = pd.concat([r.signals() for r in res.runs], ignore_index=True)
         sig.to_parquet(output_folder(output) / "bench_signals.parquet", index=False)

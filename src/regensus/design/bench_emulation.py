@@ -404,13 +404,15 @@ class BenchRun:
 
         return pd.DataFrame(
             {
-                "c_s_ns_per_m": self.c_s,
+                "c_s_ns_per_m": self.c_s,  # deprecated name (issue 24), kept one release beside c_s_ns_m
+                "c_s_ns_m": self.c_s,
                 "frequency_hz": self.frequency_hz,
                 "amplitude_m": self.amplitude_m,
                 "body_acceleration_rms": self.body_acceleration_rms,
                 "tire_load_rms": self.tire_load_rms,
                 "terminal_voltage_end_v": self.terminal_voltage_end_v,
                 "c_t_ns_per_m": self.c_t_ns_per_m,
+                "c_t_ns_m": self.c_t_ns_per_m,
             }
         )
 
@@ -420,7 +422,8 @@ class BenchRun:
 
         return pd.DataFrame(
             {
-                "c_s_ns_per_m": self.c_s,
+                "c_s_ns_per_m": self.c_s,  # deprecated name, kept one release beside c_s_ns_m
+                "c_s_ns_m": self.c_s,
                 "time_s": self.time_s,
                 "x_g": self.road_m,
                 "body_acceleration": self.body_acceleration_m_s2,

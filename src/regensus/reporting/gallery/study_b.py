@@ -296,7 +296,7 @@ def _bench(page: Page, sec: Section, S: dict, p, tick) -> None:
         p, BENCH_SETTINGS, road=SteppedSine.study_b_bench(S["bench_step_s"]), step_rate_hz=S["bench_rate_hz"]
     )
     axes = bench.plot()
-    steps = bench.to_dataframe().rename(columns=_BENCH_COLUMNS)
+    steps = bench.to_dataframe().drop(columns=list(_BENCH_COLUMNS))  # the deprecated names: the new ones are there
     sig = pd.concat(
         [r.signals()[["c_s_ns_per_m", "time_s", "terminal_voltage_v"]] for r in bench.runs], ignore_index=True
     ).rename(columns=_BENCH_COLUMNS)
