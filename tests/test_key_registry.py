@@ -28,7 +28,16 @@ SEDAN = "generic_sedan_emd"
 GOLDEN = Path(__file__).parent / "golden"
 
 #: mappings whose keys are names (corners, parameters, files, outputs), not quantities: their values are walked
-NAME_KEYED = {"corners", "normalised_coefficients", "efficiency_normalised", "on_bound", "files", "deprecated_keys"}
+NAME_KEYED = {
+    "corners",
+    "normalised_coefficients",
+    "efficiency_normalised",
+    "on_bound",
+    "files",
+    "deprecated_keys",
+    "parameters",  # the FMU's parameters: the preset's symbols (nomenclature (a))
+    "parameter_units",
+}
 
 ROUTE = """title = "registry route"
 [[segment]]
@@ -81,6 +90,7 @@ def commands(tmp):
             None,
         ),
         ("iri", ["iri", str(_profile(tmp / "profile.csv"))], None),
+        ("fmu export", ["fmu", "export", "-p", "li2019_car", "-o", str(tmp / "q.fmu")], None),
         ("route", ["route", str(route)], None),
         ("route quarter", ["route", str(route), "-p", "li2019_car"], None),
         (
