@@ -15,6 +15,7 @@ from cli_helpers import run_error, runner
 from regensus.cli import app
 from regensus.quantities import (
     DEPRECATED_COLUMNS,
+    LAW_STUDY_KEYS,
     QUANTITIES,
     RENAMED_KEYS,
     RENAMED_PREFIXES,
@@ -102,6 +103,11 @@ def commands(tmp):
             "optimize",
             ["optimize", "--generations", "2", "--pop-size", "6", "--grid-points", "11", "-o", str(tmp / "opt")],
             tmp / "opt",
+        ),
+        (
+            "study laws",
+            ["study", "laws", "--laws", "constant:1500", "-t", "1", "-o", str(tmp / "laws")],
+            tmp / "laws",
         ),
         (
             "study vehicle",
@@ -192,7 +198,7 @@ def test_deprecated_keys_carry_the_old_key_with_the_same_value(outputs):
                 assert a == b or (isinstance(a, float) and math.isclose(a, b, rel_tol=0, abs_tol=0)), (name, old)
                 checked += 1
             # the mapping is the registry's
-            expect = RENAMED_KEYS.get(old) or WORST_CORNER_KEYS.get(old)
+            expect = RENAMED_KEYS.get(old) or WORST_CORNER_KEYS.get(old) or LAW_STUDY_KEYS.get(old)
             if expect is None:
                 pre = next(p for p in RENAMED_PREFIXES if old.startswith(p))
                 expect = RENAMED_PREFIXES[pre] + old[len(pre) :]
@@ -232,6 +238,13 @@ def test_the_renames_the_issue_names(outputs):
     half = outputs["modes half"][0]["mode_names"]
     full = outputs["modes vehicle"][0]["mode_names"]
     assert {"wheel_hop_front", "wheel_hop_rear"} <= set(half) and {"wheel_hop_front", "wheel_hop_rear"} <= set(full)
+    laws = outputs["study laws"][0]
+    assert laws["c_max_ns_m"] == laws["c_max"] == 5000.0  # the default bound [N·s/m]
+    assert laws["laws"][0]["power_motor_w"] == laws["laws"][0]["power_harvested_mean_w"]
+    with (outputs["study laws"][1] / "laws.csv").open(encoding="utf-8") as f:
+        header = next(csv.reader(f))
+    assert "warning_count" in header and "warnings" not in header  # a count, named as one
+    assert {"power_motor_w", "body_acceleration_rms_m_s2"} <= set(header) and "a_rms_m_s2" not in header
     study = outputs["study vehicle"][0]
     assert [r["preset"] for r in study["summary"]] == [SEDAN, "generic_sedan"]  # was "" for both
     row = study["summary"][0]

@@ -333,6 +333,9 @@ def _registry() -> dict[str, tuple[str, str]]:
         "inputs",
         "parameter_units",
         "harvested_power",
+        "front",
+        "warning",
+        "warning_count",
         "integrator_steps",
         "rejected_steps",
         "laws",
@@ -404,6 +407,10 @@ RENAMED_KEYS: dict[str, str] = {
     "power_damper_mean_w": "power_damper_w",
     "power_tire_mean_w": "power_tire_w",
     "road_power_mean_w": "power_road_w",
+    # study laws and simulate --control max-harvest: the EMD's mean absorbed power c ṡ² is power_motor_w (it is not
+    # all harvested: the winding takes its share), its electrical output power_electrical_w
+    "power_harvested_mean_w": "power_motor_w",
+    "power_electrical_mean_w": "power_electrical_w",
     # the column rule's N·s/m suffix is _ns_m (quantities.unit_suffix)
     "c_t_used_ns_per_m": "c_t_used_ns_m",
     "damping_set_ns_per_m": "damping_set_ns_m",
@@ -469,6 +476,10 @@ WORST_CORNER_KEYS: dict[str, str] = {
     "tire_deflection_rms": "tire_deflection_rms_max_corner_m",
     "tire_load_rms": "tire_load_rms_max_corner_n",
 }
+
+
+#: the law study's damping bounds carry their unit (``study laws``, top level)
+LAW_STUDY_KEYS: dict[str, str] = {"c_min": "c_min_ns_m", "c_max": "c_max_ns_m"}
 
 
 def new_key(key: str, parent: str = "", renames: dict[str, str] | None = None) -> str | None:

@@ -282,7 +282,9 @@ def law_study(
 
         data["report"] = write_law_report(result, output, command=command_line())["report"]
     if as_json:
-        emit(True, data, renames={"c_min": "c_min_ns_m", "c_max": "c_max_ns_m"})  # the bounds' unit in the name
+        from regensus.quantities import LAW_STUDY_KEYS
+
+        emit(True, data, renames=LAW_STUDY_KEYS)  # the bounds' unit in their name
         return
     from rich.console import Console
     from rich.table import Table

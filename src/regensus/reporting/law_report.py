@@ -68,11 +68,12 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
 
 
 #: the study's columns as the report shows them: the quantities' names with their unit suffix (the CSV's columns,
-#: quantities.column_name; until issue 24 p_harvested_w, p_electrical_w, a_rms_m_s2, a_wk_rms_m_s2, stroke_rms_m)
+#: quantities.column_name and RENAMED_KEYS; until issue 24 p_harvested_w, p_electrical_w, a_rms_m_s2, a_wk_rms_m_s2,
+#: stroke_rms_m)
 REPORT_COLUMNS = {
     "label": "law",
-    "power_harvested_mean_w": "power_harvested_mean_w",
-    "power_electrical_mean_w": "power_electrical_mean_w",
+    "power_harvested_mean_w": "power_motor_w",
+    "power_electrical_mean_w": "power_electrical_w",
     "body_acceleration_rms": "body_acceleration_rms_m_s2",
     "body_acceleration_wk_rms": "body_acceleration_wk_rms_m_s2",
     "tire_load_rms": "tire_load_rms_n",
