@@ -417,7 +417,7 @@ REFUSALS = [
     ),
     (["response", "-p", QC, "-o", "{d}/afile"], "exists and is not a folder"),
     (["study", "vehicle", "-p", SEDAN, "-o", "{d}/afile"], "exists and is not a folder"),
-    (["study", "vehicle", "-p", SEDAN, "--speeds", "0", "-o", NEW], "speeds > 0"),
+    (["study", "vehicle", "-p", SEDAN, "--speeds", "0", "-o", NEW], "--speeds must be > 0 m/s"),
     (["study", "vehicle", "-p", SEDAN, "--classes", "Z", "-o", NEW], "ISO 8608 classes"),
     (["study", "laws", "-p", QC, "--laws", "bogus:1", "-o", NEW], "cannot read the damping law"),
     (["study", "laws", "-p", QC, "-t", "0", "-o", NEW], "must be > 0"),
@@ -676,8 +676,8 @@ def test_half_car_modes_are_the_full_car_s_symmetric_ones():
     pairs = [
         ("heave", "heave"),
         ("pitch", "pitch"),
-        ("wheel_hop_f", "wheel_hop_front"),
-        ("wheel_hop_r", "wheel_hop_rear"),
+        ("wheel_hop_front", "wheel_hop_front"),
+        ("wheel_hop_rear", "wheel_hop_rear"),
     ]
     for hn, fn in pairs:
         i, j = h["mode_names"].index(hn), f["mode_names"].index(fn)
@@ -840,7 +840,7 @@ def test_study_vehicle_route_keeps_its_file_s_tracks(d):
         "--classes",
         "C",
         "--speeds",
-        "72",
+        "72kmh",
         "-t",
         "2",
         "-o",

@@ -67,15 +67,17 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
     return sec.write(output_dir, result.summary(), command)
 
 
-#: the study's columns as the report shows them: unit-suffixed names (the CSV's columns)
+#: the study's columns as the report shows them: the quantities' names with their unit suffix (the CSV's columns,
+#: quantities.column_name and RENAMED_KEYS; until issue 24 p_harvested_w, p_electrical_w, a_rms_m_s2, a_wk_rms_m_s2,
+#: stroke_rms_m)
 REPORT_COLUMNS = {
     "label": "law",
-    "power_harvested_mean_w": "p_harvested_w",
-    "power_electrical_mean_w": "p_electrical_w",
-    "body_acceleration_rms": "a_rms_m_s2",
-    "body_acceleration_wk_rms": "a_wk_rms_m_s2",
+    "power_harvested_mean_w": "power_motor_w",
+    "power_electrical_mean_w": "power_electrical_w",
+    "body_acceleration_rms": "body_acceleration_rms_m_s2",
+    "body_acceleration_wk_rms": "body_acceleration_wk_rms_m_s2",
     "tire_load_rms": "tire_load_rms_n",
-    "suspension_stroke_rms": "stroke_rms_m",
+    "suspension_stroke_rms": "suspension_stroke_rms_m",
     "self_powered": "self_powered",
 }
 
@@ -86,5 +88,5 @@ def law_table(df: pd.DataFrame) -> pd.DataFrame:
     a table of its own); the gains and family columns, which the label repeats, are left out (``summary.json`` and
     the API's ``to_dataframe`` have every column)."""
     out = df[list(REPORT_COLUMNS)].rename(columns=REPORT_COLUMNS)
-    out["warnings"] = [len([w for w in str(x).split("; ") if w]) for x in df["warnings"]]
+    out["warning_count"] = [len([w for w in str(x).split("; ") if w]) for x in df["warnings"]]  # a count, named so
     return out
