@@ -411,7 +411,7 @@ def test_class_h_at_40_m_s_warns_lift_off_per_segment(tmp_path, preset):
     )
     assert code == 0
     lift = [w for w in out["warnings"] if "tire leaves the road" in w]
-    assert len(lift) == 1 and lift[0].startswith("route segment 'rough': ISO 8608 class H at 40 m/s")
+    assert len(lift) == 1 and lift[0].startswith(f"{preset}: route segment 'rough': ISO 8608 class H at 40 m/s")
     # oracle: the warning's criterion, 3σ of the dynamic load over the static load, from the route's own ratio
     assert 3 * out["tire_load_rms_ratio_max"] > 1
     assert any("beyond a typical travel" in w for w in out["warnings"])

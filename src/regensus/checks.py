@@ -92,9 +92,51 @@ def collected_plausibility() -> Iterator[list[str]]:
         stack.pop()
 
 
+#: per thread: the designs named by the :func:`warnings_about` blocks open, innermost last
+_SUBJECTS = threading.local()
+
+
+@contextlib.contextmanager
+def warnings_about(design: str) -> Iterator[None]:
+    """Name the design every plausibility warning raised in the block is about: ``design: message``.
+
+    Set once where the design is known (a command's ``--preset``, a study's label for each of its cars, a law's
+    label), so that two designs warning alike ("class D … the tire leaves the road") are told apart, on stderr
+    and in the JSON ``warnings`` list alike. An inner block names its own design instead of the outer one (a
+    study's baseline inside a command run on ``--preset``); a message that already starts with the design is
+    left as it is; an empty ``design`` names none. Per thread, as :func:`collected_plausibility`.
+    """
+    stack = _SUBJECTS.__dict__.setdefault("stack", [])
+    stack.append(str(design))
+    try:
+        yield
+    finally:
+        stack.pop()
+
+
+def about_design(message: str) -> str:
+    """``message`` prefixed with the design of the innermost :func:`warnings_about` block (if any, and if the
+    message does not start with it already)."""
+    stack = getattr(_SUBJECTS, "stack", None)
+    design = stack[-1] if stack else ""
+    if not design or message == design or message.startswith((f"{design}:", f"{design},", f"{design} ")):
+        return message
+    return f"{design}: {message}"
+
+
+def strip_design(message: str) -> str:
+    """``message`` without the design :func:`about_design` put in front (for a caller that catches a warning and
+    raises it again with more context, which :func:`plausibility` names after the design once more)."""
+    stack = getattr(_SUBJECTS, "stack", None)
+    design = stack[-1] if stack else ""
+    return message[len(design) + 2 :] if design and message.startswith(f"{design}: ") else message
+
+
 def plausibility(message: str) -> None:
     """Emit a :class:`PlausibilityWarning` (shown by the CLI as ``warning: message``), or add it to the list of
-    the innermost :func:`collected_plausibility` block of this thread."""
+    the innermost :func:`collected_plausibility` block of this thread; either way named after the design of the
+    innermost :func:`warnings_about` block."""
+    message = about_design(message)
     stack = getattr(_COLLECTORS, "stack", None)
     if stack:
         got, seen = stack[-1]

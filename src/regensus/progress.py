@@ -2,7 +2,9 @@
 
 Every long API call takes ``progress: bool = False``; the CLI passes ``True``
 unless ``--json`` is given. A bar is drawn only when stderr is a terminal, so
-pipes, logs and the JSON output stay clean.
+pipes, logs and the JSON output stay clean. While a bar is drawn, a line the
+CLI prints on stderr (a ``warning: …``) goes through the bar's console with
+:func:`print_above_bar`, above the bar, instead of into its line.
 """
 
 from __future__ import annotations
@@ -19,6 +21,57 @@ class Advance(Protocol):
 
 def _silent(n: int = 1, description: str | None = None) -> None:
     """The stand-in of :func:`progress_bar` when no bar is drawn."""
+
+
+#: the consoles of the bars being drawn now, innermost last (:func:`live_progress` adds and removes them)
+_LIVE: list = []
+
+
+def print_above_bar(text: str) -> bool:
+    """Print the line ``text`` above the innermost bar being drawn (rich moves the bar down a line), as written
+    (no markup, no wrapping but the terminal's); False, printing nothing, when no bar is drawn."""
+    if not _LIVE:
+        return False
+    _LIVE[-1].print(text, markup=False, highlight=False, emoji=False, soft_wrap=True)
+    return True
+
+
+def bar_console():
+    """The console a bar draws on: stderr's when it is a terminal, else None (no bar is drawn)."""
+    if not sys.stderr.isatty():
+        return None
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+def live_progress(*columns, console=None, **kwargs):
+    """A rich ``Progress`` on ``console`` (default :func:`bar_console`, disabled when that is None) that,
+    while it is drawn, is where :func:`print_above_bar` prints."""
+    return _bar_class()(*columns, console=console if console is not None else bar_console(), **kwargs)
+
+
+def _bar_class():
+    global _BAR_CLASS
+    if _BAR_CLASS is None:
+        from rich.progress import Progress
+
+        class _Bar(Progress):
+            def start(self) -> None:
+                super().start()
+                if not self.disable and self.console is not None:
+                    _LIVE.append(self.console)
+
+            def stop(self) -> None:
+                if self.console in _LIVE:
+                    _LIVE.remove(self.console)
+                super().stop()
+
+        _BAR_CLASS = _Bar
+    return _BAR_CLASS
+
+
+_BAR_CLASS = None
 
 
 def bar_columns(label: str | None = None, unit: str = "", fields: tuple[str, ...] = ()) -> tuple:
@@ -52,14 +105,11 @@ def progress_bar(total: int, description: str, enabled: bool = True) -> Iterator
     enabled : bool, default True
         Draw the bar (only when stderr is a terminal).
     """
-    if not (enabled and sys.stderr.isatty()):
+    console = bar_console() if enabled else None
+    if console is None:
         yield _silent
         return
-    from rich.console import Console
-    from rich.progress import Progress
-
-    columns = bar_columns()
-    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+    with live_progress(*bar_columns(), console=console, transient=True) as bar:
         task = bar.add_task(description, total=total)
 
         def advance(n: int = 1, description: str | None = None) -> None:

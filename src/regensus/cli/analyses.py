@@ -180,7 +180,7 @@ def random_road(
             raise SettingsError(f"--seat must be X,Y in metres (e.g. 0.2,0.35), got '{seat}'")
         v = vehicle(preset, set_, model_name)
         st = vehicle_random_road_statistics(v, road_class, speed, tracks, seat_position_m=xy)
-        random_plausibility(v, st, f"{preset} on class {st.road_class} at {speed:g} m/s")
+        random_plausibility(v, st, f"ISO 8608 class {st.road_class} at {speed:g} m/s")
         emit(
             as_json,
             {"preset": preset, "model": v.model, **st.to_dict()},

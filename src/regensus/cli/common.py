@@ -39,9 +39,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
         text = str(message)
         if text not in _RAISED:
             _RAISED.append(text)
-            typer.echo(f"warning: {text}", err=True)
+            _echo_err(f"warning: {text}")
         return
-    typer.echo(f"warning: {message}", err=True)
+    _echo_err(f"warning: {message}")
+
+
+def _echo_err(line: str) -> None:
+    """A line on stderr: above the progress bar while one is drawn (never inside its line), else as it is."""
+    from regensus.progress import print_above_bar
+
+    if not print_above_bar(line):
+        typer.echo(line, err=True)
 
 
 def raised_warnings() -> list[str]:
@@ -55,10 +63,13 @@ def guard(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from regensus.checks import warnings_about
         from regensus.files import os_error_message
 
         _RAISED.clear()
-        with warnings.catch_warnings():
+        # a command's warnings name the design they are about: its --preset (a study names each of its cars)
+        design = kwargs.get("preset")
+        with warnings.catch_warnings(), warnings_about(design if isinstance(design, str) else ""):
             warnings.simplefilter("always", PlausibilityWarning)
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow etc.: the result checks catch what matters
             warnings.showwarning = _show_warning

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from regensus.analysis.comfort import weighted_rms
-from regensus.checks import plausibility
+from regensus.checks import plausibility, strip_design
 from regensus.errors import PlausibilityWarning, SettingsError
 from regensus.mechanics.control_laws import (
     HARVEST_LAW,
@@ -321,7 +321,7 @@ def compare_laws(
         except SettingsError as e:  # name the law whose bounds or gains are refused
             name = spec_i.strip() if isinstance(spec_i, str) else law_label(spec_i)
             raise SettingsError(f"law {name}: {e}") from None
-        notes.append([str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)])
+        notes.append([strip_design(str(w.message)) for w in caught if issubclass(w.category, PlausibilityWarning)])
     if bidirectional and all(b.law == "constant" and b.gains[0] >= 0.0 for b in built):
         raise SettingsError(
             "a bidirectional converter drives the motor only where a law's damping is below 0, and every law given "
@@ -338,7 +338,7 @@ def compare_laws(
                 r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
             except SettingsError as e:  # name the law that failed (an unstable active law, a stiff design)
                 raise SettingsError(f"law {label}: {e}") from None
-        msgs = note + [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
+        msgs = note + [strip_design(str(w.message)) for w in caught if issubclass(w.category, PlausibilityWarning)]
         beyond = beyond_short_circuit(r, machine)
         if beyond is not None:
             msgs.append(beyond)

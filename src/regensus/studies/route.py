@@ -40,6 +40,7 @@ from regensus.checks import (
     check_speed,
     plausibility,
     require_memory,
+    strip_design,
 )
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.files import read_toml
@@ -606,7 +607,7 @@ def _segment_warnings(label: str):
         yield
     for w in caught:
         if issubclass(w.category, PlausibilityWarning):
-            plausibility(f"route segment '{label}': {w.message}")
+            plausibility(f"route segment '{label}': {strip_design(str(w.message))}")
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 

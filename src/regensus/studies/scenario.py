@@ -22,7 +22,7 @@ from regensus.analysis.harmonic import HarmonicResult, harmonic_response
 from regensus.analysis.loop import ForceLoop, damper_loop
 from regensus.analysis.modal import InertanceSweep, ModalResult, modal_analysis, natural_frequencies_vs_inertance
 from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
-from regensus.checks import require_finite
+from regensus.checks import require_finite, warnings_about
 from regensus.errors import InputFileError, ParameterError, RegensusError, SettingsError
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import SimulationResult, simulate
@@ -350,36 +350,8 @@ def _run_study(sc: Scenario, tick: Callable[[str], None]) -> StudyResult:
         require_linear_study(m)
     results = []
     for m in models:
-        tick(f"{m.label}: modes and frequency response")
-        modes = modal_analysis(m)
-        sweep = natural_frequencies_vs_inertance(m)
-        fr = frequency_response(m, f_fr)
-        tick(f"{m.label}: harmonic and random-road analysis")
-        harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
-        rand = [
-            random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s
-        ]
-        if not any(
-            s.road_class == sc.random_road.headline_class.upper()
-            and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9
-            for s in rand
-        ):
-            rand.append(
-                random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s)
-            )
-        tick(f"{m.label}: time-domain simulation")
-        sim = simulate(
-            m,
-            road,
-            sc.simulation.duration_s,
-            sc.simulation.sample_rate_hz,
-            tire_damping_frequency=sc.simulation.tire_damping_frequency_hz,
-        )
-        loops = [
-            damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label)
-            for a in sc.loop.amplitudes_m
-        ]
-        results.append(SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops))
+        with warnings_about(m.label):  # each warning names its design ("EMD: ISO 8608 class D …")
+            results.append(_run_design(sc, m, tick, road, f_fr, f_h))
     variants = []
     first = models[0]
     for b in sc.frequency_response.inertances_kg:
@@ -393,6 +365,35 @@ def _run_study(sc: Scenario, tick: Callable[[str], None]) -> StudyResult:
             f"study summary of '{row['suspension']}'",
         )
     return result
+
+
+def _run_design(sc: Scenario, m: QuarterCar, tick: Callable[[str], None], road, f_fr, f_h) -> SuspensionResult:
+    """Every analysis of the scenario on one suspension ``m``."""
+    tick(f"{m.label}: modes and frequency response")
+    modes = modal_analysis(m)
+    sweep = natural_frequencies_vs_inertance(m)
+    fr = frequency_response(m, f_fr)
+    tick(f"{m.label}: harmonic and random-road analysis")
+    harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
+    rand = [random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s]
+    if not any(
+        s.road_class == sc.random_road.headline_class.upper()
+        and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9
+        for s in rand
+    ):
+        rand.append(random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s))
+    tick(f"{m.label}: time-domain simulation")
+    sim = simulate(
+        m,
+        road,
+        sc.simulation.duration_s,
+        sc.simulation.sample_rate_hz,
+        tire_damping_frequency=sc.simulation.tire_damping_frequency_hz,
+    )
+    loops = [
+        damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label) for a in sc.loop.amplitudes_m
+    ]
+    return SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops)
 
 
 __all__ = ["Scenario", "StudyResult", "SuspensionResult", "run_study", "study_steps", "RegensusError"]

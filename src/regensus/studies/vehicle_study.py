@@ -26,7 +26,7 @@ from regensus.analysis.vehicle import (
     vehicle_modes,
     vehicle_random_road_statistics,
 )
-from regensus.checks import check_gaussian_response, require_finite, require_fraction
+from regensus.checks import check_gaussian_response, require_finite, require_fraction, warnings_about
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_vehicle, static_corner_loads
@@ -373,31 +373,32 @@ def run_vehicle_study(
         warnings.simplefilter("always", PlausibilityWarning)
         for v, preset in ((car, car_preset), (base, base_preset)):
             label = v.label or "vehicle"
-            advance(0, f"{label}: modes and frequency responses")
-            modes = vehicle_modes(v)
-            fr = vehicle_frequency_response(v, FREQUENCY_HZ)
-            advance(1)
-            stats = []
-            for c, u in conditions:
-                advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
-                stats.append(vehicle_random_road_statistics(v, c, u, tracks, seat_position_m=seat))
+            with warnings_about(label):  # each warning names its car (and corner: the checks name it)
+                advance(0, f"{label}: modes and frequency responses")
+                modes = vehicle_modes(v)
+                fr = vehicle_frequency_response(v, FREQUENCY_HZ)
                 advance(1)
-            advance(0, f"{label}: time-domain check ({duration_s:g} s)")
-            sim = simulate_vehicle(v, road, duration_s, sample_rate_hz)
-            check = next(
-                (s for s in stats if s.road_class == check_class and s.speed_m_s == u_check), None
-            ) or vehicle_random_road_statistics(v, check_class, u_check, tracks, seat_position_m=seat)
-            advance(1)
-            rr = None
-            if route is not None:
-                advance(0, f"{label}: route")
-                rr = run_route(route, v)
+                stats = []
+                for c, u in conditions:
+                    advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
+                    stats.append(vehicle_random_road_statistics(v, c, u, tracks, seat_position_m=seat))
+                    advance(1)
+                advance(0, f"{label}: time-domain check ({duration_s:g} s)")
+                sim = simulate_vehicle(v, road, duration_s, sample_rate_hz)
+                check = next(
+                    (s for s in stats if s.road_class == check_class and s.speed_m_s == u_check), None
+                ) or vehicle_random_road_statistics(v, check_class, u_check, tracks, seat_position_m=seat)
                 advance(1)
-            static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
-            d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr)
-            for s in stats:
-                _self_check(d, s)
-            designs.append(d)
+                rr = None
+                if route is not None:
+                    advance(0, f"{label}: route")
+                    rr = run_route(route, v)
+                    advance(1)
+                static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
+                d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr)
+                for s in stats:
+                    _self_check(d, s)
+                designs.append(d)
     for w in caught:
         text = str(w.message)
         if issubclass(w.category, PlausibilityWarning) and text not in raised:

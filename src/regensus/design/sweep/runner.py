@@ -142,12 +142,12 @@ class SweepRun:
 
 def progress_bar(total: int, done: int, enabled: bool):
     """The sweep's rich progress bar: chunks done of all, designs/s, elapsed and remaining time."""
-    from rich.progress import Progress
+    from regensus.progress import bar_columns, bar_console, live_progress
 
-    from regensus.progress import bar_columns
-
-    bar = Progress(*bar_columns("sweep", "chunks", ("rate",)), disable=not enabled, transient=False)
-    return bar
+    console = bar_console() if enabled else None  # on stderr, where the warnings are printed above it
+    return live_progress(
+        *bar_columns("sweep", "chunks", ("rate",)), console=console, disable=console is None, transient=False
+    )
 
 
 class Committer:
