@@ -1,4 +1,4 @@
-"""Every code snippet of docs/*.md and README.md runs, and the output each one quotes is the output checked.
+r"""Every code snippet of docs/*.md and README.md runs, and the output each one quotes is the output checked.
 
 One test per page (parametrised by the page's path, so a failure names it). The
 blocks of a page run in order in one namespace, as in a reader's session; each
@@ -173,9 +173,13 @@ def test_every_page_is_in_the_index():
 
 @pytest.mark.parametrize("name", PAGES_WITH_CHECKED_OUTPUT)
 def test_pages_quote_checked_output(name):
-    # a page of PAGES_WITH_CHECKED_OUTPUT has doctests, and each of its doctests expects some output
+    # a page of PAGES_WITH_CHECKED_OUTPUT has doctests, and each of its doctests expects some output (as each
+    # command of a console session, checked by console_session and check_console)
     blocks = [b for b in code_blocks(ROOT / "docs" / name) if b.kind == "pycon"]
     assert blocks, f"docs/{name} has no ```pycon block"
+    for b in code_blocks(ROOT / "docs" / name):
+        if b.kind == "console":
+            assert all(want.strip() for _, _, want in console_session(b.code)), f"docs/{name}:{b.start}"
     for b in blocks:
         examples = doctest.DocTestParser().get_examples(b.code)
         assert examples, f"docs/{name}:{b.start}: a ```pycon block without >>> prompts"

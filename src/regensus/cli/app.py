@@ -1,8 +1,9 @@
 """The ``regensus`` command: a thin layer over the Python API.
 
-Every command takes ``--preset``, ``--set NAME=VALUE`` (repeatable) and
-``--json`` (the machine-readable result alone on stdout). Bad input exits
-with code 2 and one line on stderr. The commands live in one module per
+Every command takes ``--json`` (the machine-readable result alone on stdout);
+those that run a model take ``--preset`` and ``--set NAME=VALUE`` (repeatable;
+README.md lists which, checked by tests/test_docs.py). Bad input exits with
+code 2 and one line on stderr. The commands live in one module per
 group (:mod:`~regensus.cli.analyses`, :mod:`~regensus.cli.simulate`,
 :mod:`~regensus.cli.studies`, :mod:`~regensus.cli.design`) and are
 registered here, explicitly.
