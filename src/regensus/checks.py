@@ -198,6 +198,23 @@ def check_stroke(stroke_amplitude_m: float, what: str, travel_m: float = TYPICAL
         )
 
 
+def check_band_limited_tire_power(
+    power_tire_w: float, rate_w_per_cycle_m: float, n_max: float, f_max_hz: float, what: str
+) -> None:
+    """Warn that a tire-damping power on an ISO 8608 road is set by the band's top ``n_max`` [cycles/m]
+    (``f_max_hz`` = n_max u), not by the car alone: the road velocity is white, so the power grows by
+    ``rate_w_per_cycle_m`` (:func:`regensus.roads.tire_power_per_band_top`, summed over a vehicle's corners) per
+    cycle/m of ``n_max`` (theory §2, "Band-limited tire damping"). Silent without tire damping."""
+    if not (power_tire_w > 0.0 and rate_w_per_cycle_m > 0.0):
+        return
+    plausibility(
+        f"{what}: the tire-damping power ({power_tire_w:.4g} W) is set by the top of the road's "
+        f"band, n_max = {n_max:.4g} cycles/m (f_max = n_max u = {f_max_hz:.4g} Hz): the ISO 8608 road velocity is "
+        f"white, so above the wheel hop c_t dissipates about {rate_w_per_cycle_m:.3g} W more per cycle/m of "
+        "n_max (theory §2, band-limited tire damping); quote it with its n_max and compare designs on one band"
+    )
+
+
 def check_road_amplitude(amplitude_m: float, what: str) -> None:
     """Warn when a road displacement amplitude is beyond any road (e.g. millimetres typed as metres)."""
     if amplitude_m > MAX_PLAUSIBLE_ROAD_AMPLITUDE_M:

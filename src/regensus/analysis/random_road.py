@@ -34,6 +34,7 @@ from regensus.analysis.modal import MODES, quarter_car_poles
 from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, log_grid, refined_grid, require_damped, unresolved
 from regensus.checks import (
     G_ACC,
+    check_band_limited_tire_power,
     check_gaussian_response,
     check_speed,
     require_finite,
@@ -41,7 +42,7 @@ from regensus.checks import (
 )
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
-from regensus.roads import ISO_BAND, iso8608_psd_temporal
+from regensus.roads import ISO_BAND, iso8608_psd_temporal, tire_power_per_band_top
 from regensus.roads.checks import check_number
 
 #: Largest spectral grid [points]: Simpson's rule on 4001 log-spaced points is already exact to ~1e-10.
@@ -350,9 +351,12 @@ def random_road_statistics(
 
 
 def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -> None:
-    """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel."""
+    """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel, a
+    tire-damping power set by the band's top."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
+    rate = tire_power_per_band_top(float(params.tire_damping_at(s.band_hz[1])), s.road_class, s.speed_m_s)
+    check_band_limited_tire_power(s.power_tire_w, rate, s.band_hz[1] / s.speed_m_s, s.band_hz[1], what)
     one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
     check_gaussian_response(
         what,

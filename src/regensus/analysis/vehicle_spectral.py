@@ -443,6 +443,15 @@ def vehicle_spectral_statistics(
             )
         _fill(res, out, r, corners, nb, slice(s, s + m), model)
     _finish(res, corners, what)
+    tire = np.flatnonzero(res["power_tire_w"] > 0)
+    if tire.size:  # one warning for all designs (their numbers differ; each run's own: vehicle_random_road_statistics)
+        from regensus.checks import plausibility
+
+        plausibility(
+            f"{what}: the tire-damping powers (power_tire_w) of the designs with c_t > 0 are set by "
+            f"the top of the road's band, n_max = {hi:.4g} cycles/m: the ISO 8608 road velocity is white, so c_t "
+            "dissipates more the higher n_max (theory §2, band-limited tire damping); compare designs on one band"
+        )
     return res
 
 

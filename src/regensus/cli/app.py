@@ -88,7 +88,7 @@ for _name, _fn in COMMANDS:
     app.command(_name, short_help=short_help(_fn))(guard(_fn))
 for _name, _fn in STUDY_COMMANDS:
     study_app.command(_name, short_help=short_help(_fn))(guard(_fn))
-app.add_typer(study_app, name="study")
+app.add_typer(study_app, name="study", short_help=inspect.cleandoc(study_app.info.help or ""))
 app.add_typer(fmu.app, name="fmu", short_help=fmu.HELP)
 
 

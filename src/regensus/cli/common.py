@@ -6,6 +6,7 @@ Public inside :mod:`regensus.cli`; the command modules import from here, and
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
@@ -69,7 +70,8 @@ def guard(fn):
         _RAISED.clear()
         # a command's warnings name the design they are about: its --preset (a study names each of its cars)
         design = kwargs.get("preset")
-        with warnings.catch_warnings(), warnings_about(design if isinstance(design, str) else ""):
+        named = warnings_about(design) if isinstance(design, str) and design else contextlib.nullcontext()
+        with warnings.catch_warnings(), named:
             warnings.simplefilter("always", PlausibilityWarning)
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow etc.: the result checks catch what matters
             warnings.showwarning = _show_warning
@@ -221,15 +223,16 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
     unit (a parameter's unit, else from the key: :func:`regensus.quantities.unit_of_key`); a nested mapping
     follows as a table of its own (its nested keys dotted), a list of mappings as a table with a row per item."""
     from rich.table import Table
+    from rich.text import Text
 
     def rows_table(name: str, items: list[tuple[str, Any]]):
-        t = Table(title=name or None, show_header=True, title_justify="left")
+        t = Table(title=Text(name) if name else None, show_header=True, title_justify="left")
         t.add_column("quantity", overflow="fold")  # fold: a long key or path wraps, never cut with '…'
         t.add_column("value", justify="right", overflow="fold")
         t.add_column("unit", overflow="fold")
-        for k, v in items:
+        for k, v in items:  # Text: a path or value with brackets ("[abc]") is shown as it is, not read as markup
             number = isinstance(v, (int, float)) and not isinstance(v, bool)
-            t.add_row(k, fmt(v), key_unit(k.rsplit(".", 1)[-1]) if number else "")
+            t.add_row(Text(k), Text(fmt(v)), Text(key_unit(k.rsplit(".", 1)[-1]) if number else ""))
         return t
 
     def flat(prefix: str, d: dict) -> list[tuple[str, Any]]:
@@ -250,13 +253,13 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
             tables.append(rows_table(name, flat("", v) or [("(none)", "")]))
         elif _nested(v):
             cols = list(dict.fromkeys(c for x in v if isinstance(x, dict) for c in x))
-            t = Table(title=name, show_header=True, title_justify="left")
+            t = Table(title=Text(name), show_header=True, title_justify="left")
             for c in cols:
                 unit = key_unit(str(c))
-                t.add_column(f"{c} [{unit}]" if unit and unit != "1" else str(c), justify="right")
+                t.add_column(Text(f"{c} [{unit}]" if unit and unit != "1" else str(c)), justify="right")
             for x in v:
                 x = x if isinstance(x, dict) else {cols[0]: x}
-                t.add_row(*(fmt(x.get(c, "")) for c in cols))
+                t.add_row(*(Text(fmt(x.get(c, ""))) for c in cols))
             if _fits(t):
                 tables.append(t)
             else:  # too wide for the terminal: rich would cut every number ("13.…"); a table per item instead
@@ -266,6 +269,39 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
                     label = f"{i}" + (f" ({first})" if isinstance(first, str) and first else "")
                     tables.append(rows_table(f"{name} {label}", flat("", x) or [("(none)", "")]))
     return tables
+
+
+def print_table(table, console=None) -> None:
+    """Print a rich ``Table`` whole: as it is when it fits the terminal at its widest cells, else one two-column
+    table per row (header, value), since rich would otherwise cut the cells with '…'."""
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+
+    def text(x) -> Text:  # as written: a unit in brackets ("[m/s²]", "[mm]") is not rich markup
+        return x if isinstance(x, Text) else Text(str(x))
+
+    console = console or Console()
+    for c in table.columns:
+        c.header = text(c.header)
+    table.title = text(table.title) if table.title else table.title
+    if _fits(table):
+        console.print(table)
+        return
+
+    if table.title:
+        console.print(text(table.title))
+    headers = [text(c.header) for c in table.columns]
+    cells = [[text(x) for x in c.cells] for c in table.columns]
+    for i in range(table.row_count):
+        t = Table(title=cells[0][i], show_header=False, title_justify="left")
+        t.add_column(overflow="fold")
+        t.add_column(justify="right", overflow="fold")
+        for h, col in zip(headers[1:], cells[1:]):
+            t.add_row(h, col[i])
+        console.print(t)
+    if table.caption:
+        console.print(text(table.caption))
 
 
 def _fits(table) -> bool:

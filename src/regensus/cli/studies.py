@@ -9,7 +9,17 @@ from typing import Literal, Optional, cast
 
 import typer
 
-from regensus.cli.common import JsonOpt, ModelOpt, SetOpt, assignments, command_line, emit, floats, vehicle
+from regensus.cli.common import (
+    JsonOpt,
+    ModelOpt,
+    SetOpt,
+    assignments,
+    command_line,
+    emit,
+    floats,
+    print_table,
+    vehicle,
+)
 
 
 def run(
@@ -76,7 +86,6 @@ def rig_efficiency(
             },
         )
         return
-    from rich.console import Console
     from rich.table import Table
 
     t = Table(title="rig efficiency: simulated (measured)")
@@ -89,7 +98,7 @@ def rig_efficiency(
             f"{r.power_out_w:.2f} ({r.measured_power_out_w:.2f})",
             f"{r.efficiency_dcdc:.2f} ({r.measured_efficiency_dcdc:.2f})",
         )
-    Console().print(t)
+    print_table(t)
     t = Table(title="equivalent damping at 3 Hz [N·s/m]")
     for c in ("amplitude [mm]", "EMD simulated", "EMD measured", "oil damper measured"):
         t.add_column(c, justify="right")
@@ -100,7 +109,7 @@ def rig_efficiency(
             f"{r.measured_emd:.0f}",
             f"{r.measured_oil_damper:.0f}",
         )
-    Console().print(t)
+    print_table(t)
     if any(a.split("=")[0].strip() in ("F_c", "c_fric") for a in set_ or []):
         typer.echo(
             "note: the mechanism friction (F_c, c_fric) is added to the 3 Hz loops only; the power table is the "
@@ -268,7 +277,6 @@ def law_study(
     if as_json:
         emit(True, data)
         return
-    from rich.console import Console
     from rich.table import Table
 
     front = set(data["pareto"])
@@ -286,6 +294,6 @@ def law_study(
             f"{r['body_acceleration_wk_rms']:.3f}",
             f"{r['tire_load_rms']:.0f}",
         )
-    Console().print(t)
+    print_table(t)
     if output is not None:
         typer.echo(f"report written to {data['report']}")

@@ -26,6 +26,7 @@ import scipy.linalg
 
 from regensus.checks import (
     G_ACC,
+    check_band_limited_tire_power,
     check_road_amplitude,
     check_stroke,
     check_tire_contact,
@@ -587,7 +588,27 @@ def simulate(
     _check_model(model)
     require_linear_damper(model)
     t, g, tire_damping_frequency = road_samples(model, road, duration_s, sample_rate_hz, tire_damping_frequency)
-    return simulate_samples(model, t, g, x0, tire_damping_frequency, road.describe())
+    res = simulate_samples(model, t, g, x0, tire_damping_frequency, road.describe())
+    check_synthesised_band(road, [res.c_t], res.energy.dissipated_tire_j / float(t[-1]), sample_rate_hz, what=None)
+    return res
+
+
+def check_synthesised_band(road: Road, c_t: list[float], power_tire_w: float, sample_rate_hz: float, what) -> None:
+    """The band-limited tire-damping warning of a run on a synthesised ISO 8608 road (one or two tracks): its
+    content stops at ``n_max u`` (below the Nyquist frequency: the sample rate is checked first), which sets the
+    tire dampers' power ``power_tire_w`` [W] (theory §2, "Band-limited tire damping"); ``c_t`` the tire damping
+    of each corner [N·s/m]. Other roads pass."""
+    from regensus.roads import tire_power_per_band_top
+
+    band = getattr(road, "band", None)
+    cls, u = getattr(road, "road_class", None), getattr(road, "speed", None)
+    if band is None or not isinstance(cls, str) or not isinstance(u, float | int):
+        return
+    f_top = float(band[1]) * float(u)
+    rate = sum(tire_power_per_band_top(c, cls, float(u)) for c in c_t)
+    check_band_limited_tire_power(
+        power_tire_w, rate, f_top / float(u), f_top, what or f"simulation on the {road.describe()}"
+    )
 
 
 def road_samples(model: QuarterCar, road: Road, duration_s: float, sample_rate_hz: float, tire_damping_frequency=None):

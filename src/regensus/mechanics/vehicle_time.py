@@ -863,9 +863,31 @@ def simulate_vehicle(
         sine=bool(f_sine),
     )
     t = np.arange(N) / float(sample_rate_hz)
-    return simulate_vehicle_samples(
+    res = simulate_vehicle_samples(
         vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road, vehicle.model)
     )
+    two = as_two_track(road)
+    if two is not None:  # an ISO road's tire-damping power is set by its band's top (theory §2)
+        from regensus.mechanics.time_domain import check_synthesised_band
+
+        c_t = [float(x) for x in vehicle.corner_rates()["c_t"]]
+        if vehicle.model == "half" and isinstance(two, TwoTrackISORoad):  # an axle: the mean of its two tracks
+            from regensus.roads.two_track import track_coherence
+
+            n_top = float(two.band[1])
+            widths = (vehicle.params.w_f, vehicle.params.w_r)
+            c_t = [
+                c * 0.5 * (1.0 + float(track_coherence(n_top, two.track_width_m or w, two.tracks)))
+                for c, w in zip(c_t, widths)
+            ]
+        check_synthesised_band(
+            two,
+            c_t,
+            float(np.sum(res.mean_power_w("tire"))),
+            sample_rate_hz,
+            f"vehicle simulation on the {road.describe()}",
+        )
+    return res
 
 
 #: what the description of a road given in time says on a vehicle

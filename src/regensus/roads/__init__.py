@@ -35,6 +35,8 @@ __getattr__, __dir__, __all__ = lazy.attach(
             "iso8608_psd_spatial",
             "iso8608_psd_temporal",
             "iso8608_variance",
+            "iso8608_velocity_psd",
+            "tire_power_per_band_top",
         ],
         "iri": ["IRIResult", "gd_for_iri", "iri", "iri_of_iso_class", "iso_class_for_iri", "profile_from_csv"],
         "parse": ["parse_road", "parse_vehicle_road"],
@@ -65,6 +67,8 @@ if TYPE_CHECKING:  # the same names for type checkers (explicit re-exports)
     from regensus.roads.iso8608 import iso8608_psd_spatial as iso8608_psd_spatial
     from regensus.roads.iso8608 import iso8608_psd_temporal as iso8608_psd_temporal
     from regensus.roads.iso8608 import iso8608_variance as iso8608_variance
+    from regensus.roads.iso8608 import iso8608_velocity_psd as iso8608_velocity_psd
+    from regensus.roads.iso8608 import tire_power_per_band_top as tire_power_per_band_top
     from regensus.roads.parse import parse_road as parse_road
     from regensus.roads.parse import parse_vehicle_road as parse_vehicle_road
     from regensus.roads.profile import Profile as Profile

@@ -129,6 +129,29 @@ def iso8608_psd_temporal(f, road_class: str, speed: float) -> np.ndarray:
     return iso8608_psd_spatial(f / u, road_class) / u
 
 
+def iso8608_velocity_psd(road_class: str, speed: float) -> float:
+    """One-sided PSD [m²/s² per Hz] of the road's vertical velocity ẋ_g at speed ``u`` [m/s].
+
+    ``(2πf)² G_d(f) = (2π n0)² G_d(n0) u``, the same at every frequency: with the ISO 8608 waviness w = 2 the
+    road velocity is white, so a damper driven by it (the tire's c_t) dissipates a power that grows with the
+    top of the band (theory §2, "Band-limited tire damping").
+    """
+    u = check_number("speed", speed, lo=0.0, strict=True, unit="m/s")
+    return float((2.0 * np.pi * N0) ** 2 * ISO_CLASSES[check_road_class(road_class)] * u)
+
+
+def tire_power_per_band_top(c_t_top: float, road_class: str, speed: float) -> float:
+    """How fast a tire damper's mean power on an ISO 8608 road grows with the top of the band, dP_t/dn_max
+    [W per cycle/m].
+
+    ``c_t(f_max) (2π n0 u)² G_d(n0)``: above the wheel hop the wheel no longer follows the road, so the tire
+    damper sees the road's own velocity, whose PSD :func:`iso8608_velocity_psd` is flat; its power
+    ``c_t ∫ G_v df`` gains ``c_t(f_max) G_v u`` per cycle/m of ``n_max`` (theory §2, "Band-limited tire
+    damping"). ``c_t_top`` is the tire damping [N·s/m] at ``f_max = n_max u``.
+    """
+    return float(c_t_top) * iso8608_velocity_psd(road_class, speed) * float(speed)
+
+
 def iso8608_variance(road_class: str, band=ISO_BAND) -> float:
     """Profile variance [m^2] of ISO 8608 class ``road_class`` over ``band`` [cycles/m].
 

@@ -247,7 +247,8 @@ def _check_classes(classes) -> tuple[str, ...]:
 
 
 def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
-    what = f"{d.label} on class {s.road_class} at {s.speed_m_s * 3.6:.4g} km/h"
+    road = f"ISO 8608 class {s.road_class} at {s.speed_m_s * 3.6:.4g} km/h"
+    what = f"{d.label} on {road}"  # a warning names the car through warnings_about: "label: ISO 8608 class …"
     require_finite(
         {"powers": [c["power_absorbed_w"] for c in s.corners.values()], "comfort": s.body_acceleration_wk_rms}, what
     )
@@ -255,7 +256,7 @@ def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
         require_fraction("harvest fraction (harvested / absorbed)", s.power_motor_w / s.power_absorbed_w, what)
     # one warning per car and road: the worst corner (3σ, the probable peak of a Gaussian response)
     check_gaussian_response(
-        what,
+        road,
         {c: s.corners[c]["tire_load_rms"] for c in s.corners},
         d.static_loads_n,
         {c: s.corners[c]["suspension_stroke_rms"] for c in s.corners},
