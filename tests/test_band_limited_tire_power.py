@@ -49,7 +49,17 @@ def band_warnings(texts):
 
 
 def rate_in(text: str) -> float:
-    return float(re.search(r"about ([0-9.e+]+) W more per cycle/m", text).group(1))
+    return float(re.search(r"dissipates ([0-9.e+-]+) W more per cycle/m", text).group(1))
+
+
+def tire_power(p, n_max: float) -> float:
+    return caught(rs.random_road_statistics, p, "C", U, band=(0.011, n_max))[0].power_tire_w
+
+
+def growth(p, n_max: float) -> float:
+    """dP_t/dn_max by a central difference of the reported powers (δ = 1e-3 n_max: error O(δ²) ~ 1e-6)."""
+    d = 1e-3 * n_max
+    return (tire_power(p, n_max + d) - tire_power(p, n_max - d)) / (2 * d)
 
 
 @pytest.mark.parametrize("cls", ["A", "C", "H"])
@@ -78,9 +88,10 @@ def test_quarter_car_tire_power_grows_with_the_band_top_at_the_closed_form_rate(
         powers[n_max] = s.power_tire_w
         (w,) = band_warnings(texts)
         assert f"n_max = {n_max:.4g} cycles/m" in w
-        rate = tire_power_per_band_top(c_t, "C", U)
-        assert rate_in(w) == pytest.approx(rate, rel=5e-3)  # printed to 3 significant digits: ≤ 0.5 % rounding
+        # the rate it states is the power's own growth, to the 3 significant digits printed (≤ 0.5 % rounding)
+        assert rate_in(w) == pytest.approx(growth(p, n_max), rel=5e-3)
     rate = tire_power_per_band_top(c_t, "C", U)
+    assert rate_in(w) == pytest.approx(rate, rel=TOL)  # at n_max = 20, far above the wheel hop: the closed form
     assert _bound(p, 10.0, U) < TOL
     slope = (powers[20.0] - powers[10.0]) / 10.0
     assert slope == pytest.approx(rate, rel=TOL)  # measured 0.26 % at c_t = 1500
@@ -109,10 +120,10 @@ def test_tire_damping_law_warns_at_its_value_at_the_band_top():
     p = rs.QuarterCar.from_preset("wang_hybrid").params
     s, texts = caught(rs.random_road_statistics, p, "C", U)
     (w,) = band_warnings(texts)
-    f_top = s.band_hz[1]
-    assert rate_in(w) == pytest.approx(
-        tire_power_per_band_top(float(p.tire_damping_at(f_top)), "C", U), rel=5e-3
-    )  # 3 significant digits
+    assert rate_in(w) == pytest.approx(growth(p, 2.83), rel=5e-3)  # 3 significant digits
+    # the order of the closed form at c_t(f_max): |1 − H_u|² of this car is within 25 % of 1 at 47 Hz
+    closed = tire_power_per_band_top(float(p.tire_damping_at(s.band_hz[1])), "C", U)
+    assert 0.75 * closed < rate_in(w) < 1.25 * closed
 
 
 @pytest.mark.parametrize("model, share", [("full", 1.0), ("half", 0.5)])
@@ -128,7 +139,19 @@ def test_vehicle_tire_power_grows_at_the_closed_form_rate(model, share):
         assert f"n_max = {n_max:.4g} cycles/m" in w
     rate = 4 * tire_power_per_band_top(1000.0, "C", 20.0) * share
     assert (pt[20.0] - pt[10.0]) / 10.0 == pytest.approx(rate, rel=TOL)  # measured 0.24 % (full), 0.2 % (half)
-    assert rate_in(w) == pytest.approx(rate, rel=TOL)
+    assert rate_in(w) == pytest.approx(rate, rel=TOL)  # the integrand at n_max = 20 cycles/m
+
+
+def test_rigid_tire_damper_still_warns_with_its_own_growth():
+    # c_t = 1e8 N·s/m locks the wheel to the road far beyond the band (c_t / (2π m_u) ≈ 490 kHz): the closed
+    # form's asymptote does not hold, but the power still grows with n_max (as n_max³: |1 − H_u|² ≈ (ω m_u/c_t)²)
+    p = rs.QuarterCar.from_preset("li2019_car", c_t=1e8).params
+    _, texts = caught(rs.random_road_statistics, p, "C", U, band=(0.011, 10.0))
+    (w,) = band_warnings(texts)
+    assert rate_in(w) == pytest.approx(growth(p, 10.0), rel=5e-3)
+    assert rate_in(w) < 1e-3 * tire_power_per_band_top(1e8, "C", U)
+    elasticity = rate_in(w) * 10.0 / tire_power(p, 10.0)
+    assert elasticity == pytest.approx(3.0, rel=0.1)  # n_max³ (the wheel-hop region adds a little)
 
 
 def test_time_domain_run_warns_with_its_synthesised_band():
@@ -136,7 +159,7 @@ def test_time_domain_run_warns_with_its_synthesised_band():
     s, texts = caught(rs.simulate, car, ISO8608Road("C", U, seed=1), 10.0)
     (w,) = band_warnings(texts)
     mean = s.energy.dissipated_tire_j / 10.0
-    assert f"({mean:.4g} W)" in w and "n_max = 2.83 cycles/m" in w
+    assert f"({mean:.4g} W)" in w and "n_max = 2.83 cycles/m" in w and "it grows with n_max" in w
     # no tire damping: silent
     _, texts = caught(rs.simulate, rs.QuarterCar.from_preset("li2019_car"), ISO8608Road("C", U, seed=1), 2.0)
     assert not band_warnings(texts)
@@ -146,8 +169,7 @@ def test_vehicle_time_domain_run_warns():
     v = rs.Vehicle.from_preset("generic_sedan", c_t_f=1000.0, c_t_r=1000.0)
     r, texts = caught(rs.simulate_vehicle, v, TwoTrackISORoad("C", 20.0, "isotropic", seed=1), 3.0)
     (w,) = band_warnings(texts)
-    assert f"({float(np.sum(r.mean_power_w('tire'))):.4g} W)" in w
-    assert rate_in(w) == pytest.approx(4 * tire_power_per_band_top(1000.0, "C", 20.0), rel=5e-3)  # 3 significant digits
+    assert f"({float(np.sum(r.mean_power_w('tire'))):.4g} W)" in w and "it grows with n_max" in w
 
 
 def test_vehicle_sweep_kernel_warns_once_for_its_designs():

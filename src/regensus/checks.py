@@ -198,20 +198,37 @@ def check_stroke(stroke_amplitude_m: float, what: str, travel_m: float = TYPICAL
         )
 
 
+#: d ln P_t / d ln n_max [-] from which a tire-damping power counts as set by the band's top: a 10 % higher
+#: n_max then changes it by 0.1 % or more (theory §2, "Band-limited tire damping")
+BAND_TOP_ELASTICITY = 0.01
+
+
 def check_band_limited_tire_power(
-    power_tire_w: float, rate_w_per_cycle_m: float, n_max: float, f_max_hz: float, what: str
+    power_tire_w: float, rate_w_per_cycle_m: float | None, n_max: float, f_max_hz: float, what: str
 ) -> None:
     """Warn that a tire-damping power on an ISO 8608 road is set by the band's top ``n_max`` [cycles/m]
-    (``f_max_hz`` = n_max u), not by the car alone: the road velocity is white, so the power grows by
-    ``rate_w_per_cycle_m`` (:func:`regensus.roads.tire_power_per_band_top`, summed over a vehicle's corners) per
-    cycle/m of ``n_max`` (theory §2, "Band-limited tire damping"). Silent without tire damping."""
-    if not (power_tire_w > 0.0 and rate_w_per_cycle_m > 0.0):
+    (``f_max_hz`` = n_max u), not by the car alone (theory §2, "Band-limited tire damping").
+
+    ``rate_w_per_cycle_m`` is dP_t/dn_max, the spectral integrand at the band's top (summed over a vehicle's
+    corners): it warns when ``d ln P_t / d ln n_max = rate · n_max / P_t`` reaches :data:`BAND_TOP_ELASTICITY`,
+    giving both. None (a time-domain run, which has no spectral integrand): it warns whenever there is tire
+    damping power. Silent without tire damping."""
+    if not power_tire_w > 0.0:
         return
+    if rate_w_per_cycle_m is None:
+        how = "it grows with n_max (`regensus random` gives the rate)"
+    else:
+        elasticity = rate_w_per_cycle_m * n_max / power_tire_w
+        if not elasticity >= BAND_TOP_ELASTICITY:
+            return
+        how = (
+            f"c_t dissipates {rate_w_per_cycle_m:.3g} W more per cycle/m of n_max there (a 10 % higher n_max: "
+            f"{100 * (1.1**elasticity - 1):.2g} % more)"
+        )
     plausibility(
-        f"{what}: the tire-damping power ({power_tire_w:.4g} W) is set by the top of the road's "
-        f"band, n_max = {n_max:.4g} cycles/m (f_max = n_max u = {f_max_hz:.4g} Hz): the ISO 8608 road velocity is "
-        f"white, so above the wheel hop c_t dissipates about {rate_w_per_cycle_m:.3g} W more per cycle/m of "
-        "n_max (theory §2, band-limited tire damping); quote it with its n_max and compare designs on one band"
+        f"{what}: the tire-damping power ({power_tire_w:.4g} W) is set by the top of the road's band, "
+        f"n_max = {n_max:.4g} cycles/m (f_max = n_max u = {f_max_hz:.4g} Hz): the ISO 8608 road velocity is white, "
+        f"so {how} (theory §2, band-limited tire damping); quote it with its n_max and compare designs on one band"
     )
 
 

@@ -42,7 +42,7 @@ from regensus.checks import (
 )
 from regensus.errors import ParameterError, SettingsError
 from regensus.parameters.suspension import SuspensionParameters
-from regensus.roads import ISO_BAND, iso8608_psd_temporal, tire_power_per_band_top
+from regensus.roads import ISO_BAND, iso8608_psd_temporal
 from regensus.roads.checks import check_number
 
 #: Largest spectral grid [points]: Simpson's rule on 4001 log-spaced points is already exact to ~1e-10.
@@ -355,8 +355,11 @@ def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -
     tire-damping power set by the band's top."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
-    rate = tire_power_per_band_top(float(params.tire_damping_at(s.band_hz[1])), s.road_class, s.speed_m_s)
-    check_band_limited_tire_power(s.power_tire_w, rate, s.band_hz[1] / s.speed_m_s, s.band_hz[1], what)
+    if s.power_tire_w > 0.0:  # dP_t/dn_max = u dP_t/df: the integrand 2 P_sine G_d at the band's top (theory §2)
+        f_top, u = s.band_hz[1], s.speed_m_s
+        p_sine = float(np.asarray(harmonic_response(params, np.array([f_top]), 1.0).power_tire_w).ravel()[0])
+        rate = u * 2.0 * p_sine * float(iso8608_psd_temporal(f_top, s.road_class, u))
+        check_band_limited_tire_power(s.power_tire_w, rate, f_top / u, f_top, what)
     one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
     check_gaussian_response(
         what,

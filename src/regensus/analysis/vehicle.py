@@ -499,14 +499,14 @@ def vehicle_random_road_statistics(
         corners[c]["power_tire_w"] = p_tire
         corners[c]["power_absorbed_w"] = corners[c]["power_damper_w"] + corners[c]["power_motor_w"] + p_tire
     from regensus.checks import check_band_limited_tire_power
-    from regensus.roads import tire_power_per_band_top
 
-    # every corner's c_t sees its track's white velocity (theory §2); a half car's axle the mean of two tracks,
-    # whose PSD is the share S_ii / G_d of the cross-spectra at the band's top
-    share = np.diag(S[-1]).real / float(iso8608_psd_temporal(f[-1], road_class, u))
+    # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
+    top = sum(
+        float(r["c_t"][i]) * float(Syy[-1, names.index(f"tire_deflection_{c}")]) for i, c in enumerate(vehicle.corners)
+    )
     check_band_limited_tire_power(
         sum(corners[c]["power_tire_w"] for c in vehicle.corners),
-        sum(tire_power_per_band_top(float(r["c_t"][i] * share[i]), road_class, u) for i in range(len(share))),
+        u * float(iw[-1, 0]) ** 2 * top,
         band_hz[1] / u,
         band_hz[1],
         f"ISO 8608 class {road_class.upper()} at {u:g} m/s",

@@ -18,6 +18,7 @@ from regensus.cli.common import (
     is_vehicle,
     model,
     refuse_vehicle_options,
+    terminal,
     vehicle,
 )
 
@@ -65,7 +66,6 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
             json.dumps({"name": p.name, "title": p.title, "source": p.source, "notes": p.notes, "parameters": rows})
         )
         return
-    from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"{p.name}: {p.title}", caption=f"source: {p.source}")
@@ -76,7 +76,7 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
         table.add_row(
             k, fmt(r["value"]), r["unit"], r["description"], r["source"] + (" (assumed)" if r["assumed"] else "")
         )
-    Console().print(table)
+    terminal().print(table)
 
 
 def modes(

@@ -211,9 +211,7 @@ def emit(as_json: bool, data: dict[str, Any], title: str = "") -> None:
     if as_json:
         typer.echo(json.dumps(json_ready({**data, "warnings": raised_warnings()})))
         return
-    from rich.console import Console
-
-    console = Console()
+    console = terminal()
     for table in human_tables(data, title):
         console.print(table)
 
@@ -271,17 +269,29 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
     return tables
 
 
+#: narrowest width [columns] the tables are laid out for: a terminal that reports less (COLUMNS=0, 5) would get
+#: nothing or a character per line; it wraps the lines instead
+MIN_WIDTH = 40
+
+
+def terminal():
+    """The rich console of stdout, at least :data:`MIN_WIDTH` columns wide."""
+    from rich.console import Console
+
+    console = Console()
+    return console if console.width >= MIN_WIDTH else Console(width=MIN_WIDTH)
+
+
 def print_table(table, console=None) -> None:
     """Print a rich ``Table`` whole: as it is when it fits the terminal at its widest cells, else one two-column
     table per row (header, value), since rich would otherwise cut the cells with '…'."""
-    from rich.console import Console
     from rich.table import Table
     from rich.text import Text
 
     def text(x) -> Text:  # as written: a unit in brackets ("[m/s²]", "[mm]") is not rich markup
         return x if isinstance(x, Text) else Text(str(x))
 
-    console = console or Console()
+    console = console or terminal()
     for c in table.columns:
         c.header = text(c.header)
     table.title = text(table.title) if table.title else table.title
@@ -306,10 +316,9 @@ def print_table(table, console=None) -> None:
 
 def _fits(table) -> bool:
     """Whether a rich table fits the terminal's width at its widest cells (else rich cuts them with '…')."""
-    from rich.console import Console
     from rich.measure import Measurement
 
-    console = Console()
+    console = terminal()
     wide = console.options.update(max_width=1_000_000)  # measured unclipped: rich clips to the terminal otherwise
     return Measurement.get(console, wide, table).maximum <= console.width
 

@@ -589,25 +589,21 @@ def simulate(
     require_linear_damper(model)
     t, g, tire_damping_frequency = road_samples(model, road, duration_s, sample_rate_hz, tire_damping_frequency)
     res = simulate_samples(model, t, g, x0, tire_damping_frequency, road.describe())
-    check_synthesised_band(road, [res.c_t], res.energy.dissipated_tire_j / float(t[-1]), sample_rate_hz, what=None)
+    check_synthesised_band(road, res.energy.dissipated_tire_j / float(t[-1] - t[0]))
     return res
 
 
-def check_synthesised_band(road: Road, c_t: list[float], power_tire_w: float, sample_rate_hz: float, what) -> None:
+def check_synthesised_band(road: Road, power_tire_w: float, what: str | None = None) -> None:
     """The band-limited tire-damping warning of a run on a synthesised ISO 8608 road (one or two tracks): its
     content stops at ``n_max u`` (below the Nyquist frequency: the sample rate is checked first), which sets the
-    tire dampers' power ``power_tire_w`` [W] (theory §2, "Band-limited tire damping"); ``c_t`` the tire damping
-    of each corner [N·s/m]. Other roads pass."""
-    from regensus.roads import tire_power_per_band_top
-
+    tire dampers' mean power ``power_tire_w`` [W] (theory §2, "Band-limited tire damping"). Other roads pass."""
     band = getattr(road, "band", None)
-    cls, u = getattr(road, "road_class", None), getattr(road, "speed", None)
-    if band is None or not isinstance(cls, str) or not isinstance(u, float | int):
+    u = getattr(road, "speed", None)
+    if band is None or not isinstance(getattr(road, "road_class", None), str) or not isinstance(u, float | int):
         return
     f_top = float(band[1]) * float(u)
-    rate = sum(tire_power_per_band_top(c, cls, float(u)) for c in c_t)
     check_band_limited_tire_power(
-        power_tire_w, rate, f_top / float(u), f_top, what or f"simulation on the {road.describe()}"
+        power_tire_w, None, float(band[1]), f_top, what or f"simulation on the {road.describe()}"
     )
 
 

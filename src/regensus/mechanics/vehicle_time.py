@@ -870,23 +870,8 @@ def simulate_vehicle(
     if two is not None:  # an ISO road's tire-damping power is set by its band's top (theory §2)
         from regensus.mechanics.time_domain import check_synthesised_band
 
-        c_t = [float(x) for x in vehicle.corner_rates()["c_t"]]
-        if vehicle.model == "half" and isinstance(two, TwoTrackISORoad):  # an axle: the mean of its two tracks
-            from regensus.roads.two_track import track_coherence
-
-            n_top = float(two.band[1])
-            widths = (vehicle.params.w_f, vehicle.params.w_r)
-            c_t = [
-                c * 0.5 * (1.0 + float(track_coherence(n_top, two.track_width_m or w, two.tracks)))
-                for c, w in zip(c_t, widths)
-            ]
-        check_synthesised_band(
-            two,
-            c_t,
-            float(np.sum(res.mean_power_w("tire"))),
-            sample_rate_hz,
-            f"vehicle simulation on the {road.describe()}",
-        )
+        what = f"vehicle simulation on the {road.describe()}"
+        check_synthesised_band(two, float(np.sum(res.mean_power_w("tire"))), what)
     return res
 
 
