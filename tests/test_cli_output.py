@@ -152,6 +152,24 @@ def test_warning_prints_above_the_progress_bar(monkeypatch, capsys):
     assert capsys.readouterr().err == ""  # not also on stderr, where it would have broken the bar's line
 
 
+@pytest.mark.parametrize("width", [40, 60, 120])
+def test_progress_bar_never_cuts_its_description(width, monkeypatch):
+    from rich.console import Console
+
+    import regensus.progress as progress
+
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=width, color_system=None)
+    monkeypatch.setattr(progress, "bar_console", lambda: console)
+    description = "generic_sedan_emd: class D at 108 km/h, time-domain check (60 s)"
+    with progress.progress_bar(10, description, enabled=True) as advance:
+        advance(3)
+    text = ANSI.sub("", buf.getvalue())
+    assert "…" not in text
+    assert description.replace(" ", "") in "".join(re.split(r"[\r\n]", text)).replace(" ", "") or width < 100
+    assert "3/10" in text and "elapsed" in text and "ETA" in text
+
+
 def test_without_a_bar_warnings_go_to_stderr(capsys):
     from regensus.cli.common import guard
 

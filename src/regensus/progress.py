@@ -76,19 +76,26 @@ _BAR_CLASS = None
 
 def bar_columns(label: str | None = None, unit: str = "", fields: tuple[str, ...] = ()) -> tuple:
     """The columns of every regensus progress bar: the task's description (or a fixed ``label``), the bar,
-    ``n/N`` and its ``unit``, the task ``fields`` named (e.g. a rate), the elapsed time and the ETA."""
+    ``n/N`` and its ``unit``, the task ``fields`` named (e.g. a rate), the elapsed time and the ETA.
+
+    The description takes the width the others leave and wraps onto more lines in a narrow terminal; no column
+    is cut with '…' (rich's default)."""
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.table import Column
+
+    def whole() -> Column:
+        return Column(overflow="fold", no_wrap=True)
 
     return (
-        TextColumn(label if label is not None else "{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        *((TextColumn(unit),) if unit else ()),
-        *(TextColumn(f"{{task.fields[{f}]}}") for f in fields),
-        TextColumn("elapsed"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
+        TextColumn(label if label is not None else "{task.description}", table_column=Column(overflow="fold", ratio=1)),
+        BarColumn(bar_width=20),
+        MofNCompleteColumn(table_column=whole()),
+        *((TextColumn(unit, table_column=whole()),) if unit else ()),
+        *(TextColumn(f"{{task.fields[{f}]}}", table_column=whole()) for f in fields),
+        TextColumn("elapsed", table_column=whole()),
+        TimeElapsedColumn(table_column=whole()),
+        TextColumn("ETA", table_column=whole()),
+        TimeRemainingColumn(table_column=whole()),
     )
 
 
