@@ -225,12 +225,12 @@ def test_vehicle_study_warns_for_the_car_with_tire_damping():
     assert math.isfinite(res.elapsed_s)
 
 
-def test_vehicle_sweep_command_warns_once_naming_its_preset(tmp_path):
+def test_vehicle_sweep_command_warns_once(tmp_path):
     from pathlib import Path
 
     spec = Path(__file__).resolve().parents[1] / "examples" / "sweep_vehicle.toml"
     out, _ = _json("sweep", str(spec), "-o", str(tmp_path / "s"), "--serial", "--no-report", "--set", "c_t_f=500")
     (w,) = band_warnings(out["warnings"])
-    assert w.startswith("generic_sedan_emd: ") and "n_max = 2.83 cycles/m" in w
+    assert w.startswith("random-road statistics of the designs") and "n_max = 2.83 cycles/m" in w
     out, _ = _json("sweep", str(spec), "-o", str(tmp_path / "t"), "--serial", "--no-report")
     assert not band_warnings(out["warnings"])  # c_t = 0 in the preset

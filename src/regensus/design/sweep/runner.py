@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from regensus.checks import collected_plausibility, plausibility, warnings_about
+from regensus.checks import collected_plausibility, plausibility
 from regensus.design.sweep.chunks import chunk_columns, dataset_bytes, process_memory_bytes
 from regensus.design.sweep.cluster import CLUSTER_STARTUP_S, choose_engine, local_cluster, warm_process, warm_workers
 from regensus.design.sweep.harvester import failed_designs
@@ -639,8 +639,7 @@ def locked_run(
                 if text not in seen:
                     seen.add(text)
                     raised.append(text)
-                    with warnings_about(spec.preset):  # the sweep's preset, whose designs these are
-                        plausibility(text)
+                    plausibility(text)  # as the chunk raised it (a design's values are in its text)
             due[0] = next(order, None)
 
     ok = False
