@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
-from regensus.checks import plausibility
+from regensus.checks import plausibility, warnings_about
 from regensus.errors import RegensusError, SettingsError
 from regensus.fmu.model import UNITS, FmuModel, fmu_model
 from regensus.version import __version__
@@ -368,10 +368,11 @@ def export_fmu(
                 if cc is None
                 else f"FMI 2.0 names no binaries folder for {sys.platform}/{platform.machine()}"
             )
-            plausibility(
-                f"{why}: wrote a sources-only FMU ({p.name}); an importer compiles its sources/ "
-                "(e.g. fmpy compile), or install a C compiler (apt-get install gcc) and export again"
-            )
+            with warnings_about(""):  # about this machine's tools, not the design
+                plausibility(
+                    f"{why}: wrote a sources-only FMU ({p.name}); an importer compiles its sources/ "
+                    "(e.g. fmpy compile), or install a C compiler (apt-get install gcc) and export again"
+                )
         part = p.with_name(p.name + ".part")
         with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("modelDescription.xml", xml)
