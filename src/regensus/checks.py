@@ -92,9 +92,51 @@ def collected_plausibility() -> Iterator[list[str]]:
         stack.pop()
 
 
+#: per thread: the designs named by the :func:`warnings_about` blocks open, innermost last
+_SUBJECTS = threading.local()
+
+
+@contextlib.contextmanager
+def warnings_about(design: str) -> Iterator[None]:
+    """Name the design every plausibility warning raised in the block is about: ``design: message``.
+
+    Set once where the design is known (a command's ``--preset``, a study's label for each of its cars, a law's
+    label), so that two designs warning alike ("class D … the tire leaves the road") are told apart, on stderr
+    and in the JSON ``warnings`` list alike. An inner block names its own design instead of the outer one (a
+    study's baseline inside a command run on ``--preset``); a message that already starts with the design is
+    left as it is; an empty ``design`` names none. Per thread, as :func:`collected_plausibility`.
+    """
+    stack = _SUBJECTS.__dict__.setdefault("stack", [])
+    stack.append(str(design))
+    try:
+        yield
+    finally:
+        stack.pop()
+
+
+def about_design(message: str) -> str:
+    """``message`` prefixed with the design of the innermost :func:`warnings_about` block (if any, and if the
+    message does not start with it already)."""
+    stack = getattr(_SUBJECTS, "stack", None)
+    design = stack[-1] if stack else ""
+    if not design or message == design or message.startswith((f"{design}:", f"{design},", f"{design} ")):
+        return message
+    return f"{design}: {message}"
+
+
+def strip_design(message: str) -> str:
+    """``message`` without the design :func:`about_design` put in front (for a caller that catches a warning and
+    raises it again with more context, which :func:`plausibility` names after the design once more)."""
+    stack = getattr(_SUBJECTS, "stack", None)
+    design = stack[-1] if stack else ""
+    return message[len(design) + 2 :] if design and message.startswith(f"{design}: ") else message
+
+
 def plausibility(message: str) -> None:
     """Emit a :class:`PlausibilityWarning` (shown by the CLI as ``warning: message``), or add it to the list of
-    the innermost :func:`collected_plausibility` block of this thread."""
+    the innermost :func:`collected_plausibility` block of this thread; either way named after the design of the
+    innermost :func:`warnings_about` block."""
+    message = about_design(message)
     stack = getattr(_COLLECTORS, "stack", None)
     if stack:
         got, seen = stack[-1]
@@ -154,6 +196,40 @@ def check_stroke(stroke_amplitude_m: float, what: str, travel_m: float = TYPICAL
             f"{what}: the suspension stroke reaches {stroke_amplitude_m:.4g} m, beyond a typical travel of "
             f"±{travel_m:g} m (the damper would hit its stops)"
         )
+
+
+#: d ln P_t / d ln n_max [-] from which a tire-damping power counts as set by the band's top: a 10 % higher
+#: n_max then changes it by 0.1 % or more (theory §2, "Band-limited tire damping")
+BAND_TOP_ELASTICITY = 0.01
+
+
+def check_band_limited_tire_power(
+    power_tire_w: float, rate_w_per_cycle_m: float | None, n_max: float, f_max_hz: float, what: str
+) -> None:
+    """Warn that a tire-damping power on an ISO 8608 road is set by the band's top ``n_max`` [cycles/m]
+    (``f_max_hz`` = n_max u), not by the car alone (theory §2, "Band-limited tire damping").
+
+    ``rate_w_per_cycle_m`` is dP_t/dn_max, the spectral integrand at the band's top (summed over a vehicle's
+    corners): it warns when ``d ln P_t / d ln n_max = rate · n_max / P_t`` reaches :data:`BAND_TOP_ELASTICITY`,
+    giving both. None (a time-domain run, which has no spectral integrand): it warns whenever there is tire
+    damping power. Silent without tire damping."""
+    if not power_tire_w > 0.0:
+        return
+    if rate_w_per_cycle_m is None:
+        how = "it grows with n_max (`regensus random` gives the rate)"
+    else:
+        elasticity = rate_w_per_cycle_m * n_max / power_tire_w
+        if not elasticity >= BAND_TOP_ELASTICITY:
+            return
+        how = (
+            f"c_t dissipates {rate_w_per_cycle_m:.3g} W more per cycle/m of n_max there (a 10 % higher n_max: "
+            f"{100 * (1.1**elasticity - 1):.2g} % more)"
+        )
+    plausibility(
+        f"{what}: the tire-damping power ({power_tire_w:.4g} W) is set by the top of the road's band, "
+        f"n_max = {n_max:.4g} cycles/m (f_max = n_max u = {f_max_hz:.4g} Hz): the ISO 8608 road velocity is white, "
+        f"so {how} (theory §2, band-limited tire damping); quote it with its n_max and compare designs on one band"
+    )
 
 
 def check_road_amplitude(amplitude_m: float, what: str) -> None:

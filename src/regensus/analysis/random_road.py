@@ -34,6 +34,7 @@ from regensus.analysis.modal import MODES, quarter_car_poles
 from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, log_grid, refined_grid, require_damped, unresolved
 from regensus.checks import (
     G_ACC,
+    check_band_limited_tire_power,
     check_gaussian_response,
     check_speed,
     require_finite,
@@ -350,9 +351,15 @@ def random_road_statistics(
 
 
 def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -> None:
-    """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel."""
+    """Speed beyond a road vehicle's, tire lift-off at 3σ of the dynamic tire load, 3σ stroke beyond travel, a
+    tire-damping power set by the band's top."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
+    if s.power_tire_w > 0.0:  # dP_t/dn_max = u dP_t/df: the integrand 2 P_sine G_d at the band's top (theory §2)
+        f_top, u = s.band_hz[1], s.speed_m_s
+        p_sine = float(np.asarray(harmonic_response(params, np.array([f_top]), 1.0).power_tire_w).ravel()[0])
+        rate = u * 2.0 * p_sine * float(iso8608_psd_temporal(f_top, s.road_class, u))
+        check_band_limited_tire_power(s.power_tire_w, rate, f_top / u, f_top, what)
     one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
     check_gaussian_response(
         what,

@@ -501,6 +501,19 @@ def vehicle_random_road_statistics(
         p_tire = float(r["c_t"][i] * (wts @ (Sdd * iw[:, 0] ** 2)))
         corners[c]["power_tire_w"] = p_tire
         corners[c]["power_absorbed_w"] = corners[c]["power_damper_w"] + corners[c]["power_motor_w"] + p_tire
+    from regensus.checks import check_band_limited_tire_power
+
+    # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
+    top = sum(
+        float(r["c_t"][i]) * float(Syy[-1, names.index(f"tire_deflection_{c}")]) for i, c in enumerate(vehicle.corners)
+    )
+    check_band_limited_tire_power(
+        sum(corners[c]["power_tire_w"] for c in vehicle.corners),
+        u * float(iw[-1, 0]) ** 2 * top,
+        band_hz[1] / u,
+        band_hz[1],
+        f"ISO 8608 class {road_class.upper()} at {u:g} m/s",
+    )
     return VehicleRandomRoadStatistics(
         road_class.upper(), u, tracks, band_hz, rms, corners, wk, (x_seat, y_seat), vehicle.label
     )

@@ -20,6 +20,7 @@ from regensus.cli.common import (
     model,
     parse_speed,
     refuse_vehicle_options,
+    terminal,
     vehicle,
 )
 
@@ -67,7 +68,6 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
             json.dumps({"name": p.name, "title": p.title, "source": p.source, "notes": p.notes, "parameters": rows})
         )
         return
-    from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"{p.name}: {p.title}", caption=f"source: {p.source}")
@@ -78,7 +78,7 @@ def presets(name: Optional[str] = typer.Argument(None, help="show this preset's 
         table.add_row(
             k, fmt(r["value"]), r["unit"], r["description"], r["source"] + (" (assumed)" if r["assumed"] else "")
         )
-    Console().print(table)
+    terminal().print(table)
 
 
 def modes(
@@ -181,7 +181,7 @@ def random_road(
             raise SettingsError(f"--seat must be X,Y in metres (e.g. 0.2,0.35), got '{seat}'")
         v = vehicle(preset, set_, model_name)
         st = vehicle_random_road_statistics(v, road_class, speed, tracks, seat_position_m=xy)
-        random_plausibility(v, st, f"{preset} on class {st.road_class} at {speed:g} m/s")
+        random_plausibility(v, st, f"ISO 8608 class {st.road_class} at {speed:g} m/s")
         emit(
             as_json,
             {"preset": preset, "model": v.model, **st.to_dict()},

@@ -6,6 +6,7 @@ Public inside :mod:`regensus.cli`; the command modules import from here, and
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
@@ -41,9 +42,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
         text = str(message)
         if text not in _RAISED:
             _RAISED.append(text)
-            typer.echo(f"warning: {text}", err=True)
+            _echo_err(f"warning: {text}")
         return
-    typer.echo(f"warning: {message}", err=True)
+    _echo_err(f"warning: {message}")
+
+
+def _echo_err(line: str) -> None:
+    """A line on stderr: above the progress bar while one is drawn (never inside its line), else as it is."""
+    from regensus.progress import print_above_bar
+
+    if not print_above_bar(line):
+        typer.echo(line, err=True)
 
 
 def raised_warnings() -> list[str]:
@@ -57,10 +66,14 @@ def guard(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from regensus.checks import warnings_about
         from regensus.files import os_error_message
 
         _RAISED.clear()
-        with warnings.catch_warnings():
+        # a command's warnings name the design they are about: its --preset (a study names each of its cars)
+        design = kwargs.get("preset")
+        named = warnings_about(design) if isinstance(design, str) and design else contextlib.nullcontext()
+        with warnings.catch_warnings(), named:
             warnings.simplefilter("always", PlausibilityWarning)
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow etc.: the result checks catch what matters
             warnings.showwarning = _show_warning
@@ -204,9 +217,7 @@ def emit(as_json: bool, data: dict[str, Any], title: str = "", renames: Optional
     if as_json:
         typer.echo(json.dumps(json_ready({**with_deprecations(data, renames), "warnings": raised_warnings()})))
         return
-    from rich.console import Console
-
-    console = Console()
+    console = terminal()
     for table in human_tables(with_new_keys(data, renames, keep_old=False)[0], title):
         console.print(table)
 
@@ -216,15 +227,16 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
     unit (a parameter's unit, else from the key: :func:`regensus.quantities.unit_of_key`); a nested mapping
     follows as a table of its own (its nested keys dotted), a list of mappings as a table with a row per item."""
     from rich.table import Table
+    from rich.text import Text
 
     def rows_table(name: str, items: list[tuple[str, Any]]):
-        t = Table(title=name or None, show_header=True, title_justify="left")
+        t = Table(title=Text(name) if name else None, show_header=True, title_justify="left")
         t.add_column("quantity", overflow="fold")  # fold: a long key or path wraps, never cut with '…'
         t.add_column("value", justify="right", overflow="fold")
         t.add_column("unit", overflow="fold")
-        for k, v in items:
+        for k, v in items:  # Text: a path or value with brackets ("[abc]") is shown as it is, not read as markup
             number = _numeric(v) or (isinstance(v, (list, tuple)) and bool(v) and all(_numeric(x) for x in v))
-            t.add_row(k, fmt(v), key_unit(k.rsplit(".", 1)[-1]) if number else "")
+            t.add_row(Text(k), Text(fmt(v)), Text(key_unit(k.rsplit(".", 1)[-1]) if number else ""))
         return t
 
     def flat(prefix: str, d: dict) -> list[tuple[str, Any]]:
@@ -245,13 +257,13 @@ def human_tables(data: dict[str, Any], title: str = "") -> list:
             tables.append(rows_table(name, flat("", v) or [("(none)", "")]))
         elif _nested(v):
             cols = list(dict.fromkeys(c for x in v if isinstance(x, dict) for c in x))
-            t = Table(title=name, show_header=True, title_justify="left")
+            t = Table(title=Text(name), show_header=True, title_justify="left")
             for c in cols:
                 unit = key_unit(str(c))
-                t.add_column(f"{c} [{unit}]" if unit and unit != "1" else str(c), justify="right")
+                t.add_column(Text(f"{c} [{unit}]" if unit and unit != "1" else str(c)), justify="right")
             for x in v:
                 x = x if isinstance(x, dict) else {cols[0]: x}
-                t.add_row(*(fmt(x.get(c, "")) for c in cols))
+                t.add_row(*(Text(fmt(x.get(c, ""))) for c in cols))
             if _fits(t):
                 tables.append(t)
             else:  # too wide for the terminal: rich would cut every number ("13.…"); a table per item instead
@@ -267,12 +279,56 @@ def _numeric(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _fits(table) -> bool:
-    """Whether a rich table fits the terminal's width at its widest cells (else rich cuts them with '…')."""
+#: narrowest width [columns] the tables are laid out for: a terminal that reports less (COLUMNS=0, 5) would get
+#: nothing or a character per line; it wraps the lines instead
+MIN_WIDTH = 40
+
+
+def terminal():
+    """The rich console of stdout, at least :data:`MIN_WIDTH` columns wide."""
     from rich.console import Console
-    from rich.measure import Measurement
 
     console = Console()
+    return console if console.width >= MIN_WIDTH else Console(width=MIN_WIDTH)
+
+
+def print_table(table, console=None) -> None:
+    """Print a rich ``Table`` whole: as it is when it fits the terminal at its widest cells, else one two-column
+    table per row (header, value), since rich would otherwise cut the cells with '…'."""
+    from rich.table import Table
+    from rich.text import Text
+
+    def text(x) -> Text:  # as written: a unit in brackets ("[m/s²]", "[mm]") is not rich markup
+        return x if isinstance(x, Text) else Text(str(x))
+
+    console = console or terminal()
+    for c in table.columns:
+        c.header = text(c.header)
+    table.title = text(table.title) if table.title else table.title
+    if _fits(table):
+        console.print(table)
+        return
+
+    if table.title:
+        console.print(text(table.title))
+    headers = [text(c.header) for c in table.columns]
+    cells = [[text(x) for x in c.cells] for c in table.columns]
+    for i in range(table.row_count):
+        t = Table(title=cells[0][i], show_header=False, title_justify="left")
+        t.add_column(overflow="fold")
+        t.add_column(justify="right", overflow="fold")
+        for h, col in zip(headers[1:], cells[1:]):
+            t.add_row(h, col[i])
+        console.print(t)
+    if table.caption:
+        console.print(text(table.caption))
+
+
+def _fits(table) -> bool:
+    """Whether a rich table fits the terminal's width at its widest cells (else rich cuts them with '…')."""
+    from rich.measure import Measurement
+
+    console = terminal()
     wide = console.options.update(max_width=1_000_000)  # measured unclipped: rich clips to the terminal otherwise
     return Measurement.get(console, wide, table).maximum <= console.width
 

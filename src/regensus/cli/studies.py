@@ -9,7 +9,16 @@ from typing import Literal, Optional, cast
 
 import typer
 
-from regensus.cli.common import JsonOpt, ModelOpt, SetOpt, assignments, command_line, emit, vehicle
+from regensus.cli.common import (
+    JsonOpt,
+    ModelOpt,
+    SetOpt,
+    assignments,
+    command_line,
+    emit,
+    print_table,
+    vehicle,
+)
 
 
 def run(
@@ -76,7 +85,6 @@ def rig_efficiency(
             },
         )
         return
-    from rich.console import Console
     from rich.table import Table
 
     t = Table(title="rig efficiency: simulated (measured)")
@@ -89,7 +97,7 @@ def rig_efficiency(
             f"{r.power_out_w:.2f} ({r.measured_power_out_w:.2f})",
             f"{r.efficiency_dcdc:.2f} ({r.measured_efficiency_dcdc:.2f})",
         )
-    Console().print(t)
+    print_table(t)
     t = Table(title="equivalent damping at 3 Hz [N·s/m]")
     for c in ("amplitude [mm]", "EMD simulated", "EMD measured", "oil damper measured"):
         t.add_column(c, justify="right")
@@ -100,7 +108,7 @@ def rig_efficiency(
             f"{r.measured_emd:.0f}",
             f"{r.measured_oil_damper:.0f}",
         )
-    Console().print(t)
+    print_table(t)
     if any(a.split("=")[0].strip() in ("F_c", "c_fric") for a in set_ or []):
         typer.echo(
             "note: the mechanism friction (F_c, c_fric) is added to the 3 Hz loops only; the power table is the "
@@ -286,7 +294,6 @@ def law_study(
 
         emit(True, data, renames=LAW_STUDY_KEYS)  # the bounds' unit in their name
         return
-    from rich.console import Console
     from rich.table import Table
 
     front = set(data["pareto"])
@@ -304,6 +311,6 @@ def law_study(
             f"{r['body_acceleration_wk_rms']:.3f}",
             f"{r['tire_load_rms']:.0f}",
         )
-    Console().print(t)
+    print_table(t)
     if output is not None:
         typer.echo(f"report written to {data['report']}")

@@ -26,6 +26,7 @@ import scipy.linalg
 
 from regensus.checks import (
     G_ACC,
+    check_band_limited_tire_power,
     check_road_amplitude,
     check_stroke,
     check_tire_contact,
@@ -587,7 +588,23 @@ def simulate(
     _check_model(model)
     require_linear_damper(model)
     t, g, tire_damping_frequency = road_samples(model, road, duration_s, sample_rate_hz, tire_damping_frequency)
-    return simulate_samples(model, t, g, x0, tire_damping_frequency, road.describe())
+    res = simulate_samples(model, t, g, x0, tire_damping_frequency, road.describe())
+    check_synthesised_band(road, res.energy.dissipated_tire_j / float(t[-1] - t[0]))
+    return res
+
+
+def check_synthesised_band(road: Road, power_tire_w: float, what: str | None = None) -> None:
+    """The band-limited tire-damping warning of a run on a synthesised ISO 8608 road (one or two tracks): its
+    content stops at ``n_max u`` (below the Nyquist frequency: the sample rate is checked first), which sets the
+    tire dampers' mean power ``power_tire_w`` [W] (theory §2, "Band-limited tire damping"). Other roads pass."""
+    band = getattr(road, "band", None)
+    u = getattr(road, "speed", None)
+    if band is None or not isinstance(getattr(road, "road_class", None), str) or not isinstance(u, float | int):
+        return
+    f_top = float(band[1]) * float(u)
+    check_band_limited_tire_power(
+        power_tire_w, None, float(band[1]), f_top, what or f"simulation on the {road.describe()}"
+    )
 
 
 def road_samples(model: QuarterCar, road: Road, duration_s: float, sample_rate_hz: float, tire_damping_frequency=None):

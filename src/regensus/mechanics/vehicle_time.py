@@ -864,9 +864,16 @@ def simulate_vehicle(
         sine=bool(f_sine),
     )
     t = np.arange(N) / float(sample_rate_hz)
-    return simulate_vehicle_samples(
+    res = simulate_vehicle_samples(
         vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road, vehicle.model)
     )
+    two = as_two_track(road)
+    if two is not None:  # an ISO road's tire-damping power is set by its band's top (theory §2)
+        from regensus.mechanics.time_domain import check_synthesised_band
+
+        what = f"vehicle simulation on the {road.describe()}"
+        check_synthesised_band(two, float(np.sum(res.mean_power_w("tire"))), what)
+    return res
 
 
 #: what the description of a road given in time says on a vehicle

@@ -26,7 +26,7 @@ from regensus.analysis.vehicle import (
     vehicle_modes,
     vehicle_random_road_statistics,
 )
-from regensus.checks import check_gaussian_response, require_finite, require_fraction
+from regensus.checks import check_gaussian_response, require_finite, require_fraction, warnings_about
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_vehicle, static_corner_loads
@@ -247,7 +247,8 @@ def _check_classes(classes) -> tuple[str, ...]:
 
 
 def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
-    what = f"{d.label} on class {s.road_class} at {s.speed_m_s * 3.6:.4g} km/h"
+    road = f"ISO 8608 class {s.road_class} at {s.speed_m_s * 3.6:.4g} km/h"
+    what = f"{d.label} on {road}"  # a warning names the car through warnings_about: "label: ISO 8608 class …"
     require_finite(
         {"powers": [c["power_absorbed_w"] for c in s.corners.values()], "comfort": s.body_acceleration_wk_rms}, what
     )
@@ -255,7 +256,7 @@ def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
         require_fraction("harvest fraction (harvested / absorbed)", s.power_motor_w / s.power_absorbed_w, what)
     # one warning per car and road: the worst corner (3σ, the probable peak of a Gaussian response)
     check_gaussian_response(
-        what,
+        road,
         {c: s.corners[c]["tire_load_rms"] for c in s.corners},
         d.static_loads_n,
         {c: s.corners[c]["suspension_stroke_rms"] for c in s.corners},
@@ -379,31 +380,32 @@ def run_vehicle_study(
         warnings.simplefilter("always", PlausibilityWarning)
         for v, preset in ((car, car_preset), (base, base_preset)):
             label = v.label or "vehicle"
-            advance(0, f"{label}: modes and frequency responses")
-            modes = vehicle_modes(v)
-            fr = vehicle_frequency_response(v, FREQUENCY_HZ)
-            advance(1)
-            stats = []
-            for c, u in conditions:
-                advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
-                stats.append(vehicle_random_road_statistics(v, c, u, tracks, seat_position_m=seat))
+            with warnings_about(label):  # each warning names its car (and corner: the checks name it)
+                advance(0, f"{label}: modes and frequency responses")
+                modes = vehicle_modes(v)
+                fr = vehicle_frequency_response(v, FREQUENCY_HZ)
                 advance(1)
-            advance(0, f"{label}: time-domain check ({duration_s:g} s)")
-            sim = simulate_vehicle(v, road, duration_s, sample_rate_hz)
-            check = next(
-                (s for s in stats if s.road_class == check_class and s.speed_m_s == u_check), None
-            ) or vehicle_random_road_statistics(v, check_class, u_check, tracks, seat_position_m=seat)
-            advance(1)
-            rr = None
-            if route is not None:
-                advance(0, f"{label}: route")
-                rr = run_route(route, v)
+                stats = []
+                for c, u in conditions:
+                    advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
+                    stats.append(vehicle_random_road_statistics(v, c, u, tracks, seat_position_m=seat))
+                    advance(1)
+                advance(0, f"{label}: time-domain check ({duration_s:g} s)")
+                sim = simulate_vehicle(v, road, duration_s, sample_rate_hz)
+                check = next(
+                    (s for s in stats if s.road_class == check_class and s.speed_m_s == u_check), None
+                ) or vehicle_random_road_statistics(v, check_class, u_check, tracks, seat_position_m=seat)
                 advance(1)
-            static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
-            d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr)
-            for s in stats:
-                _self_check(d, s)
-            designs.append(d)
+                rr = None
+                if route is not None:
+                    advance(0, f"{label}: route")
+                    rr = run_route(route, v)
+                    advance(1)
+                static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
+                d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr)
+                for s in stats:
+                    _self_check(d, s)
+                designs.append(d)
     for w in caught:
         text = str(w.message)
         if issubclass(w.category, PlausibilityWarning) and text not in raised:
