@@ -98,7 +98,9 @@ def test_verdict_states_the_summary_numbers(report):
     v = " ".join(report.tags.verdict.split())
     assert "EMD" in v and "passive baseline" in v and "60 km/h" in v
     p = emd[f"power_motor_w_{TAG}"]
-    assert f"harvests {fmt_value(p)} W" in v
+    # the mechanical power into c_e, and the electrical power: its share 1 − c_e/c_sc (winding loss deducted)
+    assert f"{fmt_value(p)} W go into its EM damping c_e" in v
+    assert f"delivers {fmt_value(emd[f'power_electrical_w_{TAG}'])} W of electrical power" in v
     assert f"{fmt_value(100 * p / emd[f'power_absorbed_w_{TAG}'])} % of the" in v
     for key, what, unit in (
         (f"ba_rms_m_s2_{TAG}", "RMS body acceleration", "m/s²"),
@@ -108,7 +110,7 @@ def test_verdict_states_the_summary_numbers(report):
         word = "lower" if d < 0 else "higher"
         assert f"{fmt_percent(d)} % {word} {what} ({fmt_value(emd[key])} against {fmt_value(base[key])} {unit})" in v
     for f in ("2", "3"):
-        assert f"harvests {fmt_value(emd[f'power_motor_w_sine_{f}hz'])} W" in v
+        assert f"delivers {fmt_value(emd[f'power_electrical_w_sine_{f}hz'])} W of electrical power" in v
     assert fmt_value(emd[f"sws_rms_m_{TAG}"] * 1e3) + " against" in v  # stroke in mm
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from regensus.checks import G_ACC
 from regensus.errors import SettingsError
 from regensus.files import json_ready, output_folder
 from regensus.parameters.presets import load_preset
@@ -231,7 +232,8 @@ def write_report(
     pd.DataFrame(params).to_csv(out / "parameters.csv", index=False)
 
     base = baseline_index(summary)
-    comparison = comparison_rows(summary, base)
+    tolerances = sim_tolerances(result)
+    comparison = comparison_rows(summary, base, tolerances)
     pd.DataFrame(
         [
             {
@@ -240,13 +242,23 @@ def write_report(
                 "unit": c["si_unit"],
                 **{f"value_{lab}": v for lab, v in zip(c["suspensions"], c["values"])},
                 **{f"delta_vs_{summary[base]['suspension']}_{lab}": d for lab, d in zip(c["suspensions"], c["deltas"])},
-                "better": {1: "higher", -1: "lower", 0: ""}[c["direction"]],
-                "best": "" if c["best"] is None else c["suspensions"][c["best"]],
+                "better": c["winner"],
+                "tolerance": c["tolerance"] if c["direction"] else None,
             }
             for c in comparison
         ]
     ).to_csv(out / "comparison.csv", index=False)
-    verdict = verdict_sentences(summary, base, sc)
+    static = [(r.model.params.m_s + r.model.params.m_u) * G_ACC for r in sus]
+    verdict = verdict_sentences(summary, base, sc, static)
+    # the parameters that tell the designs apart (or that the scenario overrides) in the page; all in a <details>
+    by_name: dict[str, set] = {}
+    for p_ in params:
+        by_name.setdefault(p_["name"], set()).add(repr(p_["value"]))
+    for p_ in params:
+        p_["differs"] = len(by_name[p_["name"]]) > 1 or p_["source"] == "override" or len(sus) == 1 and (
+            p_["source"] != "default"
+        )
+    shares = {r.model.label: r.electrical_share() for r in sus}
     for r in rr.to_dict(orient="records"):
         b = next(
             x
@@ -256,6 +268,8 @@ def write_report(
             and x["speed_m_s"] == r["speed_m_s"]
         )
         r.update(delta_of(r, b))
+        share = shares[r["suspension"]]
+        r["power_electrical_w"] = None if share is None else share * float(r["power_motor_w"])
         random_rows.append(r)
 
     meta: dict[str, Any] = {
@@ -273,6 +287,8 @@ def write_report(
             "summary": summary,
             "random_road": rr.to_dict(orient="records"),
             "energy_ledger": ledgers,
+            "verdict": verdict,
+            "warnings": result.warnings,
         }
     )
     (out / "summary.json").write_text(json.dumps(payload, indent=2), encoding="utf-8")
@@ -294,6 +310,9 @@ def write_report(
             others=[r["suspension"] for k, r in enumerate(summary) if k != base],
             comparison=comparison,
             verdict=verdict,
+            warnings=result.warnings,
+            tolerances=tolerances,
+            spectral_tolerance=row_tolerance("", None),
             files=[*TABLE_FILES, *(p for f in figs.items for p in f["files"])],
             presets={s.preset: load_preset(s.preset) for s in sc.suspensions},
         )
@@ -334,9 +353,11 @@ _QUANTITIES = (  # summary-key prefix → (label, unit)
     ("sws_rms_m", "RMS suspension stroke", "m"),
     ("tire_load_rms_n", "RMS dynamic tire load", "N"),
     ("power_absorbed_w", "mean power absorbed by c_s + c_e", "W"),
-    ("power_motor_w", "mean power into the motor (c_e)", "W"),
+    ("power_motor_w", "mean mechanical power into the EM damping c_e", "W"),
+    ("power_electrical_w", "mean electrical power to the store (c_e's power less the winding loss)", "W"),
     ("sim_ba_rms_m_s2", "simulated RMS body acceleration", "m/s²"),
-    ("sim_mean_power_motor_w", "simulated mean motor power", "W"),
+    ("sim_mean_power_motor_w", "simulated mean mechanical power into c_e", "W"),
+    ("sim_mean_power_electrical_w", "simulated mean electrical power to the store", "W"),
     ("sim_energy_relative_residual", "simulated energy-balance residual (relative)", "-"),
     ("loop_c_eq_ns_per_m", "loop equivalent damping", "N·s/m"),
 )
@@ -431,6 +452,8 @@ _BETTER = (
     ("tire_load_rms_n", -1),
     ("power_motor_w", 1),
     ("sim_mean_power_motor_w", 1),
+    ("power_electrical_w", 1),
+    ("sim_mean_power_electrical_w", 1),
 )
 #: summary-key prefixes shown in mm in the page (stored in m)
 _MM = ("dtd_rms_m", "sws_rms_m")
@@ -459,22 +482,59 @@ def relative_change(x: float, x_base: float) -> float | None:
     return (x - x_base) / x_base
 
 
-def comparison_rows(summary: list[dict], base: int) -> list[dict]:
+def sim_tolerances(result: StudyResult) -> dict[str, float]:
+    """The relative tolerance [-] of each ``sim_*`` summary key: :data:`~regensus.studies.verdicts.ERROR_MULTIPLE`
+    standard errors of the estimate from one random run (record length × the signal's statistical bandwidth,
+    :mod:`regensus.studies.verdicts`), the largest of the designs'; a difference below it is no difference."""
+    from regensus.studies.verdicts import (
+        ERROR_MULTIPLE,
+        mean_square_relative_error,
+        rms_relative_error,
+        statistical_bandwidth_hz,
+    )
+
+    ba, pw = [], []
+    for r in result.suspensions:
+        sim = r.simulation
+        fs = float(result.scenario.simulation.sample_rate_hz)
+        t = float(sim.time_s[-1] - sim.time_s[0])
+        ba.append(rms_relative_error(statistical_bandwidth_hz(sim["body_acceleration"], fs), t))
+        v = sim.states[:, 3] - sim.states[:, 1]
+        pw.append(mean_square_relative_error(statistical_bandwidth_hz(v, fs), t))
+    e_ba, e_p = ERROR_MULTIPLE * max(ba), ERROR_MULTIPLE * max(pw)
+    return {"sim_ba_rms_m_s2": e_ba, "sim_mean_power_motor_w": e_p, "sim_mean_power_electrical_w": e_p}
+
+
+def row_tolerance(key: str, tolerances: dict[str, float] | None) -> float:
+    """The relative tolerance of a summary key: its entry in ``tolerances`` (a random run's), else the spectral
+    :data:`~regensus.studies.verdicts.SPECTRAL_TOLERANCE`."""
+    from regensus.studies.verdicts import SPECTRAL_TOLERANCE
+
+    return (tolerances or {}).get(key, SPECTRAL_TOLERANCE)
+
+
+def comparison_rows(summary: list[dict], base: int, tolerances: dict[str, float] | None = None) -> list[dict]:
     """One row per summary quantity: label, unit shown, values shown (mm for strokes), relative change
-    of each suspension against ``summary[base]``, which direction is better and the best suspension."""
+    of each suspension against ``summary[base]``, which direction is better, the winner (a design, designs tied
+    within the row's tolerance, or "no difference") and each Δ's verdict: better, worse, or None (no difference:
+    within the tolerance, :func:`row_tolerance`)."""
+    from regensus.studies.verdicts import is_difference, winner, winners
+
     rows = []
     labels = [r["suspension"] for r in summary]
-    for key in summary[0]:
-        if key in ("suspension", "preset"):
-            continue
-        vals = [float(r[key]) for r in summary]
+    keys = [k for k in summary[0] if k not in ("suspension", "preset")]
+    keys += [k for r in summary[1:] for k in r if k not in keys and k not in ("suspension", "preset")]
+    for key in keys:
+        vals = [float(r[key]) if r.get(key) is not None else float("nan") for r in summary]
         label, unit = summary_label(key)
         mm = _prefix_of(key, _MM) is not None
         pref = _prefix_of(key, [p for p, _ in _BETTER])
         direction = dict(_BETTER)[pref] if pref else 0
-        best = None
-        if direction and len(set(vals)) > 1:
-            best = int(np.argmax(vals) if direction > 0 else np.argmin(vals))
+        tol = row_tolerance(key, tolerances)
+        finite = all(np.isfinite(vals))
+        won = winner(labels, vals, direction, tol) if finite else ""
+        top = winners(vals, direction, tol) if finite else []
+        best = top[0] if len(top) == 1 else None
         deltas = [relative_change(v, vals[base]) for v in vals]
         rows.append(
             {
@@ -486,16 +546,25 @@ def comparison_rows(summary: list[dict], base: int) -> list[dict]:
                 "shown": [v * 1e3 if mm else v for v in vals],
                 "deltas": deltas,
                 "direction": direction,
+                "tolerance": tol,
                 "best": best,
+                "winner": won,
                 "suspensions": labels,
                 "better": [
-                    None if d is None or direction == 0 or k == base else (d * direction > 0)
+                    None
+                    if d is None or direction == 0 or k == base or not is_difference(d, tol)
+                    else (d * direction > 0)
                     for k, d in enumerate(deltas)
                 ],
             }
         )
         rows[-1]["delta_cells"] = [
-            {"suspension": labels[k], "delta": deltas[k], "better": rows[-1]["better"][k]}
+            {
+                "suspension": labels[k],
+                "delta": deltas[k],
+                "better": rows[-1]["better"][k],
+                "same": direction != 0 and deltas[k] is not None and not is_difference(deltas[k], tol),
+            }
             for k in range(len(vals))
             if k != base
         ]
@@ -537,26 +606,85 @@ def against(r: dict, b: dict, key: str, unit: str, scale: float = 1.0) -> str:
     return f"{fmt_value(r[key] * scale)} against {fmt_value(b[key] * scale)} {unit}"
 
 
-def verdict_sentences(summary: list[dict], base: int, scenario) -> list[str]:
-    """The verdict paragraph, one sentence per non-baseline suspension plus a ranking, built from the summary."""
+def power_key(summary: list[dict], tag: str) -> str:
+    """The summary key of the power the verdict compares: the electrical power to the store where every design has
+    one (a machine model is known), else the mechanical power into c_e."""
+    k = f"power_electrical_w_{tag}"
+    return k if all(r.get(k) is not None for r in summary) else f"power_motor_w_{tag}"
+
+
+def recommendation(summary: list[dict], scenario, static_load_n: list[float] | None = None):
+    """The :class:`~regensus.studies.verdicts.Recommendation` of the headline road: chosen on comfort (RMS body
+    acceleration), road holding (RMS dynamic tire load) and the electrical power to the store (the mechanical
+    power into c_e where no machine is known); a design whose 3σ dynamic tire load exceeds its static load
+    (``static_load_n``, the tire leaves the road) is not chosen."""
+    from regensus.studies.verdicts import Criterion, recommend
+
+    rr = scenario.random_road
+    tag = f"{rr.headline_class.upper()}_at_{rr.headline_speed_m_s:g}_m_s"
+    pk = power_key(summary, tag)
+    crit = [
+        Criterion(
+            "RMS body acceleration", "m/s²", tuple(r[f"ba_rms_m_s2_{tag}"] for r in summary), -1, goal="comfort"
+        ),
+        Criterion(
+            "RMS dynamic tire load",
+            "N",
+            tuple(r[f"tire_load_rms_n_{tag}"] for r in summary),
+            -1,
+            goal="road holding",
+        ),
+        Criterion(
+            "electrical power to the store" if pk.startswith("power_electrical") else "power into c_e",
+            "W",
+            tuple(r[pk] for r in summary),
+            +1,
+            goal="harvest",
+        ),
+    ]
+    excluded = [None] * len(summary)
+    if static_load_n is not None:
+        for k, (r, f0) in enumerate(zip(summary, static_load_n)):
+            if 3.0 * r[f"tire_load_rms_n_{tag}"] > f0:
+                excluded[k] = (
+                    f"its tire leaves the road: 3σ of its dynamic tire load, {fmt_value(3 * r[f'tire_load_rms_n_{tag}'])} N, "
+                    f"exceeds the static {fmt_value(f0)} N"
+                )
+    order = [crit[2], crit[0], crit[1]]  # ties: the harvest decides (the point of the study), then comfort
+    return recommend([r["suspension"] for r in summary], order, excluded)
+
+
+def verdict_sentences(
+    summary: list[dict], base: int, scenario, static_load_n: list[float] | None = None
+) -> list[str]:
+    """The verdict paragraph: the design to choose and why (:func:`recommendation`), then one sentence per
+    non-baseline suspension, a ranking, and the time-domain check, built from the summary."""
     rr = scenario.random_road
     u = rr.headline_speed_m_s
     tag = f"{rr.headline_class.upper()}_at_{u:g}_m_s"
     b = summary[base]
     where = f"On ISO 8608 class {rr.headline_class.upper()} at {u:g} m/s ({fmt_value(u * 3.6)} km/h)"
-    out = []
+    out = [f"{where}: {recommendation(summary, scenario, static_load_n).sentence}"]
     for k, r in enumerate(summary):
         if k == base:
             continue
         p_m, p_abs = r[f"power_motor_w_{tag}"], r[f"power_absorbed_w_{tag}"]
+        p_e = r.get(f"power_electrical_w_{tag}")
         share = (
             f" ({fmt_value(100 * p_m / p_abs)} % of the {fmt_value(p_abs)} W its damper absorbs)" if p_abs > 0 else ""
         )
+        if p_e is not None and p_m > 0:
+            power = (
+                f"delivers {fmt_value(p_e)} W of electrical power to the store: {fmt_value(p_m)} W go into its EM "
+                f"damping c_e{share}, less {fmt_percent(1 - p_e / p_m)} % lost in the machine's winding"
+            )
+        else:
+            power = f"puts {fmt_value(p_m)} W into its EM damping c_e{share} (no machine model: electrical power unknown)"
         d_ba = relative_change(r[f"ba_rms_m_s2_{tag}"], b[f"ba_rms_m_s2_{tag}"])
         d_tl = relative_change(r[f"tire_load_rms_n_{tag}"], b[f"tire_load_rms_n_{tag}"])
         d_sws = relative_change(r[f"sws_rms_m_{tag}"], b[f"sws_rms_m_{tag}"])
         out.append(
-            f"{where} the {r['suspension']} design harvests {fmt_value(p_m)} W{share}, "
+            f"The {r['suspension']} design {power}, "
             f"with {_compare(d_ba, 'RMS body acceleration', against(r, b, f'ba_rms_m_s2_{tag}', 'm/s²'))}, "
             f"{_compare(d_tl, 'RMS dynamic tire load', against(r, b, f'tire_load_rms_n_{tag}', 'N'))} and "
             f"{_compare(d_sws, 'RMS stroke', against(r, b, f'sws_rms_m_{tag}', 'mm', 1e3))} "
@@ -565,18 +693,33 @@ def verdict_sentences(summary: list[dict], base: int, scenario) -> list[str]:
         for fr in scenario.harmonic.report_hz:
             key = f"ba_rms_m_s2_sine_{fr:g}hz"
             d = relative_change(r[key], b[key])
+            pe = r.get(f"power_electrical_w_sine_{fr:g}hz")
+            what = (
+                f"{fmt_value(pe)} W of electrical power" if pe is not None else f"{fmt_value(r[f'power_motor_w_sine_{fr:g}hz'])} W into c_e"
+            )
             out.append(
-                f"On the {scenario.harmonic.amplitude_m * 1e3:g} mm sine road at {fr:g} Hz it harvests "
-                f"{fmt_value(r[f'power_motor_w_sine_{fr:g}hz'])} W with {_compare(d, 'RMS body acceleration')}."
+                f"On the {scenario.harmonic.amplitude_m * 1e3:g} mm sine road at {fr:g} Hz it delivers "
+                f"{what} with {_compare(d, 'RMS body acceleration')}."
             )
     if len(summary) > 2:
+        from regensus.studies.verdicts import SPECTRAL_TOLERANCE, winner
+
         names = [r["suspension"] for r in summary]
-        lo_ba = names[int(np.argmin([r[f"ba_rms_m_s2_{tag}"] for r in summary]))]
-        lo_tl = names[int(np.argmin([r[f"tire_load_rms_n_{tag}"] for r in summary]))]
-        hi_p = names[int(np.argmax([r[f"power_motor_w_{tag}"] for r in summary]))]
+        pk = power_key(summary, tag)
+        lo_ba = winner(names, [r[f"ba_rms_m_s2_{tag}"] for r in summary], -1, SPECTRAL_TOLERANCE)
+        lo_tl = winner(names, [r[f"tire_load_rms_n_{tag}"] for r in summary], -1, SPECTRAL_TOLERANCE)
+        hi_p = winner(names, [r[pk] for r in summary], 1, SPECTRAL_TOLERANCE)
+
+        def has(w: str, what: str) -> str:
+            return f"no design has a lower {what} than the others by more than 1 %" if w == "no difference" else f"{w} the lowest {what}"
+
         out.append(
-            f"Of the {len(summary)} suspensions, {lo_ba} has the lowest RMS body acceleration, {lo_tl} the lowest "
-            f"RMS tire load and {hi_p} harvests the most."
+            f"Of the {len(summary)} suspensions, {has(lo_ba, 'RMS body acceleration')}, {has(lo_tl, 'RMS tire load')} "
+            + (
+                "and none harvests more than the others by more than 1 %."
+                if hi_p == "no difference"
+                else f"and {hi_p} harvest{'s' if ' and ' not in hi_p else ''} the most."
+            )
         )
     m = re.fullmatch(r"\s*iso:\s*([A-Ha-h])\s*:\s*([0-9.eE+-]+)\s*(:.*)?", scenario.simulation.road)
     if m and m[1].upper() == rr.headline_class.upper() and abs(float(m[2]) - u) < 1e-9:

@@ -9,6 +9,7 @@ study-A comparison of the EMD car (``li2019_car``) with the passive car
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,8 @@ from regensus.analysis.loop import ForceLoop, damper_loop
 from regensus.analysis.modal import InertanceSweep, ModalResult, modal_analysis, natural_frequencies_vs_inertance
 from regensus.analysis.random_road import RandomRoadStatistics, random_road_statistics
 from regensus.checks import require_finite
-from regensus.errors import InputFileError, ParameterError, RegensusError, SettingsError
+from regensus.errors import InputFileError, ParameterError, PlausibilityWarning, RegensusError, SettingsError
+from regensus.mechanics.control_laws import Machine, preset_machine
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.time_domain import SimulationResult, simulate
 from regensus.parameters.suspension import INERTANCE_MAX_KG
@@ -188,6 +190,19 @@ class SuspensionResult:
     random_road: list[RandomRoadStatistics]
     simulation: SimulationResult
     loops: list[ForceLoop]
+    #: the EMD's machine (winding resistance known: :func:`~regensus.mechanics.control_laws.preset_machine`), or None
+    machine: Machine | None = None
+
+    def electrical_share(self) -> float | None:
+        """The share ``1 − c_e / c_sc`` [-] of the power into c_e that the machine delivers to its load (theory
+        §10.10; the winding loss deducted, the converter's not): 1 without EM damping (nothing to lose), None
+        when c_e > 0 and no machine is known."""
+        c_e = float(self.model.params.em_damping)
+        if c_e == 0.0:
+            return 1.0
+        if self.machine is None:
+            return None
+        return float(self.machine.electrical_power(c_e, 1.0)) / c_e
 
 
 @dataclass
@@ -198,6 +213,8 @@ class StudyResult:
     suspensions: list[SuspensionResult]
     variants: list[FrequencyResponse] = field(default_factory=list)
     elapsed_s: float = 0.0  #: wall time of the analyses [s]
+    #: the plausibility warnings of the analyses, each with the design it belongs to: ``{"design", "warning"}``
+    warnings: list[dict[str, str]] = field(default_factory=list)
 
     def to_dataframe(self):
         """Headline numbers in long form: ``design, quantity, condition, value, unit`` (``summary.csv``;
@@ -239,12 +256,19 @@ class StudyResult:
                     f"power_motor_w_{tag}": head.power_motor_w,
                 }
             )
+            share = r.electrical_share()
+            if share is not None:
+                row[f"power_electrical_w_{tag}"] = share * head.power_motor_w
             for fr in sc.harmonic.report_hz:
                 h = harmonic_response(p, fr, sc.harmonic.amplitude_m)
                 row[f"ba_rms_m_s2_sine_{fr:g}hz"] = float(h.body_acceleration_rms)
                 row[f"power_motor_w_sine_{fr:g}hz"] = float(h.power_motor_w)
+                if share is not None:
+                    row[f"power_electrical_w_sine_{fr:g}hz"] = share * float(h.power_motor_w)
             row["sim_ba_rms_m_s2"] = r.simulation.rms("body_acceleration")
             row["sim_mean_power_motor_w"] = r.simulation.mean_power_motor_w
+            if share is not None:
+                row["sim_mean_power_electrical_w"] = share * r.simulation.mean_power_motor_w
             row["sim_energy_relative_residual"] = r.simulation.energy.relative_residual
             for lp in r.loops:
                 row[f"loop_c_eq_ns_per_m_{lp.amplitude_m * 1e3:g}mm"] = lp.equivalent_damping
@@ -348,51 +372,65 @@ def _run_study(sc: Scenario, tick: Callable[[str], None]) -> StudyResult:
     models = [spec.model() for spec in sc.suspensions]  # every preset and override checked before any analysis
     for m in models:
         require_linear_study(m)
-    results = []
-    for m in models:
-        tick(f"{m.label}: modes and frequency response")
-        modes = modal_analysis(m)
-        sweep = natural_frequencies_vs_inertance(m)
-        fr = frequency_response(m, f_fr)
-        tick(f"{m.label}: harmonic and random-road analysis")
-        harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
-        rand = [
-            random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s
-        ]
-        if not any(
-            s.road_class == sc.random_road.headline_class.upper()
-            and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9
-            for s in rand
-        ):
-            rand.append(
-                random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s)
-            )
-        tick(f"{m.label}: time-domain simulation")
-        sim = simulate(
-            m,
-            road,
-            sc.simulation.duration_s,
-            sc.simulation.sample_rate_hz,
-            tire_damping_frequency=sc.simulation.tire_damping_frequency_hz,
-        )
-        loops = [
-            damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label)
-            for a in sc.loop.amplitudes_m
-        ]
-        results.append(SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops))
+    results, raised = [], []
+    for spec, m in zip(sc.suspensions, models):
+        with warnings.catch_warnings(record=True) as caught:  # each warning kept with its design, then passed on
+            warnings.simplefilter("always", PlausibilityWarning)
+            results.append(_analyse(sc, spec.preset, m, road, f_fr, f_h, tick))
+        for w in caught:
+            if issubclass(w.category, PlausibilityWarning):
+                raised.append({"design": m.label, "warning": str(w.message)})
+                warnings.warn(str(w.message), PlausibilityWarning, stacklevel=2)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     variants = []
     first = models[0]
     for b in sc.frequency_response.inertances_kg:
         v = first.with_overrides(label=f"{first.label} b = {b:g} kg", b=b)
         variants.append(frequency_response(v, f_fr))
     tick("analyses done")
-    result = StudyResult(sc, results, variants, time.perf_counter() - t0)
+    result = StudyResult(sc, results, variants, time.perf_counter() - t0, raised)
     for row in result.summary():
         require_finite(
             {k: v for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)},
             f"study summary of '{row['suspension']}'",
         )
     return result
+
+
+def _analyse(sc: Scenario, preset: str, m: QuarterCar, road, f_fr, f_h, tick) -> SuspensionResult:
+    """Every analysis of one suspension ``m`` (of ``preset``)."""
+    tick(f"{m.label}: modes and frequency response")
+    modes = modal_analysis(m)
+    sweep = natural_frequencies_vs_inertance(m)
+    fr = frequency_response(m, f_fr)
+    tick(f"{m.label}: harmonic and random-road analysis")
+    harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
+    rand = [
+        random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s
+    ]
+    if not any(
+        s.road_class == sc.random_road.headline_class.upper()
+        and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9
+        for s in rand
+    ):
+        rand.append(
+            random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s)
+        )
+    tick(f"{m.label}: time-domain simulation")
+    sim = simulate(
+        m,
+        road,
+        sc.simulation.duration_s,
+        sc.simulation.sample_rate_hz,
+        tire_damping_frequency=sc.simulation.tire_damping_frequency_hz,
+    )
+    loops = [
+        damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label)
+        for a in sc.loop.amplitudes_m
+    ]
+    machine = preset_machine(preset, m.params) if m.params.em_damping > 0 else None
+    return SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops, machine)
 
 
 __all__ = ["Scenario", "StudyResult", "SuspensionResult", "run_study", "study_steps", "RegensusError"]

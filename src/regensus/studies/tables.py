@@ -27,8 +27,10 @@ _LONG = (
     ("tire_load_rms_n", "tire_load_rms", "road"),
     ("power_absorbed_w", "power_absorbed", "road"),
     ("power_motor_w", "power_motor", "road"),
+    ("power_electrical_w", "power_electrical", "road"),
     ("sim_ba_rms_m_s2", "body_acceleration_rms", "simulation"),
     ("sim_mean_power_motor_w", "power_motor", "simulation"),
+    ("sim_mean_power_electrical_w", "power_electrical", "simulation"),
     ("sim_energy_relative_residual", "energy_relative_residual", "simulation"),
     ("loop_c_eq_ns_per_m", "loop_equivalent_damping", "loop"),
 )
