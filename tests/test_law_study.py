@@ -52,10 +52,14 @@ def brute_force_front(F: np.ndarray) -> list[int]:
 
 def test_pareto_equals_brute_force_dominance(short_study):
     df = short_study.to_dataframe()
-    F = np.column_stack([-df.power_harvested_mean_w, df.body_acceleration_wk_rms, df.tire_load_rms])
+    # the front ranks the electrical power (the machine is known) among the laws that keep the tire on the road
+    assert short_study.power_column == "power_electrical_mean_w"
+    keep = [i for i in range(len(df)) if not df.wheel_lifts[i]] or list(range(len(df)))
+    sub = df.iloc[keep]
+    F = np.column_stack([-sub.power_electrical_mean_w, sub.body_acceleration_wk_rms, sub.tire_load_rms])
     # oracle: the dominance definition checked pair by pair on the rows (exact: same floats)
-    assert short_study.pareto() == brute_force_front(F)
-    assert short_study.pareto(("power", "comfort")) == brute_force_front(F[:, :2])
+    assert short_study.pareto() == [keep[i] for i in brute_force_front(F)]
+    assert short_study.pareto(("power", "comfort")) == [keep[i] for i in brute_force_front(F[:, :2])]
 
 
 def test_pareto_random_rows_with_ties_equal_brute_force():
@@ -196,7 +200,7 @@ def test_cli_json_keys_and_report(tmp_path):
         (["--laws", "skyhock:2500"], "cannot read the damping law"),
         (["--c-min", "3000", "--c-max", "1000", "--laws", "skyhook:2500"], "must not exceed"),
         (["--duration", "0"], "duration must be > 0"),
-        (["--laws", "constant:6000"], "lies outside --c-min"),
+        (["--laws", "constant:12000"], "lies outside --c-min"),
         (["--preset", "li2019_car_passive", "--laws", "max-harvest"], "winding resistance"),
         (["--laws", "skyhook:2500,skyhook:2500"], "repeat"),
     ],

@@ -497,10 +497,12 @@ def sweep(
         outs = [c for c in spec.outputs() if c != "frequency_hz"]
         fig, ax = new_figure(1, min(3, len(outs)), figsize=(11, 3.4))
         sub = df.sample(min(len(df), 20000), random_state=1) if len(df) > 20000 else df
+        from regensus.reporting.page import axis_label
+
         for a, o in zip(ax[0], outs):
             a.scatter(sub[spec.names[0]], sub[o], s=2, alpha=0.4)
-            a.set_xlabel(spec.names[0])
-            a.set_ylabel(o)
+            a.set_xlabel(axis_label(spec.names[0]))
+            a.set_ylabel(axis_label(o))
         sec.paragraphs.append(sweep_commands_html(run))
         if run.chunk_warnings:  # raised on the workers too, each once (the JSON's warnings list)
             import pandas as pd

@@ -60,7 +60,9 @@ def simulate(
     c_min: float = typer.Option(
         0.0, "--c-min", help="least damping a --control law may give [N·s/m] (passive hardware: >= 0)"
     ),
-    c_max: float = typer.Option(1e4, "--c-max", help="largest damping a --control law may give [N·s/m]"),
+    c_max: Optional[float] = typer.Option(
+        None, "--c-max", help="largest damping a --control law may give [N·s/m] (default 10000, as study laws)"
+    ),
     converter: str = typer.Option(
         "passive",
         "--converter",
@@ -98,11 +100,13 @@ def simulate(
     as_json: bool = JsonOpt,
 ):
     """Time-domain simulation on a road (exact discretisation) with its energy balance."""
+    from regensus.mechanics.control_laws import DEFAULT_C_MAX
     from regensus.mechanics.time_domain import require_simulation_memory
     from regensus.mechanics.time_domain import simulate as simulate_linear
     from regensus.roads import parse_road
     from regensus.roads.checks import MAX_FREQUENCY_HZ, check_number
 
+    c_max = DEFAULT_C_MAX if c_max is None else c_max  # the one default of the laws' c_max (study laws too)
     check_format(fmt)
     if output is None and option_given(ctx, "fmt"):  # every run: the vehicle's, the chain's, the linear car's
         from regensus.errors import SettingsError

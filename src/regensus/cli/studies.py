@@ -211,7 +211,13 @@ def vehicle_study(
 
 
 def law_study(
-    preset: str = typer.Option("li2019_car", "--preset", "-p", help="quarter-car preset whose EMD the laws set"),
+    preset: str = typer.Option(
+        "li2019_car_semiactive",
+        "--preset",
+        "-p",
+        help="quarter-car preset whose EMD the laws set (default: study A's car with a small parallel oil damper, "
+        "so the wheel hop stays damped at c = 0)",
+    ),
     road: str = typer.Option("iso:C:20:1", "--road", "-r", help="road, e.g. iso:CLASS:SPEED[:SEED]"),
     laws: Optional[str] = typer.Option(
         None,
@@ -220,7 +226,9 @@ def law_study(
     ),
     duration: float = typer.Option(60.0, "--duration", "-t", help="simulated time per law [s]"),
     c_min: float = typer.Option(0.0, "--c-min", help="least damping a law may give [N·s/m]"),
-    c_max: float = typer.Option(5000.0, "--c-max", help="largest damping a law may give [N·s/m] (add:G: G)"),
+    c_max: Optional[float] = typer.Option(
+        None, "--c-max", help="largest damping a law may give [N·s/m] (add:G: G; default 10000, as simulate)"
+    ),
     converter: str = typer.Option(
         "passive",
         "--converter",
@@ -247,7 +255,7 @@ def law_study(
         from regensus.errors import SettingsError
 
         raise SettingsError(f"--converter must be passive or bidirectional, got '{converter[:40]}'")
-    if specs is not None and c_max != 5000.0 and all(x.lower().startswith("add:") for x in specs):
+    if specs is not None and c_max is not None and all(x.lower().startswith("add:") for x in specs):
         from regensus.errors import SettingsError
 
         raise SettingsError(
@@ -259,6 +267,9 @@ def law_study(
         from regensus.errors import SettingsError
 
         raise SettingsError(BIDIRECTIONAL_UNREAD)
+    from regensus.mechanics.control_laws import DEFAULT_C_MAX
+
+    c_max = DEFAULT_C_MAX if c_max is None else c_max  # the one default of the laws' c_max (simulate's too)
     result = compare_laws(preset, road, specs, duration, c_min, c_max, bidirectional=converter == "bidirectional")
     data = result.summary()
     if output is not None:

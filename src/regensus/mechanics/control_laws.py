@@ -256,7 +256,7 @@ BRIDGE_RIPPLE_MEAN = 0.5 + 3.0 * math.sqrt(3.0) / (4.0 * math.pi)
 #: quarter-car presets without an electrical table whose EMD is that of another preset's electrical chain: study
 #: A's car and rig share one ball screw and motor (lead 0.016 m, J_M, J_S; li2019_rig's notes), so the car's
 #: machine is the PMSM of li2019_rig's [electrical] table (tested: the two presets' lead, J_M, J_S are equal)
-MACHINE_OF_PRESET: dict[str, str] = {"li2019_car": "li2019_rig"}
+MACHINE_OF_PRESET: dict[str, str] = {"li2019_car": "li2019_rig", "li2019_car_semiactive": "li2019_rig"}
 
 
 @dataclass(frozen=True)

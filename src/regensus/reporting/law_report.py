@@ -43,8 +43,31 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
             "Wk-weighted body acceleration and no worse tire load RMS, and is better in one of them."
         )
     )
+    rec = result.recommendation()
+    tol = result.tolerances()
+    sec.paragraphs.insert(
+        0,
+        f'<b id="verdict">Verdict: {html.escape(rec.sentence)}</b> '
+        + html.escape(
+            f"Differences below two standard errors of one {result.duration_s:g} s run count as no difference "
+            f"(electrical power ±{100 * tol[result.power_column]:.2g} %, Wk RMS ±{100 * tol['body_acceleration_wk_rms']:.2g} %, "
+            f"tire load RMS ±{100 * tol['tire_load_rms']:.2g} %: 1/√(B_e T) of the mean square, half that of an RMS, "
+            "B_e the signal's statistical bandwidth)."
+        ),
+    )
+    lifting = [result.labels[i] for i in result.lifting()]
     sec.paragraphs.append(
-        html.escape("Non-dominated (power, Wk RMS, tire load RMS): " + ", ".join(result.labels[i] for i in front) + ".")
+        html.escape(
+            f"Non-dominated ({'electrical ' if result.machine is not None else ''}power, Wk RMS, tire load RMS): "
+            + ", ".join(result.labels[i] for i in front)
+            + ". "
+            + (
+                f"Kept off the front because the tire leaves the road (3σ of the dynamic tire load above the static "
+                f"load): {', '.join(lifting)}."
+                if lifting
+                else "No law lifts the wheel (3σ of the dynamic tire load stays below the static load)."
+            )
+        )
     )
     shown = law_table(df)
     shown.insert(1, "front", [i in set(front) for i in range(len(shown))])
@@ -55,14 +78,26 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
         sec.table(
             "law_warnings", "Warnings of the runs (one row each)", pd.DataFrame(notes, columns=["law", "warning"])
         )
-    fig, ax = new_figure(figsize=(8, 5))
+    fig, ax = new_figure(figsize=(9, 5.5))
     result.plot(ax[0, 0])
+    power = "electrical mean power to the store" if result.machine is not None else "harvested mean power"
     sec.figure(
         fig,
         "law_pareto",
-        "Wk-weighted body acceleration against harvested mean power, one marker per law family; the line joins the "
-        "(power, Wk) front, circles mark the 3-objective non-dominated set.",
-        df[["label", "law", "power_harvested_mean_w", "body_acceleration_wk_rms", "tire_load_rms"]],
+        f"Wk-weighted body acceleration against {power}, one marker per law family, each labelled with its gains "
+        "[N·s/m]; the line joins the (power, Wk) front, circles mark the 3-objective non-dominated set, red crosses "
+        "the laws whose tire leaves the road.",
+        df[
+            [
+                "label",
+                "law",
+                "power_harvested_mean_w",
+                "power_electrical_mean_w",
+                "body_acceleration_wk_rms",
+                "tire_load_rms",
+                "wheel_lifts",
+            ]
+        ],
     )
     return sec.write(output_dir, result.summary(), command)
 
@@ -77,6 +112,7 @@ REPORT_COLUMNS = {
     "tire_load_rms": "tire_load_rms_n",
     "suspension_stroke_rms": "stroke_rms_m",
     "self_powered": "self_powered",
+    "wheel_lifts": "tire_leaves_road",
 }
 
 

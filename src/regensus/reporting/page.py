@@ -115,11 +115,16 @@ class Section:
             p = out / f"{stem}.csv"
             df.to_csv(p, index=False)
             paths[f"{stem}_csv"] = str(p)
-            shown = df.head(max_rows)
-            head = "".join(f"<th>{html.escape(str(c))}</th>" for c in shown.columns)
+            shown = page_table(df.head(max_rows))
+            head = "".join(f"<th>{html.escape(str(c)).replace('_', '_<wbr>')}</th>" for c in shown.columns)
             body = "".join(
                 "<tr>"
-                + "".join(f"<td>{html.escape(format_number(v) if not isinstance(v, str) else v)}</td>" for v in row)
+                + "".join(
+                    f"<td class='text'>{html.escape(v)}</td>"
+                    if isinstance(v, str) and len(v) > 24
+                    else f"<td>{html.escape(format_number(v) if not isinstance(v, str) else v)}</td>"
+                    for v in row
+                )
                 + "</tr>"
                 for row in shown.itertuples(index=False)
             )
@@ -145,6 +150,54 @@ class Section:
         (out / "summary.json").write_text(json.dumps(json_ready(summary), indent=2), encoding="utf-8")
         paths.update({"report": str(out / "report.html"), "summary_json": str(out / "summary.json")})
         return paths
+
+
+#: a dimensional value below this share of its column's largest magnitude is rounding noise, shown as 0
+NEAR_ZERO = 1e-9
+
+
+def page_table(df: pd.DataFrame) -> pd.DataFrame:
+    """A table as a page shows it (its CSV keeps the SI values): lengths (columns ending ``_m``) in mm (the column
+    renamed ``…_mm``), and a dimensional value below :data:`NEAR_ZERO` of its column's largest magnitude shown as
+    0 (a PSO optimum of 9.7e-15 N·s/m is zero damping; dimensionless columns, e.g. relative residuals, are kept)."""
+    import numpy as np
+
+    out = df.copy()
+    per_row = "unit" in df.columns  # a table of mixed quantities (the gallery's headline): each row's own unit
+    for c in df.columns:
+        col = df[c]
+        if not pd.api.types.is_numeric_dtype(col) or pd.api.types.is_bool_dtype(col):
+            continue
+        name = str(c)
+        vals = col.to_numpy(dtype=float)
+        dimensionless = any(w in name for w in ("ratio", "residual", "efficiency", "relative", "fraction", "_1"))
+        big = float(np.nanmax(np.abs(vals))) if np.isfinite(vals).any() else 0.0
+        if per_row:  # a dimensional value below NEAR_ZERO in its SI unit (N·s/m, W, m) is rounding noise
+            units = df["unit"].astype(str).to_numpy()
+            dim = ~np.isin(units, ["1", "-", "", "nan"])
+            vals = np.where(dim & (np.abs(vals) < NEAR_ZERO), 0.0, vals)
+        elif not dimensionless and big > 0:
+            vals = np.where(np.abs(vals) < NEAR_ZERO * big, 0.0, vals)
+        if name.endswith("_m") and not dimensionless:
+            out = out.rename(columns={c: name[:-2] + "_mm"})
+            out[name[:-2] + "_mm"] = vals * 1e3
+        else:
+            out[c] = vals if not pd.api.types.is_integer_dtype(col) else col
+    return out
+
+
+def axis_label(name: str) -> str:
+    """A plot axis label with its unit: ``c_s [N·s/m]`` for a parameter, ``body_acceleration_rms [m/s²]`` for a
+    result key (:func:`regensus.quantities.unit_of_key`); ``[-]`` when dimensionless, the bare name when unknown."""
+    from regensus.parameters.suspension import parameter_info
+    from regensus.parameters.vehicle import vehicle_parameter_info
+    from regensus.quantities import unit_of_key
+
+    info = parameter_info().get(name) or vehicle_parameter_info().get(name)
+    unit = str(info["unit"]) if info is not None else unit_of_key(name)
+    if unit in ("1", "-"):
+        return f"{name} [-]"
+    return f"{name} [{unit}]" if unit else name
 
 
 def file_link(path: str) -> str:

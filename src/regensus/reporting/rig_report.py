@@ -29,6 +29,7 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         f"each run ({result.fidelity} fidelity). The PMSM, converter and battery values are assumed "
         "(see the preset file), so the comparison tests the model's structure, not a calibration."
     )
+    sec.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(rig_verdict(result.power))}</b>')
     sec.paragraphs.append(html.escape(rig_gap_text(result.power)))
     sec.table("rig_power", "Input and output power against frequency", result.power)
     sec.table("rig_loops", "Equivalent damping from force loops at 3 Hz", result.loops)
@@ -87,6 +88,27 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         "fitted_friction_n": result.fitted_friction_n,
     }
     return sec.write(output_dir, summary, command)
+
+
+def rig_verdict(p: pd.DataFrame) -> str:
+    """What the rig study concludes, from its power table ``p``: the frequency to harvest at (the most output
+    power, and the best DC/DC efficiency) and what of the model to trust (the efficiency's worst gap to the
+    measured one, in percentage points, against the input power's ratio)."""
+    best_p = p.loc[p.power_out_w.idxmax()]
+    best_e = p.loc[p.efficiency_dcdc.idxmax()]
+    gap = float(np.max(np.abs(p.efficiency_dcdc - p.measured_efficiency_dcdc)))
+    ratio = float(np.max(p.power_in_w / p.measured_power_in_w))
+    where = (
+        f"run the harvester at {best_p.frequency_hz:g} Hz: it delivers the most output power there "
+        f"({best_p.power_out_w:.3g} W simulated, {best_p.measured_power_out_w:.3g} W measured)"
+    )
+    if best_e.frequency_hz != best_p.frequency_hz:
+        where += f", while the DC/DC efficiency is best at {best_e.frequency_hz:g} Hz ({best_e.efficiency_dcdc:.3g})"
+    return (
+        f"Of the frequencies tested, {where}. Trust the model's efficiency (within {100 * gap:.1f} percentage points "
+        f"of the measured η_DC/DC at every frequency) more than its absolute power (the simulated P_in reaches "
+        f"{ratio:.1f}× the measured; see below)."
+    )
 
 
 def rig_gap_text(p: pd.DataFrame) -> str:

@@ -25,6 +25,7 @@ from regensus.plotting import new_figure
 from regensus.reporting.page import FigureList, environment
 from regensus.reporting.study_report import fmt_percent, fmt_value, relative_change
 from regensus.studies.vehicle_study import VehicleStudyResult, condition_tag, wh_per_100km
+from regensus.studies.verdicts import SPECTRAL_TOLERANCE, Criterion, is_difference, recommend
 from regensus.version import __version__
 
 #: figures of the report (``progress`` is called once per figure)
@@ -84,7 +85,9 @@ def comparison_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dic
             key = f"{prefix}_{t}"
             d = relative_change(car[key], base[key])
             better = None
-            if d is not None and prefix != "power_suspension_w":
+            if not is_difference(d, SPECTRAL_TOLERANCE):  # within the stated tolerance: no difference
+                better = None
+            elif d is not None and prefix != "power_suspension_w":
                 better = d < 0  # lower is better for comfort, tire load and stroke
             elif d is not None:
                 better = d > 0 and car[f"power_motor_w_{t}"] > 0  # more power, and harvested
@@ -97,6 +100,7 @@ def comparison_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dic
                     "base": base[key] * scale,
                     "delta": d,
                     "better": better,
+                    "same": d is not None and not is_difference(d, SPECTRAL_TOLERANCE),
                 }
             )
         rows.append({"road_class": cls, "speed_m_s": u, "speed_km_h": u * 3.6, "cells": cells})
@@ -120,6 +124,27 @@ def verdict_sentences(result: VehicleStudyResult, summary: list[dict]) -> list[s
         if d is None:
             return f"no change in {what}"
         return f"{fmt_percent(d)} % {'higher' if d > 0 else 'lower'} {what}"
+
+    pairs = (car, base)
+    crit = [
+        Criterion("damper power harvested", "W", tuple(r[f"power_motor_w_{t}"] for r in pairs), +1, goal="harvest"),
+        Criterion("Wk RMS at the seat", "m/s²", tuple(r[f"wk_rms_m_s2_{t}"] for r in pairs), -1, goal="comfort"),
+        Criterion(
+            "worst-corner RMS dynamic / static tire load",
+            "-",
+            tuple(r[f"tire_load_ratio_max_{t}"] for r in pairs),
+            -1,
+            goal="road holding",
+        ),
+    ]
+    lifts = [
+        f"3σ of its worst corner's dynamic tire load exceeds the static load (the tire leaves the road)"
+        if 3.0 * r[f"tire_load_ratio_max_{t}"] > 1.0
+        else None
+        for r in pairs
+    ]
+    rec = recommend([result.design.label, result.baseline.label], crit, lifts)
+    out.append(f"On class {cls} at {_kmh(u)} km/h: {rec.sentence}")
 
     s = (
         f"On class {cls} at {_kmh(u)} km/h ({result.tracks} tracks) {result.design.label} harvests "
@@ -157,6 +182,15 @@ def verdict_sentences(result: VehicleStudyResult, summary: list[dict]) -> list[s
             f"{fmt_value(car['route_mean_power_w'])} W on average)."
         )
     return out
+
+
+def warning_design(message: str, result: VehicleStudyResult) -> str:
+    """The design a vehicle-study warning belongs to: the label its message starts with (the study names the car
+    first), else "both"."""
+    for d in sorted(result.designs, key=lambda d: -len(d.label)):
+        if message.startswith(d.label):
+            return d.label
+    return "both"
 
 
 def corner_rows(result: VehicleStudyResult) -> list[dict]:
@@ -541,7 +575,7 @@ def write_vehicle_report(
             route=result.design.route.to_dict() if result.design.route is not None else None,
             route_rows=route_rows,
             base_route=result.baseline.route.to_dict() if result.baseline.route is not None else None,
-            warnings=result.warnings,
+            warnings=[{"design": warning_design(w, result), "warning": w} for w in result.warnings],
             files=files,
         )
     )

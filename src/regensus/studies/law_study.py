@@ -21,9 +21,10 @@ import numpy as np
 import pandas as pd
 
 from regensus.analysis.comfort import weighted_rms
-from regensus.checks import plausibility
+from regensus.checks import G_ACC, plausibility
 from regensus.errors import PlausibilityWarning, SettingsError
 from regensus.mechanics.control_laws import (
+    DEFAULT_C_MAX,
     HARVEST_LAW,
     DampingLaw,
     Machine,
@@ -68,9 +69,11 @@ COLUMNS: tuple[str, ...] = (
     "energy_spent_j",
     "self_powered",
     "energy_relative_residual",
+    "wheel_lifts",
     "warnings",
 )
-#: the objectives of :meth:`LawStudyResult.pareto`: column and sense (+1 maximised, −1 minimised)
+#: the objectives of :meth:`LawStudyResult.pareto`: column and sense (+1 maximised, −1 minimised); "power" is the
+#: electrical power to the store where the machine is known (:attr:`LawStudyResult.power_column`)
 OBJECTIVES: dict[str, tuple[str, int]] = {
     "power": ("power_harvested_mean_w", +1),
     "comfort": ("body_acceleration_wk_rms", -1),
@@ -80,6 +83,12 @@ OBJECTIVES: dict[str, tuple[str, int]] = {
 SAMPLE_RATE_HZ = 1000.0
 #: longest run of the study [s] (one hour: 3.6 million samples per law)
 MAX_DURATION_S = 3600.0
+#: the study's car: study A's EMD with a small parallel oil damper, so a law at c = 0 keeps the wheel hop damped
+DEFAULT_PRESET = "li2019_car_semiactive"
+#: standard deviations of the dynamic tire load that must stay below the static load (the package's random-road
+#: lift-off check, :func:`regensus.checks.check_gaussian_response`): beyond, the tire leaves the road > 0.13 % of
+#: the time and the law is marked ``wheel_lifts`` and kept off the Pareto front
+LIFT_SIGMAS = 3.0
 
 
 @dataclass(frozen=True)
@@ -97,6 +106,17 @@ class LawStudyResult:
     machine: Machine | None = None
     elapsed_s: float = 0.0
     runs: dict[str, NonlinearSimulationResult] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def power_column(self) -> str:
+        """The power the study ranks the laws on: ``power_electrical_mean_w`` (delivered to the store) where the
+        machine is known, else ``power_harvested_mean_w`` (into the EM damping)."""
+        return "power_electrical_mean_w" if self.machine is not None else "power_harvested_mean_w"
+
+    def lifting(self) -> list[int]:
+        """Row indices of the laws whose tire leaves the road (:data:`LIFT_SIGMAS` σ of the dynamic tire load
+        above the static load)."""
+        return [i for i, r in enumerate(self.rows) if r["wheel_lifts"]]
 
     def to_dataframe(self) -> pd.DataFrame:
         """One row per law and gains, columns :data:`COLUMNS` (powers [W], accelerations [m/s²], tire load [N],
@@ -116,50 +136,129 @@ class LawStudyResult:
         -------
         list of int
             Indices into :meth:`to_dataframe`'s rows. A row is dominated when another is at least as good in
-            every objective and better in one; equal rows are both kept.
+            every objective and better in one; equal rows are both kept. The power is :attr:`power_column`; laws
+            that lift the wheel (:meth:`lifting`) are left out unless every law does.
         """
         from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-        F = objective_matrix(self.to_dataframe(), objectives)
+        df = self.to_dataframe()
+        lifts = set(self.lifting())
+        keep = [i for i in range(len(df)) if i not in lifts] or list(range(len(df)))
+        F = objective_matrix(df.iloc[keep], objectives, self.power_column)
         if F.shape[0] == 1:
-            return [0]
+            return [keep[0]]
         front = NonDominatedSorting().do(F, only_non_dominated_front=True)
-        return sorted(int(i) for i in front)
+        return sorted(keep[int(i)] for i in front)
+
+    def tolerances(self) -> dict[str, float]:
+        """Relative tolerance [-] of each ranked column: two standard errors of its estimate from one run of
+        :attr:`duration_s` (:mod:`regensus.studies.verdicts`; the largest over the laws): a smaller difference
+        between two laws is no difference."""
+        from regensus.studies.verdicts import (
+            ERROR_MULTIPLE,
+            mean_square_relative_error,
+            rms_relative_error,
+            statistical_bandwidth_hz,
+        )
+
+        out = {"body_acceleration_wk_rms": 0.0, "tire_load_rms": 0.0, self.power_column: 0.0}
+        for r in self.runs.values():
+            t = float(r.time_s[-1] - r.time_s[0])
+            e_a = rms_relative_error(statistical_bandwidth_hz(r["body_acceleration"], SAMPLE_RATE_HZ), t)
+            e_f = rms_relative_error(statistical_bandwidth_hz(r["tire_load"], SAMPLE_RATE_HZ), t)
+            v = r.states[:, 3] - r.states[:, 1]
+            e_p = mean_square_relative_error(statistical_bandwidth_hz(v, SAMPLE_RATE_HZ), t)
+            out["body_acceleration_wk_rms"] = max(out["body_acceleration_wk_rms"], ERROR_MULTIPLE * e_a)
+            out["tire_load_rms"] = max(out["tire_load_rms"], ERROR_MULTIPLE * e_f)
+            out[self.power_column] = max(out[self.power_column], ERROR_MULTIPLE * e_p)
+        return out
+
+    def recommendation(self):
+        """The law to choose (:func:`regensus.studies.verdicts.recommend`) on electrical power (harvest),
+        Wk RMS (comfort) and tire load RMS (road holding), differences within :meth:`tolerances` no difference,
+        laws that lift the wheel not chosen."""
+        from regensus.studies.verdicts import Criterion, recommend
+
+        tol = self.tolerances()
+        pc = self.power_column
+        crit = [
+            Criterion(
+                "electrical power to the store" if self.machine is not None else "power into the EM damping",
+                "W",
+                tuple(float(r[pc]) for r in self.rows),
+                +1,
+                tol[pc],
+                "harvest",
+            ),
+            Criterion(
+                "Wk-weighted RMS body acceleration",
+                "m/s²",
+                tuple(float(r["body_acceleration_wk_rms"]) for r in self.rows),
+                -1,
+                tol["body_acceleration_wk_rms"],
+                "comfort",
+            ),
+            Criterion(
+                "RMS dynamic tire load",
+                "N",
+                tuple(float(r["tire_load_rms"]) for r in self.rows),
+                -1,
+                tol["tire_load_rms"],
+                "road holding",
+            ),
+        ]
+        excluded = [
+            f"its tire leaves the road: {LIFT_SIGMAS:g}σ of its dynamic tire load exceeds the static load"
+            if r["wheel_lifts"]
+            else None
+            for r in self.rows
+        ]
+        return recommend(self.labels, crit, excluded)
 
     def plot(self, ax=None):
-        """Comfort (Wk RMS) against harvested power, one marker per law family, the 2-objective (power, comfort)
-        front drawn as a line and the 3-objective set circled; returns the axes."""
+        """Comfort (Wk RMS) against the power the laws are ranked on (:attr:`power_column`: electrical where the
+        machine is known), one marker per law family, each point labelled with its gains, the 2-objective
+        (power, comfort) front drawn as a line, the 3-objective set circled and laws that lift the wheel crossed
+        out; returns the axes."""
         from regensus.plotting import new_figure
 
         if ax is None:
             _, axes = new_figure()
             ax = axes[0, 0]
         df = self.to_dataframe()
+        pc = self.power_column
         markers = {"constant": "s", "skyhook": "^", "groundhook": "v", "hybrid": "D", "add": "P", HARVEST_LAW: "*"}
         for fam, sub in df.groupby("law", sort=False):
-            ax.plot(
-                sub.power_harvested_mean_w,
-                sub.body_acceleration_wk_rms,
-                markers.get(str(fam), "o"),
-                ms=9 if fam == HARVEST_LAW else 6,
-                label=str(fam),
-            )
-        front2 = df.iloc[self.pareto(("power", "comfort"))].sort_values("power_harvested_mean_w")
-        ax.plot(front2.power_harvested_mean_w, front2.body_acceleration_wk_rms, "k-", lw=1, label="front (power, Wk)")
+            ax.plot(sub[pc], sub.body_acceleration_wk_rms, markers.get(str(fam), "o"), ms=9 if fam == HARVEST_LAW else 6,
+                    label=str(fam))
+        for r in df.itertuples():
+            gains = r.gains if r.law != HARVEST_LAW else f"c = {float(r.gains):.0f}"
+            ax.annotate(str(gains), (getattr(r, pc), r.body_acceleration_wk_rms), textcoords="offset points",
+                        xytext=(5, 4), fontsize=7, color="0.25")
+        lifts = df.iloc[self.lifting()]
+        if len(lifts):
+            ax.plot(lifts[pc], lifts.body_acceleration_wk_rms, "x", color="tab:red", ms=14, mew=2,
+                    label="tire leaves the road (off the front)")
+        keep = [i for i in range(len(df)) if i not in set(self.lifting())] or list(range(len(df)))
+        sub = df.iloc[keep].reset_index(drop=True)
+        if len(sub) > 1:
+            from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+            F2 = objective_matrix(sub, ("power", "comfort"), pc)
+            idx = NonDominatedSorting().do(F2, only_non_dominated_front=True)
+            front2 = sub.iloc[sorted(int(i) for i in idx)].sort_values(pc)
+        else:
+            front2 = sub
+        ax.plot(front2[pc], front2.body_acceleration_wk_rms, "k-", lw=1, label="front (power, Wk)")
         front3 = df.iloc[self.pareto()]
-        ax.plot(
-            front3.power_harvested_mean_w,
-            front3.body_acceleration_wk_rms,
-            "o",
-            mfc="none",
-            mec="k",
-            ms=13,
-            label="non-dominated (power, Wk, tire load)",
+        ax.plot(front3[pc], front3.body_acceleration_wk_rms, "o", mfc="none", mec="k", ms=13,
+                label="non-dominated (power, Wk, tire load)")
+        ax.set_xlabel(
+            "electrical mean power to the store [W]" if self.machine is not None else "harvested mean power [W]"
         )
-        ax.set_xlabel("harvested mean power [W]")
         ax.set_ylabel("body acceleration, Wk RMS [m/s²]")
-        ax.set_title(f"{self.preset}: {self.road}, {self.duration_s:g} s")
-        ax.legend(fontsize=8)
+        ax.set_title(f"{self.preset}: {self.road}, {self.duration_s:g} s", fontsize=10)
+        ax.legend(fontsize=7, loc="best", framealpha=0.85)
         return ax
 
     def summary(self) -> dict[str, Any]:
@@ -173,23 +272,30 @@ class LawStudyResult:
             "c_max": self.c_max,
             "machine": None if self.machine is None else self.machine.source,
             "c_matched_ns_m": None if self.machine is None else self.machine.c_match,
-            "pareto_objectives": ["power (max)", "body_acceleration_wk_rms (min)", "tire_load_rms (min)"],
+            "pareto_objectives": [f"{self.power_column} (max)", "body_acceleration_wk_rms (min)", "tire_load_rms (min)"],
             "laws": [{"index": i, **{c: r[c] for c in COLUMNS}} for i, r in enumerate(self.rows)],
             "pareto": self.pareto(),
             "pareto_labels": [self.labels[i] for i in self.pareto()],
+            "wheel_lifting": self.lifting(),
+            "recommended": self.labels[self.recommendation().choice],
+            "verdict": self.recommendation().sentence,
             "elapsed_s": self.elapsed_s,
         }
 
 
-def objective_matrix(df: pd.DataFrame, objectives: Sequence[str]) -> np.ndarray:
-    """The rows' objectives as a matrix to minimise (maximised ones negated); :class:`SettingsError` for an
-    unknown or repeated objective, or fewer than two."""
+def objective_matrix(df: pd.DataFrame, objectives: Sequence[str], power_column: str | None = None) -> np.ndarray:
+    """The rows' objectives as a matrix to minimise (maximised ones negated), "power" read from ``power_column``
+    (default :data:`OBJECTIVES`'s); :class:`SettingsError` for an unknown or repeated objective, or fewer than
+    two."""
     if isinstance(objectives, str) or not all(isinstance(o, str) for o in objectives):
         raise SettingsError(f"objectives is a sequence of names out of {', '.join(OBJECTIVES)}")
     bad = [o for o in objectives if o not in OBJECTIVES]
     if bad or len(set(objectives)) != len(objectives) or len(objectives) < 2:
         raise SettingsError(f"objectives must be two or three distinct names out of {', '.join(OBJECTIVES)}")
-    cols = [df[OBJECTIVES[o][0]].to_numpy(float) * -OBJECTIVES[o][1] for o in objectives]
+    cols = [
+        df[power_column if o == "power" and power_column else OBJECTIVES[o][0]].to_numpy(float) * -OBJECTIVES[o][1]
+        for o in objectives
+    ]
     return np.column_stack(cols)
 
 
@@ -238,12 +344,12 @@ def electrical_power_mean_w(result: NonlinearSimulationResult, machine: Machine)
 
 
 def compare_laws(
-    preset: str = "li2019_car",
+    preset: str = DEFAULT_PRESET,
     road: str = "iso:C:20:1",
     laws: Sequence[str | DampingLaw] | None = None,
     duration_s: float = 60.0,
     c_min: float = 0.0,
-    c_max: float = 5000.0,
+    c_max: float = DEFAULT_C_MAX,
     seed: int | None = None,
     overrides: dict[str, Any] | None = None,
     bidirectional: bool = False,
@@ -252,8 +358,10 @@ def compare_laws(
 
     Parameters
     ----------
-    preset : str, default "li2019_car"
-        Quarter-car preset (its EMD is the semi-active damper, theory §10.9).
+    preset : str, default :data:`DEFAULT_PRESET`
+        Quarter-car preset (its EMD is the semi-active damper, theory §10.9). The default, li2019_car_semiactive,
+        is study A's car with a small parallel oil damper: li2019_car has none, so a law at c = 0 leaves its wheel
+        hop undamped and the tire leaves the road.
     road : str, default "iso:C:20:1"
         Road in the command-line form (:func:`regensus.roads.parse_road`).
     laws : sequence of str or DampingLaw, optional
@@ -261,8 +369,8 @@ def compare_laws(
         ``G`` as its c_max), or :class:`DampingLaw` objects (their own bounds). Default :data:`DEFAULT_LAWS`.
     duration_s : float, default 60
         Simulated time per law [s], in (0, 3600].
-    c_min, c_max : float, default 0, 5000
-        Bounds of the damping [N·s/m], ``0 <= c_min <= c_max``.
+    c_min, c_max : float, default 0, :data:`~regensus.mechanics.control_laws.DEFAULT_C_MAX`
+        Bounds of the damping [N·s/m], ``0 <= c_min <= c_max`` (the defaults of ``regensus simulate --control``).
     seed : int, optional
         Seed of an ISO 8608 road, replacing the road string's.
     overrides : dict, optional
@@ -347,7 +455,7 @@ def compare_laws(
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         for m in msgs:
             plausibility(f"{label}: {m}")
-        rows.append(law_row(label, law, r, machine, msgs))
+        rows.append(law_row(label, law, r, machine, msgs, (car.params.m_s + car.params.m_u) * G_ACC))
         runs[label] = r
     return LawStudyResult(
         preset=preset,
@@ -403,9 +511,15 @@ def law_label(law: DampingLaw) -> str:
 
 
 def law_row(
-    label: str, law: DampingLaw, r: NonlinearSimulationResult, machine: Machine | None, msgs: list[str]
+    label: str,
+    law: DampingLaw,
+    r: NonlinearSimulationResult,
+    machine: Machine | None,
+    msgs: list[str],
+    static_load_n: float = math.inf,
 ) -> dict[str, Any]:
-    """One row of the study (:data:`COLUMNS`) from the run ``r`` of ``law``."""
+    """One row of the study (:data:`COLUMNS`) from the run ``r`` of ``law``; ``wheel_lifts`` when
+    :data:`LIFT_SIGMAS` σ of the dynamic tire load exceed ``static_load_n`` [N]."""
     family = law.label or law.law
     p_el = None if machine is None else electrical_power_mean_w(r, machine)
     return {
@@ -423,5 +537,6 @@ def law_row(
         # with the machine known: also its electrical output must be >= 0 (above c_sc it is driven from the store)
         "self_powered": bool(r.self_powered) and (p_el is None or p_el >= 0.0),
         "energy_relative_residual": float(r.energy.relative_residual),
+        "wheel_lifts": bool(LIFT_SIGMAS * float(r.rms("tire_load")) > static_load_n),
         "warnings": "; ".join(msgs),
     }

@@ -129,7 +129,7 @@ class RigEfficiencyResult:
             ax.plot(s["stroke_m"] * 1e3, s["force_n"], lw=0.8, label=f"road {a * 1e3:g} mm: c_eq = {c_eq:.0f} N·s/m")
         ax.set_xlabel("stroke [mm]")
         ax.set_ylabel("EMD force [N]")
-        ax.legend()
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=8)  # off the loops
         return ax
 
     def plot_power(self, axes=None):

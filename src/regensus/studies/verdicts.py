@@ -30,6 +30,8 @@ import numpy as np
 SPECTRAL_TOLERANCE = 0.01
 #: standard errors a random-run difference must exceed to count (2: about 95 % for a Gaussian estimate)
 ERROR_MULTIPLE = 2.0
+#: most designs a recommendation compares the chosen one with one by one (beyond: only the non-dominated ones)
+MAX_LISTED = 4
 #: what a row shows when no design wins it
 NO_DIFFERENCE = "no difference"
 
@@ -203,7 +205,9 @@ def recommend(labels: Sequence[str], criteria: Sequence[Criterion], excluded: Se
     if excluded[choice]:
         head += f"; but {excluded[choice]}"
     parts = []
-    for j in (j for j in range(n) if j != choice):
+    # few designs: against each; many: against the other non-dominated ones (the rest lose to some design anyway)
+    against = [j for j in range(n) if j != choice and (n <= MAX_LISTED or j in nd)]
+    for j in against:
         gains = [c for c in criteria if _better(c, choice, j) > 0]
         costs = [c for c in criteria if _better(c, choice, j) < 0]
         same = [c for c in criteria if _better(c, choice, j) == 0]
@@ -219,6 +223,13 @@ def recommend(labels: Sequence[str], criteria: Sequence[Criterion], excluded: Se
         if costs and j in nd and not excluded[j]:
             alt = f"; choose {labels[j]} instead if {' and '.join(c.aim for c in costs)} matter{'s' if len(costs) == 1 else ''} more"
         parts.append(f"Against {labels[j]}{why} " + ", ".join(bits) + alt)
+    rest = n - 1 - len(against)
+    if rest:
+        lifted = sum(1 for j in range(n) if excluded[j] and j != choice and j not in against)
+        parts.append(
+            f"The other {rest} design{'s are' if rest > 1 else ' is'} no better in any respect than one of these"
+            + (f" or lift{'s' if lifted == 1 else ''} the wheel ({lifted} of them)" if lifted else "")
+        )
     sentence = head + "." + ("".join(f" {p}." for p in parts))
     return Recommendation(choice, tuple(nd), sentence)
 

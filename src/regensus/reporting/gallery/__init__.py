@@ -112,6 +112,47 @@ def run_gallery(
         return _run(out, fidelity, bool(quick), command, lambda msg: advance(0, f"figures written · {msg}"), advance)
 
 
+def gallery_verdict(headline: list[dict]) -> list[str]:
+    """What the gallery concludes, one sentence per study, from its headline numbers (``page.headline``): study A's
+    design to choose (the EMD car against the oil damper on the sine road, and what the rig's chain delivers),
+    study B's damping to choose at each excitation frequency, and the whole vehicle's harvest."""
+    h = {r["key"]: float(r["value"]) for r in headline}
+    out = []
+    a, b = h.get("li2019_car_ba_amplitude_2hz"), h.get("li2019_car_passive_ba_amplitude_2hz")
+    if a is not None and b is not None and b > 0:
+        rig = [k for k in h if k.startswith("rig_power_out_w_")]
+        best = max(rig, key=lambda k: h[k]) if rig else None
+        fz = best.removeprefix("rig_power_out_w_") if best else ""
+        out.append(
+            f"Study A: choose the EMD car (li2019_car) over the oil damper (li2019_car_passive): on the 8 mm sine road "
+            f"at 2 Hz its body-acceleration amplitude is {abs(a / b - 1) * 100:.1f} % {'lower' if a < b else 'higher'} "
+            f"({a:.3g} against {b:.3g} m/s²)"
+            + (
+                f", and on the rig its chain delivers up to {h[best]:.3g} W to the battery ({fz.replace('hz', ' Hz')}, "
+                f"η_DC/DC {h.get('rig_efficiency_dcdc_' + fz, float('nan')):.2f})."
+                if best
+                else "."
+            )
+        )
+    for name, f in (("wang_1hz", "1 Hz"), ("wang_10hz", "10 Hz")):
+        c = h.get(f"{name}_optimum_c_s_grid")
+        e = h.get(f"{name}_optimum_efficiency")
+        pso = h.get(f"{name}_optimum_c_s_pso")
+        if c is not None and e is not None:
+            pso_s = "" if pso is None else f"; PSO finds {0.0 if abs(pso) < 1e-9 else pso:.4g}"
+            out.append(
+                f"Study B (wang_hybrid) at {f}: choose the passive damping c_s = {c:.4g} N·s/m (the grid optimum"
+                f"{pso_s}), harvesting efficiency index {e:.3g}."
+            )
+    p = h.get("vehicle_power_motor_w_C_72kmh")
+    if p is not None:
+        out.append(
+            f"Whole vehicle: generic_sedan_emd harvests {p:.3g} W into its EM dampers on class C at 72 km/h "
+            "(mechanical power; no machine model for this preset)."
+        )
+    return out or ["No headline numbers to conclude from."]
+
+
 def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], None], advance: Advance) -> dict:
     S = {**run_settings(quick), **vehicle.run_settings(quick)}
     t0 = time.perf_counter()
@@ -138,6 +179,7 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
         "CSV of its plotted series are in <code>figures/</code> (linked under each figure); tables are CSV files beside "
         'this page (linked above each table); the headline numbers are in <a href="summary.json"><code>summary.json</code></a>.'
     )
+    head.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(" ".join(gallery_verdict(page.headline)))}</b>')
     toc = "".join(f'<li><a href="#{a}">{html.escape(t)}</a></li>' for a, t, _ in page.sections)
     figs = "".join(f'<li><a href="#fig-{f["stem"]}">{html.escape(f["title"])}</a></li>' for f in page.figures)
     head.paragraphs.append(f"Sections:</p><ul>{toc}</ul><p>Figures:</p><ol>{figs}</ol><p>")

@@ -405,13 +405,17 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
     passive = QuarterCar.from_preset("li2019_car_passive")
     amps = list(res.loops.amplitude_m)
     oil = [damper_loop(passive.damping, passive.params.inertance, 3.0, float(A), label="oil damper") for A in amps]
-    fig, ax = new_figure(1, 2, figsize=(11, 4.0))
+    fig, ax = new_figure(1, 2, figsize=(12, 5.0))
     plot_force_loops(oil, ax=ax[0, 0])
-    ax[0, 0].set_title(f"oil damper, li2019_car_passive c_s = {passive.damping:g} N·s/m (prescribed stroke)")
+    ax[0, 0].legend(  # below the axes: never on a loop, and the two panels keep their width
+        handles=ax[0, 0].get_legend().legend_handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8
+    )
+    ax[0, 0].set_title(f"oil damper, li2019_car_passive\nc_s = {passive.damping:g} N·s/m (prescribed stroke)", fontsize=9)
     data = [lp.to_dataframe().assign(damper="oil", amplitude_m=lp.amplitude_m) for lp in oil]
     res.plot_loops(ax[0, 1])
     data.append(res.loop_signals().assign(damper="emd"))
-    ax[0, 1].set_title(f"EMD on li2019_rig, reference 1000 N·s/m ({fidelity})")
+    ax[0, 1].legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, fontsize=8)
+    ax[0, 1].set_title(f"EMD on li2019_rig\nreference 1000 N·s/m ({fidelity})", fontsize=9)
     page.figure(
         sec,
         fig,
