@@ -162,6 +162,8 @@ def page_table(df: pd.DataFrame) -> pd.DataFrame:
     0 (a PSO optimum of 9.7e-15 N·s/m is zero damping; dimensionless columns, e.g. relative residuals, are kept)."""
     import numpy as np
 
+    from regensus.quantities import unit_of_key
+
     out = df.copy()
     per_row = "unit" in df.columns  # a table of mixed quantities (the gallery's headline): each row's own unit
     for c in df.columns:
@@ -178,7 +180,7 @@ def page_table(df: pd.DataFrame) -> pd.DataFrame:
             vals = np.where(dim & (np.abs(vals) < NEAR_ZERO), 0.0, vals)
         elif not dimensionless and big > 0:
             vals = np.where(np.abs(vals) < NEAR_ZERO * big, 0.0, vals)
-        if name.endswith("_m") and not dimensionless:
+        if name.endswith("_m") and unit_of_key(name) == "m" and not dimensionless:  # a length, not ``…_per_m``
             out = out.rename(columns={c: name[:-2] + "_mm"})
             out[name[:-2] + "_mm"] = vals * 1e3
         else:

@@ -255,8 +255,8 @@ def write_report(
     for p_ in params:
         by_name.setdefault(p_["name"], set()).add(repr(p_["value"]))
     for p_ in params:
-        p_["differs"] = len(by_name[p_["name"]]) > 1 or p_["source"] == "override" or len(sus) == 1 and (
-            p_["source"] != "default"
+        p_["differs"] = (
+            len(by_name[p_["name"]]) > 1 or p_["source"] == "override" or len(sus) == 1 and (p_["source"] != "default")
         )
     shares = {r.model.label: r.electrical_share() for r in sus}
     for r in rr.to_dict(orient="records"):
@@ -624,9 +624,7 @@ def recommendation(summary: list[dict], scenario, static_load_n: list[float] | N
     tag = f"{rr.headline_class.upper()}_at_{rr.headline_speed_m_s:g}_m_s"
     pk = power_key(summary, tag)
     crit = [
-        Criterion(
-            "RMS body acceleration", "m/s²", tuple(r[f"ba_rms_m_s2_{tag}"] for r in summary), -1, goal="comfort"
-        ),
+        Criterion("RMS body acceleration", "m/s²", tuple(r[f"ba_rms_m_s2_{tag}"] for r in summary), -1, goal="comfort"),
         Criterion(
             "RMS dynamic tire load",
             "N",
@@ -654,9 +652,7 @@ def recommendation(summary: list[dict], scenario, static_load_n: list[float] | N
     return recommend([r["suspension"] for r in summary], order, excluded)
 
 
-def verdict_sentences(
-    summary: list[dict], base: int, scenario, static_load_n: list[float] | None = None
-) -> list[str]:
+def verdict_sentences(summary: list[dict], base: int, scenario, static_load_n: list[float] | None = None) -> list[str]:
     """The verdict paragraph: the design to choose and why (:func:`recommendation`), then one sentence per
     non-baseline suspension, a ranking, and the time-domain check, built from the summary."""
     rr = scenario.random_road
@@ -679,7 +675,9 @@ def verdict_sentences(
                 f"damping c_e{share}, less {fmt_percent(1 - p_e / p_m)} % lost in the machine's winding"
             )
         else:
-            power = f"puts {fmt_value(p_m)} W into its EM damping c_e{share} (no machine model: electrical power unknown)"
+            power = (
+                f"puts {fmt_value(p_m)} W into its EM damping c_e{share} (no machine model: electrical power unknown)"
+            )
         d_ba = relative_change(r[f"ba_rms_m_s2_{tag}"], b[f"ba_rms_m_s2_{tag}"])
         d_tl = relative_change(r[f"tire_load_rms_n_{tag}"], b[f"tire_load_rms_n_{tag}"])
         d_sws = relative_change(r[f"sws_rms_m_{tag}"], b[f"sws_rms_m_{tag}"])
@@ -695,7 +693,9 @@ def verdict_sentences(
             d = relative_change(r[key], b[key])
             pe = r.get(f"power_electrical_w_sine_{fr:g}hz")
             what = (
-                f"{fmt_value(pe)} W of electrical power" if pe is not None else f"{fmt_value(r[f'power_motor_w_sine_{fr:g}hz'])} W into c_e"
+                f"{fmt_value(pe)} W of electrical power"
+                if pe is not None
+                else f"{fmt_value(r[f'power_motor_w_sine_{fr:g}hz'])} W into c_e"
             )
             out.append(
                 f"On the {scenario.harmonic.amplitude_m * 1e3:g} mm sine road at {fr:g} Hz it delivers "
@@ -711,7 +711,11 @@ def verdict_sentences(
         hi_p = winner(names, [r[pk] for r in summary], 1, SPECTRAL_TOLERANCE)
 
         def has(w: str, what: str) -> str:
-            return f"no design has a lower {what} than the others by more than 1 %" if w == "no difference" else f"{w} the lowest {what}"
+            return (
+                f"no design has a lower {what} than the others by more than 1 %"
+                if w == "no difference"
+                else f"{w} the lowest {what}"
+            )
 
         out.append(
             f"Of the {len(summary)} suspensions, {has(lo_ba, 'RMS body acceleration')}, {has(lo_tl, 'RMS tire load')} "

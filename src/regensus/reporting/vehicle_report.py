@@ -138,7 +138,7 @@ def verdict_sentences(result: VehicleStudyResult, summary: list[dict]) -> list[s
         ),
     ]
     lifts = [
-        f"3σ of its worst corner's dynamic tire load exceeds the static load (the tire leaves the road)"
+        "3σ of its worst corner's dynamic tire load exceeds the static load (the tire leaves the road)"
         if 3.0 * r[f"tire_load_ratio_max_{t}"] > 1.0
         else None
         for r in pairs

@@ -229,16 +229,34 @@ class LawStudyResult:
         pc = self.power_column
         markers = {"constant": "s", "skyhook": "^", "groundhook": "v", "hybrid": "D", "add": "P", HARVEST_LAW: "*"}
         for fam, sub in df.groupby("law", sort=False):
-            ax.plot(sub[pc], sub.body_acceleration_wk_rms, markers.get(str(fam), "o"), ms=9 if fam == HARVEST_LAW else 6,
-                    label=str(fam))
+            ax.plot(
+                sub[pc],
+                sub.body_acceleration_wk_rms,
+                markers.get(str(fam), "o"),
+                ms=9 if fam == HARVEST_LAW else 6,
+                label=str(fam),
+            )
         for r in df.itertuples():
             gains = r.gains if r.law != HARVEST_LAW else f"c = {float(r.gains):.0f}"
-            ax.annotate(str(gains), (getattr(r, pc), r.body_acceleration_wk_rms), textcoords="offset points",
-                        xytext=(5, 4), fontsize=7, color="0.25")
+            ax.annotate(
+                str(gains),
+                (getattr(r, pc), r.body_acceleration_wk_rms),
+                textcoords="offset points",
+                xytext=(5, 4),
+                fontsize=7,
+                color="0.25",
+            )
         lifts = df.iloc[self.lifting()]
         if len(lifts):
-            ax.plot(lifts[pc], lifts.body_acceleration_wk_rms, "x", color="tab:red", ms=14, mew=2,
-                    label="tire leaves the road (off the front)")
+            ax.plot(
+                lifts[pc],
+                lifts.body_acceleration_wk_rms,
+                "x",
+                color="tab:red",
+                ms=14,
+                mew=2,
+                label="tire leaves the road (off the front)",
+            )
         keep = [i for i in range(len(df)) if i not in set(self.lifting())] or list(range(len(df)))
         sub = df.iloc[keep].reset_index(drop=True)
         if len(sub) > 1:
@@ -251,8 +269,15 @@ class LawStudyResult:
             front2 = sub
         ax.plot(front2[pc], front2.body_acceleration_wk_rms, "k-", lw=1, label="front (power, Wk)")
         front3 = df.iloc[self.pareto()]
-        ax.plot(front3[pc], front3.body_acceleration_wk_rms, "o", mfc="none", mec="k", ms=13,
-                label="non-dominated (power, Wk, tire load)")
+        ax.plot(
+            front3[pc],
+            front3.body_acceleration_wk_rms,
+            "o",
+            mfc="none",
+            mec="k",
+            ms=13,
+            label="non-dominated (power, Wk, tire load)",
+        )
         ax.set_xlabel(
             "electrical mean power to the store [W]" if self.machine is not None else "harvested mean power [W]"
         )
@@ -272,7 +297,11 @@ class LawStudyResult:
             "c_max": self.c_max,
             "machine": None if self.machine is None else self.machine.source,
             "c_matched_ns_m": None if self.machine is None else self.machine.c_match,
-            "pareto_objectives": [f"{self.power_column} (max)", "body_acceleration_wk_rms (min)", "tire_load_rms (min)"],
+            "pareto_objectives": [
+                f"{self.power_column} (max)",
+                "body_acceleration_wk_rms (min)",
+                "tire_load_rms (min)",
+            ],
             "laws": [{"index": i, **{c: r[c] for c in COLUMNS}} for i, r in enumerate(self.rows)],
             "pareto": self.pareto(),
             "pareto_labels": [self.labels[i] for i in self.pareto()],

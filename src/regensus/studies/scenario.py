@@ -406,17 +406,13 @@ def _analyse(sc: Scenario, preset: str, m: QuarterCar, road, f_fr, f_h, tick) ->
     fr = frequency_response(m, f_fr)
     tick(f"{m.label}: harmonic and random-road analysis")
     harm = harmonic_response(m.params, f_h, sc.harmonic.amplitude_m)
-    rand = [
-        random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s
-    ]
+    rand = [random_road_statistics(m.params, c, v) for c in sc.random_road.classes for v in sc.random_road.speeds_m_s]
     if not any(
         s.road_class == sc.random_road.headline_class.upper()
         and abs(s.speed_m_s - sc.random_road.headline_speed_m_s) < 1e-9
         for s in rand
     ):
-        rand.append(
-            random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s)
-        )
+        rand.append(random_road_statistics(m.params, sc.random_road.headline_class, sc.random_road.headline_speed_m_s))
     tick(f"{m.label}: time-domain simulation")
     sim = simulate(
         m,
@@ -426,8 +422,7 @@ def _analyse(sc: Scenario, preset: str, m: QuarterCar, road, f_fr, f_h, tick) ->
         tire_damping_frequency=sc.simulation.tire_damping_frequency_hz,
     )
     loops = [
-        damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label)
-        for a in sc.loop.amplitudes_m
+        damper_loop(m.damping, m.params.inertance, sc.loop.frequency_hz, a, label=m.label) for a in sc.loop.amplitudes_m
     ]
     machine = preset_machine(preset, m.params) if m.params.em_damping > 0 else None
     return SuspensionResult(m, modes, sweep, fr, harm, rand, sim, loops, machine)

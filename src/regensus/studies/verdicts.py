@@ -169,7 +169,9 @@ def fmt(v: float) -> str:
     return f"{v:.2e}"
 
 
-def recommend(labels: Sequence[str], criteria: Sequence[Criterion], excluded: Sequence[str | None] = ()) -> Recommendation:
+def recommend(
+    labels: Sequence[str], criteria: Sequence[Criterion], excluded: Sequence[str | None] = ()
+) -> Recommendation:
     """The design to choose from ``criteria``, with the reason in words.
 
     A design is *dominated* when another is no worse in every criterion (within its tolerance) and better in
@@ -217,7 +219,9 @@ def recommend(labels: Sequence[str], criteria: Sequence[Criterion], excluded: Se
         if costs:
             bits.append("it costs " + "; ".join(f"{c.aim}: {c.change(choice, j)}" for c in costs))
         if same:
-            bits.append(f"{' and '.join(c.aim for c in same)} {'is' if len(same) == 1 else 'are'} no different (within the error)")
+            bits.append(
+                f"{' and '.join(c.aim for c in same)} {'is' if len(same) == 1 else 'are'} no different (within the error)"
+            )
         why = f" (not chosen: {excluded[j]})" if excluded[j] else ""
         alt = ""
         if costs and j in nd and not excluded[j]:

@@ -408,9 +408,15 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
     fig, ax = new_figure(1, 2, figsize=(12, 5.0))
     plot_force_loops(oil, ax=ax[0, 0])
     ax[0, 0].legend(  # below the axes: never on a loop, and the two panels keep their width
-        handles=ax[0, 0].get_legend().legend_handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8
+        handles=ax[0, 0].get_legend().legend_handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=2,
+        fontsize=8,
     )
-    ax[0, 0].set_title(f"oil damper, li2019_car_passive\nc_s = {passive.damping:g} N·s/m (prescribed stroke)", fontsize=9)
+    ax[0, 0].set_title(
+        f"oil damper, li2019_car_passive\nc_s = {passive.damping:g} N·s/m (prescribed stroke)", fontsize=9
+    )
     data = [lp.to_dataframe().assign(damper="oil", amplitude_m=lp.amplitude_m) for lp in oil]
     res.plot_loops(ax[0, 1])
     data.append(res.loop_signals().assign(damper="emd"))
