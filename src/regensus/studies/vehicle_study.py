@@ -350,6 +350,9 @@ def run_vehicle_study(
     classes = _check_classes(classes)
     speeds = _check_speeds(speeds_m_s)
     tracks = check_tracks(tracks)
+    if isinstance(duration_s, bool) or not isinstance(duration_s, int | float) or not 0 < duration_s < math.inf:
+        # before the spectral analyses, which take seconds: the time-domain check's duration refused now
+        raise SettingsError(f"the time-domain check's duration must be a number of seconds > 0, got {duration_s!r}")
     check_class = _check_classes([check_class])[0]
     u_check = _check_speeds([check_speed_m_s])[0]
     try:
