@@ -256,14 +256,16 @@ def test_rig_verdict_names_the_frequency():
             "power_out_w": [1.0, 3.0, 10.0],
             "measured_power_out_w": [1.0, 2.0, 4.0],
             "efficiency_dcdc": [0.7, 0.85, 0.8],
-            "measured_efficiency_dcdc": [0.72, 0.8, 0.75],
+            "measured_efficiency_dcdc": [0.72, 0.81, 0.77],
             "power_in_w": [1.5, 4.0, 13.0],
             "measured_power_in_w": [1.5, 3.0, 5.0],
         }
     )
     v = rig_verdict(p)
     assert "run the harvester at 3 Hz" in v and "best at 2 Hz" in v
-    assert "within 5.0 percentage points" in v and "2.6×" in v
+    assert "within 4.0 percentage points" in v and "2.6×" in v  # the largest gap, 0.04: below the 5 pp limit
+    p["efficiency_dcdc"] = [0.9, 0.85, 0.8]  # a 18 pp gap at 1.5 Hz: not calibrated
+    assert "not calibrated" in rig_verdict(p) and "18.0 percentage points" in rig_verdict(p)
 
 
 def test_gallery_verdict_from_headline():
@@ -289,3 +291,19 @@ def test_one_c_max_default():
     for cmd in (["simulate", "--help"], ["study", "laws", "--help"]):
         out = CliRunner().invoke(app, cmd, env={"COLUMNS": "200"}).output
         assert f"default {DEFAULT_C_MAX:g}" in " ".join(out.split())
+
+
+def test_sweep_verdict_picks_the_best_harvester_among_comfortable_designs():
+    from regensus.studies.verdicts import sweep_verdict
+
+    df = pd.DataFrame(
+        {
+            "c_s": [100.0, 200.0, 300.0, 400.0],
+            "power_motor_w_mean": [50.0, 40.0, 30.0, 60.0],
+            "body_acceleration_rms_mean": [1.05, 1.0, 1.2, 1.5],
+        }
+    )
+    v = sweep_verdict(df, ["c_s"], ["power_motor_w_mean", "body_acceleration_rms_mean"])
+    # oracle by hand: within 10 % of the lowest acceleration (1.0): c_s 100 and 200; of those 100 harvests most
+    assert v.startswith("Choose c_s = 100: the most power_motor_w_mean (50)")
+    assert "best body_acceleration_rms_mean: 1 at c_s = 200" in v and "best power_motor_w_mean: 60 at c_s = 400" in v

@@ -503,6 +503,13 @@ def sweep(
             a.scatter(sub[spec.names[0]], sub[o], s=2, alpha=0.4)
             a.set_xlabel(axis_label(spec.names[0]))
             a.set_ylabel(axis_label(o))
+        import html
+
+        from regensus.studies.verdicts import sweep_verdict
+
+        sec.paragraphs.insert(
+            0, f'<b id="verdict">Verdict: {html.escape(sweep_verdict(df, list(spec.names), outs))}</b>'
+        )
         sec.paragraphs.append(sweep_commands_html(run))
         if run.chunk_warnings:  # raised on the workers too, each once (the JSON's warnings list)
             import pandas as pd

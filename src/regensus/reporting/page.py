@@ -121,7 +121,7 @@ class Section:
                 "<tr>"
                 + "".join(
                     f"<td class='text'>{html.escape(v)}</td>"
-                    if isinstance(v, str) and len(v) > 24
+                    if isinstance(v, str)
                     else f"<td>{html.escape(format_number(v) if not isinstance(v, str) else v)}</td>"
                     for v in row
                 )
@@ -197,6 +197,9 @@ def axis_label(name: str) -> str:
 
     info = parameter_info().get(name) or vehicle_parameter_info().get(name)
     unit = str(info["unit"]) if info is not None else unit_of_key(name)
+    for stat in ("_mean", "_max", "_min"):  # a sweep's statistic of a result: the result's unit
+        if not unit and name.endswith(stat):
+            unit = unit_of_key(name[: -len(stat)])
     if unit in ("1", "-"):
         return f"{name} [-]"
     return f"{name} [{unit}]" if unit else name

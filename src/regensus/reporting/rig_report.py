@@ -104,11 +104,23 @@ def rig_verdict(p: pd.DataFrame) -> str:
     )
     if best_e.frequency_hz != best_p.frequency_hz:
         where += f", while the DC/DC efficiency is best at {best_e.frequency_hz:g} Hz ({best_e.efficiency_dcdc:.3g})"
-    return (
-        f"Of the frequencies tested, {where}. Trust the model's efficiency (within {100 * gap:.1f} percentage points "
-        f"of the measured η_DC/DC at every frequency) more than its absolute power (the simulated P_in reaches "
-        f"{ratio:.1f}× the measured; see below)."
-    )
+    if gap <= RIG_TRUST_GAP:
+        trust = (
+            f"Trust the model's efficiency (within {100 * gap:.1f} percentage points of the measured η_DC/DC at "
+            f"every frequency) more than its absolute power (the simulated P_in reaches {ratio:.1f}× the measured; "
+            "see below)."
+        )
+    else:
+        trust = (
+            f"The model is not calibrated to this rig: its η_DC/DC differs from the measured by up to {100 * gap:.1f} "
+            f"percentage points and its P_in reaches {ratio:.1f}× the measured (see below); use it for the trend "
+            "between frequencies, not for absolute numbers."
+        )
+    return f"Of the frequencies tested, {where}. {trust}"
+
+
+#: largest gap [-] between simulated and measured η_DC/DC for which the rig verdict trusts the model's efficiency
+RIG_TRUST_GAP = 0.05
 
 
 def rig_gap_text(p: pd.DataFrame) -> str:

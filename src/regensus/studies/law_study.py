@@ -283,7 +283,7 @@ class LawStudyResult:
         )
         ax.set_ylabel("body acceleration, Wk RMS [m/s²]")
         ax.set_title(f"{self.preset}: {self.road}, {self.duration_s:g} s", fontsize=10)
-        ax.legend(fontsize=7, loc="best", framealpha=0.85)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)  # off the points
         return ax
 
     def summary(self) -> dict[str, Any]:

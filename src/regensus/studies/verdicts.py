@@ -238,6 +238,49 @@ def recommend(
     return Recommendation(choice, tuple(nd), sentence)
 
 
+def output_direction(name: str) -> int:
+    """Which way a result column is better: +1 for a power or efficiency, −1 for a body acceleration, tire load,
+    stroke or tire deflection, 0 else."""
+    n = name.lower()
+    if "power" in n or "efficiency" in n or "energy" in n:
+        return +1
+    if any(w in n for w in ("acceleration", "tire_load", "stroke", "deflection")):
+        return -1
+    return 0
+
+
+def sweep_verdict(df, names: Sequence[str], outputs: Sequence[str]) -> str:
+    """What a design sweep concludes: for each output with a preferred direction (:func:`output_direction`),
+    the design that is best and its parameters, and the design to choose: the best harvester (the first power or
+    efficiency output) among the designs whose comfort and road-holding outputs are within 10 % of their best."""
+    import pandas as pd
+
+    def params(i) -> str:
+        return ", ".join(f"{n} = {fmt(float(df.at[i, n]))}" for n in names)
+
+    ranked = [o for o in outputs if output_direction(o) and o in df.columns and pd.api.types.is_numeric_dtype(df[o])]
+    if not ranked or len(df) == 0:
+        return "No output of the sweep has a preferred direction: nothing to choose between."
+    best = {o: (df[o].idxmax() if output_direction(o) > 0 else df[o].idxmin()) for o in ranked}
+    parts = [f"best {o}: {fmt(float(df.at[best[o], o]))} at {params(best[o])}" for o in ranked]
+    gains = [o for o in ranked if output_direction(o) > 0]
+    costs = [o for o in ranked if output_direction(o) < 0]
+    head = ""
+    if gains:
+        ok = pd.Series(True, index=df.index)
+        for o in costs:
+            lo = float(df[o].min())
+            ok &= df[o] <= lo + 0.1 * abs(lo)
+        pick = df.loc[ok, gains[0]].idxmax() if ok.any() else best[gains[0]]
+        head = (
+            f"Choose {params(pick)}: the most {gains[0]} ({fmt(float(df.at[pick, gains[0]]))})"
+            + (f" of the designs within 10 % of the best {', '.join(costs)}" if costs and ok.any() else "")
+            + (f" (no design is within 10 % of the best {', '.join(costs)} at once)" if costs and not ok.any() else "")
+            + ". "
+        )
+    return head + "Per output: " + "; ".join(parts) + "."
+
+
 __all__ = [
     "ERROR_MULTIPLE",
     "NO_DIFFERENCE",
@@ -246,7 +289,9 @@ __all__ = [
     "Recommendation",
     "is_difference",
     "mean_square_relative_error",
+    "output_direction",
     "recommend",
+    "sweep_verdict",
     "rms_relative_error",
     "statistical_bandwidth_hz",
     "winner",
