@@ -1,5 +1,5 @@
 """What a report concludes: which design wins a quantity, when a difference is no difference, and the design
-to choose (theory §4.6: "Reading a comparison").
+to choose (theory §10.10, "Reading a comparison").
 
 Every report (the study, the vehicle, the laws, the rig and the gallery) compares designs on a few user
 quantities: comfort (RMS body acceleration, lower is better), road holding (RMS dynamic tire load, lower),
@@ -232,7 +232,7 @@ def recommend(
         lifted = sum(1 for j in range(n) if excluded[j] and j != choice and j not in against)
         parts.append(
             f"The other {rest} design{'s are' if rest > 1 else ' is'} no better in any respect than one of these"
-            + (f" or lift{'s' if lifted == 1 else ''} the wheel ({lifted} of them)" if lifted else "")
+            + (f" or lift{'s' if rest == 1 else ''} the wheel ({lifted} of them)" if lifted else "")
         )
     sentence = head + "." + ("".join(f" {p}." for p in parts))
     return Recommendation(choice, tuple(nd), sentence)
