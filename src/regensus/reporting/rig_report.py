@@ -31,6 +31,16 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
     )
     sec.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(rig_verdict(result.power))}</b>')
     sec.paragraphs.append(html.escape(rig_gap_text(result.power)))
+    if result.warnings:
+        sec.table(
+            "rig_warnings",
+            f"Warnings ({len(result.warnings)}), each with the design it belongs to",
+            pd.DataFrame(
+                {"design": ["the rig (its preset's chain)"] * len(result.warnings), "warning": list(result.warnings)}
+            ),
+        )
+    else:
+        sec.paragraphs.append("Warnings: none (every run stayed within the model's range).")
     sec.table("rig_power", "Input and output power against frequency", result.power)
     sec.table("rig_loops", "Equivalent damping from force loops at 3 Hz", result.loops)
     fig, ax = new_figure(1, 2, figsize=(10, 3.4))

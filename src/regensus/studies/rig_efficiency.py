@@ -11,6 +11,9 @@ dynamics, and the Coulomb ``F_c`` fitted to the measured EMD loops with it (theo
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import warnings
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -61,6 +64,7 @@ class RigEfficiencyResult:
     #: per amplitude: measured and frictionless simulated c_eq, the fitted friction's c_eq and the residual [N·s/m]
     friction_fit: pd.DataFrame = field(default_factory=pd.DataFrame)
     fitted_friction_n: float = 0.0  #: Coulomb F_c fitted to the measured EMD loops (c_fric = 0) [N]
+    warnings: tuple[str, ...] = ()  #: the runs' plausibility warnings, each once, in order (also raised)
 
     def tracking_signals(self, periods: float = 2.0) -> pd.DataFrame:
         """The 2 Hz run's ``time_s``, ``torque_ref_nm`` and ``torque_brake_nm`` (``−T_act``, period means) over
@@ -272,6 +276,29 @@ def run_rig_efficiency(
     for a, r in zip(MEASURED_LOOPS["amplitude_m"], fit_runs):
         runs[f"fit_{a * 1e3:g}mm"] = r
     return RigEfficiencyResult(power, loops, runs, fidelity, tracking, fit, f_c)
+
+
+_run_rig_efficiency = run_rig_efficiency
+
+
+@functools.wraps(_run_rig_efficiency)
+def run_rig_efficiency(*args, **kwargs) -> RigEfficiencyResult:  # the docstring is the wrapped one's
+    from regensus.errors import PlausibilityWarning
+
+    seen: list[str] = []
+    caught: list = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:  # kept for the report's Warnings table, then raised
+            warnings.simplefilter("always", PlausibilityWarning)
+            res = _run_rig_efficiency(*args, **kwargs)
+    finally:  # raised again even when the run is refused, as they were before
+        for w in caught:
+            if not issubclass(w.category, PlausibilityWarning):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+            elif str(w.message) not in seen:
+                seen.append(str(w.message))
+                warnings.warn(str(w.message), PlausibilityWarning, stacklevel=2)
+    return dataclasses.replace(res, warnings=tuple(seen))
 
 
 #: the friction fit's re-runs expected (the superposition's estimate, then one exact correction; theory §10)

@@ -27,6 +27,7 @@ import html
 import json
 import platform
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -35,7 +36,7 @@ from typing import Literal
 
 import pandas as pd
 
-from regensus.errors import SettingsError
+from regensus.errors import PlausibilityWarning, SettingsError
 from regensus.files import json_ready, output_folder
 from regensus.progress import Advance, progress_bar
 from regensus.reporting.gallery import study_a, study_b, vehicle
@@ -157,12 +158,24 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
     S = {**run_settings(quick), **vehicle.run_settings(quick)}
     t0 = time.perf_counter()
     page = _CountingPage(out, command, advance=advance)
-    study_a.mechanics_section(page, S, tick)
-    study_a.sine_section(page, S, tick)
-    study_a.electrical_section(page, S, fidelity, tick)
-    study_b.sensitivity_section(page, S, tick)
-    study_b.design_section(page, S, tick)
-    vehicle.vehicle_section(page, S, tick)
+    raised: list[dict[str, str]] = []  # every plausibility warning with the section (the design) it belongs to
+    for name, run_section in (
+        ("study A mechanics (li2019_car, li2019_car_passive)", lambda: study_a.mechanics_section(page, S, tick)),
+        ("study A sine road (li2019_car, li2019_car_passive)", lambda: study_a.sine_section(page, S, tick)),
+        ("study A electrical chain (li2019_rig)", lambda: study_a.electrical_section(page, S, fidelity, tick)),
+        ("study B sensitivity (wang_hybrid)", lambda: study_b.sensitivity_section(page, S, tick)),
+        ("study B design (wang_hybrid)", lambda: study_b.design_section(page, S, tick)),
+        ("whole vehicle (generic_sedan_emd, generic_sedan)", lambda: vehicle.vehicle_section(page, S, tick)),
+    ):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PlausibilityWarning)
+            run_section()
+        for w in caught:
+            if issubclass(w.category, PlausibilityWarning):
+                raised.append({"design": name, "warning": str(w.message)})
+                warnings.warn(str(w.message), PlausibilityWarning, stacklevel=2)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     elapsed = time.perf_counter() - t0
 
     tick("writing the page")
@@ -190,7 +203,15 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
         "theory §1.3, §3, §5, §6, §9",
         pd.DataFrame(page.headline)[["quantity", "value", "unit", "spec", "key"]],
     )
-    head.write(out, {}, "", max_rows=len(page.headline))
+    if raised:
+        head.table(
+            "gallery_warnings",
+            f"Warnings ({len(raised)}), each with the study and design it belongs to",
+            pd.DataFrame(raised),
+        )
+    else:
+        head.paragraphs.append("Warnings: none (every analysis stayed within its model's range).")
+    head.write(out, {}, "", max_rows=max(len(page.headline), len(raised)))
     body = "\n".join([(out / "report_section.html").read_text(encoding="utf-8")] + [h for _, _, h in page.sections])
     (out / "report_section.html").write_text(body, encoding="utf-8")
     (out / "report.html").write_text(render_page(head.title, body), encoding="utf-8")
@@ -211,6 +232,7 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
             "headline": {h["key"]: h["value"] for h in page.headline},
             "figures": page.figures,
             "tables": page.tables,
+            "warnings": raised,
         }
     )
     (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
