@@ -307,3 +307,20 @@ def test_sweep_verdict_picks_the_best_harvester_among_comfortable_designs():
     # oracle by hand: within 10 % of the lowest acceleration (1.0): c_s 100 and 200; of those 100 harvests most
     assert v.startswith("Choose c_s = 100: the most power_motor_w_mean (50)")
     assert "best body_acceleration_rms_mean: 1 at c_s = 200" in v and "best power_motor_w_mean: 60 at c_s = 400" in v
+
+
+def test_rig_study_keeps_its_warnings_for_the_report(monkeypatch, tmp_path):
+    import regensus.studies.rig_efficiency as rig
+
+    def fake(*_a, **_k):  # a run that warns twice with the same text and once more
+        warnings.warn("P_out below P_in at 4 Hz", PlausibilityWarning, stacklevel=1)
+        warnings.warn("P_out below P_in at 4 Hz", PlausibilityWarning, stacklevel=1)
+        warnings.warn("stroke beyond travel", PlausibilityWarning, stacklevel=1)
+        return rig.RigEfficiencyResult(pd.DataFrame(), pd.DataFrame(), {}, "averaged")
+
+    monkeypatch.setattr(rig, "_run_rig_efficiency", fake)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = rig.run_rig_efficiency()
+    assert res.warnings == ("P_out below P_in at 4 Hz", "stroke beyond travel")  # each once, in order
+    assert [str(w.message) for w in caught] == list(res.warnings)  # raised again for the CLI's stderr
