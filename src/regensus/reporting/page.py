@@ -116,7 +116,10 @@ class Section:
             df.to_csv(p, index=False)
             paths[f"{stem}_csv"] = str(p)
             shown = page_table(df.head(max_rows))
-            head = "".join(f"<th>{html.escape(str(c)).replace('_', '_<wbr>')}</th>" for c in shown.columns)
+            head = "".join(
+                f"<th{' class=text' if shown[c].dtype == object else ''}>{html.escape(str(c)).replace('_', '_<wbr>')}</th>"
+                for c in shown.columns
+            )
             body = "".join(
                 "<tr>"
                 + "".join(
