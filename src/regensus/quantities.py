@@ -425,6 +425,7 @@ RENAMED_KEYS: dict[str, str] = {
     # run: the summary's names are the quantities' own
     "sim_ba_rms_m_s2": "sim_body_acceleration_rms_m_s2",
     "sim_mean_power_motor_w": "sim_power_motor_w",
+    "sim_mean_power_electrical_w": "sim_power_electrical_w",
     # the harvesting chain's ledger: its terms in J, as the linear ledger's
     **{
         f"energy.{k}": f"energy.{k}_j"

@@ -29,7 +29,18 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         f"each run ({result.fidelity} fidelity). The PMSM, converter and battery values are assumed "
         "(see the preset file), so the comparison tests the model's structure, not a calibration."
     )
+    sec.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(rig_verdict(result.power))}</b>')
     sec.paragraphs.append(html.escape(rig_gap_text(result.power)))
+    if result.warnings:
+        sec.table(
+            "rig_warnings",
+            f"Warnings ({len(result.warnings)}), each with the design it belongs to",
+            pd.DataFrame(
+                {"design": ["the rig (its preset's chain)"] * len(result.warnings), "warning": list(result.warnings)}
+            ),
+        )
+    else:
+        sec.paragraphs.append("Warnings: none (every run stayed within the model's range).")
     sec.table("rig_power", "Input and output power against frequency", result.power)
     sec.table("rig_loops", "Equivalent damping from force loops at 3 Hz", result.loops)
     fig, ax = new_figure(1, 2, figsize=(10, 3.4))
@@ -87,6 +98,39 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
         "fitted_friction_n": result.fitted_friction_n,
     }
     return sec.write(output_dir, summary, command)
+
+
+def rig_verdict(p: pd.DataFrame) -> str:
+    """What the rig study concludes, from its power table ``p``: the frequency to harvest at (the most output
+    power, and the best DC/DC efficiency) and what of the model to trust (the efficiency's worst gap to the
+    measured one, in percentage points, against the input power's ratio)."""
+    best_p = p.loc[p.power_out_w.idxmax()]
+    best_e = p.loc[p.efficiency_dcdc.idxmax()]
+    gap = float(np.max(np.abs(p.efficiency_dcdc - p.measured_efficiency_dcdc)))
+    ratio = float(np.max(p.power_in_w / p.measured_power_in_w))
+    where = (
+        f"run the harvester at {best_p.frequency_hz:g} Hz: it delivers the most output power there "
+        f"({best_p.power_out_w:.3g} W simulated, {best_p.measured_power_out_w:.3g} W measured)"
+    )
+    if best_e.frequency_hz != best_p.frequency_hz:
+        where += f", while the DC/DC efficiency is best at {best_e.frequency_hz:g} Hz ({best_e.efficiency_dcdc:.3g})"
+    if gap <= RIG_TRUST_GAP:
+        trust = (
+            f"Trust the model's efficiency (within {100 * gap:.1f} percentage points of the measured η_DC/DC at "
+            f"every frequency) more than its absolute power (the simulated P_in reaches {ratio:.1f}× the measured; "
+            "see below)."
+        )
+    else:
+        trust = (
+            f"The model is not calibrated to this rig: its η_DC/DC differs from the measured by up to {100 * gap:.1f} "
+            f"percentage points and its P_in reaches {ratio:.1f}× the measured (see below); use it for the trend "
+            "between frequencies, not for absolute numbers."
+        )
+    return f"Of the frequencies tested, {where}. {trust}"
+
+
+#: largest gap [-] between simulated and measured η_DC/DC for which the rig verdict trusts the model's efficiency
+RIG_TRUST_GAP = 0.05
 
 
 def rig_gap_text(p: pd.DataFrame) -> str:

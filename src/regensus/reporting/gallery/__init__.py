@@ -27,6 +27,7 @@ import html
 import json
 import platform
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -35,7 +36,7 @@ from typing import Literal
 
 import pandas as pd
 
-from regensus.errors import SettingsError
+from regensus.errors import PlausibilityWarning, SettingsError
 from regensus.files import json_ready, output_folder
 from regensus.progress import Advance, progress_bar
 from regensus.reporting.gallery import study_a, study_b, vehicle
@@ -112,16 +113,69 @@ def run_gallery(
         return _run(out, fidelity, bool(quick), command, lambda msg: advance(0, f"figures written · {msg}"), advance)
 
 
+def gallery_verdict(headline: list[dict]) -> list[str]:
+    """What the gallery concludes, one sentence per study, from its headline numbers (``page.headline``): study A's
+    design to choose (the EMD car against the oil damper on the sine road, and what the rig's chain delivers),
+    study B's damping to choose at each excitation frequency, and the whole vehicle's harvest."""
+    h = {r["key"]: float(r["value"]) for r in headline}
+    out = []
+    a, b = h.get("li2019_car_ba_amplitude_2hz"), h.get("li2019_car_passive_ba_amplitude_2hz")
+    if a is not None and b is not None and b > 0:
+        rig = [k for k in h if k.startswith("rig_power_out_w_")]
+        best = max(rig, key=lambda k: h[k]) if rig else None
+        fz = best.removeprefix("rig_power_out_w_") if best else ""
+        out.append(
+            f"Study A: choose the EMD car (li2019_car) over the oil damper (li2019_car_passive): on the 8 mm sine road "
+            f"at 2 Hz its body-acceleration amplitude is {abs(a / b - 1) * 100:.1f} % {'lower' if a < b else 'higher'} "
+            f"({a:.3g} against {b:.3g} m/s²)"
+            + (
+                f", and on the rig its chain delivers up to {h[best]:.3g} W to the battery ({fz.replace('hz', ' Hz')}, "
+                f"η_DC/DC {h.get('rig_efficiency_dcdc_' + fz, float('nan')):.2f})."
+                if best
+                else "."
+            )
+        )
+    for name, f in (("wang_1hz", "1 Hz"), ("wang_10hz", "10 Hz")):
+        c = h.get(f"{name}_optimum_c_s_grid")
+        e = h.get(f"{name}_optimum_efficiency")
+        pso = h.get(f"{name}_optimum_c_s_pso")
+        if c is not None and e is not None:
+            pso_s = "" if pso is None else f"; PSO finds {0.0 if abs(pso) < 1e-9 else pso:.4g}"
+            out.append(
+                f"Study B (wang_hybrid) at {f}: choose the passive damping c_s = {c:.4g} N·s/m (the grid optimum"
+                f"{pso_s}), harvesting efficiency index {e:.3g}."
+            )
+    p = h.get("vehicle_power_motor_w_C_72kmh")
+    if p is not None:
+        out.append(
+            f"Whole vehicle: generic_sedan_emd harvests {p:.3g} W into its EM dampers on class C at 72 km/h "
+            "(mechanical power; no machine model for this preset)."
+        )
+    return out or ["No headline numbers to conclude from."]
+
+
 def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], None], advance: Advance) -> dict:
     S = {**run_settings(quick), **vehicle.run_settings(quick)}
     t0 = time.perf_counter()
     page = _CountingPage(out, command, advance=advance)
-    study_a.mechanics_section(page, S, tick)
-    study_a.sine_section(page, S, tick)
-    study_a.electrical_section(page, S, fidelity, tick)
-    study_b.sensitivity_section(page, S, tick)
-    study_b.design_section(page, S, tick)
-    vehicle.vehicle_section(page, S, tick)
+    raised: list[dict[str, str]] = []  # every plausibility warning with the section (the design) it belongs to
+    for name, run_section in (
+        ("study A mechanics (li2019_car, li2019_car_passive)", lambda: study_a.mechanics_section(page, S, tick)),
+        ("study A sine road (li2019_car, li2019_car_passive)", lambda: study_a.sine_section(page, S, tick)),
+        ("study A electrical chain (li2019_rig)", lambda: study_a.electrical_section(page, S, fidelity, tick)),
+        ("study B sensitivity (wang_hybrid)", lambda: study_b.sensitivity_section(page, S, tick)),
+        ("study B design (wang_hybrid)", lambda: study_b.design_section(page, S, tick)),
+        ("whole vehicle (generic_sedan_emd, generic_sedan)", lambda: vehicle.vehicle_section(page, S, tick)),
+    ):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", PlausibilityWarning)
+            run_section()
+        for w in caught:
+            if issubclass(w.category, PlausibilityWarning):
+                raised.append({"design": name, "warning": str(w.message)})
+                warnings.warn(str(w.message), PlausibilityWarning, stacklevel=2)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     elapsed = time.perf_counter() - t0
 
     tick("writing the page")
@@ -138,6 +192,7 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
         "CSV of its plotted series are in <code>figures/</code> (linked under each figure); tables are CSV files beside "
         'this page (linked above each table); the headline numbers are in <a href="summary.json"><code>summary.json</code></a>.'
     )
+    head.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(" ".join(gallery_verdict(page.headline)))}</b>')
     toc = "".join(f'<li><a href="#{a}">{html.escape(t)}</a></li>' for a, t, _ in page.sections)
     figs = "".join(f'<li><a href="#fig-{f["stem"]}">{html.escape(f["title"])}</a></li>' for f in page.figures)
     head.paragraphs.append(f"Sections:</p><ul>{toc}</ul><p>Figures:</p><ol>{figs}</ol><p>")
@@ -148,7 +203,15 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
         "theory §1.3, §3, §5, §6, §9",
         pd.DataFrame(page.headline)[["quantity", "value", "unit", "spec", "key"]],
     )
-    head.write(out, {}, "", max_rows=len(page.headline))
+    if raised:
+        head.table(
+            "gallery_warnings",
+            f"Warnings ({len(raised)}), each with the study and design it belongs to",
+            pd.DataFrame(raised),
+        )
+    else:
+        head.paragraphs.append("Warnings: none (every analysis stayed within its model's range).")
+    head.write(out, {}, "", max_rows=max(len(page.headline), len(raised)))
     body = "\n".join([(out / "report_section.html").read_text(encoding="utf-8")] + [h for _, _, h in page.sections])
     (out / "report_section.html").write_text(body, encoding="utf-8")
     (out / "report.html").write_text(render_page(head.title, body), encoding="utf-8")
@@ -169,6 +232,7 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
             "headline": {h["key"]: h["value"] for h in page.headline},
             "figures": page.figures,
             "tables": page.tables,
+            "warnings": raised,
         }
     )
     (out / "summary.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
