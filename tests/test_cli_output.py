@@ -98,7 +98,8 @@ def test_route_warnings_name_the_design_and_the_segment(tmp_path):
 
 
 def test_law_study_warnings_name_the_preset_and_the_law():
-    out, err = run_json("study", "laws", "--laws", "skyhook:2500", "--duration", "5")
+    # li2019_car: no passive damper, so skyhook with c_min 0 leaves the wheel hop undamped and the tire lifts
+    out, err = run_json("study", "laws", "--preset", "li2019_car", "--laws", "skyhook:2500", "--duration", "5")
     lift = [w for w in out["warnings"] if LIFT in w]
     assert lift and all(w.startswith("li2019_car: skyhook:2500: ") for w in lift), lift
     assert not any("skyhook:2500: li2019_car: " in w for w in out["warnings"])  # not named again at a re-raise

@@ -239,7 +239,9 @@ def test_the_renames_the_issue_names(outputs):
     full = outputs["modes vehicle"][0]["mode_names"]
     assert {"wheel_hop_front", "wheel_hop_rear"} <= set(half) and {"wheel_hop_front", "wheel_hop_rear"} <= set(full)
     laws = outputs["study laws"][0]
-    assert laws["c_max_ns_m"] == laws["c_max"] == 5000.0  # the default bound [N·s/m]
+    from regensus.mechanics.control_laws import DEFAULT_C_MAX
+
+    assert laws["c_max_ns_m"] == laws["c_max"] == DEFAULT_C_MAX == 10000.0  # one default bound [N·s/m] everywhere
     assert laws["laws"][0]["power_motor_w"] == laws["laws"][0]["power_harvested_mean_w"]
     with (outputs["study laws"][1] / "laws.csv").open(encoding="utf-8") as f:
         header = next(csv.reader(f))

@@ -54,7 +54,9 @@ def report(tmp_path_factory):
     page = path.read_text(encoding="utf-8")
     tags = _Tags()
     tags.feed(page)
-    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))["summary"]
+    doc = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    renamed = set(doc.get("deprecated_keys", {}).values())  # the new names carried beside the old for one release
+    summary = [{k: v for k, v in row.items() if k not in renamed} for row in doc["summary"]]
     return SimpleNamespace(out=out, page=page, tags=tags, summary=summary, result=result)
 
 

@@ -342,6 +342,13 @@ def _registry() -> dict[str, tuple[str, str]]:
         "index",
         "pareto_labels",
         "pareto_objectives",
+        "wheel_lifts",
+        "wheel_lifting",
+        "tire_leaves_road",
+        "recommended",
+        "verdict",
+        "winner",
+        "tolerance",
     ):
         q.setdefault(name, ("", name.replace("_", " ")))
     return q
