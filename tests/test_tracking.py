@@ -60,12 +60,13 @@ def rig_run(**elec) -> HarvestResult:
 
 def test_issue_measurement_and_the_dc_link_trend():
     # issue 22: the preset's DC link (22 µF, chosen by the rule of theory §3.3) with the current loop tracks at 2 Hz,
-    # 8 mm, 1000 N·s/m: relative error <= 0.15 (measured 0.071; main's PI on 470 µF had 0.553); the old 470 µF with
-    # the same controller holds v_dc flat so the bridge conducts in pulses: more than 3× worse (measured 0.50)
+    # 8 mm, 1000 N·s/m: relative error <= 0.15 (measured 0.056; main's PI on 470 µF had 0.553); the old 470 µF with
+    # the same controller holds v_dc flat so the bridge conducts in pulses: more than 2.5× worse (measured 0.158 with
+    # the 6-pulse feedforward, which moves the large link too; 0.50 without it)
     preset = rig_run()
     assert preset.torque_tracking_error_relative <= 0.15
     large = rig_run(C_in=470e-6)
-    assert large.torque_tracking_error_relative > 3 * preset.torque_tracking_error_relative
+    assert large.torque_tracking_error_relative > 2.5 * preset.torque_tracking_error_relative
 
 
 def test_cli_reports_both_keys():

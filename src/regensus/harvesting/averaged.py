@@ -291,6 +291,9 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
             ctrl[AvCtrl.v_filt],
             h,
             ctrl[AvCtrl.current_limited],
+            _K_R * P[Param.K_e],  # the 6-pulse average: no ripple terms (sw.six_pulse_feedforward)
+            0.0,
+            0.0,
         )
         if limits:
             lim[LimRec.voltage_limited] = vflag

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from regensus.parameters.electrical import ElectricalParameters
@@ -97,13 +98,66 @@ def bridge_torque_capacity(el: ElectricalParameters, omega, v_link=0.0) -> np.nd
     return (kr - kc * i_sc) * i_sc
 
 
-def tracking_floor(result, el: ElectricalParameters) -> float | None:
+#: current levels of the floor's dynamic programme (:func:`tracking_floor`), from 0 to the current of the reference's
+#: peak: a path between two levels costs at most half a level (1/8000 of the peak) more, and the grid's upward rounding
+#: adds at most one level per row to the current's rise (on li2019_rig, ISO C, skyhook:2500: < 1 mA per 0.1 ms row,
+#: against a rise of ~1000 A/s; the floor moves by < 1e-3 between 2000 and 8000 levels)
+FLOOR_LEVELS = 4000
+
+
+@numba.njit(cache=True)
+def _rise_limited_floor(t_ref, sign, a_rise, b_rise, cap, dt, kr, kc, l2, i_top, n_levels):
+    """Least ∫(|T_ref| − s T)² dt over every bridge-current path I(t) on ``n_levels`` levels in [0, i_top] that
+    rises at most as ``2 L_s dI/dt = a − b I`` (``a_rise``, ``b_rise`` per row, the current clamped at 0 by the
+    diodes), falls at will and gives at most the torque ``cap`` in each row; ``sign`` (±1) is +1 where the
+    reference brakes in the sense of the rotor's speed. Backward dynamic programme: the value of the level reached
+    at each row's end, a running minimum over the levels below the highest reachable one (the reachable level
+    rounded up: the grid errs on the generous side), from any current at the window's start."""
+    n = t_ref.size
+    d_i = i_top / (n_levels - 1)
+    value = np.zeros(n_levels)
+    best_below = np.zeros(n_levels)
+    for k in range(n - 1, -1, -1):
+        m = np.inf
+        for j in range(n_levels):
+            i = j * d_i
+            torque = (kr - kc * i) * i
+            if torque > cap[k] * (1.0 + 1e-12) and j > 0:
+                f = np.inf
+            else:
+                e = t_ref[k] - sign[k] * torque
+                f = e * e * dt[k] + value[j]
+            if f < m:
+                m = f
+            best_below[j] = m
+        b = b_rise[k]
+        decay = math.exp(-b * dt[k] / l2)
+        i_inf = a_rise[k] / b
+        for j in range(n_levels):
+            up = i_inf + (j * d_i - i_inf) * decay
+            if up < 0.0:
+                up = 0.0
+            jj = int(math.ceil(up / d_i - 1e-9))
+            value[j] = best_below[jj if jj < n_levels else n_levels - 1]
+    return np.min(value)  # any current at the window's start
+
+
+def tracking_floor(result, el: ElectricalParameters, rise: bool = True) -> float | None:
     """The part of the relative RMS tracking error [-] the bridge and the converter force, from the run's speed
-    (the EMF's waveform ``K_e ω``), its store voltage and its reference: ``RMS((|T_ref| − T_cap)⁺) / RMS(T_ref)``
-    over the averaging window, ``T_cap`` the :func:`bridge_torque_capacity` with the DC link at the converter's
-    :func:`lowest_dc_link` (no torque at all in the dead zone near zero stroke velocity, where the bridge's EMF is
-    below 2 V_f). No controller can track below it. None when the reference is zero (theory
-    §10.6)."""
+    (the EMF's waveform ``K_e ω``), its store voltage and its reference, independent of the controller (theory
+    §10.6). Three physical limits:
+
+    * the **capacity** ``T_cap`` (:func:`bridge_torque_capacity` with the DC link at the converter's
+      :func:`lowest_dc_link`): no torque at all in the dead zone near zero stroke velocity, where the bridge's EMF
+      is below ``2 V_f``, and at most ``T_cap`` elsewhere;
+    * **passivity**: the bridge only brakes, its torque has the sign of ``ω``; a reference of the other sign
+      (the encoder speed's lag at a reversal) is missed by at least its magnitude;
+    * (``rise``) the bridge current's **rise through the inductance**: ``2 L_s dI/dt <= k_r|ω| − 2V_f −
+      (2r_s + 2R_d + k_c|ω|) I`` with the DC link at 0 V (the most it can be discharged), falling at will.
+
+    Returns ``sqrt(min ∫ e² dt / ∫ dt) / RMS(T_ref)`` over the averaging window, the minimum over every bridge
+    current path obeying the three (a dynamic programme, :func:`_rise_limited_floor`); ``rise=False``: the static
+    floor ``RMS((|T_ref| − T_cap)⁺)/RMS(T_ref)`` (passivity counted too). None when the reference is zero."""
     ref, _ = result.torque_tracking_error()
     m = result.window_rows
     w = result.signals["omega"]
@@ -116,8 +170,41 @@ def tracking_floor(result, el: ElectricalParameters) -> float | None:
     rms_ref = float(np.sqrt(np.mean(ref * ref))) if ref.size else 0.0
     if rms_ref <= 0.0:
         return None
-    short = np.maximum(np.abs(ref) - bridge_torque_capacity(el, w, lowest_dc_link(el, w, v_o[m])), 0.0)
-    return float(np.sqrt(np.mean(short * short))) / rms_ref
+    cap = bridge_torque_capacity(el, w, lowest_dc_link(el, w, v_o[m]))
+    sign = np.where(ref * w < 0.0, -1.0, 1.0)  # -1: the reference asks for a driving torque
+    t_ref = np.abs(ref)
+    if not rise:
+        short = np.where(sign > 0, np.maximum(t_ref - cap, 0.0), t_ref)
+        return float(np.sqrt(np.mean(short * short))) / rms_ref
+    t = result.signals["t_s"][m]
+    dt = np.diff(t, append=t[-1] + (t[-1] - t[-2] if t.size > 1 else 0.0))
+    kr = K_RECT * el.K_e
+    kc = 3.0 * el.p * el.L_s / math.pi
+    aw = np.abs(w)
+    i_cap = np.maximum(kr * aw - 2.0 * el.V_f, 0.0) / (2.0 * el.r_s + 2.0 * el.R_d + kc * aw)
+    # the levels span the currents the reference can use: up to its largest torque's current (a path above it only
+    # adds error), at most the capacity's (2 V_f at 0 V on the link) and the torque's maximum at k_r/(2 k_c)
+    t_peak = float(np.max(t_ref))
+    i_top = kr / (2.0 * kc) if kc > 0 else float(np.max(i_cap))
+    if kc > 0 and t_peak < kr * kr / (4.0 * kc):
+        i_top = (kr - math.sqrt(kr * kr - 4.0 * kc * t_peak)) / (2.0 * kc)
+    elif kc <= 0:
+        i_top = t_peak / kr
+    i_top = max(min(i_top, float(np.max(i_cap))), 1e-12)
+    total = _rise_limited_floor(
+        t_ref,
+        sign,
+        kr * aw - 2.0 * el.V_f,
+        2.0 * el.r_s + 2.0 * el.R_d + kc * aw,
+        cap,
+        dt,
+        kr,
+        kc,
+        2.0 * el.L_s,
+        i_top,
+        FLOOR_LEVELS,
+    )
+    return math.sqrt(total / float(np.sum(dt))) / rms_ref
 
 
 @dataclass(frozen=True)

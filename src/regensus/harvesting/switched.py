@@ -219,19 +219,21 @@ V_FILT_MIN = 0.05
 
 
 @numba.njit(cache=True)
-def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hold):
+def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hold, k_t, v_rip, i_ff):
     """The damping controller of both fidelities (theory §3.3): one implementation, called by the switched
     kernel once per control sample and by the averaged kernel once per step.
 
     Outer torque loop: the braking torque reference ``|T_ref|`` [N·m] becomes the generator's DC-current
-    reference ``I_ref = |T_ref| / k_r`` (``k_r = (3√3/π) K_e``, the rectifier's mean torque per ampere). Inner
-    current loop: the generator current ``I_g = |T_meas| / k_r`` from the measured torque; the converter's input
-    current command ``i_cmd = I_ref + K_p e + ∫ K_i e dt``, ``e = I_ref − I_g`` [A] (feedforward of the
-    reference plus a PI in amperes per ampere), scheduled by the DC-link voltage: the converter is asked for the
-    conductance ``g = i_cmd / v_f`` (:func:`converter_duty`), ``v_f`` the DC-link voltage low-passed at
-    ``omega_v``, so the loop's gain does not grow with ``v_dc`` and above ``omega_v`` the converter loads the
-    DC link as a resistor (damping the L_s–C_in resonance). Then clipped to ``[duty_min, duty_max]``, then the
-    store's and DC link's protections (:func:`protect_duty`).
+    reference ``I_ref = |T_ref| / k_t``, ``k_t`` [N·m/A] the torque per DC ampere: the rectifier's mean
+    ``k_r = (3√3/π) K_e`` in the averaged chain, ``K_e σ(θ_e)`` at the sampled angle in the switched one
+    (:func:`six_pulse_feedforward`). Inner current loop: the generator current ``I_g = |T_meas| / k_t`` from the
+    measured torque; the converter's input current command ``i_cmd = I_ref + K_p e + ∫ K_i e dt``,
+    ``e = I_ref − I_g`` [A] (feedforward of the reference plus a PI in amperes per ampere), scheduled by the
+    DC-link voltage: the converter is asked for the conductance ``g = (i_cmd + i_ff) / (v_f + v_rip)``
+    (:func:`converter_duty`), ``v_f`` the DC-link voltage low-passed at ``omega_v``, so the loop's gain does not
+    grow with ``v_dc`` and above ``omega_v`` the converter loads the DC link as a resistor (damping the L_s–C_in
+    resonance); ``v_rip`` [V] and ``i_ff`` [A] (0 averaged) let the link follow the bridge EMF's 6-pulse ripple.
+    Then clipped to ``[duty_min, duty_max]``, then the store's and DC link's protections (:func:`protect_duty`).
 
     Anti-windup: the integrator holds while the duty is clipped in the error's direction, while the SOC limit
     disables the converter, while the over-voltage clamp raises the duty, and (``hold`` > 0: the I_max current
@@ -247,11 +249,10 @@ def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hol
         if has_limits(P):
             duty, vl, sl = protect_duty(P, duty, vdc, q)
         return duty, integ, v_filt, vl, sl
-    kr = K_RECT * P[Param.K_e]
-    i_ref = abs(t_ref) / kr
-    err = i_ref - abs(t_meas) / kr
+    i_ref = abs(t_ref) / k_t
+    err = i_ref - abs(t_meas) / k_t
     i_cmd = i_ref + P[Param.K_p] * err + integ
-    g_cmd = i_cmd / max(v_filt, V_FILT_MIN)
+    g_cmd = (i_cmd + i_ff) / max(v_filt + v_rip, V_FILT_MIN)
     d_raw = converter_duty(P, g_cmd, vdc, vo, i_L)
     dmin = P[Param.duty_min]
     dmax = P[Param.duty_max]
@@ -276,6 +277,53 @@ def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hol
         if i_ref + integ < 0.0:
             integ = -i_ref
     return duty, integ, v_filt, vl, sl
+
+
+@numba.njit(cache=True)
+def six_pulse_feedforward(P, s, cos_theta, om, t_ref):
+    """The controller's 6-pulse terms at the sampled electrical angle θ_e (theory §3.3): ``s`` the phase sines
+    sin(θ_e − φ_k) (:func:`_phase_sines`), ``cos_theta`` = cos θ_e, ``om`` the encoder speed [rad/s], ``t_ref``
+    the torque reference [N·m].
+
+    While two phases conduct, the bridge's DC current ``I`` gives the torque ``K_e σ(θ_e) I``, with
+    ``σ = max_k s_k − min_k s_k`` (√3 ≥ σ ≥ 3/2; its mean over the 6-pulse sector is 3√3/π, the averaged chain's
+    ``k_r/K_e``), and it is driven by the line-to-line EMF ``K_e|ω| σ``. Returns ``(k_t, v_rip, i_ff)``:
+
+    * ``k_t = K_e σ`` [N·m/A], the torque per DC ampere at this angle, through which the reference and the measured
+      torque become DC currents (``I_ref = |T_ref|/k_t``);
+    * ``v_rip`` [V], the DC link's 6-pulse ripple that keeps the bridge's drive ``K_e|ω|σ − 2V_f − R I − v_dc``
+      steady while ``I`` follows ``I_ref``: ``K_e|ω|(σ − 3√3/π) − R (I_ref − |T_ref|/k_r)``, ``R = 2r_s + 2R_d``,
+      added to the conductance schedule's filtered voltage;
+    * ``i_ff`` [A], the current ``−C_in d v_rip/dt ≈ −C_in K_e|ω| σ' p ω`` that C_in takes to follow that ripple
+      (``σ' = dσ/dθ_e``), taken off the converter's current command.
+
+    The averaged chain has no 6-pulse ripple: it passes ``k_t = k_r`` and no ripple terms."""
+    cb = -0.5 * cos_theta + _S3 * s[Phase.a]  # cos(θ − 2π/3)
+    cc = -0.5 * cos_theta - _S3 * s[Phase.a]  # cos(θ + 2π/3)
+    hi = s[Phase.a]
+    c_hi = cos_theta
+    lo = s[Phase.a]
+    c_lo = cos_theta
+    if s[Phase.b] > hi:
+        hi = s[Phase.b]
+        c_hi = cb
+    if s[Phase.c] > hi:
+        hi = s[Phase.c]
+        c_hi = cc
+    if s[Phase.b] < lo:
+        lo = s[Phase.b]
+        c_lo = cb
+    if s[Phase.c] < lo:
+        lo = s[Phase.c]
+        c_lo = cc
+    sigma = hi - lo
+    Ke = P[Param.K_e]
+    k_t = Ke * sigma
+    aw = abs(om)
+    i_dc = abs(t_ref) / k_t
+    v_rip = Ke * aw * (sigma - K_RECT) - 2.0 * (P[Param.r_s] + P[Param.R_d]) * (i_dc - abs(t_ref) / (K_RECT * Ke))
+    i_ff = -P[Param.C_in] * Ke * aw * (c_hi - c_lo) * P[Param.p] * om
+    return k_t, v_rip, i_ff
 
 
 @numba.njit(cache=True, inline="always")
@@ -771,6 +819,7 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
                 vout = max(y[SwState.v_out], 0.0) + P[Param.V_f]
                 d2 = min(d_prev * max(vdc0, 0.0) / vout, 1.0 - d_prev) if vout > 0.0 else 1.0 - d_prev
                 iL_mean = 0.5 * (d_prev + d2) * ipk
+            k_t, v_rip, i_ff = six_pulse_feedforward(P, s, math.cos(npp * th_m), om_m, t_ref)
             duty, ctrl[SwCtrl.integrator], ctrl[SwCtrl.v_filt], vflag, sflag = damping_controller(
                 P,
                 t_ref,
@@ -783,6 +832,9 @@ def run_periods(P, y, cond, ctrl, t, n_periods, g, c_ref, E, rec, lrec):
                 ctrl[SwCtrl.v_filt],
                 T * n_ctrl,
                 ctrl[SwCtrl.current_limited],
+                k_t,
+                v_rip,
+                i_ff,
             )
             if limits:
                 ctrl[SwCtrl.voltage_limited] = vflag
