@@ -33,8 +33,8 @@ def test_averaged_law_agrees_with_switched(spec):
     sw = simulate_harvester(CAR, EL, ROAD, ctl, 20.0, substeps=12)
     av = simulate_harvester(CAR, EL, ROAD, ctl, 20.0, fidelity="averaged")
     # oracle: the switched model; the tolerances of test_averaged.py's switched/averaged comparison
-    # (measured with the current loop of issue 22: skyhook (c_min 1000) P_in +0.3 %, P_out −0.2 %; add P_in −1.5 %,
-    # P_out +3.9 %)
+    # (measured with the current loop of issue 22 and its 6-pulse feedforward: skyhook (c_min 1000) P_in +0.09 %,
+    # P_out −0.33 %; add P_in −1.6 %, P_out −1.2 %)
     assert av.power_in_w == pytest.approx(sw.power_in_w, rel=0.03)
     assert av.power_out_w == pytest.approx(sw.power_out_w, rel=0.06)
     # energy balance of the averaged run within 3 % as in test_averaged.py (measured 2.4e-3, 9.6e-4)

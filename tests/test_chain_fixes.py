@@ -65,7 +65,8 @@ def test_soc_max_names_the_full_battery_switched():
     with pytest.raises(ResultCheckError) as e:
         r.summary()
     msg = str(e.value)
-    assert re.search(r"the battery reached soc_max = 0\.50003 at t = 2\.73\d* s: the converter stopped", msg), msg
+    # (2.718 s with the 6-pulse feedforward of theory §3.3, 2.73 s before it)
+    assert re.search(r"the battery reached soc_max = 0\.50003 at t = 2\.71\d* s: the converter stopped", msg), msg
     assert "raise soc_max or Q_bat, or shorten the run" in msg
     assert "run at least" not in msg
 
@@ -92,11 +93,13 @@ def test_tracking_error_is_against_the_clipped_reference():
     # oracle: the error is T_brake − T_ref on the recorded columns (tolerance 0: the same arithmetic)
     m = r.window_rows
     assert np.array_equal(err, -r.signals["torque_act"][m] - r.signals["torque_ref"][m])
-    # with the clip the absolute error is of the order of the free run's (measured 0.065 against 0.093 N·m);
-    # the relative one is larger because the clipped reference is smaller (measured 1.33; with the duty PI before
-    # issue 22 1.38 against 0.55)
+    # with the clip the absolute error is of the order of the free run's (measured 0.082 against 0.027 N·m; 0.065
+    # against 0.093 before the 6-pulse feedforward of theory §3.3, which smooths the free run on this 470 µF link but
+    # not the clipped one, whose DC current of 0.1 A is below the large link's ripple current C_in dv/dt, and the
+    # converter cannot draw negative); the relative one is larger because the clipped reference is smaller
+    # (measured 1.6; 1.33 before the feedforward, 1.38 with the duty PI before issue 22)
     e_free = free.summary()["torque_tracking_error_rms_nm"]
-    assert 0.3 * e_free < r.summary()["torque_tracking_error_rms_nm"] < 1.5 * e_free
+    assert 0.3 * e_free < r.summary()["torque_tracking_error_rms_nm"] < 4.0 * e_free
     e_rel = r.summary()["torque_tracking_error_relative"]
     assert e_rel > 1.0
     note = [n for n in notes if "does not follow its reference" in n]

@@ -232,7 +232,8 @@ def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hol
     DC-link voltage: the converter is asked for the conductance ``g = (i_cmd + i_ff) / (v_f + v_rip)``
     (:func:`converter_duty`), ``v_f`` the DC-link voltage low-passed at ``omega_v``, so the loop's gain does not
     grow with ``v_dc`` and above ``omega_v`` the converter loads the DC link as a resistor (damping the L_s–C_in
-    resonance); ``v_rip`` [V] and ``i_ff`` [A] (0 averaged) let the link follow the bridge EMF's 6-pulse ripple.
+    resonance); ``v_rip`` [V] and ``i_ff`` [A] (0 averaged) let the link follow the bridge EMF's 6-pulse ripple,
+    none without a positive command (a zero reference draws nothing).
     Then clipped to ``[duty_min, duty_max]``, then the store's and DC link's protections (:func:`protect_duty`).
 
     Anti-windup: the integrator holds while the duty is clipped in the error's direction, while the SOC limit
@@ -252,6 +253,11 @@ def damping_controller(P, t_ref, t_meas, vdc, vo, i_L, q, integ, v_filt, dt, hol
     i_ref = abs(t_ref) / k_t
     err = i_ref - abs(t_meas) / k_t
     i_cmd = i_ref + P[Param.K_p] * err + integ
+    # the ripple current redistributes a command over the 6-pulse sector: none without one (a zero reference draws
+    # nothing; clamping |i_ff| <= i_cmd too was tried: it lowered the 470 µF link's clipped-reference error, 0.082 to
+    # 0.059 N·m, but took add:3000's switched energy residual past its 2e-3 bound, 1.6e-3 to 2.1e-3)
+    if i_cmd <= 0.0:
+        i_ff = 0.0
     g_cmd = (i_cmd + i_ff) / max(v_filt + v_rip, V_FILT_MIN)
     d_raw = converter_duty(P, g_cmd, vdc, vo, i_L)
     dmin = P[Param.duty_min]
