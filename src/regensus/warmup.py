@@ -33,6 +33,7 @@ KERNEL_MODULES = (
     "regensus.harvesting.switched",
     "regensus.harvesting.averaged",
     "regensus.harvesting.guards",
+    "regensus.harvesting.control_loop",
     "regensus.design.bench_emulation",
     "regensus.design.sensitivity",
 )
@@ -107,7 +108,10 @@ def _chain() -> None:
     car = QuarterCar.from_preset("li2019_rig")
     el = electrical_parameters("li2019_rig")
     simulate_harvester(None, el, ConstantSpeed(100.0), FixedDuty(0.4), 0.01, lead=car.params.lead)
-    simulate_harvester(car, el, Sine(0.008, 3.0), ConstantDamping(1000.0), 0.05, fidelity="averaged")
+    r = simulate_harvester(car, el, Sine(0.008, 3.0), ConstantDamping(1000.0), 0.05, fidelity="averaged")
+    from regensus.harvesting.control_loop import tracking_floor
+
+    tracking_floor(r, el)  # its dynamic programme's kernel
     from regensus.harvesting.references import law_control
     from regensus.mechanics.control_laws import parse_law
 

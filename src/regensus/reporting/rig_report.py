@@ -54,7 +54,8 @@ def write_rig_report(result: RigEfficiencyResult, output_dir, command: str = "")
             "rig_tracking",
             "Torque tracking: RMS of T_brake − T_ref (T_brake = −T_act) against frequency, absolute and relative "
             "to RMS T_ref, beside the floor the diode bridge forces (tracking_floor_relative: the reference the bridge "
-            "cannot carry at the stroke's speed, zero torque in its dead zone near zero velocity; theory §10.6)",
+            "cannot carry at the stroke's speed, zero torque in its dead zone near zero velocity, and the current's "
+            "rise through the phase inductance after it; theory §10.6)",
             result.tracking,
         )
     if "power_2hz" in result.runs:
