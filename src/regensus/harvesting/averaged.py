@@ -235,6 +235,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
     dy2 = np.zeros(N_AV_STATE)
     ym = np.zeros(N_AV_STATE)
     pw = np.zeros(N_POWER)
+    pw[Power.dcm] = ctrl[AvCtrl.dcm]  # the mode of the step before this call: a run in blocks steps as one call
     acc = np.zeros(N_ROW_SUM)
     row = -1
     tau = P[Param.R_bat] * P[Param.C_out]
@@ -352,6 +353,7 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
         for k in range(Ledger.load_resistor):
             E[k] += pw[k] * h
         ctrl[AvCtrl.t_meas] = pw[Power.torque_act]
+        ctrl[AvCtrl.dcm] = pw[Power.dcm]
         if law is not None:
             law[LAW_A_S] = pw[Power.a_s]
         acc[RowSum.p_gen] += pw[Power.generator]
