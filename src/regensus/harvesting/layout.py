@@ -344,7 +344,6 @@ class SwCtrl(Slots):
     soc_limited = "1", "1 if the last sample found SOC >= soc_max"
     current_limited = "1", "1 if I_max ended the last period's on-time (the controller's integrator holds)"
     v_filt = "V", "the DC-link voltage low-passed at omega_v (the controller's conductance schedule)"
-    dcm = "1", "1 if the previous step ran in discontinuous conduction (the next step's first guess of the mode)"
     charge_limited = "1", "1 if the last sample capped T_ref for I_charge_max"
     theta_ring = "rad", "first of speed_window slots: the latest encoder angles"
 
@@ -356,6 +355,7 @@ class AvCtrl(Slots):
     t_meas = "N·m", "mean T_act over the previous step"
     current_limited = "1", "1 if I_max capped the previous step's duty (the controller's integrator holds)"
     v_filt = "V", "the DC-link voltage low-passed at omega_v (the controller's conductance schedule)"
+    dcm = "1", "1 if the previous step ran in discontinuous conduction (the next step's first guess of the mode)"
 
 
 def sw_ctrl_length(speed_window: int) -> int:
