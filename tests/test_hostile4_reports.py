@@ -204,8 +204,9 @@ def test_laws_default_c_max_runs_max_harvest_at_the_matched_damping(laws_run):
 def test_laws_json_marks_wheel_lifting_consistently(laws_run):
     data, _ = laws_run
     static = (317.5 + 32.5) * 9.81
-    for r in data["laws"]:
-        assert r["wheel_lifts"] == (3 * r["tire_load_rms"] > static)
+    for r in data["laws"]:  # oracle: the 3σ rule written out, or the run's own lift-off warning for that law
+        warned = any(f"{r['label']}: " in w and "the tire leaves the road" in w for w in data["warnings"])
+        assert r["wheel_lifts"] == (3 * r["tire_load_rms"] > static or warned)
     assert set(data["wheel_lifting"]).isdisjoint(data["pareto"])
 
 

@@ -87,7 +87,9 @@ MAX_DURATION_S = 3600.0
 DEFAULT_PRESET = "li2019_car_semiactive"
 #: standard deviations of the dynamic tire load that must stay below the static load (the package's random-road
 #: lift-off check, :func:`regensus.checks.check_gaussian_response`): beyond, the tire leaves the road > 0.13 % of
-#: the time and the law is marked ``wheel_lifts`` and kept off the Pareto front
+#: the time and the law is marked ``wheel_lifts`` and kept off the Pareto front. A law whose run saw its dynamic
+#: tire load pass the static load (the run's own lift-off warning, :func:`regensus.checks.check_tire_contact`) is
+#: marked too: the report must not choose a law its own warnings say lifts the wheel
 LIFT_SIGMAS = 3.0
 
 
@@ -548,7 +550,7 @@ def law_row(
     static_load_n: float = math.inf,
 ) -> dict[str, Any]:
     """One row of the study (:data:`COLUMNS`) from the run ``r`` of ``law``; ``wheel_lifts`` when
-    :data:`LIFT_SIGMAS` σ of the dynamic tire load exceed ``static_load_n`` [N]."""
+    :data:`LIFT_SIGMAS` σ of the dynamic tire load, or its peak over the run, exceed ``static_load_n`` [N]."""
     family = law.label or law.law
     p_el = None if machine is None else electrical_power_mean_w(r, machine)
     return {
@@ -566,6 +568,8 @@ def law_row(
         # with the machine known: also its electrical output must be >= 0 (above c_sc it is driven from the store)
         "self_powered": bool(r.self_powered) and (p_el is None or p_el >= 0.0),
         "energy_relative_residual": float(r.energy.relative_residual),
-        "wheel_lifts": bool(LIFT_SIGMAS * float(r.rms("tire_load")) > static_load_n),
+        "wheel_lifts": bool(
+            max(LIFT_SIGMAS * float(r.rms("tire_load")), float(np.max(np.abs(r["tire_load"])))) > static_load_n
+        ),
         "warnings": "; ".join(msgs),
     }
