@@ -105,6 +105,8 @@ def test_an_unstable_active_law_is_refused():
     msg = run_error(
         "study",
         "laws",
+        "--preset",
+        "li2019_car",  # no passive damper (the study's default car has one)
         "--converter",
         "bidirectional",
         "--c-min",

@@ -131,7 +131,8 @@ def test_cli_runs_the_chain_with_friction(fidelity):
         "simulate", "--preset", "li2019_rig", "--road", "sine:3:0.004", "--control", "constant:1000",
         "--set", "F_c=3.44", "--fidelity", fidelity,
     )  # fmt: skip
-    e = d["energy"]
+    renamed = {k.split(".", 1)[1] for k in d["deprecated_keys"].values() if k.startswith("energy.")}
+    e = {k: v for k, v in d["energy"].items() if k not in renamed}  # the old names (each row once)
     assert e["friction"] > 0
     # the row is part of the balance: the residual recomputed from the rows is the reported one (1e-9 J)
     losses = sum(v for k, v in e.items() if k not in ("road_work", "generator", "store", "stored_change",
