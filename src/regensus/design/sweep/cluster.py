@@ -83,7 +83,8 @@ def pin_blas_threads() -> None:
     For worker processes: a single-threaded worker per
     core gains nothing from BLAS threads, and a threaded BLAS stalls small matrix calls when the
     other cores are busy (a 6×6 ``expm`` took 5-8 ms instead of 12 µs)."""
-    from threadpoolctl import threadpool_limits
+    import scipy.linalg  # noqa: F401  (scipy's own BLAS: loaded first, so the limit reaches it; the commands
+    from threadpoolctl import threadpool_limits  # load scipy lazily, and a library loaded later would keep its threads)
 
     threadpool_limits(limits=1, user_api="blas")
 
