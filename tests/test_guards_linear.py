@@ -223,8 +223,9 @@ def test_harmonic_millimetres_typed_as_metres_warns():
 
 def test_random_road_warnings_state_the_lift_off_probability():
     d = run_json("random", "-c", "C", "-u", "100")
-    speed, tire = d["warnings"]
-    assert "360 km/h" in speed
+    # the bare 100 read as m/s (with its km/h reading), the speed beyond a road vehicle's, the lift-off
+    parse, speed, tire = d["warnings"]
+    assert "for km/h write 100kmh" in parse and "360 km/h" in speed
     # Oracle: a Gaussian dynamic load leaves the road when F_dyn < −(m_s + m_u) g, probability ½ erfc(F/σ√2)
     static = (317.5 + 32.5) * G_ACC  # li2019_car, theory §6
     p = 0.5 * math.erfc(static / (d["tire_load_rms"] * math.sqrt(2.0)))

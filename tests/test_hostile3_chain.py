@@ -215,12 +215,12 @@ REFUSED = [
     ("laws-output-is-a-file", [*LAWS, "--output", "{good}"], "not a folder"),
     ("laws-empty-entry", [*LAWS, "--laws", "skyhook:1000,,add:2000"], "empty entry"),
     ("laws-repeat", [*LAWS, "--laws", "skyhook:1000,skyhook:1000"], "repeat"),
-    ("laws-c-min-above", [*LAWS, "--laws", "skyhook:1000", "--c-min", "6000"], "c_min"),
+    ("laws-c-min-above", [*LAWS, "--laws", "skyhook:1000", "--c-min", "12000"], "c_min"),
     ("laws-duration-0", ["study", "laws", "--duration", "0"], "duration"),
     ("laws-duration-nan", ["study", "laws", "--duration", "nan"], "duration"),
     ("laws-duration-huge", ["study", "laws", "--duration", "1e9"], "duration"),
     ("laws-unknown", [*LAWS, "--laws", "bogus:1"], "bogus"),
-    ("laws-constant-outside", [*LAWS, "--laws", "constant:9000"], "c_max"),
+    ("laws-constant-outside", [*LAWS, "--laws", "constant:12000"], "c_max"),
     ("laws-vehicle", [*LAWS, "--preset", "generic_sedan"], "vehicle"),
     ("laws-bad-road", [*LAWS, "--road", "warp:9"], "road"),
     ("laws-c-max-all-add", [*LAWS, "--laws", "add:2000,add:3000", "--c-max", "3000"], "takes G as its c_max"),
@@ -354,7 +354,8 @@ def test_max_harvest_clipped_by_c_max_says_so():
 def test_study_laws_names_the_max_harvest_clip(tmp_path):
     """study laws ran max-harvest at its c_max of 5000 without saying so: the JSON's warnings, the row's warnings
     and the report's warning table now name the clip; the row's gains are the damping run, 5000."""
-    data, lines = _run(*LAWS, "--laws", "max-harvest,constant:1000", "--output", str(tmp_path / "laws"))
+    # c_max 5000, below the matched 7794 N·s/m, so the law is clipped (the default c_max is 10000)
+    data, lines = _run(*LAWS, "--laws", "max-harvest,constant:1000", "--c-max", "5000", "--output", str(tmp_path / "laws"))
     report = (tmp_path / "laws" / "report.html").read_text(encoding="utf-8")
     assert "max-harvest runs at c = 5000" in report
     row = next(r for r in data["laws"] if r["law"] == "max-harvest")
