@@ -224,7 +224,9 @@ def test_group_listings_show_each_description_whole():
     code, out, _ = run("--help", env=NARROW)
     flat = " ".join(out.split())
     for _, module, attr in COMMANDS:
-        assert " ".join(short_help(command_function(module, attr)).split()) in flat.replace("- ", "-")  # words wrap, hyphenated words split
+        assert " ".join(short_help(command_function(module, attr)).split()) in flat.replace(
+            "- ", "-"
+        )  # words wrap, hyphenated words split
     assert "Reproduce the published studies' tables and figures." in flat
     code, out, _ = run("study", "--help", env=NARROW)
     flat = " ".join(out.split()).replace("- ", "-")

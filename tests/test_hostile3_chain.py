@@ -355,7 +355,9 @@ def test_study_laws_names_the_max_harvest_clip(tmp_path):
     """study laws ran max-harvest at its c_max of 5000 without saying so: the JSON's warnings, the row's warnings
     and the report's warning table now name the clip; the row's gains are the damping run, 5000."""
     # c_max 5000, below the matched 7794 N·s/m, so the law is clipped (the default c_max is 10000)
-    data, lines = _run(*LAWS, "--laws", "max-harvest,constant:1000", "--c-max", "5000", "--output", str(tmp_path / "laws"))
+    data, lines = _run(
+        *LAWS, "--laws", "max-harvest,constant:1000", "--c-max", "5000", "--output", str(tmp_path / "laws")
+    )
     report = (tmp_path / "laws" / "report.html").read_text(encoding="utf-8")
     assert "max-harvest runs at c = 5000" in report
     row = next(r for r in data["laws"] if r["law"] == "max-harvest")

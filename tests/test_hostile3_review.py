@@ -460,8 +460,15 @@ REFUSALS = [
     (["fmu", "export", "-p", QC, "--set", "bogus=3", "-o", "{d}/new_f.fmu"], "unknown parameter 'bogus'"),
     (["fmu", "export", "-p", QC, "--set", "damper_map={d}/h2.csv", "-o", "{d}/new_f.fmu"], "the header must be"),
     (["fmu", "export", "-p", "nope", "-o", "{d}/new_f.fmu"], "unknown preset 'nope'"),
-    (["fmu", "export", "-p", RIG, "--set", "ocv_table={d}/ocvbom.csv", "-o", "{d}/new_f.fmu"], "electrical-chain"),
-    (["fmu", "export", "-p", RIG, "--set", "f_pwm=20000", "-o", "{d}/new_f.fmu"], "electrical-chain"),
+    # the rig's FMU carries its chain by default (which reads these); the linear one refuses them
+    (
+        ["fmu", "export", "-p", RIG, "--chain", "none", "--set", "ocv_table={d}/ocvbom.csv", "-o", "{d}/new_f.fmu"],
+        "sets the harvesting chain",
+    ),
+    (
+        ["fmu", "export", "-p", RIG, "--chain", "none", "--set", "f_pwm=20000", "-o", "{d}/new_f.fmu"],
+        "sets the harvesting chain",
+    ),
     (["fmu", "export", "-p", QC, "--set", "F_c=50", "-o", "{d}/new_f.fmu"], "the FMU is linear"),
     (["fmu", "export", "-p", QC, "--set", "stroke_max=0.1", "-o", "{d}/new_f.fmu"], "the FMU is linear"),
     (["fmu", "export", "-p", QC, "--set", "transmission=rectifier", "-o", "{d}/new_f.fmu"], "the FMU is linear"),

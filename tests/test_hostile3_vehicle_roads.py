@@ -585,7 +585,7 @@ STUDY_REFUSALS = [
     (["--classes", "Z"], "ISO 8608 classes"),
     (["--speeds", "-1"], "--speeds must be > 0 m/s"),
     (["--speeds", "nan"], "--speeds must be finite"),
-    (["--duration", "0"], "duration must be > 0"),
+    (["--duration", "0"], "duration must be a number of seconds > 0"),
     (["--route", "missing.toml"], "does not exist"),
     (["--preset", "li2019_car"], "not a vehicle"),
     (["--set", "c_e_f=-1"], "c_e_f = -1.0 is invalid"),

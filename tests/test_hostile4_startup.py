@@ -98,7 +98,7 @@ REFUSALS = [
     (["random", "--road-class", "C", "--speed", "nan"], "--speed must be finite"),
     (["random", "--road-class", "C", "--speed", "inf"], "--speed must be finite"),
     (["random", "--road-class", "C", "--speed", "1e6"], "--speed must be <= 150 m/s"),
-    (["random", "--road-class", "C", "--speed", "fast"], "Invalid value for '--speed'"),
+    (["random", "--road-class", "C", "--speed", "fast"], "--speed 'fast' is not a number"),
     (["random", "--road-class", "C", "--speed", "16.67", "--set", "F_c=50"], "set a nonlinear damper"),
     (["random", "--road-class", "C", "--speed", "16.67", "--tracks", "identical"], "--tracks applies to vehicle"),
     (["random", "--road-class", "C", "--speed", "16.67", "--seat", "1,1"], "--seat applies to vehicle"),

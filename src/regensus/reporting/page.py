@@ -152,7 +152,9 @@ class Section:
 
         (out / "report_section.html").write_text(section, encoding="utf-8")
         (out / "report.html").write_text(render_page(self.title, section), encoding="utf-8")
-        (out / "summary.json").write_text(json.dumps(json_ready(with_deprecations(summary)), indent=2), encoding="utf-8")
+        (out / "summary.json").write_text(
+            json.dumps(json_ready(with_deprecations(summary)), indent=2), encoding="utf-8"
+        )
         paths.update({"report": str(out / "report.html"), "summary_json": str(out / "summary.json")})
         return paths
 

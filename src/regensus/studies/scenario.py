@@ -401,7 +401,9 @@ def _run_study(sc: Scenario, tick: Callable[[str], None]) -> StudyResult:
     return result
 
 
-def _analyse(sc: Scenario, preset: str, m: QuarterCar, road, f_fr, f_h, tick: Callable[[str], None]) -> SuspensionResult:
+def _analyse(
+    sc: Scenario, preset: str, m: QuarterCar, road, f_fr, f_h, tick: Callable[[str], None]
+) -> SuspensionResult:
     """Every analysis of one suspension ``m`` (of ``preset``)."""
     tick(f"{m.label}: modes and frequency response")
     modes = modal_analysis(m)
