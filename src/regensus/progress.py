@@ -71,7 +71,7 @@ def _bar_class():
     return _BAR_CLASS
 
 
-_BAR_CLASS = None
+_BAR_CLASS: type | None = None
 
 
 def bar_columns(label: str | None = None, unit: str = "", fields: tuple[str, ...] = ()) -> tuple:

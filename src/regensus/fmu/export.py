@@ -24,12 +24,16 @@ import uuid
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import escape, quoteattr
 
 from regensus.checks import plausibility, warnings_about
 from regensus.errors import RegensusError, SettingsError
 from regensus.fmu.model import UNITS, FmuModel, c_float, fmu_model
 from regensus.version import __version__
+
+if TYPE_CHECKING:
+    from regensus.fmu.chain import ChainModel
 
 #: the FMI 2.0 headers an FMU's sources include
 HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
@@ -50,7 +54,7 @@ class FmuExport:
     kind: str  #: "quarter", "half" or "full"
     substeps: int
     binary: str | None  #: the binary's path inside the FMU, or None (sources only)
-    model: FmuModel
+    model: FmuModel | ChainModel
 
     def to_dict(self) -> dict:
         m = self.model
@@ -129,7 +133,9 @@ def _unit(u: str) -> str:
     return UNITS[u][0]
 
 
-def model_description(model: FmuModel, guid: str, substeps: int, step_size: float, stop_time: float) -> str:
+def model_description(
+    model: FmuModel | ChainModel, guid: str, substeps: int, step_size: float, stop_time: float
+) -> str:
     """modelDescription.xml: value references as the C code's (inputs, outputs, states, parameters)."""
     q = quoteattr
     rows: list[str] = []
@@ -339,7 +345,7 @@ def export_fmu(
                 "tire_damping_frequency freezes the linear model's c_t(f) law, and the harvesting chain takes a "
                 "constant c_t: leave it unset"
             )
-        model = chain_model(system, electrical, identifier)
+        model: FmuModel | ChainModel = chain_model(system, electrical, identifier)
     else:
         model = fmu_model(system, identifier, tire_damping_frequency)
     headers = fmi_headers()

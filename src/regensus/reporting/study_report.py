@@ -642,7 +642,7 @@ def recommendation(summary: list[dict], scenario, static_load_n: list[float] | N
             goal="harvest",
         ),
     ]
-    excluded = [None] * len(summary)
+    excluded: list[str | None] = [None] * len(summary)
     if static_load_n is not None:
         for k, (r, f0) in enumerate(zip(summary, static_load_n)):
             if 3.0 * r[f"tire_load_rms_n_{tag}"] > f0:

@@ -281,7 +281,7 @@ def run_rig_efficiency(
 _run_rig_efficiency = run_rig_efficiency
 
 
-@functools.wraps(_run_rig_efficiency)
+@functools.wraps(_run_rig_efficiency)  # type: ignore[no-redef]
 def run_rig_efficiency(*args, **kwargs) -> RigEfficiencyResult:  # the docstring is the wrapped one's
     from regensus.errors import PlausibilityWarning
 
