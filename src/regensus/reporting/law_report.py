@@ -62,10 +62,11 @@ def write_law_report(result: LawStudyResult, output_dir, command: str = "") -> d
             + ", ".join(result.labels[i] for i in front)
             + ". "
             + (
-                f"Kept off the front because the tire leaves the road (3σ of the dynamic tire load above the static "
-                f"load): {', '.join(lifting)}."
+                f"Kept off the front because the tire leaves the road (3σ of the dynamic tire load, or its peak in "
+                f"the run, above the static load): {', '.join(lifting)}."
                 if lifting
-                else "No law lifts the wheel (3σ of the dynamic tire load stays below the static load)."
+                else "No law lifts the wheel (3σ of the dynamic tire load and its peak in the run stay below the "
+                "static load)."
             )
         )
     )
