@@ -428,6 +428,8 @@ def _result(goal, method, x, n_eval, settings, history) -> OptimizationResult:
         value = float(res.x[res.variables.index(name)])
         bound = lo if side == "lower" else hi
         physical = side == "lower" and bound == 0.0  # a coefficient that cannot be negative
+        if abs(value - bound) <= 1e-9 * (hi - lo):  # the bound to rounding (PSO stops at e.g. 9.7e-15, not 0)
+            value = bound
         plausibility(
             f"{what}: {name} = {value:.4g} lies on its {side} bound ({bound:g} {variable_unit(name)})"
             + (
