@@ -33,6 +33,7 @@ from regensus.plotting import (
     plot_road_psd,
     plot_time_series,
 )
+from regensus.quantities import RENAMED_KEYS
 from regensus.reporting.page import FigureList, environment
 from regensus.roads import ISO_CLASSES, iso8608_psd_temporal
 from regensus.studies.scenario import StudyResult
@@ -313,7 +314,7 @@ def write_report(
             comparison=comparison,
             verdict=verdict,
             warnings=result.warnings,
-            tolerances=tolerances,
+            tolerances={RENAMED_KEYS.get(k, k): v for k, v in tolerances.items()},  # the keys' current names
             spectral_tolerance=row_tolerance("", None),
             files=[*TABLE_FILES, *(p for f in figs.items for p in f["files"])],
             presets={s.preset: load_preset(s.preset) for s in sc.suspensions},
