@@ -103,6 +103,9 @@ def test_law_study_warnings_name_the_preset_and_the_law():
     lift = [w for w in out["warnings"] if LIFT in w]
     assert lift and all(w.startswith("li2019_car: skyhook:2500: ") for w in lift), lift
     assert not any("skyhook:2500: li2019_car: " in w for w in out["warnings"])  # not named again at a re-raise
+    assert all(w.count("li2019_car") == 1 for w in lift), (
+        lift
+    )  # nor inside: "nonlinear simulation", not "… of li2019_car"
 
 
 def test_vehicle_study_warnings_name_each_car():

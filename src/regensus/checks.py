@@ -114,6 +114,12 @@ def warnings_about(design: str) -> Iterator[None]:
         stack.pop()
 
 
+def designs_named() -> tuple[str, ...]:
+    """The designs of the :func:`warnings_about` blocks open in this thread, outermost first (a warning's text
+    need not name one of them again)."""
+    return tuple(getattr(_SUBJECTS, "stack", ()))
+
+
 def about_design(message: str) -> str:
     """``message`` prefixed with the design of the innermost :func:`warnings_about` block (if any, and if the
     message does not start with it already)."""

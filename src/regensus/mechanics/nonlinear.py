@@ -52,6 +52,7 @@ from regensus.checks import (
     G_ACC,
     check_stroke,
     check_tire_contact,
+    designs_named,
     plausibility,
     require_finite,
     require_memory,
@@ -746,6 +747,8 @@ def simulate_nonlinear_samples(
         what,
         f"tighten rtol (now {rtol:g}) or bring the parameters back towards physical values",
     )
+    if model.label and model.label in designs_named():  # the warning names the design already: not twice
+        what = "nonlinear simulation"
     check_tire_contact(float(np.max(np.abs(Y[:, 3]))), (p.m_s + p.m_u) * G_ACC, what)
     check_stroke(float(np.max(np.abs(stroke))), what)
     check_map_range(p, float(np.min(rate)), float(np.max(rate)), what)
