@@ -20,8 +20,8 @@ from regensus.reporting.study_report import write_report
 from regensus.studies.law_study import compare_laws
 from regensus.studies.scenario import Scenario, run_study
 from regensus.studies.verdicts import (
+    EXACT_VALUE_TOLERANCE,
     NO_DIFFERENCE,
-    SPECTRAL_TOLERANCE,
     Criterion,
     recommend,
     rms_relative_error,
@@ -119,11 +119,11 @@ def test_no_difference_cells_are_not_coloured(four_designs):
     assert cells
     rows = {r["suspension"]: r for r in result.summary()}
     for cls, key, who, d, text in cells:
-        if d and abs(float(d)) <= SPECTRAL_TOLERANCE and not key.startswith("sim_"):
+        if d and abs(float(d)) <= EXACT_VALUE_TOLERANCE and not key.startswith("sim_"):
             # a spectral difference within 1 %: never green or red
             assert cls.strip() in ("same", ""), (key, who, d, cls)
         if cls.strip() in ("ok", "bad"):
-            assert abs(float(d)) > SPECTRAL_TOLERANCE and text.strip().endswith("%")
+            assert abs(float(d)) > EXACT_VALUE_TOLERANCE and text.strip().endswith("%")
         if cls.strip() == "same":
             assert text == "no difference"
     # EMD and EMD 1501 (0.07 % apart in c_e): the winner column never names one of the two alone
@@ -137,10 +137,10 @@ def test_no_difference_cells_are_not_coloured(four_designs):
 
 def test_no_difference_below_the_tolerance_in_the_winner_rule():
     labels = ["EMD", "EMD 800", "passive", "other"]
-    assert winner(labels, [1.0, 0.998, 1.0005, 0.9995], -1, SPECTRAL_TOLERANCE) == NO_DIFFERENCE  # 0.2 %
-    assert winner(labels, [1.0, 0.95, 1.0, 1.0], -1, SPECTRAL_TOLERANCE) == "EMD 800"  # 5 %: a winner
-    assert winner(labels, [1.0, 0.95, 0.951, 1.0], -1, SPECTRAL_TOLERANCE) == "EMD 800 and passive"
-    assert winner(labels[:2], [0.0, 0.0], 1, SPECTRAL_TOLERANCE) == NO_DIFFERENCE
+    assert winner(labels, [1.0, 0.998, 1.0005, 0.9995], -1, EXACT_VALUE_TOLERANCE) == NO_DIFFERENCE  # 0.2 %
+    assert winner(labels, [1.0, 0.95, 1.0, 1.0], -1, EXACT_VALUE_TOLERANCE) == "EMD 800"  # 5 %: a winner
+    assert winner(labels, [1.0, 0.95, 0.951, 1.0], -1, EXACT_VALUE_TOLERANCE) == "EMD 800 and passive"
+    assert winner(labels[:2], [0.0, 0.0], 1, EXACT_VALUE_TOLERANCE) == NO_DIFFERENCE
 
 
 def test_the_sim_delta_cell_within_two_standard_errors_is_no_difference(default_report):

@@ -510,10 +510,10 @@ def sim_tolerances(result: StudyResult) -> dict[str, float]:
 
 def row_tolerance(key: str, tolerances: dict[str, float] | None) -> float:
     """The relative tolerance of a summary key: its entry in ``tolerances`` (a random run's), else the spectral
-    :data:`~regensus.studies.verdicts.SPECTRAL_TOLERANCE`."""
-    from regensus.studies.verdicts import SPECTRAL_TOLERANCE
+    :data:`~regensus.studies.verdicts.EXACT_VALUE_TOLERANCE`."""
+    from regensus.studies.verdicts import EXACT_VALUE_TOLERANCE
 
-    return (tolerances or {}).get(key, SPECTRAL_TOLERANCE)
+    return (tolerances or {}).get(key, EXACT_VALUE_TOLERANCE)
 
 
 def comparison_rows(summary: list[dict], base: int, tolerances: dict[str, float] | None = None) -> list[dict]:
@@ -705,13 +705,13 @@ def verdict_sentences(summary: list[dict], base: int, scenario, static_load_n: l
                 f"{what} with {_compare(d, 'RMS body acceleration')}."
             )
     if len(summary) > 2:
-        from regensus.studies.verdicts import SPECTRAL_TOLERANCE, winner
+        from regensus.studies.verdicts import EXACT_VALUE_TOLERANCE, winner
 
         names = [r["suspension"] for r in summary]
         pk = power_key(summary, tag)
-        lo_ba = winner(names, [r[f"ba_rms_m_s2_{tag}"] for r in summary], -1, SPECTRAL_TOLERANCE)
-        lo_tl = winner(names, [r[f"tire_load_rms_n_{tag}"] for r in summary], -1, SPECTRAL_TOLERANCE)
-        hi_p = winner(names, [r[pk] for r in summary], 1, SPECTRAL_TOLERANCE)
+        lo_ba = winner(names, [r[f"ba_rms_m_s2_{tag}"] for r in summary], -1, EXACT_VALUE_TOLERANCE)
+        lo_tl = winner(names, [r[f"tire_load_rms_n_{tag}"] for r in summary], -1, EXACT_VALUE_TOLERANCE)
+        hi_p = winner(names, [r[pk] for r in summary], 1, EXACT_VALUE_TOLERANCE)
 
         def has(w: str, what: str) -> str:
             return (

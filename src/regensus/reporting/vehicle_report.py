@@ -25,7 +25,7 @@ from regensus.plotting import new_figure
 from regensus.reporting.page import FigureList, environment
 from regensus.reporting.study_report import fmt_percent, fmt_value, relative_change
 from regensus.studies.vehicle_study import VehicleStudyResult, condition_tag, wh_per_100km
-from regensus.studies.verdicts import SPECTRAL_TOLERANCE, Criterion, is_difference, recommend
+from regensus.studies.verdicts import EXACT_VALUE_TOLERANCE, Criterion, is_difference, recommend
 from regensus.version import __version__
 
 #: figures of the report (``progress`` is called once per figure)
@@ -85,7 +85,7 @@ def comparison_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dic
             key = f"{prefix}_{t}"
             d = relative_change(car[key], base[key])
             better = None
-            if not is_difference(d, SPECTRAL_TOLERANCE):  # within the stated tolerance: no difference
+            if not is_difference(d, EXACT_VALUE_TOLERANCE):  # within the stated tolerance: no difference
                 better = None
             elif d is not None and prefix != "power_suspension_w":
                 better = d < 0  # lower is better for comfort, tire load and stroke
@@ -100,7 +100,7 @@ def comparison_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dic
                     "base": base[key] * scale,
                     "delta": d,
                     "better": better,
-                    "same": d is not None and not is_difference(d, SPECTRAL_TOLERANCE),
+                    "same": d is not None and not is_difference(d, EXACT_VALUE_TOLERANCE),
                 }
             )
         rows.append({"road_class": cls, "speed_m_s": u, "speed_km_h": u * 3.6, "cells": cells})

@@ -6,7 +6,7 @@ quantities: comfort (RMS body acceleration, lower is better), road holding (RMS 
 and the electrical power delivered to the store (higher). Two values count as *no difference* when their
 relative difference is below the value's error:
 
-* a spectral (exact) value: the stated :data:`SPECTRAL_TOLERANCE` of 1 % (the quadrature error is far
+* a spectral (exact) value: the stated :data:`EXACT_VALUE_TOLERANCE` of 1 % (the quadrature error is far
   smaller; 1 % is below what the presets' parameters are known to, so a smaller difference is no reason to
   choose one design over another);
 * a value estimated from one random run of length ``T``: twice its standard error (about 95 %), from the
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 #: relative difference [-] below which two spectral (exact) values are shown as "no difference"
-SPECTRAL_TOLERANCE = 0.01
+EXACT_VALUE_TOLERANCE = 0.01
 #: standard errors a random-run difference must exceed to count (2: about 95 % for a Gaussian estimate)
 ERROR_MULTIPLE = 2.0
 #: most designs a recommendation compares the chosen one with one by one (beyond: only the non-dominated ones)
@@ -117,7 +117,7 @@ class Criterion:
     unit: str
     values: tuple[float, ...]
     direction: int
-    tolerance: float = SPECTRAL_TOLERANCE
+    tolerance: float = EXACT_VALUE_TOLERANCE
     goal: str = ""  #: what the user gains by a better value ("comfort", "road holding", "harvest"); default the name
 
     @property
@@ -284,7 +284,7 @@ def sweep_verdict(df, names: Sequence[str], outputs: Sequence[str]) -> str:
 __all__ = [
     "ERROR_MULTIPLE",
     "NO_DIFFERENCE",
-    "SPECTRAL_TOLERANCE",
+    "EXACT_VALUE_TOLERANCE",
     "Criterion",
     "Recommendation",
     "is_difference",
