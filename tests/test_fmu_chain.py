@@ -350,3 +350,24 @@ def test_start_values_change_the_chain_as_regensus_predicts(fmus):
         assert _rel_peak(got[name][:n], r.signals[name][:n]) < RTOL_PEAK, name
     soc = el2.SOC_0 + r.signals["q_store"][:n] / (3600.0 * el2.Q_bat)
     assert _rel_peak(got["state_of_charge"][:n] - el2.SOC_0, soc - el2.SOC_0) < RTOL_PEAK
+
+
+def test_every_c_template_is_package_data():
+    """Oracle: pyproject's package-data patterns, matched as setuptools does (glob relative to the package). A C
+    file the export reads but a wheel leaves out would break `fmu export` for a pip-installed user (template_chain.c
+    was missing from the list until issue 24's merge)."""
+    import fnmatch
+    import tomllib
+    from pathlib import Path
+
+    import regensus.fmu
+
+    root = Path(__file__).resolve().parents[1]
+    patterns = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"][
+        "package-data"
+    ]["regensus"]
+    fmu_dir = Path(regensus.fmu.__file__).parent
+    sources = sorted(p.name for p in fmu_dir.glob("*.c"))
+    assert {"template.c", "template_chain.c", "fmi2_stubs.c"} <= set(sources)
+    for name in sources:
+        assert any(fnmatch.fnmatch(f"fmu/{name}", pat) for pat in patterns), name

@@ -122,6 +122,7 @@ def c_source(model, guid: str, substeps: int) -> str:
         "PAR_HI": ", ".join(c_float(p.hi) for p in pars),
         "PAR_START": ", ".join(c_float(p.value) for p in pars),
         "SUBSTEPS": str(substeps),
+        "FMI2_STUBS": TEMPLATE.with_name("fmi2_stubs.c").read_text(encoding="utf-8"),  # the calls every model shares
         **model.c_subs(),
     }
     for k, v in subs.items():
