@@ -190,25 +190,7 @@ def _registry() -> dict[str, tuple[str, str]]:
             "residual": ("N·s/m", "fitted minus measured equivalent damping"),
             "residual_without_friction": ("N·s/m", "simulated minus measured equivalent damping, no friction"),
             # chain ledger [J] (the harvesting chain's energy accounting, theory §3.4)
-            **{
-                f"{k}_j": ("J", f"energy: {k.replace('_', ' ')}")
-                for k in (
-                    "copper",
-                    "damper_cs",
-                    "freewheel_diode",
-                    "friction",
-                    "generator",
-                    "inductor",
-                    "load_resistor",
-                    "rectifier_diodes",
-                    "screw_loss",
-                    "shaft_work",
-                    "store",
-                    "store_resistance",
-                    "switch",
-                    "tire_ct",
-                )
-            },
+            **{f"{k}_j": ("J", f"energy: {k.replace('_', ' ')}") for k in CHAIN_LEDGER_TERMS},
         }
     )
     #: text, counts, flags, paths and containers: no unit
@@ -354,6 +336,24 @@ def _registry() -> dict[str, tuple[str, str]]:
     return q
 
 
+#: the harvesting chain's energy-ledger rows of losses and outputs (theory §3.4); their JSON keys end in ``_j``
+CHAIN_LEDGER_TERMS = (
+    "copper",
+    "damper_cs",
+    "freewheel_diode",
+    "friction",
+    "generator",
+    "inductor",
+    "load_resistor",
+    "rectifier_diodes",
+    "screw_loss",
+    "shaft_work",
+    "store",
+    "store_resistance",
+    "switch",
+    "tire_ct",
+)
+
 #: canonical output name → (SI unit, description); unit ``""`` for a text, count, flag, path or container
 QUANTITIES: dict[str, tuple[str, str]] = _registry()
 
@@ -437,20 +437,7 @@ RENAMED_KEYS: dict[str, str] = {
     **{
         f"energy.{k}": f"energy.{k}_j"
         for k in (
-            "copper",
-            "damper_cs",
-            "freewheel_diode",
-            "friction",
-            "generator",
-            "inductor",
-            "load_resistor",
-            "rectifier_diodes",
-            "screw_loss",
-            "shaft_work",
-            "store",
-            "store_resistance",
-            "switch",
-            "tire_ct",
+            *CHAIN_LEDGER_TERMS,
             "road_work",
             "stored_change",
             "residual",
