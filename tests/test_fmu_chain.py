@@ -371,3 +371,19 @@ def test_every_c_template_is_package_data():
     assert {"template.c", "template_chain.c", "fmi2_stubs.c"} <= set(sources)
     for name in sources:
         assert any(fnmatch.fnmatch(f"fmu/{name}", pat) for pat in patterns), name
+
+
+@pytest.mark.parametrize("preset", ["li2019_rig", "li2019_car"])
+def test_generated_source_has_no_placeholder_left(preset):
+    """Oracle: the template's placeholders are all substituted (``@@NAME@@`` left in the C would be a wrong
+    default instance name at best); the shared FMI calls are pasted before the substitutions."""
+    from regensus.fmu.chain import chain_model
+    from regensus.fmu.export import c_source
+    from regensus.fmu.model import fmu_model
+    from regensus.mechanics.quarter_car import QuarterCar
+    from regensus.parameters.presets import electrical_parameters
+
+    car = QuarterCar.from_preset(preset)
+    model = chain_model(car, electrical_parameters(preset), "x") if preset == "li2019_rig" else fmu_model(car, "x")
+    src = c_source(model, "{guid}", 1)
+    assert "@@" not in src and "fmi2Instantiate" in src and src.count("fmi2Component fmi2Instantiate(") == 1

@@ -111,6 +111,8 @@ def platform_folder() -> tuple[str, str] | None:
 def c_source(model, guid: str, substeps: int) -> str:
     """The FMU's C source for ``model`` (its template, ``template.c`` or ``template_chain.c``)."""
     text = TEMPLATE.with_name(model.template).read_text(encoding="utf-8")
+    # the calls every model shares, pasted first: the substitutions below reach them too (their @@IDENT@@)
+    text = text.replace("@@FMI2_STUBS@@", TEMPLATE.with_name("fmi2_stubs.c").read_text(encoding="utf-8"))
     pars = model.parameters
     subs = {
         "IDENT": model.identifier,
@@ -122,7 +124,6 @@ def c_source(model, guid: str, substeps: int) -> str:
         "PAR_HI": ", ".join(c_float(p.hi) for p in pars),
         "PAR_START": ", ".join(c_float(p.value) for p in pars),
         "SUBSTEPS": str(substeps),
-        "FMI2_STUBS": TEMPLATE.with_name("fmi2_stubs.c").read_text(encoding="utf-8"),  # the calls every model shares
         **model.c_subs(),
     }
     for k, v in subs.items():

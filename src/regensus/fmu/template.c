@@ -349,47 +349,6 @@ static void reset_values(Instance *c) {
     c->initialized = 0;
 }
 
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String location,
-                              const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging) {
-    (void)location;
-    (void)visible;
-    if (type != fmi2CoSimulation) {
-        if (functions && functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "error",
-                              "this FMU supports co-simulation only");
-        return NULL;
-    }
-    if (!guid || strcmp(guid, GUID) != 0) {
-        if (functions && functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "error",
-                              "GUID %s does not match this FMU's %s", guid ? guid : "(null)", GUID);
-        return NULL;
-    }
-    Instance *c = (Instance *)calloc(1, sizeof(Instance));
-    if (!c) return NULL;
-    if (functions) c->cb = *functions;
-    snprintf(c->name, sizeof c->name, "%s", name ? name : "@@IDENT@@");
-    c->logging = logging;
-    reset_values(c);
-    return c;
-}
-
-void fmi2FreeInstance(fmi2Component comp) { free(comp); }
-
-fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDefined, fmi2Real stop) {
-    Instance *c = (Instance *)comp;
-    (void)tolDefined;
-    (void)tol;
-    (void)stopDefined;
-    (void)stop;
-    if (!c) return fmi2Error;
-    c->time = start;
-    return fmi2OK;
-}
-
-fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { return comp ? fmi2OK : fmi2Error; }
-
 /* at rest in static equilibrium on the road heights set: K q = U^T diag(k_t) x_g */
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Instance *c = (Instance *)comp;
