@@ -34,7 +34,8 @@ LAYERS: dict[str, int] = {
     # 3: the harvesting chain and the analyses (siblings: neither imports the other)
     "harvesting": 3,
     "analysis": 3,
-    # 4: design studies
+    # 4: the one simulation entry point (runs mechanics and the harvesting chain), and design studies
+    "simulation": 4,
     "design": 4,
     "warmup": 4,
     # 5: studies / reproductions
