@@ -9,6 +9,7 @@ The Python API in one place (the CLI and report are thin layers over it)::
     rs.harmonic_response(car.params, frequency_hz=[1, 2, 3], amplitude_m=0.008).efficiency
     rs.random_road_statistics(car.params, "C", 60 / 3.6).body_acceleration_rms
     rs.simulate(car, rs.roads.ISO8608Road("C", 16.7, seed=1), duration_s=30).energy
+    rs.simulate(car, "iso:C:16.7:1", 30, control="skyhook:2500").engine   # 'semi-active': the engine inferred
 """
 
 from __future__ import annotations
@@ -46,9 +47,10 @@ __getattr__, _lazy_dir, _LAZY = lazy.attach(
         "mechanics.vehicle": ["Vehicle"],
         "mechanics.vehicle_time": ["VehicleSimulationResult", "simulate_vehicle", "simulate_vehicle_samples"],
         "mechanics.quarter_car": ["OUTPUTS", "QuarterCar"],
-        "mechanics.time_domain": ["EnergyLedger", "SimulationResult", "simulate", "simulate_samples"],
+        "mechanics.time_domain": ["EnergyLedger", "SimulationResult", "simulate_samples"],
         "parameters.presets": ["Preset", "load_preset", "preset_names"],
         "parameters.suspension": ["SuspensionParameters", "make_parameters", "parameter_names"],
+        "simulation": ["TimeResponse", "infer_engine", "simulate"],
         "studies.scenario": ["Scenario", "StudyResult", "run_study"],
     },
 )
@@ -73,11 +75,12 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from regensus.fmu.export import export_fmu
     from regensus.mechanics.nonlinear import simulate_nonlinear
     from regensus.mechanics.quarter_car import OUTPUTS, QuarterCar
-    from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate, simulate_samples
+    from regensus.mechanics.time_domain import EnergyLedger, SimulationResult, simulate_samples
     from regensus.mechanics.vehicle import Vehicle
     from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_vehicle, simulate_vehicle_samples
     from regensus.parameters.presets import Preset, load_preset, preset_names
     from regensus.parameters.suspension import SuspensionParameters, make_parameters, parameter_names
+    from regensus.simulation import TimeResponse, infer_engine, simulate
     from regensus.studies.scenario import Scenario, StudyResult, run_study
 
 
@@ -113,6 +116,8 @@ __all__ = [  # the lazily imported names, then the errors and the version
     "SimulationResult",
     "simulate",
     "simulate_samples",
+    "TimeResponse",
+    "infer_engine",
     "Preset",
     "load_preset",
     "preset_names",

@@ -387,7 +387,8 @@ def quarter_car(run: Run):
                 f"(or add {o('set')}c_t=law with c_t_alpha, c_t_beta)"
             )
     fs = run.get("sample_rate_hz", 1000.0)
-    require_simulation_memory(run.duration_s, fs, table=run.table)  # before anything is allocated
+    if run.table:  # the engine checks its own samples; the table's are checked here, before anything is allocated
+        require_simulation_memory(run.duration_s, fs, table=True)
     band = tire_network_band(run, car, law)
     run.refuse_unread()
     x0, info = run.get("x0"), {"duration_s": run.duration_s}

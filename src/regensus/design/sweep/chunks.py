@@ -184,14 +184,14 @@ def chunk_columns(spec: SweepSpec, index: int) -> dict[str, np.ndarray]:
 
 
 def time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
-    """One quarter-car run per design (theory §10.2): :func:`~regensus.mechanics.time_domain.simulate` for a
-    linear damper, :func:`~regensus.mechanics.nonlinear.simulate_nonlinear` for a nonlinear one, as the columns of
+    """One quarter-car run per design (theory §10.2) through :func:`regensus.simulation.simulate`, which infers
+    the engine (the exact linear car, or the compiled integrator for a nonlinear damper), as the columns of
     :data:`~regensus.design.sweep.spec.TIME_DOMAIN_OUTPUTS` (and
     :data:`~regensus.design.sweep.spec.NONLINEAR_TIME_DOMAIN_OUTPUTS` when the sweep's damper is nonlinear)."""
-    from regensus.mechanics.nonlinear import NonlinearSimulationResult, simulate_nonlinear
+    from regensus.mechanics.nonlinear import NonlinearSimulationResult
     from regensus.mechanics.quarter_car import QuarterCar
-    from regensus.mechanics.time_domain import simulate
     from regensus.roads import parse_road
+    from regensus.simulation import simulate
 
     td = spec.time_domain
     road = parse_road(td.road)
@@ -199,8 +199,8 @@ def time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) ->
     out = {o: np.empty(n) for o in (*TIME_DOMAIN_OUTPUTS, *extra)}
     for i in range(n):  # one simulation per design (kept small: see time_domain settings)
         car = QuarterCar(spec.base.with_overrides({k: float(v[i]) for k, v in cols.items()}))
-        run = simulate if car.params.damper_is_linear else simulate_nonlinear  # theory §10.2
-        r = run(car, road, td.duration_s, td.sample_rate_hz, tire_damping_frequency=td.tire_damping_frequency_hz)
+        r = simulate(car, road, td.duration_s, td.sample_rate_hz, tire_damping_frequency=td.tire_damping_frequency_hz)
+        r = r.result
         out["body_acceleration_rms"][i] = r.rms("body_acceleration")
         out["tire_deflection_rms"][i] = r.rms("tire_deflection")
         out["suspension_stroke_rms"][i] = r.rms("suspension_stroke")
@@ -215,11 +215,11 @@ def time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) ->
 
 
 def vehicle_time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n: int) -> dict[str, np.ndarray]:
-    """One :func:`~regensus.mechanics.vehicle_time.simulate_vehicle` run per design (theory §9.3): the summary's
-    totals and per-corner values, as the columns of :func:`~regensus.design.sweep.spec.vehicle_time_domain_outputs`."""
+    """One vehicle run per design (theory §9.3) through :func:`regensus.simulation.simulate`: the summary's totals
+    and per-corner values, as the columns of :func:`~regensus.design.sweep.spec.vehicle_time_domain_outputs`."""
     from regensus.mechanics.vehicle import Vehicle
-    from regensus.mechanics.vehicle_time import simulate_vehicle
     from regensus.roads.parse import parse_vehicle_road
+    from regensus.simulation import simulate
 
     td = spec.time_domain.resolved(True)
     # one description of both tracks, the rear axle delayed by the wheelbase (theory §9.2); an OpenCRG surface
@@ -232,7 +232,7 @@ def vehicle_time_domain_columns(spec: SweepSpec, cols: dict[str, np.ndarray], n:
         w_f = float(v.params.w_f)
         if w_f not in roads:
             roads[w_f] = parse_vehicle_road(td["road"], spec.time_domain.tracks, w_f)
-        s = simulate_vehicle(v, roads[w_f], td["duration_s"], td["sample_rate_hz"]).summary()
+        s = simulate(v, roads[w_f], td["duration_s"], td["sample_rate_hz"]).result.summary()
         for o in names:
             base, _, corner = o.rpartition("_")
             out[o][i] = s["corners"][corner][base] if corner in s["corners"] else s[o]
