@@ -546,7 +546,7 @@ def vehicle_refusals(run: Run) -> None:
     semi-active converter, no chain without a control)."""
     o = run.o
     refuse_chain_options(run, law=False)
-    if run.get("tire_damping", "frozen") != "frozen" or "tire_damping_frequency" in run.given:
+    if "tire_damping" in run.given or "tire_damping_frequency" in run.given:  # given: at its default too
         raise SettingsError(
             f"{o('tire_damping')} and {o('tire_damping_frequency')} set a quarter car's c_t(f) law: a vehicle "
             "preset's tires have a constant c_t; drop them"
