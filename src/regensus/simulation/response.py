@@ -86,7 +86,7 @@ class TimeResponse:
         if self.is_chain:
             return tuple(r.signals)
         if self.is_vehicle:
-            return (*r.state_names, *r.output_units)
+            return (*r.state_names, *r.output_units, *(f"power_motor_{c}" for c in r.corners))
         from regensus.mechanics.quarter_car import OUTPUTS, STATES
 
         return (*STATES, *OUTPUTS, "power_motor_w")
@@ -105,7 +105,9 @@ class TimeResponse:
         if not self.is_vehicle:
             return self.outputs
         tail = f"_{name}"
-        return {n[: -len(tail)]: self[n] for n in self.output_names if n.endswith(tail)}
+        out = {"road": self.result.road_m[:, self.corners.index(name)]}
+        out.update({n[: -len(tail)]: self[n] for n in self.output_names if n.endswith(tail)})
+        return out
 
     @property
     def ledger(self) -> dict[str, float]:
