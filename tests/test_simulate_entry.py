@@ -268,3 +268,20 @@ def test_cli_and_design_import_no_engine(path):
     # the engines are imported only by the entry point (regensus.simulation) and the layers below it; the
     # harvester sweep's averaged kernel (simulate_averaged) is that analysis' own kernel, not a choice
     assert not _calls(path), f"{path.relative_to(SRC)} imports an engine: call regensus.simulation.simulate"
+
+
+def test_warnings_of_a_failed_run_are_still_emitted(monkeypatch):
+    from regensus.checks import plausibility
+    from regensus.errors import ResultCheckError
+    from regensus.simulation import engines
+
+    def failing(run):
+        plausibility("first the warning")
+        raise ResultCheckError("then the failure")
+
+    monkeypatch.setitem(engines.RUNNERS, "linear", failing)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always", PlausibilityWarning)
+        with pytest.raises(ResultCheckError, match="then the failure"):
+            rs.simulate(qc(), "sine:2:0.01", 1.0)
+    assert [str(x.message) for x in w] == ["first the warning"]

@@ -154,29 +154,9 @@ def simulate(
     ResultCheckError
         When the run fails its own check.
     """
+    args = locals()
     names = Names(flags)
-    given = {
-        k: v
-        for k, v in {
-            "sample_rate_hz": sample_rate_hz,
-            "x0": x0,
-            "tire_damping_frequency": tire_damping_frequency,
-            "tire_damping": tire_damping,
-            "control": control,
-            "c_min": c_min,
-            "c_max": c_max,
-            "converter": converter,
-            "machine": machine,
-            "fidelity": fidelity,
-            "substeps": substeps,
-            "electrical": electrical,
-            "drive": drive,
-            "tracks": tracks,
-            "rtol": rtol,
-        }.items()
-        if v is not None
-    }
-    assert set(given) <= set(OPTIONS)
+    given = {k: args[k] for k in OPTIONS if args[k] is not None}  # an option is given when it is not None
     if duration_s is None:
         raise SettingsError("duration_s is needed: the run's length [s], > 0")
     check_system(system, drive)
@@ -184,13 +164,16 @@ def simulate(
         system, control=control, fidelity=fidelity, tire_damping=tire_damping, electrical=electrical, drive=drive
     )
     run = Run(engine, system, road, duration_s, given, names, tuple(parameters_set or ()), output_table, progress)
-    with collected_plausibility() as got:
-        try:
-            result, info = RUNNERS[engine.name](run)
-        finally:
-            raised = list(got)
-    for message in raised:  # emitted as well (the CLI's warning lines, the caller's filters)
-        plausibility(message)
+    raised: list[str] = []
+    try:
+        with collected_plausibility() as got:
+            try:
+                result, info = RUNNERS[engine.name](run)
+            finally:
+                raised[:] = got
+    finally:  # emitted as well, a failed run's too (the CLI's warning lines, the caller's filters)
+        for message in raised:
+            plausibility(message)
     label = getattr(system, "label", "") or ""
     corners = tuple(system.corners) if engine.vehicle and hasattr(system, "corners") else ("qc",)
     return TimeResponse(engine.name, result, label, tuple(raised), corners, info)
