@@ -285,3 +285,34 @@ def test_warnings_of_a_failed_run_are_still_emitted(monkeypatch):
         with pytest.raises(ResultCheckError, match="then the failure"):
             rs.simulate(qc(), "sine:2:0.01", 1.0)
     assert [str(x.message) for x in w] == ["first the warning"]
+
+
+def test_vehicle_slots_run_a_plugged_engine(monkeypatch):
+    # the plumbing of the two slots, with the linear vehicle engine standing in for the engines being built
+    from regensus.mechanics.vehicle_time import simulate_vehicle
+    from regensus.parameters.presets import electrical_parameters
+    from regensus.simulation import entry
+
+    seen = {}
+
+    def nonlinear(v, road, duration_s, fs, law=None):
+        seen["law"] = law
+        return simulate_vehicle(v, road, duration_s, fs)
+
+    def chain(v, road, duration_s, control=None, electrical=None):
+        seen["control"] = control
+        return simulate_vehicle(v, road, duration_s)
+
+    monkeypatch.setitem(entry.VEHICLE_ENGINES, "vehicle-nonlinear", nonlinear)
+    monkeypatch.setitem(entry.VEHICLE_ENGINES, "vehicle-chain", chain)
+    direct = rs.simulate(full(), "bump:0.02:1:10", 1.0).summary()
+    r = rs.simulate(full(), "bump:0.02:1:10", 1.0, control="skyhook:2500", c_max=5000.0)
+    assert r.engine == "vehicle-nonlinear" and seen["law"].law == "skyhook" and seen["law"].c_max == 5000.0
+    assert r.summary()["power_motor_mean_w"] == pytest.approx(direct["power_motor_mean_w"], rel=SAME)
+    el = electrical_parameters("li2019_rig")
+    c = rs.simulate(full(), "bump:0.02:1:10", 1.0, control="constant:1000", electrical=el, fidelity="averaged")
+    assert c.engine == "vehicle-chain" and seen["control"] == "constant:1000"
+    with pytest.raises(SettingsError, match="the chain at every corner is the averaged one"):
+        rs.simulate(full(), "bump:0.02:1:10", 1.0, control="constant:1000", electrical=el, fidelity="switched")
+    with pytest.raises(SettingsError, match="x0= is not read by"):
+        rs.simulate(full(), "bump:0.02:1:10", 1.0, x0=np.zeros(14), control="skyhook:2500")

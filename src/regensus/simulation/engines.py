@@ -91,13 +91,13 @@ ENGINES: dict[str, Engine] = {
         Engine("vehicle-linear", frozenset({"sample_rate_hz", "x0", "tracks"}), "the half or full car", vehicle=True),
         Engine(
             "vehicle-nonlinear",
-            frozenset({"sample_rate_hz", "x0", "tracks", "control", "c_min", "c_max", "rtol"}),
+            frozenset({"sample_rate_hz", "tracks", "control", "c_min", "c_max"}),
             "the half or full car with nonlinear elements",
             vehicle=True,
         ),
         Engine(
             "vehicle-chain",
-            frozenset({"tracks", "control", "c_min", "c_max", "fidelity", "electrical", "drive"}),
+            frozenset({"tracks", "control", "fidelity", "electrical"}),
             "the half or full car with the harvesting chain at every corner",
             vehicle=True,
             chain=True,

@@ -524,11 +524,12 @@ def refuse_unread_chain_settings(run: Run, control, kind, el, fidelity, ctl) -> 
 
 
 # ------------------------------------------------------------------------------------------- the vehicle
-def vehicle_refusals(run: Run) -> None:
+def vehicle_refusals(run: Run, chain_options: bool = True) -> None:
     """The quarter car's options a half or full car does not read (its tires have a constant c_t, it has no
-    semi-active converter, no chain without a control)."""
+    semi-active converter, and, with ``chain_options``, no chain without a control)."""
     o = run.o
-    refuse_chain_options(run, law=False)
+    if chain_options:
+        refuse_chain_options(run, law=False)
     if "tire_damping" in run.given or "tire_damping_frequency" in run.given:  # given: at its default too
         raise SettingsError(
             f"{o('tire_damping')} and {o('tire_damping_frequency')} set a quarter car's c_t(f) law: a vehicle "
@@ -564,14 +565,14 @@ def vehicle_road(run: Run):
     return road
 
 
+#: the vehicle engines built on other branches, by slot name (empty: the slots refuse as today); a test may put a
+#: stand-in here, the merged engines are imported in their runners instead (the PLUG lines)
+VEHICLE_ENGINES: dict[str, Any] = {}
+
+
 def vehicle_linear(run: Run):
     """``vehicle-linear``: the half or full car on a road, ledger per corner (theory §9.3)."""
-    from regensus.mechanics.vehicle_time import (
-        require_vehicle_samples,
-        simulate_vehicle,
-        vehicle_road_description,
-        wheelbase_delay,
-    )
+    from regensus.mechanics.vehicle_time import require_vehicle_samples, simulate_vehicle
 
     v = run.system
     vehicle_refusals(run)
@@ -579,11 +580,18 @@ def vehicle_linear(run: Run):
     fs = run.get("sample_rate_hz", 1000.0)
     require_vehicle_samples(v, run.duration_s, fs)  # before anything is allocated
     run.refuse_unread()
-    r = simulate_vehicle(v, road, run.duration_s, fs, x0=run.get("x0"))
-    return r, {"road": vehicle_road_description(road, v.model), "wheelbase_delay_s": wheelbase_delay(v, road)}
+    return simulate_vehicle(v, road, run.duration_s, fs, x0=run.get("x0")), vehicle_info(v, road)
+
+
+def vehicle_info(vehicle, road) -> dict[str, Any]:
+    """What a vehicle response's summary adds: the road as the vehicle runs it and the wheelbase delay [s]."""
+    from regensus.mechanics.vehicle_time import vehicle_road_description, wheelbase_delay
+
+    return {"road": vehicle_road_description(road, vehicle.model), "wheelbase_delay_s": wheelbase_delay(vehicle, road)}
 
 
 def vehicle_chain_refusal(run: Run) -> SettingsError:
+    """Today's refusal of a control (a law or the chain) on a half or full car."""
     o = run.o
     return SettingsError(
         f"the harvesting chain ({o('control')}/{o('drive')}) runs on a quarter-car preset (li2019_rig, li2019_car): "
@@ -592,25 +600,51 @@ def vehicle_chain_refusal(run: Run) -> SettingsError:
 
 
 def vehicle_nonlinear(run: Run):
-    """``vehicle-nonlinear`` (slot): real-damper elements or a law at every corner.
+    """``vehicle-nonlinear`` (slot): real-damper elements and a law at every corner.
 
-    Plug-in point: replace the two refusals below by ``mechanics.vehicle_nonlinear.simulate_vehicle_nonlinear(
-    run.system, road, run.duration_s, fs, law=law, tracks=...)`` (the law from :func:`semiactive_law`)."""
-    if "control" in run.given:  # today: a law on a vehicle is the chain's refusal
+    Plug-in point, one line: replace the ``simulate_vehicle_nonlinear = VEHICLE_ENGINES.get(…)`` line below by
+    ``from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear`` (and the table's ``reads``
+    gains ``x0``/``rtol`` if the engine takes them). Until then the slot raises today's
+    refusals (a law on a vehicle: the chain's; a nonlinear corner: ``VehicleParameters.wheel_rates``')."""
+    simulate_vehicle_nonlinear = VEHICLE_ENGINES.get("vehicle-nonlinear")  # PLUG: replace by the line below
+    # from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
+    v, law = run.system, None
+    if simulate_vehicle_nonlinear is None and "control" in run.given:
         raise vehicle_chain_refusal(run)
-    vehicle_refusals(run)
-    vehicle_road(run)
-    for axle in run.system.params.axles:  # today: the linear vehicle's refusal of a nonlinear corner
-        run.system.params.wheel_rates(axle)
-    raise AssertionError("unreachable: a nonlinear corner raises above")  # pragma: no cover
+    if "control" in run.given:
+        law = semiactive_law(run.get("control"), *run.c_bounds, o=run.o)
+        refuse_chain_options(run, law=True)
+    vehicle_refusals(run, chain_options=law is None)
+    road = vehicle_road(run)
+    if simulate_vehicle_nonlinear is None:
+        for axle in v.params.axles:  # the linear vehicle's refusal of a nonlinear corner (raises)
+            v.params.wheel_rates(axle)
+        raise AssertionError("unreachable: a nonlinear corner raises above")  # pragma: no cover
+    fs = run.get("sample_rate_hz", 1000.0)
+    run.refuse_unread()
+    r = simulate_vehicle_nonlinear(v, road, run.duration_s, fs, law=law)
+    return r, {**vehicle_info(v, road), "law": law}
 
 
 def vehicle_chain(run: Run):
     """``vehicle-chain`` (slot): the averaged chain at every corner.
 
-    Plug-in point: replace the refusal below by ``harvesting.corners_chain.simulate_vehicle_chain(run.system,
-    road, run.duration_s, control=..., electrical=run.get("electrical"), tracks=...)``."""
-    raise vehicle_chain_refusal(run)
+    Plug-in point, one line: replace the ``simulate_vehicle_chain = VEHICLE_ENGINES.get(…)`` line below by
+    ``from regensus.harvesting.corners_chain import simulate_vehicle_chain``. Until then the slot raises today's refusal
+    of a control on a vehicle."""
+    simulate_vehicle_chain = VEHICLE_ENGINES.get("vehicle-chain")  # PLUG: replace by the line below
+    # from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    if simulate_vehicle_chain is None or "drive" in run.given:
+        raise vehicle_chain_refusal(run)
+    o = run.o
+    if run.get("fidelity", "averaged") != "averaged":
+        raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
+    vehicle_refusals(run, chain_options=False)
+    road = vehicle_road(run)
+    run.refuse_unread()
+    v = run.system
+    r = simulate_vehicle_chain(v, road, run.duration_s, control=run.get("control"), electrical=run.get("electrical"))
+    return r, vehicle_info(v, road)
 
 
 RUNNERS.update(

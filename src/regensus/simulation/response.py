@@ -184,7 +184,7 @@ class TimeResponse:
                     {"machine": machine.source, "c_short_circuit_ns_m": machine.c_sc, "c_matched_ns_m": machine.c_match}
                 )
             return data
-        if self.is_vehicle:
+        if self.is_vehicle:  # the vehicle engines' results give summary(), time_s, model and the body's heave
             return {
                 "preset": self.label,
                 "model": r.model,
