@@ -162,6 +162,9 @@ def test_vehicle_gives_simulate_vehicle_and_per_corner_arrays():
     r = rs.simulate(v, road, 2.0)
     d = simulate_vehicle(v, road, 2.0)
     assert r.engine == "vehicle-linear" and r.corners == ("fl", "fr", "rl", "rr")
+    pytest.importorskip("matplotlib")
+    axes = r.plot()
+    assert len(axes) == 3 and len(axes[1].lines) == 4  # a stroke per corner
     s, ds = r.summary(), d.summary()
     for c in r.corners:
         assert s["corners"][c]["power_motor_mean_w"] == pytest.approx(ds["corners"][c]["power_motor_mean_w"], rel=SAME)

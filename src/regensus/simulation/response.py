@@ -136,27 +136,38 @@ class TimeResponse:
         return "harvest" if self.is_chain else "simulation"
 
     def plot(self, axes=None):
-        """Plot the run's main signals on ``axes`` (a column of 3, the chain's 4; new ones when None); returns
-        the axes (None for a vehicle, whose signals are per corner: plot ``self[name]`` yourself)."""
-        if self.is_vehicle:
-            return None
+        """Plot the run's main signals on ``axes`` (new ones when None) and return them: the quarter car's body
+        acceleration, tire deflection and stroke (3 axes), the chain's 4 (:func:`~regensus.plotting.plot_harvest`),
+        a vehicle's heave acceleration and each corner's stroke and tire load (3 axes, a line per corner)."""
         from regensus.plotting import new_figure
 
+        n = 4 if self.is_chain else 3
         if axes is None:
-            _, ax = new_figure(4 if self.is_chain else 3, 1, figsize=(9, 8 if self.is_chain else 6), sharex=True)
+            _, ax = new_figure(n, 1, figsize=(9, 8 if self.is_chain else 6), sharex=True)
             axes = ax[:, 0]
         if self.is_chain:
             from regensus.plotting import plot_harvest
 
             plot_harvest(self.result, axes=axes)
+        elif self.is_vehicle:
+            t = self.time_s
+            axes[0].plot(t, self["heave_acceleration"])
+            axes[0].set_ylabel("heave acceleration [m/s²]")
+            for c in self.corners:
+                axes[1].plot(t, self[f"suspension_stroke_{c}"], label=c)
+                axes[2].plot(t, self[f"tire_load_{c}"], label=c)
+            axes[1].set_ylabel("stroke [m]")
+            axes[2].set_ylabel("tire load [N]")
+            axes[1].legend(loc="upper right")
+            axes[-1].set_xlabel("time [s]")
         else:
             self.result.plot(axes=axes)
         return axes
 
     def figure(self):
-        """A new figure of :meth:`plot` (what the CLI saves with ``--output``), or None for a vehicle."""
-        axes = self.plot()
-        return None if axes is None else axes[0].figure
+        """A new figure of :meth:`plot`: what the CLI saves with ``--output`` (None for a vehicle, whose run writes
+        its time series only)."""
+        return None if self.is_vehicle else self.plot()[0].figure
 
     @property
     def title(self) -> str:
