@@ -333,3 +333,100 @@ def test_api_keywords(kwargs, message):
     with pytest.raises((SettingsError, ParameterError)) as e:
         rs.simulate(car, "sine:2:0.01", 1.0, **kwargs)
     assert message in str(e.value) and "\n" not in str(e.value)
+
+
+def _law(spec="skyhook:2500"):
+    from regensus.mechanics.control_laws import parse_law
+
+    return parse_law(spec, 0.0, 1e4)
+
+
+def _el():
+    from regensus.parameters.presets import electrical_parameters
+
+    return electrical_parameters("li2019_rig")
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (
+            lambda: rs.simulate(rs.QuarterCar.from_preset("li2019_car"), "sine:2:0.01", 1.0, control=_law(), c_max=5e3),
+            "the DampingLaw given carries its own",
+        ),
+        (
+            lambda: rs.simulate(
+                rs.QuarterCar.from_preset("li2019_car"), "sine:2:0.01", 1.0, control=_law(), converter="bidirectional"
+            ),
+            "the DampingLaw given carries its own",
+        ),
+        (
+            lambda: rs.simulate(
+                rs.QuarterCar.from_preset("li2019_rig"),
+                "sine:3:0.008",
+                1.0,
+                control=__import__("regensus.harvesting.references", fromlist=["x"]).ConstantDamping(1e3),
+                electrical=_el(),
+                c_min=10.0,
+            ),
+            "reference sets the reference itself",
+        ),
+        (
+            lambda: rs.simulate(
+                rs.QuarterCar.from_preset("li2019_rig"),
+                "sine:3:0.008",
+                1.0,
+                control="constant:1000",
+                electrical="not a chain",
+            ),
+            "electrical must be ElectricalParameters",
+        ),
+        (
+            lambda: rs.simulate(
+                rs.QuarterCar.from_preset("li2019_rig"),
+                "sine:3:0.008",
+                1.0,
+                control="constant:1000",
+                electrical=_el(),
+                machine=object(),
+            ),
+            "machine= is not read by the harvesting chain",
+        ),
+        (
+            lambda: rs.simulate(
+                rs.Vehicle.from_preset("generic_sedan_emd"), rs.roads.Sine(0.01, 2.0), 1.0, tracks="independent"
+            ),
+            "tracks= sets the coherence of a road given as a string",
+        ),
+        (lambda: rs.simulate(rs.Vehicle.from_preset("generic_sedan_emd"), "sine:2:0.01", 1.0, x0=[0.0]), "x0"),
+        (lambda: rs.simulate(None, None, 1.0), "must be a QuarterCar or a Vehicle"),
+        (
+            lambda: rs.simulate(
+                rs.QuarterCar.from_preset("li2019_car"), "sine:2:0.01", 1.0, rtol=1e-6, control="skyhook:2500"
+            ),
+            None,
+        ),  # the semi-active car reads rtol: runs
+    ],
+)
+def test_api_objects(call, message):
+    if message is None:
+        assert call().engine == "semi-active"
+        return
+    with pytest.raises((SettingsError, ParameterError)) as e:
+        call()
+    assert message in str(e.value) and "\n" not in str(e.value)
+
+
+def test_api_law_object_runs_the_chain_with_its_own_bounds():
+    r = rs.simulate(
+        rs.QuarterCar.from_preset("li2019_rig"),
+        "sine:3:0.008",
+        2.0,
+        control=_law("add:3000"),
+        electrical=_el(),
+        fidelity="averaged",
+    )
+    from regensus.harvesting.guards import AVERAGED_LEDGER_BOUND
+
+    # the run's window needs 8.7 s to settle (its summary is refused before): its ledger closes regardless
+    assert r.engine == "chain-averaged" and r.energy_relative_residual < AVERAGED_LEDGER_BOUND

@@ -287,6 +287,25 @@ def tire_network_band(run: Run, car, law) -> tuple[float, float] | None:
     return lo, hi
 
 
+def run_law(run: Run):
+    """The damping law of ``run``'s ``control`` (:func:`semiactive_law`); a
+    :class:`~regensus.mechanics.control_laws.DampingLaw` given as it is carries its own bounds, converter and
+    machine, so ``c_min``/``c_max``/``converter``/``machine`` beside it are refused."""
+    from regensus.mechanics.control_laws import DampingLaw
+
+    control = run.get("control")
+    if isinstance(control, DampingLaw):
+        for key in ("c_min", "c_max", "converter", "machine"):
+            if key in run.given:
+                raise SettingsError(
+                    f"{run.o(key)} sets a law given as a string, and the DampingLaw given carries its own (c_min, "
+                    f"c_max, bidirectional): drop {run.o(key)}"
+                )
+        return control
+    lo, hi = run.c_bounds
+    return semiactive_law(control, lo, hi, run.get("machine"), run.get("converter", "passive"), run.o)
+
+
 def semiactive_law(control, c_min: float, c_max: float, machine=None, converter: str = "passive", o=None):
     """The :class:`~regensus.mechanics.control_laws.DampingLaw` of ``control`` within ``c_min``/``c_max``
     [N·s/m] (``max-harvest``: ``machine``'s matched damping; ``converter="bidirectional"``: ``c_min`` may be
@@ -352,8 +371,7 @@ def quarter_car(run: Run):
     o, car = run.o, run.system
     law = None
     if run.engine.name == "semi-active":
-        lo, hi = run.c_bounds
-        law = semiactive_law(run.get("control"), lo, hi, run.get("machine"), run.get("converter", "passive"), o)
+        law = run_law(run)
     else:
         refuse_converter(run)
     refuse_chain_options(run, law=law is not None)
@@ -483,7 +501,7 @@ def chain(run: Run):
                 f"{o('control')} sets the EM damping by its law through the chain: drop {o('set')}c_e=… (or drop "
                 f"{o('control')})"
             )
-        ctl = law_control(semiactive_law(control, *run.c_bounds, o=o))
+        ctl = law_control(run_law(run))
     elif ctl is None:
         ctl = control  # a reference object of the API
     run.refuse_unread()
@@ -612,7 +630,7 @@ def vehicle_nonlinear(run: Run):
     if simulate_vehicle_nonlinear is None and "control" in run.given:
         raise vehicle_chain_refusal(run)
     if "control" in run.given:
-        law = semiactive_law(run.get("control"), *run.c_bounds, o=run.o)
+        law = run_law(run)
         refuse_chain_options(run, law=True)
     vehicle_refusals(run, chain_options=law is None)
     road = vehicle_road(run)
