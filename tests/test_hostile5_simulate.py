@@ -155,6 +155,24 @@ REFUSED = [
     (["--road", "", *QC], "road spec must be a non-empty string"),
     (["--road", "sine:3", *QC], "has 1 field(s) after 'sine'"),
     (["--road", "csv:/nonexistent-regensus.csv:10", *QC], "it does not exist"),
+    (["--duration", "1e-3"], "the run must have at least 3 samples"),
+    (["--road", "crg:/nonexistent.crg:10", *QC], "an OpenCRG road has two tracks"),
+    (["--road", "crg:/nonexistent.crg:10", *CAR], "does not exist"),
+    (["--tracks", "", *CAR], "tracks must be one of isotropic, identical, independent, got ''"),
+    (["--model", "", *CAR], "--model must be full or half, got ''"),
+    (
+        ["--set", "c_t=law", "--set", "c_t_alpha=1", "--set", "c_t_beta=0.5", "--tire-damping", "network", *QC],
+        "c_t_beta = 0.5 is outside",
+    ),
+    (["--preset", "li2019_rig", "--drive", "constant-speed:100", "--duration", "1e6"], "PWM periods, more than"),
+    (
+        ["--preset", "li2019_rig", "--drive", "constant-speed:100", "--fidelity", "averaged", "--duration", "1e9"],
+        "averaged steps of",
+    ),
+    (["--control", "piecewise:0:100,0.5:2000", "--c-min", "5", *RIG], "piecewise sets the reference itself"),
+    (["--control", "constant:1000", "--set", "K_e=-1", *RIG], "K_e = -1.0 is invalid"),
+    (["--control", "constant:1000", "--set", "lead=0", *RIG], "lead = 0.0 is invalid"),
+    (["--control", "constant:1000", "--converter", "bidirectional", "--c-min", "-10", *QC], "constant holds c = 1000"),
 ]
 
 #: (arguments, substring) for exit 3: a run whose averaging window is not in steady state after 1 s
@@ -430,3 +448,14 @@ def test_api_law_object_runs_the_chain_with_its_own_bounds():
 
     # the run's window needs 8.7 s to settle (its summary is refused before): its ledger closes regardless
     assert r.engine == "chain-averaged" and r.energy_relative_residual < AVERAGED_LEDGER_BOUND
+
+
+def test_stepped_road_on_the_full_car_closes_its_ledger():
+    d = _json("--road", "stepped", *CAR)
+    assert "in phase" in d["road"] and d["energy_relative_residual"] < 1e-6  # vehicle_time's ledger bound
+
+
+def test_semiactive_on_a_tire_law_preset_freezes_it():
+    d = _json("--preset", "wang_hybrid", "--control", "skyhook:2500", "--tire-damping-frequency", "3", *QC)
+    expected = rs.QuarterCar.from_preset("wang_hybrid").tire_damping(3.0)  # oracle: the law at 3 Hz
+    assert d["c_t_used_ns_per_m"] == pytest.approx(expected, rel=1e-12) and d["energy_relative_residual"] < 1e-6
