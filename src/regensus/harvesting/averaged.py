@@ -86,7 +86,24 @@ def law_vector(law, n_update: int = 1) -> np.ndarray:
 
 @numba.njit(cache=True, fastmath=True)
 def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
-    """Averaged derivatives (``dy[AvState.v_out]`` unused: v_o is advanced exactly) and powers ``pw``.
+    """Averaged derivatives (``dy[AvState.v_out]`` unused: v_o is advanced exactly) and powers ``pw`` of the
+    quarter car with its chain: :func:`chain_rates` at the stroke's rotor speed, then the screw and the quarter
+    car (:func:`~regensus.harvesting.switched.mechanics`)."""
+    if P[Param.dyno] > 0.5:
+        omega = P[Param.omega_dyno]
+    else:
+        omega = P[Param.G] * (y[AvState.v_u] - y[AvState.v_s])
+    torque, p_gen = chain_rates(P, y, omega, duty, dy, pw, ccm)
+    sw.mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, AvState.theta_m)
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def chain_rates(P, y, omega, duty, dy, pw, ccm):
+    """The chain's averaged rates at rotor speed ``omega`` [rad/s]: the electrical slots of ``dy`` (``I_dc``,
+    ``v_dc``, ``i_L``; ``v_out``, ``q_store`` 0: advanced exactly) and the electrical :class:`Power` channels;
+    returns ``(T_act, P_M)``, which the screw turns into the force on the stroke
+    (:func:`~regensus.harvesting.switched.screw_force`). Shared by the quarter car (:func:`_avg_rates`) and the
+    vehicle's corners (:mod:`~regensus.harvesting.corners_chain`).
 
     The converter idles at zero duty or DC-link voltage, except that an inductor current left from a CCM
     step (``ccm``: the last step was in CCM, so ``ī`` is a current the inductor holds) decays through the
@@ -96,14 +113,6 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
     a DCM step ``ī`` is the period mean of a current that returns to zero every period, so nothing is left
     to drain and the idle branch applies.
     """
-    dyno = P[Param.dyno] > 0.5
-    G = P[Param.G]
-    if dyno:
-        omega = P[Param.omega_dyno]
-        v_rel = 0.0
-    else:
-        v_rel = y[AvState.v_u] - y[AvState.v_s]
-        omega = G * v_rel
     aw = abs(omega)
     npp = P[Param.p]
     kr = _K_R * P[Param.K_e]
@@ -173,7 +182,6 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
     dy[AvState.i_L] = dIL
     dy[AvState.v_out] = 0.0
     dy[AvState.q_store] = 0.0
-    sw.mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, AvState.theta_m)
     pw[Power.generator] = p_gen
     pw[Power.copper] = p_cu
     pw[Power.rectifier_diodes] = p_dio
@@ -185,6 +193,7 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
     pw[Power.dcm] = dcm
     pw[Power.i_pk] = ipk
     pw[Power.i_dcm] = i_dcm if dcm > 0.0 else -1.0
+    return torque, p_gen
 
 
 @numba.njit(cache=True, inline="always")
@@ -217,6 +226,147 @@ def peak_limit_duty(P, iL, vdc):
     return d if d > MIN_LIMIT_DUTY else MIN_LIMIT_DUTY
 
 
+@numba.njit(cache=True, inline="always")
+def law_reference(law, code, n_update, v_s, v_u):
+    """The damping [N·s/m] a law vector (:func:`law_vector`) holds this step: its law evaluated every ``n_update``
+    steps on the last completed step's motion (held between), then this step's start ``v_s``, ``v_u`` [m/s]
+    kept for the next evaluation (its ``a_s`` is set after the step)."""
+    k = int(law[LAW_STEP])
+    if k % n_update == 0:
+        law[LAW_C_NOW] = law_damping(
+            code,
+            law[LAW_G1],
+            law[LAW_G2],
+            law[LAW_C_MIN],
+            law[LAW_C_MAX],
+            law[LAW_V_S],
+            law[LAW_V_U],
+            law[LAW_A_S],
+        )
+    law[LAW_STEP] = k + 1
+    law[LAW_V_S] = v_s
+    law[LAW_V_U] = v_u
+    return law[LAW_C_NOW]
+
+
+@numba.njit(cache=True, inline="always")
+def controller_step(P, y, ctrl, omega, c_now, t_meas, h, limits, lim):
+    """The damping controller once per step on the averaged torque ``t_meas`` of the previous step: the torque
+    reference ``ω c / G²`` (after the limits when ``limits``, their flags in ``lim``) and the duty, the
+    cycle-by-cycle current limit as :func:`peak_limit_duty`. Returns ``(duty, T_ref)``."""
+    G = P[Param.G]
+    t_ref = omega * c_now / (G * G)
+    if limits:
+        t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
+            P, t_ref, omega, y[AvState.v_out]
+        )
+    duty, ctrl[AvCtrl.integrator], ctrl[AvCtrl.v_filt], vflag, sflag = sw.damping_controller(
+        P,
+        t_ref,
+        t_meas,
+        y[AvState.v_dc],
+        y[AvState.v_out],
+        y[AvState.i_L],
+        y[AvState.q_store],
+        ctrl[AvCtrl.integrator],
+        ctrl[AvCtrl.v_filt],
+        h,
+        ctrl[AvCtrl.current_limited],
+        _K_R * P[Param.K_e],  # the 6-pulse average: no ripple terms (sw.six_pulse_feedforward)
+        0.0,
+        0.0,
+    )
+    if limits:
+        lim[LimRec.voltage_limited] = vflag
+        lim[LimRec.soc_limited] = sflag
+        lim[LimRec.current_limited] = 0.0
+        ctrl[AvCtrl.current_limited] = 0.0
+        if P[Param.I_max] > 0.0 and duty > 0.0:
+            d_cap = peak_limit_duty(P, y[AvState.i_L], y[AvState.v_dc])
+            if d_cap < duty:
+                duty = d_cap
+                lim[LimRec.current_limited] = 1.0
+                ctrl[AvCtrl.current_limited] = 1.0
+    return duty, t_ref
+
+
+@numba.njit(cache=True, inline="always")
+def half_step(y, dy, ym, h):
+    """``ym = y + h/2 dy``, the rectifier's and the inductor's currents kept >= 0 (the midpoint state)."""
+    for i in range(N_AV_STATE):
+        ym[i] = y[i] + 0.5 * h * dy[i]
+    if ym[AvState.I_dc] < 0.0:
+        ym[AvState.I_dc] = 0.0
+    if ym[AvState.i_L] < 0.0:
+        ym[AvState.i_L] = 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def full_step(P, y, dy2, pw, h, e_store, f_store):
+    """``y += h dy2`` (midpoint rates), the currents kept >= 0, the DCM inductor current algebraic, and the store
+    stepped exactly (:func:`_store_step`); writes the store's power channels and returns the mean ``i_bat`` [A]."""
+    for i in range(N_AV_STATE):
+        y[i] += h * dy2[i]
+    if y[AvState.I_dc] < 0.0:
+        y[AvState.I_dc] = 0.0
+    if pw[Power.i_dcm] >= 0.0:
+        y[AvState.i_L] = pw[Power.i_dcm]  # DCM: algebraic inductor current
+    if y[AvState.i_L] < 0.0:
+        y[AvState.i_L] = 0.0
+    vo_new, i_bat, voc = _store_step(P, y[AvState.v_out], pw[Power.i_diode], y[AvState.q_store], e_store, f_store)
+    y[AvState.v_out] = vo_new
+    y[AvState.q_store] += i_bat * h
+    pw[Power.store_resistance] = P[Param.R_bat] * i_bat * i_bat
+    pw[Power.store] = voc * i_bat
+    pw[Power.p_out] = (voc + P[Param.R_bat] * i_bat) * i_bat
+    return i_bat
+
+
+@numba.njit(cache=True, inline="always")
+def accumulate(E, acc, pw, ym, i_bat, h):
+    """The step's ledger terms into ``E`` (no load resistor here: the last term) and its record sums into ``acc``
+    (:class:`~regensus.harvesting.layout.RowSum`; the stroke and its rate from the midpoint state ``ym``)."""
+    for k in range(Ledger.load_resistor):
+        E[k] += pw[k] * h
+    acc[RowSum.p_gen] += pw[Power.generator]
+    acc[RowSum.p_out] += pw[Power.p_out]
+    acc[RowSum.i_L_mean] += ym[AvState.i_L]
+    acc[RowSum.force_em] += pw[Power.force_em]
+    acc[RowSum.v_rel] += ym[AvState.v_u] - ym[AvState.v_s]
+    acc[RowSum.torque_act] += pw[Power.torque_act]
+    acc[RowSum.a_s] += pw[Power.a_s]
+    acc[RowSum.i_bat] += i_bat
+    acc[RowSum.dcm] += pw[Power.dcm]
+    acc[RowSum.stroke] += ym[AvState.x_u] - ym[AvState.x_s]
+    acc[RowSum.a_rel] += pw[Power.a_rel]
+    acc[RowSum.i_pk] += pw[Power.i_pk]
+    acc[RowSum.v_dc_mean] += ym[AvState.v_dc]
+    acc[RowSum.force_fric] += pw[Power.force_fric]
+
+
+@numba.njit(cache=True, inline="always")
+def close_row(r, acc, inv):
+    """A record row's means from its sums ``acc`` over its steps (``inv``: 1 / their number)."""
+    r[Rec.p_gen] = acc[RowSum.p_gen] * inv
+    r[Rec.p_out] = acc[RowSum.p_out] * inv
+    r[Rec.i_L_mean] = acc[RowSum.i_L_mean] * inv
+    dcm = acc[RowSum.dcm] * inv > 0.5
+    # ripple from the averaged operating point: CCM ī ± ΔI/2 (ΔI = v_dc d T_pwm / L_f), DCM i_pk and 0
+    ripple = acc[RowSum.i_pk] * inv
+    r[Rec.i_L_max] = ripple if dcm else r[Rec.i_L_mean] + 0.5 * ripple
+    r[Rec.i_L_min] = 0.0 if dcm else r[Rec.i_L_mean] - 0.5 * ripple
+    r[Rec.dcm] = 1.0 if dcm else 0.0
+    r[Rec.force_em] = acc[RowSum.force_em] * inv
+    r[Rec.v_rel] = acc[RowSum.v_rel] * inv
+    r[Rec.i_bat] = acc[RowSum.i_bat] * inv
+    r[Rec.torque_act] = acc[RowSum.torque_act] * inv
+    r[Rec.a_s] = acc[RowSum.a_s] * inv
+    r[Rec.stroke] = acc[RowSum.stroke] * inv
+    r[Rec.a_rel] = acc[RowSum.a_rel] * inv
+    r[Rec.v_dc_mean] = acc[RowSum.v_dc_mean] * inv
+    r[Rec.force_fric] = acc[RowSum.force_fric] * inv
+
+
 @numba.njit(cache=True, fastmath=True)
 def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, law):
     """Advance ``n_steps`` midpoint steps of ``h`` [s] (the controller runs once per step).
@@ -229,6 +379,8 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
     per ``rec_every`` steps: states at the row's start, means over its steps; with a limit set
     (:func:`~regensus.harvesting.switched.has_limits`) one row of ``lrec``
     (:class:`~regensus.harvesting.layout.LimRec`, the fraction of the row's steps each limit acted) too.
+    The step's pieces (:func:`law_reference`, :func:`controller_step`, :func:`half_step`, :func:`full_step`,
+    :func:`accumulate`, :func:`close_row`) are the vehicle's corners' too.
     """
     G = P[Param.G]
     dy = np.zeros(N_AV_STATE)
@@ -257,56 +409,10 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
         # controller on the averaged torque of the previous step
         t_meas = ctrl[AvCtrl.t_meas]
         if law is not None:  # the law on the last completed step's motion, every n_update steps (held between)
-            k = int(law[LAW_STEP])
-            if k % n_update == 0:
-                law[LAW_C_NOW] = law_damping(
-                    code,
-                    law[LAW_G1],
-                    law[LAW_G2],
-                    law[LAW_C_MIN],
-                    law[LAW_C_MAX],
-                    law[LAW_V_S],
-                    law[LAW_V_U],
-                    law[LAW_A_S],
-                )
-            law[LAW_STEP] = k + 1
-            law[LAW_V_S] = y[AvState.v_s]
-            law[LAW_V_U] = y[AvState.v_u]
-            c_now = law[LAW_C_NOW]
+            c_now = law_reference(law, code, n_update, y[AvState.v_s], y[AvState.v_u])
         else:
             c_now = c_ref[kp]
-        t_ref = omega * c_now / (G * G)
-        if limits:
-            t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
-                P, t_ref, omega, y[AvState.v_out]
-            )
-        duty, ctrl[AvCtrl.integrator], ctrl[AvCtrl.v_filt], vflag, sflag = sw.damping_controller(
-            P,
-            t_ref,
-            t_meas,
-            y[AvState.v_dc],
-            y[AvState.v_out],
-            y[AvState.i_L],
-            y[AvState.q_store],
-            ctrl[AvCtrl.integrator],
-            ctrl[AvCtrl.v_filt],
-            h,
-            ctrl[AvCtrl.current_limited],
-            _K_R * P[Param.K_e],  # the 6-pulse average: no ripple terms (sw.six_pulse_feedforward)
-            0.0,
-            0.0,
-        )
-        if limits:
-            lim[LimRec.voltage_limited] = vflag
-            lim[LimRec.soc_limited] = sflag
-            lim[LimRec.current_limited] = 0.0
-            ctrl[AvCtrl.current_limited] = 0.0
-            if P[Param.I_max] > 0.0 and duty > 0.0:
-                d_cap = peak_limit_duty(P, y[AvState.i_L], y[AvState.v_dc])
-                if d_cap < duty:
-                    duty = d_cap
-                    lim[LimRec.current_limited] = 1.0
-                    ctrl[AvCtrl.current_limited] = 1.0
+        duty, t_ref = controller_step(P, y, ctrl, omega, c_now, t_meas, h, limits, lim)
         if kp % rec_every == 0:
             row += 1
             sw.record_start(
@@ -328,73 +434,21 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
         slope = (g[kp + 1] - g[kp]) / h
         ccm = pw[Power.dcm] < 0.5  # the last step's mode (pw holds its midpoint channels)
         _avg_rates(P, y, t, g[kp], slope, t, duty, dy, pw, ccm)
-        for i in range(N_AV_STATE):
-            ym[i] = y[i] + 0.5 * h * dy[i]
-        if ym[AvState.I_dc] < 0.0:
-            ym[AvState.I_dc] = 0.0
-        if ym[AvState.i_L] < 0.0:
-            ym[AvState.i_L] = 0.0
+        half_step(y, dy, ym, h)
         _avg_rates(P, ym, t + 0.5 * h, g[kp], slope, t, duty, dy2, pw, ccm)
-        for i in range(N_AV_STATE):
-            y[i] += h * dy2[i]
-        if y[AvState.I_dc] < 0.0:
-            y[AvState.I_dc] = 0.0
-        if pw[Power.i_dcm] >= 0.0:
-            y[AvState.i_L] = pw[Power.i_dcm]  # DCM: algebraic inductor current
-        if y[AvState.i_L] < 0.0:
-            y[AvState.i_L] = 0.0
-        vo_new, i_bat, voc = _store_step(P, y[AvState.v_out], pw[Power.i_diode], y[AvState.q_store], e_store, f_store)
-        y[AvState.v_out] = vo_new
-        y[AvState.q_store] += i_bat * h
-        pw[Power.store_resistance] = P[Param.R_bat] * i_bat * i_bat
-        pw[Power.store] = voc * i_bat
-        pw[Power.p_out] = (voc + P[Param.R_bat] * i_bat) * i_bat
-        # the ledger terms' rates are the first power channels; no load resistor here (the last term)
-        for k in range(Ledger.load_resistor):
-            E[k] += pw[k] * h
+        i_bat = full_step(P, y, dy2, pw, h, e_store, f_store)
         ctrl[AvCtrl.t_meas] = pw[Power.torque_act]
         ctrl[AvCtrl.dcm] = pw[Power.dcm]
         if law is not None:
             law[LAW_A_S] = pw[Power.a_s]
-        acc[RowSum.p_gen] += pw[Power.generator]
-        acc[RowSum.p_out] += pw[Power.p_out]
-        acc[RowSum.i_L_mean] += ym[AvState.i_L]
-        acc[RowSum.force_em] += pw[Power.force_em]
-        acc[RowSum.v_rel] += ym[AvState.v_u] - ym[AvState.v_s]
-        acc[RowSum.torque_act] += pw[Power.torque_act]
-        acc[RowSum.a_s] += pw[Power.a_s]
-        acc[RowSum.i_bat] += i_bat
-        acc[RowSum.dcm] += pw[Power.dcm]
-        acc[RowSum.stroke] += ym[AvState.x_u] - ym[AvState.x_s]
-        acc[RowSum.a_rel] += pw[Power.a_rel]
-        acc[RowSum.i_pk] += pw[Power.i_pk]
-        acc[RowSum.v_dc_mean] += ym[AvState.v_dc]
-        acc[RowSum.force_fric] += pw[Power.force_fric]
+        accumulate(E, acc, pw, ym, i_bat, h)
         if limits:
             for k in range(N_LIM):
                 lim_acc[k] += lim[k]
         t += h
         if kp % rec_every == rec_every - 1 or kp == n_steps - 1:
-            r = rec[row]
             inv = 1.0 / (kp % rec_every + 1)
-            r[Rec.p_gen] = acc[RowSum.p_gen] * inv
-            r[Rec.p_out] = acc[RowSum.p_out] * inv
-            r[Rec.i_L_mean] = acc[RowSum.i_L_mean] * inv
-            dcm = acc[RowSum.dcm] * inv > 0.5
-            # ripple from the averaged operating point: CCM ī ± ΔI/2 (ΔI = v_dc d T_pwm / L_f), DCM i_pk and 0
-            ripple = acc[RowSum.i_pk] * inv
-            r[Rec.i_L_max] = ripple if dcm else r[Rec.i_L_mean] + 0.5 * ripple
-            r[Rec.i_L_min] = 0.0 if dcm else r[Rec.i_L_mean] - 0.5 * ripple
-            r[Rec.dcm] = 1.0 if dcm else 0.0
-            r[Rec.force_em] = acc[RowSum.force_em] * inv
-            r[Rec.v_rel] = acc[RowSum.v_rel] * inv
-            r[Rec.i_bat] = acc[RowSum.i_bat] * inv
-            r[Rec.torque_act] = acc[RowSum.torque_act] * inv
-            r[Rec.a_s] = acc[RowSum.a_s] * inv
-            r[Rec.stroke] = acc[RowSum.stroke] * inv
-            r[Rec.a_rel] = acc[RowSum.a_rel] * inv
-            r[Rec.v_dc_mean] = acc[RowSum.v_dc_mean] * inv
-            r[Rec.force_fric] = acc[RowSum.force_fric] * inv
+            close_row(rec[row], acc, inv)
             if limits:
                 for k in range(N_LIM):
                     lrec[row, k] = lim_acc[k] * inv

@@ -741,13 +741,14 @@ def _self_check(
     period: float | None,
     duration: float,
     random_road: bool = False,
+    where: str = "",
 ) -> HarvestResult:
     """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
 
     ``step``: midpoint steps per switch state (switched) or the step [s] (averaged); ``row_dt``: the
-    record's row spacing [s].
+    record's row spacing [s]; ``where``: the run's place in its messages (a vehicle's corner, " at corner fl").
     """
-    what = f"harvesting chain ({fidelity}, {duration:.4g} s)"
+    what = f"harvesting chain{where} ({fidelity}, {duration:.4g} s)"
     if lrec.shape[0] == rec.shape[0] and has_limits(el):
         r.signals.update({c.name: lrec[:, c] for c in LimRec})
     _store_signals(r, el)

@@ -423,7 +423,7 @@ FINGERPRINT = zlib.crc32(repr([(c.__name__, [(m.name, int(m)) for m in c]) for c
 _checked: set[str] = set()
 
 
-def drop_stale_kernels(namespace: dict, probe) -> bool:
+def drop_stale_kernels(namespace: dict, probe, fingerprint: int | None = None) -> bool:
     """Discard a kernel module's on-disk numba cache if it may hold kernels compiled against
     other layouts; done once per process and module (the kernels' callers run it first).
 
@@ -434,18 +434,20 @@ def drop_stale_kernels(namespace: dict, probe) -> bool:
     fingerprint, it vouches for the kernels cached with it; otherwise (another
     fingerprint, or compiled afresh: no cache entry to vouch with) every dispatcher
     defined in ``namespace`` (the module's ``globals()``) has its cache emptied
-    (``Dispatcher.recompile``) and compiles on its next call. Returns True if it did.
+    (``Dispatcher.recompile``) and compiles on its next call. Returns True if it did. ``fingerprint``: the one
+    the probe returns when not :data:`FINGERPRINT` (a module that also inlines another kernel module's pieces).
     """
     module = namespace["__name__"]
     if module in _checked:
         return False
     _checked.add(module)
-    if probe() == FINGERPRINT and not probe.stats.cache_misses:
+    expected = FINGERPRINT if fingerprint is None else fingerprint
+    if probe() == expected and not probe.stats.cache_misses:
         return False
     for obj in list(namespace.values()):
         if isinstance(obj, Dispatcher) and obj.py_func.__module__ == module and obj is not probe:
             obj.recompile()
-    if probe() != FINGERPRINT:
+    if probe() != expected:
         probe.recompile()
     return True
 

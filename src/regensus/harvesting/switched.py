@@ -345,18 +345,12 @@ def has_limits(P):
 
 
 @numba.njit(cache=True, inline="always")
-def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
-    """Ball screw and quarter car, shared by the switched and averaged kernels (theory §1.1, §3.4).
+def screw_force(P, torque, p_gen):
+    """The chain's force on the stroke (theory §1.1, §3.4): the ball screw turns the motor torque ``T_act`` into
+    ``Q = (2π/l) T_act / η`` on the wheel (``−Q`` on the body) while harvesting (``× η`` when motoring).
 
-    The screw turns the motor torque ``T_act`` into the force ``Q = (2π/l) T_act / η`` on the
-    wheel (``−Q`` on the body) while harvesting (``× η`` when motoring). Both kernels' states
-    begin with the :class:`~regensus.harvesting.layout.Mech` slots; writes their rates,
-    ``dy[i_theta] = ω`` and the :class:`~regensus.harvesting.layout.Power` channels road_work,
-    screw_loss, damper_cs, tire_ct, friction, force_em, force_fric, a_s and a_rel.
-
-    The damper mechanism's friction ``F_f = F_c tanh(v_rel/v_ε) + c_fric v_rel`` (the law of
-    :func:`regensus.mechanics.nonlinear.damper_force`) acts on the body (``−F_f`` on the wheel) beside
-    the passive damper; its loss ``F_f v_rel`` is the ledger's ``friction`` row (theory §10).
+    Returns ``(Q, p_screw)``: the force [N] at the damper and the screw's loss [W]. Shared by the quarter car
+    (:func:`mechanics`) and the vehicle's corners (:mod:`~regensus.harvesting.corners_chain`).
     """
     G = P[Param.G]
     eta = P[Param.eta_screw]
@@ -366,6 +360,36 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
     else:
         Qf = G * torque * eta
         p_screw = -p_gen * (1.0 - eta)
+    return Qf, p_screw
+
+
+@numba.njit(cache=True, inline="always")
+def mechanism_friction(P, v_rel):
+    """The damper mechanism's friction ``F_f = F_c tanh(v_rel/v_ε) + c_fric v_rel`` [N] at the damper (the law of
+    :func:`regensus.mechanics.nonlinear.damper_force`, theory §10), on the body (``−F_f`` on the wheel)."""
+    return P[Param.F_c] * math.tanh(v_rel * P[Param.inv_v_eps]) + P[Param.c_fric] * v_rel
+
+
+@numba.njit(cache=True, inline="always")
+def has_friction(P):
+    """Whether the damper mechanism has friction (a run without it skips :func:`mechanism_friction`)."""
+    return P[Param.F_c] > 0.0 or P[Param.c_fric] > 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
+    """Ball screw and quarter car, shared by the switched and averaged kernels (theory §1.1, §3.4).
+
+    The screw's force on the stroke is :func:`screw_force`, the mechanism's friction :func:`mechanism_friction`
+    (the vehicle's corners call the same two). Both kernels' states
+    begin with the :class:`~regensus.harvesting.layout.Mech` slots; writes their rates,
+    ``dy[i_theta] = ω`` and the :class:`~regensus.harvesting.layout.Power` channels road_work,
+    screw_loss, damper_cs, tire_ct, friction, force_em, force_fric, a_s and a_rel.
+
+    The damper mechanism's friction acts on the body (``−F_f`` on the wheel) beside
+    the passive damper; its loss ``F_f v_rel`` is the ledger's ``friction`` row (theory §10).
+    """
+    Qf, p_screw = screw_force(P, torque, p_gen)
     dy[i_theta] = omega
     f_fric = 0.0
     p_fric = 0.0
@@ -386,10 +410,9 @@ def mechanics(P, y, t, g0, slope, t0, torque, p_gen, omega, dy, pw, i_theta):
         f_s = P[Param.k_s] * rel + cs * v_rel - Qf
         f_tire = P[Param.k_t] * (xg - y[Mech.x_u]) + ct * (slope - y[Mech.v_u])
         f_u = -P[Param.k_s] * rel - cs * v_rel + Qf + f_tire
-        if P[Param.F_c] > 0.0 or P[Param.c_fric] > 0.0:
-            # the damper mechanism's friction between body and wheel (theory §10): apart, so that a run without
-            # it computes exactly as before
-            f_fric = P[Param.F_c] * math.tanh(v_rel * P[Param.inv_v_eps]) + P[Param.c_fric] * v_rel
+        if has_friction(P):
+            # apart, so that a run without it computes exactly as before
+            f_fric = mechanism_friction(P, v_rel)
             f_s += f_fric
             f_u -= f_fric
             p_fric = f_fric * v_rel

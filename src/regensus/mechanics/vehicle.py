@@ -31,6 +31,7 @@ import numpy as np
 
 from regensus.checks import require_finite
 from regensus.errors import ParameterError, SettingsError
+from regensus.parameters.presets import load_preset as _load_preset
 from regensus.parameters.presets import vehicle_parameters as _preset_vehicle_parameters
 from regensus.parameters.vehicle import VehicleParameters
 
@@ -70,6 +71,9 @@ class Vehicle:
         The 7-DOF full car, or the 4-DOF half car (pitch plane) of the same vehicle.
     label : str, default ""
         Name carried by the results.
+    electrical : ElectricalParameters, optional
+        The harvesting chain at every corner (a preset's ``[electrical]`` table, e.g. ``generic_sedan_chain``),
+        read by :func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain`; None: no chain.
 
     References
     ----------
@@ -79,6 +83,7 @@ class Vehicle:
     params: Any
     model: Model = "full"
     label: str = ""
+    electrical: Any = None
 
     def __post_init__(self):
         if not isinstance(self.params, VehicleParameters):
@@ -90,6 +95,12 @@ class Vehicle:
             raise SettingsError(f"model must be 'full' or 'half', got {self.model!r}")
         if not isinstance(self.label, str):
             raise ParameterError(f"Vehicle label must be a string, got {type(self.label).__name__}")
+        from regensus.parameters.electrical import ElectricalParameters
+
+        if self.electrical is not None and not isinstance(self.electrical, ElectricalParameters):
+            raise ParameterError(
+                f"Vehicle electrical must be ElectricalParameters or None, got {type(self.electrical).__name__}"
+            )
 
     @classmethod
     def from_preset(cls, name: str, model: Model = "full", label: str | None = None, **overrides: Any) -> Vehicle:
@@ -98,15 +109,19 @@ class Vehicle:
         Raises :class:`~regensus.errors.PresetError` for an unknown or quarter-car preset and
         :class:`ParameterError` for an unknown name or a value out of range.
         """
-        return cls(_preset_vehicle_parameters(name, overrides), model, label if label is not None else name)
+        params = _preset_vehicle_parameters(name, overrides)
+        electrical = _load_preset(name).electrical  # the chain at every corner, if the preset has one
+        return cls(params, model, label if label is not None else name, electrical)
 
     def with_overrides(self, label: str | None = None, **overrides: Any) -> Vehicle:
         """A copy with parameters changed (canonical vehicle names [SI])."""
-        return Vehicle(self.params.with_overrides(overrides), self.model, self.label if label is None else label)
+        return Vehicle(
+            self.params.with_overrides(overrides), self.model, self.label if label is None else label, self.electrical
+        )
 
     def half(self) -> Vehicle:
         """The half car (pitch plane) of this vehicle."""
-        return Vehicle(self.params, "half", self.label)
+        return Vehicle(self.params, "half", self.label, self.electrical)
 
     # ------------------------------------------------------------ layout
     @property
