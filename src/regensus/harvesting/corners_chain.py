@@ -66,6 +66,7 @@ from regensus.mechanics.corners import CornerLayout, corner_layout, generalised_
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.parameters.electrical import ElectricalParameters
 from regensus.progress import progress_bar
+from regensus.roads.base import Road
 
 #: the vehicle's averaged chain costs about this per step and corner [s] (generic_sedan_chain, full car, 2-core
 #: VM, numba 0.68), for the progress bar's estimate
@@ -203,8 +204,11 @@ def run_corners(Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h
             ctrl = ctrls[i]
             t_meas = ctrl[AvCtrl.t_meas]
             law = laws[i]
-            c_now = av.law_reference(law, int(law[av.LAW_CODE]), int(law[av.LAW_N_UPDATE]), y[AvState.v_s],
-                                     y[AvState.v_u])  # fmt: skip
+            if law[av.LAW_CODE] == 0.0 and law[av.LAW_C_MIN] == law[av.LAW_C_MAX]:
+                c_now = law[av.LAW_G1]  # a constant reference (the constant law would give the same)
+            else:
+                c_now = av.law_reference(law, int(law[av.LAW_CODE]), int(law[av.LAW_N_UPDATE]), y[AvState.v_s],
+                                         y[AvState.v_u])  # fmt: skip
             duty[i], t_ref = av.controller_step(P, y, ctrl, omega, c_now, t_meas, h, limits[i], lim[i])
             if new_row:
                 sw.record_start(rec[i, row], t, y, omega, theta, y[AvState.v_dc], y[AvState.i_L], y[AvState.v_out],
@@ -355,6 +359,43 @@ class VehicleChainResult:
 
 
 # --------------------------------------------------------------------------------------------- inputs
+@dataclass(frozen=True, eq=False)
+class CornerRoads(Road):
+    """The road under each wheel on a time grid [s], linear between the samples (a route's profile or speed-trace
+    segment, as :func:`~regensus.mechanics.vehicle_time.corner_roads` gives it).
+
+    ``time_s`` (N,) increasing from 0, ``heights_m`` (N, n_c) in the vehicle's corner order [m].
+    """
+
+    time_s: np.ndarray
+    heights_m: np.ndarray
+    label: str = "road under each wheel"
+
+    def __post_init__(self):
+        t = np.asarray(self.time_s, float)
+        x = np.asarray(self.heights_m, float)
+        if x.ndim == 1:
+            x = x[:, None]
+        if t.ndim != 1 or t.size < 2 or x.shape[0] != t.size or not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+            raise SettingsError("CornerRoads needs time_s (N,) and heights_m (N, n_c), N >= 2, finite")
+        if np.any(np.diff(t) <= 0):
+            raise SettingsError("CornerRoads' time_s must be strictly increasing")
+        object.__setattr__(self, "time_s", t - t[0])
+        object.__setattr__(self, "heights_m", x)
+
+    def sample_corners(self, t) -> np.ndarray:
+        """(len(t), n_c) heights at ``t`` [s] (held at the ends)."""
+        t = np.asarray(t, float)
+        return np.column_stack([np.interp(t, self.time_s, self.heights_m[:, j]) for j in range(self.heights_m.shape[1])])
+
+    def sample(self, t) -> np.ndarray:
+        """The first corner's height at ``t`` [s] (the Road interface)."""
+        return np.interp(np.asarray(t, float), self.time_s, self.heights_m[:, 0])
+
+    def describe(self) -> str:
+        return f"{self.label} ({self.time_s.size} samples over {self.time_s[-1]:.4g} s)"
+
+
 def _per_corner(value, corners: tuple[str, ...], what: str) -> list:
     """``value`` for every corner, or a mapping of every corner's name to its own (no corner missing or extra)."""
     if isinstance(value, Mapping):
@@ -415,6 +456,13 @@ def _roads(system, road, tracks, t_b: np.ndarray, h: float) -> tuple[np.ndarray,
                 "columns, a road in time drives every wheel in phase): drop tracks"
             )
         road = as_two_track(road, tracks)
+    if isinstance(road, CornerRoads):
+        if road.heights_m.shape[1] != len(corner_layout(system).corners):
+            raise SettingsError(
+                f"CornerRoads has {road.heights_m.shape[1]} column(s), the vehicle {len(corner_layout(system).corners)} "
+                "corners"
+            )
+        return np.ascontiguousarray(road.sample_corners(t_b)), None
     fmax = getattr(road, "max_frequency", None)
     if fmax is not None and fmax > 0.05 / h:
         raise SettingsError(f"the road has content up to {fmax:g} Hz: use a step below {0.05 / fmax:.3g} s")
@@ -664,4 +712,4 @@ def _results(vehicle, lay, road, cars, els, leads, controls, modes, Ps, ys0, ys,
     )
 
 
-__all__ = ["VehicleChainResult", "run_corners", "simulate_vehicle_chain"]
+__all__ = ["CornerRoads", "VehicleChainResult", "run_corners", "simulate_vehicle_chain"]

@@ -14,8 +14,13 @@ A route is a list of segments, each one of
   at the front axle's position ``x(t) = ∫ u dt`` (trapezoid) and at the rear axle's ``x(t) − (l_f + l_r)``;
   exact time stepping, energies from the ledger.
 
-The harvested energy is the motor's absorbed energy ``∫ c_e ṡ² dt`` summed over the corners. A route file is
-TOML (:func:`read_route`); :func:`run_route` evaluates it and returns a :class:`RouteResult`.
+The harvested energy is the motor's absorbed energy ``∫ c_e ṡ² dt`` summed over the corners. A vehicle with a
+harvesting chain at its corners (``generic_sedan_chain``) also gets the energy at its batteries: the averaged chain
+at every corner (:func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain`, theory §3.5) under the
+constant reference of each corner's ``c_e``; an ISO segment runs it :data:`CHAIN_ISO_RUN_S` on a seeded road of
+its class, speed and tracks and takes the window's mean power at the stores times its duration, a profile or
+speed-trace segment runs it on the segment's road and takes the stores' ledger. A route file is TOML
+(:func:`read_route`); :func:`run_route` evaluates it and returns a :class:`RouteResult`.
 """
 
 from __future__ import annotations
@@ -75,6 +80,9 @@ SYNTHESIS_BYTES_PER_POINT = 8 * 4 + 24
 MAX_ROUTE_RATE_HZ = 20000.0
 #: seconds per hour, joules per watt-hour
 J_PER_WH = 3600.0
+#: length of the chain's run on an ISO segment [s] (the averaging window is its second half; generic_sedan_chain's
+#: slowest time constant, 0.9 s, needs at least 7.1 s for the start-up transient to decay to 2 % by the window)
+CHAIN_ISO_RUN_S = 10.0
 
 Speed = Annotated[Real, Field(ge=0, le=MAX_SPEED_M_S)]
 Length = Annotated[Real, Field(gt=0, le=1e8)]
@@ -450,13 +458,15 @@ class SegmentResult:
     tire_load_ratio_rms: dict[str, float]  #: RMS dynamic tire load / static load per corner [-]
     body_acceleration_wk_rms: float | None  #: ISO 2631-1 Wk RMS at the centre of gravity [m/s²]
     description: str = ""
+    #: energy into each corner's store [J] (a vehicle with a harvesting chain; None without)
+    stored_energy_j: dict[str, float] | None = None
 
     @property
     def energy_j(self) -> float:
         return float(sum(self.corner_energy_j.values()))
 
 
-def _summary(distance_m, duration_s, corner_j, ratio, wk, consumption) -> dict[str, Any]:
+def _summary(distance_m, duration_s, corner_j, ratio, wk, consumption, stored_j=None) -> dict[str, Any]:
     e_wh = sum(corner_j.values()) / J_PER_WH
     km = distance_m / 1000.0
     d: dict[str, Any] = {
@@ -470,11 +480,16 @@ def _summary(distance_m, duration_s, corner_j, ratio, wk, consumption) -> dict[s
     }
     if consumption is not None:
         d["consumption_share"] = e_wh / (consumption * km) if km > 0 else 0.0
+    if stored_j is not None:  # at the batteries (the harvesting chain at every corner, theory §3.5)
+        s_wh = sum(stored_j.values()) / J_PER_WH
+        d["energy_stored_wh"] = s_wh
+        d["stored_wh_per_100km"] = 100.0 * s_wh / km if km > 0 else 0.0
     d["corners"] = {
         c: {
             "energy_wh": corner_j[c] / J_PER_WH,
             "mean_power_w": corner_j[c] / duration_s if duration_s > 0 else 0.0,
             "tire_load_rms_ratio": ratio[c],
+            **({"energy_stored_wh": stored_j[c] / J_PER_WH} if stored_j is not None else {}),
         }
         for c in corner_j
     }
@@ -531,8 +546,11 @@ class RouteResult:
         ratio = {c: self._weighted_rms([s.tire_load_ratio_rms[c] for s in self.segments]) or 0.0 for c in self.corners}
         total_j = {c: sum(s.corner_energy_j[c] for s in self.segments) for c in self.corners}
         wk = self._weighted_rms([s.body_acceleration_wk_rms for s in self.segments])
+        stored = None
+        if all(s.stored_energy_j is not None for s in self.segments):
+            stored = {c: sum(s.stored_energy_j[c] for s in self.segments) for c in self.corners}  # type: ignore[index]
         d: dict[str, Any] = {"title": self.title, "model": self.model, "segment_count": len(self.segments)}
-        d.update(_summary(self.distance_m, self.duration_s, total_j, ratio, wk, self.consumption_wh_per_km))
+        d.update(_summary(self.distance_m, self.duration_s, total_j, ratio, wk, self.consumption_wh_per_km, stored))
         d["segments"] = [
             {
                 "label": s.label,
@@ -545,6 +563,7 @@ class RouteResult:
                     s.tire_load_ratio_rms,
                     s.body_acceleration_wk_rms,
                     self.consumption_wh_per_km,
+                    s.stored_energy_j,
                 ),
             }
             for s in self.segments
@@ -570,6 +589,9 @@ class RouteResult:
             row["tire_load_rms_ratio_max"] = s["tire_load_rms_ratio_max"]
             if "consumption_share" in s:
                 row["consumption_share"] = s["consumption_share"]
+            if "energy_stored_wh" in s:
+                row[column_name("energy_stored", "Wh")] = s["energy_stored_wh"]
+                row["stored_wh_per_100km"] = s["stored_wh_per_100km"]
             for c, v in s["corners"].items():
                 row[column_name(f"energy_{c}", "Wh")] = v["energy_wh"]
                 row[f"tire_load_rms_ratio_{c}"] = v["tire_load_rms_ratio"]
@@ -621,7 +643,30 @@ def _segment_errors(label: str):
         raise SettingsError(f"route segment '{label}': {e}") from None
 
 
-def _run_iso(model, seg: IsoSegment, static: dict[str, float]) -> SegmentResult:
+def _has_chain(model) -> bool:
+    """Whether the model carries a harvesting chain at its corners (a vehicle preset with ``[electrical]``)."""
+    return isinstance(model, Vehicle) and model.electrical is not None
+
+
+def _chain_control(model: Vehicle) -> dict:
+    """Each corner's constant reference: its ``c_e`` at the damper (the damping the linear analyses give it)."""
+    from regensus.harvesting.references import ConstantDamping
+
+    return {c: ConstantDamping(model.params.corner(c[0]).em_damping) for c in model.corners}
+
+
+def _chain_stored(model: Vehicle, road, duration_s: float, window_s: float | None = None) -> dict[str, float]:
+    """Energy into each corner's store [J]: the chain's ledger over the run, or (``window_s``: a stationary ISO
+    segment's duration) the window's mean power at the stores times it."""
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+
+    r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
+    if window_s is None:
+        return r.corner_energy_stored_j()
+    return {c: r.emds[c] * res.power_stored_w * window_s for c, res in r.corners.items()}
+
+
+def _run_iso(model, seg: IsoSegment, static: dict[str, float], seed: int = 0) -> SegmentResult:
     T = seg.length_m / seg.speed_m_s
     if isinstance(model, Vehicle):
         s = vehicle_random_road_statistics(model, seg.road_class, seg.speed_m_s, seg.tracks)
@@ -643,7 +688,11 @@ def _run_iso(model, seg: IsoSegment, static: dict[str, float]) -> SegmentResult:
         ratio = {"quarter_car": q.tire_load_rms / static["quarter_car"]}
         wk = q.body_acceleration_wk_rms
     desc = f"ISO 8608 class {seg.road_class} at {seg.speed_m_s:.4g} m/s, {seg.tracks} tracks"
-    return SegmentResult(seg.label, seg.kind, "spectral", seg.length_m, T, energy, ratio, float(wk), desc)
+    stored = None
+    if _has_chain(model):
+        road = TwoTrackISORoad(seg.road_class, seg.speed_m_s, seg.tracks, None, seed)
+        stored = _chain_stored(model, road, CHAIN_ISO_RUN_S, T)
+    return SegmentResult(seg.label, seg.kind, "spectral", seg.length_m, T, energy, ratio, float(wk), desc, stored)
 
 
 def _corner_columns(model, front_l, front_r, rear_l, rear_r) -> np.ndarray:
@@ -677,7 +726,14 @@ def _simulate(model, t, road, static, seg, desc) -> SegmentResult:
         ratio = {"quarter_car": r.rms("tire_load") / static["quarter_car"]}
         acc = "body_acceleration"
     wk = float(weighted_rms(t, r[acc], "Wk")) if fs >= MIN_SAMPLE_RATE_HZ else None
-    return SegmentResult(seg.label, seg.kind, "time-domain", seg.length_m, float(t[-1] - t[0]), energy, ratio, wk, desc)
+    stored = None
+    if _has_chain(model):  # the chain on the same road under each wheel, linear between the samples
+        from regensus.harvesting.corners_chain import CornerRoads
+
+        stored = _chain_stored(model, CornerRoads(t, road, desc), float(t[-1] - t[0]))
+    return SegmentResult(
+        seg.label, seg.kind, "time-domain", seg.length_m, float(t[-1] - t[0]), energy, ratio, wk, desc, stored
+    )
 
 
 #: how a route's time step is set, named by the sample-rate refusal and warning
@@ -833,7 +889,7 @@ def run_route(route: Route, model) -> RouteResult:
         label = seg.label or f"segment {i + 1}"
         with _segment_warnings(label), _segment_errors(label):
             if isinstance(seg, IsoSegment):
-                out.append(_run_iso(model, seg, static))
+                out.append(_run_iso(model, seg, static, route.seed + i))
             elif isinstance(seg, ProfileSegment):
                 check_speed(seg.speed_m_s, seg.kind + " segment")
                 out.append(_run_profile(model, seg, route.sample_rate_hz, static))
