@@ -1,4 +1,4 @@
-"""The averaged harvesting chain at every corner of a vehicle (harvesting/corners_chain.py, theory §3.5).
+"""The averaged harvesting chain at every corner of a vehicle (harvesting/corners_chain.py, theory §3.6).
 
 Oracles: the one-corner vehicle against today's quarter-car chain (simulate_averaged); a full and a half car
 whose corners decouple (dynamic index 1, no anti-roll bars, the same road under every wheel) against one
@@ -104,7 +104,7 @@ def test_decoupled_car_skyhook_reads_the_body_above_each_corner():
 
 def test_motion_ratio_is_the_equivalent_quarter_car():
     """A corner of motion ratio r with lead l and reference C is the quarter car at the wheel with lead l/r (rotor
-    speed G r ṡ), k_s r², c_s r² (b = J (2π r/l)² follows) and reference r² C (the same torque), theory §3.5."""
+    speed G r ṡ), k_s r², c_s r² (b = J (2π r/l)² follows) and reference r² C (the same torque), theory §3.6."""
     r_m = 0.8
     v = _decoupled(motion_ratio_f=r_m, motion_ratio_r=r_m)
     road = Sine(0.01, 2.0)

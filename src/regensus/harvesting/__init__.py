@@ -6,10 +6,12 @@ Components' closed forms (:mod:`~regensus.harvesting.pmsm`,
 (:mod:`~regensus.harvesting.references`), the compiled kernels
 (:mod:`~regensus.harvesting.switched`, :mod:`~regensus.harvesting.averaged`),
 their run (:mod:`~regensus.harvesting.chain`) and its result
-(:mod:`~regensus.harvesting.result`).
+(:mod:`~regensus.harvesting.result`); the chain at every corner of a vehicle
+(:mod:`~regensus.harvesting.corners_chain`).
 """
 
 from regensus.harvesting.chain import param_vector, simulate_averaged, simulate_harvester
+from regensus.harvesting.corners_chain import CornerRoads, VehicleChainResult, simulate_vehicle_chain
 from regensus.harvesting.drives import ConstantSpeed, parse_drive
 from regensus.harvesting.references import (
     CallableDamping,
@@ -25,6 +27,9 @@ __all__ = [
     "param_vector",
     "simulate_averaged",
     "simulate_harvester",
+    "simulate_vehicle_chain",
+    "VehicleChainResult",
+    "CornerRoads",
     "ConstantSpeed",
     "parse_drive",
     "CallableDamping",

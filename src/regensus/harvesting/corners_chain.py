@@ -1,4 +1,4 @@
-"""The averaged harvesting chain at every corner of a vehicle: road to battery on 1, 2 or 4 corners (theory §3.5).
+"""The averaged harvesting chain at every corner of a vehicle: road to battery on 1, 2 or 4 corners (theory §3.6).
 
 The body on its corners is :mod:`regensus.mechanics.corners`' layout (the quarter car is the one-corner vehicle);
 each corner carries study A's EMD with its own averaged chain (rectifier, buck-boost, store; theory §3.2), its
@@ -97,7 +97,7 @@ def _damper_motion(yc, q, qd, G, B, n_body, i, r):
 @numba.njit(cache=True, fastmath=True, inline="always")
 def _rates(Ps, ys, q, qd, t, g0, slope, t0, duty, ccm, dys, pws, s, f_susp, f_tire, work, qdd, Minv, G, B, K_arb,
            n_body, ratio, scale):  # fmt: skip
-    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.5)."""
+    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6)."""
     nc = s.size
     for i in range(nc):
         P = Ps[i]
@@ -273,7 +273,7 @@ def check_kernel_cache() -> bool:
 # --------------------------------------------------------------------------------------------- result
 @dataclass(frozen=True)
 class VehicleChainResult:
-    """The averaged chain at every corner of a vehicle (theory §3.5).
+    """The averaged chain at every corner of a vehicle (theory §3.6).
 
     ``corners`` maps each corner to its chain's :class:`~regensus.harvesting.result.HarvestResult` (one EMD's, at
     its damper; its ledger closes from the screw's shaft to the store). ``emds`` counts the EMDs a corner stands
@@ -509,7 +509,7 @@ def simulate_vehicle_chain(
     record_every_s: float = 1e-3,
     progress: bool = False,
 ) -> VehicleChainResult:
-    """The averaged harvesting chain at every corner of a vehicle, road to battery (theory §3.5).
+    """The averaged harvesting chain at every corner of a vehicle, road to battery (theory §3.6).
 
     Parameters
     ----------

@@ -16,7 +16,7 @@ A route is a list of segments, each one of
 
 The harvested energy is the motor's absorbed energy ``∫ c_e ṡ² dt`` summed over the corners. A vehicle with a
 harvesting chain at its corners (``generic_sedan_chain``) also gets the energy at its batteries: the averaged chain
-at every corner (:func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain`, theory §3.5) under the
+at every corner (:func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain`, theory §3.6) under the
 constant reference of each corner's ``c_e``; an ISO segment runs it :data:`CHAIN_ISO_RUN_S` on a seeded road of
 its class, speed and tracks and takes the window's mean power at the stores times its duration, a profile or
 speed-trace segment runs it on the segment's road and takes the stores' ledger. A route file is TOML
@@ -480,7 +480,7 @@ def _summary(distance_m, duration_s, corner_j, ratio, wk, consumption, stored_j=
     }
     if consumption is not None:
         d["consumption_share"] = e_wh / (consumption * km) if km > 0 else 0.0
-    if stored_j is not None:  # at the batteries (the harvesting chain at every corner, theory §3.5)
+    if stored_j is not None:  # at the batteries (the harvesting chain at every corner, theory §3.6)
         s_wh = sum(stored_j.values()) / J_PER_WH
         d["energy_stored_wh"] = s_wh
         d["stored_wh_per_100km"] = 100.0 * s_wh / km if km > 0 else 0.0
