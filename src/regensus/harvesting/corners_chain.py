@@ -400,6 +400,11 @@ def _per_corner(value, corners: tuple[str, ...], what: str) -> list:
     """``value`` for every corner, or a mapping of every corner's name to its own (no corner missing or extra)."""
     if isinstance(value, Mapping):
         keys = [str(k) for k in value]
+        if keys and not set(keys) & set(corners):
+            raise SettingsError(
+                f"{what} is one for every corner or a mapping of the corners ({', '.join(corners)}) to one each; got "
+                f"a mapping of {', '.join(keys[:3])}{', …' if len(keys) > 3 else ''}"
+            )
         extra = sorted(set(keys) - set(corners))
         missing = [c for c in corners if c not in keys]
         if extra or missing:
@@ -574,6 +579,14 @@ def simulate_vehicle_chain(
                 "(electrical_parameters('li2019_rig')), or use a preset with one (generic_sedan_chain)"
             )
     els = _per_corner(electrical, names, "electrical")
+    from regensus.harvesting.drives import ConstantSpeed
+    from regensus.roads.iso8608 import ISOBandRoad
+
+    if isinstance(road, ConstantSpeed):
+        raise SettingsError(
+            "a vehicle runs on a road: the dynamometer (ConstantSpeed) drives one chain alone, simulate_harvester(None, "
+            "electrical, ConstantSpeed(ω), …)"
+        )
     if not isinstance(progress, bool):
         raise SettingsError(f"progress must be True or False, got {guards.kind_of(progress)}")
     specs = _per_corner(control, names, "control")
@@ -593,6 +606,9 @@ def simulate_vehicle_chain(
                 raise SettingsError("the corner's EMD needs the ball-screw lead (lead_f, lead_r, m/rev)")
             ctl = _control(specs[i], el, lead)
             duration, lead = ch._check_inputs(car, el, road, ctl, duration_s, None)
+            zero = ch.zero_reference_refusal(el, ctl, duration) if isinstance(road, ISOBandRoad) else None
+            if zero is not None:  # a two-track ISO road is random too (the quarter car's check sees ISO8608Road)
+                raise SettingsError(zero)
         except (SettingsError, ParameterError) as e:
             raise type(e)(f"{where}{e}") from None
         cars.append(car)
