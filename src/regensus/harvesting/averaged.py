@@ -379,8 +379,11 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
     per ``rec_every`` steps: states at the row's start, means over its steps; with a limit set
     (:func:`~regensus.harvesting.switched.has_limits`) one row of ``lrec``
     (:class:`~regensus.harvesting.layout.LimRec`, the fraction of the row's steps each limit acted) too.
-    The step's pieces (:func:`law_reference`, :func:`controller_step`, :func:`half_step`, :func:`full_step`,
-    :func:`accumulate`, :func:`close_row`) are the vehicle's corners' too.
+    The step's pieces :func:`law_reference`, :func:`half_step`, :func:`accumulate` and :func:`close_row` are the
+    vehicle's corners' too; the controller and the full step are written out here as :func:`controller_step` and
+    :func:`full_step` give them to the corners (the same operations: the one-corner vehicle reproduces this kernel
+    to 1e-12, tests/test_corners_chain.py), because numba's inliner made this loop 40 % slower with them
+    (li2019_rig, ISO C at 20 m/s, 10 s: 38 ms against 27 ms of kernel time).
     """
     G = P[Param.G]
     dy = np.zeros(N_AV_STATE)
@@ -412,7 +415,38 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
             c_now = law_reference(law, code, n_update, y[AvState.v_s], y[AvState.v_u])
         else:
             c_now = c_ref[kp]
-        duty, t_ref = controller_step(P, y, ctrl, omega, c_now, t_meas, h, limits, lim)
+        t_ref = omega * c_now / (G * G)
+        if limits:
+            t_ref, lim[LimRec.torque_limited], lim[LimRec.charge_limited] = sw.limit_reference(
+                P, t_ref, omega, y[AvState.v_out]
+            )
+        duty, ctrl[AvCtrl.integrator], ctrl[AvCtrl.v_filt], vflag, sflag = sw.damping_controller(
+            P,
+            t_ref,
+            t_meas,
+            y[AvState.v_dc],
+            y[AvState.v_out],
+            y[AvState.i_L],
+            y[AvState.q_store],
+            ctrl[AvCtrl.integrator],
+            ctrl[AvCtrl.v_filt],
+            h,
+            ctrl[AvCtrl.current_limited],
+            _K_R * P[Param.K_e],  # the 6-pulse average: no ripple terms (sw.six_pulse_feedforward)
+            0.0,
+            0.0,
+        )
+        if limits:
+            lim[LimRec.voltage_limited] = vflag
+            lim[LimRec.soc_limited] = sflag
+            lim[LimRec.current_limited] = 0.0
+            ctrl[AvCtrl.current_limited] = 0.0
+            if P[Param.I_max] > 0.0 and duty > 0.0:
+                d_cap = peak_limit_duty(P, y[AvState.i_L], y[AvState.v_dc])
+                if d_cap < duty:
+                    duty = d_cap
+                    lim[LimRec.current_limited] = 1.0
+                    ctrl[AvCtrl.current_limited] = 1.0
         if kp % rec_every == 0:
             row += 1
             sw.record_start(
@@ -436,7 +470,20 @@ def run_averaged(P, y, ctrl, t, n_steps, g, c_ref, E, rec, lrec, h, rec_every, l
         _avg_rates(P, y, t, g[kp], slope, t, duty, dy, pw, ccm)
         half_step(y, dy, ym, h)
         _avg_rates(P, ym, t + 0.5 * h, g[kp], slope, t, duty, dy2, pw, ccm)
-        i_bat = full_step(P, y, dy2, pw, h, e_store, f_store)
+        for i in range(N_AV_STATE):
+            y[i] += h * dy2[i]
+        if y[AvState.I_dc] < 0.0:
+            y[AvState.I_dc] = 0.0
+        if pw[Power.i_dcm] >= 0.0:
+            y[AvState.i_L] = pw[Power.i_dcm]  # DCM: algebraic inductor current
+        if y[AvState.i_L] < 0.0:
+            y[AvState.i_L] = 0.0
+        vo_new, i_bat, voc = _store_step(P, y[AvState.v_out], pw[Power.i_diode], y[AvState.q_store], e_store, f_store)
+        y[AvState.v_out] = vo_new
+        y[AvState.q_store] += i_bat * h
+        pw[Power.store_resistance] = P[Param.R_bat] * i_bat * i_bat
+        pw[Power.store] = voc * i_bat
+        pw[Power.p_out] = (voc + P[Param.R_bat] * i_bat) * i_bat
         ctrl[AvCtrl.t_meas] = pw[Power.torque_act]
         ctrl[AvCtrl.dcm] = pw[Power.dcm]
         if law is not None:
