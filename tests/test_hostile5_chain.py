@@ -60,8 +60,8 @@ REFUSALS = [
      "got None"),
     ("no-chain", lambda: _run(Vehicle.from_preset("generic_sedan_emd")), ParameterError, "no harvesting chain"),
     ("qc-no-electrical", lambda: _run(QuarterCar.from_preset("li2019_rig")), ParameterError, "no harvesting chain"),
-    ("road-str", lambda: _run(road="iso:C:20"), SettingsError, "must be a Road"),
-    ("road-none", lambda: _run(road=None), SettingsError, "must be a Road"),
+    ("road-str", lambda: _run(road="iso:C:20"), SettingsError, "road must be a Road (regensus.roads), got a str"),
+    ("road-none", lambda: _run(road=None), SettingsError, "road must be a Road (regensus.roads), got None"),
     ("road-dyno", lambda: _run(road=ConstantSpeed(50.0)), SettingsError, "a vehicle runs on a road"),
     ("duration-nan", lambda: _run(duration=math.nan), SettingsError, "duration must be finite"),
     ("duration-inf", lambda: _run(duration=math.inf), SettingsError, "duration must be finite"),
@@ -124,13 +124,20 @@ REFUSALS = [
 ]  # fmt: skip
 
 
+#: refusals about the whole run, not a corner: their messages name no corner
+NOT_A_CORNER = {"road-str", "road-none", "road-dyno", "duration-nan", "duration-inf", "duration-neg", "duration-zero",
+                "duration-str", "duration-bool", "tracks-sine", "step-long", "record-zero", "progress-str"}  # fmt: skip
+
+
 @pytest.mark.parametrize("case", REFUSALS, ids=[c[0] for c in REFUSALS])
 def test_refused_in_one_line(case):
-    _, call, exc, needle = case
+    name, call, exc, needle = case
     with pytest.raises(exc) as info:
         call()
     msg = str(info.value)
     assert needle in msg and "\n" not in msg, msg
+    if name in NOT_A_CORNER:
+        assert "corner" not in msg, msg
 
 
 # ============================================================================ runs (API), with oracles

@@ -582,6 +582,11 @@ def simulate_vehicle_chain(
     from regensus.harvesting.drives import ConstantSpeed
     from regensus.roads.iso8608 import ISOBandRoad
 
+    if not isinstance(road, Road | ConstantSpeed):
+        raise SettingsError(f"road must be a Road (regensus.roads), got {guards.kind_of(road)}")
+    duration = guards.as_real(duration_s, "duration", "s")
+    if not (math.isfinite(duration) and duration > 0):
+        raise SettingsError(f"duration must be finite and > 0 s, got {duration_s}")
     if isinstance(road, ConstantSpeed):
         raise SettingsError(
             "a vehicle runs on a road: the dynamometer (ConstantSpeed) drives one chain alone, simulate_harvester(None, "
