@@ -90,7 +90,8 @@ REFUSALS = [
      "corner fl: constant:0 on a random road"),
     ("control-zero-iso-tracks", lambda: _run(road=ISO8608Road("C", 20.0, seed=1), control="constant:0",
                                              tracks="isotropic"), SettingsError, "constant:0 on a random road"),
-    ("electrical-str", lambda: _run(electrical="li2019_rig"), ParameterError, "electrical must be ElectricalParameters"),
+    ("electrical-str", lambda: _run(electrical="li2019_rig"), ParameterError,
+     "electrical must be ElectricalParameters"),
     ("electrical-dict", lambda: _run(electrical={"r_s": 1.2, "L_s": 3e-3}), SettingsError,
      "electrical is one for every corner or a mapping of the corners"),
     ("electrical-missing", lambda: _run(electrical={"fl": EL}), SettingsError, "no electrical for fr"),
@@ -111,7 +112,8 @@ REFUSALS = [
     ("record-str", lambda: _run(record_every_s="x"), SettingsError, "record interval must be a number"),
     ("progress-str", lambda: _run(progress="yes"), SettingsError, "progress must be True or False"),
     ("stops-rear", lambda: _run(_car(stroke_max_r=0.05)), ParameterError, "corner rl: "),
-    ("ct-law-front", lambda: _run(_car(c_t_f="law")), SettingsError, "corner fl: the harvesting chain takes a constant c_t"),
+    ("ct-law-front", lambda: _run(_car(c_t_f="law")), SettingsError,
+     "corner fl: the harvesting chain takes a constant c_t"),
     ("road-too-fast", lambda: _run(road=Sine(0.001, 2000.0)), SettingsError, "the road has content up to"),
     ("cornerroads-columns", lambda: _run(road=CornerRoads(np.arange(10) * 0.1, np.zeros((10, 2)))), SettingsError,
      "2 column(s), the vehicle 4 corners"),
@@ -272,7 +274,19 @@ def _ok_soc_max_warns_per_corner():
     assert {c for c in ("fl", "fr", "rl", "rr") if any(f"corner {c} " in t for t in text)} == {"fl", "fr", "rl", "rr"}
 
 
+def _ok_hybrid_within_bounds():
+    r = _run(control="hybrid:2000:500", duration=0.3)
+    _ledgers_close(r)
+    G2 = (2 * np.pi / 0.016) ** 2
+    for res in r.corners.values():  # the law's damping T_ref G²/ω within [c_min, c_max] = [0, 1e4] N·s/m
+        s = res.signals
+        m = np.abs(s["omega"]) > 1.0
+        c = s["torque_ref"][m] * G2 / s["omega"][m]
+        assert np.all(c >= -1e-9) and np.all(c <= 1e4 * (1 + 1e-12))
+
+
 RUNS = [
+    ("hybrid-within-bounds", _ok_hybrid_within_bounds),
     ("short-window-names-corner", _ok_short_window_names_corner),
     ("soc-max-warns-per-corner", _ok_soc_max_warns_per_corner),
     ("friction-front", _ok_friction),
@@ -376,3 +390,40 @@ def test_route_refusals(route_files, case):
         args += ["--preset", "generic_sedan_chain"]
     res, lines = _invoke(*args, *extra)
     assert res.exit_code == 2 and len(lines) == 1 and needle in lines[0], (res.exit_code, lines)
+
+
+def test_route_identical_tracks_equal_sides(tmp_path):
+    """Identical tracks: the left and right corners of an axle meet the same road, so their batteries get the
+    same energy (to 1e-9: the body's roll stays at rounding level)."""
+    p = tmp_path / "r.toml"
+    p.write_text(
+        'tracks = "identical"\n[[segment]]\nroad_class = "C"\nspeed_m_s = 20\nlength_m = 200\n', encoding="utf-8"
+    )
+    res, _ = _invoke("route", p, "--preset", "generic_sedan_chain", "--json")
+    assert res.exit_code == 0, res.output
+    c = json.loads(res.stdout)["corners"]
+    assert c["fl"]["energy_stored_wh"] == pytest.approx(c["fr"]["energy_stored_wh"], rel=1e-9)
+    assert c["rl"]["energy_stored_wh"] == pytest.approx(c["rr"]["energy_stored_wh"], rel=1e-9)
+
+
+def test_route_two_track_profile_half(tmp_path):
+    d = np.arange(0.0, 20.0, 0.05)
+    np.savetxt(
+        tmp_path / "p.csv", np.column_stack([d, 0.01 * np.sin(2 * np.pi * d / 5), 0.01 * np.cos(2 * np.pi * d / 4)])
+    )
+    (tmp_path / "r.toml").write_text('[[segment]]\nprofile = "p.csv"\nspeed_m_s = 8\n', encoding="utf-8")
+    for model in ("full", "half"):
+        res, _ = _invoke("route", tmp_path / "r.toml", "--preset", "generic_sedan_chain", "--model", model, "--json")
+        assert res.exit_code == 0, res.output
+        _stored_keys_consistent(json.loads(res.stdout))
+
+
+def test_route_text_output_has_stored_energy(route_files):
+    res, _ = _invoke("route", route_files / "cons.toml", "--preset", "generic_sedan_chain")
+    assert res.exit_code == 0 and "energy_stored_wh" in res.stdout and "stored_wh_per_100km" in res.stdout, res.output
+
+
+def test_route_friction_refused_in_one_line(route_files):
+    res, lines = _invoke("route", route_files / "iso.toml", "--preset", "generic_sedan_chain", "--set", "F_c_f=20",
+                         "--json")  # fmt: skip
+    assert res.exit_code == 2 and len(lines) == 1 and "F_c_f" in lines[0], lines

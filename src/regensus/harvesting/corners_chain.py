@@ -95,8 +95,32 @@ def _damper_motion(yc, q, qd, G, B, n_body, i, r):
 
 
 @numba.njit(cache=True, fastmath=True, inline="always")
-def _rates(Ps, ys, q, qd, t, g0, slope, t0, duty, ccm, dys, pws, s, f_susp, f_tire, work, qdd, Minv, G, B, K_arb,
-           n_body, ratio, scale):  # fmt: skip
+def _rates(
+    Ps,
+    ys,
+    q,
+    qd,
+    t,
+    g0,
+    slope,
+    t0,
+    duty,
+    ccm,
+    dys,
+    pws,
+    s,
+    f_susp,
+    f_tire,
+    work,
+    qdd,
+    Minv,
+    G,
+    B,
+    K_arb,
+    n_body,
+    ratio,
+    scale,
+):
     """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6)."""
     nc = s.size
     for i in range(nc):
@@ -148,8 +172,9 @@ def _rates(Ps, ys, q, qd, t, g0, slope, t0, duty, ccm, dys, pws, s, f_susp, f_ti
 
 
 @numba.njit(cache=True, fastmath=True)
-def run_corners(Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h, rec_every, Minv, G, B, K_arb,
-                n_body, ratio, scale):  # fmt: skip
+def run_corners(
+    Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h, rec_every, Minv, G, B, K_arb, n_body, ratio, scale
+):
     """Advance the body on its corners and every corner's averaged chain ``n_steps`` midpoint steps of ``h`` [s].
 
     ``Ps`` (n_c, n_P) the corners' parameter vectors; ``ys`` (n_c, N_AV_STATE) their chain states (the mechanical
@@ -207,25 +232,87 @@ def run_corners(Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h
             if law[av.LAW_CODE] == 0.0 and law[av.LAW_C_MIN] == law[av.LAW_C_MAX]:
                 c_now = law[av.LAW_G1]  # a constant reference (the constant law would give the same)
             else:
-                c_now = av.law_reference(law, int(law[av.LAW_CODE]), int(law[av.LAW_N_UPDATE]), y[AvState.v_s],
-                                         y[AvState.v_u])  # fmt: skip
+                c_now = av.law_reference(
+                    law, int(law[av.LAW_CODE]), int(law[av.LAW_N_UPDATE]), y[AvState.v_s], y[AvState.v_u]
+                )
             duty[i], t_ref = av.controller_step(P, y, ctrl, omega, c_now, t_meas, h, limits[i], lim[i])
             if new_row:
-                sw.record_start(rec[i, row], t, y, omega, theta, y[AvState.v_dc], y[AvState.i_L], y[AvState.v_out],
-                                y[AvState.q_store], duty[i], t_ref, t_meas, g[kp, i])  # fmt: skip
+                sw.record_start(
+                    rec[i, row],
+                    t,
+                    y,
+                    omega,
+                    theta,
+                    y[AvState.v_dc],
+                    y[AvState.i_L],
+                    y[AvState.v_out],
+                    y[AvState.q_store],
+                    duty[i],
+                    t_ref,
+                    t_meas,
+                    g[kp, i],
+                )
                 acc[i, :] = 0.0
             slope[i] = (g[kp + 1, i] - g[kp, i]) / h
             ccm[i] = pws[i, Power.dcm] < 0.5
-        _rates(Ps, ys, q, qd, t, g[kp], slope, t, duty, ccm, dys, pws, s, f_susp, f_tire, work, qdd, Minv, G, B,
-               K_arb, n_body, ratio, scale)  # fmt: skip
+        _rates(
+            Ps,
+            ys,
+            q,
+            qd,
+            t,
+            g[kp],
+            slope,
+            t,
+            duty,
+            ccm,
+            dys,
+            pws,
+            s,
+            f_susp,
+            f_tire,
+            work,
+            qdd,
+            Minv,
+            G,
+            B,
+            K_arb,
+            n_body,
+            ratio,
+            scale,
+        )
         for j in range(n):
             qm[j] = q[j] + 0.5 * h * qd[j]
             qdm[j] = qd[j] + 0.5 * h * qdd[j]
         for i in range(nc):
             av.half_step(ys[i], dys[i], ym[i], h)
             _damper_motion(ym[i], qm, qdm, G, B, n_body, i, ratio[i])
-        _rates(Ps, ym, qm, qdm, t + 0.5 * h, g[kp], slope, t, duty, ccm, dys, pws, s, f_susp, f_tire, work, qdd2,
-               Minv, G, B, K_arb, n_body, ratio, scale)  # fmt: skip
+        _rates(
+            Ps,
+            ym,
+            qm,
+            qdm,
+            t + 0.5 * h,
+            g[kp],
+            slope,
+            t,
+            duty,
+            ccm,
+            dys,
+            pws,
+            s,
+            f_susp,
+            f_tire,
+            work,
+            qdd2,
+            Minv,
+            G,
+            B,
+            K_arb,
+            n_body,
+            ratio,
+            scale,
+        )
         for j in range(n):
             q[j] += h * qdm[j]
             qd[j] += h * qdd2[j]
@@ -386,7 +473,9 @@ class CornerRoads(Road):
     def sample_corners(self, t) -> np.ndarray:
         """(len(t), n_c) heights at ``t`` [s] (held at the ends)."""
         t = np.asarray(t, float)
-        return np.column_stack([np.interp(t, self.time_s, self.heights_m[:, j]) for j in range(self.heights_m.shape[1])])
+        return np.column_stack(
+            [np.interp(t, self.time_s, self.heights_m[:, j]) for j in range(self.heights_m.shape[1])]
+        )
 
     def sample(self, t) -> np.ndarray:
         """The first corner's height at ``t`` [s] (the Road interface)."""
@@ -453,8 +542,10 @@ def _roads(system, road, tracks, t_b: np.ndarray, h: float) -> tuple[np.ndarray,
     if tracks is not None:
         tracks = check_tracks(tracks)
         if not isinstance(system, Vehicle):
-            raise SettingsError("tracks (the coherence of the left and right tracks) is not read by a quarter car (one "
-                                "track): drop tracks")  # fmt: skip
+            raise SettingsError(
+                "tracks (the coherence of the left and right tracks) is not read by a quarter car (one "
+                "track): drop tracks"
+            )
         if not isinstance(road, ISO8608Road):
             raise SettingsError(
                 "tracks is read for an ISO 8608 road only (a two-track road has its own coherence, a profile its "
@@ -464,8 +555,8 @@ def _roads(system, road, tracks, t_b: np.ndarray, h: float) -> tuple[np.ndarray,
     if isinstance(road, CornerRoads):
         if road.heights_m.shape[1] != len(corner_layout(system).corners):
             raise SettingsError(
-                f"CornerRoads has {road.heights_m.shape[1]} column(s), the vehicle {len(corner_layout(system).corners)} "
-                "corners"
+                f"CornerRoads has {road.heights_m.shape[1]} column(s), the vehicle "
+                f"{len(corner_layout(system).corners)} corners"
             )
         return np.ascontiguousarray(road.sample_corners(t_b)), None
     fmax = getattr(road, "max_frequency", None)
@@ -589,8 +680,8 @@ def simulate_vehicle_chain(
         raise SettingsError(f"duration must be finite and > 0 s, got {duration_s}")
     if isinstance(road, ConstantSpeed):
         raise SettingsError(
-            "a vehicle runs on a road: the dynamometer (ConstantSpeed) drives one chain alone, simulate_harvester(None, "
-            "electrical, ConstantSpeed(ω), …)"
+            "a vehicle runs on a road: the dynamometer (ConstantSpeed) drives one chain alone, "
+            "simulate_harvester(None, electrical, ConstantSpeed(ω), …)"
         )
     if not isinstance(progress, bool):
         raise SettingsError(f"progress must be True or False, got {guards.kind_of(progress)}")
@@ -676,15 +767,87 @@ def simulate_vehicle_chain(
     label = f"vehicle chain: {duration:g} s ({n} steps, {nc} corners)"
     with progress_bar(len(edges) - 1, label, len(edges) > 2) as advance:
         for a, b in zip(edges[:-1], edges[1:]):
-            t = run_corners(Ps, ys, ctrls, law_vecs, q, qd, t, b - a, g[a : b + 1], E, rec, lrec, a // rec_every, h,
-                            rec_every, lay.mass_inv, Gm, B, lay.anti_roll, lay.n_body, lay.ratio, lay.scale)  # fmt: skip
+            t = run_corners(
+                Ps,
+                ys,
+                ctrls,
+                law_vecs,
+                q,
+                qd,
+                t,
+                b - a,
+                g[a : b + 1],
+                E,
+                rec,
+                lrec,
+                a // rec_every,
+                h,
+                rec_every,
+                lay.mass_inv,
+                Gm,
+                B,
+                lay.anti_roll,
+                lay.n_body,
+                lay.ratio,
+                lay.scale,
+            )
             advance()
-    return _results(vehicle, lay, road, cars, els, leads, controls, modes, Ps, ys0, ys, E, rec, lrec, q0, qd0, q, qd,
-                    g, ks_wheel, kt_wheel, h, rec_every, period, duration)  # fmt: skip
+    return _results(
+        vehicle,
+        lay,
+        road,
+        cars,
+        els,
+        leads,
+        controls,
+        modes,
+        Ps,
+        ys0,
+        ys,
+        E,
+        rec,
+        lrec,
+        q0,
+        qd0,
+        q,
+        qd,
+        g,
+        ks_wheel,
+        kt_wheel,
+        h,
+        rec_every,
+        period,
+        duration,
+    )
 
 
-def _results(vehicle, lay, road, cars, els, leads, controls, modes, Ps, ys0, ys, E, rec, lrec, q0, qd0, q, qd, g,
-             ks_wheel, kt_wheel, h, rec_every, period, duration) -> VehicleChainResult:  # fmt: skip
+def _results(
+    vehicle,
+    lay,
+    road,
+    cars,
+    els,
+    leads,
+    controls,
+    modes,
+    Ps,
+    ys0,
+    ys,
+    E,
+    rec,
+    lrec,
+    q0,
+    qd0,
+    q,
+    qd,
+    g,
+    ks_wheel,
+    kt_wheel,
+    h,
+    rec_every,
+    period,
+    duration,
+) -> VehicleChainResult:
     """Each corner's checked :class:`HarvestResult` and the vehicle's ledger (checked against the chain's bound)."""
     from regensus.harvesting import chain as ch
     from regensus.roads.iso8608 import ISOBandRoad
@@ -703,14 +866,45 @@ def _results(vehicle, lay, road, cars, els, leads, controls, modes, Ps, ys0, ys,
                 dst[SwState[name]] = src[AvState[name]]
         extra = el.L_s * (ys[i, AvState.I_dc] ** 2 - ys0[i, AvState.I_dc] ** 2)
         desc = f"{road.describe()}; {controls[i].describe()} (averaged, corner {c})"
-        r = build_result("averaged", Ps[i], ysw0, ysw, e_chain, rec[i], el, None, duration, h * rec_every, period,
-                         desc, extra_stored=extra)  # fmt: skip
+        r = build_result(
+            "averaged",
+            Ps[i],
+            ysw0,
+            ysw,
+            e_chain,
+            rec[i],
+            el,
+            None,
+            duration,
+            h * rec_every,
+            period,
+            desc,
+            extra_stored=extra,
+        )
         for row in MECHANICAL_ROWS:
             r.ledger[row] = float(E[i, Ledger[row]])
         where = f" at corner {c}" if lay.n_corners > 1 else ""
         lr = lrec[i] if lrec.shape[1] > 1 else lrec[i, :1]
-        out[c] = ch._self_check(r, rec[i], lr, "averaged", el, cars[i], leads[i], controls[i], None, modes[i], ys[i],
-                                E[i], h, h * rec_every, period, duration, random_road=random_road, where=where)  # fmt: skip
+        out[c] = ch._self_check(
+            r,
+            rec[i],
+            lr,
+            "averaged",
+            el,
+            cars[i],
+            leads[i],
+            controls[i],
+            None,
+            modes[i],
+            ys[i],
+            E[i],
+            h,
+            h * rec_every,
+            period,
+            duration,
+            random_road=random_road,
+            where=where,
+        )
     # the vehicle's ledger: every EMD counted
     w = lay.scale
     led = {k: float(np.sum(w * E[:, Ledger[k]])) for k in (m.name for m in Ledger)}
@@ -718,8 +912,21 @@ def _results(vehicle, lay, road, cars, els, leads, controls, modes, Ps, ys0, ys,
         lay, ks_wheel, kt_wheel, q0, qd0, g[0]
     )
     e_el = float(sum(emds[c] * out[c].ledger["stored_change"] for c in lay.corners))
-    losses = sum(led[k] for k in ("damper_cs", "tire_ct", "screw_loss", "copper", "rectifier_diodes", "switch",
-                                  "inductor", "freewheel_diode", "store_resistance", "friction"))  # fmt: skip
+    losses = sum(
+        led[k]
+        for k in (
+            "damper_cs",
+            "tire_ct",
+            "screw_loss",
+            "copper",
+            "rectifier_diodes",
+            "switch",
+            "inductor",
+            "freewheel_diode",
+            "store_resistance",
+            "friction",
+        )
+    )
     led["mechanical_stored_change"] = e_mech
     led["electrical_stored_change"] = e_el
     led["stored_change"] = e_mech + e_el
