@@ -11,18 +11,18 @@ is no sampling noise: the cross-spectra are exact.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.modal import undamped_modes
-from regensus.analysis.spectral_grid import refined_grid, require_damped
+from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, refined_grid, require_damped
 from regensus.checks import require_finite, require_fraction, require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import CORNER_OUTPUTS, FULL_CORNERS, HALF_CORNERS, Vehicle
-from regensus.roads import ISO_BAND, iso8608_psd_temporal
+from regensus.roads import ISO_BAND, ISO_CLASSES, iso8608_psd_temporal
 from regensus.roads.checks import check_array, check_number
 from regensus.roads.two_track import check_tracks, track_coherence
 
@@ -390,6 +390,20 @@ def _seat_coordinate(axis: str, value, bound: float, where: str) -> float:
     return v
 
 
+@functools.lru_cache(maxsize=64)
+def _engine_system(params, model: str):
+    """The one-design arrays of the spectral engine for a vehicle's (immutable) parameters and model, built once:
+    the per-corner rates, the :class:`~regensus.analysis.spectral_engine.CornerSystem` and the eigenvalues of
+    the state matrix (one of each conjugate pair) [1/s]."""
+    from regensus.analysis.spectral_engine import state_poles, system_arrays
+
+    K, M, C, r, system = system_arrays(params, {}, 1, model, engine=True)
+    ev = state_poles(K, M, C, model)[0]
+    for a in (*r.values(), system.K, system.M, system.C, system.kt, system.ct, system.cb, system.g, system.behind_m):
+        a.setflags(write=False)
+    return r, system, ev[ev.imag >= 0]
+
+
 def vehicle_random_road_statistics(
     vehicle: Vehicle,
     road_class: str,
@@ -455,67 +469,74 @@ def vehicle_random_road_statistics(
         raise SettingsError(
             f"the band's temporal frequencies n u = {band_hz[0]:.3g}-{band_hz[1]:.3g} Hz are not usable"
         )
+    from regensus.analysis import spectral_engine as engine
+    from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, SLOTS, TIRE_POWER
+
+    if isinstance(road_class, str):
+        road_class = road_class.upper()
+    if road_class not in ISO_CLASSES:
+        raise SettingsError(f"road_class must be an ISO 8608 class A–H, got {road_class!r}")
+    r, system, ev = _engine_system(p, vehicle.model)
+    system = system.with_seat([1.0, x_seat, y_seat][: len(vehicle.body_dofs)])
     # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §8.3)
-    modes = modes_unchecked(vehicle)
-    require_damped(
-        modes.natural_frequencies_hz,
-        modes.damping_ratios,
-        modes.mode_names,
-        what,
-        "give every corner suspension damping (c_s_f/c_e_f and c_s_r/c_e_r > 0)",
-    )
-    f, wts = refined_grid(band_hz, int(n_points), modes.natural_frequencies_hz, modes.damping_ratios)
-    require_memory(f.size * BYTES_PER_FREQUENCY, "the random-road statistics", "use fewer points")
-    H = _transfer(vehicle, f)
-    S = corner_cross_spectra(vehicle, f, road_class, u, tracks)
-    # diagonal of H S Hᴴ per output: Σ_jk H_yj S_jk conj(H_yk)
-    Syy = np.einsum("fyj,fjk,fyk->fy", H, S, H.conj()).real
-    var = wts @ Syy  # Simpson's rule in ln f
+    with np.errstate(all="ignore"):
+        fn, zeta = np.abs(ev) / (2 * np.pi), -ev.real / np.abs(ev)
+    if not (np.all(np.isfinite(zeta)) and np.all(zeta >= MIN_DAMPING_RATIO)):  # name the mode (its shapes)
+        modes = modes_unchecked(vehicle)
+        require_damped(
+            modes.natural_frequencies_hz,
+            modes.damping_ratios,
+            modes.mode_names,
+            what,
+            "give every corner suspension damping (c_s_f/c_e_f and c_s_r/c_e_r > 0)",
+        )
+        fn, zeta = modes.natural_frequencies_hz, modes.damping_ratios
+    f, wts = refined_grid(band_hz, int(n_points), fn, zeta)
+    if f.size * BYTES_PER_FREQUENCY > 2**26:  # below 64 MiB nothing to check
+        require_memory(f.size * BYTES_PER_FREQUENCY, "the random-road statistics", "use fewer points")
+    G_d, wk2 = engine.road_psd(f, road_class, u)
+    out = engine.moments(system, f, wts, G_d, wk2, u, tracks, road_class)[0]
+    nb = len(vehicle.body_dofs)
     names = list(vehicle.outputs)
-    seat = H[:, names.index("heave_acceleration")] + x_seat * H[:, names.index("pitch_acceleration")]
-    if vehicle.model == "full":
-        seat = seat + y_seat * H[:, names.index("roll_acceleration")]
-    S_seat = np.einsum("fj,fjk,fk->f", seat, S, seat.conj()).real
-    wk = float(math.sqrt(max(float(wts @ (S_seat * weighting_magnitude(f, "Wk") ** 2)), 0.0)))
-    require_finite({"variances": var}, what)
+    var = np.empty(len(names))
+    var[:nb] = out[:nb]
+    for i, c in enumerate(vehicle.corners):
+        o = nb + 1 + PER_CORNER * i
+        for name, slot in SLOTS.items():
+            var[names.index(f"{name}_{c}")] = out[o + slot]
+    require_finite({"variances": var, "seat acceleration": out[nb]}, what)
     if np.any(var < -1e-12 * np.max(np.abs(var))):
         raise ResultCheckError(f"{what}: a negative variance")
     rms = {k: float(math.sqrt(max(v, 0.0))) for k, v in zip(names, var)}
-    r = vehicle.corner_rates()
+    wk = float(math.sqrt(max(float(out[nb]), 0.0)))
     corners = {}
     for i, c in enumerate(vehicle.corners):
         v_s = var[names.index(f"stroke_velocity_{c}")]
-        axle = c[0]
+        p_tire = float(out[nb + 1 + PER_CORNER * i + TIRE_POWER])
+        pd, pm = float(r["c_s"][0, i] * v_s), float(r["c_e"][0, i] * v_s)
         corners[c] = {
-            "power_damper_w": float(r["c_s"][i] * v_s),
-            "power_motor_w": float(r["c_e"][i] * v_s),
-            "power_load_w": float(r["c_e"][i] * v_s * vehicle.params.corner(axle).load_fraction),
+            "power_damper_w": pd,
+            "power_motor_w": pm,
+            "power_load_w": float(r["c_e"][0, i] * v_s * r["load_fraction"][0, i]),
             "suspension_stroke_rms": rms[f"suspension_stroke_{c}"],
             "tire_deflection_rms": rms[f"tire_deflection_{c}"],
             "tire_load_rms": rms[f"tire_load_{c}"],
+            "power_tire_w": p_tire,
+            "power_absorbed_w": pd + pm + p_tire,
         }
-    # tire damping power: c_t ⟨(ẋ_g − ż_u)²⟩, the tire deflection rate's variance ∫ ω² S_dd df
-    iw = f[:, None] * 2 * np.pi
-    for i, c in enumerate(vehicle.corners):
-        Sdd = Syy[:, names.index(f"tire_deflection_{c}")]
-        p_tire = float(r["c_t"][i] * (wts @ (Sdd * iw[:, 0] ** 2)))
-        corners[c]["power_tire_w"] = p_tire
-        corners[c]["power_absorbed_w"] = corners[c]["power_damper_w"] + corners[c]["power_motor_w"] + p_tire
-    from regensus.checks import check_band_limited_tire_power
+    p_tire = sum(corners[c]["power_tire_w"] for c in vehicle.corners)
+    if p_tire > 0.0:
+        from regensus.checks import check_band_limited_tire_power
 
-    # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
-    top = sum(
-        float(r["c_t"][i]) * float(Syy[-1, names.index(f"tire_deflection_{c}")]) for i, c in enumerate(vehicle.corners)
-    )
-    check_band_limited_tire_power(
-        sum(corners[c]["power_tire_w"] for c in vehicle.corners),
-        u * float(iw[-1, 0]) ** 2 * top,
-        band_hz[1] / u,
-        band_hz[1],
-        f"ISO 8608 class {road_class.upper()} at {u:g} m/s",
-    )
+        # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
+        top = f[-1:]
+        o = engine.moments(system, top, np.ones(1), *engine.road_psd(top, road_class, u), u, tracks)[0]
+        rate = sum(float(o[nb + 1 + PER_CORNER * i + TIRE_POWER]) for i in range(len(vehicle.corners)))
+        check_band_limited_tire_power(
+            p_tire, u * rate, band_hz[1] / u, band_hz[1], f"ISO 8608 class {road_class} at {u:g} m/s"
+        )
     return VehicleRandomRoadStatistics(
-        road_class.upper(), u, tracks, band_hz, rms, corners, wk, (x_seat, y_seat), vehicle.label
+        road_class, u, tracks, band_hz, rms, corners, wk, (x_seat, y_seat), vehicle.label
     )
 
 

@@ -16,6 +16,14 @@ from typing import Any
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
+from regensus.analysis.spectral_engine import (
+    corner_rates,
+    moments,
+    road_psd,
+    state_eigenvalues,
+    state_poles,
+    system_arrays,
+)
 from regensus.analysis.spectral_grid import (
     DAMPING_PER_SPACING,
     MIN_DAMPING_RATIO,
@@ -25,15 +33,21 @@ from regensus.analysis.spectral_grid import (
     unresolved,
 )
 from regensus.analysis.vehicle import check_half_car_seat, modes_unchecked
-from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
+from regensus.analysis.vehicle_spectral_kernel import (
+    DEFLECTION,
+    PER_CORNER,
+    STROKE,
+    STROKE_RATE,
+    TIRE_LOAD,
+    TIRE_POWER,
+)
 from regensus.checks import require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS, MODELS, Vehicle
-from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
-from regensus.parameters.vehicle import CORNER_SYMBOLS, VehicleParameters, vehicle_parameter_names
+from regensus.parameters.vehicle import VehicleParameters, vehicle_parameter_names
 from regensus.roads import ISO_BAND, iso8608_psd_temporal
 from regensus.roads.checks import check_number
-from regensus.roads.two_track import check_tracks, track_coherence
+from regensus.roads.two_track import check_tracks
 
 #: default log-grid size: relative error ≤ 2e-6 against 8001 points for generic_sedan_emd designs with modal
 #: damping ratios ≥ 0.11 (≤ 1e-4 whenever ζ ≥ :func:`required_damping_ratio`, 0.097 for this grid)
@@ -132,165 +146,6 @@ def design_arrays(designs: Mapping[str, np.ndarray], base: VehicleParameters, va
     return cols, (sizes.pop() if sizes else 1)
 
 
-def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str, n: int) -> dict[str, np.ndarray]:
-    """One corner of ``axle`` at the wheel, per design (arrays ``(n,)``): ``m_u, k_s, c_s, c_e, b, k_t, c_t``
-    (motion ratio ``r``: ``r²`` times the damper-side values) and ``load_fraction``.
-
-    The derived values follow :mod:`regensus.parameters.suspension`: ``c_e = k_e k_f / (R_int + R_load)``
-    unless ``c_e`` is given, ``b = (J_M + J_S)(2π/lead)²`` unless ``b`` is given, ``load_fraction =
-    R_load / (R_int + R_load)`` (theory §1.1, §1.2).
-    """
-    p = base.corner(axle)  # type: ignore[arg-type]
-    sw = {s: cols[f"{s}_{axle}"] for s in CORNER_SYMBOLS if f"{s}_{axle}" in cols}
-    nonlinear = [f"{s}_{axle}" for s in p.nonlinear_elements] + [
-        f"{s}_{axle}" for s in sw if s in LINEAR_DEFAULTS or s in SHAPE_DEFAULTS
-    ]
-    if nonlinear:  # the spectral model is linear: the element would be dropped
-        raise ParameterError(
-            f"{', '.join(nonlinear)}: the half and full car take linear dampers (friction, asymmetric dampers, "
-            "stops and the rectifier run on the quarter car: simulate, loop)"
-        )
-
-    def get(s: str) -> np.ndarray:
-        if s in sw:
-            return sw[s]
-        v = getattr(p, s)
-        return np.full(n, np.nan if v is None else float(v))
-
-    if "c_t" not in sw and p.c_t == "law":
-        raise ParameterError(
-            f"c_t_{axle} = 'law': the vehicle models need a constant tire damping; set c_t_{axle} to a number"
-        )
-    if "c_e" in sw:
-        c_e = sw["c_e"]
-    elif p.c_e is None and p.k_e is not None and any(s in sw for s in ("k_e", "k_f", "R_int", "R_load")):
-        c_e = get("k_e") * get("k_f") / (get("R_int") + get("R_load"))
-    else:
-        c_e = np.full(n, float(p.em_damping))
-    if "b" in sw:
-        b = sw["b"]
-    elif p.b is None and p.lead is not None and any(s in sw for s in ("lead", "J_M", "J_S")):
-        b = (get("J_M") + get("J_S")) * (2.0 * math.pi / get("lead")) ** 2
-    else:
-        b = np.full(n, float(p.inertance))
-    if p.R_int is not None and any(s in sw for s in ("R_int", "R_load")):
-        lf = get("R_load") / (get("R_int") + get("R_load"))
-    else:
-        lf = np.full(n, float(p.load_fraction))
-    mr = cols.get(f"motion_ratio_{axle}", np.full(n, float(getattr(base, f"motion_ratio_{axle}"))))
-    r2 = mr**2
-    return {
-        "m_u": get("m_u"),
-        "k_s": r2 * get("k_s"),
-        "c_s": r2 * get("c_s"),
-        "c_e": r2 * c_e,
-        "b": r2 * b,
-        "k_t": get("k_t"),
-        "c_t": get("c_t"),
-        "load_fraction": lf,
-    }
-
-
-def system_arrays(base: VehicleParameters, cols: dict[str, np.ndarray], n: int, model: str):
-    """Per-design ``K, M, C`` (n, n_q, n_q), per-corner rates (n, n_c), stroke map body part ``g`` (n, n_c, n_b)
-    and geometry of every design, assembled as :class:`~regensus.mechanics.vehicle.Vehicle` does (theory §9.1)."""
-
-    def body(name: str) -> np.ndarray:
-        return cols[name] if name in cols else np.full(n, float(getattr(base, name)))
-
-    table = FULL_CORNERS if model == "full" else HALF_CORNERS
-    scale = 1.0 if model == "full" else 2.0
-    rates_ax = {ax: corner_rates(base, cols, ax, n) for ax in ("f", "r")}
-    keys = ("m_u", "k_s", "c_s", "c_e", "b", "k_t", "c_t", "load_fraction")
-    r = {
-        k: np.stack([(1.0 if k == "load_fraction" else scale) * rates_ax[ax][k] for ax, _ in table.values()], axis=1)
-        for k in keys
-    }
-    l_f, l_r, w_f, w_r = body("l_f"), body("l_r"), body("w_f"), body("w_r")
-    a = np.stack([l_f if ax == "f" else -l_r for ax, _ in table.values()], axis=1)
-    e = np.stack([side * 0.5 * (w_f if ax == "f" else w_r) for ax, side in table.values()], axis=1)
-    nb = 3 if model == "full" else 2
-    nc = len(table)
-    nq = nb + nc
-    G = np.zeros((n, nc, nq))
-    G[:, :, 0] = -1.0
-    G[:, :, 1] = -a
-    if model == "full":
-        G[:, :, 2] = -e
-    G[:, np.arange(nc), nb + np.arange(nc)] = 1.0
-    Karb = np.zeros((n, nc, nc))
-    if model == "full":
-        corners = list(table)
-        for ax, w in (("f", w_f), ("r", w_r)):
-            i, j = corners.index(ax + "l"), corners.index(ax + "r")
-            k = body(f"k_arb_{ax}") / w**2
-            Karb[:, i, i] += k
-            Karb[:, j, j] += k
-            Karb[:, i, j] -= k
-            Karb[:, j, i] -= k
-    wheel = nb + np.arange(nc)
-    masses = [body("m_s"), body("I_y")] + ([body("I_x")] if model == "full" else [])
-    M = np.einsum("dci,dc,dcj->dij", G, r["b"], G)
-    M[:, np.arange(nb), np.arange(nb)] += np.stack(masses, axis=1)
-    M[:, wheel, wheel] += r["m_u"]
-    K = np.einsum("dci,dce,dej->dij", G, Karb + r["k_s"][:, :, None] * np.eye(nc), G)
-    K[:, wheel, wheel] += r["k_t"]
-    C = np.einsum("dci,dc,dcj->dij", G, r["c_s"] + r["c_e"], G)
-    C[:, wheel, wheel] += r["c_t"]
-    for X in (M, K, C):
-        X[:] = 0.5 * (X + X.transpose(0, 2, 1))
-    return K, M, C, r, np.ascontiguousarray(G[:, :, :nb]), (l_f + l_r, w_f, w_r)
-
-
-def road_factor(f, G_d, u, tracks, model, w_f, w_r):
-    """Real columns ``R`` (n_g, n_f, r, n_c) and signs (n_g, n_f, r) with ``S_u = D (Σ_k sgn_k R_k R_kᵀ) D*``,
-    ``D = diag(e^{−jωτ_i})``: the corners' cross-spectral matrix of :func:`~regensus.analysis.vehicle.
-    corner_cross_spectra` without its delays (theory §9.2).
-
-    The half car's inputs are the mean of each axle's two tracks, ``(1 + γ)/2`` of the full car's sum block below
-    (one block, a corner per axle; ``√G_d (1, 1)`` on identical tracks). The full car's coherence matrix commutes
-    with the left-right swap, so in the sum and difference of each axle's corners it is two 2×2 blocks,
-    ``[[1 ± γ_f, 1 ± γ_x], [1 ± γ_x, 1 ± γ_r]]`` (``γ_f``, ``γ_r`` the coherence at the front and rear track
-    width, ``γ_x`` at their mean), each factored as ``L D Lᵀ``; a pivot below 1e-12 of its block drops its column.
-    """
-    nf = f.size
-    sq = np.sqrt(G_d)
-    half = model == "half"
-    w_f, w_r = np.atleast_1d(w_f), np.atleast_1d(w_r)
-    if np.all(w_f == w_f[0]) and np.all(w_r == w_r[0]):
-        w_f, w_r = w_f[:1], w_r[:1]
-    n_sp = f / u
-    ng = w_f.size
-
-    def coh(w):
-        return track_coherence(np.outer(w, n_sp), 1.0, tracks)  # γ depends on n·w only
-
-    gf, gr, gx = coh(w_f), coh(w_r), coh(0.5 * (w_f + w_r))
-    nc = 2 if half else 4
-    R = np.zeros((ng, nf, nc, nc))
-    S = np.zeros((ng, nf, nc))
-    h = 1.0 / math.sqrt(2.0)
-    for blk, sign in enumerate((1.0,) if half else (1.0, -1.0)):  # sum (fl + fr, rl + rr), then difference
-        p, q, s = 1.0 + sign * gf, 1.0 + sign * gx, 1.0 + sign * gr
-        # the half car's corners are the axles' means (fl + fr)/2 = (sum mode)/√2
-        vf = np.array([h, 0.0]) if half else np.array([h, sign * h, 0.0, 0.0])
-        vr = np.array([0.0, h]) if half else np.array([0.0, 0.0, h, sign * h])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ok = p > 1e-12 * (np.abs(p) + np.abs(s) + 1e-300)
-            ell = np.where(ok, q / np.where(ok, p, 1.0), 0.0)
-            d1 = np.where(ok, p, 0.0)
-            d2 = s - ell * q
-            d2 = np.where(np.abs(d2) > 1e-12 * (np.abs(s) + np.abs(p)), d2, 0.0)
-        c1, c2 = 2 * blk, 2 * blk + 1
-        R[:, :, c1, :] = np.sqrt(np.abs(d1))[..., None] * (vf + ell[..., None] * vr)
-        R[:, :, c2, :] = np.sqrt(np.abs(d2))[..., None] * vr
-        S[:, :, c1] = np.sign(d1)
-        S[:, :, c2] = np.sign(d2)
-    R *= sq[None, :, None, None]
-    S[:, G_d <= 0, :] = 0.0
-    return R, S
-
-
 def vehicle_spectral_statistics(
     designs: Mapping[str, np.ndarray],
     base,
@@ -361,10 +216,9 @@ def vehicle_spectral_statistics(
     :data:`SCREEN` times the resolved ratio get their exact poles.
 
     ``σ_y² = ∫ (H S_u Hᴴ)_yy df`` with ``H`` from ``Z(ω) Q = Uᵀ diag(k_t + jω c_t) x_g``; ``S_u = D (Σ_k sgn_k
-    R_k R_kᵀ) D*`` (:func:`road_factor`), so each output's PSD is ``Σ_k sgn_k |h R_k|²`` with one solve per
-    column (one for the half car, two for the full car with equal track widths). Simpson's rule in ``ln f``
-    on the grid of :func:`~regensus.analysis.vehicle.vehicle_random_road_statistics`, accumulated in the
-    compiled kernel.
+    R_k R_kᵀ) D*`` (:func:`~regensus.analysis.spectral_engine.road_columns`), so each output's PSD is ``Σ_k sgn_k
+    |h R_k|²``: the one spectral engine (:mod:`regensus.analysis.spectral_engine`) on the grid of
+    :func:`~regensus.analysis.vehicle.vehicle_random_road_statistics`, accumulated in the compiled kernel.
 
     References
     ----------
@@ -406,36 +260,27 @@ def vehicle_spectral_statistics(
     f = np.geomspace(lo * u, hi * u, nf)
     lnf = np.log(f)
     wts = simpson_weights(nf, (lnf[-1] - lnf[0]) / (nf - 1)) * f
-    wk2 = weighting_magnitude(f, "Wk") ** 2
-    G_d = iso8608_psd_temporal(f, road_class, u)
+    G_d, wk2 = road_psd(f, road_class.upper(), u)
     corners = tuple(FULL_CORNERS if model == "full" else HALF_CORNERS)
     nb, nc = (3, 4) if model == "full" else (2, 2)
-    seat = np.array([1.0, x_seat, y_seat][:nb])
     zeta_min = required_damping_ratio(nf, (float(f[0]), float(f[-1])))
     per_design = 8 * (3 * (nb + nc) ** 2 + nc * (nb + 12) + nb + 1 + PER_CORNER * nc) + 8 * nf * 20 * nc
     require_memory(min(n, BLOCK) * per_design + 8 * nf * 40, "the vehicle spectral statistics", "use fewer points")
     metrics = vehicle_metrics(model)
     res = {k: np.empty(n) for k in metrics}
     what = f"random-road statistics of the designs (class {road_class.upper()} at {u:g} m/s)"
+    band_hz = (float(f[0]), float(f[-1]))
     for s in range(0, n, BLOCK):
         sub = {k: v[s : s + BLOCK] for k, v in cols.items()}
         m = min(BLOCK, n - s)
-        K, M, C, r, g, (wb, w_f, w_r) = system_arrays(base, sub, m, model)
-        band_hz = (float(f[0]), float(f[-1]))
+        K, M, C, r, system = system_arrays(base, sub, m, model, engine=True, seat_position=(x_seat, y_seat))
         fine = _check_damping(r, base, sub, m, model, zeta_min, nf, s, K, M, C, band_hz, what)
-        tau = np.zeros((m, nc))
-        tau[:, [i for i, c in enumerate(corners) if c[0] == "r"]] = (wb / u)[:, None]
-        out = np.empty((m, nb + 1 + PER_CORNER * nc))
-
-        block = (K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat)
-        _moments(block, slice(None), f, wts, G_d, wk2, out)
+        out = moments(system, f, wts, G_d, wk2, u, tracks, road_class.upper())
         # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
         for i, (fn_i, z_i) in fine.items():
             fq, wq = refined_grid(band_hz, nf, fn_i, z_i)
-            o = np.empty((1, out.shape[1]))
             gq, wkq = iso8608_psd_temporal(fq, road_class, u), weighting_magnitude(fq, "Wk") ** 2
-            _moments(block, slice(i, i + 1), fq, wq, gq, wkq, o)
-            out[i] = o[0]
+            out[i] = moments(system.take(slice(i, i + 1)), fq, wq, gq, wkq, u, tracks)[0]
         if np.any(np.isnan(out[:, 0])):
             i = s + int(np.flatnonzero(np.isnan(out[:, 0]))[0])
             raise ResultCheckError(
@@ -455,53 +300,7 @@ def vehicle_spectral_statistics(
     return res
 
 
-def _moments(block, rows, f, wts, G_d, wk2, out) -> None:
-    """The compiled kernel for the designs ``rows`` of a block on the nodes ``f`` [Hz] with the quadrature weights
-    ``wts`` [Hz], road PSD ``G_d`` and ``|W_k|²`` there, into ``out``."""
-    K, M, C, r, g, tau, w_f, w_r, u, tracks, model, seat = block
-    R, sgn = road_factor(f, G_d, u, tracks, model, w_f[rows], w_r[rows])
-    keep = np.flatnonzero(np.any(sgn != 0, axis=(0, 1)))  # columns used at some frequency
-    R, sgn = np.ascontiguousarray(R[:, :, keep]), np.ascontiguousarray(sgn[:, :, keep])
-    Kr, Mr, Cr, kt, ct, gr, tr = (np.ascontiguousarray(X[rows]) for X in (K, M, C, r["k_t"], r["c_t"], g, tau))
-    spectral_moments(Kr, Mr, Cr, kt, ct, gr, seat, tr, R, sgn, 2.0 * np.pi * f, wts, wk2, out)
-
-
-def _state_eigenvalues(K, M, C) -> np.ndarray:
-    """Eigenvalues (n_d, 2 n) of the state matrices ``[[0, I], [−M⁻¹K, −M⁻¹C]]`` [1/s]."""
-    nd, nq = K.shape[0], K.shape[1]
-    A = np.zeros((nd, 2 * nq, 2 * nq))
-    A[:, :nq, nq:] = np.eye(nq)
-    Mi = np.linalg.inv(M)
-    A[:, nq:, :nq] = -Mi @ K
-    A[:, nq:, nq:] = -Mi @ C
-    return np.linalg.eigvals(A)
-
-
-def _poles(K, M, C, model) -> np.ndarray:
-    """Eigenvalues (n_d, 14) of the full car (8 for the half car) [1/s].
-
-    The full car's corners are per axle, so it is symmetric left-right: in the sums and differences of each
-    axle's wheels ``K, M, C`` split into a symmetric block (heave, pitch, wheels in phase) and an antisymmetric
-    one (roll, wheels in anti-phase), whose 8×8 and 6×6 state matrices cost a quarter of the 14×14 one; the
-    split is checked and, if a block coupling is found (above 1e-12 of the matrix), the full matrix is used."""
-    if model != "full":
-        return _state_eigenvalues(K, M, C)
-    h = 1.0 / math.sqrt(2.0)
-    T = np.zeros((7, 7))  # columns: z, θ, fl+fr, rl+rr | φ, fl−fr, rl−rr (coordinates z, θ, φ, fl, fr, rl, rr)
-    T[0, 0] = T[1, 1] = T[2, 4] = 1.0
-    T[3, 2] = T[4, 2] = T[5, 3] = T[6, 3] = h
-    T[3, 5] = T[5, 6] = h
-    T[4, 5] = T[6, 6] = -h
-    Kt, Mt, Ct = (T.T @ X @ T for X in (K, M, C))
-    off = max(
-        float(np.max(np.abs(X[:, :4, 4:]) / (np.max(np.abs(X), axis=(1, 2))[:, None, None] + 1e-300)))
-        for X in (Kt, Mt, Ct)
-    )
-    if off > 1e-12:
-        return _state_eigenvalues(K, M, C)
-    sym = _state_eigenvalues(Kt[:, :4, :4], Mt[:, :4, :4], Ct[:, :4, :4])
-    anti = _state_eigenvalues(Kt[:, 4:, 4:], Mt[:, 4:, 4:], Ct[:, 4:, 4:])
-    return np.concatenate([sym, anti], axis=1)
+_poles, _state_eigenvalues = state_poles, state_eigenvalues  # the names the hostile-case tests know
 
 
 def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_hz, what) -> dict:
@@ -526,7 +325,7 @@ def _check_damping(r, base, cols, n, model, zeta_min, nf, offset, K, M, C, band_
     sus = np.flatnonzero(~(zeta >= SCREEN * zeta_min))
     if not sus.size:
         return {}
-    ev = _poles(K[sus], M[sus], C[sus], model)
+    ev = state_poles(K[sus], M[sus], C[sus], model)
     ev = np.where(ev.imag >= 0, ev, np.nan)  # one of each conjugate pair
     with np.errstate(all="ignore"):
         fn = np.abs(ev) / (2.0 * np.pi)
@@ -554,8 +353,8 @@ def _fill(res, out, r, corners, nb, sl, model) -> None:
     res["body_acceleration_wk_rms"][sl] = np.sqrt(np.maximum(out[:, nb], 0.0))
     for i, c in enumerate(corners):
         o = nb + 1 + PER_CORNER * i
-        ss, sv, dd, dv, tl = (out[:, o + j] for j in range(PER_CORNER))
-        pd, pm, pt = r["c_s"][:, i] * sv, r["c_e"][:, i] * sv, r["c_t"][:, i] * dv
+        ss, sv, dd, pt, tl = (out[:, o + j] for j in (STROKE, STROKE_RATE, DEFLECTION, TIRE_POWER, TIRE_LOAD))
+        pd, pm = r["c_s"][:, i] * sv, r["c_e"][:, i] * sv
         res[corner_metric("power_damper", c)][sl] = pd
         res[corner_metric("power_motor", c)][sl] = pm
         res[corner_metric("power_load", c)][sl] = pm * r["load_fraction"][:, i]
@@ -583,6 +382,8 @@ def _finish(res, corners, what) -> None:
 
 __all__ = [
     "DEFAULT_N_POINTS",
+    "corner_rates",
+    "system_arrays",
     "corner_metric",
     "required_damping_ratio",
     "vehicle_metrics",
