@@ -463,6 +463,11 @@ def check_plausibility(result: HarmonicResult, params: SuspensionParameters, wha
     check_stroke(float(np.max(result.stroke_amplitude_m)), what)
 
 
+def load_fraction(params) -> np.ndarray:
+    """The part of the motor's power delivered to ``R_load`` [-] of one design or a mapping's designs."""
+    return _load_fraction(params)
+
+
 def _load_fraction(params) -> np.ndarray:
     if isinstance(params, SuspensionParameters):
         return np.asarray(params.load_fraction)

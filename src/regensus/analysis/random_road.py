@@ -29,9 +29,11 @@ from typing import Any
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
-from regensus.analysis.harmonic import harmonic_response
+from regensus.analysis.harmonic import design_arrays, load_fraction
 from regensus.analysis.modal import MODES, quarter_car_poles
+from regensus.analysis.spectral_engine import CornerSystem, moments, road_psd
 from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, log_grid, refined_grid, require_damped, unresolved
+from regensus.analysis.vehicle_spectral_kernel import DEFLECTION, STROKE, STROKE_RATE, TIRE_LOAD, TIRE_POWER
 from regensus.checks import (
     G_ACC,
     check_band_limited_tire_power,
@@ -238,51 +240,108 @@ def spectral_statistics(
         }
     fn, zeta = quarter_car_poles(params)  # the grid must resolve every mode (theory §8.3)
     fix = "give it suspension damping (c_s or c_e > 0)"
+    u = float(speed_m_s)
     if isinstance(params, SuspensionParameters):
         require_damped(fn, zeta, MODES, what, fix)
         fr, wts = refined_grid(band_hz, f.size, fn, zeta)  # bisected around lightly damped modes
-        Gr = G if fr.size == f.size else iso8608_psd_temporal(fr, road_class, speed_m_s)
-        out = _integrals(params, fr, wts, Gr, weighting_magnitude(fr, "Wk") ** 2)
+        Gr, wk2 = road_psd(fr, road_class.upper(), u)
+        out = _statistics(quarter_car_system(params, fr), fr, wts, Gr, wk2, u, road_class)
+        out = {k: v[0] for k, v in out.items()}  # one design: 0-d
     else:
         low = np.flatnonzero(np.any(zeta < MIN_DAMPING_RATIO, axis=1))  # a non-finite design: require_finite below
         if low.size:
             require_damped(fn[low[0]], zeta[low[0]], MODES, f"{what}: design {int(low[0])}", fix)
-        out = _integrals(params, f, log_grid(band_hz, f.size)[1], G, _wk_squared(band_hz[0], band_hz[1], f.size))
+        quarter = quarter_car_system(params, f)
+        wts = log_grid(band_hz, f.size)[1]
+        out = _statistics(quarter, f, wts, G, _wk_squared(band_hz[0], band_hz[1], f.size), u, road_class)
         # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
         for i in np.flatnonzero(np.any(unresolved(band_hz, f.size, fn, zeta), axis=1)):
-            one = {k: (v[i : i + 1] if np.ndim(v) > 0 and np.shape(v)[0] > 1 else v) for k, v in params.items()}
             fr, wts = refined_grid(band_hz, f.size, fn[i], zeta[i])
-            d = _integrals(
-                one, fr, wts, iso8608_psd_temporal(fr, road_class, speed_m_s), weighting_magnitude(fr, "Wk") ** 2
-            )
+            d = _statistics(quarter, fr, wts, *road_psd(fr, road_class.upper(), u), u, road_class, slice(i, i + 1))
             for k, v in d.items():
-                out[k][i] = np.ravel(v)[0]
+                out[k][i] = v[0]
     require_finite(out, what)
     return {"band_hz": band_hz, **out}
 
 
-def _integrals(params, f, wts, G, wk2) -> dict[str, np.ndarray]:
-    """The variances and mean powers of :func:`spectral_statistics` on the nodes ``f`` [Hz] with the quadrature
-    weights ``wts`` [Hz] (``∫ S df = Σ w_k S(f_k)``), the road PSD ``G`` and ``|W_k|²`` there."""
-    h = harmonic_response(params, f, 1.0)
-    Gw = G * wts
+def quarter_car_system(params, f) -> tuple[CornerSystem, dict[str, np.ndarray]]:
+    """The quarter car as the one-corner body of the spectral engine (:mod:`regensus.analysis.spectral_engine`):
+    ``q = [x_s, x_u]``, ``K = [[k_s, −k_s], [−k_s, k_s + k_t]]``, ``M = [[m_s + b, −b], [−b, m_u + b]]``,
+    ``C = (c_s + c_e) [[1, −1], [−1, 1]]`` (the tire damping apart, ``c_t`` or the law ``c_t(f)``), stroke
+    ``s = x_u − x_s``. ``params`` as :func:`spectral_statistics` takes it (a mapping's arrays of shape ``(n,)`` or
+    ``(n, 1)``), validated by :func:`regensus.analysis.harmonic.design_arrays` at the frequencies ``f`` [Hz]; and
+    the rates ``c_s``, ``c_e`` [N·s/m] and ``load_fraction`` [-] per design (n,) for the mean powers."""
+    if isinstance(params, SuspensionParameters):
+        params.require_linear_damper("the random-road statistics")
+    d = design_arrays(params, f)
+    keys = ("m_s", "m_u", "k_s", "k_t", "c_s", "c_e", "b")
+    flat = {k: np.asarray(d[k], float).reshape(-1) for k in keys}
+    n = max(a.size for a in flat.values())
+    ct = np.asarray(d["c_t"], float)
+    if ct.ndim == 2 and ct.shape[0] > 1:
+        n = max(n, ct.shape[0])
+    v = {k: np.broadcast_to(a, (n,)) for k, a in flat.items()}
+    c = v["c_s"] + v["c_e"]
+    K = np.empty((n, 2, 2))
+    M = np.empty((n, 2, 2))
+    C = np.empty((n, 2, 2))
+    K[:, 0, 0], K[:, 0, 1], K[:, 1, 1] = v["k_s"], -v["k_s"], v["k_s"] + v["k_t"]
+    M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = v["m_s"] + v["b"], -v["b"], v["m_u"] + v["b"]
+    C[:, 0, 0], C[:, 0, 1], C[:, 1, 1] = c, -c, c
+    for X in (K, M, C):
+        X[:, 1, 0] = X[:, 0, 1]
+    law = None
+    if ct.ndim >= 1 and ct.shape[-1] > 1 and ct.shape[-1] == np.size(f):  # the law c_t(f), at the nodes
 
-    def integral(y2):  # ∫ y² G df = Σ_k w_k y²(f_k) G(f_k): Simpson's rule in ln f
-        return np.sum(np.broadcast_to(y2, h.power_motor_w.shape) * Gw, axis=-1)
+        def law(fq, rows, params=params, n=n):
+            c_q = np.asarray(design_arrays(params, fq)["c_t"], float)
+            return np.broadcast_to(c_q.reshape(-1, c_q.shape[-1]), (n, np.size(fq)))[rows][:, None, :]
 
+        ct_const = np.zeros((n, 1))
+    else:
+        ct_const = np.broadcast_to(ct.reshape(-1), (n,)).reshape(n, 1).copy()
+    lf = np.broadcast_to(np.asarray(load_fraction(params), float).reshape(-1), (n,))
+    system = CornerSystem(
+        "quarter",
+        K,
+        M,
+        C,
+        np.ascontiguousarray(v["k_t"]).reshape(n, 1).copy(),
+        ct_const,
+        np.stack([c, v["b"]], axis=-1).reshape(n, 1, 2),
+        -np.ones((n, 1, 1)),
+        np.ones(1),
+        np.zeros((n, 1)),
+        np.zeros(n),
+        np.zeros(n),
+        ct_law=law,
+    )
+    return system, {"c_s": v["c_s"], "c_e": v["c_e"], "load_fraction": lf}
+
+
+def _statistics(quarter, f, wts, G, wk2, u: float, road_class: str, rows=slice(None)) -> dict[str, np.ndarray]:
+    """The variances and mean powers of :func:`spectral_statistics` from the engine's integrals on the nodes ``f``
+    [Hz] with the quadrature weights ``wts`` [Hz] (``∫ S df = Σ w_k S(f_k)``), the road PSD ``G`` and ``|W_k|²``,
+    for the designs ``rows`` of ``quarter`` (:func:`quarter_car_system`)."""
+    system, r = quarter
+    if rows != slice(None):
+        system, r = system.take(rows), {k: v[rows] for k, v in r.items()}
+    o = moments(system, f, wts, G, wk2, u, "identical", road_class.upper())
+    c = 2  # the corner's slots after the body's and the seat's
     with np.errstate(all="ignore"):  # overflow is caught by the caller's check
+        rate = o[:, c + STROKE_RATE]
         return {
-            "body_acceleration_rms": np.sqrt(integral(h.body_acceleration_peak**2)),
+            "body_acceleration_rms": np.sqrt(o[:, 0]),
             # ISO 2631-1 Wk: σ_w² = ∫ |W_k(f)|² |H_BA(f)|² G_d(f) df (theory §9.4)
-            "body_acceleration_wk_rms": np.sqrt(integral(h.body_acceleration_peak**2 * wk2)),
-            "tire_deflection_rms": np.sqrt(integral(h.tire_deflection_amplitude_m**2)),
-            "suspension_stroke_rms": np.sqrt(integral(h.stroke_amplitude_m**2)),
-            "tire_load_rms": np.sqrt(integral(h.tire_load_peak**2)),
-            # per unit amplitude p_* = c ω² |x|²/2, so c ω² |x|² = 2 p_*
-            "power_damper_w": integral(2 * h.power_damper_w),
-            "power_motor_w": integral(2 * h.power_motor_w),
-            "power_tire_w": integral(2 * h.power_tire_w),
-            "power_load_w": integral(2 * h.power_load_w),
+            "body_acceleration_wk_rms": np.sqrt(o[:, 1]),
+            "tire_deflection_rms": np.sqrt(o[:, c + DEFLECTION]),
+            "suspension_stroke_rms": np.sqrt(o[:, c + STROKE]),
+            "tire_load_rms": np.sqrt(o[:, c + TIRE_LOAD]),
+            # c ⟨ṡ²⟩ = c ∫ ω² |H_s|² G_d df
+            "power_damper_w": r["c_s"] * rate,
+            "power_motor_w": r["c_e"] * rate,
+            "power_tire_w": o[:, c + TIRE_POWER],
+            "power_load_w": r["c_e"] * rate * r["load_fraction"],
         }
 
 
@@ -355,10 +414,13 @@ def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -
     tire-damping power set by the band's top."""
     what = f"ISO 8608 class {s.road_class} at {s.speed_m_s:g} m/s"
     check_speed(s.speed_m_s, what)
-    if s.power_tire_w > 0.0:  # dP_t/dn_max = u dP_t/df: the integrand 2 P_sine G_d at the band's top (theory §2)
-        f_top, u = s.band_hz[1], s.speed_m_s
-        p_sine = float(np.asarray(harmonic_response(params, np.array([f_top]), 1.0).power_tire_w).ravel()[0])
-        rate = u * 2.0 * p_sine * float(iso8608_psd_temporal(f_top, s.road_class, u))
+    if s.power_tire_w > 0.0:  # dP_t/dn_max = u dP_t/df: the integrand c_t ω² |H_d|² G_d at the band's top (theory §2)
+        f_top, u = np.array([s.band_hz[1]]), s.speed_m_s
+        top = _statistics(
+            quarter_car_system(params, f_top), f_top, np.ones(1), *road_psd(f_top, s.road_class, u), u, s.road_class
+        )
+        rate = u * float(top["power_tire_w"][0])
+        f_top = float(f_top[0])
         check_band_limited_tire_power(s.power_tire_w, rate, f_top / u, f_top, what)
     one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
     check_gaussian_response(

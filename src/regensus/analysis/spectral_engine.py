@@ -26,6 +26,7 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,11 +34,11 @@ from regensus.analysis.comfort import weighting_magnitude
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.errors import ParameterError, ResultCheckError
 from regensus.jit import interpret
-from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS
 from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
-from regensus.parameters.vehicle import CORNER_SYMBOLS, VehicleParameters
 from regensus.roads import iso8608_psd_temporal
-from regensus.roads.two_track import track_coherence
+
+if TYPE_CHECKING:
+    from regensus.parameters.vehicle import VehicleParameters
 
 #: coherence layouts: one corner on one track, the half car's axles on the mean of their tracks, four corners
 LAYOUTS = ("quarter", "half", "full")
@@ -169,6 +170,8 @@ def _columns(f, G_d, u, tracks, layout, w_f, w_r):
         S = np.ones((1, nf, 1))
         S[:, zero, :] = 0.0
         return R, S
+    from regensus.roads.two_track import track_coherence  # the one-corner road needs no coherence (nor scipy.fft)
+
     w_f, w_r = np.atleast_1d(w_f), np.atleast_1d(w_r)
     if np.all(w_f == w_f[0]) and np.all(w_r == w_r[0]):
         w_f, w_r = w_f[:1], w_r[:1]
@@ -350,6 +353,8 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
     R_load / (R_int + R_load)`` (theory §1.1, §1.2).
     """
     p = base.corner(axle)  # type: ignore[arg-type]
+    from regensus.parameters.vehicle import CORNER_SYMBOLS
+
     sw = {s: cols[f"{s}_{axle}"] for s in CORNER_SYMBOLS if f"{s}_{axle}" in cols}
     nonlinear = [f"{s}_{axle}" for s in p.nonlinear_elements] + [
         f"{s}_{axle}" for s in sw if s in LINEAR_DEFAULTS or s in SHAPE_DEFAULTS
@@ -411,6 +416,8 @@ def system_arrays(
 
     def body(name: str) -> np.ndarray:
         return cols[name] if name in cols else np.full(n, float(getattr(base, name)))
+
+    from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS  # the vehicle's layout (not the quarter car's)
 
     table = FULL_CORNERS if model == "full" else HALF_CORNERS
     scale = 1.0 if model == "full" else 2.0
