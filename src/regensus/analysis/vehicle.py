@@ -460,10 +460,16 @@ def vehicle_random_road_statistics(
     check_half_car_seat(vehicle.model, y_seat)
     if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or not 101 <= n_points <= 1_000_001:
         raise SettingsError(f"n_points must be an integer in [101, 1000001], got {n_points!r}")
+    if isinstance(band, (str, bytes)) or np.size(band) != 2:
+        raise SettingsError(f"band must be two numbers (n_min, n_max) in cycles/m, got {band!r}")
     lo, hi = (check_number("band", b, lo=0.0, strict=True, unit="cycles/m") for b in band)
     if not lo < hi:
         raise SettingsError(f"band must be (n_min, n_max) with n_min < n_max, got {band!r}")
-    what = f"random-road statistics of {vehicle.label or 'the vehicle'} (class {road_class.upper()} at {u:g} m/s)"
+    if isinstance(road_class, str):
+        road_class = road_class.upper()
+    if road_class not in ISO_CLASSES:
+        raise SettingsError(f"road_class must be an ISO 8608 class A–H, got {road_class!r}")
+    what = f"random-road statistics of {vehicle.label or 'the vehicle'} (class {road_class} at {u:g} m/s)"
     band_hz = (lo * u, hi * u)
     if not (band_hz[0] > 0 and math.isfinite(band_hz[1])):
         raise SettingsError(
@@ -472,10 +478,6 @@ def vehicle_random_road_statistics(
     from regensus.analysis import spectral_engine as engine
     from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, SLOTS, TIRE_POWER
 
-    if isinstance(road_class, str):
-        road_class = road_class.upper()
-    if road_class not in ISO_CLASSES:
-        raise SettingsError(f"road_class must be an ISO 8608 class A–H, got {road_class!r}")
     r, system, ev = _engine_system(p, vehicle.model)
     system = system.with_seat([1.0, x_seat, y_seat][: len(vehicle.body_dofs)])
     # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §8.3)

@@ -248,6 +248,8 @@ def vehicle_spectral_statistics(
     x_seat = check_number("seat x", x_seat, lo=-2 * base.wheelbase, hi=2 * base.wheelbase, unit="m")
     y_seat = check_number("seat y", y_seat, lo=-max(base.w_f, base.w_r), hi=max(base.w_f, base.w_r), unit="m")
     check_half_car_seat(model, y_seat)
+    if isinstance(band, (str, bytes)) or np.size(band) != 2:
+        raise SettingsError(f"band must be two numbers (n_min, n_max) in cycles/m, got {band!r}")
     lo, hi = (check_number("band", b, lo=0.0, strict=True, unit="cycles/m") for b in band)
     if not lo < hi:
         raise SettingsError(f"band must be (n_min, n_max) with n_min < n_max, got {band!r}")
