@@ -21,7 +21,6 @@ moment is half the sum of its axle's two (:func:`moments`).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from collections.abc import Callable
@@ -31,6 +30,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from regensus.analysis.comfort import weighting_magnitude
+from regensus.analysis.spectral_grid import log_grid
 from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, spectral_moments
 from regensus.errors import ParameterError, ResultCheckError
 from regensus.jit import interpret
@@ -77,13 +77,7 @@ class CornerSystem:
     w_f: np.ndarray
     w_r: np.ndarray
     ct_law: Callable | None = None
-    _split: list = field(default_factory=list, repr=False, compare=False)  #: the full car's two systems, once
-
-    def with_seat(self, seat) -> CornerSystem:
-        """The same designs with another seat row (the full car's split kept)."""
-        out = dataclasses.replace(self, seat=np.asarray(seat, float))
-        out._split[:] = self._split
-        return out
+    parts: list = field(default_factory=list, repr=False, compare=False)  #: the full car's two systems, made once
 
     @property
     def n_designs(self) -> int:
@@ -197,6 +191,16 @@ def _columns(f, G_d, u, tracks, layout, w_f, w_r):
 
 
 @functools.lru_cache(maxsize=32)
+def uniform_grid(lo_hz: float, hi_hz: float, n: int):
+    """``(f, w)`` of :func:`~regensus.analysis.spectral_grid.log_grid` over ``(lo_hz, hi_hz)`` with ``n`` (odd)
+    points, read-only and cached (every call on one road shares it)."""
+    f, w = log_grid((lo_hz, hi_hz), n)
+    f.setflags(write=False)
+    w.setflags(write=False)
+    return f, w
+
+
+@functools.lru_cache(maxsize=32)
 def _uniform_psd(road_class: str, u: float, lo: float, hi: float, n: int):
     f = np.geomspace(lo, hi, n)
     G_d, wk2 = iso8608_psd_temporal(f, road_class, u), weighting_magnitude(f, "Wk") ** 2
@@ -287,11 +291,11 @@ def _phase_of(tau, omega) -> np.ndarray:
     return phase
 
 
-def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase) -> np.ndarray:
+def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase, seat) -> np.ndarray:
     """:func:`spectral_moments` on one system with diagonal wheels (interpreted for a small problem while numba is
     not loaded, :func:`regensus.jit.interpret`)."""
     out = np.empty((system.n_designs, system.n_moments))
-    args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, system.seat, phase, R, sgn)
+    args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, seat, phase, R, sgn)
     if interpret(system.n_designs * omega.size):
         with np.errstate(all="ignore"):
             try:
@@ -303,15 +307,18 @@ def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase) -> np.ndar
     return out
 
 
-def moments(system: CornerSystem, f, wts, G_d, wk2, u: float, tracks: str, road_class: str | None = None) -> np.ndarray:
+def moments(
+    system: CornerSystem, f, wts, G_d, wk2, u: float, tracks: str, road_class: str | None = None, seat=None
+) -> np.ndarray:
     """The integrals of every design on the nodes ``f`` [Hz] with quadrature weights ``wts`` [Hz] (``∫ S df =
     Σ w_k S(f_k)``), road PSD ``G_d`` and ``|W_k|²`` there, at speed ``u`` [m/s] on ``tracks``.
 
     Returns ``(n_d, n_b + 1 + PER_CORNER n_c)``: the body accelerations' variances, the Wk-weighted seat's, then
     per corner the slots of :data:`~regensus.analysis.vehicle_spectral_kernel.PER_CORNER`. A design whose dynamic
     stiffness is singular at a node has NaN in its first entry. ``road_class`` (the class of ``G_d``) lets a
-    uniform grid's road columns come from the cache.
+    uniform grid's road columns come from the cache; ``seat`` (n_b,) replaces the system's seat row.
     """
+    seat = system.seat if seat is None else np.ascontiguousarray(seat, dtype=float)
     f = np.ascontiguousarray(f, dtype=float)
     omega = 2.0 * np.pi * f
     wts, wk2 = np.ascontiguousarray(wts, dtype=float), np.ascontiguousarray(wk2, dtype=float)
@@ -321,16 +328,14 @@ def moments(system: CornerSystem, f, wts, G_d, wk2, u: float, tracks: str, road_
         ct = np.ascontiguousarray(system.ct[:, :, None], dtype=float)
     if system.layout != "full":
         R, sgn = road_columns(f, G_d, u, tracks, system.layout, system.w_f, system.w_r, road_class)
-        return _kernel(system, ct, R, sgn, omega, wts, wk2, _phase(system.behind_m, f, omega, u))
+        return _kernel(system, ct, R, sgn, omega, wts, wk2, _phase(system.behind_m, f, omega, u), seat)
     (Rs, ss), (Ra, sa) = road_columns(f, G_d, u, tracks, "full", system.w_f, system.w_r, road_class)
-    if not system._split:
-        system._split[:] = _split(system)
-    sym, anti = (
-        dataclasses.replace(p, seat=seat) for p, seat in zip(system._split, (system.seat[:2], system.seat[2:]))
-    )
+    if not system.parts:
+        system.parts[:] = _split(system)
+    sym, anti = system.parts
     ct, phase = np.ascontiguousarray(ct[:, [0, 2]]), _phase(sym.behind_m, f, omega, u)
-    o_s = _kernel(sym, ct, Rs, ss, omega, wts, wk2, phase)
-    o_a = _kernel(anti, ct, Ra, sa, omega, wts, wk2, phase)
+    o_s = _kernel(sym, ct, Rs, ss, omega, wts, wk2, phase, np.ascontiguousarray(seat[:2]))
+    o_a = _kernel(anti, ct, Ra, sa, omega, wts, wk2, phase, np.ascontiguousarray(seat[2:]))
     out = np.empty((system.n_designs, system.n_moments))
     out[:, :2] = o_s[:, :2]  # heave, pitch
     out[:, 2] = o_a[:, 0]  # roll

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from regensus.analysis.modal import undamped_modes
-from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, refined_grid, require_damped
+from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, refined_grid, require_damped, unresolved
 from regensus.checks import require_finite, require_fraction, require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
 from regensus.mechanics.vehicle import CORNER_OUTPUTS, FULL_CORNERS, HALF_CORNERS, Vehicle
@@ -28,6 +28,8 @@ from regensus.roads.two_track import check_tracks, track_coherence
 
 #: Bytes per frequency held by :func:`vehicle_frequency_response` (complex systems and solutions) [B]
 BYTES_PER_FREQUENCY = 16 * 14 * (14 + 8) * 4
+#: Bytes per frequency the spectral engine holds for one design (nodes, weights, PSD, road columns, phases) [B]
+ENGINE_BYTES_PER_FREQUENCY = 8 * 64
 
 
 def _check_vehicle(vehicle) -> None:
@@ -390,6 +392,12 @@ def _seat_coordinate(axis: str, value, bound: float, where: str) -> float:
     return v
 
 
+@functools.lru_cache(maxsize=4)
+def _output_names(model: str) -> list[str]:
+    """:attr:`Vehicle.outputs` of a model, in order (they depend on the model only)."""
+    return list(Vehicle.from_preset("generic_sedan", model).outputs)
+
+
 @functools.lru_cache(maxsize=64)
 def _engine_system(params, model: str):
     """The one-design arrays of the spectral engine for a vehicle's (immutable) parameters and model, built once:
@@ -479,7 +487,7 @@ def vehicle_random_road_statistics(
     from regensus.analysis.vehicle_spectral_kernel import PER_CORNER, SLOTS, TIRE_POWER
 
     r, system, ev = _engine_system(p, vehicle.model)
-    system = system.with_seat([1.0, x_seat, y_seat][: len(vehicle.body_dofs)])
+    seat = np.array([1.0, x_seat, y_seat][: len(vehicle.body_dofs)])
     # the grid must resolve every mode: Simpson panels bisected around the lightly damped ones (theory §8.3)
     with np.errstate(all="ignore"):
         fn, zeta = np.abs(ev) / (2 * np.pi), -ev.real / np.abs(ev)
@@ -493,13 +501,16 @@ def vehicle_random_road_statistics(
             "give every corner suspension damping (c_s_f/c_e_f and c_s_r/c_e_r > 0)",
         )
         fn, zeta = modes.natural_frequencies_hz, modes.damping_ratios
-    f, wts = refined_grid(band_hz, int(n_points), fn, zeta)
-    if f.size * BYTES_PER_FREQUENCY > 2**26:  # below 64 MiB nothing to check
-        require_memory(f.size * BYTES_PER_FREQUENCY, "the random-road statistics", "use fewer points")
+    if np.any(unresolved(band_hz, int(n_points), fn, zeta)):
+        f, wts = refined_grid(band_hz, int(n_points), fn, zeta)
+    else:  # refined_grid's own answer then: the uniform log grid (shared, read-only)
+        f, wts = engine.uniform_grid(band_hz[0], band_hz[1], int(n_points) | 1)
+    if f.size * ENGINE_BYTES_PER_FREQUENCY > 2**26:  # below 64 MiB nothing to check
+        require_memory(f.size * ENGINE_BYTES_PER_FREQUENCY, "the random-road statistics", "use fewer points")
     G_d, wk2 = engine.road_psd(f, road_class, u)
-    out = engine.moments(system, f, wts, G_d, wk2, u, tracks, road_class)[0]
+    out = engine.moments(system, f, wts, G_d, wk2, u, tracks, road_class, seat)[0]
     nb = len(vehicle.body_dofs)
-    names = list(vehicle.outputs)
+    names = _output_names(vehicle.model)
     var = np.empty(len(names))
     var[:nb] = out[:nb]
     for i, c in enumerate(vehicle.corners):
@@ -532,7 +543,7 @@ def vehicle_random_road_statistics(
 
         # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
         top = f[-1:]
-        o = engine.moments(system, top, np.ones(1), *engine.road_psd(top, road_class, u), u, tracks)[0]
+        o = engine.moments(system, top, np.ones(1), *engine.road_psd(top, road_class, u), u, tracks, seat=seat)[0]
         rate = sum(float(o[nb + 1 + PER_CORNER * i + TIRE_POWER]) for i in range(len(vehicle.corners)))
         check_band_limited_tire_power(
             p_tire, u * rate, band_hz[1] / u, band_hz[1], f"ISO 8608 class {road_class} at {u:g} m/s"
