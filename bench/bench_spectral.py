@@ -116,6 +116,65 @@ LABELS = {
 }
 
 
+def _dense_numpy(v, cls: str, u: float, n: int = 4001):
+    """The same statistics without the engine: a dense complex solve of the 14-state system per frequency
+    (``np.linalg.solve``), the corners' cross-spectral matrix entry by entry, Simpson's rule in ln f."""
+    import numpy as np
+
+    from regensus.analysis.spectral_grid import log_grid
+    from regensus.roads import ISO_BAND, iso8608_psd_temporal
+    from regensus.roads.two_track import track_coherence
+
+    A, B, C, D = v.state_space()
+    m = len(v.corners)
+    f, wts = log_grid((ISO_BAND[0] * u, ISO_BAND[1] * u), n)
+    w = 2j * np.pi * f
+    X = np.linalg.solve(w[:, None, None] * np.eye(A.shape[0]) - A, B[:, :m] + w[:, None, None] * B[:, m:])
+    H = C @ X + D[:, :m] + w[:, None, None] * D[:, m:]
+    p = v.params
+    G = iso8608_psd_temporal(f, cls, u)
+    tau = np.array([0.0 if c[0] == "f" else p.wheelbase / u for c in v.corners])
+    S = np.empty((f.size, m, m), complex)
+    for i, a in enumerate(v.corners):
+        for j, b in enumerate(v.corners):
+            g = 1.0 if a[1] == b[1] else track_coherence(f / u, 0.5 * (p.w_f + p.w_r), "isotropic")
+            S[:, i, j] = G * g * np.exp(-w * (tau[i] - tau[j]))
+    return wts @ np.einsum("fyj,fjk,fyk->fy", H, S, H.conj()).real
+
+
+def run(quick: bool):
+    """For run_all.py: the full car's one-design call against the dense numpy integration of the same integrals
+    (what a user writes without the engine)."""
+    import warnings
+
+    import numba  # noqa: F401
+    import numpy as np
+
+    from common import Row, measure
+
+    import regensus as rs
+    from regensus.mechanics.vehicle import Vehicle
+
+    warnings.simplefilter("ignore")
+    v = Vehicle.from_preset("generic_sedan_emd")
+    eng = measure(lambda: rs.vehicle_random_road_statistics(v, "C", 20.0), repeats=50 if quick else 200)
+    base = measure(lambda: _dense_numpy(v, "C", 20.0), repeats=3 if quick else 10)
+    st, var = eng.result, base.result
+    names = list(v.outputs)
+    diff = max(abs(st.rms[k] ** 2 - var[i]) / max(var[i], 1e-300) for i, k in enumerate(names) if var[i] > 1e-20)
+    med = float(np.median(eng.times_s)) * 1e3
+    row = Row(
+        "full car random-road call (C, 20 m/s) vs dense numpy",
+        eng.best_s,
+        base.best_s,
+        f"{eng.best_s * 1e3:.3f} ms best, {med:.3f} median; max rel diff {diff:.1e}",
+        target="<= 1 ms",
+        met=eng.best_s <= 1e-3,
+    )
+    notes = ["before/after of every spectral path: python bench/bench_spectral.py --before OLD/src"]
+    return [row], notes
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--before", type=Path, help="src/ of a checkout before the change")

@@ -21,6 +21,7 @@ import bench_harvest
 import bench_harvester_sweep
 import bench_quarter_car
 import bench_road
+import bench_spectral
 import bench_user_paths
 import bench_vehicle
 from common import environment_line, print_rows, quick_flag
@@ -34,6 +35,7 @@ BENCHMARKS = (
     ("harvester sweep", bench_harvester_sweep),
     ("user paths", bench_user_paths),
     ("full car", bench_vehicle),
+    ("random-road spectral engine", bench_spectral),
 )
 
 
