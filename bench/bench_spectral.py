@@ -97,9 +97,7 @@ def _side(src: Path | None) -> dict:
     env = dict(os.environ)
     if src is not None:
         env["PYTHONPATH"] = str(src.resolve())
-    res = subprocess.run(
-        [sys.executable, __file__, "--emit"], env=env, capture_output=True, text=True, check=False
-    )
+    res = subprocess.run([sys.executable, __file__, "--emit"], env=env, capture_output=True, text=True, check=False)
     if res.returncode != 0:
         raise SystemExit(res.stderr[-2000:])
     return json.loads(res.stdout.strip().splitlines()[-1])
@@ -150,9 +148,8 @@ def run(quick: bool):
     import numba  # noqa: F401
     import numpy as np
 
-    from common import Row, measure
-
     import regensus as rs
+    from common import Row, measure
     from regensus.mechanics.vehicle import Vehicle
 
     warnings.simplefilter("ignore")
