@@ -295,15 +295,17 @@ def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase, seat) -> n
     """:func:`spectral_moments` on one system with diagonal wheels (interpreted for a small problem while numba is
     not loaded, :func:`regensus.jit.interpret`)."""
     out = np.empty((system.n_designs, system.n_moments))
-    args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, seat, phase, R, sgn)
+    args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, seat, phase, R, sgn, omega, wts, wk2)
+    # a read-only array is another numba type (another compilation): the shared, read-only caches go in as copies
+    args = tuple(a if a.flags.writeable else a.copy() for a in args)
     if interpret(system.n_designs * omega.size):
         with np.errstate(all="ignore"):
             try:
-                spectral_moments.interpreted()(*args, omega, wts, wk2, out)
+                spectral_moments.interpreted()(*args, out)
                 return out
             except (ZeroDivisionError, OverflowError, ValueError):
                 pass
-    spectral_moments(*args, omega, wts, wk2, out)
+    spectral_moments(*args, out)
     return out
 
 
