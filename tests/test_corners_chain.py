@@ -175,3 +175,24 @@ def test_preset_is_the_emd_sedan_with_a_chain():
     assert chain.electrical == electrical_parameters("li2019_rig")
     assert all(chain.sources.get(k) for k in chain.electrical.model_fields_set)  # every value has its source
     assert {"K_e", "r_s", "V_oc"} <= chain.assumed
+
+
+@pytest.mark.parametrize("control", ["constant:1500", "skyhook:2500"])
+def test_decoupled_car_on_a_bump_with_friction(control):
+    """The bump in space reaches the rear axle (l_f + l_r)/u later: each corner is the quarter car on the bump
+    started that much later; with the mechanism's friction at every corner (F_c 20 N, theory §10)."""
+    from regensus.roads.deterministic import Bump
+
+    v = _decoupled(F_c_f=20.0, F_c_r=20.0)
+    u, t0 = 10.0, 0.05
+    r = simulate_vehicle_chain(v, Bump(0.03, 0.5, u, t0), 0.8, control=control)
+    delay = v.params.wheelbase / u
+    ctl = ConstantDamping(1500.0) if control.startswith("constant") else law_control(parse_law(control))
+    for c in ("fl", "rr"):
+        bump = Bump(0.03, 0.5, u, t0 + (delay if c[0] == "r" else 0.0))
+        q = simulate_averaged(QuarterCar(v.params.corner(c[0])), v.electrical, bump, ctl, 0.8, step_s=r.step_s)
+        # stored, friction and road energy to 1e-11 (rounding; the rear bump's start time t0 + L/u against the
+        # delayed sampling t − L/u differs in the last bits; measured ~3e-15)
+        for row in ("store", "friction", "road_work"):
+            assert r.corners[c].ledger[row] == pytest.approx(q.ledger[row], rel=1e-11), row
+        assert r.corners[c].ledger["friction"] > 0
