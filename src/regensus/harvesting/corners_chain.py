@@ -340,9 +340,11 @@ def run_corners(
     return t
 
 
-#: the slot layouts' fingerprint with the averaged module's source, whose step pieces this module's kernels inline
-#: (numba keys this module's cache on its own file only)
-KERNEL_PRINT = FINGERPRINT ^ zlib.crc32(Path(av.__file__).read_bytes())
+#: the slot layouts' fingerprint with the sources this module's kernels inline (the averaged module's step pieces,
+#: mechanics.corners' accelerations): numba keys this module's cache on its own file only
+KERNEL_PRINT = FINGERPRINT ^ zlib.crc32(
+    Path(av.__file__).read_bytes() + Path(generalised_accelerations.py_func.__code__.co_filename).read_bytes()
+)
 
 
 @numba.njit(cache=True)
