@@ -68,14 +68,14 @@ from regensus.parameters.electrical import ElectricalParameters
 from regensus.progress import progress_bar
 from regensus.roads.base import Road
 
-#: the vehicle's averaged chain costs about this per step and corner [s] (generic_sedan_chain, full car, 2-core
-#: VM, numba 0.68), for the progress bar's estimate
-NS_PER_CORNER_STEP = 60.0
+#: the vehicle's averaged chain costs about this per step and corner [ns] (generic_sedan_chain, full car, ISO C at
+#: 20 m/s, 2-core VM, numba 0.68: 0.25 µs), for the progress bar's estimate
+NS_PER_CORNER_STEP = 250.0
 
 
 # --------------------------------------------------------------------------------------------- kernel
-#: :func:`~regensus.mechanics.corners.generalised_accelerations` itself, inlined into the step (a call per
-#: evaluation cost a fifth of the step)
+#: :func:`~regensus.mechanics.corners.generalised_accelerations` itself, inlined into the step (called, it made the
+#: one-corner step three times slower: 0.21 s against 0.065 s for li2019_rig, ISO C at 20 m/s, 10 s)
 _accelerations = numba.njit(cache=True, inline="always")(generalised_accelerations.py_func)
 
 
