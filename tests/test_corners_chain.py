@@ -196,3 +196,20 @@ def test_decoupled_car_on_a_bump_with_friction(control):
         for row in ("store", "friction", "road_work"):
             assert r.corners[c].ledger[row] == pytest.approx(q.ledger[row], rel=1e-11), row
         assert r.corners[c].ledger["friction"] > 0
+
+
+def test_blocked_run_is_the_unblocked_one(monkeypatch):
+    """A run in blocks (the progress bar's) carries every state across the block edges: the same record as one call
+    (bit for bit expected; asserted to 1e-15 of the peak)."""
+    from regensus.harvesting import chain as ch
+
+    v = Vehicle.from_preset("generic_sedan_chain", "half")
+    road = ISO8608Road("C", 20.0, seed=2)
+    one = simulate_vehicle_chain(v, road, 0.5, control="skyhook:2500")
+    monkeypatch.setattr(ch, "PROGRESS_MIN_S", 0.0)
+    monkeypatch.setattr(ch, "PROGRESS_BLOCK_S", 1e-3)
+    assert len(ch.progress_blocks(25000, 2 * 250e-9, True, 50)) > 3  # it does run in blocks
+    blocks = simulate_vehicle_chain(v, road, 0.5, control="skyhook:2500", progress=True)
+    for c in ("f", "r"):
+        a, b = one.corners[c].record, blocks.corners[c].record
+        assert np.max(np.abs(a - b)) <= 1e-15 * np.max(np.abs(a))
