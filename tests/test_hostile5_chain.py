@@ -427,3 +427,12 @@ def test_route_friction_refused_in_one_line(route_files):
     res, lines = _invoke("route", route_files / "iso.toml", "--preset", "generic_sedan_chain", "--set", "F_c_f=20",
                          "--json")  # fmt: skip
     assert res.exit_code == 2 and len(lines) == 1 and "F_c_f" in lines[0], lines
+
+
+def test_route_rough_segment_runs_longer(tmp_path):
+    """Class E at 30 m/s: the window asks for a longer run than CHAIN_ISO_RUN_S (10 s), and the route gives it."""
+    p = tmp_path / "r.toml"
+    p.write_text('[[segment]]\nroad_class = "E"\nspeed_m_s = 30\nlength_m = 500\n', encoding="utf-8")
+    res, _ = _invoke("route", p, "--preset", "generic_sedan_chain", "--json")
+    assert res.exit_code == 0, res.output
+    _stored_keys_consistent(json.loads(res.stdout))

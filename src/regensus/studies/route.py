@@ -17,8 +17,9 @@ A route is a list of segments, each one of
 The harvested energy is the motor's absorbed energy ``∫ c_e ṡ² dt`` summed over the corners. A vehicle with a
 harvesting chain at its corners (``generic_sedan_chain``) also gets the energy at its batteries: the averaged chain
 at every corner (:func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain`, theory §3.6) under the
-constant reference of each corner's ``c_e``; an ISO segment runs it :data:`CHAIN_ISO_RUN_S` on a seeded road of
-its class, speed and tracks and takes the window's mean power at the stores times its duration, a profile or
+constant reference of each corner's ``c_e``; an ISO segment runs it :data:`CHAIN_ISO_RUN_S` (longer while the
+averaging window asks for it, up to :data:`CHAIN_ISO_MAX_RUN_S`) on a seeded road of its class, speed and tracks
+and takes the window's mean power at the stores times its duration, a profile or
 speed-trace segment runs it on the segment's road and takes the stores' ledger. A route file is TOML
 (:func:`read_route`); :func:`run_route` evaluates it and returns a :class:`RouteResult`.
 """
@@ -83,6 +84,9 @@ J_PER_WH = 3600.0
 #: length of the chain's run on an ISO segment [s] (the averaging window is its second half; generic_sedan_chain's
 #: slowest time constant, 0.9 s, needs at least 7.1 s for the start-up transient to decay to 2 % by the window)
 CHAIN_ISO_RUN_S = 10.0
+#: longest run of the chain on an ISO segment [s]: the window's rule asks for it on rough roads (class E at 30 m/s:
+#: 20 s); beyond, the segment's refusal names the length it would need
+CHAIN_ISO_MAX_RUN_S = 60.0
 
 Speed = Annotated[Real, Field(ge=0, le=MAX_SPEED_M_S)]
 Length = Annotated[Real, Field(gt=0, le=1e8)]
@@ -663,6 +667,15 @@ def _chain_stored(model: Vehicle, road, duration_s: float, window_s: float | Non
     r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
     if window_s is None:
         return r.corner_energy_stored_j()
+    # a stationary segment: a longer run while a corner's window asks for one (a rough road lowers the damping the
+    # generators achieve, so the car's transient is slower), up to CHAIN_ISO_MAX_RUN_S
+    while True:
+        late = [res.steady for res in r.corners.values() if res.steady is not None and not res.steady.ok]
+        need = max((st.min_duration_s for st in late), default=0.0)
+        if not late or any(st.fix for st in late) or not duration_s < need <= CHAIN_ISO_MAX_RUN_S:
+            break
+        duration_s = need
+        r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
     return {c: r.emds[c] * res.power_stored_w * window_s for c, res in r.corners.items()}
 
 
