@@ -68,14 +68,14 @@ from regensus.parameters.electrical import ElectricalParameters
 from regensus.progress import progress_bar
 from regensus.roads.base import Road
 
-#: the vehicle's averaged chain costs about this per step and corner [s] (generic_sedan_chain, full car, 2-core
-#: VM, numba 0.68), for the progress bar's estimate
-NS_PER_CORNER_STEP = 60.0
+#: the vehicle's averaged chain costs about this per step and corner [ns] (generic_sedan_chain, full car, ISO C at
+#: 20 m/s, 2-core VM, numba 0.68: 0.25 µs), for the progress bar's estimate
+NS_PER_CORNER_STEP = 250.0
 
 
 # --------------------------------------------------------------------------------------------- kernel
-#: :func:`~regensus.mechanics.corners.generalised_accelerations` itself, inlined into the step (a call per
-#: evaluation cost a fifth of the step)
+#: :func:`~regensus.mechanics.corners.generalised_accelerations` itself, inlined into the step (called, it made the
+#: one-corner step three times slower: 0.21 s against 0.065 s for li2019_rig, ISO C at 20 m/s, 10 s)
 _accelerations = numba.njit(cache=True, inline="always")(generalised_accelerations.py_func)
 
 
@@ -340,9 +340,11 @@ def run_corners(
     return t
 
 
-#: the slot layouts' fingerprint with the averaged module's source, whose step pieces this module's kernels inline
-#: (numba keys this module's cache on its own file only)
-KERNEL_PRINT = FINGERPRINT ^ zlib.crc32(Path(av.__file__).read_bytes())
+#: the slot layouts' fingerprint with the sources this module's kernels inline (the averaged module's step pieces,
+#: mechanics.corners' accelerations): numba keys this module's cache on its own file only
+KERNEL_PRINT = FINGERPRINT ^ zlib.crc32(
+    Path(av.__file__).read_bytes() + Path(generalised_accelerations.py_func.__code__.co_filename).read_bytes()
+)
 
 
 @numba.njit(cache=True)
