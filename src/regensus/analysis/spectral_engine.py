@@ -49,8 +49,9 @@ _T[0, 0] = _T[1, 1] = _T[2, 4] = 1.0
 _T[3, 2] = _T[4, 2] = _T[5, 3] = _T[6, 3] = _H
 _T[3, 5] = _T[5, 6] = _H
 _T[4, 5] = _T[6, 6] = -_H
-#: the corners' sum and difference ``s' = T_c s`` (rows f+, r+, f−, r−)
+#: the corners' sum and difference ``s' = T_c s`` (rows f+, r+, f−, r−; orthonormal: ``s = T_cᵀ s'``)
 _TC = _T[3:, [2, 3, 5, 6]].T.copy()
+CORNER_SUM_DIFFERENCE = _TC
 
 
 @dataclass(frozen=True)

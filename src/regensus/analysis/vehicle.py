@@ -21,10 +21,10 @@ from regensus.analysis.modal import undamped_modes
 from regensus.analysis.spectral_grid import MIN_DAMPING_RATIO, refined_grid, require_damped, unresolved
 from regensus.checks import require_finite, require_fraction, require_memory
 from regensus.errors import ParameterError, ResultCheckError, SettingsError
-from regensus.mechanics.vehicle import CORNER_OUTPUTS, FULL_CORNERS, HALF_CORNERS, Vehicle
+from regensus.mechanics.vehicle import CORNER_OUTPUTS, Vehicle
 from regensus.roads import ISO_BAND, ISO_CLASSES, iso8608_psd_temporal
 from regensus.roads.checks import check_array, check_number
-from regensus.roads.two_track import check_tracks, track_coherence
+from regensus.roads.two_track import check_tracks
 
 #: Bytes per frequency held by :func:`vehicle_frequency_response` (complex systems and solutions) [B]
 BYTES_PER_FREQUENCY = 16 * 14 * (14 + 8) * 4
@@ -279,30 +279,35 @@ def corner_cross_spectra(vehicle: Vehicle, frequency_hz, road_class: str, speed_
     coherence (:func:`~regensus.roads.two_track.track_coherence`) across the tracks, and ``τ`` 0 for the
     front corners, ``(l_f + l_r)/u`` for the rear ones (theory §9.2). The half car's corners are the axles on
     the mean of their two tracks (:func:`~regensus.mechanics.vehicle_time.corners_from_tracks`), so their
-    coherence is ``(1 + γ)/2`` (1 on identical tracks, ½ on independent ones).
+    coherence is ``(1 + γ)/2`` (1 on identical tracks, ½ on independent ones). Formed from the spectral engine's
+    own factor (:func:`~regensus.analysis.spectral_engine.road_columns`, ``S = D (Σ_k sgn_k R_k R_kᵀ) D*``).
     """
     _check_vehicle(vehicle)
     tracks = check_tracks(tracks)
     u = check_number("speed", speed_m_s, lo=0.0, strict=True, unit="m/s")
-    f = np.asarray(frequency_hz, float)
+    from regensus.analysis import spectral_engine as engine
+
+    f = np.atleast_1d(np.asarray(frequency_hz, float))
     G = iso8608_psd_temporal(f, road_class, u)
-    table = FULL_CORNERS if vehicle.model == "full" else HALF_CORNERS
-    axles = [axle for axle, _ in table.values()]
-    sides = [side for _, side in table.values()]
     p = vehicle.params
-    tau = np.array([0.0 if a == "f" else p.wheelbase / u for a in axles])
-    n = f / u
-    S = np.empty((f.size, len(axles), len(axles)), complex)
-    for i in range(len(axles)):
-        for j in range(len(axles)):
-            w = 0.5 * ((p.w_f if axles[i] == "f" else p.w_r) + (p.w_f if axles[j] == "f" else p.w_r))
-            if sides[i] == 0:  # the half car: the mean of the axles' tracks
-                gamma = 0.5 * (1.0 + track_coherence(n, w, tracks))
-            elif sides[i] == sides[j]:
-                gamma = np.ones_like(n)
-            else:
-                gamma = track_coherence(n, w, tracks)
-            S[:, i, j] = G * gamma * np.exp(-2j * np.pi * f * (tau[i] - tau[j]))
+    cols = engine.road_columns(f, G, u, tracks, vehicle.model, p.w_f, p.w_r)  # the engine's own factor of S_u
+    if vehicle.model == "full":  # back from the axles' sum (f+, r+) and difference (f−, r−) to fl, fr, rl, rr
+        (Rs, ss), (Ra, sa) = cols
+        R = np.concatenate(
+            [np.pad(Rs, ((0, 0), (0, 0), (0, 0), (0, 2))), np.pad(Ra, ((0, 0), (0, 0), (0, 0), (2, 0)))], 2
+        )
+        R, sgn = R @ engine.CORNER_SUM_DIFFERENCE, np.concatenate([ss, sa], axis=2)
+    else:
+        R, sgn = cols
+    S0 = np.einsum("fkc,fk,fkd->fcd", R[0], sgn[0], R[0])
+    tau = np.array([0.0 if c[0] == "f" else p.wheelbase / u for c in vehicle.corners])
+    D = np.exp(-2j * np.pi * f[:, None] * tau[None, :])
+    m = tau.size
+    S = np.empty((f.size, m, m), complex)
+    for i in range(m):
+        for j in range(i, m):
+            S[:, i, j] = D[:, i] * S0[:, i, j] * np.conj(D[:, j])
+            S[:, j, i] = np.conj(S[:, i, j])
     return S
 
 
