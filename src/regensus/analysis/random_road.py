@@ -10,8 +10,10 @@ Why spectral integration rather than a Lyapunov equation: it takes the
 frequency-dependent tire damping ``c_t(f)`` of theory §1.2 exactly (each
 spectral line is a harmonic at its own ``c_t``), it respects the finite ISO
 band (with tire damping the tire load's PSD does not decay, so its variance
-over an unbounded band is infinite) and it reuses the compiled harmonic kernel,
-so sweeps over designs stay vectorised. The Lyapunov solution is the test
+over an unbounded band is infinite) and sweeps over designs stay vectorised. The
+integrals are the one spectral engine's (:mod:`regensus.analysis.spectral_engine`):
+the quarter car is its one-corner body (:func:`quarter_car_system`), as the half
+and full car are its two- and four-corner ones. The Lyapunov solution is the test
 oracle for the constant-``c_t`` case over a wide band.
 
 Mean absorbed powers: ``P_c = c ⟨(ẋ_u − ẋ_s)²⟩ = c ∫ ω² |H_SWS|² G_d df``.
