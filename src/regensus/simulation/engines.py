@@ -168,7 +168,8 @@ def infer_engine(system, *, control=None, fidelity=None, tire_damping=None, elec
     """
     chain = drive is not None or (control is not None and (electrical is not None or not is_law(control)))
     if is_vehicle(system):
-        if chain:
+        # a vehicle carries its chain (Vehicle.electrical, a preset's [electrical] table): a control then drives it
+        if chain or (control is not None and getattr(system, "electrical", None) is not None):
             return ENGINES["vehicle-chain"]
         linear = control is None and vehicle_is_linear(system)
         return ENGINES["vehicle-linear" if linear else "vehicle-nonlinear"]

@@ -650,8 +650,8 @@ def vehicle_chain(run: Run):
     Plug-in point, one line: replace the ``simulate_vehicle_chain = VEHICLE_ENGINES.get(…)`` line below by
     ``from regensus.harvesting.corners_chain import simulate_vehicle_chain``. Until then the slot raises today's refusal
     of a control on a vehicle."""
-    simulate_vehicle_chain = VEHICLE_ENGINES.get("vehicle-chain")  # PLUG: replace by the line below
-    # from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+
     if simulate_vehicle_chain is None or "drive" in run.given:
         raise vehicle_chain_refusal(run)
     o = run.o

@@ -62,21 +62,34 @@ class TimeResponse:
         return self.engine.startswith("vehicle")
 
     @property
+    def is_vehicle_chain(self) -> bool:
+        """The chain at every corner (:class:`~regensus.harvesting.corners_chain.VehicleChainResult`): each
+        corner's signals are its chain's (one record row each), named with the corner's suffix."""
+        return self.engine == "vehicle-chain"
+
+    @property
     def time_s(self) -> np.ndarray:
         """Sample times [s] (the chain: one per PWM period or record row)."""
         r = self.result
+        if self.is_vehicle_chain:
+            return next(iter(r.corners.values())).signals["t_s"]
         return r.signals["t_s"] if self.is_chain else r.time_s
 
     @property
     def road(self) -> str:
         """The road's one-line description (the chain: the drive's and the reference's)."""
         r = self.result
-        return r.description if self.is_chain else r.road
+        return r.description if self.is_chain or self.is_vehicle_chain else r.road
 
     def __getitem__(self, name: str) -> np.ndarray:
         """One signal ``(N,)`` by name (the engine's names; a vehicle's per corner end in ``_<corner>``)."""
         if self.is_chain:
             return self.result.signals[name]
+        if self.is_vehicle_chain:
+            base, _, corner = name.rpartition("_")
+            if corner not in self.result.corners or base not in self.result.corners[corner].signals:
+                raise KeyError(name)
+            return self.result.corners[corner].signals[base]
         return self.result[name]
 
     @property
@@ -85,6 +98,8 @@ class TimeResponse:
         r = self.result
         if self.is_chain:
             return tuple(r.signals)
+        if self.is_vehicle_chain:
+            return tuple(f"{n}_{c}" for c, h in r.corners.items() for n in h.signals if n != "t_s")
         if self.is_vehicle:
             return (*r.state_names, *r.output_units, *(f"power_motor_{c}" for c in r.corners))
         from regensus.mechanics.quarter_car import OUTPUTS, STATES
@@ -104,6 +119,8 @@ class TimeResponse:
             raise SettingsError(f"unknown corner {name!r}; corners: {', '.join(self.corners)}")
         if not self.is_vehicle:
             return self.outputs
+        if self.is_vehicle_chain:
+            return dict(self.result.corners[name].signals)
         tail = f"_{name}"
         out = {"road": self.result.road_m[:, self.corners.index(name)]}
         out.update({n[: -len(tail)]: self[n] for n in self.output_names if n.endswith(tail)})
@@ -113,7 +130,7 @@ class TimeResponse:
     def ledger(self) -> dict[str, float]:
         """The energy ledger [J] as a mapping (the vehicle's: totals and per corner, :meth:`to_dict`)."""
         r = self.result
-        if self.is_chain:
+        if self.is_chain or self.is_vehicle_chain:
             return dict(r.ledger)
         return (r.ledger if self.is_vehicle else r.energy).to_dict()
 
@@ -121,19 +138,28 @@ class TimeResponse:
     def energy_relative_residual(self) -> float:
         """The ledger's relative residual [-] (every engine's, closed per run)."""
         r = self.result
-        if self.is_chain:
+        if self.is_chain or self.is_vehicle_chain:
             return float(r.ledger["relative_residual"])
         return float((r.ledger if self.is_vehicle else r.energy).relative_residual)
 
     # ---------------------------------------------------------------------------------------------- outputs
     def to_dataframe(self):
-        """One row per sample, unit-suffixed columns (the engine's own table)."""
+        """One row per sample, unit-suffixed columns (the engine's own table; the chain at every corner: each
+        corner's chain table, its columns suffixed with the corner)."""
+        if self.is_vehicle_chain:
+            import pandas as pd
+
+            frames = [h.to_dataframe() for h in self.result.corners.values()]
+            out = {"time_s": frames[0]["time_s"]}
+            for c, df in zip(self.result.corners, frames, strict=True):
+                out.update({f"{k}_{c}": df[k] for k in df.columns if k != "time_s"})
+            return pd.DataFrame(out)
         return self.result.to_dataframe()
 
     @property
     def stem(self) -> str:
         """The file stem of the time series and figure the CLI writes (``harvest`` for the chain)."""
-        return "harvest" if self.is_chain else "simulation"
+        return "harvest" if self.is_chain or self.is_vehicle_chain else "simulation"
 
     def plot(self, axes=None):
         """Plot the run's main signals on ``axes`` (new ones when None) and return them: the quarter car's body
@@ -149,6 +175,17 @@ class TimeResponse:
             from regensus.plotting import plot_harvest
 
             plot_harvest(self.result, axes=axes)
+        elif self.is_vehicle_chain:  # each corner's generator and stored power, and its stroke
+            t = self.time_s
+            for c, h in self.result.corners.items():
+                axes[0].plot(t, h.signals["p_gen"], label=c)
+                axes[1].plot(t, h.signals["p_stored"], label=c)
+                axes[2].plot(t, h.signals["stroke"], label=c)
+            axes[0].set_ylabel("generator power [W]")
+            axes[1].set_ylabel("stored power [W]")
+            axes[2].set_ylabel("stroke [m]")
+            axes[0].legend(loc="upper right")
+            axes[-1].set_xlabel("time [s]")
         elif self.is_vehicle:
             t = self.time_s
             axes[0].plot(t, self["heave_acceleration"])
@@ -176,7 +213,8 @@ class TimeResponse:
         if self.is_chain:
             return f"{label}: harvesting chain ({self.result.fidelity})"
         if self.is_vehicle:
-            return f"{label} ({self.result.model} car): {self.info['road']}"
+            chain = ", harvesting chain (averaged) at every corner" if self.is_vehicle_chain else ""
+            return f"{label} ({self.result.model} car{chain}): {self.info['road']}"
         law = self.info.get("law")
         if law is not None:
             return f"{label}, {law.describe()}: {self.road}"
@@ -195,6 +233,14 @@ class TimeResponse:
                     {"machine": machine.source, "c_short_circuit_ns_m": machine.c_sc, "c_matched_ns_m": machine.c_match}
                 )
             return data
+        if self.is_vehicle_chain:  # totals and each corner's chain (one EMD's) at the battery
+            return {
+                "preset": self.label,
+                "road": self.info["road"],
+                "wheelbase_delay_s": self.info["wheelbase_delay_s"],
+                "duration_s": float(r.duration_s),
+                **r.summary(),
+            }
         if self.is_vehicle:  # the vehicle engines' results give summary(), time_s, model and the body's heave
             return {
                 "preset": self.label,
