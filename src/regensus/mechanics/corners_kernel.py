@@ -1,0 +1,451 @@
+"""The compiled engine of a body on corners with real dampers and laws at every corner (numba, cached; theory §9.7).
+
+One Dormand–Prince 5(4) integrator, the step controller of :func:`~regensus.mechanics.nonlinear_kernel.integrate_foh`
+operation for operation, over the state ``y = [q (n), q̇ (n), per corner the ledger's running integrals]``
+(:data:`N_LEDGER` slots per corner, ``L_*``): the road under every corner piecewise linear between its samples
+(``g`` (N, n_c)), steps that end on every sample, and the stop contacts of every corner located by the cubic
+Hermite of the damper stroke and bisection (the earliest crossing among the corners; the step is retaken to end
+just past it). The element forces are :func:`~regensus.mechanics.nonlinear_kernel.element_forces_x` (the one
+force law) at the damper, ``r s`` and ``r ṡ`` (``r`` the corner's motion ratio), taken to the wheel as
+``scale · r · F_d``; a law is :func:`~regensus.mechanics.nonlinear_kernel.law_damping` on the damper-side
+velocities ``r ż_b``, ``r ż_u`` of the body point above the corner and of the wheel; the accelerations are
+:func:`~regensus.mechanics.corners.generalised_accelerations`.
+
+The one-corner vehicle (a quarter car) takes the quarter car's steps: the same tolerances per slot, the same RMS
+divisor (``2 n + 5 n_c`` = :data:`~regensus.mechanics.nonlinear_kernel.ERR_DIM`), the body-work slot left out of
+the error norm on one corner (where it is the body's kinetic energy).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from regensus.jit import announce_compiles
+from regensus.mechanics.corners import generalised_accelerations
+from regensus.mechanics.nonlinear_kernel import (
+    _A21,
+    _A31,
+    _A32,
+    _A41,
+    _A42,
+    _A43,
+    _A51,
+    _A52,
+    _A53,
+    _A54,
+    _A61,
+    _A62,
+    _A63,
+    _A64,
+    _A65,
+    _B1,
+    _B3,
+    _B4,
+    _B5,
+    _B6,
+    _E1,
+    _E3,
+    _E4,
+    _E5,
+    _E6,
+    _E7,
+    C_E,
+    C_T,
+    K_S,
+    K_T,
+    LAW,
+    LAW_ADD,
+    LAW_C_MAX,
+    LAW_C_MIN,
+    LAW_G1,
+    LAW_G2,
+    LAW_NONE,
+    NOT_FINITE,
+    OK,
+    S_MAX,
+    TOO_MANY_STEPS,
+    _crossing,
+    element_forces_x,
+    law_damping,
+)
+
+announce_compiles()
+
+# per-corner ledger slots (after q, q̇): passive, EM, friction, tire damping, road work, stops' damping [J], and
+# the work the corner's suspension does on the body (the body point's power of its force, inerter included, and
+# the wheel's of its anti-roll share) [J]: road = Δ(corner's stored) + dissipated + body work, per corner
+L_PASSIVE, L_MOTOR, L_FRICTION, L_TIRE, L_ROAD, L_STOP, L_BODY = range(7)
+N_LEDGER = 7
+#: ledger slots per corner counted in the error norm's RMS divisor (the quarter car's five)
+ERR_LEDGER = 5
+
+
+# rows of the per-corner scratch of corner_rhs (S_ROWS, n_c)
+S_S, S_V, S_FS, S_FT, S_C, S_P, S_M, S_F, S_SD, S_VB = range(10)
+S_ROWS = 10
+
+
+# the shared routines compiled into the integrator (inlined: a call passing arrays costs more than the arithmetic of
+# a small car; the same source, not a copy)
+_accelerations = numba.njit(inline="always")(generalised_accelerations.py_func)
+_element_forces = numba.njit(inline="always")(element_forces_x.py_func)
+_law_damping = numba.njit(inline="always")(law_damping.py_func)
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work):
+    """``ẏ`` at ``tau`` [s] into the interval whose roads are ``g0 + slope·tau`` (n_c,) [m].
+
+    ``coefs`` (n_c, n_coef) each
+    corner's quarter-car coefficients at the damper; ``ratio``, ``scale``, ``inertance`` (n_c,) the motion ratio,
+    the corners lumped, the inerter at the wheel ``scale r² b``; ``mass_inv`` (n, n); ``G``, ``P`` (n_c, n) the
+    stroke and body-point maps; ``arb`` (n_c, n_c) the anti-roll stiffness; ``n_body``. Writes ``qdd`` (n,) and
+    ``scr`` (:data:`S_ROWS`, n_c): wheel strokes and rates, suspension and tire forces at the wheel, the EM
+    damping at the damper [N·s/m] (row ``S_C``), the element forces at the damper, the body point's velocity;
+    ``work`` (n,) scratch. A law's EM damping is its law's; an ``add`` law reads the acceleration of the body
+    point above its corner with every ``add`` corner's EM force at ``c_min`` (no algebraic loop).
+    """
+    n = qdd.size
+    nc = scr.shape[1]
+    any_add = False
+    for i in range(nc):
+        acc_s = 0.0
+        acc_v = 0.0
+        vb = 0.0
+        for j in range(n_body):  # G and P: the body's columns and the corner's own wheel (s = z_u − z_b)
+            acc_s += G[i, j] * y[j]
+            acc_v += G[i, j] * y[n + j]
+            vb += P[i, j] * y[n + j]
+        acc_s += y[n_body + i]
+        acc_v += y[n + n_body + i]
+        scr[S_S, i] = acc_s
+        scr[S_V, i] = acc_v
+        scr[S_VB, i] = vb
+        r = ratio[i]
+        code = int(coefs[i, LAW])
+        if code == LAW_NONE:
+            c = coefs[i, C_E]
+        elif code == LAW_ADD:
+            c = coefs[i, LAW_C_MIN]
+            any_add = True
+        else:
+            c = _law_damping(
+                code,
+                coefs[i, LAW_G1],
+                coefs[i, LAW_G2],
+                coefs[i, LAW_C_MIN],
+                coefs[i, LAW_C_MAX],
+                r * vb,
+                r * y[n + n_body + i],
+                0.0,
+            )
+        scr[S_C, i] = c
+        p, m, f, st, sd = _element_forces(r * acc_s, r * acc_v, c, coefs[i])
+        scr[S_P, i] = p
+        scr[S_M, i] = m
+        scr[S_F, i] = f
+        scr[S_SD, i] = sd
+        spring = coefs[i, K_S] * (r * acc_s) + st
+        scr[S_FS, i] = scale[i] * r * (spring + (p + m + f))
+        tire_rate = slope[i] - y[n + n_body + i]
+        scr[S_FT, i] = scale[i] * (coefs[i, K_T] * (g0[i] + slope[i] * tau - y[n_body + i]) + coefs[i, C_T] * tire_rate)
+    if any_add:
+        _accelerations(mass_inv, G, arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
+        for i in range(nc):
+            if int(coefs[i, LAW]) != LAW_ADD:
+                continue
+            r = ratio[i]
+            ab = 0.0
+            for j in range(n_body):
+                ab += P[i, j] * qdd[j]
+            c = _law_damping(
+                LAW_ADD,
+                coefs[i, LAW_G1],
+                coefs[i, LAW_G2],
+                coefs[i, LAW_C_MIN],
+                coefs[i, LAW_C_MAX],
+                r * scr[S_VB, i],
+                r * y[n + n_body + i],
+                r * ab,
+            )
+            scr[S_C, i] = c
+            p, m, f, st, sd = _element_forces(r * scr[S_S, i], r * scr[S_V, i], c, coefs[i])
+            scr[S_M, i] = m
+            spring = coefs[i, K_S] * (r * scr[S_S, i]) + st
+            scr[S_FS, i] = scale[i] * r * (spring + (p + m + f))
+    _accelerations(mass_inv, G, arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
+    for j in range(n):
+        dy[j] = y[n + j]
+        dy[n + j] = qdd[j]
+    base = 2 * n
+    for i in range(nc):
+        sc = scale[i]
+        vd = ratio[i] * scr[S_V, i]
+        tire_rate = slope[i] - y[n + n_body + i]
+        k = base + N_LEDGER * i
+        dy[k + L_PASSIVE] = sc * (scr[S_P, i] * vd)
+        dy[k + L_MOTOR] = sc * (scr[S_M, i] * vd)
+        dy[k + L_FRICTION] = sc * (scr[S_F, i] * vd)
+        dy[k + L_TIRE] = sc * (coefs[i, C_T] * tire_rate * tire_rate)
+        dy[k + L_ROAD] = scr[S_FT, i] * slope[i]
+        dy[k + L_STOP] = sc * (scr[S_SD, i] * vd)
+        sdd = 0.0
+        for j in range(n_body):
+            sdd += G[i, j] * qdd[j]
+        sdd += qdd[n_body + i]
+        arb_f = 0.0
+        for j in range(nc):
+            arb_f += arb[i, j] * scr[S_S, j]
+        dy[k + L_BODY] = scr[S_VB, i] * (scr[S_FS, i] + inertance[i] * sdd) + y[n + n_body + i] * arb_f
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _strokes(y, G, ratio, n, s_out, v_out):
+    """Damper strokes ``r G q`` and rates ``r G q̇`` (n_c,) of the state ``y``."""
+    for i in range(s_out.size):
+        acc_s = 0.0
+        acc_v = 0.0
+        for j in range(n):
+            acc_s += G[i, j] * y[j]
+            acc_v += G[i, j] * y[n + j]
+        s_out[i] = ratio[i] * acc_s
+        v_out[i] = ratio[i] * acc_v
+
+
+#: rows of the scratch buffers of :func:`integrate_corners`: ``buf_y`` (BUF_Y, n_y), ``buf_c`` (BUF_C, n_c),
+#: ``buf_n`` (2, n)
+BUF_Y, BUF_C = 10, 7 + S_ROWS
+
+
+def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The scratch of :func:`integrate_corners`, allocated by the caller (the kernel runs without numba's
+    reference counting: its atomic increments on every array passed through the right-hand side cost more than
+    a small car's arithmetic)."""
+    return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((2, n))
+
+
+@numba.njit(cache=True, _nrt=False)
+def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, stats, buf_y, buf_c, buf_n):
+    """Integrate the body on its corners over the samples of piecewise-linear roads (theory §9.7).
+
+    ``model`` = ``(coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body)`` (:func:`corner_rhs`); ``g`` (N, n_c)
+    roads [m] at the samples, spaced ``hs`` [s]; ``y0`` (2n + 7 n_c,) initial state; error control
+    ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm, divisor ``2n + 5 n_c``) over the first ``n_int`` slots, the ones
+    integrated (the others keep ``y0``'s values).
+    Writes ``Y`` (N, 2n + 7 n_c) states and ledger integrals at the samples, ``acc`` (N, n + n_c) the
+    generalised accelerations and each corner's EM damping at the damper [N·s/m] there (with the slopes of the
+    segment that starts at the sample; the last repeats), ``stats`` = [accepted, rejected, stop events, rhs
+    evaluations]; ``buf_y``, ``buf_c``, ``buf_n`` its scratch (:func:`buffers`). Returns
+    :data:`~regensus.mechanics.nonlinear_kernel.OK`, ``TOO_MANY_STEPS`` or ``NOT_FINITE``.
+    """
+    coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
+    N = g.shape[0]
+    nc = g.shape[1]
+    n = mass_inv.shape[0]
+    ny = y0.size
+    k1, k2, k3, k4, k5, k6, k7 = buf_y[0], buf_y[1], buf_y[2], buf_y[3], buf_y[4], buf_y[5], buf_y[6]
+    yt, yn, y = buf_y[7], buf_y[8], buf_y[9]
+    for i in range(ny):
+        y[i] = y0[i]
+    g0, slope, s0, v0, s1, v1, s_max = buf_c[0], buf_c[1], buf_c[2], buf_c[3], buf_c[4], buf_c[5], buf_c[6]
+    scr = buf_c[7:]
+    work, qdd = buf_n[0], buf_n[1]
+    any_stops = False
+    for i in range(nc):
+        s_max[i] = coefs[i, S_MAX]
+        if math.isfinite(s_max[i]):
+            any_stops = True
+    err_dim = 2 * n + 5 * nc
+    h_prop = hs
+    h_resume = hs
+    err_old = 1e-4
+    accepted = 0
+    rejected = 0
+    events = 0
+    evals = 0
+    for k in range(N - 1):
+        for i in range(nc):
+            g0[i] = g[k, i]
+            slope[i] = (g[k + 1, i] - g0[i]) / hs
+        corner_rhs(0.0, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work)
+        evals += 1
+        for i in range(ny):
+            Y[k, i] = y[i]
+        for j in range(n):
+            acc[k, j] = qdd[j]
+        for i in range(nc):
+            acc[k, n + i] = scr[S_C, i]
+        tau = 0.0
+        event_step = False
+        while tau < hs:
+            rest = hs - tau
+            hh = h_prop if h_prop < rest else rest
+            truncated = hh < h_prop
+            if hh >= rest * (1.0 - 1e-12):
+                hh = rest
+            for i in range(n_int):
+                yt[i] = y[i] + hh * _A21 * k1[i]
+            corner_rhs(
+                tau + hh / 5,
+                yt,
+                g0,
+                slope,
+                coefs,
+                ratio,
+                scale,
+                inertance,
+                mass_inv,
+                G,
+                P,
+                arb,
+                n_body,
+                k2,
+                scr,
+                qdd,
+                work,
+            )
+            for i in range(n_int):
+                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
+            corner_rhs(
+                tau + 0.3 * hh,
+                yt,
+                g0,
+                slope,
+                coefs,
+                ratio,
+                scale,
+                inertance,
+                mass_inv,
+                G,
+                P,
+                arb,
+                n_body,
+                k3,
+                scr,
+                qdd,
+                work,
+            )
+            for i in range(n_int):
+                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
+            corner_rhs(
+                tau + 0.8 * hh,
+                yt,
+                g0,
+                slope,
+                coefs,
+                ratio,
+                scale,
+                inertance,
+                mass_inv,
+                G,
+                P,
+                arb,
+                n_body,
+                k4,
+                scr,
+                qdd,
+                work,
+            )
+            for i in range(n_int):
+                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
+            corner_rhs(
+                tau + hh * (8 / 9),
+                yt,
+                g0,
+                slope,
+                coefs,
+                ratio,
+                scale,
+                inertance,
+                mass_inv,
+                G,
+                P,
+                arb,
+                n_body,
+                k5,
+                scr,
+                qdd,
+                work,
+            )
+            for i in range(n_int):
+                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
+            corner_rhs(
+                tau + hh, yt, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k6, scr, qdd, work
+            )
+            for i in range(n_int):
+                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
+            corner_rhs(
+                tau + hh, yn, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k7, scr, qdd, work
+            )
+            evals += 6
+            acc_sq = 0.0
+            for i in range(n_int):
+                e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
+                sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
+                acc_sq += (e / sc) ** 2
+            err = math.sqrt(acc_sq / err_dim)
+            if not math.isfinite(err):
+                if hh < 1e-14 * hs:
+                    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+                    return NOT_FINITE
+                h_prop = 0.1 * hh
+                rejected += 1
+                continue
+            if err <= 1.0:
+                if any_stops and not event_step:
+                    _strokes(y, G, ratio, n, s0, v0)
+                    _strokes(yn, G, ratio, n, s1, v1)
+                    th_min = 2.0
+                    for i in range(nc):
+                        if not math.isfinite(s_max[i]):
+                            continue
+                        in0 = abs(s0[i]) > s_max[i]
+                        in1 = abs(s1[i]) > s_max[i]
+                        if in0 != in1:
+                            target = math.copysign(s_max[i], s0[i] if in0 else s1[i])
+                            th = _crossing(s0[i], s1[i], hh * v0[i], hh * v1[i], target)
+                            if th * hh > 1e-9 * hs and th < 1.0 - 1e-9 and th < th_min:
+                                th_min = th
+                    if th_min < 1.0:
+                        # retake the step to end just past the earliest contact (the kink stays at its end)
+                        h_resume = h_prop
+                        h_prop = th_min * hh * (1.0 + 1e-9)
+                        event_step = True
+                        events += 1
+                        continue
+                accepted += 1
+                tau += hh
+                for i in range(n_int):
+                    y[i] = yn[i]
+                    k1[i] = k7[i]
+                fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
+                fac = min(10.0, max(0.2, fac))
+                err_old = max(err, 1e-4)
+                if event_step:
+                    h_prop = h_resume
+                elif not (truncated and fac >= 1.0):
+                    h_prop = min(hh * fac, hs)
+                event_step = False
+            else:
+                rejected += 1
+                fac = max(0.2, 0.9 * err**-0.2)
+                h_prop = hh * fac
+                event_step = False
+            if accepted + rejected > max_steps:
+                stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+                return TOO_MANY_STEPS
+    for i in range(nc):
+        g0[i] = g[N - 2, i]
+        slope[i] = (g[N - 1, i] - g0[i]) / hs
+    corner_rhs(hs, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work)
+    for i in range(ny):
+        Y[N - 1, i] = y[i]
+    for j in range(n):
+        acc[N - 1, j] = qdd[j]
+    for i in range(nc):
+        acc[N - 1, n + i] = scr[S_C, i]
+    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+    return OK
