@@ -26,34 +26,9 @@ import numpy as np
 from regensus.jit import announce_compiles
 from regensus.mechanics.corners import generalised_accelerations
 from regensus.mechanics.nonlinear_kernel import (
-    _A21,
-    _A31,
-    _A32,
-    _A41,
-    _A42,
-    _A43,
-    _A51,
-    _A52,
-    _A53,
-    _A54,
-    _A61,
-    _A62,
-    _A63,
-    _A64,
-    _A65,
-    _B1,
-    _B3,
-    _B4,
-    _B5,
-    _B6,
-    _E1,
-    _E3,
-    _E4,
-    _E5,
-    _E6,
-    _E7,
     C_E,
     C_T,
+    DP5_TABLEAU,
     K_S,
     K_T,
     LAW,
@@ -67,12 +42,18 @@ from regensus.mechanics.nonlinear_kernel import (
     OK,
     S_MAX,
     TOO_MANY_STEPS,
-    _crossing,
     element_forces_x,
+    hermite_crossing,
     law_damping,
 )
 
 announce_compiles()
+
+# Dormand–Prince 5(4), the quarter car's tableau (nonlinear_kernel.DP5_TABLEAU)
+(_A21, _A31, _A32, _A41, _A42, _A43, _A51, _A52, _A53, _A54, _A61, _A62, _A63, _A64, _A65) = DP5_TABLEAU[:15]
+_B1, _B3, _B4, _B5, _B6 = DP5_TABLEAU[15:20]
+_E1, _E3, _E4, _E5, _E6, _E7 = DP5_TABLEAU[20:]
+_crossing = hermite_crossing
 
 # per-corner ledger slots (after q, q̇): passive, EM, friction, tire damping, road work, stops' damping [J], and
 # the work the corner's suspension does on the body (the body point's power of its force, inerter included, and

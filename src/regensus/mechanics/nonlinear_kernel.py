@@ -76,6 +76,13 @@ _A51, _A52, _A53, _A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
 _A61, _A62, _A63, _A64, _A65 = 9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656
 _B1, _B3, _B4, _B5, _B6 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
 _E1, _E3, _E4, _E5, _E6, _E7 = -71 / 57600, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40
+#: the tableau above as one tuple, in that order (A21 … A65, B1, B3 … B6, E1, E3 … E7), for the other integrators
+#: that share the controller (regensus.mechanics.corners_kernel)
+DP5_TABLEAU = (
+    (_A21, _A31, _A32, _A41, _A42, _A43, _A51, _A52, _A53, _A54, _A61, _A62, _A63, _A64, _A65)
+    + (_B1, _B3, _B4, _B5, _B6)
+    + (_E1, _E3, _E4, _E5, _E6, _E7)
+)
 
 
 @numba.njit(cache=True)
@@ -258,6 +265,12 @@ def _rhs(tau, y, g0, slope, coef, dy, ext):
     if ext:
         dy[Y_STOP] = sd * v
     return a_s, a_u, c_e
+
+
+@numba.njit(cache=True)
+def hermite_crossing(s0, s1, d0, d1, target):
+    """:func:`_crossing` (the stop-contact location shared by the integrators)."""
+    return _crossing(s0, s1, d0, d1, target)
 
 
 @numba.njit(cache=True)

@@ -45,7 +45,7 @@ from regensus.mechanics.nonlinear import (
     ELEMENTS,
     MAX_STEPS_PER_SAMPLE,
     NONLINEAR_LEDGER_BOUND,
-    _check_rtol,
+    RTOL_RANGE,
     check_law,
     check_map_range,
     coefficients,
@@ -57,7 +57,7 @@ from regensus.mechanics.nonlinear import (
 from regensus.mechanics.quarter_car import QuarterCar, natural_frequencies
 from regensus.mechanics.vehicle import Vehicle
 from regensus.roads import Road
-from regensus.roads.checks import check_sample_rate, float_array
+from regensus.roads.checks import check_number, check_sample_rate, float_array
 
 #: Bytes a run holds per sample and corner beyond the states: roads, the per-corner signals (stroke, rate, tire
 #: deflection and load, body point acceleration, four element forces, EM damping) and the ledger slots [B]
@@ -592,7 +592,13 @@ def simulate_vehicle_nonlinear(
     laws = _laws(layout, law)
     _refuse_unmodelled(layout)
     any_law = any(x is not None for x in laws)
-    rtol = _check_rtol((DEFAULT_RTOL_LAW if any_law else DEFAULT_RTOL) if rtol is None else rtol)
+    rtol = check_number(
+        "rtol",
+        (DEFAULT_RTOL_LAW if any_law else DEFAULT_RTOL) if rtol is None else rtol,
+        lo=RTOL_RANGE[0],
+        hi=RTOL_RANGE[1],
+        unit="",
+    )
     t, g, ct, description = _roads(system, road, duration_s, sample_rate_hz, tracks, tire_damping_frequency)
     N, nc = g.shape
     n, nb = layout.n_dofs, layout.n_body
