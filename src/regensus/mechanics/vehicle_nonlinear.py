@@ -334,16 +334,18 @@ def _laws(layout: CornerLayout, law) -> tuple[DampingLaw | None, ...]:
 def _refuse_unmodelled(layout: CornerLayout) -> None:
     """One line for the elements the corners' engine does not run yet (the quarter car's own engine does)."""
     for c, p in zip(layout.corners, layout.params, strict=True):
-        where = "" if layout.model == "quarter" else f"corner {c}: "
+        quarter = layout.model == "quarter"
+        sfx = "" if quarter else f"_{c[0]}"
+        where = "" if quarter else f"corner {c}: "
         if p.transmission == "rectifier":
             raise ParameterError(
-                f"{where}transmission = 'rectifier' is not modelled on a body on corners yet: use the direct "
+                f"{where}transmission{sfx} = 'rectifier' is not modelled on a body on corners yet: use the direct "
                 "transmission, or simulate the quarter car with regensus.mechanics.nonlinear.simulate_nonlinear"
             )
         if screw_is_lossy(p):
             raise ParameterError(
-                f"{where}a lossy ball screw (eta_screw_fwd/eta_screw_back < 1) is not modelled on a body on corners "
-                "yet: set the screw efficiencies to 1, or simulate the quarter car with simulate_nonlinear"
+                f"{where}a lossy ball screw (eta_screw_fwd{sfx}/eta_screw_back{sfx} < 1) is not modelled on a body on "
+                "corners yet: set the screw efficiencies to 1, or simulate the quarter car with simulate_nonlinear"
             )
 
 
