@@ -30,6 +30,7 @@ from regensus.mechanics.nonlinear_kernel import (
     C_T,
     DP5_TABLEAU,
     K_S,
+    K_STOP,
     K_T,
     LAW,
     LAW_ADD,
@@ -430,3 +431,49 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         acc[N - 1, n + i] = scr[S_C, i]
     stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
     return OK
+
+
+# rows of corner_signals' output (N_SIGNALS, N, n_c)
+SIG_S, SIG_V, SIG_D, SIG_TIRE, SIG_BODY, SIG_PASSIVE, SIG_MOTOR, SIG_FRICTION, SIG_STOP, SIG_STOP_ENERGY = range(10)
+N_SIGNALS = 10
+
+
+@numba.njit(cache=True)
+def corner_signals(model, Y, acc, g, hs, out):
+    """Per-corner signals at the samples into ``out`` (:data:`N_SIGNALS`, N, n_c): wheel stroke ``s`` [m] and rate
+    [m/s], tire deflection ``x_g − z_u`` [m] and load [N] (with the slope of the segment that starts at the sample;
+    the last repeats), the body point's acceleration [m/s²], the element forces at the wheel ``scale r F_d``
+    (passive, motor at the run's EM damping ``acc[:, n + i]``, friction, stop) [N] and the stop springs' energy
+    ``½ scale k_stop (|r s| − s_max)₊²`` [J] (theory §9.7)."""
+    coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
+    N = g.shape[0]
+    nc = g.shape[1]
+    n = mass_inv.shape[0]
+    for k in range(N):
+        kk = k if k < N - 1 else N - 2
+        for i in range(nc):
+            acc_s = 0.0
+            acc_v = 0.0
+            ab = 0.0
+            for j in range(n_body):
+                acc_s += G[i, j] * Y[k, j]
+                acc_v += G[i, j] * Y[k, n + j]
+                ab += P[i, j] * acc[k, j]
+            acc_s += Y[k, n_body + i]
+            acc_v += Y[k, n + n_body + i]
+            r = ratio[i]
+            sc = scale[i]
+            slope = (g[kk + 1, i] - g[kk, i]) / hs
+            d = g[k, i] - Y[k, n_body + i]
+            out[SIG_S, k, i] = acc_s
+            out[SIG_V, k, i] = acc_v
+            out[SIG_D, k, i] = d
+            out[SIG_TIRE, k, i] = sc * (coefs[i, K_T] * d + coefs[i, C_T] * (slope - Y[k, n + n_body + i]))
+            out[SIG_BODY, k, i] = ab
+            p, m, f, st, _sd = _element_forces(r * acc_s, r * acc_v, acc[k, n + i], coefs[i])
+            out[SIG_PASSIVE, k, i] = sc * r * p
+            out[SIG_MOTOR, k, i] = sc * r * m
+            out[SIG_FRICTION, k, i] = sc * r * f
+            out[SIG_STOP, k, i] = sc * r * st
+            over = abs(r * acc_s) - coefs[i, S_MAX]
+            out[SIG_STOP_ENERGY, k, i] = 0.5 * sc * coefs[i, K_STOP] * over * over if over > 0.0 else 0.0

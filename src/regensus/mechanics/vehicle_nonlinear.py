@@ -667,58 +667,36 @@ def simulate_vehicle_nonlinear(
     if status == nk.NOT_FINITE:
         raise ResultCheckError(f"{what}: the state is not finite; bring the parameters back towards physical values")
     require_finite({"states": Yk, "accelerations": acc}, what)
-    return _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what)
+    return _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model)
 
 
-def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what) -> CornersSimulationResult:
+def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model) -> CornersSimulationResult:
     """Signals, ledger and checks of a finished run."""
     from regensus.mechanics import corners_kernel as ck
-    from regensus.mechanics import nonlinear_kernel as nk
 
     N, nc = g.shape
     n, nb = layout.n_dofs, layout.n_body
-    hs = float(t[1] - t[0])
-    G, P = layout.stroke_map, layout.body_point_map
-    q, qd, qdd = Yk[:, :n], Yk[:, n : 2 * n], acc[:, :n]
+    G = layout.stroke_map
+    qd, qdd = Yk[:, n : 2 * n], acc[:, :n]
     c_e = np.ascontiguousarray(acc[:, n:])
-    s = q @ G.T
-    v = qd @ G.T
-    slope = np.diff(g, axis=0) / hs
-    v_g = np.vstack([slope, slope[-1:]])
-    z_u, v_u = q[:, nb:], qd[:, nb:]
-    d = g - z_u
+    sig = np.empty((ck.N_SIGNALS, N, nc))
+    ck.corner_signals(model, Yk, acc, g, float(t[1] - t[0]), sig)
+    require_finite({"outputs": sig}, what)
+    s, v, d, tire = sig[ck.SIG_S], sig[ck.SIG_V], sig[ck.SIG_D], sig[ck.SIG_TIRE]
+    forces = {e: sig[ck.SIG_PASSIVE + k] for k, e in enumerate(ELEMENTS)}
+    e_stop = sig[ck.SIG_STOP_ENERGY]  # (N, n_c) the stop springs' energy [J]
     r, sc = layout.ratio, layout.scale
-    kt = np.array([p.k_t for p in layout.params])
-    tire = sc * (kt * d + ct * (v_g - v_u))
-    forces = {e: np.empty((N, nc)) for e in ELEMENTS}
-    out = np.empty((N, 4))
-    for i in range(nc):
-        sd = np.ascontiguousarray(r[i] * s[:, i])
-        vd = np.ascontiguousarray(r[i] * v[:, i])
-        nk.damper_forces(sd, vd, coefficients(layout.params[i]), out)
-        out[:, 1] = c_e[:, i] * vd  # the EM force at the damping the run used (a law's, or the constant)
-        for k, e in enumerate(ELEMENTS):
-            forces[e][:, i] = sc[i] * r[i] * out[:, k]
-    require_finite({"outputs": np.concatenate([s, v, tire, *forces.values()], axis=1)}, what)
     # ---- the ledger
     end = Yk[-1] - Yk[0]
     rows = end[2 * n :].reshape(nc, ck.N_LEDGER)
+    kt = np.array([p.k_t for p in layout.params]) * sc
     ks = np.array([p.k_s for p in layout.params]) * r * r * sc
     b_w = layout.wheel_inertance()
     mu = np.array([p.m_u for p in layout.params]) * sc
-    k_stop = np.array([p.k_stop for p in layout.params])
-    s_max = np.array([math.inf if p.stroke_max is None else p.stroke_max for p in layout.params])
-    over = np.maximum(np.abs(s * r) - s_max, 0.0)
-    e_stop = 0.5 * sc * k_stop * over**2  # (N, n_c) the stop springs' energy [J]
+    v_u = qd[:, nb:]
 
     def corner_energy(k: int) -> np.ndarray:
-        return (
-            0.5 * mu * v_u[k] ** 2
-            + 0.5 * sc * kt * d[k] ** 2
-            + 0.5 * ks * s[k] ** 2
-            + e_stop[k]
-            + 0.5 * b_w * v[k] ** 2
-        )
+        return 0.5 * (mu * v_u[k] ** 2 + kt * d[k] ** 2 + ks * s[k] ** 2 + b_w * v[k] ** 2) + e_stop[k]
 
     M0b = (layout.mass - G.T @ np.diag(b_w) @ G)[:nb, :nb]
 
@@ -728,13 +706,10 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
 
     dE = corner_energy(N - 1) - corner_energy(0)
     d_stored = float(np.sum(dE)) + body_energy(N - 1) - body_energy(0)
-    peak_spring = 0.5 * np.maximum.reduce(
-        [sc * kt * np.max(d**2, axis=0), ks * np.max(s**2, axis=0), 2.0 * np.max(e_stop, axis=0)]
-    )
+    s_peak = np.max(np.abs(s), axis=0)
+    peak_spring = 0.5 * np.maximum.reduce([kt * np.max(d**2, axis=0), ks * s_peak**2, 2.0 * np.max(e_stop, axis=0)])
     col = {name: rows[:, k].copy() for k, name in enumerate(LEDGER_ROWS)}
-    if (
-        nc == 1
-    ):  # one corner: the body work is the body's Δ kinetic energy (not integrated, see simulate_vehicle_nonlinear)
+    if nc == 1:  # one corner: the body work is the body's Δ kinetic energy (not integrated)
         col["body_work_j"] = np.array([body_energy(N - 1) - body_energy(0)])
     diss = sum(col[k] for k in LEDGER_ROWS[:4]) + col["dissipated_stop_j"]
     corner_scale = np.max(
@@ -763,15 +738,16 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
                 float(ledger.corner_relative_residual[i]), NONLINEAR_LEDGER_BOUND, f"{what}, corner {c}", fix
             )
     # ---- plausibility, naming the corner
-    bp_acc = qdd @ P.T
     if layout.label and layout.label in designs_named():
         what = "nonlinear simulation"
+    tire_peak = np.max(np.abs(tire), axis=0)
     for i, (c, p) in enumerate(zip(layout.corners, layout.params, strict=True)):
         where = what if layout.n_corners == 1 else f"{what}, corner {c}"
         static = sc[i] * (p.m_s + p.m_u) * G_ACC
-        check_tire_contact(float(np.max(np.abs(tire[:, i]))), static, where)
-        check_stroke(float(np.max(np.abs(s[:, i]))), where)
-        check_map_range(p, float(np.min(r[i] * v[:, i])), float(np.max(r[i] * v[:, i])), where)
+        check_tire_contact(float(tire_peak[i]), static, where)
+        check_stroke(float(s_peak[i]), where)
+        if p.passive_map is not None:
+            check_map_range(p, float(np.min(r[i] * v[:, i])), float(np.max(r[i] * v[:, i])), where)
     return CornersSimulationResult(
         t,
         g,
@@ -780,11 +756,11 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
         layout.model,
         np.ascontiguousarray(Yk[:, : 2 * n]),
         np.ascontiguousarray(qdd),
-        np.ascontiguousarray(s),
-        np.ascontiguousarray(v),
-        np.ascontiguousarray(d),
-        np.ascontiguousarray(tire),
-        np.ascontiguousarray(bp_acc),
+        s,
+        v,
+        d,
+        tire,
+        sig[ck.SIG_BODY],
         c_e,
         forces,
         ledger,
