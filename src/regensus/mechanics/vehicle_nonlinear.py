@@ -349,7 +349,7 @@ def _refuse_unmodelled(layout: CornerLayout) -> None:
             )
 
 
-def _roads(system, road: Road, duration_s, sample_rate_hz, tracks, tire_damping_frequency):
+def _roads(system, layout: CornerLayout, road: Road, duration_s, sample_rate_hz, tracks, tire_damping_frequency):
     """``(t, g (N, n_c), c_t per corner, description)``: the checks every run shares, then the roads sampled."""
     from regensus.mechanics.time_domain import road_samples
 
@@ -398,7 +398,7 @@ def _roads(system, road: Road, duration_s, sample_rate_hz, tracks, tire_damping_
         sample_rate_hz,
         road.max_frequency,
         f"vehicle simulation on the {road.describe()}",
-        key_frequency_hz=f_sine or wheel_hop_hz(corner_layout(system)),
+        key_frequency_hz=f_sine or wheel_hop_hz(layout),
         sine=bool(f_sine),
     )
     t = np.arange(N) / float(sample_rate_hz)
@@ -601,7 +601,7 @@ def simulate_vehicle_nonlinear(
         hi=RTOL_RANGE[1],
         unit="",
     )
-    t, g, ct, description = _roads(system, road, duration_s, sample_rate_hz, tracks, tire_damping_frequency)
+    t, g, ct, description = _roads(system, layout, road, duration_s, sample_rate_hz, tracks, tire_damping_frequency)
     N, nc = g.shape
     n, nb = layout.n_dofs, layout.n_body
     require_memory(
@@ -678,7 +678,7 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
     n, nb = layout.n_dofs, layout.n_body
     G = layout.stroke_map
     qd, qdd = Yk[:, n : 2 * n], acc[:, :n]
-    c_e = np.ascontiguousarray(acc[:, n:])
+    c_e = acc[:, n:]
     sig = np.empty((ck.N_SIGNALS, N, nc))
     ck.corner_signals(model, Yk, acc, g, float(t[1] - t[0]), sig)
     require_finite({"outputs": sig}, what)
