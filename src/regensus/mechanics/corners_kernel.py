@@ -438,18 +438,39 @@ SIG_S, SIG_V, SIG_D, SIG_TIRE, SIG_BODY, SIG_PASSIVE, SIG_MOTOR, SIG_FRICTION, S
 N_SIGNALS = 10
 
 
+# rows of corner_signals' peaks (N_PEAKS, n_c)
+PK_S, PK_TIRE, PK_D2, PK_STOP_ENERGY, PK_V_MIN, PK_V_MAX = range(6)
+N_PEAKS = 6
+
+
 @numba.njit(cache=True)
-def corner_signals(model, Y, acc, g, hs, out):
+def corner_signals(model, Y, acc, g, hs, out, peaks):
     """Per-corner signals at the samples into ``out`` (:data:`N_SIGNALS`, N, n_c): wheel stroke ``s`` [m] and rate
     [m/s], tire deflection ``x_g − z_u`` [m] and load [N] (with the slope of the segment that starts at the sample;
     the last repeats), the body point's acceleration [m/s²], the element forces at the wheel ``scale r F_d``
     (passive, motor at the run's EM damping ``acc[:, n + i]``, friction, stop) [N] and the stop springs' energy
-    ``½ scale k_stop (|r s| − s_max)₊²`` [J] (theory §9.7)."""
+    ``½ scale k_stop (|r s| − s_max)₊²`` [J] (theory §9.7); ``peaks`` (:data:`N_PEAKS`, n_c) per corner: max |s|,
+    max |tire load|, max d², max stop energy, min and max of the damper's rate ``r ṡ``. Returns whether every
+    state, acceleration and signal is finite."""
     coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     N = g.shape[0]
     nc = g.shape[1]
     n = mass_inv.shape[0]
+    finite = True
+    for i in range(nc):
+        peaks[PK_S, i] = 0.0
+        peaks[PK_TIRE, i] = 0.0
+        peaks[PK_D2, i] = 0.0
+        peaks[PK_STOP_ENERGY, i] = 0.0
+        peaks[PK_V_MIN, i] = math.inf
+        peaks[PK_V_MAX, i] = -math.inf
     for k in range(N):
+        for j in range(Y.shape[1]):
+            if not math.isfinite(Y[k, j]):
+                finite = False
+        for j in range(acc.shape[1]):
+            if not math.isfinite(acc[k, j]):
+                finite = False
         kk = k if k < N - 1 else N - 2
         for i in range(nc):
             acc_s = 0.0
@@ -476,4 +497,16 @@ def corner_signals(model, Y, acc, g, hs, out):
             out[SIG_FRICTION, k, i] = sc * r * f
             out[SIG_STOP, k, i] = sc * r * st
             over = abs(r * acc_s) - coefs[i, S_MAX]
-            out[SIG_STOP_ENERGY, k, i] = 0.5 * sc * coefs[i, K_STOP] * over * over if over > 0.0 else 0.0
+            e_stop = 0.5 * sc * coefs[i, K_STOP] * over * over if over > 0.0 else 0.0
+            out[SIG_STOP_ENERGY, k, i] = e_stop
+            tire = out[SIG_TIRE, k, i]
+            total = acc_s + acc_v + d + tire + ab + p + m + f + st + e_stop
+            if not math.isfinite(total):  # NaN and inf propagate into the sum
+                finite = False
+            peaks[PK_S, i] = max(peaks[PK_S, i], abs(acc_s))
+            peaks[PK_TIRE, i] = max(peaks[PK_TIRE, i], abs(tire))
+            peaks[PK_D2, i] = max(peaks[PK_D2, i], d * d)
+            peaks[PK_STOP_ENERGY, i] = max(peaks[PK_STOP_ENERGY, i], e_stop)
+            peaks[PK_V_MIN, i] = min(peaks[PK_V_MIN, i], r * acc_v)
+            peaks[PK_V_MAX, i] = max(peaks[PK_V_MAX, i], r * acc_v)
+    return finite

@@ -666,7 +666,6 @@ def simulate_vehicle_nonlinear(
         )
     if status == nk.NOT_FINITE:
         raise ResultCheckError(f"{what}: the state is not finite; bring the parameters back towards physical values")
-    require_finite({"states": Yk, "accelerations": acc}, what)
     return _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model)
 
 
@@ -680,8 +679,12 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
     qd, qdd = Yk[:, n : 2 * n], acc[:, :n]
     c_e = acc[:, n:]
     sig = np.empty((ck.N_SIGNALS, N, nc))
-    ck.corner_signals(model, Yk, acc, g, float(t[1] - t[0]), sig)
-    require_finite({"outputs": sig}, what)
+    pk = np.empty((ck.N_PEAKS, nc))
+    if not ck.corner_signals(model, Yk, acc, g, float(t[1] - t[0]), sig, pk):
+        raise ResultCheckError(
+            f"{what}: the states or outputs are not finite (NaN or inf): the parameters or settings are beyond what "
+            "the model can represent in floating point; bring them back towards physical values"
+        )
     s, v, d, tire = sig[ck.SIG_S], sig[ck.SIG_V], sig[ck.SIG_D], sig[ck.SIG_TIRE]
     forces = {e: sig[ck.SIG_PASSIVE + k] for k, e in enumerate(ELEMENTS)}
     e_stop = sig[ck.SIG_STOP_ENERGY]  # (N, n_c) the stop springs' energy [J]
@@ -706,8 +709,8 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
 
     dE = corner_energy(N - 1) - corner_energy(0)
     d_stored = float(np.sum(dE)) + body_energy(N - 1) - body_energy(0)
-    s_peak = np.max(np.abs(s), axis=0)
-    peak_spring = 0.5 * np.maximum.reduce([kt * np.max(d**2, axis=0), ks * s_peak**2, 2.0 * np.max(e_stop, axis=0)])
+    s_peak = pk[ck.PK_S]
+    peak_spring = 0.5 * np.maximum.reduce([kt * pk[ck.PK_D2], ks * s_peak**2, 2.0 * pk[ck.PK_STOP_ENERGY]])
     col = {name: rows[:, k].copy() for k, name in enumerate(LEDGER_ROWS)}
     if nc == 1:  # one corner: the body work is the body's Δ kinetic energy (not integrated)
         col["body_work_j"] = np.array([body_energy(N - 1) - body_energy(0)])
@@ -740,22 +743,22 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
     # ---- plausibility, naming the corner
     if layout.label and layout.label in designs_named():
         what = "nonlinear simulation"
-    tire_peak = np.max(np.abs(tire), axis=0)
+    tire_peak = pk[ck.PK_TIRE]
     for i, (c, p) in enumerate(zip(layout.corners, layout.params, strict=True)):
         where = what if layout.n_corners == 1 else f"{what}, corner {c}"
         static = sc[i] * (p.m_s + p.m_u) * G_ACC
         check_tire_contact(float(tire_peak[i]), static, where)
         check_stroke(float(s_peak[i]), where)
         if p.passive_map is not None:
-            check_map_range(p, float(np.min(r[i] * v[:, i])), float(np.max(r[i] * v[:, i])), where)
+            check_map_range(p, float(pk[ck.PK_V_MIN, i]), float(pk[ck.PK_V_MAX, i]), where)
     return CornersSimulationResult(
         t,
         g,
         layout.corners,
         layout.body_dofs,
         layout.model,
-        np.ascontiguousarray(Yk[:, : 2 * n]),
-        np.ascontiguousarray(qdd),
+        Yk[:, : 2 * n],
+        qdd,
         s,
         v,
         d,
