@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
-from regensus.mechanics.control_laws import DampingLaw
+from regensus.mechanics.control_laws import DampingLaw, parse_law
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
@@ -103,6 +103,17 @@ REFUSALS = [
         lambda: _call(_car(F_c_f=2000.0, friction_smoothing_m_s_f=1e-5)),
         SettingsError,
         "steps per sample",
+    ),
+    (
+        "bidirectional law grows unstable",
+        lambda: _call(
+            _qc(),
+            road=ISO8608Road("C", 20.0, seed=1),
+            duration=60.0,
+            law=parse_law("skyhook:2500", -3000.0, 3000.0, bidirectional=True),
+        ),
+        SettingsError,
+        "made the car unstable",
     ),
     (
         "too stiff names the corner",
@@ -206,3 +217,19 @@ def test_independent_tracks_roll():
     r = _call(_car(F_c_f=10.0), road=ISO8608Road("C", 20.0, seed=4), tracks="independent", duration=0.5)
     assert float(np.max(np.abs(r.states[:, 2]))) > 1e-6  # roll excited
     assert r.ledger.relative_residual < 1e-6
+
+
+def test_semiactive_keys_of_a_bidirectional_law():
+    """A bidirectional skyhook (c_min < 0) on a damped car: per corner the energy it spent (trapezoid of the
+    motor's negative power) is > 0, harvested − spent is the ledger's net EM energy (1e-12), and the total is the
+    corners' sum; passive hardware spends exactly 0."""
+    v = _car(c_s_f=1500.0, c_s_r=1500.0)
+    r = _call(v, duration=1.0, law=DampingLaw("skyhook", (2000.0,), c_min=-500.0, bidirectional=True))
+    s = r.summary()
+    fl = s["corners"]["fl"]
+    assert fl["energy_spent_j"] > 0.0 and fl["power_motor_min_w"] < 0.0
+    assert fl["energy_harvested_j"] - fl["energy_spent_j"] == pytest.approx(fl["net_energy_j"], rel=1e-12)
+    assert fl["net_energy_j"] == pytest.approx(float(r.ledger.dissipated_motor_j[0]), rel=1e-12)
+    assert s["energy_spent_j"] == pytest.approx(sum(s["corners"][c]["energy_spent_j"] for c in r.corners), rel=1e-12)
+    passive = _call(v, duration=1.0, law=SKY).summary()
+    assert passive["energy_spent_j"] == 0.0 and passive["self_powered"] is True

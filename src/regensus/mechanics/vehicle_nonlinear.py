@@ -46,6 +46,7 @@ from regensus.mechanics.nonlinear import (
     MAX_STEPS_PER_SAMPLE,
     NONLINEAR_LEDGER_BOUND,
     RTOL_RANGE,
+    UNSTABLE_STROKE_M,
     check_law,
     check_map_range,
     coefficients,
@@ -221,6 +222,16 @@ class CornersSimulationResult:
             raise SettingsError(f"element must be one of {', '.join(ELEMENTS)}, got {element!r}")
         return self.forces[element] * self.stroke_velocity
 
+    def energy_spent_j(self) -> np.ndarray:
+        """Per corner: energy drawn from a store to drive the motor [J], ``∫ max(−P_motor, 0) dt`` by the trapezoidal
+        rule over the samples with a bidirectional converter (a law with ``c_min < 0``); exactly 0 for passive
+        hardware (the quarter car's :attr:`NonlinearSimulationResult.energy_spent_j`)."""
+        out = np.zeros(len(self.corners))
+        for i, law in enumerate(self.laws):
+            if law is not None and law.c_min < 0.0:
+                out[i] = float(np.trapezoid(np.maximum(-self.power("motor")[:, i], 0.0), self.time_s))
+        return out
+
     @property
     def body_acceleration(self) -> np.ndarray:
         """(N, n_body) the body's accelerations ``z̈ [, θ̈ [, φ̈]]`` [m/s², rad/s²]."""
@@ -247,6 +258,20 @@ class CornersSimulationResult:
                 "energy_dissipated_friction_j": pick(L.dissipated_friction_j),
             }
 
+        spent = self.energy_spent_j()
+        net = L.dissipated_motor_j
+
+        def semiactive(i=None) -> dict:
+            pick = (lambda a: float(np.sum(a))) if i is None else (lambda a: float(a[i]))
+            p_min = self.power("motor") if i is None else self.power("motor")[:, i]
+            return {
+                "power_motor_min_w": float(np.min(np.sum(p_min, axis=1) if i is None else p_min)),
+                "energy_harvested_j": pick(net) + pick(spent),
+                "energy_spent_j": pick(spent),
+                "net_energy_j": pick(net),
+                "self_powered": pick(net) >= 0.0,
+            }
+
         acc = rms(self.body_acceleration)
         d: dict[str, Any] = {
             "duration_s": T,
@@ -257,6 +282,7 @@ class CornersSimulationResult:
             if acc.size > k:
                 d[name] = float(acc[k])
         d.update(powers())
+        d.update(semiactive())
         d.update(
             {
                 "energy_residual_j": L.residual_j,
@@ -273,6 +299,7 @@ class CornersSimulationResult:
             c: {
                 "law": None if self.laws[i] is None else self.laws[i].describe(),  # type: ignore[union-attr]
                 **powers(i),
+                **semiactive(i),
                 "energy_relative_residual": float(L.corner_relative_residual[i]),
                 "em_damping_mean_ns_per_m": float(np.mean(self.em_damping[:, i])),
                 "body_acceleration_rms": float(rs["body_point_acceleration"][i]),
@@ -732,6 +759,13 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
         corner_scale,
         float(np.max(peak_spring)),
     )
+    neg = [x for x in laws if x is not None and x.c_min < 0.0]
+    if neg and not float(np.max(s_peak)) <= UNSTABLE_STROKE_M:
+        raise SettingsError(
+            f"{what}: with the bidirectional converter the law's negative damping (c_min = {neg[0].c_min:g} N·s/m) "
+            f"made the car unstable (a stroke grew beyond {UNSTABLE_STROKE_M:g} m): raise --c-min towards 0, add "
+            "passive damping (c_s), or use a law with a groundhook part"
+        )
     require_finite({f"energy ledger {k}": v for k, v in col.items()}, what)
     fix = f"tighten rtol (now {rtol:g}) or bring the parameters back towards physical values"
     require_residual(ledger.relative_residual, NONLINEAR_LEDGER_BOUND, what, fix)
