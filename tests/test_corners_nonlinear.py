@@ -313,3 +313,20 @@ def test_linear_full_car_against_exact_foh():
     assert float(np.max(np.abs(res.states - X)) / np.max(np.abs(X))) < 1e-7
     np.testing.assert_allclose(res.ledger.dissipated_motor_j, exact.ledger.dissipated_motor_j, rtol=1e-7)
     np.testing.assert_allclose(res.ledger.road_work_j, exact.ledger.road_work_j, rtol=1e-7)
+
+
+def test_a_map_on_one_axle_is_packed_with_the_other_bilinear(tmp_path):
+    """A force–velocity map on the front axle only (its coefficient row longer, the rear row padded): the map
+    (−8, −8 c_reb), (0, 0), (8, 8 c_comp) gives c ṡ in the same operations as the bilinear damper (8 a power of 2:
+    the slopes exact, the segments anchored at 0), so the run equals the bilinear one to rounding (1e-13 of the
+    peak) — a wrong padding or row would change the rear corner or the front's force by O(1)."""
+    path = tmp_path / "map.csv"
+    path.write_text("velocity_m_s,force_n\n-8,-4000\n0,0\n8,12000\n", encoding="utf-8")
+    common = dict(F_c_f=20.0, F_c_r=20.0, c_s_comp_r=1100.0, c_s_reb_r=2500.0)
+    bil = Vehicle.from_preset("generic_sedan", c_s_comp_f=1500.0, c_s_reb_f=500.0, **common)
+    mapped = Vehicle.from_preset("generic_sedan", c_s_f=0.0, damper_map_f=str(path), **common)
+    a = simulate_vehicle_nonlinear(bil, BUMP, 1.0, 1000.0)
+    b = simulate_vehicle_nonlinear(mapped, BUMP, 1.0, 1000.0)
+    assert b.steps == a.steps
+    assert float(np.max(np.abs(b.states - a.states)) / np.max(np.abs(a.states))) < 1e-13
+    np.testing.assert_allclose(b.ledger.dissipated_damper_j, a.ledger.dissipated_damper_j, rtol=1e-12)
