@@ -152,6 +152,11 @@ WARNINGS = [
         dict(system=_car(), road=Bump(0.25, 3.0, 5.0, 0.1), duration=1.5),
         "suspension stroke reaches",
     ),
+    (
+        "band-limited tire damping, as the linear car",
+        dict(system=_car(c_t_f=200.0, c_t_r=200.0), road=ISO8608Road("C", 20.0, seed=1), duration=1.0),
+        "is set by the top of the road's band",
+    ),
     ("quarter tire lifts", dict(system=_qc(F_c=20.0), road=Bump(0.15, 1.0, 20.0, 0.1)), "the dynamic tire load"),
 ]
 

@@ -693,7 +693,16 @@ def simulate_vehicle_nonlinear(
         )
     if status == nk.NOT_FINITE:
         raise ResultCheckError(f"{what}: the state is not finite; bring the parameters back towards physical values")
-    return _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model)
+    res = _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model)
+    if isinstance(system, Vehicle):  # an ISO road's tire-damping power is set by its band's top (theory §2)
+        from regensus.mechanics.time_domain import check_synthesised_band
+        from regensus.roads.two_track import as_two_track
+
+        two = as_two_track(road)
+        if two is not None:
+            tire_w = float(np.sum(res.ledger.dissipated_tire_j)) / res.duration_s
+            check_synthesised_band(two, tire_w, f"nonlinear vehicle simulation on the {road.describe()}")
+    return res
 
 
 def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, what, model) -> CornersSimulationResult:
