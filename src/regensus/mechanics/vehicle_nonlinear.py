@@ -232,6 +232,63 @@ class CornersSimulationResult:
                 out[i] = float(np.trapezoid(np.maximum(-self.power("motor")[:, i], 0.0), self.time_s))
         return out
 
+    #: the signal names of :meth:`__getitem__` (the linear vehicle's, :class:`VehicleSimulationResult`) -> attribute
+    CORNER_SIGNALS = {
+        "suspension_stroke": "stroke",
+        "stroke_velocity": "stroke_velocity",
+        "tire_deflection": "tire_deflection",
+        "tire_load": "tire_load",
+        "body_acceleration": "body_point_acceleration",
+        "em_damping": "em_damping",
+        "road": "road_m",
+    }
+    BODY_SIGNALS = ("heave_acceleration", "pitch_acceleration", "roll_acceleration")
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """``[q, q̇]``'s names: the body's coordinates, the wheels' ``z_u_<corner>``, then their rates ``v_…``."""
+        dofs = (*self.body_dofs, *(f"z_u_{c}" for c in self.corners))
+        return (*dofs, *(f"v_{d}" for d in dofs))
+
+    @property
+    def output_units(self) -> dict[str, str]:
+        """Output name -> unit, the names :meth:`__getitem__` reads besides the states (the body's accelerations,
+        then per corner ``<signal>_<corner>`` and each element's force ``force_<element>_<corner>``)."""
+        units = {"heave_acceleration": "m/s²", "pitch_acceleration": "rad/s²", "roll_acceleration": "rad/s²"}
+        out = dict(list(units.items())[: len(self.body_dofs)])
+        corner_units = {
+            "suspension_stroke": "m",
+            "stroke_velocity": "m/s",
+            "tire_deflection": "m",
+            "tire_load": "N",
+            "body_acceleration": "m/s²",
+            "em_damping": "N·s/m",
+        }
+        for c in self.corners:
+            out.update({f"{k}_{c}": u for k, u in corner_units.items()})
+            out.update({f"force_{e}_{c}": "N" for e in self.forces})
+        return out
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One signal (N,) by the linear vehicle's names: ``heave_acceleration`` (``pitch_…``, ``roll_…``), a state
+        (``z``, ``v_z_u_fl``, …), ``<signal>_<corner>`` (``suspension_stroke_fl``, ``tire_load_rr``,
+        ``body_acceleration_f``, ``em_damping_fl``, ``road_fl``) or ``force_<element>_<corner>``."""
+        if name in self.BODY_SIGNALS[: len(self.body_dofs)]:
+            return self.accelerations[:, self.BODY_SIGNALS.index(name)]
+        states = self.state_names
+        if name in states:
+            return self.states[:, states.index(name)]
+        base, _, corner = name.rpartition("_")
+        if corner in self.corners:
+            i = self.corners.index(corner)
+            if base in self.CORNER_SIGNALS:
+                return getattr(self, self.CORNER_SIGNALS[base])[:, i]
+            if base.startswith("force_") and base[6:] in self.forces:
+                return self.forces[base[6:]][:, i]
+            if base.startswith("power_") and base[6:] in self.forces:  # an element's power F ṡ at the wheel [W]
+                return self.power(base[6:])[:, i]
+        raise KeyError(f"no signal {name!r}; signals: {', '.join((*states, *self.output_units))}")
+
     @property
     def body_acceleration(self) -> np.ndarray:
         """(N, n_body) the body's accelerations ``z̈ [, θ̈ [, φ̈]]`` [m/s², rad/s²]."""

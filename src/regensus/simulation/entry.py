@@ -618,26 +618,15 @@ def vehicle_chain_refusal(run: Run) -> SettingsError:
 
 
 def vehicle_nonlinear(run: Run):
-    """``vehicle-nonlinear`` (slot): real-damper elements and a law at every corner.
+    """``vehicle-nonlinear``: real-damper elements and a law at every corner (theory §9.7)."""
+    from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
 
-    Plug-in point, one line: replace the ``simulate_vehicle_nonlinear = VEHICLE_ENGINES.get(…)`` line below by
-    ``from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear`` (and the table's ``reads``
-    gains ``x0``/``rtol`` if the engine takes them). Until then the slot raises today's
-    refusals (a law on a vehicle: the chain's; a nonlinear corner: ``VehicleParameters.wheel_rates``')."""
-    simulate_vehicle_nonlinear = VEHICLE_ENGINES.get("vehicle-nonlinear")  # PLUG: replace by the line below
-    # from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
     v, law = run.system, None
-    if simulate_vehicle_nonlinear is None and "control" in run.given:
-        raise vehicle_chain_refusal(run)
     if "control" in run.given:
         law = run_law(run)
         refuse_chain_options(run, law=True)
     vehicle_refusals(run, chain_options=law is None)
     road = vehicle_road(run)
-    if simulate_vehicle_nonlinear is None:
-        for axle in v.params.axles:  # the linear vehicle's refusal of a nonlinear corner (raises)
-            v.params.wheel_rates(axle)
-        raise AssertionError("unreachable: a nonlinear corner raises above")  # pragma: no cover
     fs = run.get("sample_rate_hz", 1000.0)
     run.refuse_unread()
     r = simulate_vehicle_nonlinear(v, road, run.duration_s, fs, law=law)
@@ -645,14 +634,10 @@ def vehicle_nonlinear(run: Run):
 
 
 def vehicle_chain(run: Run):
-    """``vehicle-chain`` (slot): the averaged chain at every corner.
-
-    Plug-in point, one line: replace the ``simulate_vehicle_chain = VEHICLE_ENGINES.get(…)`` line below by
-    ``from regensus.harvesting.corners_chain import simulate_vehicle_chain``. Until then the slot raises today's refusal
-    of a control on a vehicle."""
+    """``vehicle-chain``: the averaged chain at every corner (theory §3.6)."""
     from regensus.harvesting.corners_chain import simulate_vehicle_chain
 
-    if simulate_vehicle_chain is None or "drive" in run.given:
+    if "drive" in run.given:
         raise vehicle_chain_refusal(run)
     o = run.o
     if run.get("fidelity", "averaged") != "averaged":
