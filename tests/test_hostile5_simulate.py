@@ -128,9 +128,11 @@ REFUSED = [
     (["--model", "bogus", *CAR], "--model must be full or half"),
     (["--tracks", "diag", *CAR], "tracks must be one of isotropic, identical, independent"),
     (["--tracks", "identical", "--road", "sine:2:0.01", *CAR], "is read for iso: roads only"),
-    (["--control", "skyhook:2500", *CAR], "the harvesting chain (--control/--drive) runs on a quarter-car preset"),
-    (["--control", "constant:1000", *CAR], "runs on a quarter-car preset"),
-    (["--drive", "constant-speed:100", *CAR], "runs on a quarter-car preset"),
+    (["--drive", "constant-speed:100", *CAR], "turns the chain alone on a quarter-car preset"),
+    (["--drive", "constant-speed:100", "--control", "constant:1000", "--preset", "generic_sedan_chain"],
+     "turns the chain alone on a quarter-car preset"),
+    (["--fidelity", "switched", "--control", "constant:1000", "--preset", "generic_sedan_chain", "--duration", "1"],
+     "the chain at every corner is the averaged one"),
     (["--fidelity", "averaged", *CAR], "--fidelity sets the harvesting chain"),
     (["--substeps", "4", *CAR], "--substeps sets the harvesting chain"),
     (["--c-min", "10", *CAR], "--c-min bounds a --control law"),
@@ -138,8 +140,6 @@ REFUSED = [
     (["--tire-damping", "frozen", *CAR], "a vehicle preset's tires have a constant c_t"),  # typed at its default
     (["--tire-damping-frequency", "3", *CAR], "a vehicle preset's tires have a constant c_t"),
     (["--converter", "bidirectional", *CAR], "--converter sets the ideal semi-active quarter car's converter"),
-    (["--set", "F_c_f=20", *CAR], "F_c_f: the half and full car take linear dampers"),
-    (["--set", "stroke_max_r=0.05", *CAR], "stroke_max_r: the half and full car take linear dampers"),
     (["--set", "F_c=20", *CAR], "unknown parameter 'F_c'"),
     (["--set", "c_e_f=nan", *CAR], "c_e_f = nan is invalid"),
     (["--sample-rate", "0", *CAR], "sample rate must be > 0 Hz"),
@@ -459,3 +459,28 @@ def test_semiactive_on_a_tire_law_preset_freezes_it():
     d = _json("--preset", "wang_hybrid", "--control", "skyhook:2500", "--tire-damping-frequency", "3", *QC)
     expected = rs.QuarterCar.from_preset("wang_hybrid").tire_damping(3.0)  # oracle: the law at 3 Hz
     assert d["c_t_used_ns_per_m"] == pytest.approx(expected, rel=1e-12) and d["energy_relative_residual"] < 1e-6
+
+
+# a real damper and a law at every corner: the runs the vehicle refused before (issue 21), each against its ledger
+VEHICLE_RUNS = [
+    ["--set", "F_c_f=20", *CAR, "--road", "bump:0.03:1:10"],
+    ["--set", "stroke_max_r=0.05", *CAR, "--road", "bump:0.05:1:10"],
+    ["--control", "skyhook:2500", "--c-min", "500", *CAR, "--road", "bump:0.03:1:10"],
+    ["--control", "constant:1000", *CAR, "--road", "bump:0.03:1:10"],
+    ["--control", "constant:1000", *CAR, "--road", "bump:0.03:1:10", "--model", "half"],
+]
+
+
+@pytest.mark.parametrize("args", VEHICLE_RUNS, ids=[" ".join(a) for a in VEHICLE_RUNS])
+def test_vehicle_runs_its_real_dampers_and_laws(args):
+    import json
+
+    res, _ = _invoke([*args, "--json"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    # the corners' motor powers add to the total (the ledger is per corner): 1e-12 relative, rounding of a sum
+    total = sum(c["power_motor_mean_w"] for c in d["corners"].values())
+    assert total == pytest.approx(d["power_motor_mean_w"], rel=1e-12)
+    # every ledger closes: the nonlinear integrator's bound (mechanics.nonlinear.NONLINEAR_LEDGER_BOUND, 1e-6)
+    assert d["energy_relative_residual"] < 1e-6
+    assert all(c["energy_relative_residual"] < 1e-6 for c in d["corners"].values())

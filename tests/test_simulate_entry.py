@@ -223,8 +223,7 @@ def test_summary_is_what_the_cli_prints():
         (lambda: rs.simulate(qc(), "sine:2:0.01", 1.0, converter="bidirectional"), "converter= sets the ideal"),
         (lambda: rs.simulate(qc(), "sine:2:0.01", 1.0, tire_damping_frequency=3.0), "c_t is a constant"),
         (lambda: rs.simulate(qc(), "sine:2:0.01", 1.0, control="piecewise:0:100"), "has none ([electrical] table)"),
-        (lambda: rs.simulate(full(), "sine:2:0.01", 1.0, control="skyhook:2500"), "runs on a quarter-car preset"),
-        (lambda: rs.simulate(full(F_c_f=20.0), "sine:2:0.01", 1.0), "the half and full car take linear dampers"),
+        (lambda: rs.simulate(full(), "sine:2:0.01", 1.0, drive="constant-speed:100"), "turns the chain alone"),
         (lambda: rs.simulate(full(), Sine(0.01, 2.0), 1.0, tracks="identical"), "tracks= sets the coherence"),
         (lambda: rs.simulate(qc(), "sine:2:0.01"), "duration_s is needed"),
         (lambda: rs.simulate(qc(), 3.0, 1.0), "road must be a Road"),
@@ -290,32 +289,29 @@ def test_warnings_of_a_failed_run_are_still_emitted(monkeypatch):
     assert [str(x.message) for x in w] == ["first the warning"]
 
 
-def test_vehicle_slots_run_a_plugged_engine(monkeypatch):
-    # the plumbing of the two slots, with the linear vehicle engine standing in for the engines being built
-    from regensus.mechanics.vehicle_time import simulate_vehicle
+def test_vehicle_engines_run_through_the_entry():
+    # the two vehicle engines, through the entry and directly: the same numbers (1e-12 relative, the same call)
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.mechanics.control_laws import parse_law
+    from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
     from regensus.parameters.presets import electrical_parameters
-    from regensus.simulation import entry
+    from regensus.roads import Bump, Sine
 
-    seen = {}
-
-    def nonlinear(v, road, duration_s, fs, law=None):
-        seen["law"] = law
-        return simulate_vehicle(v, road, duration_s, fs)
-
-    def chain(v, road, duration_s, control=None, electrical=None):
-        seen["control"] = control
-        return simulate_vehicle(v, road, duration_s)
-
-    monkeypatch.setitem(entry.VEHICLE_ENGINES, "vehicle-nonlinear", nonlinear)
-    monkeypatch.setitem(entry.VEHICLE_ENGINES, "vehicle-chain", chain)
-    direct = rs.simulate(full(), "bump:0.02:1:10", 1.0).summary()
-    r = rs.simulate(full(), "bump:0.02:1:10", 1.0, control="skyhook:2500", c_max=5000.0)
-    assert r.engine == "vehicle-nonlinear" and seen["law"].law == "skyhook" and seen["law"].c_max == 5000.0
-    assert r.summary()["power_motor_mean_w"] == pytest.approx(direct["power_motor_mean_w"], rel=SAME)
+    road = Bump(0.02, 1.0, 10.0)
+    r = rs.simulate(full(), road, 1.0, control="skyhook:2500", c_max=5000.0)
+    assert r.engine == "vehicle-nonlinear" and r.info["law"].law == "skyhook" and r.info["law"].c_max == 5000.0
+    direct = simulate_vehicle_nonlinear(full(), road, 1.0, law=parse_law("skyhook:2500", 0.0, 5000.0))
+    assert r.summary()["power_motor_mean_w"] == pytest.approx(direct.summary()["power_motor_mean_w"], rel=SAME)
+    f = rs.simulate(full(F_c_f=20.0), road, 1.0)
+    assert f.engine == "vehicle-nonlinear" and f.summary()["corners"]["fl"]["power_friction_mean_w"] > 0
     el = electrical_parameters("li2019_rig")
-    c = rs.simulate(full(), "bump:0.02:1:10", 1.0, control="constant:1000", electrical=el, fidelity="averaged")
-    assert c.engine == "vehicle-chain" and seen["control"] == "constant:1000"
+    sine = Sine(0.01, 2.0)  # a periodic road: 10 s: the chain's averaging window is steady
+    c = rs.simulate(full(), sine, 10.0, control="constant:1000", electrical=el, fidelity="averaged")
+    assert c.engine == "vehicle-chain"
+    d = simulate_vehicle_chain(full(), sine, 10.0, control="constant:1000", electrical=el)
+    assert c.summary()["power_in_w"] == pytest.approx(d.power_in_w, rel=SAME)
     with pytest.raises(SettingsError, match="the chain at every corner is the averaged one"):
-        rs.simulate(full(), "bump:0.02:1:10", 1.0, control="constant:1000", electrical=el, fidelity="switched")
+        rs.simulate(full(), road, 1.0, control="constant:1000", electrical=el, fidelity="switched")
     with pytest.raises(SettingsError, match="x0= is not read by"):
-        rs.simulate(full(), "bump:0.02:1:10", 1.0, x0=np.zeros(14), control="skyhook:2500")
+        rs.simulate(full(), road, 1.0, x0=np.zeros(14), control="skyhook:2500")
+

@@ -609,11 +609,12 @@ def vehicle_info(vehicle, road) -> dict[str, Any]:
 
 
 def vehicle_chain_refusal(run: Run) -> SettingsError:
-    """Today's refusal of a control (a law or the chain) on a half or full car."""
+    """The refusal of a dynamometer drive on a half or full car (the drive turns one machine, not a car's)."""
     o = run.o
     return SettingsError(
-        f"the harvesting chain ({o('control')}/{o('drive')}) runs on a quarter-car preset (li2019_rig, li2019_car): "
-        "a vehicle preset simulates its mechanics with the energy ledger per corner"
+        f"the dynamometer drive ({o('drive')}) turns the chain alone on a quarter-car preset (li2019_rig): a vehicle "
+        f"runs its chains on a road; drop {o('drive')} and give {o('control')} on a vehicle with a chain "
+        "(generic_sedan_chain)"
     )
 
 
