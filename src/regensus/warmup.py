@@ -28,6 +28,9 @@ KERNEL_MODULES = (
     "regensus.mechanics.kernel",
     "regensus.mechanics.vehicle_kernel",
     "regensus.mechanics.nonlinear_kernel",
+    "regensus.mechanics.corners",
+    "regensus.mechanics.corners_kernel",
+    "regensus.harvesting.corners_chain",
     "regensus.analysis.vehicle_spectral_kernel",
     "regensus.analysis.harmonic",
     "regensus.harvesting.switched",
@@ -85,6 +88,22 @@ def _vehicle() -> None:
         vehicle_time.MODAL_CONDITION_LIMIT = limit
 
 
+def _whole_car() -> None:
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.mechanics.control_laws import parse_law
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
+    from regensus.roads import Bump, Sine
+
+    v = Vehicle.from_preset("generic_sedan_emd", F_c_f=20.0, stroke_max_r=0.05)
+    for model in ("full", "half"):  # the corners' integrator: real dampers and a law at every corner
+        simulate_vehicle_nonlinear(Vehicle(v.params, model), Bump(0.02, 1.0, 10.0), 0.2)
+        simulate_vehicle_nonlinear(Vehicle(v.params, model), Bump(0.02, 1.0, 10.0), 0.2, law=parse_law("skyhook:2500"))
+    chain = Vehicle.from_preset("generic_sedan_chain")
+    simulate_vehicle_chain(chain, Sine(0.005, 2.0), 0.05, control="constant:1000")  # the chain at every corner
+    simulate_vehicle_chain(chain, Sine(0.005, 2.0), 0.05, control="skyhook:2500")
+
+
 def _harmonic() -> None:
     from regensus.analysis.harmonic import harmonic_response, harmonic_summary
     from regensus.mechanics.quarter_car import QuarterCar
@@ -134,6 +153,7 @@ GROUPS: tuple[tuple[str, Callable[[], None]], ...] = (
     ("quarter car (time domain)", _quarter_car),
     ("nonlinear damper (friction, stops)", _nonlinear),
     ("half and full car (time domain, spectral)", _vehicle),
+    ("whole car (real dampers, laws and the chain at every corner)", _whole_car),
     ("harmonic response", _harmonic),
     ("harvesting chain (switched, averaged)", _chain),
     ("design (bench emulation, sensitivities)", _design),

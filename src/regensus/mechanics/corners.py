@@ -162,7 +162,7 @@ def corner_layout(system) -> CornerLayout:
     raise ParameterError(f"expected a QuarterCar or a Vehicle, got {type(system).__name__}")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # inlined into the corners' kernels; callable from Python too
 def generalised_accelerations(mass_inv, stroke_map, anti_roll, n_body, s, f_susp, f_tire, work, qdd):
     """``q̈ = M⁻¹ (−Gᵀ (f + K_arb s) + Uᵀ t)`` into ``qdd`` (n,) (theory §9.7).
 
