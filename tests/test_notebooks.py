@@ -26,6 +26,7 @@ NOTEBOOKS = (
     "real_dampers.ipynb",
     "fmu_export.ipynb",
     "control_loop.ipynb",
+    "whole_car.ipynb",
 )
 #: per-cell limit [s]: generous, since a fresh install compiles the numba kernels on first use
 CELL_TIMEOUT_S = 600
