@@ -241,6 +241,9 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         if math.isfinite(s_max[i]):
             any_stops = True
     err_dim = 2 * n + 5 * nc
+    # the stages need the coordinates and rates only (the right-hand side reads no ledger slot): the ledger's
+    # integrals are formed at the step's end and in its error estimate alone
+    n2 = 2 * n
     h_prop = hs
     h_resume = hs
     err_old = 1e-4
@@ -268,7 +271,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
             truncated = hh < h_prop
             if hh >= rest * (1.0 - 1e-12):
                 hh = rest
-            for i in range(n_int):
+            for i in range(n2):
                 yt[i] = y[i] + hh * _A21 * k1[i]
             corner_rhs(
                 tau + hh / 5,
@@ -289,7 +292,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                 qdd,
                 work,
             )
-            for i in range(n_int):
+            for i in range(n2):
                 yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
             corner_rhs(
                 tau + 0.3 * hh,
@@ -310,7 +313,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                 qdd,
                 work,
             )
-            for i in range(n_int):
+            for i in range(n2):
                 yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
             corner_rhs(
                 tau + 0.8 * hh,
@@ -331,7 +334,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                 qdd,
                 work,
             )
-            for i in range(n_int):
+            for i in range(n2):
                 yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
             corner_rhs(
                 tau + hh * (8 / 9),
@@ -352,7 +355,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                 qdd,
                 work,
             )
-            for i in range(n_int):
+            for i in range(n2):
                 yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
             corner_rhs(
                 tau + hh, yt, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k6, scr, qdd, work
