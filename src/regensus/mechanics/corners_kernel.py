@@ -446,7 +446,7 @@ PK_S, PK_TIRE, PK_D2, PK_STOP_ENERGY, PK_V_MIN, PK_V_MAX = range(6)
 N_PEAKS = 6
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def corner_signals(model, Y, acc, g, hs, out, peaks):
     """Per-corner signals at the samples into ``out`` (:data:`N_SIGNALS`, N, n_c): wheel stroke ``s`` [m] and rate
     [m/s], tire deflection ``x_g − z_u`` [m] and load [N] (with the slope of the segment that starts at the sample;
@@ -467,8 +467,11 @@ def corner_signals(model, Y, acc, g, hs, out, peaks):
         peaks[PK_STOP_ENERGY, i] = 0.0
         peaks[PK_V_MIN, i] = math.inf
         peaks[PK_V_MAX, i] = -math.inf
+    for j in range(2 * n, Y.shape[1]):  # the ledger's integrals accumulate: a NaN or inf stays to the end
+        if not math.isfinite(Y[N - 1, j]):
+            finite = False
     for k in range(N):
-        for j in range(Y.shape[1]):
+        for j in range(2 * n):
             if not math.isfinite(Y[k, j]):
                 finite = False
         for j in range(acc.shape[1]):
