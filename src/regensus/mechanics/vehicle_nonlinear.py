@@ -492,10 +492,11 @@ def _tolerances(layout: CornerLayout, g: np.ndarray, hs: float, x_init: np.ndarr
     pos[:nb] *= lev
     vel[:nb] *= lev
     L = max(float(np.max(np.abs(g))), float(np.max(pos)), 1e-6)
-    f_hop = max(
-        float(natural_frequencies(p.m_s, p.m_u, p.k_s * r * r, p.k_t, p.inertance * r * r)[1])
-        for p, r in zip(layout.params, layout.ratio, strict=True)
-    )
+    if nc == 1:  # the quarter car's velocity scale, its wheel-hop mode (so that its steps are the quarter car's)
+        p, r = layout.params[0], float(layout.ratio[0])
+        f_hop = float(natural_frequencies(p.m_s, p.m_u, p.k_s * r * r, p.k_t, p.inertance * r * r)[1])
+    else:  # the corners' wheel hop with the body held still
+        f_hop = wheel_hop_hz(layout)
     V = max(float(np.max(np.abs(slope))), float(np.max(vel)), 2 * math.pi * f_hop * L)
     ks = sum(s * (r * r * p.k_s + p.k_t) for p, r, s in zip(layout.params, layout.ratio, layout.scale, strict=True))
     mass = sum(s * (p.m_s + p.m_u) for p, s in zip(layout.params, layout.scale, strict=True))
