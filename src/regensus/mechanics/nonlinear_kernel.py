@@ -267,7 +267,7 @@ def _rhs(tau, y, g0, slope, coef, dy, ext):
     return a_s, a_u, c_e
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # inlined into the corners' integrator
 def hermite_crossing(s0, s1, d0, d1, target):
     """:func:`_crossing` (the stop-contact location shared by the integrators)."""
     return _crossing(s0, s1, d0, d1, target)
