@@ -24,6 +24,7 @@ import bench_road
 import bench_spectral
 import bench_user_paths
 import bench_vehicle
+import bench_whole_car
 from common import environment_line, print_rows, quick_flag
 
 BENCHMARKS = (
@@ -36,6 +37,7 @@ BENCHMARKS = (
     ("user paths", bench_user_paths),
     ("full car", bench_vehicle),
     ("random-road spectral engine", bench_spectral),
+    ("whole car (real dampers, chain at every corner)", bench_whole_car),
 )
 
 
