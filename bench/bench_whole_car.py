@@ -25,6 +25,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+
 from common import Row, measure, print_rows, quick_flag, rel_diff
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
@@ -34,11 +35,11 @@ DURATION_S, FS = 10.0, 1000.0
 
 def _friction_car(quick: bool) -> tuple[Row, list[str]]:
     from scipy.integrate import solve_ivp
-    from test_corners_nonlinear import _oracle_rhs  # the tests' independent right-hand side (one written oracle)
 
     from regensus.mechanics.vehicle import Vehicle
     from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
     from regensus.roads.two_track import TwoTrackISORoad
+    from test_corners_nonlinear import _oracle_rhs  # the tests' independent right-hand side (one written oracle)
 
     v = Vehicle.from_preset("generic_sedan", F_c_f=20.0, F_c_r=20.0)
     road = TwoTrackISORoad("C", 20.0, seed=1)
@@ -128,8 +129,7 @@ def _chain_car(quick: bool) -> Row:
         "full car, averaged chain at every corner, 10 s",
         mine.best_s,
         base.best_s,
-        f"{rt:.0f}x real time; baseline: four uncoupled quarter-car chains; stored "
-        f"{mine.result.power_stored_w:.1f} W",
+        f"{rt:.0f}x real time; baseline: four uncoupled quarter-car chains; stored {mine.result.power_stored_w:.1f} W",
         ">= 200x real time",
         rt >= 200.0,
     )
