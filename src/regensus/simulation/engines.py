@@ -6,9 +6,10 @@ The rule reads the system and the options, the way pvlib's ``ModelChain`` infers
 ==================  ===================================================================  ==========================
 engine              when                                                                 runs
 ==================  ===================================================================  ==========================
-vehicle-chain       a half or full car with ``drive``, or ``control`` and ``electrical``  (slot: refused today)
-                    (or a ``control`` that is not a damping law)
-vehicle-nonlinear   a half or full car with a nonlinear element at a corner or a law     (slot: refused today)
+vehicle-chain       a half or full car with ``control`` and a chain (``electrical`` given,  the chain at every corner
+                    or the vehicle's own, a preset's ``[electrical]``), or a ``control``  (averaged, §3.6)
+                    that is not a damping law
+vehicle-nonlinear   a half or full car with a nonlinear element at a corner or a law     corners' integrator (§9.7)
 vehicle-linear      a half or full car                                                   exact FOH, modal (§9.3)
 chain-switched      ``drive``, or ``control`` that is not a damping law, or ``control``  the harvesting chain (§3)
                     with ``electrical`` (``fidelity`` switched, the default)
@@ -19,8 +20,7 @@ nonlinear           a nonlinear element (friction, stops, bilinear, blow-off, ma
 linear              the linear quarter car                                               exact FOH (§1, §3.4)
 ==================  ===================================================================  ==========================
 
-The two vehicle slots are where the vehicle's nonlinear and chain engines plug in: each is one line of
-:data:`SLOTS` (see :func:`plug`).
+Each engine's runner is in :mod:`regensus.simulation.entry` (:data:`RUNNERS`).
 """
 
 from __future__ import annotations
@@ -105,21 +105,8 @@ ENGINES: dict[str, Engine] = {
     )
 }
 
-#: the function that runs each engine (filled by :mod:`regensus.simulation.entry`; the vehicle slots raise
-#: today's refusals until their engines are plugged in with :func:`plug`)
+#: the function that runs each engine (filled by :mod:`regensus.simulation.entry`)
 RUNNERS: dict[str, Callable[..., Any]] = {}
-
-
-def plug(name: str, runner: Callable[..., Any]) -> None:
-    """Set the function that runs engine ``name`` (one of :data:`ENGINES`).
-
-    Where the vehicle engines plug in (one line each, in :mod:`regensus.simulation.entry`, function
-    ``vehicle_nonlinear`` and ``vehicle_chain``): replace the refusal by the call to
-    ``mechanics.vehicle_nonlinear.simulate_vehicle_nonlinear`` or ``harvesting.corners_chain.simulate_vehicle_chain``.
-    """
-    if name not in ENGINES:
-        raise KeyError(f"unknown engine {name!r}; engines: {', '.join(ENGINES)}")
-    RUNNERS[name] = runner
 
 
 def control_kind(control) -> str:

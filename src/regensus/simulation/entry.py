@@ -583,9 +583,6 @@ def vehicle_road(run: Run):
     return road
 
 
-#: the vehicle engines built on other branches, by slot name (empty: the slots refuse as today); a test may put a
-#: stand-in here, the merged engines are imported in their runners instead (the PLUG lines)
-VEHICLE_ENGINES: dict[str, Any] = {}
 
 
 def vehicle_linear(run: Run):
