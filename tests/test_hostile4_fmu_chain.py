@@ -38,6 +38,11 @@ REFUSED = [
     ("chain-on-vehicle", ("fmu", "export", "-p", "generic_sedan", "-o", "OUT", "--chain", "averaged"), "vehicle"),
     ("chain-none-on-vehicle", ("fmu", "export", "-p", "generic_sedan_emd", "-o", "OUT", "--chain", "none"), "vehicle"),
     ("chain-bad-on-vehicle", ("fmu", "export", "-p", "generic_sedan", "-o", "OUT", "--chain", "x"), "averaged or none"),
+    (
+        "chain-on-vehicle-chain",
+        ("fmu", "export", "-p", "generic_sedan_chain", "-o", "OUT", "--chain", "averaged"),
+        "not in the FMU export yet",
+    ),
     # the options the chain does not read
     ("chain-model-full", (*R, "-o", "OUT", "--model", "full"), "applies to vehicle presets"),
     ("chain-model-half", (*R, "-o", "OUT", "--model", "half"), "applies to vehicle presets"),
@@ -414,3 +419,23 @@ def test_chain_api_li2019_car_with_a_chain_exports(tmp_path):
         rs.QuarterCar.from_preset("li2019_car"), tmp_path / "a.fmu", electrical=electrical_parameters("li2019_rig")
     )
     assert e.kind == "chain" and e.model.parameters[0].name == "m_s" and e.model.parameters[0].value == 317.5
+
+
+def test_vehicle_chain_preset_exports_its_mechanics_and_says_so(tmp_path):
+    # generic_sedan_chain: the chain at every corner is not in a vehicle FMU; the export says so (a warning, never
+    # silently), and --chain none exports the same mechanics without it
+    import json
+
+    from cli_helpers import runner
+
+    from regensus.cli import app
+
+    res = runner.invoke(app, ["fmu", "export", "-p", "generic_sedan_chain", "-o", str(tmp_path / "a.fmu"), "--json"])
+    assert res.exit_code == 0, res.output
+    assert "harvesting chain at every corner is not in the FMU export yet" in res.stderr
+    out = json.loads(res.stdout)
+    assert any("not in the FMU export yet" in w for w in out["warnings"])
+    res = runner.invoke(
+        app, ["fmu", "export", "-p", "generic_sedan_chain", "-o", str(tmp_path / "b.fmu"), "--chain", "none", "--json"]
+    )
+    assert res.exit_code == 0 and "not in the FMU export yet" not in res.stderr, res.output

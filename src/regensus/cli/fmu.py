@@ -29,10 +29,15 @@ def chain_refusal(preset: str, chain: str | None, vehicle_preset: bool, has_chai
         return None
     if chain not in FMU_CHAINS:
         return f"--chain must be averaged or none, got '{chain}'"
-    if vehicle_preset:
+    if vehicle_preset and not has_chain:
         return (
-            f"--chain chooses whether a quarter-car preset's harvesting chain goes into the FMU, and '{preset}' is a "
-            "vehicle (no chain): drop --chain"
+            f"--chain chooses whether a preset's harvesting chain goes into the FMU, and '{preset}' is a "
+            "vehicle without one: drop --chain"
+        )
+    if vehicle_preset and chain == "averaged":
+        return (
+            f"--chain averaged: the chain at every corner of a vehicle ('{preset}') is not in the FMU export yet (the "
+            "quarter car's averaged chain is: li2019_rig); --chain none exports the vehicle's linear mechanics"
         )
     if not has_chain:
         return (
@@ -107,14 +112,28 @@ def export(
         raise SettingsError(f"--model must be quarter, half or full, got '{model_name}'")
     vehicle_preset = is_vehicle(preset)
     with_chain = False
+    if vehicle_preset and chain is None:
+        from regensus.cli.simulate import has_chain
+
+        if has_chain(preset):  # the vehicle's chain at every corner is not exported: say so, never silently
+            import warnings
+
+            from regensus.errors import PlausibilityWarning
+
+            warnings.warn(
+                f"{preset}: the FMU holds the vehicle's linear mechanics only: its harvesting chain at every corner "
+                "is not in the FMU export yet (the quarter car's averaged chain is: li2019_rig); --chain none says so",
+                PlausibilityWarning,
+                stacklevel=1,
+            )
     if chain is not None or not vehicle_preset:
         from regensus.cli.simulate import has_chain
 
-        chain_present = not vehicle_preset and has_chain(preset)
+        chain_present = has_chain(preset)
         why = chain_refusal(preset, chain, vehicle_preset, chain_present)
         if why is not None:
             raise SettingsError(why)
-        with_chain = chain_present and chain != "none"
+        with_chain = chain_present and chain != "none" and not vehicle_preset
     if with_chain:
         if model_name in ("half", "full"):
             raise SettingsError(
