@@ -174,17 +174,50 @@ def refuse_vehicle_options(preset: str, **given: tuple[Any, Any]) -> None:
         )
 
 
-def vehicle(preset: str, sets: Optional[list[str]], model_name: str):
-    """The half or full car of a vehicle ``--preset`` with the ``--set`` overrides (vehicle names)."""
+#: the runs that read a vehicle's harvesting chain (its ``[electrical]`` names in ``--set``)
+VEHICLE_CHAIN_RUNS = "`regensus simulate --control … --fidelity averaged`, `regensus route` and `regensus study vehicle`"
+
+
+def vehicle(preset: str, sets: Optional[list[str]], model_name: str, chain: bool = False):
+    """The half or full car of a vehicle ``--preset`` with the ``--set`` overrides: vehicle names, and (``chain``:
+    the run reads the harvesting chain) the chain's electrical names without suffix, applied to every corner's
+    chain (:attr:`Vehicle.electrical`). An electrical name is refused on a preset without a chain, or when the
+    run does not read it."""
+    from dataclasses import replace
+
     from regensus.errors import SettingsError
     from regensus.mechanics.vehicle import MODELS, Vehicle
+    from regensus.parameters.electrical import electrical_names
     from regensus.parameters.overrides import parse_assignment
     from regensus.parameters.vehicle import vehicle_parameter_names
 
     if model_name not in MODELS:
         raise SettingsError(f"--model must be full or half, got '{model_name}'")
-    names = vehicle_parameter_names()
-    return Vehicle.from_preset(preset, model_name, **dict(parse_assignment(s, names) for s in (sets or [])))
+    el_names = electrical_names()
+    pairs = [parse_assignment(s, vehicle_parameter_names() + el_names) for s in (sets or [])]
+    elec = {k: v for k, v in pairs if k in el_names}
+    car = Vehicle.from_preset(preset, model_name, **{k: v for k, v in pairs if k not in el_names})
+    if not elec:
+        return car
+    if car.electrical is None or not chain:
+        from regensus.parameters.presets import preset_names
+
+        chains = ", ".join(n for n in preset_names() if is_vehicle(n) and has_vehicle_chain(n)) or "none"
+        why = f"preset '{preset}' has none" if car.electrical is None else "this run does not read it"
+        raise ParameterError(
+            f"{', '.join(elec)}: electrical-chain parameter(s) apply only to {VEHICLE_CHAIN_RUNS} on a vehicle "
+            f"preset with a harvesting chain ({chains}); {why}: drop them"
+        )
+    from regensus.parameters.presets import electrical_parameters
+
+    return replace(car, electrical=electrical_parameters(preset, elec))
+
+
+def has_vehicle_chain(preset: str) -> bool:
+    """Whether a vehicle ``preset`` carries a harvesting chain at its corners (an ``[electrical]`` table)."""
+    from regensus.parameters.presets import load_preset
+
+    return load_preset(preset).electrical is not None
 
 
 def model(preset: str, sets: Optional[list[str]]):

@@ -29,7 +29,7 @@ def route_command(
     from regensus.studies.route import read_route, run_route
 
     refuse_vehicle_options(preset, model=(model_name, "full"))
-    car = vehicle(preset, set_, model_name) if is_vehicle(preset) else model(preset, set_)
+    car = vehicle(preset, set_, model_name, chain=True) if is_vehicle(preset) else model(preset, set_)
     route = read_route(route_file)
     result = run_route(route, car)
     data = {"preset": preset, "route": str(route_file), **result.to_dict()}

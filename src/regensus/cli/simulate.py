@@ -166,10 +166,11 @@ def system_of(preset: str, sets, model_name: str, chain: bool, control):
     from regensus.parameters.overrides import parse_assignment
 
     if is_vehicle(preset):
+        from regensus.parameters.electrical import electrical_names
         from regensus.parameters.vehicle import vehicle_parameter_names
 
-        names = [parse_assignment(s, vehicle_parameter_names())[0] for s in sets or []]
-        return vehicle(preset, sets, model_name), None, None, names
+        names = [parse_assignment(s, vehicle_parameter_names() + electrical_names())[0] for s in sets or []]
+        return vehicle(preset, sets, model_name, chain=control is not None), None, None, names
     names = [parse_assignment(s)[0] for s in sets or []]
     if chain and has_chain(preset):
         from regensus.mechanics.quarter_car import QuarterCar

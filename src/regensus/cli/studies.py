@@ -205,7 +205,7 @@ def vehicle_study(
             f"--preset and --baseline are both '{preset}': compare the car with another vehicle preset "
             "(see `regensus presets`) or change it with --set NAME=VALUE"
         )
-    car = vehicle(preset, set_, model_name)
+    car = vehicle(preset, set_, model_name, chain=True)
     if preset == baseline:  # the same preset changed by --set: its label says how
         car = car.with_overrides(label=f"{preset} with {', '.join(a.strip() for a in set_ or [])}"[:120])
     base = vehicle(baseline, None, model_name)
