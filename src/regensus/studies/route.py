@@ -659,23 +659,32 @@ def _chain_control(model: Vehicle) -> dict:
     return {c: ConstantDamping(model.params.corner(c[0]).em_damping) for c in model.corners}
 
 
-def _chain_stored(model: Vehicle, road, duration_s: float, window_s: float | None = None) -> dict[str, float]:
-    """Energy into each corner's store [J]: the chain's ledger over the run, or (``window_s``: a stationary ISO
-    segment's duration) the window's mean power at the stores times it."""
+def chain_iso_run(model: Vehicle, road, duration_s: float = CHAIN_ISO_RUN_S):
+    """The averaged chain at every corner under each corner's constant reference (its ``c_e``) on a stationary
+    road: :func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain` for ``duration_s``, run longer while
+    a corner's steady-state window asks for it (a rough road lowers the damping the generators achieve, so the
+    car's transient is slower), up to :data:`CHAIN_ISO_MAX_RUN_S`. Returns the last
+    :class:`~regensus.harvesting.corners_chain.VehicleChainResult` (its ledger checked)."""
     from regensus.harvesting.corners_chain import simulate_vehicle_chain
 
     r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
-    if window_s is None:
-        return r.corner_energy_stored_j()
-    # a stationary segment: a longer run while a corner's window asks for one (a rough road lowers the damping the
-    # generators achieve, so the car's transient is slower), up to CHAIN_ISO_MAX_RUN_S
     while True:
         late = [res.steady for res in r.corners.values() if res.steady is not None and not res.steady.ok]
         need = max((st.min_duration_s for st in late), default=0.0)
         if not late or any(st.fix for st in late) or not duration_s < need <= CHAIN_ISO_MAX_RUN_S:
-            break
+            return r
         duration_s = need
         r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
+
+
+def _chain_stored(model: Vehicle, road, duration_s: float, window_s: float | None = None) -> dict[str, float]:
+    """Energy into each corner's store [J]: the chain's ledger over the run, or (``window_s``: a stationary ISO
+    segment's duration) the window's mean power at the stores times it (:func:`chain_iso_run`)."""
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+
+    if window_s is None:
+        return simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model)).corner_energy_stored_j()
+    r = chain_iso_run(model, road, duration_s)
     return {c: r.emds[c] * res.power_stored_w * window_s for c, res in r.corners.items()}
 
 
@@ -922,6 +931,7 @@ __all__ = [
     "SegmentResult",
     "TraceSegment",
     "read_columns",
+    "chain_iso_run",
     "read_route",
     "run_route",
     "trace_positions",

@@ -33,7 +33,7 @@ from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_ve
 from regensus.progress import progress_bar
 from regensus.roads import ISO_CLASSES
 from regensus.roads.two_track import TwoTrackISORoad, check_tracks
-from regensus.studies.route import Route, RouteResult, read_route, run_route
+from regensus.studies.route import CHAIN_ISO_RUN_S, Route, RouteResult, chain_iso_run, read_route, run_route
 
 #: frequencies of the frequency responses [Hz]
 FREQUENCY_HZ = np.geomspace(0.2, 50.0, 400)
@@ -52,6 +52,10 @@ QUANTITIES: tuple[tuple[str, str, str, str], ...] = (
     ("power_suspension_w", "power_suspension", "W", "road"),
     ("harvest_wh_per_100km", "harvest_wh_per_100km", "Wh/100km", "road"),
     ("harvest_fraction", "harvest_fraction", "1", "road"),
+    ("power_in_w", "power_in", "W", "road"),
+    ("power_stored_w", "power_stored", "W", "road"),
+    ("efficiency_system", "efficiency_system", "1", "road"),
+    ("stored_wh_per_100km", "stored_wh_per_100km", "Wh/100km", "road"),
     ("sim_power_motor_w", "power_motor", "W", "simulation"),
     ("sim_power_suspension_w", "power_suspension", "W", "simulation"),
     ("sim_spectral_power_suspension_w", "spectral_power_suspension", "W", "simulation"),
@@ -89,6 +93,9 @@ class VehicleDesignResult:
     simulation: VehicleSimulationResult  #: the time-domain check
     check_statistics: VehicleRandomRoadStatistics  #: the spectral statistics of the time-domain check's road
     route: RouteResult | None = None
+    #: the averaged chain at every corner per condition (classes × speeds, class-major), for a car with a
+    #: harvesting chain (:attr:`Vehicle.electrical`); None without
+    chain: tuple[Any, ...] | None = None
 
     @property
     def passive(self) -> bool:
@@ -146,7 +153,10 @@ class VehicleStudyResult:
         ``tire_load_ratio_max`` (RMS dynamic over static tire load, worst corner), ``stroke_rms_m`` (worst
         corner), ``power_motor_w`` (harvested, c_e), ``power_damper_w`` (dissipated, c_s),
         ``power_suspension_w`` (both), ``harvest_wh_per_100km``, ``harvest_fraction`` (harvested over all
-        absorbed, tires included); the time-domain check ``sim_*``; the route ``route_*`` when given.
+        absorbed, tires included); for a car with a harvesting chain, at its batteries (the averaged chain at every
+        corner under each corner's constant c_e, theory §3.6): ``power_in_w`` (the generators' P_M),
+        ``power_stored_w`` (into the stores), ``efficiency_system`` (stores' terminals over the screws' shaft power),
+        ``stored_wh_per_100km``; the time-domain check ``sim_*``; the route ``route_*`` when given.
         """
         rows = []
         for d in self.designs:
@@ -166,6 +176,12 @@ class VehicleStudyResult:
                 r[f"power_suspension_w_{t}"] = s.power_motor_w + s.total("power_damper_w")
                 r[f"harvest_wh_per_100km_{t}"] = wh_per_100km(s.power_motor_w, s.speed_m_s)
                 r[f"harvest_fraction_{t}"] = s.power_motor_w / absorbed if absorbed > 0 else 0.0
+            for (c, u), ch in zip(self.conditions, d.chain or ()):  # at the batteries (theory §3.6)
+                t = condition_tag(c, u)
+                r[f"power_in_w_{t}"] = ch.power_in_w
+                r[f"power_stored_w_{t}"] = ch.power_stored_w
+                r[f"efficiency_system_{t}"] = ch.efficiency_system
+                r[f"stored_wh_per_100km_{t}"] = wh_per_100km(ch.power_stored_w, u)
             sim = d.simulation.summary()
             spec = d.check_statistics.power_motor_w + d.check_statistics.total("power_damper_w")
             p_sim = sim["power_motor_mean_w"] + sim["power_damper_mean_w"]
@@ -263,10 +279,11 @@ def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
     )
 
 
-def study_steps(n_conditions: int, route: bool) -> int:
+def study_steps(n_conditions: int, route: bool, chains: int = 0) -> int:
     """Progress steps of :func:`run_vehicle_study`: per design, the modes and frequency responses, each
-    condition, the time-domain check and the route."""
-    return 2 * (1 + n_conditions + 1 + int(route))
+    condition, the time-domain check and the route; and each condition's chain run for each of the ``chains``
+    designs with a harvesting chain."""
+    return 2 * (1 + n_conditions + 1 + int(route)) + chains * n_conditions
 
 
 def run_vehicle_study(
@@ -285,6 +302,7 @@ def run_vehicle_study(
     model: str = "full",
     progress: bool = False,
     presets: tuple[str, str] | None = None,
+    chain_duration_s: float = CHAIN_ISO_RUN_S,
 ) -> VehicleStudyResult:
     """A car with regenerative dampers against a baseline car: modes, responses, harvest, comfort, routes.
 
@@ -322,6 +340,10 @@ def run_vehicle_study(
         (the summary's ``preset``; "" otherwise).
     progress : bool, default False
         Show a progress bar of counted steps (:func:`study_steps`) on stderr.
+    chain_duration_s : float, default :data:`~regensus.studies.route.CHAIN_ISO_RUN_S` (10 s)
+        A car with a harvesting chain: the length of each condition's chain run on a two-track ISO road (seed
+        ``seed``, ``tracks``), run longer while a corner's steady-state window asks for it
+        (:func:`~regensus.studies.route.chain_iso_run`); generic_sedan_chain passes from 4 s.
 
     Returns
     -------
@@ -335,7 +357,8 @@ def run_vehicle_study(
         For bad classes, speeds, tracks, durations, two cars of different models or with the same label.
     ResultCheckError
         When a result fails its own check: a non-finite value, a harvest fraction outside [0, 1], a
-        time-domain energy ledger that does not balance.
+        time-domain energy ledger that does not balance, a chain run whose ledger fails or whose window is not in
+        steady state.
 
     Warns
     -----
@@ -372,12 +395,19 @@ def run_vehicle_study(
         route = read_route(route)
     elif route is not None and not isinstance(route, Route):
         raise SettingsError(f"route must be a route file or a Route, got {type(route).__name__}")
+    if (
+        isinstance(chain_duration_s, bool)
+        or not isinstance(chain_duration_s, int | float)
+        or not 0 < chain_duration_s < math.inf
+    ):
+        raise SettingsError(f"the chain run's duration must be a number of seconds > 0, got {chain_duration_s!r}")
     conditions = [(c, u) for c in classes for u in speeds]
+    chains = sum(v.electrical is not None for v in (car, base))
     road = TwoTrackISORoad(check_class, u_check, tracks, None, int(seed))
     raised: list[str] = []
     designs = []
     with (
-        progress_bar(study_steps(len(conditions), route is not None), "vehicle study", enabled=progress) as advance,
+        progress_bar(study_steps(len(conditions), route is not None, chains), "vehicle study", enabled=progress) as advance,
         warnings.catch_warnings(record=True) as caught,
     ):
         warnings.simplefilter("always", PlausibilityWarning)
@@ -404,8 +434,18 @@ def run_vehicle_study(
                     advance(0, f"{label}: route")
                     rr = run_route(route, v)
                     advance(1)
+                chain = None
+                if v.electrical is not None:  # at the batteries: the chain at every corner per condition
+                    chain = []
+                    for c, u in conditions:
+                        advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
+                        ch = chain_iso_run(v, TwoTrackISORoad(c, u, tracks, None, int(seed)), float(chain_duration_s))
+                        ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
+                        chain.append(ch)
+                        advance(1)
+                    chain = tuple(chain)
                 static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
-                d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr)
+                d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr, chain)
                 for s in stats:
                     _self_check(d, s)
                 designs.append(d)
