@@ -107,6 +107,34 @@ def comparison_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dic
     return rows
 
 
+#: the battery table's quantities per design: (summary-key prefix, label, unit)
+AT_BATTERY = (
+    ("power_motor_w", "mechanical power into the motors", "W"),
+    ("power_in_w", "generators' electrical power P_in", "W"),
+    ("power_stored_w", "power stored at the battery", "W"),
+    ("efficiency_system", "system efficiency η_sys", "-"),
+    ("stored_wh_per_100km", "stored per distance", "Wh/100 km"),
+)
+
+
+def has_chain(result: VehicleStudyResult) -> bool:
+    """Whether a car of the study carries a harvesting chain (its summary has the power at its batteries)."""
+    return any(d.chain is not None for d in result.designs)
+
+
+def battery_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dict]:
+    """The battery table: one row per class and speed; per design, each quantity of :data:`AT_BATTERY` (None, shown
+    '—', for a car without a chain: it stores nothing; the mechanical power into its motors is shown always)."""
+    rows = []
+    for cls, u in result.conditions:
+        t = condition_tag(cls, u)
+        values = {
+            r["design"]: {prefix: r.get(f"{prefix}_{t}") for prefix, _, _ in AT_BATTERY} for r in summary
+        }
+        rows.append({"road_class": cls, "speed_m_s": u, "speed_km_h": u * 3.6, "values": values})
+    return rows
+
+
 def verdict_sentences(result: VehicleStudyResult, summary: list[dict]) -> list[str]:
     """The verdict, generated from the summary's numbers (see :func:`write_vehicle_report`)."""
     car, base = summary[0], summary[-1]
@@ -175,6 +203,14 @@ def verdict_sentences(result: VehicleStudyResult, summary: list[dict]) -> list[s
         f"spectral ({fmt_percent(sim_d)} % {'lower' if sim_d < 0 else 'higher'}: one finite random road), with an "
         f"energy-balance residual of {car['sim_energy_relative_residual']:.1e}."
     )
+    for d, r in zip(result.designs, summary):  # at the batteries, where a car has a chain
+        if f"power_stored_w_{t}" in r:
+            out.append(
+                f"Through its harvesting chain at every corner {d.label} stores {fmt_value(r[f'power_stored_w_{t}'])} W "
+                f"at its batteries on class {cls} at {_kmh(u)} km/h ({fmt_value(r[f'stored_wh_per_100km_{t}'])} Wh/100 "
+                f"km) of the {fmt_value(r[f'power_motor_w_{t}'])} W of mechanical power into its motors (generators "
+                f"{fmt_value(r[f'power_in_w_{t}'])} W, system efficiency {fmt_percent(r[f'efficiency_system_{t}'])} %)."
+            )
     if "route_energy_wh" in car:
         out.append(
             f"Over the route “{result.route_title}” ({fmt_value(car['route_distance_km'])} km) it harvests "
@@ -515,6 +551,16 @@ def write_vehicle_report(
     ledger_df = pd.concat(ledgers, ignore_index=True)
     ledger_df.to_csv(out / "energy_ledger.csv", index=False)
     files = list(TABLE_FILES)
+    battery = battery_rows(result, summary) if has_chain(result) else []
+    if battery:
+        pd.DataFrame(
+            [
+                {"design": name, "road_class": b["road_class"], "speed_m_s": b["speed_m_s"], **vals}
+                for b in battery
+                for name, vals in b["values"].items()
+            ]
+        ).to_csv(out / "battery.csv", index=False)
+        files.append("battery.csv")
     route_rows: list[dict] = []
     if result.design.route is not None:
         rdf = pd.concat([d.route.to_dataframe().assign(design=d.label) for d in result.designs if d.route is not None])
@@ -561,6 +607,8 @@ def write_vehicle_report(
             compared=COMPARED,
             corner_names=list(result.design.vehicle.corners),
             corners=corner_rows(result),
+            battery=battery,
+            at_battery=AT_BATTERY,
             ledgers=[
                 {
                     "design": d.label,
@@ -586,4 +634,12 @@ def write_vehicle_report(
     return path
 
 
-__all__ = ["LITERATURE", "VEHICLE_REPORT_FIGURES", "comparison_rows", "verdict_sentences", "write_vehicle_report"]
+__all__ = [
+    "AT_BATTERY",
+    "LITERATURE",
+    "VEHICLE_REPORT_FIGURES",
+    "battery_rows",
+    "comparison_rows",
+    "verdict_sentences",
+    "write_vehicle_report",
+]
