@@ -175,7 +175,9 @@ def refuse_vehicle_options(preset: str, **given: tuple[Any, Any]) -> None:
 
 
 #: the runs that read a vehicle's harvesting chain (its ``[electrical]`` names in ``--set``)
-VEHICLE_CHAIN_RUNS = "`regensus simulate --control … --fidelity averaged`, `regensus route` and `regensus study vehicle`"
+VEHICLE_CHAIN_RUNS = (
+    "`regensus simulate --control … --fidelity averaged`, `regensus route` and `regensus study vehicle`"
+)
 
 
 def vehicle(preset: str, sets: Optional[list[str]], model_name: str, chain: bool = False):

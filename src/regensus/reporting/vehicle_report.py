@@ -128,9 +128,7 @@ def battery_rows(result: VehicleStudyResult, summary: list[dict]) -> list[dict]:
     rows = []
     for cls, u in result.conditions:
         t = condition_tag(cls, u)
-        values = {
-            r["design"]: {prefix: r.get(f"{prefix}_{t}") for prefix, _, _ in AT_BATTERY} for r in summary
-        }
+        values = {r["design"]: {prefix: r.get(f"{prefix}_{t}") for prefix, _, _ in AT_BATTERY} for r in summary}
         rows.append({"road_class": cls, "speed_m_s": u, "speed_km_h": u * 3.6, "values": values})
     return rows
 

@@ -407,7 +407,9 @@ def run_vehicle_study(
     raised: list[str] = []
     designs = []
     with (
-        progress_bar(study_steps(len(conditions), route is not None, chains), "vehicle study", enabled=progress) as advance,
+        progress_bar(
+            study_steps(len(conditions), route is not None, chains), "vehicle study", enabled=progress
+        ) as advance,
         warnings.catch_warnings(record=True) as caught,
     ):
         warnings.simplefilter("always", PlausibilityWarning)
