@@ -33,7 +33,7 @@ from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_ve
 from regensus.progress import progress_bar
 from regensus.roads import ISO_CLASSES
 from regensus.roads.two_track import TwoTrackISORoad, check_tracks
-from regensus.studies.route import CHAIN_ISO_RUN_S, Route, RouteResult, chain_iso_run, read_route, run_route
+from regensus.studies.route import CHAIN_ISO_MAX_RUN_S, CHAIN_ISO_RUN_S, Route, RouteResult, chain_iso_run, read_route, run_route
 
 #: frequencies of the frequency responses [Hz]
 FREQUENCY_HZ = np.geomspace(0.2, 50.0, 400)
@@ -279,6 +279,21 @@ def _self_check(d: VehicleDesignResult, s: VehicleRandomRoadStatistics) -> None:
     )
 
 
+def _require_chain_window(ch, road_class: str, speed_m_s: float) -> None:
+    """:class:`SettingsError` when a condition's chain run would need longer than
+    :data:`~regensus.studies.route.CHAIN_ISO_MAX_RUN_S` for its steady-state window (a very low speed: the
+    generators achieve little damping and the car's transient is slow): the condition is out of the study's reach,
+    not a result that failed."""
+    late = [r.steady for r in ch.corners.values() if r.steady is not None and not r.steady.ok]
+    need = max((st.min_duration_s for st in late), default=0.0)
+    if late and not any(st.fix for st in late) and need > CHAIN_ISO_MAX_RUN_S:
+        raise SettingsError(
+            f"the harvesting chain at every corner on ISO 8608 class {road_class} at {speed_m_s * 3.6:.4g} km/h needs "
+            f"a run of at least {need:.3g} s for its steady-state window, beyond the study's {CHAIN_ISO_MAX_RUN_S:g} s: "
+            "drop that class or speed from --classes/--speeds (or study the car without its chain)"
+        )
+
+
 def study_steps(n_conditions: int, route: bool, chains: int = 0) -> int:
     """Progress steps of :func:`run_vehicle_study`: per design, the modes and frequency responses, each
     condition, the time-domain check and the route; and each condition's chain run for each of the ``chains``
@@ -442,6 +457,7 @@ def run_vehicle_study(
                     for c, u in conditions:
                         advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
                         ch = chain_iso_run(v, TwoTrackISORoad(c, u, tracks, None, int(seed)), float(chain_duration_s))
+                        _require_chain_window(ch, c, u)
                         ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
                         chain.append(ch)
                         advance(1)
