@@ -33,7 +33,15 @@ from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_ve
 from regensus.progress import progress_bar
 from regensus.roads import ISO_CLASSES
 from regensus.roads.two_track import TwoTrackISORoad, check_tracks
-from regensus.studies.route import CHAIN_ISO_MAX_RUN_S, CHAIN_ISO_RUN_S, Route, RouteResult, chain_iso_run, read_route, run_route
+from regensus.studies.route import (
+    CHAIN_ISO_MAX_RUN_S,
+    CHAIN_ISO_RUN_S,
+    Route,
+    RouteResult,
+    chain_iso_run,
+    read_route,
+    run_route,
+)
 
 #: frequencies of the frequency responses [Hz]
 FREQUENCY_HZ = np.geomspace(0.2, 50.0, 400)
