@@ -259,7 +259,8 @@ REFUSALS = [
         "the harmonic response is linear",
     ),
     (
-        ["simulate", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv", "--road", "bump:0.05:0.5:10", "-t", "2"],
+        # the linear random-road analysis of the vehicle still refuses a damper map (simulate runs it since issue 21)
+        ["random", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv", "--road-class", "C", "--speed", "20"],
         "the half and full car take linear dampers",
     ),
     (

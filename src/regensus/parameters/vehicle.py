@@ -173,8 +173,8 @@ class _VehicleBase(BaseModel):
         nonlinear = p.nonlinear_elements
         if nonlinear:
             raise ParameterError(
-                f"{', '.join(f'{n}_{axle}' for n in nonlinear)}: the half and full car take linear dampers "
-                "(friction, asymmetric dampers and stops run on the quarter car: simulate, loop)"
+                f"{', '.join(f'{n}_{axle}' for n in nonlinear)}: the half and full car take linear dampers in this "
+                "linear analysis (friction, asymmetric dampers and stops run at every corner in simulate)"
             )
         r2 = float(getattr(self, f"motion_ratio_{axle}")) ** 2
         if p.c_t == "law":
