@@ -179,7 +179,7 @@ REFUSALS = [
     (["--road", "bump:0.05:0.5:10", "-t", "-1"], "duration must be > 0"),
     (["--road", "bump:0.05:0.5:10", "-t", "inf"], "finite"),
     (["--road", "bump:0.05:0.5:10", "--tire-damping-frequency", "5"], "constant c_t"),
-    (["--road", "bump:0.05:0.5:10", "--control", "skyhook:2000"], "quarter-car preset"),
+    (["--road", "bump:0.05:0.5:10", "--drive", "constant-speed:100"], "quarter-car preset"),
 ]
 
 
