@@ -427,7 +427,6 @@ def test_vehicle_chain_preset_exports_its_mechanics_and_says_so(tmp_path):
     import json
 
     from cli_helpers import runner
-
     from regensus.cli import app
 
     res = runner.invoke(app, ["fmu", "export", "-p", "generic_sedan_chain", "-o", str(tmp_path / "a.fmu"), "--json"])

@@ -129,10 +129,14 @@ REFUSED = [
     (["--tracks", "diag", *CAR], "tracks must be one of isotropic, identical, independent"),
     (["--tracks", "identical", "--road", "sine:2:0.01", *CAR], "is read for iso: roads only"),
     (["--drive", "constant-speed:100", *CAR], "turns the chain alone on a quarter-car preset"),
-    (["--drive", "constant-speed:100", "--control", "constant:1000", "--preset", "generic_sedan_chain"],
-     "turns the chain alone on a quarter-car preset"),
-    (["--fidelity", "switched", "--control", "constant:1000", "--preset", "generic_sedan_chain", "--duration", "1"],
-     "the chain at every corner is the averaged one"),
+    (
+        ["--drive", "constant-speed:100", "--control", "constant:1000", "--preset", "generic_sedan_chain"],
+        "turns the chain alone on a quarter-car preset",
+    ),
+    (
+        ["--fidelity", "switched", "--control", "constant:1000", "--preset", "generic_sedan_chain", "--duration", "1"],
+        "the chain at every corner is the averaged one",
+    ),
     (["--fidelity", "averaged", *CAR], "--fidelity sets the harvesting chain"),
     (["--substeps", "4", *CAR], "--substeps sets the harvesting chain"),
     (["--c-min", "10", *CAR], "--c-min bounds a --control law"),

@@ -314,4 +314,3 @@ def test_vehicle_engines_run_through_the_entry():
         rs.simulate(full(), road, 1.0, control="constant:1000", electrical=el, fidelity="switched")
     with pytest.raises(SettingsError, match="x0= is not read by"):
         rs.simulate(full(), road, 1.0, x0=np.zeros(14), control="skyhook:2500")
-

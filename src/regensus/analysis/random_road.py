@@ -259,7 +259,8 @@ def spectral_statistics(
         # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
         for i in np.flatnonzero(np.any(unresolved(band_hz, f.size, fn, zeta), axis=1)):
             fr, wts = refined_grid(band_hz, f.size, fn[i], zeta[i])
-            d = _statistics(quarter, fr, wts, *road_psd(fr, road_class.upper(), u), u, road_class, slice(i, i + 1))
+            G_i, wk2_i = road_psd(fr, road_class.upper(), u)
+            d = _statistics(quarter, fr, wts, G_i, wk2_i, u, road_class, slice(i, i + 1))
             for k, v in d.items():
                 out[k][i] = v[0]
     require_finite(out, what)
@@ -418,12 +419,11 @@ def _check_plausibility(s: RandomRoadStatistics, params: SuspensionParameters) -
     check_speed(s.speed_m_s, what)
     if s.power_tire_w > 0.0:  # dP_t/dn_max = u dP_t/df: the integrand c_t ω² |H_d|² G_d at the band's top (theory §2)
         f_top, u = np.array([s.band_hz[1]]), s.speed_m_s
-        top = _statistics(
-            quarter_car_system(params, f_top), f_top, np.ones(1), *road_psd(f_top, s.road_class, u), u, s.road_class
-        )
+        G_top, wk2_top = road_psd(f_top, s.road_class, u)
+        top = _statistics(quarter_car_system(params, f_top), f_top, np.ones(1), G_top, wk2_top, u, s.road_class)
         rate = u * float(top["power_tire_w"][0])
-        f_top = float(f_top[0])
-        check_band_limited_tire_power(s.power_tire_w, rate, f_top / u, f_top, what)
+        f_hz = float(f_top[0])
+        check_band_limited_tire_power(s.power_tire_w, rate, f_hz / u, f_hz, what)
     one = {"quarter_car": 0.0}  # the shared warnings of a Gaussian response (regensus.checks)
     check_gaussian_response(
         what,

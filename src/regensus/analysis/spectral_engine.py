@@ -108,7 +108,7 @@ class CornerSystem:
                 return law(f, base[r])
 
             law = law_rows
-        return CornerSystem(self.layout, seat=self.seat, ct_law=law, **pick)
+        return CornerSystem(self.layout, seat=self.seat, ct_law=law, **pick)  # type: ignore[arg-type]
 
 
 _PER_DESIGN = ("K", "M", "C", "kt", "ct", "cb", "g", "behind_m", "w_f", "w_r")
@@ -210,7 +210,7 @@ def _uniform_psd(road_class: str, u: float, lo: float, hi: float, n: int):
     return f, G_d, wk2
 
 
-def road_psd(f, road_class: str, u: float):
+def road_psd(f, road_class: str, u: float) -> tuple[np.ndarray, np.ndarray]:
     """``(G_d, |W_k|²)`` at the nodes ``f`` [Hz]: the temporal ISO 8608 PSD [m²/Hz] at speed ``u`` [m/s] and the
     squared ISO 2631-1 Wk weighting (read-only; cached for a uniform log grid, which every block of designs and
     every call on one road share)."""
@@ -298,7 +298,7 @@ def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase, seat) -> n
     out = np.empty((system.n_designs, system.n_moments))
     args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, seat, phase, R, sgn, omega, wts, wk2)
     # a read-only array is another numba type (another compilation): the shared, read-only caches go in as copies
-    args = tuple(a if a.flags.writeable else a.copy() for a in args)
+    args = tuple(a if a.flags.writeable else a.copy() for a in args)  # type: ignore[assignment]
     if interpret(system.n_designs * omega.size):
         with np.errstate(all="ignore"):
             try:

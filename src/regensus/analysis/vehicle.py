@@ -400,7 +400,7 @@ def _seat_coordinate(axis: str, value, bound: float, where: str) -> float:
 @functools.lru_cache(maxsize=4)
 def _output_names(model: str) -> list[str]:
     """:attr:`Vehicle.outputs` of a model, in order (they depend on the model only)."""
-    return list(Vehicle.from_preset("generic_sedan", model).outputs)
+    return list(Vehicle.from_preset("generic_sedan", model).outputs)  # type: ignore[arg-type]
 
 
 @functools.lru_cache(maxsize=64)
@@ -548,7 +548,8 @@ def vehicle_random_road_statistics(
 
         # dP_t/dn_max = u dP_t/df: the integrand c_t ω² S_dd at the band's top, summed over the corners (theory §2)
         top = f[-1:]
-        o = engine.moments(system, top, np.ones(1), *engine.road_psd(top, road_class, u), u, tracks, seat=seat)[0]
+        G_top, wk2_top = engine.road_psd(top, road_class, u)
+        o = engine.moments(system, top, np.ones(1), G_top, wk2_top, u, tracks, seat=seat)[0]
         rate = sum(float(o[nb + 1 + PER_CORNER * i + TIRE_POWER]) for i in range(len(vehicle.corners)))
         check_band_limited_tire_power(
             p_tire, u * rate, band_hz[1] / u, band_hz[1], f"ISO 8608 class {road_class} at {u:g} m/s"

@@ -703,7 +703,9 @@ def simulate_vehicle_chain(
             if lead is None:
                 raise SettingsError("the corner's EMD needs the ball-screw lead (lead_f, lead_r, m/rev)")
             ctl = _control(specs[i], el, lead)
-            duration, lead = ch._check_inputs(car, el, road, ctl, duration_s, None)
+            duration, checked = ch._check_inputs(car, el, road, ctl, duration_s, None)
+            assert checked is not None  # a road run: the lead is the corner's
+            lead = checked
             zero = ch.zero_reference_refusal(el, ctl, duration) if isinstance(road, ISOBandRoad) else None
             if zero is not None:  # a two-track ISO road is random too (the quarter car's check sees ISO8608Road)
                 raise SettingsError(zero)

@@ -136,7 +136,7 @@ def corner_layout(system) -> CornerLayout:
         table = v.corners
         axles = [c[0] for c in table]
         scale = np.full(len(table), 1.0 if v.model == "full" else 2.0)
-        params = tuple(v.params.corner(ax) for ax in axles)  # type: ignore[arg-type]
+        params = tuple(v.params.corner(ax) for ax in axles)
         ratio = np.array([float(getattr(v.params, f"motion_ratio_{ax}")) for ax in axles])
         G = v.stroke_map()
         body = [v.params.m_s, v.params.I_y] + ([v.params.I_x] if v.model == "full" else [])

@@ -77,7 +77,7 @@ _element_forces = numba.njit(inline="always")(element_forces_x.py_func)
 _law_damping = numba.njit(inline="always")(law_damping.py_func)
 
 
-@numba.njit(cache=True, _nrt=False, inline="always")
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
 def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work):
     """``ẏ`` at ``tau`` [s] into the interval whose roads are ``g0 + slope·tau`` (n_c,) [m].
 
@@ -184,7 +184,7 @@ def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P
         dy[k + L_BODY] = scr[S_VB, i] * (scr[S_FS, i] + inertance[i] * sdd) + y[n + n_body + i] * arb_f
 
 
-@numba.njit(cache=True, _nrt=False, inline="always")
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
 def _strokes(y, G, ratio, n, s_out, v_out):
     """Damper strokes ``r G q`` and rates ``r G q̇`` (n_c,) of the state ``y``."""
     for i in range(s_out.size):
@@ -209,7 +209,7 @@ def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((2, n))
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, stats, buf_y, buf_c, buf_n):
     """Integrate the body on its corners over the samples of piecewise-linear roads (theory §9.7).
 
@@ -446,7 +446,7 @@ PK_S, PK_TIRE, PK_D2, PK_STOP_ENERGY, PK_V_MIN, PK_V_MAX = range(6)
 N_PEAKS = 6
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 def corner_signals(model, Y, acc, g, hs, out, peaks):
     """Per-corner signals at the samples into ``out`` (:data:`N_SIGNALS`, N, n_c): wheel stroke ``s`` [m] and rate
     [m/s], tire deflection ``x_g − z_u`` [m] and load [N] (with the slope of the segment that starts at the sample;

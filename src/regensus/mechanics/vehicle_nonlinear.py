@@ -467,7 +467,7 @@ def _roads(system, layout: CornerLayout, road: Road, duration_s, sample_rate_hz,
                 f"tracks sets the coherence of an ISO 8608 road's two tracks; the {road.describe()} has its own: "
                 "drop tracks"
             )
-        road = as_two_track(road, tracks)
+        road = as_two_track(road, tracks)  # type: ignore[assignment]
     for ax in ("f", "r"):
         if getattr(system.params, f"c_t_{ax}") == "law":
             raise ParameterError(

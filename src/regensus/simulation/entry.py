@@ -583,8 +583,6 @@ def vehicle_road(run: Run):
     return road
 
 
-
-
 def vehicle_linear(run: Run):
     """``vehicle-linear``: the half or full car on a road, ledger per corner (theory §9.3)."""
     from regensus.mechanics.vehicle_time import require_vehicle_samples, simulate_vehicle

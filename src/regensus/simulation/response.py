@@ -225,6 +225,7 @@ class TimeResponse:
         CLI adds; a semi-active ``max-harvest`` run's machine keys are added by
         :func:`regensus.studies.law_study.machine_summary`)."""
         r = self.result
+        data: dict[str, Any]
         if self.is_chain:
             data = {"preset": self.label, "description": r.description, **r.summary()}
             machine = self.info.get("machine")
@@ -250,7 +251,7 @@ class TimeResponse:
                 **r.summary(),
                 "body_acceleration_wk_rms": comfort_wk(r.time_s, r["heave_acceleration"]),
             }
-        data: dict[str, Any] = {
+        data = {
             "road": r.road,
             "duration_s": self.info["duration_s"],
             "samples": int(r.time_s.size),

@@ -552,7 +552,10 @@ class RouteResult:
         wk = self._weighted_rms([s.body_acceleration_wk_rms for s in self.segments])
         stored = None
         if all(s.stored_energy_j is not None for s in self.segments):
-            stored = {c: sum(s.stored_energy_j[c] for s in self.segments) for c in self.corners}  # type: ignore[index]
+            stored = {
+                c: float(sum(s.stored_energy_j[c] for s in self.segments))  # type: ignore[index,misc]
+                for c in self.corners
+            }
         d: dict[str, Any] = {"title": self.title, "model": self.model, "segment_count": len(self.segments)}
         d.update(_summary(self.distance_m, self.duration_s, total_j, ratio, wk, self.consumption_wh_per_km, stored))
         d["segments"] = [

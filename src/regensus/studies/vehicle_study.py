@@ -459,17 +459,17 @@ def run_vehicle_study(
                     advance(0, f"{label}: route")
                     rr = run_route(route, v)
                     advance(1)
-                chain = None
+                chain: tuple[Any, ...] | None = None
                 if v.electrical is not None:  # at the batteries: the chain at every corner per condition
-                    chain = []
+                    runs = []
                     for c, u in conditions:
                         advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
                         ch = chain_iso_run(v, TwoTrackISORoad(c, u, tracks, None, int(seed)), float(chain_duration_s))
                         _require_chain_window(ch, c, u)
                         ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
-                        chain.append(ch)
+                        runs.append(ch)
                         advance(1)
-                    chain = tuple(chain)
+                    chain = tuple(runs)
                 static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
                 d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr, chain)
                 for s in stats:
