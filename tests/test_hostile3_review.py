@@ -259,8 +259,9 @@ REFUSALS = [
         "the harmonic response is linear",
     ),
     (
-        ["simulate", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv", "--road", "bump:0.05:0.5:10", "-t", "2"],
-        "the half and full car take linear dampers",
+        # the whole car's simulate takes a damper map at every corner (theory §9.7); its linear analyses refuse it
+        ["modes", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv"],
+        "take linear dampers",
     ),
     (
         [

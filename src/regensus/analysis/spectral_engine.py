@@ -369,8 +369,8 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
     ]
     if nonlinear:  # the spectral model is linear: the element would be dropped
         raise ParameterError(
-            f"{', '.join(nonlinear)}: the half and full car take linear dampers (friction, asymmetric dampers, "
-            "stops and the rectifier run on the quarter car: simulate, loop)"
+            f"{', '.join(nonlinear)}: the spectral half and full car take linear dampers (friction, asymmetric "
+            "dampers, stops and the rectifier run in the time domain: simulate)"
         )
 
     def get(s: str) -> np.ndarray:

@@ -111,21 +111,7 @@ def export(
     if model_name is not None and model_name not in FMU_MODELS:
         raise SettingsError(f"--model must be quarter, half or full, got '{model_name}'")
     vehicle_preset = is_vehicle(preset)
-    with_chain = False
-    if vehicle_preset and chain is None:
-        from regensus.cli.simulate import has_chain
-
-        if has_chain(preset):  # the vehicle's chain at every corner is not exported: say so, never silently
-            import warnings
-
-            from regensus.errors import PlausibilityWarning
-
-            warnings.warn(
-                f"{preset}: the FMU holds the vehicle's linear mechanics only: its harvesting chain at every corner "
-                "is not in the FMU export yet (the quarter car's averaged chain is: li2019_rig); --chain none says so",
-                PlausibilityWarning,
-                stacklevel=1,
-            )
+    with_chain = chain_left_out = False
     if chain is not None or not vehicle_preset:
         from regensus.cli.simulate import has_chain
 
@@ -141,7 +127,7 @@ def export(
                 f"'{preset}' is a quarter car: use --model quarter or leave --model out"
             )
         return export_chain(preset, sets, output, substeps, step_size, tire_damping_frequency, as_json)
-    if chain == "none":
+    if chain == "none" and not vehicle_preset:  # a vehicle's --set names are checked by vehicle() below
         from regensus.cli.common import overrides
 
         elec = overrides(sets)[1]
@@ -157,6 +143,9 @@ def export(
                 f"preset '{preset}' is a vehicle: --model half or full (or a quarter-car preset for --model quarter)"
             )
         system = vehicle(preset, sets, model_name or "full")
+        from regensus.cli.simulate import has_chain
+
+        chain_left_out = chain is None and has_chain(preset)
     else:
         if model_name in ("half", "full"):
             raise SettingsError(
@@ -171,6 +160,17 @@ def export(
         step_size=step_size,
         tire_damping_frequency=tire_damping_frequency,
     )
+    if chain_left_out:  # the chain at every corner is not exported: say so, never silently (after the export:
+        import warnings  # a refused export prints its one line only)
+
+        from regensus.errors import PlausibilityWarning
+
+        warnings.warn(
+            f"{preset}: the FMU holds the vehicle's linear mechanics only: its harvesting chain at every corner "
+            "is not in the FMU export yet (the quarter car's averaged chain is: li2019_rig); --chain none says so",
+            PlausibilityWarning,
+            stacklevel=1,
+        )
     data = result.to_dict()
     if not as_json:  # a human table: each parameter's value with its unit, in one table
         units = data.pop("parameter_units")

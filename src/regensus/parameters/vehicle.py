@@ -173,8 +173,9 @@ class _VehicleBase(BaseModel):
         nonlinear = p.nonlinear_elements
         if nonlinear:
             raise ParameterError(
-                f"{', '.join(f'{n}_{axle}' for n in nonlinear)}: the half and full car take linear dampers "
-                "(friction, asymmetric dampers and stops run on the quarter car: simulate, loop)"
+                f"{', '.join(f'{n}_{axle}' for n in nonlinear)}: the linear half and full car (modes, random road, "
+                "route, study vehicle, FMU) take linear dampers (friction, asymmetric dampers, stops and damper maps "
+                "run in the time domain: simulate)"
             )
         r2 = float(getattr(self, f"motion_ratio_{axle}")) ** 2
         if p.c_t == "law":

@@ -362,6 +362,23 @@ def refuse_unread_semiactive_parameters(run: Run, law) -> None:
         )
 
 
+#: the corner parameters that set a vehicle corner's constant EM damping (c_e, or k_e k_f/(R_int + R_load))
+CORNER_DAMPING_STEMS = ("c_e", "k_e", "k_f", "R_int", "R_load")
+
+
+def refuse_unread_corner_damping(run: Run, by: str) -> None:
+    """A per-corner parameter of the constant EM damping (``c_e_f``, ``k_e_r``, …) the caller set on a vehicle
+    whose corners take their damping from ``by`` (a law, the chain's control): named in one line, never dropped."""
+    o = run.o
+    for name in run.parameters_set:
+        stem, _, axle = name.rpartition("_")
+        if axle in ("f", "r") and stem in CORNER_DAMPING_STEMS:
+            raise SettingsError(
+                f"{o('set')}{name} sets the corner's constant EM damping c_e (or k_e k_f/(R_int + R_load)), and "
+                f"{by} sets every corner's damping: drop {o('set')}{name} (or drop {o('control')})"
+            )
+
+
 # ------------------------------------------------------------------------------------ quarter-car engines
 def quarter_car(run: Run):
     """``linear``, ``tire-network``, ``nonlinear`` and ``semi-active``: the quarter car on a road."""
@@ -623,6 +640,7 @@ def vehicle_nonlinear(run: Run):
     if "control" in run.given:
         law = run_law(run)
         refuse_chain_options(run, law=True)
+        refuse_unread_corner_damping(run, f"{run.o('control')}'s law")
     vehicle_refusals(run, chain_options=law is None)
     road = vehicle_road(run)
     fs = run.get("sample_rate_hz", 1000.0)
@@ -641,6 +659,8 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
+    if "control" in run.given:
+        refuse_unread_corner_damping(run, f"the chain's {run.o('control')}")
     road = vehicle_road(run)
     run.refuse_unread()
     v = run.system

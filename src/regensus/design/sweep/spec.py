@@ -562,20 +562,24 @@ class SweepSpec(StrictModel):
         vehicle preset: the half and full car take linear dampers, so the element would be dropped."""
         from regensus.parameters.suspension import LINEAR_DEFAULTS, SHAPE_DEFAULTS
 
-        where = "friction, asymmetric dampers, stops and the rectifier run on a quarter-car preset"
+        where = (
+            "the nonlinear corners of a half and full car run in `regensus simulate`; a sweep runs them on a "
+            "quarter-car preset"
+        )
         for axle in ("f", "r"):
             given = [f"{n}_{axle}" for n in self.base.corner(axle).nonlinear_elements]
             if given:
                 raise SettingsError(
                     f"set gives {', '.join(given)} (a nonlinear damper), but the half and full car of a "
-                    f"{self.analysis} sweep take linear dampers: remove it ({where})"
+                    f"{self.analysis} sweep are linear and take linear dampers: remove it ({where})"
                 )
         for name in self.design.parameters:
             stem, _, axle = name.rpartition("_")
             if axle in ("f", "r") and (stem in LINEAR_DEFAULTS or stem in SHAPE_DEFAULTS):
                 raise SettingsError(
-                    f"design parameter '{name}' is a nonlinear damper element, and the half and full car take linear "
-                    f'dampers: sweep it on a quarter-car preset (analysis = "time_domain")'
+                    f"design parameter '{name}' is a nonlinear damper element, and the half and full car of a sweep "
+                    'are linear and take linear dampers: sweep it on a quarter-car preset (analysis = "time_domain"), '
+                    "or run the car's nonlinear corners with `regensus simulate`"
                 )
 
     def validate_vehicle(self) -> None:
