@@ -659,6 +659,11 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
+    control = run.get("control")
+    if isinstance(control, str) and getattr(run.system, "electrical", None) is None and "electrical" not in run.given:
+        from regensus.harvesting.references import parse_control
+
+        parse_control(control, None)  # an unreadable control (skyhok:2500) is named before the missing chain
     if "control" in run.given:
         refuse_unread_corner_damping(run, f"the chain's {run.o('control')}")
     road = vehicle_road(run)
