@@ -42,6 +42,12 @@ def d(tmp_path_factory):
     )
     x = np.arange(0.0, 120.0, 0.05)
     np.savetxt(root / "prof.csv", np.column_stack([x, 0.01 * np.sin(2 * np.pi * x / 5.0)]), delimiter=",")
+    (root / "scen_vehicle.toml").write_text(
+        'title = "t"\n[[suspensions]]\nlabel = "c"\npreset = "generic_sedan_chain"\n', encoding="utf-8"
+    )
+    (root / "scen_corner_name.toml").write_text(
+        'title = "t"\n[[suspensions]]\nlabel = "c"\npreset = "li2019_car"\nset = { F_c_f = 20.0 }\n', encoding="utf-8"
+    )
     sweep = (
         'preset = "{p}"\nanalysis = "{a}"\n{fixed}\n[design]\nmethod = "grid"\n[design.parameters]\n{var}\n'
         '[time_domain]\nroad = "sine:1.5:0.01"\nduration_s = 1.0\n'
@@ -161,6 +167,21 @@ REFUSALS = [
         ["simulate", "-p", C, "-r", "bump:0.02:2:10", "-t", "10", "--control", "constant:1000", "--tracks", "x"],
         "tracks",
     ),
+    # --- more edges of the new engines
+    ([*LAW[:-1], "max-harvest"], "has no machine"),  # fixed: advised --set k_e=… (no vehicle name)
+    (["simulate", "-p", V, *SINE, "-t", "1", "--set", "F_c_f=20", "--control", "max-harvest"], "has no machine"),
+    ([*CHAIN[:-1], "fixed-duty:0.5"], "takes a constant reference or a semi-active law"),
+    ([*CHAIN[:-1], "piecewise:0:1000,5:2000"], "takes a constant reference or a semi-active law"),
+    ([*CHAIN[:-1], "constant:1e9"], "beyond any damper"),
+    (["simulate", "-p", V, *BUMP, "--set", "F_c_f=20", "-t", "0.0001"], "at least 3 samples"),
+    ([*SIM, "--set", "F_c_f=20", "--sample-rate", "10"], "above the Nyquist frequency"),
+    ([*SIM, "--set", "F_c_f=20", "-r", "crg:{d}/x.crg:10"], "does not exist"),
+    ([*SIM, "--set", "c_s_comp_f=1e9"], "c_s_comp_f = 1000000000.0 is invalid"),
+    ([*LAW, "--model", "half", "--tracks", "identical"], "read for iso: roads only"),
+    ([*LAW, "--c-min", "-500", "--converter", "bidirectional"], "--converter sets the ideal semi-active quarter"),
+    (["random", "-p", C, "-c", "C", "-u", "20", "--seat", "0.5:0.3"], "--seat must be X,Y"),
+    (["run", "{d}/scen_vehicle.toml", "-o", "{d}/run1"], "is a vehicle"),
+    (["run", "{d}/scen_corner_name.toml", "-o", "{d}/run2"], "unknown parameter 'F_c_f'"),
     # --- the commands whose half and full car are linear
     (["modes", "-p", V, "--set", "F_c_f=20"], "take linear dampers"),
     (["modes", "-p", C, "--set", "stroke_max_r=0.05"], "take linear dampers"),
@@ -413,3 +434,36 @@ def test_presets_lists_the_chain_preset():
 def test_sweep_chain_preset_linear_time_domain(d):
     data = run_json("sweep", str(d / "sw_chain.toml"), "-o", str(d / "oc"), "--serial", "--no-report")
     assert data["n_designs"] == 2 and data["designs_failed"] == 0
+
+
+def test_warnings_name_the_corner():
+    # a 100 kN friction at the front corners lifts the front tires: the warning names each corner, on stderr and
+    # in the JSON warnings list, and the rear corners (no friction) are not named
+    res = runner.invoke(app, ["simulate", "-p", V, *BUMP, "-t", "0.2", "--set", "F_c_f=100000", "--json"])
+    assert res.exit_code == 0, res.output
+    w = json.loads(res.stdout)["warnings"]
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("warning:")]
+    assert len(lines) == len(w) >= 2
+    assert any("corner fl" in x for x in w) and any("corner fr" in x for x in w)
+    assert not any("corner rl" in x or "corner rr" in x for x in w)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        [*CHAIN],
+        [*SIM, "--set", "F_c_f=20", "--model", "half"],
+        [*LAW],
+    ],
+    ids=["chain", "nonlinear-half", "law"],
+)
+def test_human_output_runs(args):
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0 and res.stdout.strip() and "Traceback" not in res.output, res.output
+
+
+def test_chain_max_harvest_stores_less_than_constant_absorbs():
+    # max-harvest (the machine's matched damping) at every corner: the ledger closes (1e-3, the chain's check)
+    data = run_json(*CHAIN[:-1], "max-harvest")
+    _ledger_closes(data, 1e-3)
+    assert 0 < data["power_stored_w"] < data["power_in_w"]

@@ -638,6 +638,14 @@ def vehicle_nonlinear(run: Run):
 
     v, law = run.system, None
     if "control" in run.given:
+        from regensus.mechanics.control_laws import HARVEST_LAW
+
+        if control_kind(run.get("control")) == HARVEST_LAW and "machine" not in run.given:
+            raise SettingsError(  # the quarter car's advice (--set k_e=… R_int=…) names no vehicle parameter
+                f"{HARVEST_LAW} needs a machine's matched damping, and the ideal EMD at a half or full car's corners "
+                f"has no machine: run {HARVEST_LAW} with the chain at every corner (generic_sedan_chain), or give a "
+                "law with its gains (constant:C, skyhook:C_SKY, …)"
+            )
         law = run_law(run)
         refuse_chain_options(run, law=True)
         refuse_unread_corner_damping(run, f"{run.o('control')}'s law")
