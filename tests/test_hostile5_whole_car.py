@@ -182,6 +182,12 @@ REFUSALS = [
     (["random", "-p", C, "-c", "C", "-u", "20", "--seat", "0.5:0.3"], "--seat must be X,Y"),
     (["run", "{d}/scen_vehicle.toml", "-o", "{d}/run1"], "is a vehicle"),
     (["run", "{d}/scen_corner_name.toml", "-o", "{d}/run2"], "unknown parameter 'F_c_f'"),
+    ([*CHAIN, "--set", "c_t_alpha_f=1"], "a c_t(f) law's"),  # fixed: was silently dropped (the quarter's refuses)
+    ([*CHAIN, "--set", "c_t_beta_r=1"], "a c_t(f) law's"),  # fixed
+    ([*CHAIN, "--set", "c_s_comp_f=3000", "--set", "c_s_f=1000"], "has no c_s_comp"),
+    ([*CHAIN, "--set", "damper_map_f={d}/map.csv", "--set", "c_s_f=0"], "has no damper_map"),
+    ([*CHAIN, "--set", "eta_screw_fwd_f=0.8"], "has no eta_screw_fwd"),
+    ([*LAW, "--set", "eta_screw_fwd_f=0.8"], "lossy ball screw"),
     # --- the commands whose half and full car are linear
     (["modes", "-p", V, "--set", "F_c_f=20"], "take linear dampers"),
     (["modes", "-p", C, "--set", "stroke_max_r=0.05"], "take linear dampers"),
@@ -467,3 +473,26 @@ def test_chain_max_harvest_stores_less_than_constant_absorbs():
     data = run_json(*CHAIN[:-1], "max-harvest")
     _ledger_closes(data, 1e-3)
     assert 0 < data["power_stored_w"] < data["power_in_w"]
+
+
+UNREAD_TIRE_LAW = [
+    ["simulate", "-p", V, *SINE, "-t", "0.5", "--set", "c_t_alpha_f=1"],
+    ["simulate", "-p", V, *SINE, "-t", "0.5", "--set", "F_c_f=20", "--set", "c_t_alpha_f=1"],
+    ["modes", "-p", V, "--set", "c_t_beta_r=1"],
+    ["random", "-p", C, "-c", "C", "-u", "20", "--set", "c_t_alpha_f=1"],
+]
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="c_t_alpha_f / c_t_beta_r (a c_t(f) law's coefficients) are never read by a half or full car (c_t_f = "
+    "'law' is refused there) yet are accepted silently by simulate/modes/random (the quarter car likewise accepts "
+    "c_t_alpha beside a constant c_t): the refusal belongs where the parameters are validated "
+    "(parameters/suspension.py, parameters/vehicle.py), outside this pass's files",
+)
+@pytest.mark.parametrize(
+    "args", UNREAD_TIRE_LAW, ids=[" ".join(a[:3]) + f" #{i}" for i, a in enumerate(UNREAD_TIRE_LAW)]
+)
+def test_unread_tire_law_coefficients_are_refused(args):
+    line = run_error(*args)
+    assert "c_t_" in line

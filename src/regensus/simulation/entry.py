@@ -600,8 +600,6 @@ def vehicle_road(run: Run):
     return road
 
 
-
-
 def vehicle_linear(run: Run):
     """``vehicle-linear``: the half or full car on a road, ledger per corner (theory §9.3)."""
     from regensus.mechanics.vehicle_time import require_vehicle_samples, simulate_vehicle
@@ -674,6 +672,14 @@ def vehicle_chain(run: Run):
         parse_control(control, None)  # an unreadable control (skyhok:2500) is named before the missing chain
     if "control" in run.given:
         refuse_unread_corner_damping(run, f"the chain's {run.o('control')}")
+    from regensus.harvesting.chain import CHAIN_UNREAD_CAR
+
+    for name in run.parameters_set:  # the c_t(f) law's coefficients, as the quarter car's chain refuses them
+        stem, _, axle = name.rpartition("_")
+        if axle in ("f", "r") and stem in ("c_t_alpha", "c_t_beta"):
+            raise SettingsError(
+                f"{o('set')}{name} is not read by the chain at every corner: it is {CHAIN_UNREAD_CAR[stem]}"
+            )
     road = vehicle_road(run)
     run.refuse_unread()
     v = run.system
