@@ -353,22 +353,55 @@ def test_chain_half_car_and_friction():
     assert data["corners"]["f"]["energy"]["friction_j"] > 0 and data["corners"]["r"]["energy"]["friction_j"] == 0
 
 
-def test_chain_output_writes_the_time_series(tmp_path):
+def test_chain_output_time_series_is_its_summary(tmp_path):
+    import pandas as pd
+
+    out = tmp_path / "o"
+    data = run_json(*CHAIN, "-o", str(out))
+    df = pd.read_parquet(out / "harvest.parquet")
+    assert {"p_stored_w_fl", "p_stored_w_rr", "p_gen_w_fl"} <= set(df.columns)
+    t = df.time_s.to_numpy()
+    m = t >= 5.0  # the summary's window: the run's second half
+    # the written stored power's trapezoid mean over the window is the corner's summary: 1e-3 (the record's
+    # 1 ms sampling of a 33 µs step; measured 1.9e-4); the generator's mean is the corner's power in: 1e-6
+    stored = np.trapezoid(df.p_stored_w_fl.to_numpy()[m], t[m]) / (t[m][-1] - t[m][0])
+    assert stored == pytest.approx(data["corners"]["fl"]["power_stored_w"], rel=1e-3)
+    assert df.p_gen_w_fl[m].mean() == pytest.approx(data["corners"]["fl"]["power_in_w"], rel=1e-6)
+
+
+def test_chain_output_csv(tmp_path):
     out = tmp_path / "o"
     res = runner.invoke(app, [*CHAIN, "-o", str(out), "--format", "csv", "--json"])
     assert res.exit_code == 0, res.output
-    files = sorted(p.name for p in out.iterdir())
-    assert any(f.endswith(".csv") for f in files), files
-    table = next(p for p in out.iterdir() if p.suffix == ".csv")
-    header = table.read_text(encoding="utf-8").splitlines()[0]
-    assert "fl" in header and "rr" in header, header
+    header = (out / "harvest.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "p_stored_w_fl" in header and "p_stored_w_rr" in header, header
 
 
-def test_nonlinear_output_writes_the_time_series(tmp_path):
+def test_nonlinear_output_time_series_is_its_ledger(tmp_path):
+    import pandas as pd
+
     out = tmp_path / "o"
-    res = runner.invoke(app, [*SIM, "--set", "F_c_f=20", "-o", str(out), "--json"])
+    data = run_json(*SIM, "--set", "F_c_f=20", "-o", str(out))
+    df = pd.read_parquet(out / "simulation.parquet")
+    f, v, t = (df[k].to_numpy() for k in ("force_friction_fl_n", "stroke_velocity_fl_m_s", "time_s"))
+    # the smoothed Coulomb force F_c tanh(ṡ/v_ε) never exceeds F_c = 20 N (c_fric = 0): 1e-9
+    assert np.abs(f).max() <= 20.0 * (1 + 1e-9)
+    # ∫ F_f ṡ dt by the trapezoid rule on the written samples is the corner's friction energy of the
+    # integrator's own quadrature: 1e-3 (1 kHz samples; measured 2e-9)
+    assert np.trapezoid(f * v, t) == pytest.approx(data["corners"]["fl"]["energy_dissipated_friction_j"], rel=1e-3)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="--output writes no figure for a half or full car (simulation.parquet / harvest.parquet only), though "
+    "its help says 'folder for the time series … and figures' and the quarter car's chain writes harvest.png/.svg: "
+    "a vehicle figure is not a small local fix",
+)
+@pytest.mark.parametrize("args", [CHAIN, [*SIM, "--set", "F_c_f=20"]], ids=["chain", "nonlinear"])
+def test_vehicle_output_writes_a_figure(tmp_path, args):
+    res = runner.invoke(app, [*args, "-o", str(tmp_path / "o"), "--json"])
     assert res.exit_code == 0, res.output
-    assert any(p.suffix == ".parquet" for p in out.iterdir()), list(out.iterdir())
+    assert any(p.suffix in (".png", ".svg") for p in (tmp_path / "o").iterdir())
 
 
 @pytest.mark.parametrize("tracks", ["identical", "independent", "isotropic"])
