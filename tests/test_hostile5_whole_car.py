@@ -59,6 +59,7 @@ def d(tmp_path_factory):
         ("sw_rr", V, "random_road", "set = { stroke_max_r = 0.05 }", "c_s_f = { values = [1000.0, 2000.0] }"),
         ("sw_chain", C, "time_domain", "", "c_e_f = { values = [1000.0, 2000.0] }"),
         ("sw_quarter_name", V, "time_domain", "", "F_c = { values = [0.0, 20.0] }"),
+        ("sw_harvester", C, "harvester", "", "c_e_f = { values = [1000.0, 2000.0] }"),
     ]:
         text = sweep.format(p=p, a=a, fixed=fixed, var=var)
         if a == "random_road":
@@ -228,6 +229,8 @@ REFUSALS = [
     (["sweep", "{d}/sw_stop.toml", "-o", "{d}/o3", "--serial", "--no-report"], "nonlinear damper element"),
     (["sweep", "{d}/sw_rr.toml", "-o", "{d}/o4", "--serial", "--no-report"], "take linear dampers"),
     (["sweep", "{d}/sw_quarter_name.toml", "-o", "{d}/o5", "--serial", "--no-report"], "F_c"),
+    # fixed: said "use Vehicle.from_preset('generic_sedan_chain') (CLI: --model full|half)" in a sweep file
+    (["sweep", "{d}/sw_harvester.toml", "-o", "{d}/o6", "--serial", "--no-report"], "analysis 'harvester' sweeps"),
 ]
 
 

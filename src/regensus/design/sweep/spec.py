@@ -469,6 +469,12 @@ class SweepSpec(StrictModel):
                 "the design's values would replace the set one; drop one of them"
             )
         if self.analysis == "harvester":
+            if self.is_vehicle:  # before the quarter car is built from it (whose message names the Python API)
+                raise SettingsError(
+                    f"analysis 'harvester' sweeps the quarter car's chain, and preset '{self.preset}' is a half/full "
+                    "car: use a quarter-car preset with a chain (li2019_rig); the chain at every corner runs in "
+                    "`regensus simulate --control` and `regensus route`"
+                )
             from regensus.design.sweep.harvester import validate_harvester
 
             validate_harvester(self)
