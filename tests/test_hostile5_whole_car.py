@@ -40,6 +40,14 @@ def d(tmp_path_factory):
     (root / "route.toml").write_text(
         'title = "t"\n[[segment]]\nroad_class = "C"\nspeed_m_s = 20\nlength_m = 400\n', encoding="utf-8"
     )
+    (root / "route_v0.toml").write_text('[[segment]]\nroad_class = "C"\nspeed_m_s = 0\nlength_m = 400\n')
+    (root / "route_long.toml").write_text('[[segment]]\nroad_class = "C"\nspeed_m_s = 20\nlength_m = 1e12\n')
+    (root / "route_bom.toml").write_bytes(
+        b'\xef\xbb\xbftitle = "t"\n[[segment]]\nroad_class = "C"\nspeed_m_s = 20\nlength_m = 400\n'
+    )
+    (root / "route_prof.toml").write_text('[[segment]]\nprofile = "prof.csv"\nspeed_m_s = 10\n', encoding="utf-8")
+    (root / "trace.csv").write_text("0 0\n1 5\n4 5\n5 0\n", encoding="utf-8")
+    (root / "route_trace.toml").write_text('[[segment]]\nspeed_trace = "trace.csv"\nroad_class = "C"\n')
     x = np.arange(0.0, 120.0, 0.05)
     np.savetxt(root / "prof.csv", np.column_stack([x, 0.01 * np.sin(2 * np.pi * x / 5.0)]), delimiter=",")
     (root / "scen_vehicle.toml").write_text(
@@ -204,6 +212,9 @@ REFUSALS = [
     (["route", "{d}/route.toml", "-p", C, "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
     (["route", "{d}/route.toml", "-p", C, "--set", "F_c_f=nan"], "finite number"),
     (["route", "{d}/nothere.toml", "-p", C], "nothere.toml"),
+    (["route", "{d}/route_v0.toml", "-p", C], "speed must be > 0"),
+    (["route", "{d}/route_long.toml", "-p", C], "less than or equal to 100000000"),
+    (["route", "{d}/route.toml", "-p", C, "--model", "quarter"], "--model must be full or half"),
     (
         ["study", "vehicle", "-p", V, "--set", "F_c_f=20", "--classes", "C", "--speeds", "20", "-t", "1"],
         "take linear dampers",
@@ -532,3 +543,24 @@ UNREAD_TIRE_LAW = [
 def test_unread_tire_law_coefficients_are_refused(args):
     line = run_error(*args)
     assert "c_t_" in line
+
+
+def _route_consistent(data):
+    """Stored energy is the corners' sum (1e-12) and below what the motors absorb (the chain's losses)."""
+    assert data["energy_stored_wh"] == pytest.approx(
+        sum(c["energy_stored_wh"] for c in data["corners"].values()), rel=1e-12
+    )
+    assert 0 < data["energy_stored_wh"] < data["energy_wh"]
+
+
+@pytest.mark.parametrize("name", ["route_prof", "route_trace", "route_bom"])
+def test_route_chain_time_domain_and_bom(d, name):
+    _route_consistent(run_json("route", str(d / f"{name}.toml"), "-p", C))
+
+
+def test_route_chain_reads_c_e_as_its_reference(d):
+    # on a route the chain's reference is each corner's c_e (the preset's note): c_e_f changes the stored energy
+    a = run_json("route", str(d / "route_prof.toml"), "-p", C)
+    b = run_json("route", str(d / "route_prof.toml"), "-p", C, "--set", "c_e_f=500")
+    _route_consistent(b)
+    assert b["corners"]["fl"]["energy_stored_wh"] != pytest.approx(a["corners"]["fl"]["energy_stored_wh"], rel=1e-3)
