@@ -332,16 +332,21 @@ def test_stop_that_is_hit_counts_contacts_and_dissipates():
     _ledger_closes(data, 1e-5)  # the stop's stiff contact: 1e-5 (measured below 1e-7)
 
 
-def test_law_at_every_corner_half_car(d):
-    data = run_json(*LAW, "--model", "half")
-    assert data["model"] == "half" and set(data["corners"]) == {"f", "r"}
-    _ledger_closes(data, 1e-6)
-    total = sum(c["power_motor_mean_w"] for c in data["corners"].values())
-    # the half car's corners stand for two wheels each (scale 2, theory §9.7): the total is twice their sum
-    assert data["power_motor_mean_w"] == pytest.approx(total * 2, rel=1e-9) or data["power_motor_mean_w"] == (
-        pytest.approx(total, rel=1e-9)
+def test_law_at_every_corner_half_car_is_the_full_car_without_roll(d):
+    half = run_json(*LAW, "--model", "half")
+    full = run_json(*LAW)
+    assert half["model"] == "half" and set(half["corners"]) == {"f", "r"}
+    _ledger_closes(half, 1e-6)
+    assert all(c["law"] for c in half["corners"].values())
+    # the half car's corner is an axle (both wheels): its motor power is the corners' sum, and on a bump under
+    # both tracks (no roll) it equals the full car's axle, fl + fr (another model, 4 vs 7 DOF): 1e-6 relative,
+    # the two integrators' error control (measured 2.5e-8)
+    assert half["power_motor_mean_w"] == pytest.approx(sum(c["power_motor_mean_w"] for c in half["corners"].values()))
+    fc = full["corners"]
+    assert half["corners"]["f"]["power_motor_mean_w"] == pytest.approx(
+        fc["fl"]["power_motor_mean_w"] + fc["fr"]["power_motor_mean_w"], rel=1e-6
     )
-    assert all(c["law"] for c in data["corners"].values())
+    assert half["power_motor_mean_w"] == pytest.approx(full["power_motor_mean_w"], rel=1e-6)
 
 
 def test_damper_map_with_bom_at_every_corner_is_its_linear_damper(d):
