@@ -259,9 +259,9 @@ REFUSALS = [
         "the harmonic response is linear",
     ),
     (
-        # the linear random-road analysis of the vehicle still refuses a damper map (simulate runs it since issue 21)
-        ["random", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv", "--road-class", "C", "--speed", "20"],
-        "the half and full car take linear dampers",
+        # the whole car's simulate takes a damper map at every corner (theory §9.7); its linear analyses refuse it
+        ["modes", "-p", SEDAN, "--set", "damper_map_f={d}/mapbom.csv"],
+        "take linear dampers",
     ),
     (
         [

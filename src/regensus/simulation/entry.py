@@ -362,6 +362,23 @@ def refuse_unread_semiactive_parameters(run: Run, law) -> None:
         )
 
 
+#: the corner parameters that set a vehicle corner's constant EM damping (c_e, or k_e k_f/(R_int + R_load))
+CORNER_DAMPING_STEMS = ("c_e", "k_e", "k_f", "R_int", "R_load")
+
+
+def refuse_unread_corner_damping(run: Run, by: str) -> None:
+    """A per-corner parameter of the constant EM damping (``c_e_f``, ``k_e_r``, …) the caller set on a vehicle
+    whose corners take their damping from ``by`` (a law, the chain's control): named in one line, never dropped."""
+    o = run.o
+    for name in run.parameters_set:
+        stem, _, axle = name.rpartition("_")
+        if axle in ("f", "r") and stem in CORNER_DAMPING_STEMS:
+            raise SettingsError(
+                f"{o('set')}{name} sets the corner's constant EM damping c_e (or k_e k_f/(R_int + R_load)), and "
+                f"{by} sets every corner's damping: drop {o('set')}{name} (or drop {o('control')})"
+            )
+
+
 # ------------------------------------------------------------------------------------ quarter-car engines
 def quarter_car(run: Run):
     """``linear``, ``tire-network``, ``nonlinear`` and ``semi-active``: the quarter car on a road."""
@@ -619,8 +636,17 @@ def vehicle_nonlinear(run: Run):
 
     v, law = run.system, None
     if "control" in run.given:
+        from regensus.mechanics.control_laws import HARVEST_LAW
+
+        if control_kind(run.get("control")) == HARVEST_LAW and "machine" not in run.given:
+            raise SettingsError(  # the quarter car's advice (--set k_e=… R_int=…) names no vehicle parameter
+                f"{HARVEST_LAW} needs a machine's matched damping, and the ideal EMD at a half or full car's corners "
+                f"has no machine: run {HARVEST_LAW} with the chain at every corner (generic_sedan_chain), or give a "
+                "law with its gains (constant:C, skyhook:C_SKY, …)"
+            )
         law = run_law(run)
         refuse_chain_options(run, law=True)
+        refuse_unread_corner_damping(run, f"{run.o('control')}'s law")
     vehicle_refusals(run, chain_options=law is None)
     road = vehicle_road(run)
     fs = run.get("sample_rate_hz", 1000.0)
@@ -639,6 +665,21 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
+    control = run.get("control")
+    if isinstance(control, str) and getattr(run.system, "electrical", None) is None and "electrical" not in run.given:
+        from regensus.harvesting.references import parse_control
+
+        parse_control(control, None)  # an unreadable control (skyhok:2500) is named before the missing chain
+    if "control" in run.given:
+        refuse_unread_corner_damping(run, f"the chain's {run.o('control')}")
+    from regensus.harvesting.chain import CHAIN_UNREAD_CAR
+
+    for name in run.parameters_set:  # the c_t(f) law's coefficients, as the quarter car's chain refuses them
+        stem, _, axle = name.rpartition("_")
+        if axle in ("f", "r") and stem in ("c_t_alpha", "c_t_beta"):
+            raise SettingsError(
+                f"{o('set')}{name} is not read by the chain at every corner: it is {CHAIN_UNREAD_CAR[stem]}"
+            )
     road = vehicle_road(run)
     run.refuse_unread()
     v = run.system
