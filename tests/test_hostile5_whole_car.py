@@ -104,8 +104,8 @@ REFUSALS = [
     ([*SIM, "--set", "damper_map_f={d}/none.csv", "--set", "c_s_f=0"], "does not exist"),
     ([*SIM, "--set", "damper_map_f={d}/empty.csv", "--set", "c_s_f=0"], "damper_map"),
     ([*SIM, "--set", "damper_map_f={d}/garbage.csv", "--set", "c_s_f=0"], "damper_map"),
-    ([*SIM, "--set", "F_c_f=20", "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
-    ([*SIM, "--set", "F_c_f=20", "--set", "r_s=1"], "unknown parameter 'r_s'"),
+    ([*SIM, "--set", "F_c_f=20", "--set", "K_e=0.3"], "electrical-chain parameter(s) apply only to"),  # a car without a chain
+    ([*SIM, "--set", "F_c_f=20", "--set", "r_s=1"], "electrical-chain parameter(s) apply only to"),
     # --- simulate: options the nonlinear car does not read
     ([*SIM, "--set", "F_c_f=20", "--fidelity", "averaged"], "--fidelity"),
     ([*SIM, "--set", "F_c_f=20", "--substeps", "4"], "--substeps"),
@@ -145,7 +145,7 @@ REFUSALS = [
     ([*LAW, "--c-min", "3000", "--c-max", "1000"], "c"),
     ([*LAW, "--set", "c_e_f=500"], "drop --set c_e_f"),  # fixed: was silently dropped
     ([*LAW, "--set", "R_load_r=3"], "drop --set R_load_r"),  # fixed: was silently dropped
-    ([*LAW, "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
+    ([*LAW, "--set", "K_e=0.3"], "electrical-chain parameter(s) apply only to"),
     # --- simulate: the chain at every corner
     ([*CHAIN, "--fidelity", "switched"], "the chain at every corner is the averaged one"),
     ([*CHAIN, "--fidelity", "exact"], "fidelity"),
@@ -159,8 +159,6 @@ REFUSALS = [
     ([*CHAIN, "--tire-damping", "network"], "--tire-damping"),
     ([*CHAIN, "--set", "c_e_f=3000"], "drop --set c_e_f"),  # fixed: was silently dropped
     ([*CHAIN, "--set", "k_e_r=30"], "drop --set k_e_r"),  # fixed: was silently dropped
-    ([*CHAIN, "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
-    ([*CHAIN, "--set", "f_pwm=1e4"], "unknown parameter 'f_pwm'"),
     ([*CHAIN, "--set", "stroke_max_r=0.05"], "stroke"),
     ([*CHAIN[:-1], "constant:-1000"], "corner fl: reference damping must be finite, >= 0"),
     ([*CHAIN[:-1], "constant:nan"], "corner fl: reference damping must be finite"),
@@ -209,15 +207,14 @@ REFUSALS = [
     (["modes", "-p", V, "--set", "F_c_f=20"], "take linear dampers"),
     (["modes", "-p", C, "--set", "stroke_max_r=0.05"], "take linear dampers"),
     (["modes", "-p", V, "--set", "damper_map_f={d}/mapbom.csv", "--set", "c_s_f=0"], "take linear dampers"),
-    (["modes", "-p", C, "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
+    (["modes", "-p", C, "--set", "K_e=0.3"], "this run does not read it"),
     (["modes", "-p", C, "--model", "quarter"], "--model"),
     (["random", "-p", V, "-c", "C", "-u", "20", "--set", "F_c_f=20"], "take linear dampers"),
     (["random", "-p", C, "-c", "C", "-u", "20", "--set", "c_s_comp_r=3000"], "take linear dampers"),
-    (["random", "-p", C, "-c", "C", "-u", "20", "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
+    (["random", "-p", C, "-c", "C", "-u", "20", "--set", "K_e=0.3"], "this run does not read it"),
     (["random", "-p", C, "-c", "C", "-u", "nan"], "speed"),
     (["route", "{d}/route.toml", "-p", V, "--set", "F_c_f=20"], "take linear dampers"),
     (["route", "{d}/route.toml", "-p", C, "--set", "stroke_max_r=0.05"], "take linear dampers"),
-    (["route", "{d}/route.toml", "-p", C, "--set", "K_e=0.3"], "unknown parameter 'K_e'"),
     (["route", "{d}/route.toml", "-p", C, "--set", "F_c_f=nan"], "finite number"),
     (["route", "{d}/nothere.toml", "-p", C], "nothere.toml"),
     (["route", "{d}/route_v0.toml", "-p", C], "speed must be > 0"),
@@ -227,11 +224,10 @@ REFUSALS = [
         ["study", "vehicle", "-p", V, "--set", "F_c_f=20", "--classes", "C", "--speeds", "20", "-t", "1"],
         "take linear dampers",
     ),
-    (["study", "vehicle", "-p", C, "--set", "K_e=0.3", "--classes", "C", "--speeds", "20", "-t", "1"], "K_e"),
     (["fmu", "export", "-p", V, "--set", "F_c_f=20", "-o", "{d}/b.fmu"], "take linear dampers"),
     (["fmu", "export", "-p", E, "--set", "stroke_max_r=0.05", "-o", "{d}/c.fmu"], "take linear dampers"),
     # fixed: the chain-left-out warning came first, so a refused export printed two lines
-    (["fmu", "export", "-p", C, "--set", "K_e=0.3", "-o", "{d}/d.fmu"], "unknown parameter 'K_e'"),
+    (["fmu", "export", "-p", C, "--set", "K_e=0.3", "-o", "{d}/d.fmu"], "this run does not read it"),
     # fixed: --chain none checked a vehicle's --set against the quarter car's names ("did you mean F_c?")
     (["fmu", "export", "-p", C, "--chain", "none", "--set", "F_c_f=20", "-o", "{d}/e.fmu"], "take linear dampers"),
     (["fmu", "export", "-p", C, "--chain", "averaged", "-o", "{d}/f.fmu"], "not in the FMU export yet"),
