@@ -61,7 +61,7 @@ REFUSED = [
     ("K_i-fixed-duty", [*DYNO, "--control", "fixed-duty:0.4", "--set", "K_i=100"], "fixed duty"),
     ("K_p-linear-car", [*RIG, "--road", "sine:3:0.008", "--duration", "0.5", "--set", "K_p=0.5"], "electrical-chain"),
     ("K_p-semi-active-car", [*CAR, "--control", "skyhook:1000", "--set", "K_p=0.5"], "electrical-chain"),
-    ("K_p-route-vehicle", ["route", "{route}", "--set", "K_p=0.5"], "unknown parameter 'K_p'"),
+    ("K_p-route-vehicle", ["route", "{route}", "--set", "K_p=0.5"], "electrical-chain parameter(s)"),
     ("K_p-route-rig", ["route", "{route}", "--preset", "li2019_rig", "--set", "K_p=0.5"], "electrical-chain"),
     ("control-route", ["route", "{route}", "--control", "constant:1000"], "No such option: --control"),
     ("control-modes", ["modes", "--preset", "li2019_rig", "--control", "constant:1000"], "No such option: --control"),

@@ -376,7 +376,8 @@ def test_route_half_chain_and_consumption(route_files):
 ROUTE_REFUSALS = [
     # the spectral statistics refuse the undamped wheel hop before the chain runs
     ("zero-c_e", ["--set", "c_e_f=0"], "give every corner suspension damping"),
-    ("electrical-set", ["--set", "K_e=0.3"], "K_e"),
+    # a chain's electrical name on a vehicle without a chain (on generic_sedan_chain it reaches every corner's chain)
+    ("electrical-set", ["--preset", "generic_sedan_emd", "--set", "K_e=0.3"], "electrical-chain parameter(s)"),
     ("bad-model", ["--model", "quarter"], "--model must be full or half"),
     ("unknown-preset", ["--preset", "generic_sedan_chian"], "did you mean generic_sedan_chain"),
 ]

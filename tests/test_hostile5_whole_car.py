@@ -104,7 +104,10 @@ REFUSALS = [
     ([*SIM, "--set", "damper_map_f={d}/none.csv", "--set", "c_s_f=0"], "does not exist"),
     ([*SIM, "--set", "damper_map_f={d}/empty.csv", "--set", "c_s_f=0"], "damper_map"),
     ([*SIM, "--set", "damper_map_f={d}/garbage.csv", "--set", "c_s_f=0"], "damper_map"),
-    ([*SIM, "--set", "F_c_f=20", "--set", "K_e=0.3"], "electrical-chain parameter(s) apply only to"),  # a car without a chain
+    (
+        [*SIM, "--set", "F_c_f=20", "--set", "K_e=0.3"],
+        "electrical-chain parameter(s) apply only to",
+    ),  # a car without a chain
     ([*SIM, "--set", "F_c_f=20", "--set", "r_s=1"], "electrical-chain parameter(s) apply only to"),
     # --- simulate: options the nonlinear car does not read
     ([*SIM, "--set", "F_c_f=20", "--fidelity", "averaged"], "--fidelity"),

@@ -108,7 +108,7 @@ class CornerSystem:
                 return law(f, base[r])
 
             law = law_rows
-        return CornerSystem(self.layout, seat=self.seat, ct_law=law, **pick)
+        return CornerSystem(self.layout, seat=self.seat, ct_law=law, **pick)  # type: ignore[arg-type]
 
 
 _PER_DESIGN = ("K", "M", "C", "kt", "ct", "cb", "g", "behind_m", "w_f", "w_r")
@@ -298,7 +298,7 @@ def _kernel(system: CornerSystem, ct, R, sgn, omega, wts, wk2, phase, seat) -> n
     out = np.empty((system.n_designs, system.n_moments))
     args = (system.K, system.M, system.C, system.kt, ct, system.cb, system.g, seat, phase, R, sgn, omega, wts, wk2)
     # a read-only array is another numba type (another compilation): the shared, read-only caches go in as copies
-    args = tuple(a if a.flags.writeable else a.copy() for a in args)
+    args = tuple(a if a.flags.writeable else a.copy() for a in args)  # type: ignore[assignment]
     if interpret(system.n_designs * omega.size):
         with np.errstate(all="ignore"):
             try:
