@@ -129,7 +129,9 @@ def test_two_and_four_corners_against_brute_force(sedan, model, tracks, cls, u, 
     var, seat_var = _brute_force(v, cls, u, tracks, seat)
     for name, ref in var.items():
         if name == "roll_acceleration" and tracks == "identical":
-            assert st.rms[name] == 0.0 and ref < 1e-20  # no roll excitation: exactly zero in the engine
+            # no roll excitation: exactly zero in the engine; the brute force's is its rounding, relative to the
+            # heave's (1e-12: float64 sums over 60 001 points; measured 1e-19 absolute, CPU-dependent)
+            assert st.rms[name] == 0.0 and ref < 1e-12 * var["heave_acceleration"]
             continue
         # tolerance 2e-8: the trapezoid on 60 001 log points (spacing 9e-5 in ln f against modal damping ratios
         # >= 0.1, its error O(h²)) against the engine's Simpson on 4001 points; measured 1.6e-9 (class C, 20 m/s)
