@@ -417,12 +417,6 @@ def test_nonlinear_output_time_series_is_its_ledger(tmp_path):
     assert np.trapezoid(f * v, t) == pytest.approx(data["corners"]["fl"]["energy_dissipated_friction_j"], rel=1e-3)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="--output writes no figure for a half or full car (simulation.parquet / harvest.parquet only), though "
-    "its help says 'folder for the time series … and figures' and the quarter car's chain writes harvest.png/.svg: "
-    "a vehicle figure is not a small local fix",
-)
 @pytest.mark.parametrize("args", [CHAIN, [*SIM, "--set", "F_c_f=20"]], ids=["chain", "nonlinear"])
 def test_vehicle_output_writes_a_figure(tmp_path, args):
     res = runner.invoke(app, [*args, "-o", str(tmp_path / "o"), "--json"])

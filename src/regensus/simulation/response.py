@@ -202,9 +202,10 @@ class TimeResponse:
         return axes
 
     def figure(self):
-        """A new figure of :meth:`plot`: what the CLI saves with ``--output`` (None for a vehicle, whose run writes
-        its time series only)."""
-        return None if self.is_vehicle else self.plot()[0].figure
+        """A new figure of :meth:`plot`: what the CLI saves with ``--output`` beside the time series (a vehicle's:
+        its heave and each corner's stroke and tire load; the chain at every corner: each corner's generator and
+        stored power and its stroke)."""
+        return self.plot()[0].figure
 
     @property
     def title(self) -> str:
