@@ -9,12 +9,14 @@ same ``A, B, C, D``, road and initial state (its FOH discretisation; with ``--qu
 separately. The states and outputs are compared (max |Δ| / max |·| over all signals).
 
 Reported: ns per sample, best and median of the repeats, for (1) the run (states and outputs kept in
-modal form, ledger, summary), (2) the run and the states and outputs formed as arrays (what lsim returns),
-(3) the road synthesis; the ratio lsim / (2).
+modal form, ledger, summary), (2) the run and the states and outputs formed as arrays (what lsim returns):
+``arrays=True``, one pass, and formed on first access after the run (the recursion run again), (3) the road
+synthesis; the ratio lsim / (2, one pass).
 """
 
 from __future__ import annotations
 
+import inspect
 import sys
 import warnings
 
@@ -55,14 +57,20 @@ def run(quick: bool):
     g = synth.result
     sim = measure(lambda: simulate_vehicle_samples(v, t, g).summary(), repeats=repeats)
 
-    def full():
-        r = simulate_vehicle_samples(v, t, g)
+    one_pass = "arrays" in inspect.signature(simulate_vehicle_samples).parameters  # False on older copies
+
+    def full(arrays=one_pass):
+        r = simulate_vehicle_samples(v, t, g, **({"arrays": True} if arrays else {}))
         r.summary()
         return r, r.states, r.outputs
 
     tf = measure(full, repeats=repeats)
+    lazy = measure(lambda: full(False), repeats=repeats) if one_pass else tf
     r, X, Y = tf.result
-    cache = numba_cache_state(vk.modal_pairs_block, vk.road_rows, vk.column_absmax, vk.grid_road_check)
+    kernels = [
+        getattr(vk, k) for k in ("modal_block", "csr_rows", "modal_pairs_block", "grid_road_check") if hasattr(vk, k)
+    ]
+    cache = numba_cache_state(*kernels)
 
     A, B, C, D = v.state_space()
     slope = np.vstack([np.diff(g, axis=0) * FS, (g[-1] - g[-2]) * FS])
@@ -80,6 +88,7 @@ def run(quick: bool):
 
     b_run, m_run = ns(sim)
     b_full, m_full = ns(tf)
+    b_lazy, m_lazy = ns(lazy)
     b_syn, m_syn = ns(synth)
     ratio = lsim_s / tf.best_s
     met = ratio >= TARGET_RATIO and b_full <= TARGET_NS
@@ -97,7 +106,10 @@ def run(quick: bool):
     notes = [
         f"run (ledger, peaks, summary; states/outputs kept modal): {b_run:.0f} ns/sample best, {m_run:.0f} median"
         f" -> ratio vs lsim {lsim_s / sim.best_s:.0f}x",
-        f"run + states and outputs as arrays: {b_full:.0f} ns/sample best, {m_full:.0f} median -> ratio {ratio:.0f}x",
+        f"run + states and outputs as arrays (arrays=True, one pass): {b_full:.0f} ns/sample best, {m_full:.0f} median"
+        f" -> ratio {ratio:.0f}x",
+        f"run, then states and outputs formed on first access (the recursion again): {b_lazy:.0f} ns/sample best, "
+        f"{m_lazy:.0f} median -> ratio {lsim_s / lazy.best_s:.0f}x",
         f"two-track road synthesis (4 corners, delay): {b_syn:.0f} ns/sample best, {m_syn:.0f} median (not in the ratio)",
         f"lsim: {lsim_s / N * 1e9:.0f} ns/sample"
         + (f" (first {QUICK_LSIM_DURATION:g} s, scaled x{(N - 1) / (n_l - 1):.0f})" if quick else ""),

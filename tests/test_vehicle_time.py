@@ -68,12 +68,13 @@ def path(request, monkeypatch):
     return request.param.removesuffix("-summed")
 
 
-def test_full_car_matches_lsim(path):
+@pytest.mark.parametrize("arrays", [False, True], ids=["formed-on-access", "arrays-in-the-run"])
+def test_full_car_matches_lsim(path, arrays):
     v = Vehicle.from_preset("generic_sedan_emd")  # c_t = 0: lsim's linear interpolation of ẋ_g is then unused
     assert np.all(v.corner_rates()["c_t"] == 0.0)
-    t = np.arange(3001) / FS
+    t = np.arange(3001) / FS  # two blocks of the kernel (BLOCK_SAMPLES = 2048)
     g = TwoTrackISORoad("C", 20.0, "isotropic", seed=3).sample_corners(t, v.params.wheelbase / 20.0, 1.55)
-    r = quiet(simulate_vehicle_samples, v, t, g)
+    r = quiet(simulate_vehicle_samples, v, t, g, arrays=arrays)
     assert r.method == path
     A, B, C, D = v.state_space()
     slope = np.vstack([np.diff(g, axis=0) * FS, (g[-1] - g[-2]) * FS])
@@ -85,6 +86,53 @@ def test_full_car_matches_lsim(path):
     # RMS from the run's second moments = RMS of the samples (an exact identity; tolerance 1e-10 relative)
     for name in ("heave_acceleration", "roll_acceleration", "tire_load_rl", "suspension_stroke_fr", "z_u_rr"):
         assert r.rms(name) == pytest.approx(np.sqrt(np.mean(r[name] ** 2)), rel=1e-10)
+
+
+@pytest.mark.parametrize("model", ["half", "full"])
+def test_arrays_in_the_run_are_those_formed_on_access(model):
+    """``arrays=True`` forms the states and outputs in the run's one pass; formed on first access, the recursion
+    runs again: the same operations, so the same numbers (tolerance 1e-15 of each signal's peak: rounding of
+    the same products), the same ledger and summary."""
+    v = Vehicle.from_preset("generic_sedan_emd", model=model)
+    n = 2 * vt.BLOCK_SAMPLES + 17  # three blocks, the last one short
+    t = np.arange(n) / FS
+    g = corner_road(n, len(v.corners), seed=5)
+    lazy = quiet(simulate_vehicle_samples, v, t, g)
+    one = quiet(simulate_vehicle_samples, v, t, g, arrays=True)
+    assert lazy.method == one.method == "modal"
+    assert one.signals._states is not None and lazy.signals._states is None  # formed in the run, or not yet
+    assert rel(one.states, lazy.states) <= 1e-15
+    assert rel(one.outputs, lazy.outputs) <= 1e-15
+    assert one.ledger.relative_residual == pytest.approx(lazy.ledger.relative_residual, abs=1e-15)
+    assert one.summary()["power_motor_mean_w"] == pytest.approx(lazy.summary()["power_motor_mean_w"], rel=1e-14)
+
+
+@pytest.mark.parametrize("pairs", range(1, 9))
+def test_modal_recursion_kernel_is_the_block_recursion(pairs):
+    """The compiled recursion (pairs four, two or one at a time, each pair's values in registers) against the
+    dense recursion ``ξ_{k+1} = Λ ξ_k + R_k`` written out here (tolerance 1e-13 of the peak: the same
+    products, Λ's zeros skipped), for every count of pairs a grouping 4 + 2 + 1 meets."""
+    from regensus.mechanics.vehicle_kernel import modal_pairs_block
+
+    rng = np.random.default_rng(pairs)
+    n, nr = 2 * pairs, 300
+    a, d = rng.uniform(0.9, 0.99, pairs), rng.uniform(0.9, 0.99, pairs)
+    b, c = rng.uniform(-0.1, 0.1, pairs), rng.uniform(-0.1, 0.1, pairs)
+    L = np.zeros((n, n))
+    i = 2 * np.arange(pairs)
+    L[i, i], L[i, i + 1], L[i + 1, i], L[i + 1, i + 1] = a, b, c, d
+    R = rng.normal(size=(nr, n))
+    xi0 = rng.normal(size=n)
+    Z = np.zeros((nr, n + 3))  # extra columns: the kernel writes only ξ's
+    xi = xi0.copy()
+    modal_pairs_block(a, b, c, d, xi, R, nr, Z)
+    ref = np.empty((nr + 1, n))
+    ref[0] = xi0
+    for k in range(nr):
+        ref[k + 1] = L @ ref[k] + R[k]
+    assert rel(Z[:, :n], ref[:nr]) < 1e-13
+    assert rel(xi, ref[nr]) < 1e-13
+    assert np.all(Z[:, n:] == 0.0)
 
 
 def test_ledger_closes_and_mean_power_matches_spectral_statistics():

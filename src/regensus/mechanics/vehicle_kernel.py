@@ -107,24 +107,76 @@ def modal_pairs_block(a, b, c, d, xi, R, nr, Z):  # pragma: no cover - compiled
 
     ``xi`` (n,): the state at the block's first sample, updated in place to the state after its last;
     R (≥ nr, n): the input terms ``Γ u_k``; writes ``ξ_k`` into ``Z[r, :n]`` (row ``r`` = sample ``k0 + r``).
-    Four multiply-adds per pair and step; the recursion's latency is that of one 2×2 block.
+    Four multiply-adds per pair and step. The pairs go four at a time, each pair's two values held in registers
+    over the block: the recursion's latency (one 2×2 block's per step) is shared by four pairs, and no step
+    waits for a value it stored the step before.
     """
     n = xi.shape[0]
     p = n // 2
-    for i in range(n):
-        Z[0, i] = xi[i]
-    for r in range(nr - 1):
-        for q in range(p):
-            x0 = Z[r, 2 * q]
-            x1 = Z[r, 2 * q + 1]
-            Z[r + 1, 2 * q] = a[q] * x0 + b[q] * x1 + R[r, 2 * q]
-            Z[r + 1, 2 * q + 1] = c[q] * x0 + d[q] * x1 + R[r, 2 * q + 1]
-    r = nr - 1
-    for q in range(p):
-        x0 = Z[r, 2 * q]
-        x1 = Z[r, 2 * q + 1]
-        xi[2 * q] = a[q] * x0 + b[q] * x1 + R[r, 2 * q]
-        xi[2 * q + 1] = c[q] * x0 + d[q] * x1 + R[r, 2 * q + 1]
+    q = 0
+    while q < p:
+        g = min(4, p - q)
+        if g == 4:
+            i0, i1, i2, i3 = 2 * q, 2 * q + 2, 2 * q + 4, 2 * q + 6
+            u0, v0, u1, v1 = xi[i0], xi[i0 + 1], xi[i1], xi[i1 + 1]
+            u2, v2, u3, v3 = xi[i2], xi[i2 + 1], xi[i3], xi[i3 + 1]
+            a0, b0, c0, d0 = a[q], b[q], c[q], d[q]
+            a1, b1, c1, d1 = a[q + 1], b[q + 1], c[q + 1], d[q + 1]
+            a2, b2, c2, d2 = a[q + 2], b[q + 2], c[q + 2], d[q + 2]
+            a3, b3, c3, d3 = a[q + 3], b[q + 3], c[q + 3], d[q + 3]
+            for r in range(nr):
+                Z[r, i0] = u0
+                Z[r, i0 + 1] = v0
+                Z[r, i1] = u1
+                Z[r, i1 + 1] = v1
+                Z[r, i2] = u2
+                Z[r, i2 + 1] = v2
+                Z[r, i3] = u3
+                Z[r, i3 + 1] = v3
+                t0 = a0 * u0 + b0 * v0 + R[r, i0]
+                v0 = c0 * u0 + d0 * v0 + R[r, i0 + 1]
+                u0 = t0
+                t1 = a1 * u1 + b1 * v1 + R[r, i1]
+                v1 = c1 * u1 + d1 * v1 + R[r, i1 + 1]
+                u1 = t1
+                t2 = a2 * u2 + b2 * v2 + R[r, i2]
+                v2 = c2 * u2 + d2 * v2 + R[r, i2 + 1]
+                u2 = t2
+                t3 = a3 * u3 + b3 * v3 + R[r, i3]
+                v3 = c3 * u3 + d3 * v3 + R[r, i3 + 1]
+                u3 = t3
+            xi[i0], xi[i0 + 1], xi[i1], xi[i1 + 1] = u0, v0, u1, v1
+            xi[i2], xi[i2 + 1], xi[i3], xi[i3 + 1] = u2, v2, u3, v3
+        elif g >= 2:
+            g = 2
+            i0, i1 = 2 * q, 2 * q + 2
+            u0, v0, u1, v1 = xi[i0], xi[i0 + 1], xi[i1], xi[i1 + 1]
+            a0, b0, c0, d0 = a[q], b[q], c[q], d[q]
+            a1, b1, c1, d1 = a[q + 1], b[q + 1], c[q + 1], d[q + 1]
+            for r in range(nr):
+                Z[r, i0] = u0
+                Z[r, i0 + 1] = v0
+                Z[r, i1] = u1
+                Z[r, i1 + 1] = v1
+                t0 = a0 * u0 + b0 * v0 + R[r, i0]
+                v0 = c0 * u0 + d0 * v0 + R[r, i0 + 1]
+                u0 = t0
+                t1 = a1 * u1 + b1 * v1 + R[r, i1]
+                v1 = c1 * u1 + d1 * v1 + R[r, i1 + 1]
+                u1 = t1
+            xi[i0], xi[i0 + 1], xi[i1], xi[i1 + 1] = u0, v0, u1, v1
+        else:
+            i0 = 2 * q
+            u0, v0 = xi[i0], xi[i0 + 1]
+            a0, b0, c0, d0 = a[q], b[q], c[q], d[q]
+            for r in range(nr):
+                Z[r, i0] = u0
+                Z[r, i0 + 1] = v0
+                t0 = a0 * u0 + b0 * v0 + R[r, i0]
+                v0 = c0 * u0 + d0 * v0 + R[r, i0 + 1]
+                u0 = t0
+            xi[i0], xi[i0 + 1] = u0, v0
+        q += g
 
 
 @numba.njit(cache=True, boundscheck=False)

@@ -18,7 +18,8 @@ Stein identity of the recursion instead of summing it. The exact-basis one (``me
 the state densely and sums the augmented state in relative coordinates (no cancellation when a wheel follows
 its body or its road closely, as the quarter car's kernel does); it runs when ``Φ`` is too close to defective
 for a modal basis, or when the fast path's ledger fails its check. States and outputs are formed on first
-access (:class:`VehicleSimulationResult`); RMS values and the summary come from the second moments.
+access (:class:`VehicleSimulationResult`), or in the run's one pass with ``arrays=True`` (one BLAS product
+each per block); RMS values and the summary come from the second moments.
 """
 
 from __future__ import annotations
@@ -197,13 +198,14 @@ class VehicleEnergyLedger:
 
 
 class _Signals:
-    """The samples of a run, formed on first use: the states themselves (exact-basis path), or the modal
-    recursion run again over the road (fast path: the same operations, so the same numbers) and mapped back,
-    ``x = V ξ``; the outputs ``y = C x + D u``, block by block (single-threaded BLAS)."""
+    """The samples of a run: formed during the fast path's pass when the caller asked for them (``arrays``),
+    else on first use: the states themselves (exact-basis path), or the modal recursion run again over the
+    road (fast path: the same operations, so the same numbers) and mapped back, ``x = V ξ``; the outputs
+    ``y = C x + D u``, block by block (single-threaded BLAS)."""
 
-    def __init__(self, C, D, road, h, states=None, modal=None):
+    def __init__(self, C, D, road, h, states=None, modal=None, outputs=None):
         self._C, self._D, self._g, self._h = C, D, road, h
-        self._states, self._outputs, self._modal = states, None, modal
+        self._states, self._outputs, self._modal = states, outputs, modal
 
     def _form(self) -> None:
         N, m = self._g.shape
@@ -400,7 +402,7 @@ def static_equilibrium(vehicle: Vehicle, road_heights) -> np.ndarray:
 
 
 def simulate_vehicle_samples(
-    vehicle: Vehicle, time_s, road_m, x0=None, road_description: str = ""
+    vehicle: Vehicle, time_s, road_m, x0=None, road_description: str = "", *, arrays: bool = False
 ) -> VehicleSimulationResult:
     """Simulate a half or full car driven by sampled road displacements under each corner.
 
@@ -418,6 +420,10 @@ def simulate_vehicle_samples(
         static equilibrium on the first road heights (:func:`static_equilibrium`).
     road_description : str, default ""
         Carried by the result.
+    arrays : bool, default False
+        Form the states and outputs as arrays during the run, in its one pass over the road (for a caller
+        that reads them). Otherwise they are formed on first access (the fast path runs its recursion again);
+        the summary, the RMS values and the ledger need neither. The numbers are the same either way.
 
     Returns
     -------
@@ -499,7 +505,7 @@ def simulate_vehicle_samples(
         runs = ([_run_modal] if modal is not None else []) + [_run_exact]
         for run in runs:  # the fast path first; the exact-basis path if it fails the ledger's check
             with np.errstate(all="ignore"):  # overflow is caught by the checks below
-                signals, S, w_last, peaks, x_end = run(vehicle, Phi, T, x_init, g, h, C, D, modal)
+                signals, S, w_last, peaks, x_end = run(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays)
                 Gc = interval_covariance(plan, S)
             ledger = _ledger(vehicle, Gc, peaks, x_init, x_end, g, g_max, what)
             if ledger.relative_residual <= LEDGER_RESIDUAL_BOUND:
@@ -574,10 +580,11 @@ def _modal_steps(modal, GammaT, xi, g, h, k0, k1, Z, R, slope_peak):
     modal_pairs_block(a, b, c, d, xi, R, nr, Z)
 
 
-def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal):
+def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays=False):
     """Fast path: the recursion in the modal basis (:func:`modal_pairs_block`), the input terms ``Γ u``, the
     second moments ``Σ ζ ζᵀ`` of ``ζ = [ξ, u]`` and the peaks of the strokes and tire loads by one BLAS
-    product each per block of rows."""
+    product each per block of rows; with ``arrays``, the states ``x = V ξ`` and outputs ``y = [C V, D] ζ``
+    too, one product each per block straight into the arrays (no second pass over the road)."""
     V = modal[0]
     N, m = g.shape
     n2 = V.shape[0]
@@ -603,10 +610,16 @@ def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal):
     slope_peak = np.zeros(m)
     xi0 = Vinv @ x_init
     xi = xi0.copy()
+    if arrays:
+        X, Y = np.empty((N, n2)), np.empty((N, C.shape[0]))
+        VT, YzT = np.ascontiguousarray(V.T), np.ascontiguousarray(np.hstack([C @ V, D]).T)
     for k0 in range(0, N, BLOCK_SAMPLES):
         k1 = min(N, k0 + BLOCK_SAMPLES)
         nr = k1 - k0
         _modal_steps(modal, GammaT, xi, g, h, k0, k1, Z, R, slope_peak)
+        if arrays:
+            np.matmul(Z[:nr, :n2], VT, out=X[k0:k1])
+            np.matmul(Z[:nr], YzT, out=Y[k0:k1])
         np.matmul(Z[:nr], Pz, out=Pb[:nr])
         column_absmax(Pb, nr, pk)
         rows_k = Z[:nr] if k1 < N else Z[: nr - 1]  # the last sample starts no interval
@@ -619,7 +632,7 @@ def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal):
     peaks = np.full((5, m), np.nan)
     peaks[0], peaks[4], peaks[3] = pk[:m], pk[m:], slope_peak
     x_end = V @ z_last[:n2]
-    signals = _Signals(C, D, g, h, modal=(modal, GammaT, xi0))
+    signals = _Signals(C, D, g, h, modal=(modal, GammaT, xi0), **({"states": X, "outputs": Y} if arrays else {}))
     return signals, S, Mz @ z_last, peaks, x_end
 
 
@@ -662,7 +675,7 @@ def _stein_second_moment(Lam, Gamma, Su, xi_first, xi_last) -> np.ndarray:
     return np.block([[0.5 * (Sxx + Sxx.T), Sxu], [Sxu.T, Suu]])
 
 
-def _run_exact(vehicle, Phi, T, x_init, g, h, C, D, modal):
+def _run_exact(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays=False):
     """Exact-basis path: the dense recursion in the state's coordinates, with the rows of the augmented state
     in the ledger basis (relative motions across each damper and tire) summed as they are made, so that the
     ledger has no cancellation when a wheel follows its body or road closely (a stiff damper or tire)."""
@@ -801,7 +814,13 @@ def corner_roads(vehicle: Vehicle, road: Road, t: np.ndarray) -> np.ndarray:
 
 
 def simulate_vehicle(
-    vehicle: Vehicle, road: Road, duration_s: float, sample_rate_hz: float = 1000.0, x0=None
+    vehicle: Vehicle,
+    road: Road,
+    duration_s: float,
+    sample_rate_hz: float = 1000.0,
+    x0=None,
+    *,
+    arrays: bool = False,
 ) -> VehicleSimulationResult:
     """Simulate a half or full car on a road.
 
@@ -819,6 +838,8 @@ def simulate_vehicle(
         Sample rate [Hz], > 0 and above twice the road's highest frequency.
     x0 : array_like, optional
         Initial state in :attr:`Vehicle.states` order. Default: at rest in static equilibrium on the road.
+    arrays : bool, default False
+        Form the states and outputs during the run (as :func:`simulate_vehicle_samples`).
 
     Returns
     -------
@@ -865,7 +886,7 @@ def simulate_vehicle(
     )
     t = np.arange(N) / float(sample_rate_hz)
     res = simulate_vehicle_samples(
-        vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road, vehicle.model)
+        vehicle, t, corner_roads(vehicle, road, t), x0, vehicle_road_description(road, vehicle.model), arrays=arrays
     )
     two = as_two_track(road)
     if two is not None:  # an ISO road's tire-damping power is set by its band's top (theory §2)

@@ -610,7 +610,9 @@ def vehicle_linear(run: Run):
     fs = run.get("sample_rate_hz", 1000.0)
     require_vehicle_samples(v, run.duration_s, fs)  # before anything is allocated
     run.refuse_unread()
-    return simulate_vehicle(v, road, run.duration_s, fs, x0=run.get("x0")), vehicle_info(v, road)
+    # a caller forming the table gets the states and outputs in the run's one pass
+    res = simulate_vehicle(v, road, run.duration_s, fs, x0=run.get("x0"), arrays=bool(run.table))
+    return res, vehicle_info(v, road)
 
 
 def vehicle_info(vehicle, road) -> dict[str, Any]:
