@@ -536,19 +536,13 @@ UNREAD_TIRE_LAW = [
 ]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="c_t_alpha_f / c_t_beta_r (a c_t(f) law's coefficients) are never read by a half or full car (c_t_f = "
-    "'law' is refused there) yet are accepted silently by simulate/modes/random (the quarter car likewise accepts "
-    "c_t_alpha beside a constant c_t): the refusal belongs where the parameters are validated "
-    "(parameters/suspension.py, parameters/vehicle.py), outside this pass's files",
-)
 @pytest.mark.parametrize(
     "args", UNREAD_TIRE_LAW, ids=[" ".join(a[:3]) + f" #{i}" for i, a in enumerate(UNREAD_TIRE_LAW)]
 )
 def test_unread_tire_law_coefficients_are_refused(args):
+    # a c_t(f) law's coefficient on an axle with a constant c_t is read by no vehicle engine: one line, exit 2
     line = run_error(*args)
-    assert "c_t_" in line
+    assert "c_t(f) law's coefficient" in line and "drop c_t_" in line
 
 
 def _route_consistent(data):

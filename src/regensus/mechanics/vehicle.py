@@ -59,6 +59,29 @@ BODY_OUTPUTS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The c_t(f) law's coefficients per corner (theory §1.2): read only with ``c_t = "law"``.
+TIRE_LAW_SYMBOLS = ("c_t_alpha", "c_t_beta")
+
+
+def _refuse_unread_tire_law(params) -> None:
+    """A c_t(f) law's coefficient changed on an axle whose tires have a constant ``c_t`` is read by nothing (the
+    half and full car take the constant): refused, naming it, instead of dropped silently."""
+    fields = type(params).model_fields
+    for axle in ("f", "r"):
+        c_t = getattr(params, f"c_t_{axle}")
+        if c_t == "law":
+            continue  # the law is the vehicle models' own refusal (wheel_rates), naming c_t_<axle>
+        for sym in TIRE_LAW_SYMBOLS:
+            name = f"{sym}_{axle}"
+            value = getattr(params, name)
+            if value != fields[name].default:
+                raise ParameterError(
+                    f"{name} = {value:g} sets a c_t(f) law's coefficient, and the tires of this axle have a constant "
+                    f"c_t_{axle} = {float(c_t):g} N·s/m, which is all the half and full car read: drop {name} "
+                    f"(set c_t_{axle} [N·s/m] for the tire damping)"
+                )
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """A half or full car built from validated :class:`~regensus.parameters.vehicle.VehicleParameters`.
@@ -101,6 +124,7 @@ class Vehicle:
             raise ParameterError(
                 f"Vehicle electrical must be ElectricalParameters or None, got {type(self.electrical).__name__}"
             )
+        _refuse_unread_tire_law(self.params)
 
     @classmethod
     def from_preset(cls, name: str, model: Model = "full", label: str | None = None, **overrides: Any) -> Vehicle:

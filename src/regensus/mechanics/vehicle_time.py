@@ -459,6 +459,8 @@ def simulate_vehicle_samples(
     .. [1] regensus theory manual, docs/theory.md §9.3 (time stepping and ledger), §8.1–§8.2 (the method).
     """
     _check_vehicle(vehicle)
+    if not isinstance(arrays, (bool, np.bool_)):
+        raise SettingsError(f"arrays must be True or False, got {arrays!r}")
     corners = vehicle.corners
     m = len(corners)
     t = float_array("time_s", time_s)
