@@ -65,7 +65,7 @@ REFUSED = [
     ([*R, "-p", V, "--set", "c_e_f=1e9"], "c_e_f = 1000000000.0 is invalid"),
     ([*R, "-p", V, "--set", "F_c_f=20"], "take linear dampers"),
     ([*R, "-p", V, "--set", "stroke_max_r=0.05"], "take linear dampers"),
-    ([*R, "-p", V, "--set", "c_t_f=law"], "need a constant tire damping"),
+    (["modes", "-p", V, "--set", "c_t_f=law"], "need a constant tire damping"),  # random takes the law (issue 21)
     ([*R, "-p", V, "--set", "k_s_f=1e12"], "k_s_f = 1000000000000.0 is invalid"),
     ([*R, "-p", V, "--set", "m_s=1e-3"], "is invalid"),
     ([*R, "-p", V, "--set", "w_f=1e-3"], "w_f = 0.001 is invalid"),

@@ -248,3 +248,48 @@ def test_cli_output_table_is_the_runs_arrays(tmp_path):
     col = next(c for c in table.columns if c.startswith("tire_load_fl"))
     # the CSV's decimal text against float64: 1e-9 of the signal's peak
     assert rel(table[col].to_numpy(), ref["tire_load_fl"]) < 1e-9
+
+
+# ----------------------------------------------------------------------------------- the law c_t(f) on the random road
+def test_random_takes_the_tire_law_on_a_vehicle():
+    # the CLI's random on c_t_f = law: exit 0 and each corner's tire power is the API's (1e-12: the same call)
+    from regensus.analysis.vehicle import vehicle_random_road_statistics
+
+    data = run_json("random", "-p", S, "-c", "C", "-u", "20", "--set", "c_t_f=law")
+    ref = quiet(vehicle_random_road_statistics, Vehicle.from_preset(S, c_t_f="law"), "C", 20.0)
+    for c in ("fl", "rr"):
+        assert data["corners"][c]["power_tire_w"] == pytest.approx(ref.corners[c]["power_tire_w"], rel=1e-12)
+    assert data["corners"]["fl"]["power_tire_w"] > 1.0 and data["corners"]["rr"]["power_tire_w"] == 0.0
+
+
+def test_random_reads_the_law_coefficients_on_a_law_axle():
+    # with c_t_f = law, c_t_alpha_f is read: a 10x smaller α dissipates less in the front tires (half car)
+    a = run_json("random", "-p", S, "-c", "C", "-u", "20", "--model", "half", "--set", "c_t_f=law")
+    b = run_json(
+        "random", "-p", S, "-c", "C", "-u", "20", "--model", "half", "--set", "c_t_f=law", "--set", "c_t_alpha_f=228.3"
+    )
+    assert 0 < b["corners"]["f"]["power_tire_w"] < a["corners"]["f"]["power_tire_w"]
+
+
+def test_random_law_on_one_axle_refuses_a_coefficient_on_the_other():
+    line = run_error("random", "-p", S, "-c", "C", "-u", "20", "--set", "c_t_f=law", "--set", "c_t_alpha_r=5")
+    assert LAW_MESSAGE in line and "c_t_alpha_r" in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["simulate", "-p", S, *SINE, "--set", "c_t_r=law"],
+        ["modes", "-p", S, "--set", "c_t_r=law"],
+        ["modes", "-p", E, "--model", "half", "--set", "c_t_f=law"],
+    ],
+    ids=["simulate", "modes", "modes-half"],
+)
+def test_law_refused_outside_the_random_road(args):
+    line = run_error(*args)
+    assert "= 'law'" in line and "random road only" in line
+
+
+def test_route_iso_segment_takes_the_law(route):
+    data = run_json("route", str(route), "-p", S, "--set", "c_t_f=law")
+    assert data["energy_wh"] >= 0.0 and "corners" in data

@@ -194,6 +194,54 @@ def test_full_car_split_moments_are_the_engine_moments(sedan):
     assert all(x > 0 for x in rate) and math.isfinite(sum(rate))
 
 
+# ---------------------------------------------------------------- the tire law c_t(f) on a vehicle
+@pytest.mark.parametrize(
+    "law",
+    [
+        {"c_t_f": "law", "c_t_r": "law"},
+        {"c_t_f": "law", "c_t_r": "law", "c_t_alpha_r": 800.0, "c_t_beta_r": -0.5},
+        {"c_t_f": "law", "c_t_r": 150.0},
+    ],
+    ids=["both-axles", "rear-its-own-law", "front-only"],
+)
+@pytest.mark.parametrize("model", ["full", "half"])
+def test_tire_law_on_a_vehicle_splits_into_quarter_cars(law, model):
+    # dynamic index 1 (I_y = m_s l_f l_r), no anti-roll bars, identical tracks: every corner is the quarter car of
+    # its own parameters (the half car's axle: twice its powers and tire load), whose random-road statistics take
+    # the same law c_t(f) (random_road_statistics, the quarter car's tested path). Same integrand on the same
+    # grid: rounding, 1e-12 (measured 6e-16).
+    from regensus.analysis.random_road import random_road_statistics
+
+    v = Vehicle.from_preset("generic_sedan_emd", model=model, **law)
+    p = v.params
+    v = v.with_overrides(I_y=p.m_s * p.l_f * p.l_r, k_arb_f=0.0, k_arb_r=0.0)
+    car = vehicle_random_road_statistics(v, "C", 20.0, "identical")
+    scale = 1.0 if model == "full" else 2.0
+    for c in v.corners:
+        q = random_road_statistics(v.params.corner(c[0]), "C", 20.0)
+        got = car.corners[c]
+        for k in ("power_motor_w", "power_tire_w", "tire_load_rms"):
+            assert got[k] == pytest.approx(scale * getattr(q, k), rel=1e-12), (c, k)
+        for k in ("suspension_stroke_rms", "tire_deflection_rms"):
+            assert got[k] == pytest.approx(getattr(q, k), rel=1e-12), (c, k)
+    # the law is read: the front tires dissipate what the law gives, not the preset's constant c_t = 0
+    assert car.corners[v.corners[0]]["power_tire_w"] > 1.0
+
+
+def test_tire_law_on_the_full_car_on_coherent_tracks_is_finite_and_between_its_constants(sedan):
+    # on isotropic tracks (no quarter-car oracle), c_t(f) falls with frequency between its values at the band's
+    # ends: the tire power lies between those of the constant c_t at the band's top and at its bottom (monotone in c_t
+    # for these designs: c_t's power rises with c_t here, checked on both constants)
+    law = sedan.with_overrides(c_t_f="law", c_t_r="law")
+    q = law.params.corner("f")
+    lo_c, hi_c = (float(q.tire_damping_at(f)) for f in (56.6, 0.22))
+    st = vehicle_random_road_statistics(law, "C", 20.0, "isotropic")
+    lo = vehicle_random_road_statistics(sedan.with_overrides(c_t_f=lo_c, c_t_r=lo_c), "C", 20.0, "isotropic")
+    hi = vehicle_random_road_statistics(sedan.with_overrides(c_t_f=hi_c, c_t_r=hi_c), "C", 20.0, "isotropic")
+    p, p_lo, p_hi = (sum(s.corners[c]["power_tire_w"] for c in sedan.corners) for s in (st, lo, hi))
+    assert p_lo < p < p_hi
+
+
 # ---------------------------------------------------------------- the fast time path against lsim
 def test_full_car_fast_time_path_against_lsim(sedan):
     from regensus.mechanics.vehicle_time import corner_roads, simulate_vehicle_samples, static_equilibrium

@@ -352,9 +352,14 @@ def moments(
 
 
 # ------------------------------------------------------------------ the half and full car's designs as arrays
-def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str, n: int) -> dict[str, np.ndarray]:
+def corner_rates(
+    base: VehicleParameters, cols: dict[str, np.ndarray], axle: str, n: int, tire_law: bool = False
+) -> dict[str, np.ndarray]:
     """One corner of ``axle`` at the wheel, per design (arrays ``(n,)``): ``m_u, k_s, c_s, c_e, b, k_t, c_t``
     (motion ratio ``r``: ``r²`` times the damper-side values) and ``load_fraction``.
+
+    A corner with the law ``c_t(f)`` (``c_t_<axle> = "law"``) is refused, unless ``tire_law`` (the caller adds
+    the law per frequency, :func:`tire_damping_law`): its ``c_t`` is then 0.
 
     The derived values follow :mod:`regensus.parameters.suspension`: ``c_e = k_e k_f / (R_int + R_load)``
     unless ``c_e`` is given, ``b = (J_M + J_S)(2π/lead)²`` unless ``b`` is given, ``load_fraction =
@@ -379,9 +384,16 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
         v = getattr(p, s)
         return np.full(n, np.nan if v is None else float(v))
 
-    if "c_t" not in sw and p.c_t == "law":
+    law = "c_t" not in sw and p.c_t == "law"
+    if law and not tire_law:
         raise ParameterError(
-            f"c_t_{axle} = 'law': the vehicle models need a constant tire damping; set c_t_{axle} to a number"
+            f"c_t_{axle} = 'law': the vehicle models need a constant tire damping (the c_t(f) law runs on the random "
+            f"road only: regensus random, a route's ISO segments); set c_t_{axle} to a number"
+        )
+    if law and any(f"{s}_{axle}" in cols for s in ("c_t_alpha", "c_t_beta")):
+        raise ParameterError(
+            f"c_t_alpha_{axle}, c_t_beta_{axle}: the vehicle's c_t(f) law is one per axle for all the designs; "
+            f"vary c_t_{axle} (a constant) instead"
         )
     if "c_e" in sw:
         c_e = sw["c_e"]
@@ -408,19 +420,54 @@ def corner_rates(base: VehicleParameters, cols: dict[str, np.ndarray], axle: str
         "c_e": r2 * c_e,
         "b": r2 * b,
         "k_t": get("k_t"),
-        "c_t": get("c_t"),
+        "c_t": np.zeros(n) if law else get("c_t"),
         "load_fraction": lf,
     }
 
 
+def tire_damping_law(base: VehicleParameters, model: str, ct: np.ndarray):
+    """``ct_law(f, rows)`` of a vehicle whose tires on an axle follow ``c_t(f)`` (``c_t_<axle> = "law"``), or None:
+    each corner's tire damping (rows, n_c, n_f) at the frequencies ``f`` [Hz], the law's axles from the corner's
+    own :meth:`~regensus.parameters.suspension.SuspensionParameters.tire_damping_at` (the quarter car's law, theory
+    §1.2; twice it for the half car's axle), the others their constant ``ct`` (n_d, n_c)."""
+    from regensus.mechanics.vehicle import FULL_CORNERS, HALF_CORNERS
+
+    table = FULL_CORNERS if model == "full" else HALF_CORNERS
+    axles = [ax for ax, _ in table.values()]
+    law_axles = {ax for ax in set(axles) if base.corner(ax).c_t == "law"}  # type: ignore[arg-type]
+    if not law_axles:
+        return None
+    scale = 1.0 if model == "full" else 2.0
+    corner = {ax: base.corner(ax) for ax in law_axles}  # type: ignore[arg-type]
+
+    def law(f, rows):
+        f = np.asarray(f, float)
+        base_ct = np.asarray(ct, float)[rows]
+        out = np.repeat(base_ct[:, :, None], f.size, axis=2)
+        for i, ax in enumerate(axles):
+            if ax in law_axles:
+                out[:, i, :] = scale * corner[ax].tire_damping_at(f)
+        return out
+
+    return law
+
+
 def system_arrays(
-    base: VehicleParameters, cols: dict[str, np.ndarray], n: int, model: str, engine: bool = False, seat_position=(0, 0)
+    base: VehicleParameters,
+    cols: dict[str, np.ndarray],
+    n: int,
+    model: str,
+    engine: bool = False,
+    seat_position=(0, 0),
+    tire_law: bool = False,
 ):
     """Per-design ``K, M, C`` (n, n_q, n_q), per-corner rates (n, n_c), stroke map body part ``g`` (n, n_c, n_b)
     and geometry of every design, assembled as :class:`~regensus.mechanics.vehicle.Vehicle` does (theory §9.1).
 
     With ``engine``: ``K, M, C, rates`` and the designs as the spectral engine reads them
-    (:class:`~regensus.analysis.spectral_engine.CornerSystem`, the seat at ``seat_position`` (x, y) [m])."""
+    (:class:`~regensus.analysis.spectral_engine.CornerSystem`, the seat at ``seat_position`` (x, y) [m]); with
+    ``tire_law`` too, an axle's tire law ``c_t(f)`` as its ``ct_law`` (:func:`tire_damping_law`; ``K, M, C`` and
+    the rates then hold that axle's ``c_t`` as 0)."""
 
     def body(name: str) -> np.ndarray:
         return cols[name] if name in cols else np.full(n, float(getattr(base, name)))
@@ -429,7 +476,7 @@ def system_arrays(
 
     table = FULL_CORNERS if model == "full" else HALF_CORNERS
     scale = 1.0 if model == "full" else 2.0
-    rates_ax = {ax: corner_rates(base, cols, ax, n) for ax in ("f", "r")}
+    rates_ax = {ax: corner_rates(base, cols, ax, n, tire_law and engine) for ax in ("f", "r")}
     keys = ("m_u", "k_s", "c_s", "c_e", "b", "k_t", "c_t", "load_fraction")
     r = {
         k: np.stack([(1.0 if k == "load_fraction" else scale) * rates_ax[ax][k] for ax, _ in table.values()], axis=1)
@@ -487,6 +534,7 @@ def system_arrays(
         behind,
         np.ascontiguousarray(w_f),
         np.ascontiguousarray(w_r),
+        ct_law=tire_damping_law(base, model, r["c_t"]) if tire_law else None,
     )
     return K, M, C, r, system
 

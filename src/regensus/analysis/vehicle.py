@@ -410,7 +410,7 @@ def _engine_system(params, model: str):
     the state matrix (one of each conjugate pair) [1/s]."""
     from regensus.analysis.spectral_engine import state_poles, system_arrays
 
-    K, M, C, r, system = system_arrays(params, {}, 1, model, engine=True)
+    K, M, C, r, system = system_arrays(params, {}, 1, model, engine=True, tire_law=True)  # c_t(f) on an axle
     ev = state_poles(K, M, C, model)[0]
     for a in (*r.values(), system.K, system.M, system.C, system.kt, system.ct, system.cb, system.g, system.behind_m):
         a.setflags(write=False)

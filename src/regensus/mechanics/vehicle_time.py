@@ -111,10 +111,10 @@ def bytes_per_sample(vehicle: Vehicle, road_given: bool = True) -> int:
 def static_corner_loads(vehicle: Vehicle) -> np.ndarray:
     """Static tire load per corner ``(m_s share + m_u) g`` [N] (twice a corner's for the half car)."""
     p = vehicle.params
-    r = vehicle.corner_rates()
     scale = 1.0 if vehicle.model == "full" else 2.0
-    share = np.array([scale * p.static_corner_mass(c[0]) for c in vehicle.corners])
-    return (share + r["m_u"]) * G_ACC
+    # the masses only (not the corner's rates, which a c_t(f) law on the random road does not have)
+    share = np.array([scale * (p.static_corner_mass(c[0]) + getattr(p, f"m_u_{c[0]}")) for c in vehicle.corners])
+    return share * G_ACC
 
 
 # ----------------------------------------------------------------------------- results

@@ -180,7 +180,8 @@ class _VehicleBase(BaseModel):
         r2 = float(getattr(self, f"motion_ratio_{axle}")) ** 2
         if p.c_t == "law":
             raise ParameterError(
-                f"c_t_{axle} = 'law': the vehicle models need a constant tire damping; set c_t_{axle} to a number"
+                f"c_t_{axle} = 'law': the vehicle models need a constant tire damping (the c_t(f) law runs on the random "
+                f"road only: regensus random, a route's ISO segments); set c_t_{axle} to a number"
             )
         return {
             "m_u": p.m_u,
