@@ -293,3 +293,18 @@ def test_law_refused_outside_the_random_road(args):
 def test_route_iso_segment_takes_the_law(route):
     data = run_json("route", str(route), "-p", S, "--set", "c_t_f=law")
     assert data["energy_wh"] >= 0.0 and "corners" in data
+
+
+def test_arrays_with_tire_damping_against_the_exact_basis_path(monkeypatch):
+    # c_t ≠ 0: the outputs read the road slopes too (the modal output map keeps their columns). Oracle: the
+    # exact-basis path (dense recursion, y = C x + D u from the physical state); 1e-9 of each signal's peak
+    v = Vehicle.from_preset(E, c_t_f=300.0, c_t_r=200.0)
+    t, g = _road(v, 2500, seed=9)
+    fast = quiet(simulate_vehicle_samples, v, t, g, arrays=True)
+    monkeypatch.setattr(vt, "_modal_form", lambda _phi: None)
+    exact = quiet(simulate_vehicle_samples, v, t, g)
+    assert fast.method == "modal" and exact.method == "exact-basis"
+    names = list(v.outputs)
+    for j in (names.index("tire_load_fl"), names.index("damper_force_rr"), names.index("heave_acceleration")):
+        assert rel(fast.outputs[:, j], exact.outputs[:, j]) < 1e-9, names[j]
+    assert rel(fast.states, exact.states) < 1e-9

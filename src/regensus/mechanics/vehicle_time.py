@@ -220,13 +220,13 @@ class _Signals:
                 X = np.empty((N, n2))
                 R = np.empty((B, n2))
                 VT = np.ascontiguousarray(V.T)
-                YzT = np.ascontiguousarray(np.hstack([self._C @ V, self._D]).T)
+                YzT, nu = _output_map(self._C, self._D, V)
                 xi = xi0.copy()
                 for k0 in range(0, N, BLOCK_SAMPLES):
                     k1 = min(N, k0 + BLOCK_SAMPLES)
                     _modal_steps(modal, GammaT, xi, self._g, self._h, k0, k1, Z, R, np.zeros(m))
                     np.matmul(Z[: k1 - k0, :n2], VT, out=X[k0:k1])
-                    np.matmul(Z[: k1 - k0], YzT, out=Y[k0:k1])
+                    np.matmul(Z[: k1 - k0, :nu], YzT, out=Y[k0:k1])
                 self._states = X
             else:
                 X = self._states
@@ -582,6 +582,15 @@ def _modal_steps(modal, GammaT, xi, g, h, k0, k1, Z, R, slope_peak):
     modal_pairs_block(a, b, c, d, xi, R, nr, Z)
 
 
+def _output_map(C, D, V):
+    """``([C V, D]ᵀ, n)``: the outputs from ``ζ = [ξ, u]``, ``y = ζ[:n] @ map``, the trailing inputs no output reads
+    left out (the road slopes when every tire has c_t = 0: 4 of 22 columns of the product on the full car)."""
+    W = np.hstack([C @ V, D])
+    used = np.flatnonzero(np.any(W != 0.0, axis=0))
+    n = int(used[-1]) + 1 if used.size else 1
+    return np.ascontiguousarray(W[:, :n].T), n
+
+
 def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays=False):
     """Fast path: the recursion in the modal basis (:func:`modal_pairs_block`), the input terms ``Γ u``, the
     second moments ``Σ ζ ζᵀ`` of ``ζ = [ξ, u]`` and the peaks of the strokes and tire loads by one BLAS
@@ -614,14 +623,14 @@ def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays=False):
     xi = xi0.copy()
     if arrays:
         X, Y = np.empty((N, n2)), np.empty((N, C.shape[0]))
-        VT, YzT = np.ascontiguousarray(V.T), np.ascontiguousarray(np.hstack([C @ V, D]).T)
+        VT, (YzT, nu) = np.ascontiguousarray(V.T), _output_map(C, D, V)
     for k0 in range(0, N, BLOCK_SAMPLES):
         k1 = min(N, k0 + BLOCK_SAMPLES)
         nr = k1 - k0
         _modal_steps(modal, GammaT, xi, g, h, k0, k1, Z, R, slope_peak)
         if arrays:
             np.matmul(Z[:nr, :n2], VT, out=X[k0:k1])
-            np.matmul(Z[:nr], YzT, out=Y[k0:k1])
+            np.matmul(Z[:nr, :nu], YzT, out=Y[k0:k1])
         np.matmul(Z[:nr], Pz, out=Pb[:nr])
         column_absmax(Pb, nr, pk)
         rows_k = Z[:nr] if k1 < N else Z[: nr - 1]  # the last sample starts no interval
