@@ -308,3 +308,19 @@ def test_arrays_with_tire_damping_against_the_exact_basis_path(monkeypatch):
     for j in (names.index("tire_load_fl"), names.index("damper_force_rr"), names.index("heave_acceleration")):
         assert rel(fast.outputs[:, j], exact.outputs[:, j]) < 1e-9, names[j]
     assert rel(fast.states, exact.states) < 1e-9
+
+
+def test_arrays_in_the_run_give_the_same_plausibility_warnings():
+    # with arrays the peaks come from the outputs' strokes and tire loads, else from a product of their own: the
+    # same peaks to rounding, so the same warnings (a road 30x class C: every tire lifts, the strokes exceed travel)
+    v = Vehicle.from_preset(E)
+    t, g = _road(v, 2000, seed=3)
+
+    def warned(**kw):
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always", PlausibilityWarning)
+            simulate_vehicle_samples(v, t, 30.0 * g, **kw)
+        return sorted(str(x.message) for x in w if issubclass(x.category, PlausibilityWarning))
+
+    lazy, one = warned(), warned(arrays=True)
+    assert len(lazy) >= 4 and one == lazy

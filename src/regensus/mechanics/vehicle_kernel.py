@@ -189,6 +189,17 @@ def column_absmax(P, nr, out):  # pragma: no cover - compiled
                 out[j] = a
 
 
+@numba.njit(cache=True, boundscheck=False)
+def columns_absmax(P, cols, k0, k1, out):  # pragma: no cover - compiled
+    """``out[q] = max(out[q], max |P[k0:k1, cols[q]]|)``: the running peaks of some columns of rows ``k0 … k1 − 1``,
+    one pass, no temporaries."""
+    for r in range(k0, k1):
+        for q in range(cols.size):
+            a = abs(P[r, cols[q]])
+            if a > out[q]:
+                out[q] = a
+
+
 @numba.njit(cache=True)
 def grid_road_check(t, g):  # pragma: no cover - compiled
     """One pass over a time grid t (N,) and its corner roads g (N, m): (all finite, max |t_k − (t_0 + k h)|,
@@ -212,4 +223,4 @@ def grid_road_check(t, g):  # pragma: no cover - compiled
     return True, dev, h, gmax
 
 
-__all__ = ["column_absmax", "grid_road_check", "modal_pairs_block", "road_rows", "vehicle_foh_block"]
+__all__ = ["column_absmax", "columns_absmax", "grid_road_check", "modal_pairs_block", "road_rows", "vehicle_foh_block"]

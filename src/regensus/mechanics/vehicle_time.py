@@ -55,6 +55,7 @@ from regensus.mechanics.time_domain import (
 from regensus.mechanics.vehicle import Vehicle
 from regensus.mechanics.vehicle_kernel import (
     column_absmax,
+    columns_absmax,
     grid_road_check,
     modal_pairs_block,
     road_rows,
@@ -624,15 +625,21 @@ def _run_modal(vehicle, Phi, T, x_init, g, h, C, D, modal, arrays=False):
     if arrays:
         X, Y = np.empty((N, n2)), np.empty((N, C.shape[0]))
         VT, (YzT, nu) = np.ascontiguousarray(V.T), _output_map(C, D, V)
+        names = list(vehicle.outputs)
+        peak_cols = np.array(
+            [names.index(f"{q}_{c}") for q in ("suspension_stroke", "tire_load") for c in vehicle.corners], np.int64
+        )
     for k0 in range(0, N, BLOCK_SAMPLES):
         k1 = min(N, k0 + BLOCK_SAMPLES)
         nr = k1 - k0
         _modal_steps(modal, GammaT, xi, g, h, k0, k1, Z, R, slope_peak)
-        if arrays:
+        if arrays:  # the peaks from the outputs' strokes and tire loads, instead of a product of their own
             np.matmul(Z[:nr, :n2], VT, out=X[k0:k1])
             np.matmul(Z[:nr, :nu], YzT, out=Y[k0:k1])
-        np.matmul(Z[:nr], Pz, out=Pb[:nr])
-        column_absmax(Pb, nr, pk)
+            columns_absmax(Y, peak_cols, k0, k1, pk)
+        else:
+            np.matmul(Z[:nr], Pz, out=Pb[:nr])
+            column_absmax(Pb, nr, pk)
         rows_k = Z[:nr] if k1 < N else Z[: nr - 1]  # the last sample starts no interval
         S += rows_k.T @ (rows_k[:, n2:] if stein else rows_k)
     z_last = Z[(N - 1) % BLOCK_SAMPLES].copy()
