@@ -516,6 +516,7 @@ def simulate_harvester(
         period,
         duration_s,
         random_road=_random_road(drive),
+        event_end=event_end(drive),
     )
 
 
@@ -700,6 +701,7 @@ def simulate_averaged(
         period,
         duration_s,
         random_road=_random_road(drive),
+        event_end=event_end(drive),
     )
 
 
@@ -742,11 +744,15 @@ def _self_check(
     duration: float,
     random_road: bool = False,
     where: str = "",
+    event_end: float | None = None,
 ) -> HarvestResult:
     """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
 
     ``step``: midpoint steps per switch state (switched) or the step [s] (averaged); ``row_dt``: the
-    record's row spacing [s]; ``where``: the run's place in its messages (a vehicle's corner, " at corner fl").
+    record's row spacing [s]; ``where``: the run's place in its messages (a vehicle's corner, " at corner fl");
+    ``event_end``: the end [s] of a single road event (a bump or pothole, :func:`event_end`): the window is
+    then the whole run, and the event's free decay must be over by the run's end (rule 4 of
+    :func:`~regensus.harvesting.guards.steady_state`).
     """
     what = f"harvesting chain{where} ({fidelity}, {duration:.4g} s)"
     if lrec.shape[0] == rec.shape[0] and has_limits(el):
@@ -754,6 +760,9 @@ def _self_check(
     _store_signals(r, el)
     _limit_notes(r, el, what)
     s = r.signals
+    event = event_end is not None and car is not None
+    if event:  # a single event: its energies over the whole run (rule 4 of guards.steady_state)
+        r = dataclasses.replace(r, window_s=(0.0, duration))
     # one pass over the record: the peaks the state check needs and the window's sums
     rows = r.window_rows
     cols = (Rec.v_dc, Rec.v_out, Rec.omega, Rec.v_rel, Rec.a_rel, Rec.force_em)
@@ -814,12 +823,15 @@ def _self_check(
     periodic = period is not None and el.store == "battery"  # a supercapacitor keeps charging
     tau = math.nan
     t_change = 0.0
+    if event:  # its free decay starts at its end, at the damping the chain achieved over the run (the event's)
+        t_change = max(float(event_end), 0.0)
     if car is not None:
         tau = guards.slowest_time_constant(car, car.params.c_s + max(c_ach, 0.0))
     if isinstance(control, PiecewiseDamping):
-        t_change = guards.piecewise_last_change(control.times, duration)
+        t_change = max(t_change, guards.piecewise_last_change(control.times, duration))
     steady = guards.steady_state(
-        s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change
+        s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change,
+        event=event,
     )
     soc_note = soc_max_note(r, el)
     tol = guards.STEADY_TOLERANCE
@@ -862,6 +874,16 @@ def _self_check(
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
     _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def event_end(drive) -> float | None:
+    """The end [s] of a road that is a single event (a bump or pothole: its start plus its crossing time),
+    None for any other drive."""
+    from regensus.roads.deterministic import Bump
+
+    if isinstance(drive, Bump):
+        return drive.start_time + drive.length / drive.speed
+    return None
 
 
 def _random_road(drive) -> bool:

@@ -688,6 +688,7 @@ def steady_state(
     tau_slow: float,
     t_last_change: float = 0.0,
     tol: float = STEADY_TOLERANCE,
+    event: bool = False,
 ) -> SteadyState:
     """Decide whether the window ``[w0, w1)`` of a run is in steady state.
 
@@ -711,6 +712,9 @@ def steady_state(
         Time of the reference's last change [s] (piecewise references), the transient's start.
     tol : float
         Tolerance of the window means (relative).
+    event : bool
+        True if the drive is a single event (a bump or pothole) ending at ``t_last_change``: the window is then
+        the whole run, and rule 4 replaces rules 2 and 3.
 
     Returns
     -------
@@ -731,7 +735,10 @@ def steady_state(
        start-up) or the run is shorter than two periods, rule 3 may still pass the window;
     3. otherwise (a road without a period, a supercapacitor store that keeps charging): the window
        starts at least ``τ ln(1/tol)`` after the transient's start (``τ`` the slowest time constant;
-       the start-up amplitude is then below ``tol``).
+       the start-up amplitude is then below ``tol``);
+    4. a single event (``event``): the run ends at least ``τ ln(1/tol)`` after the event's end, so that the
+       event's free decay, and the energy it still carries, is below ``tol`` of its start when the run stops;
+       the window means are then the event's energies over the run's length.
     """
     w0, w1 = window
     span = w1 - w0
@@ -760,6 +767,20 @@ def steady_state(
             f"{storage:.1%} of the {_fmt(gen)} J generated in it (above {tol:.0%})",
             suggestion(),
             storage=storage,
+        )
+    if event:
+        need = t_last_change + lead_time
+        if duration + eps >= need:
+            return SteadyState(True, storage=storage)
+        what = "undamped" if not math.isfinite(tau_slow) else f"slowest time constant {_fmt(tau_slow)} s"
+        return SteadyState(
+            False,
+            f"the response to the road event ({what}) has not decayed to {tol:.0%} by the run's end at "
+            f"{duration:.4g} s ({t_last_change:.4g} s is the event's end)",
+            _round_up(1.05 * need) if math.isfinite(need) else math.nan,
+            storage=storage,
+            fix="" if math.isfinite(need) else "the response to the event never decays (no damping): add "
+            "damping (c_s) or a control",
         )
     if periodic and period:
         n = max(int(round(span / period)), 1)
