@@ -168,21 +168,36 @@ def generalised_accelerations(mass_inv, stroke_map, anti_roll, n_body, s, f_susp
 
     ``s`` (n_c,) strokes [m], ``f_susp`` (n_c,) the suspension's forces along the strokes at the wheel [N]
     (positive pushing body and wheel apart), ``f_tire`` (n_c,) tire loads [N] (positive pushing the wheel up);
-    ``work`` (n,) scratch for the generalised forces.
+    ``work`` (n,) scratch for the generalised forces. ``stroke_map`` is the layout's: corner ``i``'s row has the
+    body's columns and its own wheel's (:func:`corner_layout`).
     """
+    accelerations_into(mass_inv, False, stroke_map, anti_roll, True, n_body, s, f_susp, f_tire, work, qdd)
+
+
+@numba.njit(cache=True, inline="always")
+def accelerations_into(mass_inv, diagonal, stroke_map, anti_roll, with_arb, n_body, s, f_susp, f_tire, work, qdd):
+    """:func:`generalised_accelerations` (the one formula) with the layout's structure known: ``diagonal`` when
+    ``M`` is (no inerter), ``with_arb`` when ``K_arb`` is not zero; the rows of ``G`` touch the body's columns and
+    the corner's own wheel only."""
     n = qdd.size
     nc = s.size
-    for j in range(n):
+    for j in range(n_body):
         work[j] = 0.0
     for i in range(nc):
         f = f_susp[i]
-        for k in range(nc):
-            f += anti_roll[i, k] * s[k]
-        for j in range(n):
+        if with_arb:
+            for k in range(nc):
+                f += anti_roll[i, k] * s[k]
+        for j in range(n_body):
             work[j] -= stroke_map[i, j] * f
-        work[n_body + i] += f_tire[i]
-    for j in range(n):
-        acc = 0.0
-        for k in range(n):
-            acc += mass_inv[j, k] * work[k]
-        qdd[j] = acc
+        w = n_body + i
+        work[w] = f_tire[i] - stroke_map[i, w] * f
+    if diagonal:
+        for j in range(n):
+            qdd[j] = mass_inv[j, j] * work[j]
+    else:
+        for j in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += mass_inv[j, k] * work[k]
+            qdd[j] = acc

@@ -24,7 +24,7 @@ import numba
 import numpy as np
 
 from regensus.jit import announce_compiles
-from regensus.mechanics.corners import generalised_accelerations
+from regensus.mechanics.corners import accelerations_into
 from regensus.mechanics.nonlinear_kernel import (
     C_E,
     C_T,
@@ -55,6 +55,15 @@ announce_compiles()
 _B1, _B3, _B4, _B5, _B6 = DP5_TABLEAU[15:20]
 _E1, _E3, _E4, _E5, _E6, _E7 = DP5_TABLEAU[20:]
 _crossing = hermite_crossing
+#: the stages' weights by row (stage 2 … 6, then the 5th-order weights of the end point, FSAL) and their nodes
+_STAGE_A = np.zeros((7, 6))
+_STAGE_A[1, :1] = (_A21,)
+_STAGE_A[2, :2] = (_A31, _A32)
+_STAGE_A[3, :3] = (_A41, _A42, _A43)
+_STAGE_A[4, :4] = (_A51, _A52, _A53, _A54)
+_STAGE_A[5, :5] = (_A61, _A62, _A63, _A64, _A65)
+_STAGE_A[6, :] = (_B1, 0.0, _B3, _B4, _B5, _B6)
+_STAGE_C = np.array([0.0, 0.2, 0.3, 0.8, 8 / 9, 1.0, 1.0])
 
 # per-corner ledger slots (after q, q̇): passive, EM, friction, tire damping, road work, stops' damping [J], and
 # the work the corner's suspension does on the body (the body point's power of its force, inerter included, and
@@ -72,13 +81,15 @@ S_ROWS = 10
 
 # the shared routines compiled into the integrator (inlined: a call passing arrays costs more than the arithmetic of
 # a small car; the same source, not a copy)
-_accelerations = numba.njit(inline="always")(generalised_accelerations.py_func)
+_accelerations = numba.njit(inline="always")(accelerations_into.py_func)
 _element_forces = numba.njit(inline="always")(element_forces_x.py_func)
 _law_damping = numba.njit(inline="always")(law_damping.py_func)
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work):
+def corner_rhs(
+    tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work, flags, ledger
+):
     """``ẏ`` at ``tau`` [s] into the interval whose roads are ``g0 + slope·tau`` (n_c,) [m].
 
     ``coefs`` (n_c, n_coef) each
@@ -87,11 +98,116 @@ def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P
     stroke and body-point maps; ``arb`` (n_c, n_c) the anti-roll stiffness; ``n_body``. Writes ``qdd`` (n,) and
     ``scr`` (:data:`S_ROWS`, n_c): wheel strokes and rates, suspension and tire forces at the wheel, the EM
     damping at the damper [N·s/m] (row ``S_C``), the element forces at the damper, the body point's velocity;
-    ``work`` (n,) scratch. A law's EM damping is its law's; an ``add`` law reads the acceleration of the body
+    ``work`` (n,) scratch; ``flags`` = ``(diagonal, with_arb, body_work)``: ``M`` diagonal (no inerter), anti-roll
+    bars present, the body-work slot integrated; ``ledger``: whether the ledger's rates are wanted (the
+    second stage's are not: its weights are 0). A law's EM damping is its law's; an ``add`` law reads the acceleration of the body
     point above its corner with every ``add`` corner's EM force at ``c_min`` (no algebraic loop).
     """
     n = qdd.size
     nc = scr.shape[1]
+    diagonal, with_arb, body_work = flags
+    if nc == 1 and n == 2:  # the quarter car: the same operations on scalars (no scratch round trips)
+        coef = coefs[0]
+        r = ratio[0]
+        sc = scale[0]
+        s = G[0, 0] * y[0] + y[1]
+        v = G[0, 0] * y[2] + y[3]
+        vb = P[0, 0] * y[2]
+        c, is_add = _em_damping(coef, r * vb, r * y[3])
+        fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c)
+        tire_rate = slope[0] - y[3]
+        ft = sc * (coef[K_T] * (g0[0] + slope[0] * tau - y[1]) + coef[C_T] * tire_rate)
+        w0 = -(G[0, 0] * fs)
+        w1 = ft - G[0, 1] * fs
+        a0 = mass_inv[0, 0] * w0 + mass_inv[0, 1] * w1
+        if is_add:
+            c = _law_damping(
+                LAW_ADD,
+                coef[LAW_G1],
+                coef[LAW_G2],
+                coef[LAW_C_MIN],
+                coef[LAW_C_MAX],
+                r * vb,
+                r * y[3],
+                r * (P[0, 0] * a0),
+            )
+            fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c)
+            w0 = -(G[0, 0] * fs)
+            w1 = ft - G[0, 1] * fs
+            a0 = mass_inv[0, 0] * w0 + mass_inv[0, 1] * w1
+        a1 = mass_inv[1, 0] * w0 + mass_inv[1, 1] * w1
+        scr[S_C, 0] = c
+        dy[0] = y[2]
+        dy[1] = y[3]
+        dy[2] = a0
+        dy[3] = a1
+        if ledger:
+            vd = r * v
+            dy[4 + L_PASSIVE] = sc * (p * vd)
+            dy[4 + L_MOTOR] = sc * (m * vd)
+            dy[4 + L_FRICTION] = sc * (f * vd)
+            dy[4 + L_TIRE] = sc * (coef[C_T] * tire_rate * tire_rate)
+            dy[4 + L_ROAD] = ft * slope[0]
+            dy[4 + L_STOP] = sc * (sd * vd)
+            if body_work:
+                arb_f = arb[0, 0] * s if with_arb else 0.0
+                dy[4 + L_BODY] = vb * (fs + inertance[0] * (G[0, 0] * a0 + a1)) + y[3] * arb_f
+        qdd[0] = a0
+        qdd[1] = a1
+    else:
+        _corners_rhs(
+            tau,
+            y,
+            g0,
+            slope,
+            coefs,
+            ratio,
+            scale,
+            inertance,
+            mass_inv,
+            G,
+            P,
+            arb,
+            n_body,
+            dy,
+            scr,
+            qdd,
+            work,
+            flags,
+            ledger,
+        )
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _em_damping(coef, v_b, v_u):
+    """A corner's EM damping [N·s/m] at the damper-side velocities ``v_b``, ``v_u`` of the body point and the wheel,
+    and whether it is an ``add`` law's (then ``c_min`` here; its law reads the body's acceleration)."""
+    code = int(coef[LAW])
+    if code == LAW_NONE:
+        return coef[C_E], False
+    if code == LAW_ADD:
+        return coef[LAW_C_MIN], True
+    return _law_damping(code, coef[LAW_G1], coef[LAW_G2], coef[LAW_C_MIN], coef[LAW_C_MAX], v_b, v_u, 0.0), False
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _suspension(coef, r, sc, s, v, c):
+    """A corner's suspension force along its wheel stroke ``s`` (rate ``v``) at the wheel, ``scale r (k_s r s +
+    F_d)`` [N], and its elements at the damper: passive, motor, friction [N] and the stops' damping force."""
+    p, m, f, st, sd = _element_forces(r * s, r * v, c, coef)
+    spring = coef[K_S] * (r * s) + st
+    return sc * r * (spring + (p + m + f)), p, m, f, sd
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _corners_rhs(
+    tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work, flags, ledger
+):
+    """:func:`corner_rhs` on any number of corners (through the scratch rows and
+    :func:`~regensus.mechanics.corners.accelerations_into`)."""
+    n = qdd.size
+    nc = scr.shape[1]
+    diagonal, with_arb, body_work = flags
     any_add = False
     for i in range(nc):
         acc_s = 0.0
@@ -107,35 +223,19 @@ def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P
         scr[S_V, i] = acc_v
         scr[S_VB, i] = vb
         r = ratio[i]
-        code = int(coefs[i, LAW])
-        if code == LAW_NONE:
-            c = coefs[i, C_E]
-        elif code == LAW_ADD:
-            c = coefs[i, LAW_C_MIN]
-            any_add = True
-        else:
-            c = _law_damping(
-                code,
-                coefs[i, LAW_G1],
-                coefs[i, LAW_G2],
-                coefs[i, LAW_C_MIN],
-                coefs[i, LAW_C_MAX],
-                r * vb,
-                r * y[n + n_body + i],
-                0.0,
-            )
+        c, is_add = _em_damping(coefs[i], r * vb, r * y[n + n_body + i])
+        any_add = any_add or is_add
         scr[S_C, i] = c
-        p, m, f, st, sd = _element_forces(r * acc_s, r * acc_v, c, coefs[i])
+        fs, p, m, f, sd = _suspension(coefs[i], r, scale[i], acc_s, acc_v, c)
         scr[S_P, i] = p
         scr[S_M, i] = m
         scr[S_F, i] = f
         scr[S_SD, i] = sd
-        spring = coefs[i, K_S] * (r * acc_s) + st
-        scr[S_FS, i] = scale[i] * r * (spring + (p + m + f))
+        scr[S_FS, i] = fs
         tire_rate = slope[i] - y[n + n_body + i]
         scr[S_FT, i] = scale[i] * (coefs[i, K_T] * (g0[i] + slope[i] * tau - y[n_body + i]) + coefs[i, C_T] * tire_rate)
     if any_add:
-        _accelerations(mass_inv, G, arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
+        _accelerations(mass_inv, diagonal, G, arb, with_arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
         for i in range(nc):
             if int(coefs[i, LAW]) != LAW_ADD:
                 continue
@@ -154,14 +254,22 @@ def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P
                 r * ab,
             )
             scr[S_C, i] = c
-            p, m, f, st, sd = _element_forces(r * scr[S_S, i], r * scr[S_V, i], c, coefs[i])
+            fs, p, m, f, sd = _suspension(coefs[i], r, scale[i], scr[S_S, i], scr[S_V, i], c)
             scr[S_M, i] = m
-            spring = coefs[i, K_S] * (r * scr[S_S, i]) + st
-            scr[S_FS, i] = scale[i] * r * (spring + (p + m + f))
-    _accelerations(mass_inv, G, arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
+            scr[S_FS, i] = fs
+    _accelerations(mass_inv, diagonal, G, arb, with_arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
     for j in range(n):
         dy[j] = y[n + j]
         dy[n + j] = qdd[j]
+    if ledger:
+        _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work)
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work):
+    """The ledger's rates of :func:`corner_rhs` into ``dy[2n:]`` (its scratch ``scr`` and ``qdd`` formed)."""
+    n = qdd.size
+    nc = scr.shape[1]
     base = 2 * n
     for i in range(nc):
         sc = scale[i]
@@ -174,14 +282,16 @@ def corner_rhs(tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P
         dy[k + L_TIRE] = sc * (coefs[i, C_T] * tire_rate * tire_rate)
         dy[k + L_ROAD] = scr[S_FT, i] * slope[i]
         dy[k + L_STOP] = sc * (scr[S_SD, i] * vd)
-        sdd = 0.0
-        for j in range(n_body):
-            sdd += G[i, j] * qdd[j]
-        sdd += qdd[n_body + i]
-        arb_f = 0.0
-        for j in range(nc):
-            arb_f += arb[i, j] * scr[S_S, j]
-        dy[k + L_BODY] = scr[S_VB, i] * (scr[S_FS, i] + inertance[i] * sdd) + y[n + n_body + i] * arb_f
+        if body_work:
+            sdd = 0.0
+            for j in range(n_body):
+                sdd += G[i, j] * qdd[j]
+            sdd += qdd[n_body + i]
+            arb_f = 0.0
+            if with_arb:
+                for j in range(nc):
+                    arb_f += arb[i, j] * scr[S_S, j]
+            dy[k + L_BODY] = scr[S_VB, i] * (scr[S_FS, i] + inertance[i] * sdd) + y[n + n_body + i] * arb_f
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
@@ -198,19 +308,19 @@ def _strokes(y, G, ratio, n, s_out, v_out):
 
 
 #: rows of the scratch buffers of :func:`integrate_corners`: ``buf_y`` (BUF_Y, n_y), ``buf_c`` (BUF_C, n_c),
-#: ``buf_n`` (2, n)
-BUF_Y, BUF_C = 10, 7 + S_ROWS
+#: ``buf_n`` (2, n), and the right-hand side's ``scr`` (S_ROWS, n_c)
+BUF_Y, BUF_C = 10, 7
 
 
-def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The scratch of :func:`integrate_corners`, allocated by the caller (the kernel runs without numba's
     reference counting: its atomic increments on every array passed through the right-hand side cost more than
     a small car's arithmetic)."""
-    return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((2, n))
+    return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((2, n)), np.empty((S_ROWS, n_c))
 
 
 @numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
-def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, stats, buf_y, buf_c, buf_n):
+def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, stats, buf_y, buf_c, buf_n, scr):
     """Integrate the body on its corners over the samples of piecewise-linear roads (theory §9.7).
 
     ``model`` = ``(coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body)`` (:func:`corner_rhs`); ``g`` (N, n_c)
@@ -220,7 +330,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     Writes ``Y`` (N, 2n + 7 n_c) states and ledger integrals at the samples, ``acc`` (N, n + n_c) the
     generalised accelerations and each corner's EM damping at the damper [N·s/m] there (with the slopes of the
     segment that starts at the sample; the last repeats), ``stats`` = [accepted, rejected, stop events, rhs
-    evaluations]; ``buf_y``, ``buf_c``, ``buf_n`` its scratch (:func:`buffers`). Returns
+    evaluations]; ``buf_y``, ``buf_c``, ``buf_n``, ``scr`` its scratch (:func:`buffers`). Returns
     :data:`~regensus.mechanics.nonlinear_kernel.OK`, ``TOO_MANY_STEPS`` or ``NOT_FINITE``.
     """
     coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
@@ -228,12 +338,11 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     nc = g.shape[1]
     n = mass_inv.shape[0]
     ny = y0.size
-    k1, k2, k3, k4, k5, k6, k7 = buf_y[0], buf_y[1], buf_y[2], buf_y[3], buf_y[4], buf_y[5], buf_y[6]
+    k1, k3, k4, k5, k6, k7 = buf_y[0], buf_y[2], buf_y[3], buf_y[4], buf_y[5], buf_y[6]
     yt, yn, y = buf_y[7], buf_y[8], buf_y[9]
     for i in range(ny):
         y[i] = y0[i]
     g0, slope, s0, v0, s1, v1, s_max = buf_c[0], buf_c[1], buf_c[2], buf_c[3], buf_c[4], buf_c[5], buf_c[6]
-    scr = buf_c[7:]
     work, qdd = buf_n[0], buf_n[1]
     any_stops = False
     for i in range(nc):
@@ -241,6 +350,17 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         if math.isfinite(s_max[i]):
             any_stops = True
     err_dim = 2 * n + 5 * nc
+    diagonal = True
+    for i in range(n):
+        for j in range(n):
+            if i != j and mass_inv[i, j] != 0.0:
+                diagonal = False
+    with_arb = False
+    for i in range(nc):
+        for j in range(nc):
+            if arb[i, j] != 0.0:
+                with_arb = True
+    flags = (diagonal, with_arb, n_int > 2 * n + N_LEDGER * (nc - 1) + L_BODY)
     # the stages need the coordinates and rates only (the right-hand side reads no ledger slot): the ledger's
     # integrals are formed at the step's end and in its error estimate alone
     n2 = 2 * n
@@ -255,7 +375,27 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         for i in range(nc):
             g0[i] = g[k, i]
             slope[i] = (g[k + 1, i] - g0[i]) / hs
-        corner_rhs(0.0, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work)
+        corner_rhs(
+            0.0,
+            y,
+            g0,
+            slope,
+            coefs,
+            ratio,
+            scale,
+            inertance,
+            mass_inv,
+            G,
+            P,
+            arb,
+            n_body,
+            k1,
+            scr,
+            qdd,
+            work,
+            flags,
+            True,
+        )
         evals += 1
         for i in range(ny):
             Y[k, i] = y[i]
@@ -271,100 +411,41 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
             truncated = hh < h_prop
             if hh >= rest * (1.0 - 1e-12):
                 hh = rest
-            for i in range(n2):
-                yt[i] = y[i] + hh * _A21 * k1[i]
-            corner_rhs(
-                tau + hh / 5,
-                yt,
-                g0,
-                slope,
-                coefs,
-                ratio,
-                scale,
-                inertance,
-                mass_inv,
-                G,
-                P,
-                arb,
-                n_body,
-                k2,
-                scr,
-                qdd,
-                work,
-            )
-            for i in range(n2):
-                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-            corner_rhs(
-                tau + 0.3 * hh,
-                yt,
-                g0,
-                slope,
-                coefs,
-                ratio,
-                scale,
-                inertance,
-                mass_inv,
-                G,
-                P,
-                arb,
-                n_body,
-                k3,
-                scr,
-                qdd,
-                work,
-            )
-            for i in range(n2):
-                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-            corner_rhs(
-                tau + 0.8 * hh,
-                yt,
-                g0,
-                slope,
-                coefs,
-                ratio,
-                scale,
-                inertance,
-                mass_inv,
-                G,
-                P,
-                arb,
-                n_body,
-                k4,
-                scr,
-                qdd,
-                work,
-            )
-            for i in range(n2):
-                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-            corner_rhs(
-                tau + hh * (8 / 9),
-                yt,
-                g0,
-                slope,
-                coefs,
-                ratio,
-                scale,
-                inertance,
-                mass_inv,
-                G,
-                P,
-                arb,
-                n_body,
-                k5,
-                scr,
-                qdd,
-                work,
-            )
-            for i in range(n2):
-                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-            corner_rhs(
-                tau + hh, yt, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k6, scr, qdd, work
-            )
-            for i in range(n_int):
-                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-            corner_rhs(
-                tau + hh, yn, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k7, scr, qdd, work
-            )
+            for st in range(1, 7):  # stages 2 … 6 (the coordinates and rates only), then the 5th-order end
+                if st < 6:
+                    target = yt
+                    m = n2
+                else:
+                    target = yn
+                    m = n_int
+                for i in range(m):
+                    acc_k = 0.0
+                    for j in range(st):
+                        w = _STAGE_A[st, j]
+                        if w != 0.0:  # the end point's weight of stage 2 is 0 (its ledger rates are not formed)
+                            acc_k += w * buf_y[j, i]
+                    target[i] = y[i] + hh * acc_k
+                corner_rhs(
+                    tau + _STAGE_C[st] * hh,
+                    target,
+                    g0,
+                    slope,
+                    coefs,
+                    ratio,
+                    scale,
+                    inertance,
+                    mass_inv,
+                    G,
+                    P,
+                    arb,
+                    n_body,
+                    buf_y[st],
+                    scr,
+                    qdd,
+                    work,
+                    flags,
+                    st > 1,  # the second stage's ledger rates have weight 0
+                )
             evals += 6
             acc_sq = 0.0
             for i in range(n_int):
@@ -425,7 +506,9 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     for i in range(nc):
         g0[i] = g[N - 2, i]
         slope[i] = (g[N - 1, i] - g0[i]) / hs
-    corner_rhs(hs, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work)
+    corner_rhs(
+        hs, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work, flags, True
+    )
     for i in range(ny):
         Y[N - 1, i] = y[i]
     for j in range(n):
