@@ -7,8 +7,11 @@ Three problems, each against what a user would otherwise run:
    independent numpy right-hand side of the same car (the oracle of tests/test_corners_nonlinear.py), interval by
    interval on the same piecewise-linear roads, timed over the first 0.5 s and scaled to 10 s. Target: >= 300x
    real time.
-2. The quarter car as the one-corner vehicle (li2019_car with friction and stops, 10 s class C) against the quarter
-   car's own compiled integrator (``simulate_nonlinear_samples``). Target: no more than 10 % slower.
+2. The quarter car (li2019_car with friction and stops, 10 s class C) through ``simulate_nonlinear_samples``, which
+   since issue 21 runs on the corners' integrator as the one-corner vehicle, against the rectifier's kernel in its
+   always-engaged limit (``J_M = 0``): the twin of the deleted quarter-car integrator ``integrate_foh`` (the same
+   controller, the same steps, the same operations plus the clutch's checks). Target: no more than 10 % slower.
+   (Measured against main's integrate_foh before it was deleted: kernel 5.0 ms against 5.7 ms.)
 3. generic_sedan_chain with the averaged chain at every corner (constant:1000), 10 s class C at 20 m/s, against
    four quarter-car averaged-chain runs (``simulate_harvester``, one per corner, each on its own road: what a user
    without the coupled model would run). Target: >= 200x real time.
@@ -76,21 +79,25 @@ def _one_corner(quick: bool) -> Row:
     from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
     from regensus.roads import ISO8608Road
 
-    car = QuarterCar.from_preset("li2019_car", F_c=20.0, stroke_max=0.03, k_stop=1e6)
+    kw = dict(F_c=20.0, stroke_max=0.03, k_stop=1e6)
+    car = QuarterCar.from_preset("li2019_car", **kw)
+    twin = QuarterCar.from_preset("li2019_car", J_M=0.0, transmission="rectifier", **kw)
     road = ISO8608Road("C", 20.0, seed=1)
     t = np.arange(int(DURATION_S * FS) + 1) / FS
     g = road.sample(t)
-    reps = 3 if quick else 9
-    mine = measure(lambda: simulate_vehicle_nonlinear(car, road, DURATION_S, FS), repeats=reps)
-    base = measure(lambda: simulate_nonlinear_samples(car, t, g), repeats=reps)
+    reps = 5 if quick else 15
+    mine = measure(lambda: simulate_nonlinear_samples(car, t, g), repeats=reps)
+    base = measure(lambda: simulate_nonlinear_samples(twin, t, g), repeats=reps)
+    vehicle = measure(lambda: simulate_vehicle_nonlinear(car, road, DURATION_S, FS), repeats=reps)
     ratio = mine.best_s / base.best_s
-    err = rel_diff(mine.result.stroke[:, 0], base.result["suspension_stroke"])
+    err = rel_diff(vehicle.result.stroke[:, 0], mine.result["suspension_stroke"])
     return Row(
-        "quarter car as the one-corner vehicle",
+        "quarter car, friction and stops, 10 s (the one integrator)",
         mine.best_s,
         base.best_s,
-        f"{ratio:.2f}x the quarter car's integrator; stroke agreement {err:.1g}",
-        "<= 1.10x the quarter car",
+        f"{ratio:.2f}x the former integrator's twin (rectifier kernel, J_M = 0; {mine.result.steps} steps against "
+        f"{base.result.steps}); as the one-corner vehicle {vehicle.best_s * 1e3:.1f} ms, stroke agreement {err:.1g}",
+        "<= 1.10x the former quarter-car integrator",
         ratio <= 1.10,
     )
 

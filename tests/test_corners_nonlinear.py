@@ -1,6 +1,8 @@
 """The nonlinear engine of the body on corners (theory §9.7): oracles.
 
-a. the one-corner vehicle (a QuarterCar) against the quarter car's own engine (simulate_nonlinear/integrate_foh);
+a. the one-corner vehicle (a QuarterCar) through simulate_vehicle_nonlinear against simulate_nonlinear (both on the
+   one integrator since issue 21: these check the two front ends' state, ledger and force mappings; the engine's
+   own oracles are tests/test_one_integrator.py: main's former integrate_foh recorded, and solve_ivp DOP853);
 b. a full car of dynamic index 1 without anti-roll bars on identical tracks splits into quarter cars (also through a
    motion ratio r != 1, against the quarter car with the wheel-side equivalent elements);
 c. a full car with friction, bilinear dampers, anti-roll bars and r != 1 on two different tracks against scipy's

@@ -25,19 +25,27 @@ def _samples(duration, fs=1000.0):
     return t, ROAD.sample(t)
 
 
-def test_always_engaged_limit_is_the_inerter_model_bit_for_bit():
-    # oracle: the inerter model (integrate_foh). With no generator inertia (J_M = 0: only the screw's J_S on the
-    # stroke) the clutch force c_e|ṡ| is never negative, the generator never disengages, and the rectifier's
-    # kernel takes the direct kernel's steps with the same operations: equal bit for bit (tolerance 0)
+def test_always_engaged_limit_is_the_inerter_model():
+    # oracle: the inerter model (the direct transmission, run by the corners' integrator as the one-corner
+    # vehicle, theory §9.7). With no generator inertia (J_M = 0: only the screw's J_S on the stroke) the clutch
+    # force c_e|ṡ| is never negative, the generator never disengages, and the rectifier's kernel takes the same
+    # steps (counts equal); the two differ only in the rounding of the accelerations (closed form against M⁻¹
+    # products): states and outputs to 1e-12 of each column's peak (measured 6.5e-14, 7.1e-14), motor energy to
+    # 1e-12 relative (measured 2e-15)
     kw = dict(J_M=0.0, F_c=20.0, stroke_max=0.015)
     t, g = _samples(5.0)
     direct = simulate_nonlinear_samples(QuarterCar.from_preset("li2019_car", **kw), t, g)
     rect = simulate_nonlinear_samples(QuarterCar.from_preset("li2019_car", transmission="rectifier", **kw), t, g)
     assert rect.clutch_switches == 0 and rect.engaged_fraction == 1.0
-    assert direct.stop_contacts > 0  # the stop events are exercised on both paths
-    np.testing.assert_array_equal(rect.states, direct.states)
-    np.testing.assert_array_equal(rect.outputs, direct.outputs)
-    assert rect.energy.dissipated_motor_j == direct.energy.dissipated_motor_j
+    assert direct.stop_contacts == rect.stop_contacts > 0  # the stop events are exercised on both paths
+    assert direct.steps == rect.steps and direct.rejected_steps == rect.rejected_steps
+
+    def peak_error(a, b):
+        return float(np.max(np.max(np.abs(a - b), axis=0) / np.max(np.abs(b), axis=0)))
+
+    assert peak_error(rect.states, direct.states) < 1e-12
+    assert peak_error(rect.outputs, direct.outputs) < 1e-12
+    assert rect.energy.dissipated_motor_j == pytest.approx(direct.energy.dissipated_motor_j, rel=1e-12)
     assert rect.energy.dissipated_motor_coasting_j == 0.0 and rect.energy.engagement_loss_j == 0.0
 
 

@@ -30,8 +30,8 @@ def _samples(duration, fs=1000.0):
 
 @pytest.mark.parametrize("transmission", ["direct", "rectifier"])
 def test_lossless_screw_is_the_present_run_bit_for_bit(transmission):
-    # oracle: the present model. η = 1 (given explicitly) is the default: the same kernel (integrate_foh or
-    # integrate_rectifier, no screw mode), equal states, outputs and ledger bit for bit (tolerance 0), and the
+    # oracle: the present model. η = 1 (given explicitly) is the default: the same kernel (the corners'
+    # integrate_corners or integrate_rectifier, no screw mode), equal states, outputs and ledger bit for bit (tolerance 0), and the
     # ledger's JSON keys unchanged
     kw = dict(F_c=20.0, stroke_max=0.015, transmission=transmission)
     t, g = _samples(2.0)
@@ -49,7 +49,7 @@ def test_lossless_screw_is_the_present_run_bit_for_bit(transmission):
 
 
 def test_nearly_lossless_screw_kernel_approaches_the_direct_kernel():
-    # oracle: the direct kernel (integrate_foh). η_fwd = η_back = 1 − 1e-9 runs the screw's kernel (its own
+    # oracle: the direct kernel (corners_kernel.integrate_corners). η_fwd = η_back = 1 − 1e-9 runs the screw's kernel (its own
     # direction mode and events) on a model 1e-9 from the lossless one: the states agree within 1e-7 of the peak
     # (both at rtol 1e-10; measured 2.1e-8 on the wheel velocity: 1e-7). The screw's loss is 1e-9 (E₊ + E₋) with
     # E₊ − E₋ the EM dissipation: at least 1e-9 of it (measured 1.014e-9)

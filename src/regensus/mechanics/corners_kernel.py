@@ -1,7 +1,10 @@
 """The compiled engine of a body on corners with real dampers and laws at every corner (numba, cached; theory §9.7).
 
-One Dormand–Prince 5(4) integrator, the step controller of :func:`~regensus.mechanics.nonlinear_kernel.integrate_foh`
-operation for operation, over the state ``y = [q (n), q̇ (n), per corner the ledger's running integrals]``
+The one event-aware integrator of the mechanics: every nonlinear run with the direct transmission, the quarter car
+(:func:`~regensus.mechanics.nonlinear.simulate_nonlinear_samples`, the one-corner vehicle) and the half and full car
+(:func:`~regensus.mechanics.vehicle_nonlinear.simulate_vehicle_nonlinear`). A Dormand–Prince 5(4) with a PI step
+controller (the rectifier's and the lossy screw's kernels in :mod:`~regensus.mechanics.nonlinear_kernel` share it),
+over the state ``y = [q (n), q̇ (n), per corner the ledger's running integrals]``
 (:data:`N_LEDGER` slots per corner, ``L_*``): the road under every corner piecewise linear between its samples
 (``g`` (N, n_c)), steps that end on every sample, and the stop contacts of every corner located by the cubic
 Hermite of the damper stroke and bisection (the earliest crossing among the corners; the step is retaken to end
@@ -11,9 +14,14 @@ force law) at the damper, ``r s`` and ``r ṡ`` (``r`` the corner's motion ratio
 velocities ``r ż_b``, ``r ż_u`` of the body point above the corner and of the wheel; the accelerations are
 :func:`~regensus.mechanics.corners.generalised_accelerations`.
 
-The one-corner vehicle (a quarter car) takes the quarter car's steps: the same tolerances per slot, the same RMS
-divisor (``2 n + 5 n_c`` = :data:`~regensus.mechanics.nonlinear_kernel.ERR_DIM`), the body-work slot left out of
-the error norm on one corner (where it is the body's kinetic energy).
+On one corner the RMS divisor is ``2 n + 5 n_c`` = :data:`~regensus.mechanics.nonlinear_kernel.ERR_DIM` and the
+body-work slot is left out of the error norm (it is the body's kinetic energy there), so that the rectifier's and
+the screw's kernels take the same steps in their lossless limits.
+
+Speed (theory §9.7): the six stages are one loop over the tableau, so the right-hand side is inlined once; one
+corner (``n = 2``) runs on scalars (no scratch round trips); the mass matrix's diagonal (no inerter) and the
+anti-roll bars' absence are detected once per run; the second stage's ledger rates (weight 0) are not formed.
+No fast-math: the results are the same on every CPU.
 """
 
 from __future__ import annotations
@@ -599,3 +607,53 @@ def corner_signals(model, Y, acc, g, hs, out, peaks):
             peaks[PK_V_MIN, i] = min(peaks[PK_V_MIN, i], r * acc_v)
             peaks[PK_V_MAX, i] = max(peaks[PK_V_MAX, i], r * acc_v)
     return finite
+
+
+def kernel_model(layout, coefs: np.ndarray) -> tuple:
+    """The ``model`` tuple of :func:`integrate_corners` and :func:`corner_signals` of a
+    :class:`~regensus.mechanics.corners.CornerLayout` and its corners' packed coefficients ``coefs`` (n_c, n_coef)."""
+    return (
+        np.ascontiguousarray(coefs, dtype=float),
+        np.ascontiguousarray(layout.ratio, dtype=float),
+        np.ascontiguousarray(layout.scale, dtype=float),
+        np.ascontiguousarray(layout.wheel_inertance(), dtype=float),
+        np.ascontiguousarray(layout.mass_inv, dtype=float),
+        np.ascontiguousarray(layout.stroke_map, dtype=float),
+        np.ascontiguousarray(layout.body_point_map, dtype=float),
+        np.ascontiguousarray(layout.anti_roll, dtype=float),
+        layout.n_body,
+    )
+
+
+def integrated_slots(n: int, n_c: int, extended: bool) -> int:
+    """The slots :func:`integrate_corners` integrates: all on 2 and 4 corners; on one corner the quarter car's (its
+    states, four ledger rows and the road work, the stops' damping only with a map or stop damping, ``extended``):
+    there the body work is the body's kinetic energy, formed after the run, and the steps are the quarter car's."""
+    if n_c == 1:
+        return 2 * n + L_STOP + (1 if extended else 0)
+    return 2 * n + N_LEDGER * n_c
+
+
+def run(model: tuple, g: np.ndarray, hs: float, y0: np.ndarray, rtol: float, atol: np.ndarray, n_int: int, max_steps):
+    """:func:`integrate_corners` with its outputs and scratch allocated: ``(status, Y, acc, stats)``."""
+    N, nc = g.shape
+    n = model[4].shape[0]
+    ny = y0.size
+    Y = np.empty((N, ny))
+    acc = np.empty((N, n + nc))
+    stats = np.zeros(4, dtype=np.int64)
+    status = integrate_corners(
+        model,
+        np.ascontiguousarray(g, dtype=float),
+        hs,
+        np.ascontiguousarray(y0, dtype=float),
+        rtol,
+        np.ascontiguousarray(atol, dtype=float),
+        n_int,
+        max_steps,
+        Y,
+        acc,
+        stats,
+        *buffers(n, nc, ny),
+    )
+    return status, Y, acc, stats

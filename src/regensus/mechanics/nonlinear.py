@@ -648,9 +648,8 @@ def simulate_nonlinear_samples(
         elif screw:
             stats = np.zeros(5, dtype=np.int64)
             status = nk.integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
-        else:
-            stats = np.zeros(4, dtype=np.int64)
-            status = nk.integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
+        else:  # the one-corner vehicle through the corners' integrator (theory §9.7, §10.2)
+            status, Yk, acc, stats = _one_corner(model, coef, g, hs, y0, rtol, atol, max_steps)
     if status == nk.TOO_MANY_STEPS:
         if law is not None and law.c_min < 0.0:  # the law switches into negative damping: it chatters, no element
             fix = f"the law switches into negative damping (c_min = {law.c_min:g} N·s/m) and chatters: raise --c-min towards 0"
@@ -776,6 +775,31 @@ def simulate_nonlinear_samples(
         screw_factor_signal=screw_signal,
         screw_switches=int(stats[4]) if screw else 0,
     )
+
+
+def _one_corner(model: QuarterCar, coef: np.ndarray, g: np.ndarray, hs: float, y0, rtol, atol, max_steps):
+    """The direct transmission's run on :func:`regensus.mechanics.corners_kernel.integrate_corners` (the quarter
+    car is the one-corner vehicle): its state ``[x_s, x_u, v_s, v_u, ledger…]`` and tolerances in the corners'
+    order, back in the quarter car's (``Y_*`` slots, the body-work slot dropped). Returns ``(status, Y, acc,
+    stats)``, ``acc`` (N, 3) body and wheel accelerations and the EM damping."""
+    from regensus.mechanics import corners_kernel as ck
+    from regensus.mechanics import nonlinear_kernel as nk
+    from regensus.mechanics.corners import corner_layout
+
+    order = [nk.Y_XS, nk.Y_XU, nk.Y_VS, nk.Y_VU]  # the corners' [q, q̇] from the quarter car's slots
+    ny = 4 + ck.N_LEDGER
+    yc = np.zeros(ny)
+    yc[:4] = y0[order]
+    tol = np.empty(ny)
+    tol[:4] = atol[order]
+    tol[4:] = atol[nk.Y_PASSIVE]  # the energy scale
+    n_int = ck.integrated_slots(2, 1, bool(nk.extended(coef)))
+    model_c = ck.kernel_model(corner_layout(model), coef[None, :])
+    status, Yc, acc, stats = ck.run(model_c, g[:, None], hs, yc, rtol, tol, n_int, max_steps)
+    Yk = np.empty((g.size, nk.N_Y))
+    Yk[:, order] = Yc[:, :4]
+    Yk[:, nk.Y_PASSIVE :] = Yc[:, 4 : 4 + nk.N_Y - 4]  # the ledger's slots in the same order (L_PASSIVE … L_STOP)
+    return status, Yk, acc, stats
 
 
 def simulate_nonlinear(

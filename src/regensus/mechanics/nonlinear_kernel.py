@@ -1,8 +1,10 @@
 """Compiled kernels of the nonlinear quarter car (numba, cached on disk; theory §10.1–§10.2).
 
 :func:`element_forces` is the one definition of the damper's nonlinear force law; :func:`damper_forces`
-evaluates it over arrays and :func:`integrate_foh` integrates the quarter car with it: an embedded
-Dormand–Prince 5(4) Runge–Kutta with a PI step controller, steps that end on every road sample (the
+evaluates it over arrays. The direct transmission (the quarter car as the one-corner vehicle, any law) is
+integrated by :func:`regensus.mechanics.corners_kernel.integrate_corners`; this module keeps the two transmissions
+with an extra mode state, :func:`integrate_rectifier` and :func:`integrate_screw`, with the same controller: an
+embedded Dormand–Prince 5(4) Runge–Kutta with a PI step controller, steps that end on every road sample (the
 road is piecewise linear between samples), and the stop contact ``|s| = stroke_max`` located by a
 cubic Hermite interpolant of the stroke and bisection, the step then retaken to end there (no step
 straddles the kink of the stop force). The energy ledger's integrals are quadrature states of the same
@@ -38,7 +40,7 @@ B_GEN = 21
 C_STOP, MAP_N = 22, 23
 # the ball screw's efficiencies by the direction of the power (theory §10.1): while the stroke drives the
 # generator side (its inertance B and the EM damping C_E) the stroke supplies F_g/η_fwd, while the generator
-# side drives the stroke it receives F_g·η_back (both 1: lossless, integrate_foh; below 1: integrate_screw)
+# side drives the stroke it receives F_g·η_back (both 1: lossless, corners_kernel.integrate_corners; below 1: integrate_screw)
 ETA_FWD, ETA_BACK = 24, 25
 N_COEF = 26
 # law codes (slot LAW); the names are those of regensus.mechanics.control_laws.LAWS
@@ -65,7 +67,7 @@ N_Y_RECT = 13
 # the lossy screw's extra slot (integrate_screw): the screw's dissipation [J]
 Y_SCREW = 10
 N_Y_SCREW = 11
-# status of integrate_foh
+# status of the integrators (integrate_rectifier, integrate_screw, corners_kernel.integrate_corners)
 OK, TOO_MANY_STEPS, NOT_FINITE = 0, 1, 2
 
 # Dormand–Prince 5(4) (Dormand & Prince 1980): nodes, stages, 5th-order weights, error weights (5th − 4th)
@@ -213,60 +215,6 @@ def damper_forces(s, v, coef, out):
         out[i, 3] = st
 
 
-@numba.njit(cache=True)
-def _rhs(tau, y, g0, slope, coef, dy, ext):
-    """``ẏ`` at ``tau`` [s] into the interval whose road is ``g0 + slope·tau``; returns (a_s, a_u, c_e).
-
-    With a law (``coef[LAW] != LAW_NONE``) the EM damping is the law's at the state; the ``add`` law's body
-    acceleration is the one with the EM force at ``c_min`` (no algebraic loop: the law's own force is not in
-    the acceleration it reads).
-    """
-    s = y[Y_XU] - y[Y_XS]
-    v = y[Y_VU] - y[Y_VS]
-    ms, mu, b = coef[M_S], coef[M_U], coef[B]
-    det = ms * mu + b * (ms + mu)
-    tire_rate = slope - y[Y_VU]
-    tire = coef[K_T] * (g0 + slope * tau - y[Y_XU]) + coef[C_T] * tire_rate
-    code = int(coef[LAW])
-    if code == LAW_NONE:
-        c_e = coef[C_E]
-        if ext:
-            p, m, f, st, sd = element_forces_x(s, v, c_e, coef)
-        else:
-            p, m, f, st = element_forces_c(s, v, c_e, coef)
-            sd = 0.0
-    else:
-        if ext:
-            p, m, f, st, sd = element_forces_x(s, v, coef[LAW_C_MIN], coef)
-        else:
-            p, m, f, st = element_forces_c(s, v, coef[LAW_C_MIN], coef)
-            sd = 0.0
-        a_s = 0.0
-        if code == LAW_ADD:
-            r_s = coef[K_S] * s + st + p + m + f
-            a_s = ((mu + b) * r_s + b * (tire - r_s)) / det
-        c_e = law_damping(code, coef[LAW_G1], coef[LAW_G2], coef[LAW_C_MIN], coef[LAW_C_MAX], y[Y_VS], y[Y_VU], a_s)
-        m = c_e * v
-    damper = p + m + f
-    spring = coef[K_S] * s + st
-    r_s = spring + damper
-    r_u = tire - spring - damper
-    a_s = ((mu + b) * r_s + b * r_u) / det
-    a_u = (b * r_s + (ms + b) * r_u) / det
-    dy[Y_XS] = y[Y_VS]
-    dy[Y_VS] = a_s
-    dy[Y_XU] = y[Y_VU]
-    dy[Y_VU] = a_u
-    dy[Y_PASSIVE] = p * v
-    dy[Y_MOTOR] = m * v
-    dy[Y_FRICTION] = f * v
-    dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
-    dy[Y_ROAD] = tire * slope
-    if ext:
-        dy[Y_STOP] = sd * v
-    return a_s, a_u, c_e
-
-
 @numba.njit(cache=True, inline="always")  # inlined into the corners' integrator
 def hermite_crossing(s0, s1, d0, d1, target):
     """:func:`_crossing` (the stop-contact location shared by the integrators)."""
@@ -293,144 +241,12 @@ def _crossing(s0, s1, d0, d1, target):
 
 
 @numba.njit(cache=True)
-def integrate_foh(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
-    """Integrate the nonlinear quarter car over the samples of a piecewise-linear road.
-
-    ``g`` (N,) road [m] at the samples, spaced ``hs`` [s]; ``y0`` (10,) initial state; error control
-    ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm). Writes ``Y`` (N, 10) states and ledger integrals at the
-    samples, ``acc`` (N, 3) body and wheel accelerations and the EM damping [N·s/m] there (with the slope of
-    the segment that starts at the sample; the last repeats), ``stats`` = [accepted, rejected, stop events, rhs evaluations].
-    Returns :data:`OK`, :data:`TOO_MANY_STEPS` or :data:`NOT_FINITE`.
-    """
-    n = g.size
-    y = y0.copy()
-    k1 = np.empty(N_Y)
-    k2 = np.empty(N_Y)
-    k3 = np.empty(N_Y)
-    k4 = np.empty(N_Y)
-    k5 = np.empty(N_Y)
-    k6 = np.empty(N_Y)
-    k7 = np.empty(N_Y)
-    yt = np.empty(N_Y)
-    yn = np.empty(N_Y)
-    s_max = coef[S_MAX]
-    stops = math.isfinite(s_max)
-    ext = extended(coef)
-    ny = N_Y if ext else ERR_DIM  # the slots integrated: Y_STOP only with the map or stop damping
-    h_prop = hs
-    h_resume = hs
-    err_old = 1e-4
-    accepted = 0
-    rejected = 0
-    events = 0
-    evals = 0
-    for k in range(n - 1):
-        g0 = g[k]
-        slope = (g[k + 1] - g0) / hs
-        a_s, a_u, c_e = _rhs(0.0, y, g0, slope, coef, k1, ext)
-        evals += 1
-        for i in range(N_Y):
-            Y[k, i] = y[i]
-        acc[k, 0] = a_s
-        acc[k, 1] = a_u
-        acc[k, 2] = c_e
-        tau = 0.0
-        event_step = False
-        while tau < hs:
-            rest = hs - tau
-            hh = h_prop if h_prop < rest else rest
-            truncated = hh < h_prop
-            if hh >= rest * (1.0 - 1e-12):
-                hh = rest
-            for i in range(ny):
-                yt[i] = y[i] + hh * _A21 * k1[i]
-            _rhs(tau + hh / 5, yt, g0, slope, coef, k2, ext)
-            for i in range(ny):
-                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-            _rhs(tau + 0.3 * hh, yt, g0, slope, coef, k3, ext)
-            for i in range(ny):
-                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-            _rhs(tau + 0.8 * hh, yt, g0, slope, coef, k4, ext)
-            for i in range(ny):
-                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-            _rhs(tau + hh * (8 / 9), yt, g0, slope, coef, k5, ext)
-            for i in range(ny):
-                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-            _rhs(tau + hh, yt, g0, slope, coef, k6, ext)
-            for i in range(ny):
-                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-            _rhs(tau + hh, yn, g0, slope, coef, k7, ext)
-            evals += 6
-            acc_sq = 0.0
-            for i in range(ny):
-                e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
-                sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
-                acc_sq += (e / sc) ** 2
-            err = math.sqrt(acc_sq / ERR_DIM)
-            if not math.isfinite(err):
-                if hh < 1e-14 * hs:
-                    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
-                    return NOT_FINITE
-                h_prop = 0.1 * hh
-                rejected += 1
-                continue
-            if err <= 1.0:
-                if stops and not event_step:
-                    s0 = y[Y_XU] - y[Y_XS]
-                    s1 = yn[Y_XU] - yn[Y_XS]
-                    in0 = abs(s0) > s_max
-                    in1 = abs(s1) > s_max
-                    if in0 != in1:
-                        target = math.copysign(s_max, s0 if in0 else s1)
-                        d0 = hh * (y[Y_VU] - y[Y_VS])
-                        d1 = hh * (yn[Y_VU] - yn[Y_VS])
-                        th = _crossing(s0, s1, d0, d1, target)
-                        if th * hh > 1e-9 * hs and th < 1.0 - 1e-9:
-                            # retake the step to end just past the contact (the kink stays at its end)
-                            h_resume = h_prop
-                            h_prop = th * hh * (1.0 + 1e-9)
-                            event_step = True
-                            events += 1
-                            continue
-                accepted += 1
-                tau += hh
-                for i in range(ny):
-                    y[i] = yn[i]
-                    k1[i] = k7[i]
-                fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
-                fac = min(10.0, max(0.2, fac))
-                err_old = max(err, 1e-4)
-                if event_step:
-                    h_prop = h_resume
-                elif not (truncated and fac >= 1.0):
-                    h_prop = min(hh * fac, hs)
-                event_step = False
-            else:
-                rejected += 1
-                fac = max(0.2, 0.9 * err**-0.2)
-                h_prop = hh * fac
-                event_step = False
-            if accepted + rejected > max_steps:
-                stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
-                return TOO_MANY_STEPS
-    slope = (g[n - 1] - g[n - 2]) / hs
-    a_s, a_u, c_e = _rhs(hs, y, g[n - 2], slope, coef, k1, ext)
-    for i in range(N_Y):
-        Y[n - 1, i] = y[i]
-    acc[n - 1, 0] = a_s
-    acc[n - 1, 1] = a_u
-    acc[n - 1, 2] = c_e
-    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
-    return OK
-
-
-@numba.njit(cache=True)
 def _rhs_rect(tau, y, g0, slope, coef, dy, engaged, ext):
     """``ẏ`` of the quarter car with the motion rectifier (theory §10.4) in clutch mode ``engaged``; returns
     (a_s, a_u, T) with ``T`` the clutch's transmitted force [N] (stroke terms, >= 0 while it drives the
     generator; 0 while coasting).
 
-    Engaged: the operations of :func:`_rhs` without a law (the whole inertance ``B``, the EM force
+    Engaged: the direct transmission's equations without a law (the whole inertance ``B``, the EM force
     ``c_e ṡ``). Coasting: the stroke keeps ``B − B_GEN`` and no EM force; the generator's speed is advanced in
     closed form by the integrator (``ẏ`` of ``Y_W``, ``Y_COAST``, ``Y_ENGAGE`` is 0 here).
     """
@@ -531,7 +347,8 @@ def _engage(y, coef):
 
 @numba.njit(cache=True)
 def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_out, stats):
-    """:func:`integrate_foh` for the quarter car with the mechanical motion rectifier (theory §10.4).
+    """The quarter car with the mechanical motion rectifier (theory §10.4), with the step controller of
+    :func:`regensus.mechanics.corners_kernel.integrate_corners`.
 
     The clutch mode is a discrete state: engaged (the generator turns with the stroke, ``w = |ṡ|``) or coasting
     (``w`` decays in closed form, ``w e^{−c_e t / b_g}``, its EM dissipation ``½ b_g Δ(w²)``). Disengagement
@@ -541,7 +358,8 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
     generator's initial speed (the run starts engaged when ``|ṡ| >= w``); ``Y`` (N, 13); ``acc`` (N, 3) body and
     wheel accelerations and ``w`` [m/s]; ``engaged_out`` (N,) 1.0/0.0; ``stats`` = [accepted, rejected, stop
     events, rhs evaluations, clutch switches]. With ``B_GEN = 0`` the generator never disengages and the run is
-    :func:`integrate_foh`'s step for step. The error norm is over the 10 integrated slots (RMS over :data:`ERR_DIM`).
+    the direct transmission's step for step (to rounding). The error norm is over the 10 integrated slots (RMS
+    over :data:`ERR_DIM`).
     """
     n = g.size
     y = y0.copy()
@@ -778,7 +596,8 @@ def _screw_crossing(fwd, v0, v1, d0, d1, hh, b, c_e):
 
 @numba.njit(cache=True)
 def integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
-    """:func:`integrate_foh` for the quarter car with a lossy ball screw (theory §10.1).
+    """The quarter car with a lossy ball screw (theory §10.1), with the step controller of
+    :func:`regensus.mechanics.corners_kernel.integrate_corners`.
 
     The direction of the power through the screw is a discrete mode (forward: the stroke drives the generator
     side, ``q = (b s̈ + c_e ṡ) ṡ > 0``; back: the flywheel drives the stroke), held over a step. Its switches

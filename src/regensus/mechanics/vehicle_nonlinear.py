@@ -688,7 +688,7 @@ def simulate_vehicle_nonlinear(
     )
     t, g, ct, description = _roads(system, layout, road, duration_s, sample_rate_hz, tracks, tire_damping_frequency)
     N, nc = g.shape
-    n, nb = layout.n_dofs, layout.n_body
+    n = layout.n_dofs
     require_memory(
         float(N) * (8 * (2 * n + ck.N_LEDGER * nc + 2 * n) + BYTES_PER_SAMPLE_CORNER * nc),
         "the nonlinear vehicle simulation",
@@ -709,35 +709,12 @@ def simulate_vehicle_nonlinear(
     coefs = pack(layout, ct, laws)
     atol = _tolerances(layout, g, hs, x_init, ct, rtol)
     ny = 2 * n + ck.N_LEDGER * nc
-    # the slots integrated: all; on one corner the quarter car's (its states, four ledger rows and road work, the
-    # stops' damping only with a map or stop damping): there the body work is the body's kinetic energy, formed
-    # after the run, and the steps are the quarter car's
-    n_int = ny
-    if nc == 1:
-        n_int = 2 * n + ck.L_STOP + (1 if nk.extended(coefs[0]) else 0)
+    n_int = ck.integrated_slots(n, nc, bool(nk.extended(coefs[0])))
     y0 = np.zeros(ny)
     y0[: 2 * n] = x_init
-    P = np.ascontiguousarray(layout.body_point_map)
-    G = np.ascontiguousarray(layout.stroke_map)
-    b_wheel = layout.wheel_inertance()
-    Yk = np.empty((N, ny))
-    acc = np.empty((N, n + nc))
-    stats = np.zeros(4, dtype=np.int64)
+    model = ck.kernel_model(layout, coefs)
     with np.errstate(all="ignore"):
-        model = (
-            coefs,
-            np.ascontiguousarray(layout.ratio, dtype=float),
-            np.ascontiguousarray(layout.scale, dtype=float),
-            b_wheel,
-            np.ascontiguousarray(layout.mass_inv),
-            G,
-            P,
-            np.ascontiguousarray(layout.anti_roll, dtype=float),
-            nb,
-        )
-        status = ck.integrate_corners(
-            model, g, hs, y0, rtol, atol, n_int, max_steps, Yk, acc, stats, *ck.buffers(n, nc, ny)
-        )
+        status, Yk, acc, stats = ck.run(model, g, hs, y0, rtol, atol, n_int, max_steps)
     if status == nk.TOO_MANY_STEPS:
         neg = [x for x in laws if x is not None and x.c_min < 0.0]
         fix = (
