@@ -95,22 +95,21 @@ _law_damping = numba.njit(inline="always")(law_damping.py_func)
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def corner_rhs(
-    tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work, flags, ledger
-):
+def corner_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
     """``ẏ`` at ``tau`` [s] into the interval whose roads are ``g0 + slope·tau`` (n_c,) [m].
 
-    ``coefs`` (n_c, n_coef) each
+    ``model`` = ``(coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body)``: ``coefs`` (n_c, n_coef) each
     corner's quarter-car coefficients at the damper; ``ratio``, ``scale``, ``inertance`` (n_c,) the motion ratio,
     the corners lumped, the inerter at the wheel ``scale r² b``; ``mass_inv`` (n, n); ``G``, ``P`` (n_c, n) the
     stroke and body-point maps; ``arb`` (n_c, n_c) the anti-roll stiffness; ``n_body``. Writes ``qdd`` (n,) and
     ``scr`` (:data:`S_ROWS`, n_c): wheel strokes and rates, suspension and tire forces at the wheel, the EM
     damping at the damper [N·s/m] (row ``S_C``), the element forces at the damper, the body point's velocity;
     ``work`` (n,) scratch; ``flags`` = ``(diagonal, with_arb, body_work)``: ``M`` diagonal (no inerter), anti-roll
-    bars present, the body-work slot integrated; ``ledger``: whether the ledger's rates are wanted (the
-    second stage's are not: its weights are 0). A law's EM damping is its law's; an ``add`` law reads the acceleration of the body
-    point above its corner with every ``add`` corner's EM force at ``c_min`` (no algebraic loop).
+    bars present, the body-work slot integrated; ``ledger``: whether the ledger's rates are wanted (the second
+    stage's are not: its weights are 0). A law's EM damping is its law's; an ``add`` law reads the acceleration of
+    the body point above its corner with every ``add`` corner's EM force at ``c_min`` (no algebraic loop).
     """
+    coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     n = qdd.size
     nc = scr.shape[1]
     diagonal, with_arb, body_work = flags
@@ -163,27 +162,7 @@ def corner_rhs(
         qdd[0] = a0
         qdd[1] = a1
     else:
-        _corners_rhs(
-            tau,
-            y,
-            g0,
-            slope,
-            coefs,
-            ratio,
-            scale,
-            inertance,
-            mass_inv,
-            G,
-            P,
-            arb,
-            n_body,
-            dy,
-            scr,
-            qdd,
-            work,
-            flags,
-            ledger,
-        )
+        _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger)
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
@@ -208,11 +187,10 @@ def _suspension(coef, r, sc, s, v, c):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def _corners_rhs(
-    tau, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, dy, scr, qdd, work, flags, ledger
-):
+def _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
     """:func:`corner_rhs` on any number of corners (through the scratch rows and
     :func:`~regensus.mechanics.corners.accelerations_into`)."""
+    coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     n = qdd.size
     nc = scr.shape[1]
     diagonal, with_arb, body_work = flags
@@ -331,7 +309,8 @@ def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndar
 def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, stats, buf_y, buf_c, buf_n, scr):
     """Integrate the body on its corners over the samples of piecewise-linear roads (theory §9.7).
 
-    ``model`` = ``(coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body)`` (:func:`corner_rhs`); ``g`` (N, n_c)
+    ``model`` = ``(coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body)`` (:func:`corner_rhs`,
+    :func:`kernel_model`); ``g`` (N, n_c)
     roads [m] at the samples, spaced ``hs`` [s]; ``y0`` (2n + 7 n_c,) initial state; error control
     ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm, divisor ``2n + 5 n_c``) over the first ``n_int`` slots, the ones
     integrated (the others keep ``y0``'s values).
@@ -383,27 +362,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         for i in range(nc):
             g0[i] = g[k, i]
             slope[i] = (g[k + 1, i] - g0[i]) / hs
-        corner_rhs(
-            0.0,
-            y,
-            g0,
-            slope,
-            coefs,
-            ratio,
-            scale,
-            inertance,
-            mass_inv,
-            G,
-            P,
-            arb,
-            n_body,
-            k1,
-            scr,
-            qdd,
-            work,
-            flags,
-            True,
-        )
+        corner_rhs(0.0, y, g0, slope, model, flags, k1, scr, qdd, work, True)
         evals += 1
         for i in range(ny):
             Y[k, i] = y[i]
@@ -433,27 +392,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                         if w != 0.0:  # the end point's weight of stage 2 is 0 (its ledger rates are not formed)
                             acc_k += w * buf_y[j, i]
                     target[i] = y[i] + hh * acc_k
-                corner_rhs(
-                    tau + _STAGE_C[st] * hh,
-                    target,
-                    g0,
-                    slope,
-                    coefs,
-                    ratio,
-                    scale,
-                    inertance,
-                    mass_inv,
-                    G,
-                    P,
-                    arb,
-                    n_body,
-                    buf_y[st],
-                    scr,
-                    qdd,
-                    work,
-                    flags,
-                    st > 1,  # the second stage's ledger rates have weight 0
-                )
+                corner_rhs(tau + _STAGE_C[st] * hh, target, g0, slope, model, flags, buf_y[st], scr, qdd, work, st > 1)
             evals += 6
             acc_sq = 0.0
             for i in range(n_int):
@@ -514,9 +453,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     for i in range(nc):
         g0[i] = g[N - 2, i]
         slope[i] = (g[N - 1, i] - g0[i]) / hs
-    corner_rhs(
-        hs, y, g0, slope, coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body, k1, scr, qdd, work, flags, True
-    )
+    corner_rhs(hs, y, g0, slope, model, flags, k1, scr, qdd, work, True)
     for i in range(ny):
         Y[N - 1, i] = y[i]
     for j in range(n):
