@@ -7,7 +7,7 @@ Three problems, each against what a user would otherwise run:
    independent numpy right-hand side of the same car (the oracle of tests/test_corners_nonlinear.py), interval by
    interval on the same piecewise-linear roads, timed over the first 0.5 s and scaled to 10 s. Target: >= 300x
    real time.
-2. The quarter car (li2019_car with friction and stops, 10 s class C) through ``simulate_nonlinear_samples``, which
+2. The quarter car (li2019_car with friction and stops, J_M = 0, 10 s class C) through ``simulate_nonlinear_samples``, which
    since issue 21 runs on the corners' integrator as the one-corner vehicle, against the rectifier's kernel in its
    always-engaged limit (``J_M = 0``): the twin of the deleted quarter-car integrator ``integrate_foh`` (the same
    controller, the same steps, the same operations plus the clutch's checks). Target: no more than 10 % slower.
@@ -79,9 +79,9 @@ def _one_corner(quick: bool) -> Row:
     from regensus.mechanics.vehicle_nonlinear import simulate_vehicle_nonlinear
     from regensus.roads import ISO8608Road
 
-    kw = dict(F_c=20.0, stroke_max=0.03, k_stop=1e6)
+    kw = dict(F_c=20.0, stroke_max=0.03, k_stop=1e6, J_M=0.0)  # J_M = 0: the twin's clutch never disengages
     car = QuarterCar.from_preset("li2019_car", **kw)
-    twin = QuarterCar.from_preset("li2019_car", J_M=0.0, transmission="rectifier", **kw)
+    twin = QuarterCar.from_preset("li2019_car", transmission="rectifier", **kw)
     road = ISO8608Road("C", 20.0, seed=1)
     t = np.arange(int(DURATION_S * FS) + 1) / FS
     g = road.sample(t)

@@ -63,14 +63,13 @@ announce_compiles()
 _B1, _B3, _B4, _B5, _B6 = DP5_TABLEAU[15:20]
 _E1, _E3, _E4, _E5, _E6, _E7 = DP5_TABLEAU[20:]
 _crossing = hermite_crossing
-#: the stages' weights by row (stage 2 … 6, then the 5th-order weights of the end point, FSAL) and their nodes
-_STAGE_A = np.zeros((7, 6))
+#: the stages' weights by row (stage 2 … 6) and the nodes (stage 7: the 5th-order end point, FSAL)
+_STAGE_A = np.zeros((6, 6))
 _STAGE_A[1, :1] = (_A21,)
 _STAGE_A[2, :2] = (_A31, _A32)
 _STAGE_A[3, :3] = (_A41, _A42, _A43)
 _STAGE_A[4, :4] = (_A51, _A52, _A53, _A54)
 _STAGE_A[5, :5] = (_A61, _A62, _A63, _A64, _A65)
-_STAGE_A[6, :] = (_B1, 0.0, _B3, _B4, _B5, _B6)
 _STAGE_C = np.array([0.0, 0.2, 0.3, 0.8, 8 / 9, 1.0, 1.0])
 
 # per-corner ledger slots (after q, q̇): passive, EM, friction, tire damping, road work, stops' damping [J], and
@@ -381,17 +380,15 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
             for st in range(1, 7):  # stages 2 … 6 (the coordinates and rates only), then the 5th-order end
                 if st < 6:
                     target = yt
-                    m = n2
-                else:
+                    for i in range(n2):
+                        acc_k = 0.0
+                        for j in range(st):
+                            acc_k += _STAGE_A[st, j] * buf_y[j, i]
+                        yt[i] = y[i] + hh * acc_k
+                else:  # stage 2's weight is 0 (its ledger rates are not formed)
                     target = yn
-                    m = n_int
-                for i in range(m):
-                    acc_k = 0.0
-                    for j in range(st):
-                        w = _STAGE_A[st, j]
-                        if w != 0.0:  # the end point's weight of stage 2 is 0 (its ledger rates are not formed)
-                            acc_k += w * buf_y[j, i]
-                    target[i] = y[i] + hh * acc_k
+                    for i in range(n_int):
+                        yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
                 corner_rhs(tau + _STAGE_C[st] * hh, target, g0, slope, model, flags, buf_y[st], scr, qdd, work, st > 1)
             evals += 6
             acc_sq = 0.0
