@@ -172,7 +172,10 @@ def test_stop_damping_restitution_is_the_damped_contact_closed_form():
     v_end = r.states[-1, 3] - r.states[-1, 1]
     e = math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))
     assert -v_end / v0 == pytest.approx(e, rel=1e-7)
-    assert r.stop_contacts == 2
+    # one contact: its entry and exit are events (retaken steps); a retake that ends a hair short of the crossing is
+    # retaken once more, which rounding decides (the former quarter-car integrator gave 3 with v0 one ulp lower,
+    # this one gives 3 at v0 and 2 one ulp either side: measured), so 2 or 3
+    assert 2 <= r.stop_contacts <= 3
     assert r.energy.dissipated_stop_j == pytest.approx(0.5 * mu * v0**2 * (1 - e**2), rel=1e-7)
     assert r.energy.relative_residual < 1e-9
 

@@ -80,9 +80,10 @@ DEFAULT_RTOL = 1e-9
 DEFAULT_RTOL_LAW = 1e-10
 #: Accepted range of rtol [-]
 RTOL_RANGE = (1e-13, 1e-3)
-#: Bytes a nonlinear run holds per sample: time, road, slope (24), states and ledger (72), accelerations
-#: (16), outputs (40) and the road's synthesis temporaries (48)
-BYTES_PER_SAMPLE_NONLINEAR = 200
+#: Bytes a nonlinear run holds per sample: time, road, slope (24), the one-corner vehicle's states and ledger (88)
+#: with the quarter car's (80) while they are mapped, accelerations and EM damping (24), outputs (40) and the
+#: road's synthesis temporaries (48)
+BYTES_PER_SAMPLE_NONLINEAR = 304
 #: Stability bound of Dormand–Prince 5(4) along the negative real axis, |h λ| [-]
 DP5_STABILITY = 3.3
 #: Steps per sample the integrator may take before it gives up (and the run is refused)
