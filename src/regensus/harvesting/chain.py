@@ -823,15 +823,14 @@ def _self_check(
     periodic = period is not None and el.store == "battery"  # a supercapacitor keeps charging
     tau = math.nan
     t_change = 0.0
-    if event:  # its free decay starts at its end, at the damping the chain achieved over the run (the event's)
+    if event and event_end is not None:  # its decay starts at its end, at the damping achieved over the event
         t_change = max(float(event_end), 0.0)
     if car is not None:
         tau = guards.slowest_time_constant(car, car.params.c_s + max(c_ach, 0.0))
     if isinstance(control, PiecewiseDamping):
         t_change = max(t_change, guards.piecewise_last_change(control.times, duration))
     steady = guards.steady_state(
-        s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change,
-        event=event,
+        s["t_s"], s["p_gen"], s["p_out"], d_e, r.window_s, period, periodic, duration, tau, t_change, event=event
     )
     soc_note = soc_max_note(r, el)
     tol = guards.STEADY_TOLERANCE

@@ -779,8 +779,9 @@ def steady_state(
             f"{duration:.4g} s ({t_last_change:.4g} s is the event's end)",
             _round_up(1.05 * need) if math.isfinite(need) else math.nan,
             storage=storage,
-            fix="" if math.isfinite(need) else "the response to the event never decays (no damping): add "
-            "damping (c_s) or a control",
+            fix=""
+            if math.isfinite(need)
+            else "the response to the event never decays (no damping): add damping (c_s) or a control",
         )
     if periodic and period:
         n = max(int(round(span / period)), 1)
