@@ -64,138 +64,15 @@ def write_report(
     output_folder(out / "figures", "figures folder")
     figs = FigureList(out, progress or (lambda _msg: None), REPORT_FIGURES)
     sus = result.suspensions
-
-    # natural frequencies vs inertance (theory §1.3)
-    fig, ax = new_figure()
-    b0 = float(sus[0].model.params.inertance)
-    plot_inertance_sweep(sus[0].inertance_sweep, ax=ax[0, 0], mark_kg=b0)
-    fn0 = sus[0].modes.natural_frequencies_hz
-    figs.add(
-        fig,
-        "modes_vs_inertance",
-        f"Natural frequencies against inertance ({sus[0].model.label})",
-        "theory §1.3",
-        sus[0].inertance_sweep.to_dataframe(),
-        f"Undamped body and wheel-hop modes; the dotted line marks {sus[0].model.label}'s b = {b0:.3g} kg "
-        f"(body {fn0[0]:.3g} Hz, wheel hop {fn0[1]:.3g} Hz).",
-    )
-
-    # Bode plots (theory §1.4)
-    outs = ["body_acceleration", "tire_deflection", "suspension_stroke"]
-    fig, ax = new_figure(1, 3, figsize=(11, 3.4))
-    responses = [r.frequency_response for r in sus] + result.variants
-    plot_frequency_responses(responses, outputs=outs, axes=ax[0])
-    long = pd.concat([r.to_dataframe().assign(suspension=r.label) for r in responses])
-    figs.add(fig, "frequency_response", "Frequency responses from road displacement: BA, DTD, SWS", "theory §1.4", long)
-
-    # harmonic sweep (theory §4)
     sc = result.scenario
-    fig, ax = new_figure(1, 2, figsize=(10, 3.4))
-    labels = [r.model.label for r in sus]
-    plot_harmonic_sweep(
-        [r.harmonic for r in sus], labels, "body_acceleration_rms", "RMS body acceleration [m/s²]", ax=ax[0, 0]
-    )
-    plot_harmonic_sweep(
-        [r.harmonic for r in sus], labels, "power_absorbed_w", "mean absorbed power [W]", ax=ax[0, 1], logy=True
-    )
-    hl = pd.concat([r.harmonic.to_dataframe().assign(suspension=r.model.label) for r in sus])
-    figs.add(
-        fig,
-        "harmonic_sweep",
-        f"Sine road of {sc.harmonic.amplitude_m * 1e3:g} mm: comfort and absorbed power",
-        "theory §4",
-        hl,
-    )
 
-    # ISO 8608 PSDs (theory §2)
-    fig, ax = new_figure(1, 2, figsize=(10, 3.4))
-    f = np.geomspace(0.1, 100, 300)
-    psd = []
-    for k, u in enumerate((10.0, 30.0)):
-        curves = {c: iso8608_psd_temporal(f, c, u) for c in ISO_CLASSES}
-        plot_road_psd(f, {f"class {c}": v for c, v in curves.items()}, ax=ax[0, k])
-        ax[0, k].set_title(f"{u:g} m/s ({u * 3.6:g} km/h)")
-        psd += [
-            pd.DataFrame({"frequency_hz": f, "road_class": c, "speed_m_s": u, "psd_m2_hz": v})
-            for c, v in curves.items()
-        ]
-    figs.add(
-        fig,
-        "road_psd",
-        "ISO 8608 road displacement PSDs, classes A–H at 36 and 108 km/h",
-        "theory §2",
-        pd.concat(psd, ignore_index=True),
-    )
-
-    # time-domain run (theory §1.1 outputs) on the scenario's road: a window in the middle of the run
-    sims = [r.simulation for r in sus]
-    t_lo, t_hi = time_window(sims[0].time_s, TIME_WINDOW_S)
-    shown = ("road", "body_acceleration", "suspension_stroke", "damper_force", "power_damper")
-    fig, ax = new_figure(len(shown), 1, figsize=(9, 8.5), sharex=True)
-    plot_time_series(sims, outputs=shown, axes=ax[:, 0], t_range=(t_lo, t_hi), figure_legend=True)
-    sim_tab = pd.concat([_window_table(r.simulation, t_lo, t_hi).assign(suspension=r.model.label) for r in sus])
-    keys = ", ".join(f"{r.model.label} {line_key(j)}" for j, r in enumerate(sus))
-    t_run = float(sims[0].time_s[-1] - sims[0].time_s[0])
-    figs.add(
-        fig,
-        "simulation",
-        f"Time response on {sims[0].road}: road input, body acceleration, stroke, damper force, damper power",
-        "theory §1.1",
-        sim_tab,
-        f"Window {t_lo:g}–{t_hi:g} s of the {t_run:g} s run (its middle). {keys}. Damper power is "
-        "(c_s + c_e)(ẋ_u − ẋ_s)²: harvested by c_e for an EMD, heat in the oil for a passive damper.",
-    )
-
-    # output PSDs against the road PSD (Welch, whole run)
-    road_model = _road_model_psd(sc.simulation.road)
-    theory = {}
-    if road_model is not None:
-        for r in sus:
-            fr = r.frequency_response
-            G = road_model(fr.frequency_hz)
-            for name in ("body_acceleration", "suspension_stroke", "tire_load"):
-                if name in fr.outputs:
-                    theory[(r.model.label, name)] = (fr.frequency_hz, np.abs(fr[name]) ** 2 * G)
-    fig, ax = new_figure(2, 2, figsize=(10, 6.4))
-    f_road = np.geomspace(0.2, 50.0, 200)
-    plot_output_psds(
-        sims,
-        outputs=("body_acceleration", "suspension_stroke", "tire_load"),
-        axes=ax.ravel(),
-        road_psd=None if road_model is None else (f_road, road_model(f_road)),
-        theory=theory,
-        segment_s=PSD_SEGMENT_S,
-    )
-    psd_tab = pd.concat([_psd_table(r.simulation).assign(suspension=r.model.label) for r in sus])
-    figs.add(
-        fig,
-        "output_psd",
-        "Power spectral densities of the road input and of BA, SWS and tire load",
-        "theory §2, §1.4",
-        psd_tab,
-        f"Welch estimates over the whole {t_run:g} s run (Hann, {PSD_SEGMENT_S:g} s segments, 50 % overlap); "
-        + (
-            "dashed: the road model's ISO 8608 PSD; thin lines: |H(f)|² G_d(f) from the frequency response. "
-            if road_model is not None
-            else ""
-        )
-        + f"{keys}.",
-    )
-
-    # force loops (theory §3.5)
-    fig, ax = new_figure()
-    plot_force_loops([lp for r in sus for lp in r.loops], ax=ax[0, 0])
-    lt = pd.concat(
-        [lp.to_dataframe().assign(suspension=lp.label, amplitude_m=lp.amplitude_m) for r in sus for lp in r.loops]
-    )
-    figs.add(
-        fig,
-        "force_loops",
-        f"Damper force–displacement loops at {sc.loop.frequency_hz:g} Hz",
-        "theory §3.5",
-        lt,
-        "Colour: stroke amplitude; line style: suspension. c_eq = ΔW / (π ω A²), the loop's equivalent damping.",
-    )
+    _inertance_figure(figs, result)
+    _frequency_response_figure(figs, result)
+    _harmonic_figure(figs, result)
+    _road_psd_figure(figs)
+    keys, t_run = _simulation_figure(figs, result)
+    _output_psd_figure(figs, result, keys, t_run)
+    _force_loop_figure(figs, result)
 
     # tables
     summary = result.summary()
@@ -204,74 +81,17 @@ def write_report(
     random_road_table(result).to_csv(out / "random_road.csv", index=False)
     ledgers = [dict(suspension=r.model.label, **r.simulation.energy.to_dict()) for r in sus]
     pd.DataFrame(ledgers).to_csv(out / "energy_ledger.csv", index=False)
-    info = parameter_info()
-    random_rows: list[dict[str, Any]] = []
-    params = []
-    for spec, r in zip(sc.suspensions, sus):
-        preset = load_preset(spec.preset)
-        vals = r.model.params.values()
-        for name, field_meta in info.items():
-            v = vals[name]
-            if v is None:
-                continue
-            src = (
-                "override"
-                if name in spec.set
-                else preset.sources.get(name, "derived" if name in ("b", "c_e") else "default")
-            )
-            params.append(
-                {
-                    "suspension": r.model.label,
-                    "name": name,
-                    "value": v,
-                    "unit": field_meta["unit"],
-                    "description": field_meta["description"],
-                    "source": src,
-                    "assumed": name in preset.assumed,
-                }
-            )
+    params = _parameter_rows(result)
     pd.DataFrame(params).to_csv(out / "parameters.csv", index=False)
 
     base = baseline_index(summary)
     tolerances = sim_tolerances(result)
     comparison = comparison_rows(summary, base, tolerances)
-    pd.DataFrame(
-        [
-            {
-                "key": c["key"],
-                "quantity": c["label"],
-                "unit": c["si_unit"],
-                **{f"value_{lab}": v for lab, v in zip(c["suspensions"], c["values"])},
-                **{f"delta_vs_{summary[base]['suspension']}_{lab}": d for lab, d in zip(c["suspensions"], c["deltas"])},
-                "better": c["winner"],
-                "tolerance": c["tolerance"] if c["direction"] else None,
-            }
-            for c in comparison
-        ]
-    ).to_csv(out / "comparison.csv", index=False)
+    _comparison_table(comparison, summary, base).to_csv(out / "comparison.csv", index=False)
     static = [(r.model.params.m_s + r.model.params.m_u) * G_ACC for r in sus]
     verdict = verdict_sentences(summary, base, sc, static)
-    # the parameters that tell the designs apart (or that the scenario overrides) in the page; all in a <details>
-    by_name: dict[str, set] = {}
-    for p_ in params:
-        by_name.setdefault(p_["name"], set()).add(repr(p_["value"]))
-    for p_ in params:
-        p_["differs"] = (
-            len(by_name[p_["name"]]) > 1 or p_["source"] == "override" or len(sus) == 1 and (p_["source"] != "default")
-        )
-    shares = {r.model.label: r.electrical_share() for r in sus}
-    for r in rr.to_dict(orient="records"):
-        b = next(
-            x
-            for x in rr.to_dict(orient="records")
-            if x["suspension"] == summary[base]["suspension"]
-            and x["road_class"] == r["road_class"]
-            and x["speed_m_s"] == r["speed_m_s"]
-        )
-        r.update(delta_of(r, b))
-        share = shares[r["suspension"]]
-        r["power_electrical_w"] = None if share is None else share * float(r["power_motor_w"])
-        random_rows.append(r)
+    _mark_differing(params, len(sus))
+    random_rows = _random_road_rows(result, rr, summary[base]["suspension"])
 
     meta: dict[str, Any] = {
         "regensus_version": __version__,
@@ -323,6 +143,245 @@ def write_report(
     path = out / "report.html"
     path.write_text(html, encoding="utf-8")
     return path
+
+
+def _inertance_figure(figs: FigureList, result: StudyResult) -> None:
+    """Natural frequencies against inertance (theory §1.3) for the first suspension."""
+    sus = result.suspensions
+    fig, ax = new_figure()
+    b0 = float(sus[0].model.params.inertance)
+    plot_inertance_sweep(sus[0].inertance_sweep, ax=ax[0, 0], mark_kg=b0)
+    fn0 = sus[0].modes.natural_frequencies_hz
+    figs.add(
+        fig,
+        "modes_vs_inertance",
+        f"Natural frequencies against inertance ({sus[0].model.label})",
+        "theory §1.3",
+        sus[0].inertance_sweep.to_dataframe(),
+        f"Undamped body and wheel-hop modes; the dotted line marks {sus[0].model.label}'s b = {b0:.3g} kg "
+        f"(body {fn0[0]:.3g} Hz, wheel hop {fn0[1]:.3g} Hz).",
+    )
+
+
+def _frequency_response_figure(figs: FigureList, result: StudyResult) -> None:
+    """Bode plots of BA, DTD and SWS (theory §1.4) for every suspension and variant."""
+    outs = ["body_acceleration", "tire_deflection", "suspension_stroke"]
+    fig, ax = new_figure(1, 3, figsize=(11, 3.4))
+    responses = [r.frequency_response for r in result.suspensions] + result.variants
+    plot_frequency_responses(responses, outputs=outs, axes=ax[0])
+    long = pd.concat([r.to_dataframe().assign(suspension=r.label) for r in responses])
+    figs.add(fig, "frequency_response", "Frequency responses from road displacement: BA, DTD, SWS", "theory §1.4", long)
+
+
+def _harmonic_figure(figs: FigureList, result: StudyResult) -> None:
+    """The harmonic sweep (theory §4): RMS body acceleration and mean absorbed power."""
+    sus, sc = result.suspensions, result.scenario
+    fig, ax = new_figure(1, 2, figsize=(10, 3.4))
+    labels = [r.model.label for r in sus]
+    plot_harmonic_sweep(
+        [r.harmonic for r in sus], labels, "body_acceleration_rms", "RMS body acceleration [m/s²]", ax=ax[0, 0]
+    )
+    plot_harmonic_sweep(
+        [r.harmonic for r in sus], labels, "power_absorbed_w", "mean absorbed power [W]", ax=ax[0, 1], logy=True
+    )
+    hl = pd.concat([r.harmonic.to_dataframe().assign(suspension=r.model.label) for r in sus])
+    figs.add(
+        fig,
+        "harmonic_sweep",
+        f"Sine road of {sc.harmonic.amplitude_m * 1e3:g} mm: comfort and absorbed power",
+        "theory §4",
+        hl,
+    )
+
+
+def _road_psd_figure(figs: FigureList) -> None:
+    """ISO 8608 road displacement PSDs (theory §2), classes A–H at 36 and 108 km/h."""
+    fig, ax = new_figure(1, 2, figsize=(10, 3.4))
+    f = np.geomspace(0.1, 100, 300)
+    psd = []
+    for k, u in enumerate((10.0, 30.0)):
+        curves = {c: iso8608_psd_temporal(f, c, u) for c in ISO_CLASSES}
+        plot_road_psd(f, {f"class {c}": v for c, v in curves.items()}, ax=ax[0, k])
+        ax[0, k].set_title(f"{u:g} m/s ({u * 3.6:g} km/h)")
+        psd += [
+            pd.DataFrame({"frequency_hz": f, "road_class": c, "speed_m_s": u, "psd_m2_hz": v})
+            for c, v in curves.items()
+        ]
+    figs.add(
+        fig,
+        "road_psd",
+        "ISO 8608 road displacement PSDs, classes A–H at 36 and 108 km/h",
+        "theory §2",
+        pd.concat(psd, ignore_index=True),
+    )
+
+
+def _simulation_figure(figs: FigureList, result: StudyResult) -> tuple[str, float]:
+    """The time-domain run (theory §1.1 outputs) on the scenario's road, a window in the middle of the run.
+
+    Returns the line-style key of the suspensions (``"A solid, B dashed"``) and the run's length [s],
+    which the output-PSD caption repeats.
+    """
+    sus = result.suspensions
+    sims = [r.simulation for r in sus]
+    t_lo, t_hi = time_window(sims[0].time_s, TIME_WINDOW_S)
+    shown = ("road", "body_acceleration", "suspension_stroke", "damper_force", "power_damper")
+    fig, ax = new_figure(len(shown), 1, figsize=(9, 8.5), sharex=True)
+    plot_time_series(sims, outputs=shown, axes=ax[:, 0], t_range=(t_lo, t_hi), figure_legend=True)
+    sim_tab = pd.concat([_window_table(r.simulation, t_lo, t_hi).assign(suspension=r.model.label) for r in sus])
+    keys = ", ".join(f"{r.model.label} {line_key(j)}" for j, r in enumerate(sus))
+    t_run = float(sims[0].time_s[-1] - sims[0].time_s[0])
+    figs.add(
+        fig,
+        "simulation",
+        f"Time response on {sims[0].road}: road input, body acceleration, stroke, damper force, damper power",
+        "theory §1.1",
+        sim_tab,
+        f"Window {t_lo:g}–{t_hi:g} s of the {t_run:g} s run (its middle). {keys}. Damper power is "
+        "(c_s + c_e)(ẋ_u − ẋ_s)²: harvested by c_e for an EMD, heat in the oil for a passive damper.",
+    )
+    return keys, t_run
+
+
+def _output_psd_figure(figs: FigureList, result: StudyResult, keys: str, t_run: float) -> None:
+    """Output PSDs (Welch, whole run) against the road model's PSD and |H(f)|² G_d(f) (theory §2, §1.4)."""
+    sus = result.suspensions
+    sims = [r.simulation for r in sus]
+    road_model = _road_model_psd(result.scenario.simulation.road)
+    theory = {}
+    if road_model is not None:
+        for r in sus:
+            fr = r.frequency_response
+            G = road_model(fr.frequency_hz)
+            for name in ("body_acceleration", "suspension_stroke", "tire_load"):
+                if name in fr.outputs:
+                    theory[(r.model.label, name)] = (fr.frequency_hz, np.abs(fr[name]) ** 2 * G)
+    fig, ax = new_figure(2, 2, figsize=(10, 6.4))
+    f_road = np.geomspace(0.2, 50.0, 200)
+    plot_output_psds(
+        sims,
+        outputs=("body_acceleration", "suspension_stroke", "tire_load"),
+        axes=ax.ravel(),
+        road_psd=None if road_model is None else (f_road, road_model(f_road)),
+        theory=theory,
+        segment_s=PSD_SEGMENT_S,
+    )
+    psd_tab = pd.concat([_psd_table(r.simulation).assign(suspension=r.model.label) for r in sus])
+    figs.add(
+        fig,
+        "output_psd",
+        "Power spectral densities of the road input and of BA, SWS and tire load",
+        "theory §2, §1.4",
+        psd_tab,
+        f"Welch estimates over the whole {t_run:g} s run (Hann, {PSD_SEGMENT_S:g} s segments, 50 % overlap); "
+        + (
+            "dashed: the road model's ISO 8608 PSD; thin lines: |H(f)|² G_d(f) from the frequency response. "
+            if road_model is not None
+            else ""
+        )
+        + f"{keys}.",
+    )
+
+
+def _force_loop_figure(figs: FigureList, result: StudyResult) -> None:
+    """Damper force–displacement loops (theory §3.5) at the scenario's loop frequency."""
+    sus = result.suspensions
+    fig, ax = new_figure()
+    plot_force_loops([lp for r in sus for lp in r.loops], ax=ax[0, 0])
+    lt = pd.concat(
+        [lp.to_dataframe().assign(suspension=lp.label, amplitude_m=lp.amplitude_m) for r in sus for lp in r.loops]
+    )
+    figs.add(
+        fig,
+        "force_loops",
+        f"Damper force–displacement loops at {result.scenario.loop.frequency_hz:g} Hz",
+        "theory §3.5",
+        lt,
+        "Colour: stroke amplitude; line style: suspension. c_eq = ΔW / (π ω A²), the loop's equivalent damping.",
+    )
+
+
+def _parameter_rows(result: StudyResult) -> list[dict[str, Any]]:
+    """``parameters.csv``'s rows: every set parameter of every suspension with its unit, description and
+    source (``override`` for a scenario's ``set``, else the preset's source, ``derived`` or ``default``)."""
+    info = parameter_info()
+    params = []
+    for spec, r in zip(result.scenario.suspensions, result.suspensions):
+        preset = load_preset(spec.preset)
+        vals = r.model.params.values()
+        for name, field_meta in info.items():
+            v = vals[name]
+            if v is None:
+                continue
+            src = (
+                "override"
+                if name in spec.set
+                else preset.sources.get(name, "derived" if name in ("b", "c_e") else "default")
+            )
+            params.append(
+                {
+                    "suspension": r.model.label,
+                    "name": name,
+                    "value": v,
+                    "unit": field_meta["unit"],
+                    "description": field_meta["description"],
+                    "source": src,
+                    "assumed": name in preset.assumed,
+                }
+            )
+    return params
+
+
+def _comparison_table(comparison: list[dict[str, Any]], summary: list[dict[str, Any]], base: int) -> pd.DataFrame:
+    """``comparison.csv``: one row per compared quantity, each suspension's value and its delta to the baseline."""
+    return pd.DataFrame(
+        [
+            {
+                "key": c["key"],
+                "quantity": c["label"],
+                "unit": c["si_unit"],
+                **{f"value_{lab}": v for lab, v in zip(c["suspensions"], c["values"])},
+                **{f"delta_vs_{summary[base]['suspension']}_{lab}": d for lab, d in zip(c["suspensions"], c["deltas"])},
+                "better": c["winner"],
+                "tolerance": c["tolerance"] if c["direction"] else None,
+            }
+            for c in comparison
+        ]
+    )
+
+
+def _mark_differing(params: list[dict[str, Any]], n_suspensions: int) -> None:
+    """Mark (``differs``) the parameters that tell the designs apart or that the scenario overrides; the page
+    shows those first (all in a ``<details>``). With one suspension, every non-default one is marked."""
+    by_name: dict[str, set] = {}
+    for p_ in params:
+        by_name.setdefault(p_["name"], set()).add(repr(p_["value"]))
+    for p_ in params:
+        p_["differs"] = (
+            len(by_name[p_["name"]]) > 1
+            or p_["source"] == "override"
+            or n_suspensions == 1
+            and (p_["source"] != "default")
+        )
+
+
+def _random_road_rows(result: StudyResult, rr: pd.DataFrame, base_label: str) -> list[dict[str, Any]]:
+    """The page's random-road rows: each record with its delta to the baseline suspension's record on the
+    same class and speed, and its electrical power (the suspension's electrical share of the motor power;
+    ``None`` without a share)."""
+    shares = {r.model.label: r.electrical_share() for r in result.suspensions}
+    random_rows: list[dict[str, Any]] = []
+    for r in rr.to_dict(orient="records"):
+        b = next(
+            x
+            for x in rr.to_dict(orient="records")
+            if x["suspension"] == base_label and x["road_class"] == r["road_class"] and x["speed_m_s"] == r["speed_m_s"]
+        )
+        r.update(delta_of(r, b))
+        share = shares[r["suspension"]]
+        r["power_electrical_w"] = None if share is None else share * float(r["power_motor_w"])
+        random_rows.append(r)
+    return random_rows
 
 
 def random_road_record(s) -> dict[str, Any]:
