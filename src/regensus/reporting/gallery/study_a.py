@@ -59,6 +59,15 @@ def mechanics_section(page: Page, S: dict, tick) -> None:
         "and <code>li2019_car_passive</code> (oil damper c_s = 1500 N·s/m, b = 0)."
     )
 
+    _inertance_figure(page, sec, car)
+    _modes_table(page, sec, car, passive)
+    _bode_figure(page, sec, S, car, passive)
+    _road_psd_figure(page, sec, S)
+    page.write(sec)
+
+
+def _inertance_figure(page: Page, sec: Section, car: QuarterCar) -> None:
+    """Theory §1.3: the undamped natural frequencies of li2019_car against its inertance b."""
     sweep = natural_frequencies_vs_inertance(car, np.linspace(0.0, 20.0, 201))
     fig, ax = new_figure()
     sweep.plot(ax=ax[0, 0])
@@ -81,6 +90,11 @@ def mechanics_section(page: Page, S: dict, tick) -> None:
         "the wheel-hop mode most.",
         sweep.to_dataframe(),
     )
+
+
+def _modes_table(page: Page, sec: Section, car: QuarterCar, passive: QuarterCar) -> None:
+    """Theory §1.3: natural and damped frequencies and damping ratios of the EMD car (b as preset, b = 0)
+    and of the passive car; the two presets' undamped modes as page values."""
     rows = []
     for label, m in (
         ("li2019_car (b = 7.48 kg)", car),
@@ -110,6 +124,10 @@ def mechanics_section(page: Page, S: dict, tick) -> None:
             f"{key}_wheel_hop_mode_hz", r["wheel_hop_mode_hz"], "Hz", "theory §1.3", f"{key}: wheel-hop mode (undamped)"
         )
 
+
+def _bode_figure(page: Page, sec: Section, S: dict, car: QuarterCar, passive: QuarterCar) -> None:
+    """Theory §1.4: Bode magnitudes of BA, DTD and SWS for several inertances against the passive car."""
+    b0 = car.params.inertance
     f = np.geomspace(0.1, 100.0, S["bode_points"])
     outs = ["body_acceleration", "tire_deflection", "suspension_stroke"]
     bs = [k * b0 for k in BODE_INERTANCE_FRACTIONS] + [BODE_EXTRA_INERTANCE_KG]
@@ -140,6 +158,9 @@ def mechanics_section(page: Page, S: dict, tick) -> None:
         data,
     )
 
+
+def _road_psd_figure(page: Page, sec: Section, S: dict) -> None:
+    """Theory §2: the ISO 8608 road displacement PSDs, classes A–H at 36 and 108 km/h."""
     fr = np.unique(np.concatenate([np.geomspace(0.1, 100.0, S["psd_points"]), [N0 * 10.0, N0 * 30.0]]))
     fig, ax = new_figure(1, 2, figsize=(10, 3.8))
     cols = {"frequency_hz": fr}
@@ -157,7 +178,6 @@ def mechanics_section(page: Page, S: dict, tick) -> None:
         "One-sided temporal PSD G_d(f) = G_d(n0)(n/n0)^−2 / u at f = n u, n0 = 0.1 cycles/m [m²/Hz].",
         pd.DataFrame(cols),
     )
-    page.write(sec)
 
 
 def sine_section(page: Page, S: dict, tick) -> None:
@@ -269,7 +289,14 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
         "Preset <code>li2019_rig</code>: its PMSM, converter and battery values are assumed (theory §6 lost the "
         f"study's table; see the preset file). Harvesting-chain runs use the <b>{fidelity}</b> fidelity."
     )
+    _resistive_load_figure(page, sec, S, tick)
+    res = _rig_efficiency_figures(page, sec, S, fidelity, tick)
+    _force_loop_figure(page, sec, res, fidelity)
+    page.write(sec)
 
+
+def _resistive_load_figure(page: Page, sec: Section, S: dict, tick) -> None:
+    """Theory §3.1: the PMSM on a resistor, closed form against the switched simulation on the dynamometer."""
     # --- theory §3.1: closed form against the switched simulation on the dynamometer
     tick("study A: PMSM on a resistor (switched, dynamometer)")
     rig_el = electrical_parameters("li2019_rig")
@@ -343,6 +370,12 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
         "PMSM on a resistor: min/max of c_em over θ (closed form)",
     )
 
+
+def _rig_efficiency_figures(page: Page, sec: Section, S: dict, fidelity: Literal["switched", "averaged"], tick):
+    """Theory §3.4 / §6: the rig's signals at 2 Hz and its efficiency table beside the measured one.
+
+    Returns the :func:`run_rig_efficiency` result, whose loops the force-loop figure shows.
+    """
     # --- theory §3.4 / §6: the rig
     tick(f"study A: rig efficiency table and loops ({fidelity})")
     res = run_rig_efficiency("li2019_rig", fidelity=fidelity, duration_s=S["rig_duration_s"])
@@ -400,7 +433,11 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
             "theory §3.4",
             f"rig η_DC/DC at {r.frequency_hz:g} Hz (simulated; measured {r.measured_efficiency_dcdc:.3f})",
         )
+    return res
 
+
+def _force_loop_figure(page: Page, sec: Section, res, fidelity: Literal["switched", "averaged"]) -> None:
+    """Theory §3.5: the 3 Hz loops of the oil damper (linear c_s of li2019_car_passive) and of the EMD on the rig."""
     # --- theory §3.5: loops, oil damper (linear c_s of li2019_car_passive) and the EMD on the rig
     passive = QuarterCar.from_preset("li2019_car_passive")
     amps = list(res.loops.amplitude_m)
@@ -452,4 +489,3 @@ def electrical_section(page: Page, S: dict, fidelity: Literal["switched", "avera
             "theory §3.5",
             f"EMD c_eq from the 3 Hz loop, {r.amplitude_m * 1e3:g} mm (simulated; measured {r.measured_emd:g})",
         )
-    page.write(sec)
