@@ -499,73 +499,9 @@ def write_vehicle_report(
     _harvest_figures(result, summary, figs)
     _check_figure(result, figs)
 
-    result.to_dataframe().to_csv(out / "summary.csv", index=False)
     comparison = comparison_rows(result, summary)
     car_l, base_l = result.design.label, result.baseline.label
-    pd.DataFrame(
-        [
-            {
-                "road_class": r["road_class"],
-                "speed_m_s": r["speed_m_s"],
-                "quantity": c["key"].rsplit(f"_{condition_tag(r['road_class'], r['speed_m_s'])}", 1)[0],
-                "unit": c["unit"],
-                "value_design": c["car"],
-                "value_baseline": c["base"],
-                "relative_change": c["delta"],
-            }
-            for r in comparison
-            for c in r["cells"]
-        ]
-    ).to_csv(out / "comparison.csv", index=False)
-    corners = []
-    for d in result.designs:
-        for s in d.random_road:
-            ratio = d.tire_load_ratio(s)
-            for c, row in s.corners.items():
-                corners.append(
-                    {
-                        "design": d.label,
-                        "road_class": s.road_class,
-                        "speed_m_s": s.speed_m_s,
-                        "corner": c,
-                        "power_motor_w": row["power_motor_w"],
-                        "power_damper_w": row["power_damper_w"],
-                        "harvest_wh_100km": wh_per_100km(row["power_motor_w"], s.speed_m_s),
-                        "suspension_stroke_rms_m": row["suspension_stroke_rms"],
-                        "tire_load_rms_n": row["tire_load_rms"],
-                        "tire_load_ratio": ratio[c],
-                    }
-                )
-    corner_df = pd.DataFrame(corners)
-    corner_df.to_csv(out / "corners.csv", index=False)
-    pd.concat([d.modes.to_dataframe().assign(design=d.label) for d in result.designs]).to_csv(
-        out / "modes.csv", index=False
-    )
-    ledgers = []
-    for d in result.designs:
-        lg = d.simulation.ledger.to_dataframe()
-        lg.insert(0, "design", d.label)
-        ledgers.append(lg)
-    ledger_df = pd.concat(ledgers, ignore_index=True)
-    ledger_df.to_csv(out / "energy_ledger.csv", index=False)
-    files = list(TABLE_FILES)
-    battery = battery_rows(result, summary) if has_chain(result) else []
-    if battery:
-        pd.DataFrame(
-            [
-                {"design": name, "road_class": b["road_class"], "speed_m_s": b["speed_m_s"], **vals}
-                for b in battery
-                for name, vals in b["values"].items()
-            ]
-        ).to_csv(out / "battery.csv", index=False)
-        files.append("battery.csv")
-    route_rows: list[dict] = []
-    if result.design.route is not None:
-        rdf = pd.concat([d.route.to_dataframe().assign(design=d.label) for d in result.designs if d.route is not None])
-        rdf.columns = [c.replace("_per_", "_") for c in rdf.columns]
-        rdf.to_csv(out / "route.csv", index=False)
-        files.append("route.csv")
-        route_rows = result.design.route.to_dict()["segments"]
+    files, battery, route_rows = _write_tables(result, summary, comparison, out)
     files += [p for f in figs.items for p in f["files"]]
 
     meta: dict[str, Any] = {
@@ -576,21 +512,7 @@ def write_vehicle_report(
         "elapsed_s": result.elapsed_s,
     }
     verdict = verdict_sentences(result, summary)
-    payload = json_ready(
-        {
-            "title": f"{car_l} against {base_l}",
-            "meta": meta,
-            "summary": summary,
-            "verdict": verdict,
-            "warnings": list(result.warnings),
-            "literature": list(LITERATURE),
-            "energy_ledger": [{"design": d.label, **d.simulation.ledger.to_dict()} for d in result.designs],
-            "route": {d.label: d.route.to_dict() for d in result.designs if d.route is not None},
-        }
-    )
-    from regensus.quantities import with_deprecations
-
-    (out / "summary.json").write_text(json.dumps(with_deprecations(payload), indent=2), encoding="utf-8")
+    _write_summary_json(out, result, summary, meta, verdict)
     html = (
         environment()
         .get_template("vehicle_report.html")
@@ -630,6 +552,113 @@ def write_vehicle_report(
     path = out / "report.html"
     path.write_text(html, encoding="utf-8")
     return path
+
+
+def _write_summary_json(
+    out: Path, result: VehicleStudyResult, summary: list[dict], meta: dict[str, Any], verdict: list[str]
+) -> None:
+    """Write ``summary.json``: the run's metadata, the summary, verdict, warnings, literature, ledgers and routes
+    (the renamed keys' new names beside the old, :func:`~regensus.quantities.with_deprecations`)."""
+    payload = json_ready(
+        {
+            "title": f"{result.design.label} against {result.baseline.label}",
+            "meta": meta,
+            "summary": summary,
+            "verdict": verdict,
+            "warnings": list(result.warnings),
+            "literature": list(LITERATURE),
+            "energy_ledger": [{"design": d.label, **d.simulation.ledger.to_dict()} for d in result.designs],
+            "route": {d.label: d.route.to_dict() for d in result.designs if d.route is not None},
+        }
+    )
+    from regensus.quantities import with_deprecations
+
+    (out / "summary.json").write_text(json.dumps(with_deprecations(payload), indent=2), encoding="utf-8")
+
+
+def _write_tables(
+    result: VehicleStudyResult, summary: list[dict], comparison: list[dict], out: Path
+) -> tuple[list[str], list[dict], list[dict]]:
+    """Write the report's CSV tables into ``out``.
+
+    Returns the table files written (``battery.csv`` with a chain, ``route.csv`` with a route), the
+    battery rows and the route's segment rows, which the page shows.
+    """
+    result.to_dataframe().to_csv(out / "summary.csv", index=False)
+    _comparison_table(comparison).to_csv(out / "comparison.csv", index=False)
+    _corner_table(result).to_csv(out / "corners.csv", index=False)
+    pd.concat([d.modes.to_dataframe().assign(design=d.label) for d in result.designs]).to_csv(
+        out / "modes.csv", index=False
+    )
+    ledgers = []
+    for d in result.designs:
+        lg = d.simulation.ledger.to_dataframe()
+        lg.insert(0, "design", d.label)
+        ledgers.append(lg)
+    ledger_df = pd.concat(ledgers, ignore_index=True)
+    ledger_df.to_csv(out / "energy_ledger.csv", index=False)
+    files = list(TABLE_FILES)
+    battery = battery_rows(result, summary) if has_chain(result) else []
+    if battery:
+        pd.DataFrame(
+            [
+                {"design": name, "road_class": b["road_class"], "speed_m_s": b["speed_m_s"], **vals}
+                for b in battery
+                for name, vals in b["values"].items()
+            ]
+        ).to_csv(out / "battery.csv", index=False)
+        files.append("battery.csv")
+    route_rows: list[dict] = []
+    if result.design.route is not None:
+        rdf = pd.concat([d.route.to_dataframe().assign(design=d.label) for d in result.designs if d.route is not None])
+        rdf.columns = [c.replace("_per_", "_") for c in rdf.columns]
+        rdf.to_csv(out / "route.csv", index=False)
+        files.append("route.csv")
+        route_rows = result.design.route.to_dict()["segments"]
+    return files, battery, route_rows
+
+
+def _comparison_table(comparison: list[dict]) -> pd.DataFrame:
+    """``comparison.csv``: one row per road condition and compared quantity, design beside baseline."""
+    return pd.DataFrame(
+        [
+            {
+                "road_class": r["road_class"],
+                "speed_m_s": r["speed_m_s"],
+                "quantity": c["key"].rsplit(f"_{condition_tag(r['road_class'], r['speed_m_s'])}", 1)[0],
+                "unit": c["unit"],
+                "value_design": c["car"],
+                "value_baseline": c["base"],
+                "relative_change": c["delta"],
+            }
+            for r in comparison
+            for c in r["cells"]
+        ]
+    )
+
+
+def _corner_table(result: VehicleStudyResult) -> pd.DataFrame:
+    """``corners.csv``: each design's power, stroke and tire load per corner and road condition."""
+    corners = []
+    for d in result.designs:
+        for s in d.random_road:
+            ratio = d.tire_load_ratio(s)
+            for c, row in s.corners.items():
+                corners.append(
+                    {
+                        "design": d.label,
+                        "road_class": s.road_class,
+                        "speed_m_s": s.speed_m_s,
+                        "corner": c,
+                        "power_motor_w": row["power_motor_w"],
+                        "power_damper_w": row["power_damper_w"],
+                        "harvest_wh_100km": wh_per_100km(row["power_motor_w"], s.speed_m_s),
+                        "suspension_stroke_rms_m": row["suspension_stroke_rms"],
+                        "tire_load_rms_n": row["tire_load_rms"],
+                        "tire_load_ratio": ratio[c],
+                    }
+                )
+    return pd.DataFrame(corners)
 
 
 __all__ = [
