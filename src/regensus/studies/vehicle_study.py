@@ -394,87 +394,40 @@ def run_vehicle_study(
     base, base_preset = _vehicle(baseline, model, "baseline")
     if presets is not None:  # Vehicles built from presets (and --set): the summary names their presets
         car_preset, base_preset = (str(p) for p in presets)
-    if car.model != base.model:
-        raise SettingsError(f"the vehicle is a {car.model} car and the baseline a {base.model} car: use the same model")
-    if (car.label or "vehicle") == (base.label or "vehicle"):
-        raise SettingsError(
-            f"the vehicle and the baseline have the same label '{car.label}': give them distinct labels"
-        )
+    _check_pair(car, base)
     classes = _check_classes(classes)
     speeds = _check_speeds(speeds_m_s)
     tracks = check_tracks(tracks)
-    if isinstance(duration_s, bool) or not isinstance(duration_s, int | float) or not 0 < duration_s < math.inf:
-        # before the spectral analyses, which take seconds: the time-domain check's duration refused now
-        raise SettingsError(f"the time-domain check's duration must be a number of seconds > 0, got {duration_s!r}")
+    # before the spectral analyses, which take seconds: the time-domain check's duration refused now
+    _check_seconds(duration_s, "the time-domain check's duration")
     check_class = _check_classes([check_class])[0]
     u_check = _check_speeds([check_speed_m_s])[0]
-    try:
-        x_seat, y_seat = (float(x) for x in seat_position_m)
-    except (TypeError, ValueError):
-        raise SettingsError(f"seat_position_m must be (x, y) [m], got {seat_position_m!r}") from None
-    check_half_car_seat(car.model, y_seat)  # before any analysis: the half car has no roll
-    seat = (x_seat, y_seat)
-    if isinstance(route, str | Path):
-        route = read_route(route)
-    elif route is not None and not isinstance(route, Route):
-        raise SettingsError(f"route must be a route file or a Route, got {type(route).__name__}")
-    if (
-        isinstance(chain_duration_s, bool)
-        or not isinstance(chain_duration_s, int | float)
-        or not 0 < chain_duration_s < math.inf
-    ):
-        raise SettingsError(f"the chain run's duration must be a number of seconds > 0, got {chain_duration_s!r}")
-    conditions = [(c, u) for c in classes for u in speeds]
+    seat = _check_seat(seat_position_m, car.model)
+    route = _check_route(route)
+    _check_seconds(chain_duration_s, "the chain run's duration")
+    plan = _Plan(
+        [(c, u) for c in classes for u in speeds],
+        tracks,
+        seat,
+        check_class,
+        u_check,
+        TwoTrackISORoad(check_class, u_check, tracks, None, int(seed)),
+        duration_s,
+        sample_rate_hz,
+        seed,
+        route,
+        chain_duration_s,
+    )
     chains = sum(v.electrical is not None for v in (car, base))
-    road = TwoTrackISORoad(check_class, u_check, tracks, None, int(seed))
-    raised: list[str] = []
-    designs = []
     with (
         progress_bar(
-            study_steps(len(conditions), route is not None, chains), "vehicle study", enabled=progress
+            study_steps(len(plan.conditions), route is not None, chains), "vehicle study", enabled=progress
         ) as advance,
         warnings.catch_warnings(record=True) as caught,
     ):
         warnings.simplefilter("always", PlausibilityWarning)
-        for v, preset in ((car, car_preset), (base, base_preset)):
-            label = v.label or "vehicle"
-            with warnings_about(label):  # each warning names its car (and corner: the checks name it)
-                advance(0, f"{label}: modes and frequency responses")
-                modes = vehicle_modes(v)
-                fr = vehicle_frequency_response(v, FREQUENCY_HZ)
-                advance(1)
-                stats = []
-                for c, u in conditions:
-                    advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
-                    stats.append(vehicle_random_road_statistics(v, c, u, tracks, seat_position_m=seat))
-                    advance(1)
-                advance(0, f"{label}: time-domain check ({duration_s:g} s)")
-                sim = simulate_vehicle(v, road, duration_s, sample_rate_hz)
-                check = next(
-                    (s for s in stats if s.road_class == check_class and s.speed_m_s == u_check), None
-                ) or vehicle_random_road_statistics(v, check_class, u_check, tracks, seat_position_m=seat)
-                advance(1)
-                rr = None
-                if route is not None:
-                    advance(0, f"{label}: route")
-                    rr = run_route(route, v)
-                    advance(1)
-                chain: tuple[Any, ...] | None = None
-                if v.electrical is not None:  # at the batteries: the chain at every corner per condition
-                    runs = []
-                    for c, u in conditions:
-                        advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
-                        ch = chain_iso_run(v, TwoTrackISORoad(c, u, tracks, None, int(seed)), float(chain_duration_s))
-                        _require_chain_window(ch, c, u)
-                        ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
-                        runs.append(ch)
-                        advance(1)
-                    chain = tuple(runs)
-                static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
-                d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr, chain)
-                for s in stats:
-                    _self_check(d, s)
-                designs.append(d)
+        designs = [_design_result(v, preset, plan, advance) for v, preset in ((car, car_preset), (base, base_preset))]
+    raised: list[str] = []
     for w in caught:
         text = str(w.message)
         if issubclass(w.category, PlausibilityWarning) and text not in raised:
@@ -500,6 +453,104 @@ def run_vehicle_study(
     for text in raised:  # shown by the caller (the CLI prints them and lists them in its JSON)
         warnings.warn(text, PlausibilityWarning, stacklevel=2)
     return result
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The checked settings of one vehicle study that both cars' analyses read (see :func:`run_vehicle_study`)."""
+
+    conditions: list[tuple[str, float]]  # (ISO class, speed [m/s]) of the spectral tables and the chain runs
+    tracks: str
+    seat: tuple[float, float]
+    check_class: str
+    u_check: float
+    road: TwoTrackISORoad  # the time-domain check's road
+    duration_s: float
+    sample_rate_hz: float
+    seed: int
+    route: Route | None
+    chain_duration_s: float
+
+
+def _check_pair(car: Vehicle, base: Vehicle) -> None:
+    """The car and its baseline: the same model (half or full), distinct labels."""
+    if car.model != base.model:
+        raise SettingsError(f"the vehicle is a {car.model} car and the baseline a {base.model} car: use the same model")
+    if (car.label or "vehicle") == (base.label or "vehicle"):
+        raise SettingsError(
+            f"the vehicle and the baseline have the same label '{car.label}': give them distinct labels"
+        )
+
+
+def _check_seconds(value, what: str) -> None:
+    """A duration [s]: a finite number > 0 (not a bool); ``what`` names it in the message."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value < math.inf:
+        raise SettingsError(f"{what} must be a number of seconds > 0, got {value!r}")
+
+
+def _check_seat(seat_position_m, model: str) -> tuple[float, float]:
+    """The seat position (x, y) [m] as floats; the half car (no roll) takes y = 0 only."""
+    try:
+        x_seat, y_seat = (float(x) for x in seat_position_m)
+    except (TypeError, ValueError):
+        raise SettingsError(f"seat_position_m must be (x, y) [m], got {seat_position_m!r}") from None
+    check_half_car_seat(model, y_seat)  # before any analysis: the half car has no roll
+    return (x_seat, y_seat)
+
+
+def _check_route(route) -> Route | None:
+    """A route file read into a Route; a Route or None as given."""
+    if isinstance(route, str | Path):
+        return read_route(route)
+    if route is not None and not isinstance(route, Route):
+        raise SettingsError(f"route must be a route file or a Route, got {type(route).__name__}")
+    return route
+
+
+def _design_result(v: Vehicle, preset: str, plan: _Plan, advance) -> VehicleDesignResult:
+    """One car's analyses: modes, frequency responses, the spectral tables, the time-domain check, the route and,
+    with a chain, the chain runs; each warning names the car. ``advance`` counts the progress steps."""
+    label = v.label or "vehicle"
+    with warnings_about(label):  # each warning names its car (and corner: the checks name it)
+        advance(0, f"{label}: modes and frequency responses")
+        modes = vehicle_modes(v)
+        fr = vehicle_frequency_response(v, FREQUENCY_HZ)
+        advance(1)
+        stats = []
+        for c, u in plan.conditions:
+            advance(0, f"{label}: class {c} at {u * 3.6:.4g} km/h")
+            stats.append(vehicle_random_road_statistics(v, c, u, plan.tracks, seat_position_m=plan.seat))
+            advance(1)
+        advance(0, f"{label}: time-domain check ({plan.duration_s:g} s)")
+        sim = simulate_vehicle(v, plan.road, plan.duration_s, plan.sample_rate_hz)
+        check = next(
+            (s for s in stats if s.road_class == plan.check_class and s.speed_m_s == plan.u_check), None
+        ) or vehicle_random_road_statistics(v, plan.check_class, plan.u_check, plan.tracks, seat_position_m=plan.seat)
+        advance(1)
+        rr = None
+        if plan.route is not None:
+            advance(0, f"{label}: route")
+            rr = run_route(plan.route, v)
+            advance(1)
+        chain = _chain_runs(v, label, plan, advance) if v.electrical is not None else None
+        static = dict(zip(v.corners, (float(x) for x in static_corner_loads(v))))
+        d = VehicleDesignResult(label, preset, v, modes, fr, tuple(stats), static, sim, check, rr, chain)
+        for s in stats:
+            _self_check(d, s)
+    return d
+
+
+def _chain_runs(v: Vehicle, label: str, plan: _Plan, advance) -> tuple[Any, ...]:
+    """At the batteries: the chain at every corner on each condition's two-track ISO road, each run checked."""
+    runs = []
+    for c, u in plan.conditions:
+        advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
+        ch = chain_iso_run(v, TwoTrackISORoad(c, u, plan.tracks, None, int(plan.seed)), float(plan.chain_duration_s))
+        _require_chain_window(ch, c, u)
+        ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
+        runs.append(ch)
+        advance(1)
+    return tuple(runs)
 
 
 __all__ = [
