@@ -116,49 +116,7 @@ def sensitivity(
     if sob is not None:
         data["sobol"] = sob.to_dataframe().to_dict(orient="records")
     if output is not None:
-        from regensus.plotting import new_figure
-        from regensus.reporting.page import Section
-
-        sec = Section("Sensitivity of energy recovery, comfort and road holding (theory §5)", "sensitivity")
-        sec.paragraphs.append(
-            f"Preset <code>{preset}</code>, sine road of {amplitude * 1e3:g} mm, {points} frequencies "
-            f"{f_min:g}–{f_max:g} Hz. Coefficients S = (∂y/∂p)(p/y) are exact (differentiated 2×2 "
-            "complex solve); Sobol indices by SALib (Saltelli sampling) over uniform ranges."
-        )
-        import matplotlib
-        from matplotlib.figure import Figure
-
-        from regensus.plotting import STYLE
-
-        with matplotlib.rc_context(STYLE):  # type: ignore[arg-type]  # many axes: a fixed layout (constrained layout costs seconds)
-            fig = Figure(figsize=(2.6 * len(names) + 0.8, 8.8))
-            ax = fig.subplots(4, len(names), squeeze=False, sharex=True)
-            fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.95, wspace=0.4, hspace=0.15)
-            curves.plot(axes=ax)
-        sec.figure(
-            fig,
-            "sensitivity_curves",
-            "Metrics against frequency, each parameter scaled by the factors.",
-            curves.to_dataframe(),
-        )
-        fig, ax = new_figure(2, 2, figsize=(10, 6.5))
-        coef.plot(axes=ax.ravel())
-        sec.figure(
-            fig,
-            "sensitivity_coefficients",
-            "Normalised sensitivity coefficients against frequency.",
-            coef.to_dataframe(),
-        )
-        sec.table("sensitivity_coefficients", "Normalised coefficients (long table)", coef.to_dataframe())
-        if sob is not None:
-            fig, ax = new_figure(2, 3, figsize=(11, 6))
-            for extra in ax.ravel()[len(sob.outputs) :]:
-                extra.set_visible(False)
-            sob.plot(axes=ax.ravel()[: len(sob.outputs)])
-            sec.figure(
-                fig, "sobol_indices", f"Sobol indices, N = {sob.n_base} (95 % bootstrap bars).", sob.to_dataframe()
-            )
-            sec.table("sobol_indices", "Sobol indices", sob.to_dataframe())
+        sec = _sensitivity_section(preset, amplitude, (f_min, f_max, points), names, coef, curves, sob)
         data["files"] = sec.write(output, data, command_line())
     emit(
         as_json,
@@ -167,6 +125,54 @@ def sensitivity(
         else data,
         f"{preset}: sensitivity",
     )
+
+
+def _sensitivity_section(preset: str, amplitude: float, band: tuple, names: list[str], coef, curves, sob):
+    """The report section of ``sensitivity``: the curve families, the normalised coefficients (figure and long
+    table) and, if computed, the Sobol indices. ``band``: (lowest, highest frequency [Hz], number of points)."""
+    from regensus.plotting import new_figure
+    from regensus.reporting.page import Section
+
+    f_min, f_max, points = band
+    sec = Section("Sensitivity of energy recovery, comfort and road holding (theory §5)", "sensitivity")
+    sec.paragraphs.append(
+        f"Preset <code>{preset}</code>, sine road of {amplitude * 1e3:g} mm, {points} frequencies "
+        f"{f_min:g}–{f_max:g} Hz. Coefficients S = (∂y/∂p)(p/y) are exact (differentiated 2×2 "
+        "complex solve); Sobol indices by SALib (Saltelli sampling) over uniform ranges."
+    )
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    from regensus.plotting import STYLE
+
+    with matplotlib.rc_context(STYLE):  # type: ignore[arg-type]  # many axes: a fixed layout (constrained layout costs seconds)
+        fig = Figure(figsize=(2.6 * len(names) + 0.8, 8.8))
+        ax = fig.subplots(4, len(names), squeeze=False, sharex=True)
+        fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.95, wspace=0.4, hspace=0.15)
+        curves.plot(axes=ax)
+    sec.figure(
+        fig,
+        "sensitivity_curves",
+        "Metrics against frequency, each parameter scaled by the factors.",
+        curves.to_dataframe(),
+    )
+    fig, ax = new_figure(2, 2, figsize=(10, 6.5))
+    coef.plot(axes=ax.ravel())
+    sec.figure(
+        fig,
+        "sensitivity_coefficients",
+        "Normalised sensitivity coefficients against frequency.",
+        coef.to_dataframe(),
+    )
+    sec.table("sensitivity_coefficients", "Normalised coefficients (long table)", coef.to_dataframe())
+    if sob is not None:
+        fig, ax = new_figure(2, 3, figsize=(11, 6))
+        for extra in ax.ravel()[len(sob.outputs) :]:
+            extra.set_visible(False)
+        sob.plot(axes=ax.ravel()[: len(sob.outputs)])
+        sec.figure(fig, "sobol_indices", f"Sobol indices, N = {sob.n_base} (95 % bootstrap bars).", sob.to_dataframe())
+        sec.table("sobol_indices", "Sobol indices", sob.to_dataframe())
+    return sec
 
 
 def optimize(
@@ -197,16 +203,9 @@ def optimize(
 ):
     """Damping optimisation (theory §5): PSO on J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t(z_t − z_g))²⟩ with limits,
     or an NSGA-II Pareto set of recovered power vs comfort vs road holding."""
-    from regensus.design.optimize import (
-        MAX_GRID_POINTS,
-        check_grid_size,
-        grid_search,
-        make_goal,
-        optimize_pso,
-        pareto_front,
-    )
+    from regensus.design.optimize import MAX_GRID_POINTS, check_grid_size, make_goal, pareto_front
     from regensus.design.variables import check_count, check_seed
-    from regensus.files import check_report_folder, output_folder
+    from regensus.files import check_report_folder
 
     check_seed(seed)
     speed = parse_speed(speed_text, "--speed")
@@ -238,60 +237,7 @@ def optimize(
         )
         if grid_points and len(goal.variables) <= 2:
             check_grid_size(goal, grid_points)  # refuse an oversized check grid before the PSO runs
-        res = optimize_pso(goal, pop_size, w, c1, c2, generations, seed, progress=not as_json)
-        data: dict[str, Any] = {
-            "goal_definition": "minimise J = -r1*eta^2 + r2*<acc^2> + r3*<(k_t*(z_t-z_g))^2>",
-            "pso": res.to_dict(),
-        }
-        grid = None
-        if grid_points and len(goal.variables) <= 2:
-            grid = grid_search(goal, grid_points)
-            data["grid"] = grid.to_dict()
-        if output is not None:
-            import pandas as pd
-
-            from regensus.plotting import new_figure
-            from regensus.reporting.page import Section
-
-            sec = Section(f"Damping optimisation, case {goal.name} (theory §5)", "optimize")
-            sec.paragraphs.append(
-                f"Minimise J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t (z_t − z_g))²⟩ (r = {goal.weights}) on a "
-                f"{goal.amplitude_m * 1e3:g} mm sine at {goal.frequency_hz:g} Hz, subject to 0 ≤ η ≤ 1, peak |z̈_s| ≤ "
-                f"{goal.max_body_acceleration_peak} m/s², peak tire load ≤ {goal.max_tire_load_peak} N. pymoo PSO, "
-                f"population {pop_size}, w = {w}, c1 = {c1}, c2 = {c2}, {generations} generations, seed {seed}."
-            )
-            fig, ax = new_figure(1, 2, figsize=(10, 3.6))
-            res.plot(ax=ax[0, 0], goal=goal)
-            ax[0, 1].plot(res.history)
-            ax[0, 1].set_xlabel("generation")
-            ax[0, 1].set_ylabel("best J")
-            sec.figure(fig, "pso_goal", "Goal against the first variable and PSO convergence.", res.to_dataframe())
-            found = [res] + ([grid] if grid else [])
-            for opt in found:
-                terms = opt.goal_terms
-                where = (
-                    "; on a bound: " + ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items())
-                    if opt.on_bound
-                    else "; inside every variable's range"
-                )
-                sec.paragraphs.append(
-                    f"{opt.method}: J = {opt.goal:.6g} = {terms['efficiency_term']:.6g} (−r1 η², η = {opt.efficiency:.4g}) + "
-                    f"{terms['comfort_term']:.6g} (r2 ⟨z̈_s²⟩) + {terms['road_holding_term']:.6g} (r3 ⟨(k_t x2)²⟩) at "
-                    + ", ".join(f"{k} = {v:.4g}" for k, v in zip(opt.variables, opt.x))
-                    + where
-                    + "."
-                )
-            rows = []
-            for opt in found:
-                d = {
-                    k: v for k, v in opt.to_dict().items() if k not in ("settings", "weights", "on_bound", "goal_terms")
-                }
-                d.update(opt.goal_terms)
-                d["on_bound"] = ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items()) or "none"
-                rows.append(d)
-            sec.table("optimum", "Optimum (PSO and brute-force grid)", pd.DataFrame(rows))
-            data["files"] = sec.write(output, data, command_line())
-        emit(as_json, data, f"optimum of {goal.name}")
+        _run_pso(goal, pop_size, w, c1, c2, generations, seed, grid_points, output, as_json)
         return
     if method != "nsga2":
         raise SettingsError(f"--method must be pso or nsga2, got '{method}'")
@@ -318,6 +264,81 @@ def optimize(
         generations,
         seed,
     )
+    _emit_pareto(front, variables, output, as_json)
+
+
+def _run_pso(goal, pop_size, w, c1, c2, generations, seed, grid_points, output, as_json) -> None:
+    """``optimize --method pso``: the PSO on ``goal`` with its settings, the brute-force grid check (one or two
+    variables, ``grid_points`` per variable; 0: none), the page section with ``--output``, and the output."""
+    from regensus.design.optimize import grid_search, optimize_pso
+
+    res = optimize_pso(goal, pop_size, w, c1, c2, generations, seed, progress=not as_json)
+    data: dict[str, Any] = {
+        "goal_definition": "minimise J = -r1*eta^2 + r2*<acc^2> + r3*<(k_t*(z_t-z_g))^2>",
+        "pso": res.to_dict(),
+    }
+    grid = None
+    if grid_points and len(goal.variables) <= 2:
+        grid = grid_search(goal, grid_points)
+        data["grid"] = grid.to_dict()
+    if output is not None:
+        data["files"] = _pso_section(goal, res, grid, (pop_size, w, c1, c2, generations, seed)).write(
+            output, data, command_line()
+        )
+    emit(as_json, data, f"optimum of {goal.name}")
+
+
+def _pso_section(goal, res, grid, settings: tuple):
+    """The report section of a PSO optimum: its goal and convergence figure, each optimum's goal terms
+    (PSO and, if run, the grid) and the optimum table. ``settings``: (population, w, c1, c2, generations, seed)."""
+    import pandas as pd
+
+    from regensus.plotting import new_figure
+    from regensus.reporting.page import Section
+
+    pop_size, w, c1, c2, generations, seed = settings
+    sec = Section(f"Damping optimisation, case {goal.name} (theory §5)", "optimize")
+    sec.paragraphs.append(
+        f"Minimise J = −r1 η² + r2 ⟨z̈_s²⟩ + r3 ⟨(k_t (z_t − z_g))²⟩ (r = {goal.weights}) on a "
+        f"{goal.amplitude_m * 1e3:g} mm sine at {goal.frequency_hz:g} Hz, subject to 0 ≤ η ≤ 1, peak |z̈_s| ≤ "
+        f"{goal.max_body_acceleration_peak} m/s², peak tire load ≤ {goal.max_tire_load_peak} N. pymoo PSO, "
+        f"population {pop_size}, w = {w}, c1 = {c1}, c2 = {c2}, {generations} generations, seed {seed}."
+    )
+    fig, ax = new_figure(1, 2, figsize=(10, 3.6))
+    res.plot(ax=ax[0, 0], goal=goal)
+    ax[0, 1].plot(res.history)
+    ax[0, 1].set_xlabel("generation")
+    ax[0, 1].set_ylabel("best J")
+    sec.figure(fig, "pso_goal", "Goal against the first variable and PSO convergence.", res.to_dataframe())
+    found = [res] + ([grid] if grid else [])
+    for opt in found:
+        terms = opt.goal_terms
+        where = (
+            "; on a bound: " + ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items())
+            if opt.on_bound
+            else "; inside every variable's range"
+        )
+        sec.paragraphs.append(
+            f"{opt.method}: J = {opt.goal:.6g} = {terms['efficiency_term']:.6g} (−r1 η², η = {opt.efficiency:.4g}) + "
+            f"{terms['comfort_term']:.6g} (r2 ⟨z̈_s²⟩) + {terms['road_holding_term']:.6g} (r3 ⟨(k_t x2)²⟩) at "
+            + ", ".join(f"{k} = {v:.4g}" for k, v in zip(opt.variables, opt.x))
+            + where
+            + "."
+        )
+    rows = []
+    for opt in found:
+        d = {k: v for k, v in opt.to_dict().items() if k not in ("settings", "weights", "on_bound", "goal_terms")}
+        d.update(opt.goal_terms)
+        d["on_bound"] = ", ".join(f"{k} ({v})" for k, v in opt.on_bound.items()) or "none"
+        rows.append(d)
+    sec.table("optimum", "Optimum (PSO and brute-force grid)", pd.DataFrame(rows))
+    return sec
+
+
+def _emit_pareto(front, variables: dict, output: Path | None, as_json: bool) -> None:
+    """``optimize --method nsga2``: the Pareto set's output, with ``--output`` its page section and Parquet table."""
+    from regensus.files import output_folder
+
     df = front.to_dataframe()
     data = {
         "criterion": front.criterion,
@@ -497,47 +518,52 @@ def sweep(
         "manifest": str(Path(run.output) / "manifest.json"),
     }
     if report and spec.n_rows <= 2_000_000:  # rows: a harmonic store = "full" has one per design × frequency
-        from regensus.design.sweep import load_sweep
-        from regensus.plotting import new_figure
-        from regensus.reporting.page import Section
-
-        df = load_sweep(output)
-        sec = Section(f"Design sweep: {spec.title}", "sweep")
-        sec.paragraphs.append(
-            f"{spec.n_designs} designs ({spec.design.method}) over {', '.join(spec.names)}, analysis "
-            f"<code>{spec.analysis}</code>, {run.n_chunks} chunks of {spec.effective_chunk_size}; "
-            f"dataset <code>data/chunk-*.parquet</code>, manifest <code>manifest.json</code>."
-        )
-        outs = [c for c in spec.outputs() if c != "frequency_hz"]
-        fig, ax = new_figure(1, min(3, len(outs)), figsize=(11, 3.4))
-        sub = df.sample(min(len(df), 20000), random_state=1) if len(df) > 20000 else df
-        from regensus.reporting.page import axis_label
-
-        for a, o in zip(ax[0], outs):
-            a.scatter(sub[spec.names[0]], sub[o], s=2, alpha=0.4)
-            a.set_xlabel(axis_label(spec.names[0]))
-            a.set_ylabel(axis_label(o))
-        import html
-
-        from regensus.studies.verdicts import sweep_verdict
-
-        sec.paragraphs.insert(
-            0, f'<b id="verdict">Verdict: {html.escape(sweep_verdict(df, list(spec.names), outs))}</b>'
-        )
-        sec.paragraphs.append(sweep_commands_html(run))
-        if run.chunk_warnings:  # raised on the workers too, each once (the JSON's warnings list)
-            import pandas as pd
-
-            sec.table(
-                "sweep_warnings",
-                "Plausibility warnings of the designs this run computed",
-                pd.DataFrame({"warning": list(run.chunk_warnings)}),
-            )
-        sec.figure(fig, "sweep_scatter", f"Outputs against {spec.names[0]} (up to 20 000 designs shown).")
-        sec.table("sweep_describe", "Statistics of the dataset", df.describe().T.reset_index(names="column"))
-        (Path(output) / "figures").mkdir(parents=True, exist_ok=True)
+        sec = _sweep_section(spec, run, output)
         data["files"] = sec.write(output, data)  # the commands are listed per chunk above, not as one line
     emit(as_json, data, f"sweep: {spec.title}")
+
+
+def _sweep_section(spec, run, output: Path):
+    """The report section of ``sweep``: the verdict, the scatter of each output against the first variable, the
+    provenance of the chunks, the designs' plausibility warnings and the dataset's statistics."""
+    from regensus.design.sweep import load_sweep
+    from regensus.plotting import new_figure
+    from regensus.reporting.page import Section
+
+    df = load_sweep(output)
+    sec = Section(f"Design sweep: {spec.title}", "sweep")
+    sec.paragraphs.append(
+        f"{spec.n_designs} designs ({spec.design.method}) over {', '.join(spec.names)}, analysis "
+        f"<code>{spec.analysis}</code>, {run.n_chunks} chunks of {spec.effective_chunk_size}; "
+        f"dataset <code>data/chunk-*.parquet</code>, manifest <code>manifest.json</code>."
+    )
+    outs = [c for c in spec.outputs() if c != "frequency_hz"]
+    fig, ax = new_figure(1, min(3, len(outs)), figsize=(11, 3.4))
+    sub = df.sample(min(len(df), 20000), random_state=1) if len(df) > 20000 else df
+    from regensus.reporting.page import axis_label
+
+    for a, o in zip(ax[0], outs):
+        a.scatter(sub[spec.names[0]], sub[o], s=2, alpha=0.4)
+        a.set_xlabel(axis_label(spec.names[0]))
+        a.set_ylabel(axis_label(o))
+    import html
+
+    from regensus.studies.verdicts import sweep_verdict
+
+    sec.paragraphs.insert(0, f'<b id="verdict">Verdict: {html.escape(sweep_verdict(df, list(spec.names), outs))}</b>')
+    sec.paragraphs.append(sweep_commands_html(run))
+    if run.chunk_warnings:  # raised on the workers too, each once (the JSON's warnings list)
+        import pandas as pd
+
+        sec.table(
+            "sweep_warnings",
+            "Plausibility warnings of the designs this run computed",
+            pd.DataFrame({"warning": list(run.chunk_warnings)}),
+        )
+    sec.figure(fig, "sweep_scatter", f"Outputs against {spec.names[0]} (up to 20 000 designs shown).")
+    sec.table("sweep_describe", "Statistics of the dataset", df.describe().T.reset_index(names="column"))
+    (Path(output) / "figures").mkdir(parents=True, exist_ok=True)
+    return sec
 
 
 def sweep_commands_html(run) -> str:
