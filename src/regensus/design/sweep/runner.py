@@ -596,25 +596,7 @@ def locked_run(
     remote=None,
 ) -> SweepRun:
     """The part of :func:`run_sweep` that runs holding the folder's lock."""
-    manifest = prepare_output(spec, out)
-    remove_temps(out)  # other runs' temporary files: stale, since this run holds the lock
-    problems = verify_chunks(spec, out, manifest)
-    bad = {i: why for i, why in problems.items() if why != "not computed yet"}
-    for i, why in bad.items():
-        note(f"chunk {i}: {why}, recomputing")
-        manifest["chunks"].pop(str(i), None)
-        with contextlib.suppress(FileNotFoundError):
-            chunk_path(out, i).unlink()
-    if bad or (problems and manifest["complete"]):
-        manifest["complete"] = False
-        write_json_atomic(out / MANIFEST, manifest, run_id)
-    todo = sorted(problems)
-    need, free = dataset_bytes(spec, len(todo)), free_bytes(out / "data")
-    if need > free:
-        raise OutputError(
-            f"the sweep needs about {need / 1e9:.3g} GB more on disk in '{out}', which has {free / 1e9:.3g} GB free: "
-            "free space or choose another --output"
-        )
+    manifest, todo, bad = _chunks_to_compute(spec, out, run_id, note)
     n_chunks = spec.n_chunks
     per_design = spec.harmonic.frequencies().size if spec.analysis == "harmonic" else 1
     # the chunk size travels resolved, so a worker never re-derives it from its own defaults
@@ -625,22 +607,7 @@ def locked_run(
     clock = {"startup": 0.0}  # start-up so far (kernels loaded here, cluster started) [s]
     designs = failed = 0
     label = "serial"
-    raised: list[str] = []  # the chunks' warnings, each once
-    seen: set[str] = set()  # the same, for a membership test in O(1) (a design's values are in its warnings' text)
-    held: dict[int, tuple[str, ...]] = {}  # warnings of chunks finished before an earlier one (Dask)
-    order = iter(todo)
-    due = [next(order, None)]  # the chunk whose warnings are raised next
-
-    def release(chunk: ChunkFile) -> None:
-        """Raise each chunk's warnings here once its predecessors' are: chunk order, whatever the engine."""
-        held[chunk.index] = chunk.warnings
-        while due[0] is not None and due[0] in held:
-            for text in held.pop(due[0]):
-                if text not in seen:
-                    seen.add(text)
-                    raised.append(text)
-                    plausibility(text)  # as the chunk raised it (a design's values are in its text)
-            due[0] = next(order, None)
+    warned = _InChunkOrder(todo)
 
     ok = False
     try:
@@ -650,26 +617,16 @@ def locked_run(
             def finished(chunk: ChunkFile) -> None:
                 nonlocal designs, failed
                 committer.add(chunk)
-                release(chunk)
+                warned.release(chunk)
                 failed += chunk.failed
                 designs += spec.chunk_length(chunk.index)
                 dt = time.perf_counter() - t0 - clock["startup"]  # as SweepRun.designs_per_s
                 bar.update(task, advance=1, rate=f"{designs / max(dt, 1e-9):,.0f} designs/s")
 
             rest = todo
-            if not todo:
-                kind, reason = "serial", f"nothing to compute: all {n_chunks} chunks are on disk and verified"
-            elif serial:
-                kind, reason = "serial", "serial requested (--serial)"
-            elif client is not None:
-                kind, reason = "scheduler", "a Dask client was given"
-            elif scheduler:
-                kind, reason = "scheduler", "a Dask scheduler was given (--scheduler)"
-            elif engine == "dask":
-                kind, reason = "local-cluster", "a local Dask cluster was requested (--engine dask)"
-            elif len(todo) < 2 or (workers or 1) < 2:
-                kind, reason = choose_engine(len(todo), 0.0, CLUSTER_STARTUP_S, workers or 1)
-                reason = f"auto: {reason}"
+            given = _given_engine(len(todo), n_chunks, serial, client, scheduler, engine, workers)
+            if given is not None:
+                kind, reason = given
             else:  # time the first chunk here, kernels loaded first, then decide for the others
                 tw = time.perf_counter()
                 warm_process(spec.analysis)
@@ -695,14 +652,7 @@ def locked_run(
             with contextlib.suppress(RegensusError, OSError):
                 committer.flush()
     elapsed = time.perf_counter() - t0
-    if failed:
-        plausibility(
-            f"{failed} of the {designs} designs this run computed failed their own check: their outputs are NaN, "
-            "the reason in the column check_error (e.g. a run too short for its averaging window: raise duration_s)"
-        )
-    if len(manifest["chunks"]) == n_chunks and not manifest["complete"]:
-        manifest["complete"] = True
-        write_json_atomic(out / MANIFEST, manifest, run_id)
+    _close_run(manifest, out, run_id, n_chunks, failed, designs)
     return SweepRun(
         str(out),
         spec.n_designs,
@@ -721,8 +671,94 @@ def locked_run(
         command or "",
         tuple(chunk_commands(manifest)),
         failed,
-        tuple(raised),
+        tuple(warned.raised),
     )
+
+
+def _close_run(manifest: dict, out: Path, run_id: str, n_chunks: int, failed: int, designs: int) -> None:
+    """After the chunks: one warning for the designs that failed their own check, and the manifest marked
+    complete once it holds every chunk."""
+    if failed:
+        plausibility(
+            f"{failed} of the {designs} designs this run computed failed their own check: their outputs are NaN, "
+            "the reason in the column check_error (e.g. a run too short for its averaging window: raise duration_s)"
+        )
+    if len(manifest["chunks"]) == n_chunks and not manifest["complete"]:
+        manifest["complete"] = True
+        write_json_atomic(out / MANIFEST, manifest, run_id)
+
+
+def _chunks_to_compute(spec, out: Path, run_id: str, note) -> tuple[dict, list[int], dict[int, str]]:
+    """The folder's manifest, the chunks still to compute and the unusable ones found (index: why).
+
+    Each unusable chunk (hash mismatch, file missing, not recorded) is announced with ``note``, dropped from the
+    manifest and its file removed; the manifest is marked incomplete then. Refuses (OutputError) a disk with too
+    little space for the chunks to compute.
+    """
+    manifest = prepare_output(spec, out)
+    remove_temps(out)  # other runs' temporary files: stale, since this run holds the lock
+    problems = verify_chunks(spec, out, manifest)
+    bad = {i: why for i, why in problems.items() if why != "not computed yet"}
+    for i, why in bad.items():
+        note(f"chunk {i}: {why}, recomputing")
+        manifest["chunks"].pop(str(i), None)
+        with contextlib.suppress(FileNotFoundError):
+            chunk_path(out, i).unlink()
+    if bad or (problems and manifest["complete"]):
+        manifest["complete"] = False
+        write_json_atomic(out / MANIFEST, manifest, run_id)
+    todo = sorted(problems)
+    need, free = dataset_bytes(spec, len(todo)), free_bytes(out / "data")
+    if need > free:
+        raise OutputError(
+            f"the sweep needs about {need / 1e9:.3g} GB more on disk in '{out}', which has {free / 1e9:.3g} GB free: "
+            "free space or choose another --output"
+        )
+    return manifest, todo, bad
+
+
+def _given_engine(
+    n_todo: int, n_chunks: int, serial, client, scheduler, engine: str, workers
+) -> tuple[str, str] | None:
+    """The engine (``serial``, ``scheduler`` or ``local-cluster``) and its reason when the arguments or the
+    number of chunks to compute decide it; None when ``auto`` times the first chunk here to decide."""
+    if not n_todo:
+        return "serial", f"nothing to compute: all {n_chunks} chunks are on disk and verified"
+    if serial:
+        return "serial", "serial requested (--serial)"
+    if client is not None:
+        return "scheduler", "a Dask client was given"
+    if scheduler:
+        return "scheduler", "a Dask scheduler was given (--scheduler)"
+    if engine == "dask":
+        return "local-cluster", "a local Dask cluster was requested (--engine dask)"
+    if n_todo < 2 or (workers or 1) < 2:
+        kind, reason = choose_engine(n_todo, 0.0, CLUSTER_STARTUP_S, workers or 1)
+        return kind, f"auto: {reason}"
+    return None
+
+
+class _InChunkOrder:
+    """Raises each chunk's plausibility warnings once its predecessors' are: chunk order, whatever the engine
+    (Dask finishes chunks out of order); each text once. :attr:`raised` lists them in that order."""
+
+    def __init__(self, todo: list[int]) -> None:
+        self.raised: list[str] = []  # the chunks' warnings, each once
+        self._seen: set[str] = set()  # the same, for a membership test in O(1) (a design's values are in its text)
+        self._held: dict[int, tuple[str, ...]] = {}  # warnings of chunks finished before an earlier one (Dask)
+        self._order = iter(todo)
+        self._due = next(self._order, None)  # the chunk whose warnings are raised next
+
+    def release(self, chunk: ChunkFile) -> None:
+        """Hold ``chunk``'s warnings; raise every held chunk's that is now due."""
+        self._held[chunk.index] = chunk.warnings
+        while self._due is not None and self._due in self._held:
+            for text in self._held.pop(self._due):
+                if text not in self._seen:
+                    self._seen.add(text)
+                    self.raised.append(text)
+                    plausibility(text)  # as the chunk raised it (a design's values are in its text)
+            self._due = next(self._order, None)
 
 
 def on_dask(spec, out, run_id, spec_json, todo, scheduler, workers, n_workers, client, finished, clock, remote=None):
