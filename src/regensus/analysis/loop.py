@@ -386,18 +386,17 @@ def parameters_loop(
             512 if samples_per_period is None else samples_per_period,
             label,
         )
+    return _nonlinear_loop(params, frequency_hz, amplitude_m, samples_per_period, label)
+
+
+def _nonlinear_loop(params, frequency_hz, amplitude_m, samples_per_period: int | None, label: str) -> DamperLoop:
+    """:func:`parameters_loop` of a nonlinear damper: sampled over one period, each element's work, the work of
+    the elements whose force jumps in closed form, checked for resolution (n/2 against n samples)."""
     from regensus.mechanics.nonlinear import check_map_range, damper_force
 
     frequency_hz = check_number("frequency", frequency_hz, lo=0.0, strict=True, unit="Hz")
     amplitude_m = check_number("amplitude", amplitude_m, lo=0.0, strict=True, unit="m")
-    n = NONLINEAR_SAMPLES_PER_PERIOD if samples_per_period is None else samples_per_period
-    if isinstance(n, bool) or not isinstance(n, numbers.Integral):
-        raise SettingsError(f"samples_per_period must be an integer, got {n!r}")
-    if not 8 <= n <= MAX_SAMPLES_PER_PERIOD or n % 2:
-        raise SettingsError(
-            f"samples_per_period must be an even integer between 8 and {MAX_SAMPLES_PER_PERIOD}, got {n}"
-        )
-    n = int(n)
+    n = _samples_per_period(NONLINEAR_SAMPLES_PER_PERIOD if samples_per_period is None else samples_per_period)
     what = f"damper loop{' ' + label if label else ''} ({frequency_hz:g} Hz, {amplitude_m:g} m)"
     w = 2 * np.pi * frequency_hz
     with np.errstate(all="ignore"):
@@ -405,49 +404,15 @@ def parameters_loop(
         t = np.arange(n) * dt
         x = amplitude_m * np.sin(w * t)
         v = amplitude_m * w * np.cos(w * t)
-        forces = damper_force(params, x, v)
-        engaged_fraction = None
-        if params.transmission == "rectifier":  # the generator's force reaches the stroke only while engaged
-            u_d, u_r = rectifier_phases(params, frequency_hz)
-            u = np.mod(w * t + np.pi / 2, np.pi) - np.pi / 2  # phase within the half period, in [−π/2, π/2)
-            on = ((u >= u_r - np.pi) & (u <= u_d)).astype(float)
-            engaged_fraction = (u_d - u_r + np.pi) / np.pi
-            b_g = params.generator_inertance
-            forces["motor"] = forces["motor"] * on + b_g * (-w * w * x) * on  # the generator's: EM and flywheel
-            F = (params.inertance - b_g) * (-w * w * x) + sum(forces.values())
-        else:
-            lossy = params.eta_screw_fwd != 1.0 or params.eta_screw_back != 1.0
-            if lossy:  # the stroke supplies F_g/η_fwd while P_g = F_g ṡ > 0, receives F_g·η_back while P_g < 0
-                f_g = params.inertance * (-w * w * x) + forces["motor"]
-                p_g = f_g * v
-                e = np.where(p_g > 0, 1.0 / params.eta_screw_fwd, np.where(p_g < 0, params.eta_screw_back, 1.0))
-                forces["screw"] = (e - 1.0) * f_g
-            F = params.inertance * (-w * w * x) + sum(forces.values())
+        forces, F, engaged_fraction = _loop_forces(params, frequency_hz, t, x, v, damper_force(params, x, v))
         works = {k: float(np.sum(f * v) * dt) for k, f in forces.items()}
         halves = {k: float(np.sum(f[::2] * v[::2]) * 2 * dt) for k, f in forces.items()}
         work = float(np.sum(F * v) * dt)
-        if engaged_fraction is not None:  # the generator's work in closed form (its force jumps at engagement)
-            exact = rectifier_loop_work(params, frequency_hz, amplitude_m)
-            work += exact - works["motor"]
-            works["motor"] = halves["motor"] = exact
-        if params.c_stop > 0.0 and params.stroke_max is not None:  # the stop dashpot's force jumps at contact
-            exact = stop_loop_work(params, frequency_hz, amplitude_m)  # and the stop spring does no net work
-            work += exact - works["stop"]
-            works["stop"] = halves["stop"] = exact
-        if "screw" in forces:  # the screw's loss in closed form (its force jumps at ṡ = 0)
-            exact = screw_loop_work(params, frequency_hz, amplitude_m)
-            work += exact - works["screw"]
-            works["screw"] = halves["screw"] = exact
+        work = _exact_jump_works(params, frequency_hz, amplitude_m, forces, works, halves, work)
     require_finite({"time": t, "stroke": x, "force": F, "loop work": work, **works}, what)
     if not dt > 0:
         raise ResultCheckError(f"{what}: the sample step underflows to 0 s; lower the frequency")
-    scale = sum(abs(u) for u in works.values()) + float(np.max(np.abs(F)) * amplitude_m) * 1e-9
-    worst = max(abs(works[k] - halves[k]) for k in works)
-    if not worst <= NONLINEAR_LOOP_TOL * scale:
-        raise ResultCheckError(
-            f"{what}: the loop work changes by {worst / scale:.2g} of its size between {n // 2} and {n} samples per "
-            f"period: raise samples_per_period (the friction smoothing or blow-off knee is not resolved)"
-        )
+    _check_resolved(works, halves, F, amplitude_m, n, what)
     with np.errstate(all="ignore"):
         c_eq = np.float64(work) / (np.pi * w * np.float64(amplitude_m) ** 2)
     require_finite({"equivalent damping": c_eq}, what)
@@ -469,6 +434,76 @@ def parameters_loop(
         engaged_fraction,
         works.get("screw", 0.0),
     )
+
+
+def _samples_per_period(n) -> int:
+    """``samples_per_period`` of a nonlinear loop: an even integer in [8, :data:`MAX_SAMPLES_PER_PERIOD`]."""
+    if isinstance(n, bool) or not isinstance(n, numbers.Integral):
+        raise SettingsError(f"samples_per_period must be an integer, got {n!r}")
+    if not 8 <= n <= MAX_SAMPLES_PER_PERIOD or n % 2:
+        raise SettingsError(
+            f"samples_per_period must be an even integer between 8 and {MAX_SAMPLES_PER_PERIOD}, got {n}"
+        )
+    return int(n)
+
+
+def _loop_forces(params, frequency_hz: float, t, x, v, forces: dict) -> tuple[dict, np.ndarray, float | None]:
+    """The element forces of a prescribed sine stroke ``x``, ``v`` (from :func:`damper_force`, ``forces``) with
+    the transmission applied, the total damper force (with the inerter's) and the rectifier's engaged fraction.
+
+    Rectifier: the generator's force (EM and flywheel) reaches the stroke only while engaged. A lossy screw adds
+    ``forces["screw"]``: the stroke supplies F_g/η_fwd while P_g = F_g ṡ > 0 and receives F_g·η_back while
+    P_g < 0 (theory §3.5). Runs inside the caller's ``np.errstate``.
+    """
+    w = 2 * np.pi * frequency_hz
+    engaged_fraction = None
+    if params.transmission == "rectifier":  # the generator's force reaches the stroke only while engaged
+        u_d, u_r = rectifier_phases(params, frequency_hz)
+        u = np.mod(w * t + np.pi / 2, np.pi) - np.pi / 2  # phase within the half period, in [−π/2, π/2)
+        on = ((u >= u_r - np.pi) & (u <= u_d)).astype(float)
+        engaged_fraction = (u_d - u_r + np.pi) / np.pi
+        b_g = params.generator_inertance
+        forces["motor"] = forces["motor"] * on + b_g * (-w * w * x) * on  # the generator's: EM and flywheel
+        F = (params.inertance - b_g) * (-w * w * x) + sum(forces.values())
+    else:
+        lossy = params.eta_screw_fwd != 1.0 or params.eta_screw_back != 1.0
+        if lossy:  # the stroke supplies F_g/η_fwd while P_g = F_g ṡ > 0, receives F_g·η_back while P_g < 0
+            f_g = params.inertance * (-w * w * x) + forces["motor"]
+            p_g = f_g * v
+            e = np.where(p_g > 0, 1.0 / params.eta_screw_fwd, np.where(p_g < 0, params.eta_screw_back, 1.0))
+            forces["screw"] = (e - 1.0) * f_g
+        F = params.inertance * (-w * w * x) + sum(forces.values())
+    return forces, F, engaged_fraction
+
+
+def _exact_jump_works(params, frequency_hz: float, amplitude_m: float, forces: dict, works: dict, halves: dict, work):
+    """The loop work with the elements whose force jumps (the rectifier's generator at engagement, the stop
+    dashpot at contact, the lossy screw at ṡ = 0) in closed form: ``works`` and ``halves`` updated in place."""
+    if params.transmission == "rectifier":  # the generator's work in closed form (its force jumps at engagement)
+        exact = rectifier_loop_work(params, frequency_hz, amplitude_m)
+        work += exact - works["motor"]
+        works["motor"] = halves["motor"] = exact
+    if params.c_stop > 0.0 and params.stroke_max is not None:  # the stop dashpot's force jumps at contact
+        exact = stop_loop_work(params, frequency_hz, amplitude_m)  # and the stop spring does no net work
+        work += exact - works["stop"]
+        works["stop"] = halves["stop"] = exact
+    if "screw" in forces:  # the screw's loss in closed form (its force jumps at ṡ = 0)
+        exact = screw_loop_work(params, frequency_hz, amplitude_m)
+        work += exact - works["screw"]
+        works["screw"] = halves["screw"] = exact
+    return work
+
+
+def _check_resolved(works: dict, halves: dict, F, amplitude_m: float, n: int, what: str) -> None:
+    """Refuse (ResultCheckError) a loop whose element works change between n/2 and n samples per period by more
+    than :data:`NONLINEAR_LOOP_TOL` of their size (the friction smoothing or blow-off knee is not resolved)."""
+    scale = sum(abs(u) for u in works.values()) + float(np.max(np.abs(F)) * amplitude_m) * 1e-9
+    worst = max(abs(works[k] - halves[k]) for k in works)
+    if not worst <= NONLINEAR_LOOP_TOL * scale:
+        raise ResultCheckError(
+            f"{what}: the loop work changes by {worst / scale:.2g} of its size between {n // 2} and {n} samples per "
+            f"period: raise samples_per_period (the friction smoothing or blow-off knee is not resolved)"
+        )
 
 
 def rectifier_loop_work(params, frequency_hz: float, amplitude_m: float) -> float:
