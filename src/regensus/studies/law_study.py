@@ -1,7 +1,8 @@
 """Comparing semi-active laws on one road: harvest, comfort and road holding, and their Pareto front (theory §10.10).
 
-:func:`compare_laws` runs the semi-active quarter car (:func:`regensus.mechanics.nonlinear.simulate_nonlinear`
-with a :class:`~regensus.mechanics.control_laws.DampingLaw`) once per law and gains on the same road, and
+:func:`compare_laws` runs the semi-active quarter car (:func:`regensus.simulation.simulate` with a
+:class:`~regensus.mechanics.control_laws.DampingLaw`: the engine ``semi-active``,
+:func:`regensus.mechanics.nonlinear.simulate_nonlinear`) once per law and gains on the same road, and
 tabulates the mean harvested power, the smallest instantaneous power, the body acceleration (plain and ISO 2631-1
 Wk-weighted RMS), the dynamic tire load RMS and whether the law powers itself.
 :meth:`LawStudyResult.pareto` is the non-dominated set on (harvested power ↑, Wk RMS ↓, tire load RMS ↓), by
@@ -31,7 +32,7 @@ from regensus.mechanics.control_laws import (
     parse_law,
     preset_machine,
 )
-from regensus.mechanics.nonlinear import NonlinearSimulationResult, simulate_nonlinear
+from regensus.mechanics.nonlinear import NonlinearSimulationResult
 from regensus.mechanics.quarter_car import QuarterCar
 from regensus.roads import parse_road
 from regensus.roads.iso8608 import ISO8608Road
@@ -431,6 +432,38 @@ def compare_laws(
     """
     started = time.perf_counter()
     duration_s = check_duration(duration_s)
+    car = _study_car(preset, overrides)
+    road_in = _study_road(road, seed)
+    specs = list(DEFAULT_LAWS if laws is None else laws)
+    if isinstance(laws, str) or not specs:
+        raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
+    machine = preset_machine(preset, car.params)
+    built, notes = _built_laws(specs, c_min, c_max, machine, bidirectional)
+    labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
+    if len(set(labels)) != len(labels):
+        raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
+    rows, runs = [], {}
+    for label, law, note in zip(labels, built, notes):
+        runs[label], row = _law_run(car, road_in, duration_s, label, law, note, machine)
+        rows.append(row)
+    return LawStudyResult(
+        preset=preset,
+        road=road_in.describe(),
+        duration_s=duration_s,
+        c_min=float(c_min),
+        c_max=float(c_max),
+        laws=tuple(built),
+        labels=tuple(labels),
+        rows=tuple(rows),
+        machine=machine,
+        elapsed_s=time.perf_counter() - started,
+        runs=runs,
+    )
+
+
+def _study_car(preset, overrides: dict[str, Any] | None) -> QuarterCar:
+    """The quarter car of the law study: a quarter-car preset (a vehicle's is refused) with ``overrides``, whose
+    ``c_e`` the laws set (refused)."""
     if overrides and "c_e" in overrides:
         raise SettingsError("the laws set the EM damping c_e: drop the c_e override")
     from regensus.parameters.presets import load_preset
@@ -440,17 +473,23 @@ def compare_laws(
             f"preset '{preset}' is a vehicle: the law study runs one quarter car's semi-active EMD; use a quarter-car "
             "preset such as li2019_car"
         )
-    car = QuarterCar.from_preset(preset, **(overrides or {}))
+    return QuarterCar.from_preset(preset, **(overrides or {}))
+
+
+def _study_road(road, seed: int | None):
+    """The road (its command-line form parsed), with ``seed`` on an ISO 8608 road only; bounds checked."""
     road_in = parse_road(road) if isinstance(road, str) else road
     if seed is not None:
         if not isinstance(road_in, ISO8608Road):
             raise SettingsError(f"seed applies to an ISO 8608 road (iso:CLASS:SPEED), got {road_in.describe()}")
         road_in = ISO8608Road(road_in.road_class, road_in.speed, seed=seed, band=road_in.band)
     road_in.check_bounds()
-    specs = list(DEFAULT_LAWS if laws is None else laws)
-    if isinstance(laws, str) or not specs:
-        raise SettingsError("laws is a non-empty list of law forms such as ['skyhook:2500', 'max-harvest']")
-    machine = preset_machine(preset, car.params)
+    return road_in
+
+
+def _built_laws(specs: list, c_min: float, c_max: float, machine, bidirectional: bool):
+    """Each law built within the bounds (a refusal names its law), with the plausibility notes its building raised
+    (max-harvest clipped to the bounds: its row says so); a bidirectional converter that no law uses is refused."""
     built, notes = [], []
     for spec_i in specs:
         try:
@@ -466,41 +505,30 @@ def compare_laws(
             "a bidirectional converter drives the motor only where a law's damping is below 0, and every law given "
             "holds a constant c >= 0: drop the bidirectional converter (--converter), or add a law that goes below 0"
         )
-    labels = [law_label(b) if not isinstance(s, str) else s.strip().lower() for s, b in zip(specs, built)]
-    if len(set(labels)) != len(labels):
-        raise SettingsError(f"the laws repeat: {', '.join(sorted({x for x in labels if labels.count(x) > 1}))}")
-    rows, runs = [], {}
-    for label, law, note in zip(labels, built, notes):
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", PlausibilityWarning)
-            try:
-                r = simulate_nonlinear(car, road_in, duration_s, SAMPLE_RATE_HZ, law=law)
-            except SettingsError as e:  # name the law that failed (an unstable active law, a stiff design)
-                raise SettingsError(f"law {label}: {e}") from None
-        msgs = note + [strip_design(str(w.message)) for w in caught if issubclass(w.category, PlausibilityWarning)]
-        beyond = beyond_short_circuit(r, machine)
-        if beyond is not None:
-            msgs.append(beyond)
-        for w in caught:  # other warnings pass on as they were
-            if not issubclass(w.category, PlausibilityWarning):
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-        for m in msgs:
-            plausibility(f"{label}: {m}")
-        rows.append(law_row(label, law, r, machine, msgs, (car.params.m_s + car.params.m_u) * G_ACC))
-        runs[label] = r
-    return LawStudyResult(
-        preset=preset,
-        road=road_in.describe(),
-        duration_s=duration_s,
-        c_min=float(c_min),
-        c_max=float(c_max),
-        laws=tuple(built),
-        labels=tuple(labels),
-        rows=tuple(rows),
-        machine=machine,
-        elapsed_s=time.perf_counter() - started,
-        runs=runs,
-    )
+    return built, notes
+
+
+def _law_run(car: QuarterCar, road, duration_s: float, label: str, law: DampingLaw, note: list[str], machine):
+    """One law's run of the semi-active car (:func:`regensus.simulation.simulate`, engine ``semi-active``) and its
+    row; its plausibility warnings (``note``, the run's, beyond the short circuit) re-raised named by ``label``."""
+    from regensus.simulation import simulate
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlausibilityWarning)
+        try:
+            r = simulate(car, road, duration_s, SAMPLE_RATE_HZ, control=law).result
+        except SettingsError as e:  # name the law that failed (an unstable active law, a stiff design)
+            raise SettingsError(f"law {label}: {e}") from None
+    msgs = note + [strip_design(str(w.message)) for w in caught if issubclass(w.category, PlausibilityWarning)]
+    beyond = beyond_short_circuit(r, machine)
+    if beyond is not None:
+        msgs.append(beyond)
+    for w in caught:  # other warnings pass on as they were
+        if not issubclass(w.category, PlausibilityWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    for m in msgs:
+        plausibility(f"{label}: {m}")
+    return r, law_row(label, law, r, machine, msgs, (car.params.m_s + car.params.m_u) * G_ACC)
 
 
 def check_duration(duration_s) -> float:
