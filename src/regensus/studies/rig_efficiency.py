@@ -22,7 +22,7 @@ import pandas as pd
 
 from regensus.checks import require_finite, require_fraction
 from regensus.errors import ParameterError, SettingsError
-from regensus.harvesting.chain import simulate_harvester, unread_parameter
+from regensus.harvesting.chain import unread_parameter
 from regensus.harvesting.control_loop import tracking_floor
 from regensus.harvesting.references import ConstantDamping
 from regensus.harvesting.result import HarvestResult
@@ -195,6 +195,46 @@ def run_rig_efficiency(
     ResultCheckError
         If a simulated number is not finite or an efficiency lies outside [0, 1].
     """
+    car, el, ctl = _rig_chain(preset, overrides, fidelity, reference_damping)
+    run = functools.partial(_chain_run, car, el, ctl, duration_s, fidelity)
+    runs, rows = {}, []
+    n_runs = len(MEASURED_POWER) + (2 + FIT_EXPECTED_ROUNDS) * len(MEASURED_LOOPS)
+    with progress_bar(n_runs, f"rig efficiency ({fidelity})", progress) as advance:
+        for f in MEASURED_POWER["frequency_hz"]:
+            r = run(Sine(0.008, float(f)))
+            runs[f"power_{f:g}hz"] = r
+            advance(description=f"rig efficiency ({fidelity}): {f:g} Hz done")
+            rows.append(_power_row(f, r))
+        loop_rows = []
+        for a in MEASURED_LOOPS["amplitude_m"]:
+            r = run(Sine(float(a), 3.0))
+            runs[f"loop_{a * 1e3:g}mm"] = r
+            advance(description=f"rig efficiency ({fidelity}): {a * 1e3:g} mm loop done")
+            loop_rows.append(_loop_row(a, r, reference_damping, car.params))
+
+        def loops_at(f_c: float) -> list[HarvestResult]:
+            """The three loop runs with the Coulomb friction ``f_c`` [N] (c_fric = 0) in the dynamics."""
+            fitted = car.params.model_copy(update={"F_c": f_c, "c_fric": 0.0})
+            rig = car if (f_c, 0.0) == (car.params.F_c, car.params.c_fric) else QuarterCar(fitted, preset)
+            out = []
+            for a in MEASURED_LOOPS["amplitude_m"]:
+                out.append(_chain_run(rig, el, ctl, duration_s, fidelity, Sine(float(a), 3.0)))
+                advance(description=f"rig efficiency ({fidelity}): friction fit, F_c = {f_c:.4g} N, {a * 1e3:g} mm")
+            return out
+
+        fit, f_c, fit_runs = fit_friction_exact(
+            loops_at, car.params, [runs[f"loop_{a * 1e3:g}mm"] for a in MEASURED_LOOPS["amplitude_m"]]
+        )
+    power, loops = _checked_tables(rows, loop_rows)
+    tracking = pd.DataFrame([_tracking_row(f, runs[f"power_{f:g}hz"], el) for f in MEASURED_POWER["frequency_hz"]])
+    for a, r in zip(MEASURED_LOOPS["amplitude_m"], fit_runs):
+        runs[f"fit_{a * 1e3:g}mm"] = r
+    return RigEfficiencyResult(power, loops, runs, fidelity, tracking, fit, f_c)
+
+
+def _rig_chain(preset: str, overrides: dict | None, fidelity, reference_damping):
+    """The rig study's quarter car (its mechanism's friction in the dynamics, theory §10; no other nonlinear
+    element), its electrical chain and the constant reference damping; a setting the chain does not read refused."""
     from regensus.parameters.overrides import split_overrides
 
     if fidelity not in ("switched", "averaged"):
@@ -209,59 +249,48 @@ def run_rig_efficiency(
             f"{name} is not read by the rig study: its chain runs at the rig's reference damping of "
             f"{float(reference_damping):g} N·s/m (the measurements'), and its PMSM replaces the ideal EMD: drop {name}"
         )
-    full = QuarterCar.from_preset(preset, **mech)
-    other = [k for k in full.params.nonlinear_elements if k not in FRICTION_FIELDS]
+    car = QuarterCar.from_preset(preset, **mech)
+    other = [k for k in car.params.nonlinear_elements if k not in FRICTION_FIELDS]
     if other:
         raise ParameterError(
             f"the rig study's chain is linear but {', '.join(other)} set a nonlinear damper: only the mechanism's "
             "friction (F_c, c_fric) is in the rig's quarter car; leave the others unset"
         )
     # the mechanism's friction is in the chain's quarter car (theory §10): every run has it in its dynamics
-    car = full
     el = electrical_parameters(preset, elec)
     ctl = ConstantDamping(reference_damping)
     unread = unread_parameter(mech, elec, el, fidelity, ctl, dyno=False)  # every run is on a sine road
     if unread is not None:
         raise SettingsError(unread.replace("this run of the harvesting chain", "the rig study's chain"))
-    runs, rows = {}, []
-    n_runs = len(MEASURED_POWER) + (2 + FIT_EXPECTED_ROUNDS) * len(MEASURED_LOOPS)
-    with progress_bar(n_runs, f"rig efficiency ({fidelity})", progress) as advance:
-        for f in MEASURED_POWER["frequency_hz"]:
-            r = simulate_harvester(car, el, Sine(0.008, float(f)), ctl, duration_s, fidelity=fidelity)
-            runs[f"power_{f:g}hz"] = r
-            advance(description=f"rig efficiency ({fidelity}): {f:g} Hz done")
-            rows.append(_power_row(f, r))
-        loop_rows = []
-        for a in MEASURED_LOOPS["amplitude_m"]:
-            r = simulate_harvester(car, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity)
-            runs[f"loop_{a * 1e3:g}mm"] = r
-            advance(description=f"rig efficiency ({fidelity}): {a * 1e3:g} mm loop done")
-            total = r.equivalent_damping
-            fric = r.friction_equivalent_damping
-            loop_rows.append(
-                {
-                    "amplitude_m": a,
-                    "simulated_emd": total,
-                    "linear_oil_damper": reference_damping,
-                    "simulated_emd_chain": total - fric,
-                    "friction_c_eq": fric,
-                    "coulomb_c_eq_per_newton": coulomb_unit_damping(r, full.params),
-                }
-            )
+    return car, el, ctl
 
-        def loops_at(f_c: float) -> list[HarvestResult]:
-            """The three loop runs with the Coulomb friction ``f_c`` [N] (c_fric = 0) in the dynamics."""
-            fitted = car.params.model_copy(update={"F_c": f_c, "c_fric": 0.0})
-            rig = car if (f_c, 0.0) == (car.params.F_c, car.params.c_fric) else QuarterCar(fitted, preset)
-            out = []
-            for a in MEASURED_LOOPS["amplitude_m"]:
-                out.append(simulate_harvester(rig, el, Sine(float(a), 3.0), ctl, duration_s, fidelity=fidelity))
-                advance(description=f"rig efficiency ({fidelity}): friction fit, F_c = {f_c:.4g} N, {a * 1e3:g} mm")
-            return out
 
-        fit, f_c, fit_runs = fit_friction_exact(
-            loops_at, full.params, [runs[f"loop_{a * 1e3:g}mm"] for a in MEASURED_LOOPS["amplitude_m"]]
-        )
+def _chain_run(car: QuarterCar, el, ctl, duration_s: float, fidelity, road) -> HarvestResult:
+    """One run of the rig's chain on a sine road through :func:`regensus.simulation.simulate` (engine
+    ``chain-switched`` or ``chain-averaged``): the chain's own :class:`HarvestResult`."""
+    from regensus.simulation import simulate
+
+    return simulate(car, road, duration_s, control=ctl, electrical=el, fidelity=fidelity).result
+
+
+def _loop_row(amplitude_m: float, r: HarvestResult, reference_damping: float, params: SuspensionParameters) -> dict:
+    """A loop's row: the EMD's equivalent damping, the chain's and the friction's parts of it, beside the rig's
+    reference damping (the linear oil damper the measured loops used)."""
+    total = r.equivalent_damping
+    fric = r.friction_equivalent_damping
+    return {
+        "amplitude_m": amplitude_m,
+        "simulated_emd": total,
+        "linear_oil_damper": reference_damping,
+        "simulated_emd_chain": total - fric,
+        "friction_c_eq": fric,
+        "coulomb_c_eq_per_newton": coulomb_unit_damping(r, params),
+    }
+
+
+def _checked_tables(rows: list[dict], loop_rows: list[dict]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The power table and the loop table, each row checked finite (the efficiencies in [0, 1]), merged with
+    the measurements (the measured η_DC/DC added)."""
     for row in rows:
         what = f"rig efficiency at {row['frequency_hz']:g} Hz"
         require_finite(row, what)
@@ -272,10 +301,7 @@ def run_rig_efficiency(
     for row in loop_rows:
         require_finite(row, f"rig loop at {row['amplitude_m'] * 1e3:g} mm")
     loops = MEASURED_LOOPS.merge(pd.DataFrame(loop_rows), on="amplitude_m")
-    tracking = pd.DataFrame([_tracking_row(f, runs[f"power_{f:g}hz"], el) for f in MEASURED_POWER["frequency_hz"]])
-    for a, r in zip(MEASURED_LOOPS["amplitude_m"], fit_runs):
-        runs[f"fit_{a * 1e3:g}mm"] = r
-    return RigEfficiencyResult(power, loops, runs, fidelity, tracking, fit, f_c)
+    return power, loops
 
 
 _run_rig_efficiency = run_rig_efficiency
