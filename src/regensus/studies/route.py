@@ -664,29 +664,35 @@ def _chain_control(model: Vehicle) -> dict:
 
 def chain_iso_run(model: Vehicle, road, duration_s: float = CHAIN_ISO_RUN_S):
     """The averaged chain at every corner under each corner's constant reference (its ``c_e``) on a stationary
-    road: :func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain` for ``duration_s``, run longer while
-    a corner's steady-state window asks for it (a rough road lowers the damping the generators achieve, so the
-    car's transient is slower), up to :data:`CHAIN_ISO_MAX_RUN_S`. Returns the last
+    road: :func:`~regensus.harvesting.corners_chain.simulate_vehicle_chain` (through
+    :func:`regensus.simulation.simulate`) for ``duration_s``, run longer while a corner's steady-state window asks
+    for it (a rough road lowers the damping the generators achieve, so the car's transient is slower), up to
+    :data:`CHAIN_ISO_MAX_RUN_S`. Returns the last
     :class:`~regensus.harvesting.corners_chain.VehicleChainResult` (its ledger checked)."""
-    from regensus.harvesting.corners_chain import simulate_vehicle_chain
-
-    r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
+    r = _chain_run(model, road, duration_s)
     while True:
         late = [res.steady for res in r.corners.values() if res.steady is not None and not res.steady.ok]
         need = max((st.min_duration_s for st in late), default=0.0)
         if not late or any(st.fix for st in late) or not duration_s < need <= CHAIN_ISO_MAX_RUN_S:
             return r
         duration_s = need
-        r = simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model))
+        r = _chain_run(model, road, duration_s)
+
+
+def _chain_run(model: Vehicle, road, duration_s: float):
+    """The chain at every corner under each corner's constant reference (:func:`_chain_control`) through
+    :func:`regensus.simulation.simulate` (engine ``vehicle-chain``): its
+    :class:`~regensus.harvesting.corners_chain.VehicleChainResult`."""
+    from regensus.simulation import simulate
+
+    return simulate(model, road, duration_s, control=_chain_control(model)).result
 
 
 def _chain_stored(model: Vehicle, road, duration_s: float, window_s: float | None = None) -> dict[str, float]:
     """Energy into each corner's store [J]: the chain's ledger over the run, or (``window_s``: a stationary ISO
     segment's duration) the window's mean power at the stores times it (:func:`chain_iso_run`)."""
-    from regensus.harvesting.corners_chain import simulate_vehicle_chain
-
     if window_s is None:
-        return simulate_vehicle_chain(model, road, duration_s, control=_chain_control(model)).corner_energy_stored_j()
+        return _chain_run(model, road, duration_s).corner_energy_stored_j()
     r = chain_iso_run(model, road, duration_s)
     return {c: r.emds[c] * res.power_stored_w * window_s for c, res in r.corners.items()}
 
