@@ -520,16 +520,7 @@ def optimize_pso(
         if check_number(f"PSO {name}", v) < 0:
             raise SettingsError(f"PSO {name} must be a finite number >= 0, got {v}")
     seed = check_seed(seed)
-    p = goal.parameters()
-    xl = np.array([b[0] for b in goal.variables.values()], float)
-    xu = np.array([b[1] for b in goal.variables.values()], float)
-
-    def fn(X):
-        ev = evaluate_goal(goal, X, p)
-        return ev.goal[:, None], ev.constraints
-
-    n_ieq = evaluate_goal(goal, xl[None, :], p).constraints.shape[1]
-    prob = _problem(xl.size, 1, n_ieq, xl, xu, fn)
+    prob = _goal_problem(goal)
     alg = PSO(pop_size=int(pop_size), w=float(w), c1=float(c1), c2=float(c2), adaptive=bool(adaptive))
     with progress_bar(int(n_gen), f"PSO on {goal.name}", progress) as advance:
         res = minimize(
@@ -541,11 +532,7 @@ def optimize_pso(
             verbose=False,
             callback=lambda algorithm: advance(description=f"PSO on {goal.name}: generation {algorithm.n_gen}"),
         )
-    hist = [float(e.opt[0].F[0]) if e.opt is not None and len(e.opt) else np.nan for e in res.history]
-    if res.X is None:  # no feasible design: report the least infeasible one
-        best = res.pop[np.argmin(res.pop.get("CV")[:, 0])].X
-    else:
-        best = np.atleast_1d(res.X)
+    best, hist = _best_and_history(res)
     settings = {
         "pop_size": int(pop_size),
         "w": float(w),
@@ -557,6 +544,31 @@ def optimize_pso(
         "algorithm": "pymoo PSO",
     }
     return _result(goal, "pso", best, res.algorithm.evaluator.n_eval, settings, hist)
+
+
+def _goal_problem(goal):
+    """The pymoo problem of ``goal``: its variables within their bounds, the goal J minimised subject to its
+    limits (one inequality constraint each, their number read from one evaluation at the lower bounds)."""
+    p = goal.parameters()
+    xl = np.array([b[0] for b in goal.variables.values()], float)
+    xu = np.array([b[1] for b in goal.variables.values()], float)
+
+    def fn(X):
+        ev = evaluate_goal(goal, X, p)
+        return ev.goal[:, None], ev.constraints
+
+    n_ieq = evaluate_goal(goal, xl[None, :], p).constraints.shape[1]
+    return _problem(xl.size, 1, n_ieq, xl, xu, fn)
+
+
+def _best_and_history(res) -> tuple[np.ndarray, list[float]]:
+    """The PSO's best design (with no feasible one: the least infeasible) and its best goal per generation."""
+    hist = [float(e.opt[0].F[0]) if e.opt is not None and len(e.opt) else np.nan for e in res.history]
+    if res.X is None:  # no feasible design: report the least infeasible one
+        best = res.pop[np.argmin(res.pop.get("CV")[:, 0])].X
+    else:
+        best = np.atleast_1d(res.X)
+    return best, hist
 
 
 def check_grid_size(goal: HarmonicGoal, n: int) -> int:
@@ -759,9 +771,6 @@ def pareto_front(
     ----------
     .. [1] regensus theory manual, docs/theory.md §2 (roads), §4 (harmonic response), §5 (optimisation).
     """
-    from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.optimize import minimize
-
     params = as_parameters(params, "params")
     if criterion not in ("harmonic", "random"):
         raise SettingsError(f"criterion must be 'harmonic' or 'random', got '{criterion}'")
@@ -772,6 +781,28 @@ def pareto_front(
     seed = check_seed(seed)
     n_points = check_count("n_points", n_points, 3, 100_000)
     names = tuple(variables)
+    f, a = _sine_excitation(criterion, frequencies_hz, amplitudes_m)
+    metrics = _pareto_metrics(params, names, criterion, f, a, road_class, speed_m_s, n_points)
+    X, F, n_eval = _nsga2(metrics, variables, pop_size, n_gen, seed)
+    desc = (
+        f"sine, mean over {', '.join(f'{x:g}' for x in f)} Hz"
+        if criterion == "harmonic"
+        else f"ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s"
+    )
+    return ParetoResult(
+        criterion,
+        desc,
+        names,
+        X,
+        F,
+        n_eval,
+        {"pop_size": int(pop_size), "n_gen": int(n_gen), "seed": int(seed), "algorithm": "pymoo NSGA-II"},
+    )
+
+
+def _sine_excitation(criterion: str, frequencies_hz, amplitudes_m) -> tuple[np.ndarray, np.ndarray]:
+    """The harmonic criterion's frequencies [Hz] and amplitudes [m] (one amplitude or one per frequency),
+    checked for that criterion (the random one does not read them)."""
     try:
         f = np.atleast_1d(np.asarray(frequencies_hz, float))
         a = np.broadcast_to(np.asarray(amplitudes_m, float), f.shape)
@@ -785,6 +816,12 @@ def pareto_front(
         raise SettingsError("give 1 to 100 frequencies, finite and > 0 Hz")
     if criterion == "harmonic" and (not np.all(np.isfinite(a)) or np.any(a <= 0)):
         raise SettingsError("amplitudes must be finite and > 0 m")
+    return f, a
+
+
+def _pareto_metrics(params, names, criterion, f, a, road_class, speed_m_s, n_points):
+    """The objectives (:data:`OBJECTIVES`) of a population ``X`` (one row per design, a column per variable in
+    ``names``): the mean over the sine frequencies, or the random road's exact statistics."""
 
     def metrics(X):
         cols = {k: X[:, i] for i, k in enumerate(names)}
@@ -796,25 +833,21 @@ def pareto_front(
         rr = random_road_metrics(design_mapping(params, cols, validate=False), road_class, speed_m_s, n_points=n_points)
         return np.column_stack([rr[o] for o in OBJECTIVES])
 
+    return metrics
+
+
+def _nsga2(metrics, variables: Mapping[str, tuple[float, float]], pop_size: int, n_gen: int, seed: int):
+    """pymoo's NSGA-II on ``metrics`` within the variables' bounds (the power maximised, the others minimised):
+    the Pareto set's designs ``X``, objectives ``F`` (checked finite) and the number of evaluations."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
     sign = np.array([-1.0, 1.0, 1.0])
     xl = np.array([v[0] for v in variables.values()], float)
     xu = np.array([v[1] for v in variables.values()], float)
-    prob = _problem(len(names), 3, 0, xl, xu, lambda X: (metrics(X) * sign, None))
+    prob = _problem(len(variables), 3, 0, xl, xu, lambda X: (metrics(X) * sign, None))
     res = minimize(prob, NSGA2(pop_size=int(pop_size)), ("n_gen", int(n_gen)), seed=seed, verbose=False)
     X = np.atleast_2d(res.X)
     F = np.atleast_2d(res.F) * sign
     require_finite({"X": X, **{o: F[:, i] for i, o in enumerate(OBJECTIVES)}}, "Pareto set")
-    desc = (
-        f"sine, mean over {', '.join(f'{x:g}' for x in f)} Hz"
-        if criterion == "harmonic"
-        else f"ISO 8608 class {road_class.upper()} at {speed_m_s:g} m/s"
-    )
-    return ParetoResult(
-        criterion,
-        desc,
-        names,
-        X,
-        F,
-        res.algorithm.evaluator.n_eval,
-        {"pop_size": int(pop_size), "n_gen": int(n_gen), "seed": int(seed), "algorithm": "pymoo NSGA-II"},
-    )
+    return X, F, res.algorithm.evaluator.n_eval

@@ -864,6 +864,28 @@ def sobol_indices(
     """
     p = _params(params)
     ranges = check_ranges(p, ranges)
+    f = _sobol_frequencies(frequencies_hz)
+    amplitude_m = _amplitude(amplitude_m)
+    n_points = check_count("n_points", n_points, 3, MAX_RANDOM_ROAD_POINTS)
+    if road_class is None and not f.size:
+        raise SettingsError("nothing to analyse: give frequencies or a road class")
+    model = _sobol_model(p, f, amplitude_m, road_class, speed_m_s, n_points)
+    problem, X, num_resamples, seed = _saltelli_sample(ranges, n_base, seed, 100)
+    n_runs = X.shape[0]
+    n_blocks = -(-n_runs // SOBOL_BLOCK_RUNS)
+    n_outputs = f.size + (4 if road_class is not None else 0)
+    with progress_bar(n_blocks + n_outputs, f"Sobol indices: {n_runs} model runs", progress) as advance:
+        parts = []
+        for start in range(0, n_runs, SOBOL_BLOCK_RUNS):  # rows are independent: blocks give the same numbers
+            parts.append(model({n: X[start : start + SOBOL_BLOCK_RUNS, k] for k, n in enumerate(problem["names"])}))
+            advance(description=f"Sobol indices: {min(start + SOBOL_BLOCK_RUNS, n_runs)} of {n_runs} model runs")
+        Y = {o: np.concatenate([q[o] for q in parts]) for o in parts[0]}
+        return _sobol_of(problem, n_runs, Y, n_base, seed, num_resamples, advance)
+
+
+def _sobol_frequencies(frequencies_hz) -> np.ndarray:
+    """The Sobol η outputs' frequencies [Hz]: a 1-D list of at most :data:`MAX_SOBOL_FREQUENCIES`, finite, > 0
+    (empty: no harmonic outputs)."""
     try:
         f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
     except (TypeError, ValueError):
@@ -872,10 +894,12 @@ def sobol_indices(
         raise SettingsError(f"give at most {MAX_SOBOL_FREQUENCIES} Sobol frequencies as a 1-D list, got {f.size}")
     if f.size and (not np.all(np.isfinite(f)) or np.any(f <= 0)):
         raise SettingsError("Sobol frequencies must be finite and > 0 Hz")
-    amplitude_m = _amplitude(amplitude_m)
-    n_points = check_count("n_points", n_points, 3, MAX_RANDOM_ROAD_POINTS)
-    if road_class is None and not f.size:
-        raise SettingsError("nothing to analyse: give frequencies or a road class")
+    return f
+
+
+def _sobol_model(p, f: np.ndarray, amplitude_m: float, road_class, speed_m_s: float, n_points: int):
+    """The model the Sobol analysis samples: a block of designs (a column per parameter) to its outputs, η at each
+    frequency of ``f`` (the sine of ``amplitude_m``) and, with ``road_class``, the random road's four metrics."""
 
     def model(cols):
         m = design_mapping(p, {k: v[:, None] for k, v in cols.items()}, validate=False)
@@ -892,14 +916,4 @@ def sobol_indices(
                 out[f"rr_{k}"] = rr[k]
         return out
 
-    problem, X, num_resamples, seed = _saltelli_sample(ranges, n_base, seed, 100)
-    n_runs = X.shape[0]
-    n_blocks = -(-n_runs // SOBOL_BLOCK_RUNS)
-    n_outputs = f.size + (4 if road_class is not None else 0)
-    with progress_bar(n_blocks + n_outputs, f"Sobol indices: {n_runs} model runs", progress) as advance:
-        parts = []
-        for start in range(0, n_runs, SOBOL_BLOCK_RUNS):  # rows are independent: blocks give the same numbers
-            parts.append(model({n: X[start : start + SOBOL_BLOCK_RUNS, k] for k, n in enumerate(problem["names"])}))
-            advance(description=f"Sobol indices: {min(start + SOBOL_BLOCK_RUNS, n_runs)} of {n_runs} model runs")
-        Y = {o: np.concatenate([q[o] for q in parts]) for o in parts[0]}
-        return _sobol_of(problem, n_runs, Y, n_base, seed, num_resamples, advance)
+    return model
