@@ -558,44 +558,11 @@ def bench_run(
         )
     assert p.R_int is not None and p.k_e is not None and p.k_f is not None  # _check_motor
     R = p.R_int + harvester.esr_ohm
-    rate = _fastest_rate(p, R, harvester.capacitance_f)
-    if step_rate_hz * MAX_STEP_TIMES_RATE < rate:
-        raise SettingsError(
-            f"step_rate_hz = {step_rate_hz:g} is too coarse for this design's fastest mode "
-            f"(|λ| = {rate:.4g} 1/s of the stiffness, damping and supercap time constant): use >= "
-            f"{rate / MAX_STEP_TIMES_RATE:.4g}"
-        )
+    _check_fastest_mode(p, R, harvester, step_rate_hz)
     _check_steps(_n_steps(road, step_rate_hz))
-    m_f = 2 * np.ceil(step_rate_hz / (2 * f))  # steps per period, even
-    half_f = np.rint(2 * f * d)  # half periods per segment
-    m = m_f.astype(np.int64)
-    half = half_f.astype(np.int64)
-    n = half * m // 2
-    h = 1.0 / (f * m)
-    periods = np.floor(half / 4).astype(np.int64)  # whole periods in the second half
-    wstart = np.where(periods >= 1, n - periods * m, 0)
-    dec = np.maximum(1, np.floor(1.0 / (record_rate_hz * h))).astype(np.int64)
-    n_rec = int(np.sum(-(-n // dec))) + 1
-    require_memory(
-        float(n_rec) * (len(BenchRecord) + 8) * 8,
-        f"bench run recording {n_rec} samples",
-        "lower record_rate_hz or shorten the steps",
-    )
+    n, h, wstart, dec, n_rec = _step_grid(f, d, step_rate_hz, record_rate_hz)
     ct = p.tire_damping_at(f) if p.c_t == "law" else np.full_like(f, float(p.c_t))
-    values = {
-        BenchParam.m_s: p.m_s,
-        BenchParam.m_u: p.m_u,
-        BenchParam.k_s: p.k_s,
-        BenchParam.k_t: p.k_t,
-        BenchParam.c_s: p.c_s,
-        BenchParam.k_e: p.k_e,
-        BenchParam.k_f: p.k_f,
-        BenchParam.R: R,
-        BenchParam.esr: harvester.esr_ohm,
-        BenchParam.C: harvester.capacitance_f,
-        BenchParam.V_d: harvester.diode_drop_v,
-    }
-    P = np.array([values[m] for m in BenchParam])
+    P = _kernel_parameters(p, R, harvester)
     if p.inertance != 0:
         raise SettingsError("the bench emulation models study B (no inerter): set b=0")
     y0 = np.zeros(len(BenchState))
@@ -605,15 +572,7 @@ def bench_run(
     led = np.zeros(len(LEDGER_TERMS))
     y = _bench_kernel(f, a, ct, n, h, wstart, dec, y0, P, seg_out, rec, led)
     rec = rec[:n_rec]
-    zs, vs, zu, vu, vc = (y[m] for m in BenchState)
-    e_mech = 0.5 * (p.m_s * vs**2 + p.m_u * vu**2 + p.k_s * (zu - zs) ** 2 + p.k_t * zu**2)
-    # the road ends at z_g = 0 (whole half periods), started at rest: ΔE_mech = E_mech(end)
-    C = harvester.capacitance_f
-    ledger = BenchLedger(
-        **dict(zip(LEDGER_TERMS, led)),
-        mechanical_change_j=float(e_mech),
-        capacitor_change_j=0.5 * C * (vc**2 - harvester.initial_voltage_v**2),
-    )
+    ledger = _ledger(p, harvester, y, led)
     cnt = seg_out[:, SegmentOut.count]
     what = f"bench run at c_s = {p.c_s:g} N·s/m"
     require_finite(
@@ -637,6 +596,72 @@ def bench_run(
         **{c.name: rec[:, c].copy() for c in BenchRecord},
         ledger=ledger,
         c_t_ns_per_m=np.asarray(ct, float),
+    )
+
+
+def _check_fastest_mode(p, R: float, harvester: SupercapHarvester, step_rate_hz: float) -> None:
+    """Refuse a step rate below 1 / :data:`MAX_STEP_TIMES_RATE` × the design's fastest rate |λ| (of the
+    stiffness, damping and supercap time constant): RK4 would be unstable."""
+    rate = _fastest_rate(p, R, harvester.capacitance_f)
+    if step_rate_hz * MAX_STEP_TIMES_RATE < rate:
+        raise SettingsError(
+            f"step_rate_hz = {step_rate_hz:g} is too coarse for this design's fastest mode "
+            f"(|λ| = {rate:.4g} 1/s of the stiffness, damping and supercap time constant): use >= "
+            f"{rate / MAX_STEP_TIMES_RATE:.4g}"
+        )
+
+
+def _step_grid(f: np.ndarray, d: np.ndarray, step_rate_hz: float, record_rate_hz: float):
+    """Each segment's RK4 grid: its steps ``n`` (whole half periods, an even number of steps per period), step
+    ``h`` [s], the first step of its window (whole periods in the second half), the recording's decimation and
+    the recorded samples in all (its memory checked)."""
+    m_f = 2 * np.ceil(step_rate_hz / (2 * f))  # steps per period, even
+    half_f = np.rint(2 * f * d)  # half periods per segment
+    m = m_f.astype(np.int64)
+    half = half_f.astype(np.int64)
+    n = half * m // 2
+    h = 1.0 / (f * m)
+    periods = np.floor(half / 4).astype(np.int64)  # whole periods in the second half
+    wstart = np.where(periods >= 1, n - periods * m, 0)
+    dec = np.maximum(1, np.floor(1.0 / (record_rate_hz * h))).astype(np.int64)
+    n_rec = int(np.sum(-(-n // dec))) + 1
+    require_memory(
+        float(n_rec) * (len(BenchRecord) + 8) * 8,
+        f"bench run recording {n_rec} samples",
+        "lower record_rate_hz or shorten the steps",
+    )
+    return n, h, wstart, dec, n_rec
+
+
+def _kernel_parameters(p, R: float, harvester: SupercapHarvester) -> np.ndarray:
+    """The kernel's parameter vector, in :class:`BenchParam` order (``R``: winding plus ESR resistance [Ω])."""
+    values = {
+        BenchParam.m_s: p.m_s,
+        BenchParam.m_u: p.m_u,
+        BenchParam.k_s: p.k_s,
+        BenchParam.k_t: p.k_t,
+        BenchParam.c_s: p.c_s,
+        BenchParam.k_e: p.k_e,
+        BenchParam.k_f: p.k_f,
+        BenchParam.R: R,
+        BenchParam.esr: harvester.esr_ohm,
+        BenchParam.C: harvester.capacitance_f,
+        BenchParam.V_d: harvester.diode_drop_v,
+    }
+    return np.array([values[m] for m in BenchParam])
+
+
+def _ledger(p, harvester: SupercapHarvester, y: np.ndarray, led: np.ndarray) -> BenchLedger:
+    """The run's energy ledger: the kernel's terms, the mechanical energy change (the road ends at z_g = 0 after
+    whole half periods, started at rest: ΔE_mech = E_mech(end)) and the capacitor's."""
+    zs, vs, zu, vu, vc = (y[m] for m in BenchState)
+    e_mech = 0.5 * (p.m_s * vs**2 + p.m_u * vu**2 + p.k_s * (zu - zs) ** 2 + p.k_t * zu**2)
+    # the road ends at z_g = 0 (whole half periods), started at rest: ΔE_mech = E_mech(end)
+    C = harvester.capacitance_f
+    return BenchLedger(
+        **dict(zip(LEDGER_TERMS, led)),
+        mechanical_change_j=float(e_mech),
+        capacitor_change_j=0.5 * C * (vc**2 - harvester.initial_voltage_v**2),
     )
 
 
