@@ -111,7 +111,7 @@ def export(
     if model_name is not None and model_name not in FMU_MODELS:
         raise SettingsError(f"--model must be quarter, half or full, got '{model_name}'")
     vehicle_preset = is_vehicle(preset)
-    with_chain = chain_left_out = False
+    with_chain = False
     if chain is not None or not vehicle_preset:
         from regensus.cli.simulate import has_chain
 
@@ -127,6 +127,37 @@ def export(
                 f"'{preset}' is a quarter car: use --model quarter or leave --model out"
             )
         return export_chain(preset, sets, output, substeps, step_size, tire_damping_frequency, as_json)
+    system, chain_left_out = _linear_system(preset, sets, model_name, chain, vehicle_preset)
+    result = export_fmu(
+        system,
+        output,
+        substeps=substeps,
+        step_size=step_size,
+        tire_damping_frequency=tire_damping_frequency,
+    )
+    if chain_left_out:  # the chain at every corner is not exported: say so, never silently (after the export:
+        import warnings  # a refused export prints its one line only)
+
+        from regensus.errors import PlausibilityWarning
+
+        warnings.warn(
+            f"{preset}: the FMU holds the vehicle's linear mechanics only: its harvesting chain at every corner "
+            "is not in the FMU export yet (the quarter car's averaged chain is: li2019_rig); --chain none says so",
+            PlausibilityWarning,
+            stacklevel=1,
+        )
+    data = result.to_dict()
+    if not as_json:  # a human table: each parameter's value with its unit, in one table
+        units = data.pop("parameter_units")
+        data["parameters"] = {k: f"{v:.6g} {units[k]}" for k, v in data["parameters"].items()}
+    emit(as_json, data, f"FMU of {preset}")
+
+
+def _linear_system(preset: str, sets, model_name: str | None, chain: str | None, vehicle_preset: bool):
+    """The system ``fmu export`` writes without a chain: the vehicle (half or full, by ``--model``) or the
+    quarter car of ``preset`` with ``--set``, and whether a vehicle's chain at every corner is left out (it is
+    not in the export yet; the caller warns). ``--chain none`` refuses the chain's ``--set`` names."""
+    chain_left_out = False
     if chain == "none" and not vehicle_preset:  # a vehicle's --set names are checked by vehicle() below
         from regensus.cli.common import overrides
 
@@ -153,29 +184,7 @@ def export(
                 f"'{preset}' is a quarter car: use --model quarter or leave --model out"
             )
         system = model(preset, sets)
-    result = export_fmu(
-        system,
-        output,
-        substeps=substeps,
-        step_size=step_size,
-        tire_damping_frequency=tire_damping_frequency,
-    )
-    if chain_left_out:  # the chain at every corner is not exported: say so, never silently (after the export:
-        import warnings  # a refused export prints its one line only)
-
-        from regensus.errors import PlausibilityWarning
-
-        warnings.warn(
-            f"{preset}: the FMU holds the vehicle's linear mechanics only: its harvesting chain at every corner "
-            "is not in the FMU export yet (the quarter car's averaged chain is: li2019_rig); --chain none says so",
-            PlausibilityWarning,
-            stacklevel=1,
-        )
-    data = result.to_dict()
-    if not as_json:  # a human table: each parameter's value with its unit, in one table
-        units = data.pop("parameter_units")
-        data["parameters"] = {k: f"{v:.6g} {units[k]}" for k, v in data["parameters"].items()}
-    emit(as_json, data, f"FMU of {preset}")
+    return system, chain_left_out
 
 
 def export_chain(preset, sets, output, substeps, step_size, tire_damping_frequency, as_json) -> None:

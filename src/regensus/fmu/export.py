@@ -339,6 +339,21 @@ def export_fmu(
         stop_time = max(10.0, 10.0 * step_size) if math.isfinite(step_size) else 10.0
     p = _check_inputs(path, substeps, step_size, stop_time)
     assert step_size is not None and stop_time is not None  # _check_inputs refuses None
+    model = _export_model(system, electrical, identifier, tire_damping_frequency)
+    headers = fmi_headers()  # without fmpy: refused before anything is generated
+    guid = _guid(model, substeps, float(step_size), float(stop_time))
+    src = c_source(model, guid, substeps)
+    xml = model_description(model, guid, substeps, float(step_size), float(stop_time))
+    cc = _compiler(compiler)
+    if compiler not in (None, "auto") and cc is None:
+        raise RegensusError(f"the C compiler '{compiler}' was not found: install it or leave the compiler to 'auto'")
+    binary = _write_fmu(p, model, src, xml, headers, cc, compiler)
+    return FmuExport(p, model.identifier, guid, model.kind, substeps, binary, model)
+
+
+def _export_model(system, electrical, identifier, tire_damping_frequency) -> FmuModel | ChainModel:
+    """The model the FMU steps: the harvesting chain's with ``electrical`` (which takes a constant c_t), else the
+    linear quarter car's (its c_t(f) law frozen at ``tire_damping_frequency``)."""
     if electrical is not None:
         from regensus.fmu.chain import chain_model
 
@@ -347,10 +362,13 @@ def export_fmu(
                 "tire_damping_frequency freezes the linear model's c_t(f) law, and the harvesting chain takes a "
                 "constant c_t: leave it unset"
             )
-        model: FmuModel | ChainModel = chain_model(system, electrical, identifier)
-    else:
-        model = fmu_model(system, identifier, tire_damping_frequency)
-    headers = fmi_headers()
+        return chain_model(system, electrical, identifier)
+    return fmu_model(system, identifier, tire_damping_frequency)
+
+
+def _guid(model, substeps: int, step_size: float, stop_time: float) -> str:
+    """The FMU's GUID: a UUID5 of the package version and everything the archive holds (the model's identifier,
+    kind, code and parameters, and the XML's other start values), so the same export gives the same GUID."""
     key = hashlib.sha256(
         "|".join(
             [
@@ -358,16 +376,17 @@ def export_fmu(
                 model.kind,
                 model.code,
                 repr([(q.name, q.value) for q in model.parameters]),
-                repr((substeps, float(step_size), float(stop_time))),  # the other start values of the XML
+                repr((substeps, step_size, stop_time)),  # the other start values of the XML
             ]
         ).encode()
     ).hexdigest()
-    guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"regensus-fmu:{__version__}:{key}")) + "}"
-    src = c_source(model, guid, substeps)
-    xml = model_description(model, guid, substeps, float(step_size), float(stop_time))
-    cc = _compiler(compiler)
-    if compiler not in (None, "auto") and cc is None:
-        raise RegensusError(f"the C compiler '{compiler}' was not found: install it or leave the compiler to 'auto'")
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"regensus-fmu:{__version__}:{key}")) + "}"
+
+
+def _write_fmu(p: Path, model, src: str, xml: str, headers: Path, cc, compiler) -> str | None:
+    """Write the archive ``p`` (through ``p.part``, replaced at the end): the model description, the C sources
+    and the FMI headers (from the folder ``headers``) and, with a compiler ``cc`` on a platform FMI 2.0 names, the binary compiled here; without one,
+    a sources-only FMU and a warning when a compiler was asked for. Returns the binary's path in the archive."""
     target = platform_folder()
     binary = None
     with tempfile.TemporaryDirectory(prefix="regensus-fmu-") as tmp:
@@ -400,4 +419,4 @@ def export_fmu(
             if lib is not None and binary is not None:
                 z.write(lib, binary)
         os.replace(part, p)
-    return FmuExport(p, model.identifier, guid, model.kind, substeps, binary, model)
+    return binary
