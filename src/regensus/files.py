@@ -316,20 +316,26 @@ def read_numeric_csv(
             )
         rows.append(values)  # type: ignore[arg-type]
         lines.append(n)
-    if header is not None and head is None:
-        raise InputFileError(f"{kind} '{p}' is empty: give the header '{','.join(header)}' and rows ({names})")
-    if not rows:
-        raise InputFileError(
-            f"{kind} '{p}' has no rows of numbers (no data rows after the header and comments); expected numeric columns {names}"
-        )
-    if len(rows) < min_rows:
-        raise InputFileError(
-            f"{kind} '{p}' has {len(rows)} data row{'s' if len(rows) != 1 else ''}, fewer than {min_rows}: "
-            f"give at least {min_rows} data rows ({names})"
-        )
+    _check_rows_found(len(rows), min_rows, header is not None and head is None, kind, p, header, names)
     data = np.array(rows, dtype=float)
     data.setflags(write=False)
     return NumericTable(data, tuple(lines), head)
+
+
+def _check_rows_found(n_rows: int, min_rows: int, no_header: bool, kind: str, p: Path, header, names: str) -> None:
+    """After the last line of :func:`read_numeric_csv`: the header it needs (``no_header``: none found), then at
+    least one and at least ``min_rows`` data rows; each refusal one line naming the file."""
+    if no_header:
+        raise InputFileError(f"{kind} '{p}' is empty: give the header '{','.join(header)}' and rows ({names})")
+    if not n_rows:
+        raise InputFileError(
+            f"{kind} '{p}' has no rows of numbers (no data rows after the header and comments); expected numeric columns {names}"
+        )
+    if n_rows < min_rows:
+        raise InputFileError(
+            f"{kind} '{p}' has {n_rows} data row{'s' if n_rows != 1 else ''}, fewer than {min_rows}: "
+            f"give at least {min_rows} data rows ({names})"
+        )
 
 
 def numeric_csv_columns(path: str | Path, max_bytes: int) -> int | None:
