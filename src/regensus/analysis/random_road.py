@@ -253,18 +253,26 @@ def spectral_statistics(
         low = np.flatnonzero(np.any(zeta < MIN_DAMPING_RATIO, axis=1))  # a non-finite design: require_finite below
         if low.size:
             require_damped(fn[low[0]], zeta[low[0]], MODES, f"{what}: design {int(low[0])}", fix)
-        quarter = quarter_car_system(params, f)
-        wts = log_grid(band_hz, f.size)[1]
-        out = _statistics(quarter, f, wts, G, _wk_squared(band_hz[0], band_hz[1], f.size), u, road_class)
-        # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
-        for i in np.flatnonzero(np.any(unresolved(band_hz, f.size, fn, zeta), axis=1)):
-            fr, wts = refined_grid(band_hz, f.size, fn[i], zeta[i])
-            G_i, wk2_i = road_psd(fr, road_class.upper(), u)
-            d = _statistics(quarter, fr, wts, G_i, wk2_i, u, road_class, slice(i, i + 1))
-            for k, v in d.items():
-                out[k][i] = v[0]
+        out = _batch_statistics(params, f, G, band_hz, fn, zeta, road_class, u)
     require_finite(out, what)
     return {"band_hz": band_hz, **out}
+
+
+def _batch_statistics(params, f, G, band_hz, fn, zeta, road_class: str, u: float) -> dict[str, np.ndarray]:
+    """:func:`spectral_statistics` of many designs (``params``' arrays as columns) on the shared grid ``f`` with
+    the road PSD ``G``; a design whose modes (natural frequencies ``fn``, damping ratios ``zeta``) the shared
+    grid does not resolve is computed again on its own refined grid (the cost only there)."""
+    quarter = quarter_car_system(params, f)
+    wts = log_grid(band_hz, f.size)[1]
+    out = _statistics(quarter, f, wts, G, _wk_squared(band_hz[0], band_hz[1], f.size), u, road_class)
+    # a design whose modes the shared grid does not resolve: again on its own refined grid (cost only there)
+    for i in np.flatnonzero(np.any(unresolved(band_hz, f.size, fn, zeta), axis=1)):
+        fr, wts = refined_grid(band_hz, f.size, fn[i], zeta[i])
+        G_i, wk2_i = road_psd(fr, road_class.upper(), u)
+        d = _statistics(quarter, fr, wts, G_i, wk2_i, u, road_class, slice(i, i + 1))
+        for k, v in d.items():
+            out[k][i] = v[0]
+    return out
 
 
 def quarter_car_system(params, f) -> tuple[CornerSystem, dict[str, np.ndarray]]:
