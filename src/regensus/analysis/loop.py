@@ -436,7 +436,7 @@ def _nonlinear_loop(params, frequency_hz, amplitude_m, samples_per_period: int |
     )
 
 
-def _samples_per_period(n) -> int:
+def _samples_per_period(n: int) -> int:
     """``samples_per_period`` of a nonlinear loop: an even integer in [8, :data:`MAX_SAMPLES_PER_PERIOD`]."""
     if isinstance(n, bool) or not isinstance(n, numbers.Integral):
         raise SettingsError(f"samples_per_period must be an integer, got {n!r}")

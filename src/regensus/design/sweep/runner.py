@@ -509,7 +509,6 @@ def run_sweep(
     (a :class:`~regensus.errors.PlausibilityWarning` each, once), in chunk order: a run on a cluster gives the
     serial run's list (:attr:`SweepRun.chunk_warnings`).
     """
-    from regensus.checks import require_memory
     from regensus.files import output_folder
 
     check_arguments(spec, out, scheduler, n_workers, serial, progress, client, engine, command)
@@ -539,23 +538,7 @@ def run_sweep(
             f"{cpus} or fewer (each worker is a single-threaded process), or --scheduler for a larger cluster"
         )
     workers = (n_workers or min(2, cpus)) if local else None
-    processes = 1 if serial else (workers or 0)
-    if processes:
-        require_memory(
-            processes * process_memory_bytes(spec),
-            f"the sweep ({processes} process{'es' if processes > 1 else ''} holding a chunk of "
-            f"{min(spec.effective_chunk_size, spec.n_designs)} designs"
-            f"{' and the whole Latin-hypercube sample' if spec.design.method == 'lhs' else ''} each)",
-            "lower chunk_size, --workers or n_samples"
-            + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else "")
-            # a time-domain run holds its steps whatever the chunk: 1e9 Hz x 2 s asked 745 GiB for "chunk_size"
-            + (
-                f", or time_domain.duration_s x sample_rate_hz ({spec.time_domain.duration_s:g} s x "
-                f"{spec.time_domain.sample_rate_hz:g} Hz per run)"
-                if spec.analysis == "time_domain"
-                else ""
-            ),
-        )
+    _require_sweep_memory(spec, 1 if serial else (workers or 0))
     fresh = not Path(out).exists()
     out = output_folder(out, "sweep output folder").resolve()
     output_folder(out / "data", "sweep data folder")
@@ -577,6 +560,30 @@ def run_sweep(
             import shutil
 
             shutil.rmtree(out, ignore_errors=True)
+
+
+def _require_sweep_memory(spec, processes: int) -> None:
+    """Refuse (SettingsError) a sweep whose ``processes`` (this one when serial, else the local workers; 0: a
+    remote cluster, not checked here) would each hold more than this machine can give: a chunk of designs, the
+    whole Latin-hypercube sample with ``method = 'lhs'``, a time-domain run's steps."""
+    from regensus.checks import require_memory
+
+    if processes:
+        require_memory(
+            processes * process_memory_bytes(spec),
+            f"the sweep ({processes} process{'es' if processes > 1 else ''} holding a chunk of "
+            f"{min(spec.effective_chunk_size, spec.n_designs)} designs"
+            f"{' and the whole Latin-hypercube sample' if spec.design.method == 'lhs' else ''} each)",
+            "lower chunk_size, --workers or n_samples"
+            + (", or use method = 'sobol' (generated chunk by chunk)" if spec.design.method == "lhs" else "")
+            # a time-domain run holds its steps whatever the chunk: 1e9 Hz x 2 s asked 745 GiB for "chunk_size"
+            + (
+                f", or time_domain.duration_s x sample_rate_hz ({spec.time_domain.duration_s:g} s x "
+                f"{spec.time_domain.sample_rate_hz:g} Hz per run)"
+                if spec.analysis == "time_domain"
+                else ""
+            ),
+        )
 
 
 def locked_run(
