@@ -29,7 +29,7 @@ from regensus.analysis.vehicle import (
 from regensus.checks import check_gaussian_response, require_finite, require_fraction, warnings_about
 from regensus.errors import ParameterError, PlausibilityWarning, SettingsError
 from regensus.mechanics.vehicle import Vehicle
-from regensus.mechanics.vehicle_time import VehicleSimulationResult, simulate_vehicle, static_corner_loads
+from regensus.mechanics.vehicle_time import VehicleSimulationResult, static_corner_loads
 from regensus.progress import progress_bar
 from regensus.roads import ISO_CLASSES
 from regensus.roads.two_track import TwoTrackISORoad, check_tracks
@@ -509,7 +509,13 @@ def _check_route(route) -> Route | None:
 
 def _design_result(v: Vehicle, preset: str, plan: _Plan, advance) -> VehicleDesignResult:
     """One car's analyses: modes, frequency responses, the spectral tables, the time-domain check, the route and,
-    with a chain, the chain runs; each warning names the car. ``advance`` counts the progress steps."""
+    with a chain, the chain runs; each warning names the car. ``advance`` counts the progress steps.
+
+    The time-domain check runs through :func:`regensus.simulation.simulate`: a car here is linear (its modes
+    refuse a nonlinear damper), so the engine is ``vehicle-linear``
+    (:func:`~regensus.mechanics.vehicle_time.simulate_vehicle`), its result the engine's own."""
+    from regensus.simulation import simulate
+
     label = v.label or "vehicle"
     with warnings_about(label):  # each warning names its car (and corner: the checks name it)
         advance(0, f"{label}: modes and frequency responses")
@@ -522,7 +528,7 @@ def _design_result(v: Vehicle, preset: str, plan: _Plan, advance) -> VehicleDesi
             stats.append(vehicle_random_road_statistics(v, c, u, plan.tracks, seat_position_m=plan.seat))
             advance(1)
         advance(0, f"{label}: time-domain check ({plan.duration_s:g} s)")
-        sim = simulate_vehicle(v, plan.road, plan.duration_s, plan.sample_rate_hz)
+        sim = simulate(v, plan.road, plan.duration_s, plan.sample_rate_hz).result  # engine vehicle-linear
         check = next(
             (s for s in stats if s.road_class == plan.check_class and s.speed_m_s == plan.u_check), None
         ) or vehicle_random_road_statistics(v, plan.check_class, plan.u_check, plan.tracks, seat_position_m=plan.seat)
