@@ -15,6 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import bench_chain_corners
 import bench_design
 import bench_harmonic
 import bench_harvest
@@ -38,6 +39,7 @@ BENCHMARKS = (
     ("full car", bench_vehicle),
     ("random-road spectral engine", bench_spectral),
     ("whole car (real dampers, chain at every corner)", bench_whole_car),
+    ("chain at every corner: DC side implicit vs explicit", bench_chain_corners),
 )
 
 

@@ -1,6 +1,7 @@
 """The averaged harvesting chain at every corner of a vehicle (harvesting/corners_chain.py, theory §3.6).
 
-Oracles: the one-corner vehicle against today's quarter-car chain (simulate_averaged); a full and a half car
+Oracles: the one-corner vehicle against today's quarter-car chain (simulate_averaged; both with the DC side
+explicit, ``circuit="explicit"``: the same step pieces); a full and a half car
 whose corners decouple (dynamic index 1, no anti-roll bars, the same road under every wheel) against one
 quarter-car chain per corner; a motion ratio against the quarter car it is equivalent to; the ledgers (energy
 conservation) per corner and in total.
@@ -56,7 +57,7 @@ def _decoupled(model="full", **extra) -> Vehicle:
 def test_one_corner_vehicle_is_the_quarter_car_chain(label, overrides, control, duration):
     car = QuarterCar.from_preset("li2019_rig", **overrides)
     road = ISO8608Road("C", 20.0, seed=3)
-    v = simulate_vehicle_chain(car, road, duration, control=control, electrical=EL)
+    v = simulate_vehicle_chain(car, road, duration, control=control, electrical=EL, circuit="explicit")
     q = simulate_averaged(car, EL, road, control, duration)
     a, b = v.corners["qc"].record, q.record
     peak = float(np.max(np.abs(b[:, Rec.p_gen])))
@@ -75,7 +76,7 @@ def test_one_corner_vehicle_is_the_quarter_car_chain(label, overrides, control, 
 def test_decoupled_car_splits_into_quarter_car_chains(model):
     v = _decoupled(model)
     road = Sine(0.01, 2.0)  # a road in time: every wheel in phase (the same road under each)
-    r = simulate_vehicle_chain(v, road, 2.0, control="constant:1500")
+    r = simulate_vehicle_chain(v, road, 2.0, control="constant:1500", circuit="explicit")
     for c, res in r.corners.items():
         qc = QuarterCar(v.params.corner(c[0]))
         q = simulate_averaged(qc, v.electrical, road, ConstantDamping(1500.0), 2.0, step_s=r.step_s)
@@ -95,7 +96,7 @@ def test_decoupled_car_skyhook_reads_the_body_above_each_corner():
     v = _decoupled()
     road = Sine(0.01, 1.5)
     ctl = law_control(parse_law("skyhook:2500"))
-    r = simulate_vehicle_chain(v, road, 0.6, control=ctl)
+    r = simulate_vehicle_chain(v, road, 0.6, control=ctl, circuit="explicit")
     for c in ("fl", "rr"):
         q = simulate_averaged(QuarterCar(v.params.corner(c[0])), v.electrical, road, ctl, 0.6, step_s=r.step_s)
         # the law on the body point above the corner = the quarter car's body: 1e-11 (as above, measured ~1e-15)
@@ -108,7 +109,7 @@ def test_motion_ratio_is_the_equivalent_quarter_car():
     r_m = 0.8
     v = _decoupled(motion_ratio_f=r_m, motion_ratio_r=r_m)
     road = Sine(0.01, 2.0)
-    res = simulate_vehicle_chain(v, road, 1.5, control="constant:1500")
+    res = simulate_vehicle_chain(v, road, 1.5, control="constant:1500", circuit="explicit")
     p = v.params.corner("f")
     qc = QuarterCar(p.with_overrides({"lead": p.lead / r_m, "k_s": p.k_s * r_m**2, "c_s": p.c_s * r_m**2}))
     assert qc.params.inertance == pytest.approx(p.inertance * r_m**2, rel=1e-12)
@@ -185,7 +186,7 @@ def test_decoupled_car_on_a_bump_with_friction(control):
 
     v = _decoupled(F_c_f=20.0, F_c_r=20.0)
     u, t0 = 10.0, 0.05
-    r = simulate_vehicle_chain(v, Bump(0.03, 0.5, u, t0), 0.8, control=control)
+    r = simulate_vehicle_chain(v, Bump(0.03, 0.5, u, t0), 0.8, control=control, circuit="explicit")
     delay = v.params.wheelbase / u
     ctl = ConstantDamping(1500.0) if control.startswith("constant") else law_control(parse_law(control))
     for c in ("fl", "rr"):

@@ -276,7 +276,9 @@ CHECK_FAILS = [
 @pytest.mark.parametrize("args, message", CHECK_FAILS, ids=[f"#{i}" for i in range(len(CHECK_FAILS))])
 def test_failed_self_check_is_exit_3_in_one_line(args, message):
     res = runner.invoke(app, args)
-    lines = [ln for ln in res.stderr.strip().splitlines() if ln]
+    # one error line (plausibility warnings are their own "warning:" lines: the pothole drives every corner's
+    # machine beyond its maximum speed)
+    lines = [ln for ln in res.stderr.strip().splitlines() if ln and not ln.startswith("warning:")]
     assert res.exit_code == 3 and len(lines) == 1 and "Traceback" not in res.output, res.output
     assert message in lines[0] and "failed its own check" in lines[0], lines[0]
 

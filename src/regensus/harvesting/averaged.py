@@ -98,6 +98,156 @@ def _avg_rates(P, y, t, g0, slope, t0, duty, dy, pw, ccm):
 
 
 @numba.njit(cache=True, fastmath=True, inline="always")
+def generator_torque(P, I, omega):
+    """The 6-pulse average's torque ``T_act = −sgn(ω)(k_r − k_c I) I`` and generator power ``P_M = (k_r − k_c I)
+    |ω| I`` at DC-side current ``I`` >= 0 [A] and rotor speed ``omega`` [rad/s]."""
+    k = _K_R * P[Param.K_e] - _K_C * P[Param.p] * P[Param.L_s] * I
+    sgn = 1.0 if omega >= 0.0 else -1.0
+    return -sgn * k * I, k * abs(omega) * I
+
+
+#: the converter's branches in :func:`chain_rates` (:func:`converter_mode`)
+MODE_IDLE, MODE_DCM, MODE_CCM = 0, 1, 2
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def dcm_point(P, vdc, vo, d):
+    """The reduced-order DCM model's operating point at DC-link ``vdc``, store ``vo`` and duty ``d``: the peak
+    ``i_pk = v_dc d T / L_f``, ``1/(v_o + V_f)``, ``d2 = d v_dc / (v_o + V_f)`` and the DCM bound ``(d + d2) i_pk / 2``
+    of the inductor's mean current."""
+    VF = P[Param.V_f]
+    ipk = max(vdc, 0.0) * d * P[Param.T_pwm] * P[Param.inv_L_f]
+    inv_vo = 1.0 / (vo + VF) if vo + VF > 0.0 else 0.0
+    d2 = d * max(vdc, 0.0) * inv_vo if vo + VF > 0.0 else 1.0
+    return ipk, inv_vo, d2, 0.5 * (d + d2) * ipk
+
+
+@numba.njit(cache=True, inline="always")
+def converter_mode(d, vdc, iL, ccm, d2, i_dcm):
+    """The converter's branch: :data:`MODE_IDLE` without input (zero duty or DC-link voltage), unless a CCM step
+    left a current in the inductor (``ccm``), which drains through the freewheeling diode into the store (the CCM
+    branch at d = 0; at v_dc = 0 the switch has nothing to draw, and C_in cannot be charged negative past the
+    bridge's diodes); :data:`MODE_DCM` while ``d + d2 < 1`` and ``ī`` is below the DCM bound; else
+    :data:`MODE_CCM`."""
+    drain = (d <= 0.0 or vdc <= 0.0) and ccm and iL > 0.0
+    if (d <= 0.0 or vdc <= 0.0) and not drain:
+        return MODE_IDLE
+    if not drain and d + d2 < 1.0 and iL <= i_dcm * (1.0 + 1e-9):
+        return MODE_DCM
+    return MODE_CCM
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def _dc_solve(P, I0, v0, L0, vo, aw, d, on, mode, dI_fixed, k):
+    """The implicit midpoint's half increment ``δ = x_m − x_0`` of the DC side in one branch: ``(1 − kA) δ =
+    k (A x_0 + b)``, ``k = h/2`` (:func:`implicit_half_step`); ``on`` the bridge conducts, ``mode`` the converter's
+    branch; ``dI_fixed`` (when ``on`` is 2) the current's half increment given (the bridge stops within the step)."""
+    kr = _K_R * P[Param.K_e]
+    kc = _K_C * P[Param.p] * P[Param.L_s]
+    VF = P[Param.V_f]
+    RD = P[Param.R_d]
+    r_dc = kc * aw + 2.0 * P[Param.r_s] + 2.0 * RD
+    a11 = 0.0
+    a12 = 0.0
+    b1 = 0.0
+    if on == 1:
+        a11 = -0.5 * r_dc * P[Param.inv_L_s]
+        a12 = -0.5 * P[Param.inv_L_s]
+        b1 = 0.5 * (kr * aw - 2.0 * VF) * P[Param.inv_L_s]
+    a21 = P[Param.inv_C_in]
+    a22 = 0.0
+    a23 = 0.0
+    a32 = 0.0
+    a33 = 0.0
+    b3 = 0.0
+    if mode == MODE_DCM:  # the switch's mean current d² T v_dc / (2 L_f) (v_dc > 0 in DCM)
+        a22 = -0.5 * d * d * P[Param.T_pwm] * P[Param.inv_L_f] * P[Param.inv_C_in]
+    elif mode == MODE_CCM:
+        a23 = -d * P[Param.inv_C_in]
+        a32 = d * P[Param.inv_L_f]
+        a33 = -(d * P[Param.R_on] + (1.0 - d) * RD + P[Param.R_Lf]) * P[Param.inv_L_f]
+        b3 = -(1.0 - d) * (vo + VF) * P[Param.inv_L_f]
+    r2 = k * (a21 * I0 + a22 * v0 + a23 * L0)
+    r3 = k * (a32 * v0 + a33 * L0 + b3)
+    m22 = 1.0 - k * a22
+    m23 = -k * a23
+    m32 = -k * a32
+    m33 = 1.0 - k * a33
+    if on == 2:  # row 1 is δ_I = dI_fixed
+        m11 = 1.0
+        m12 = 0.0
+        r1 = dI_fixed
+    else:
+        m11 = 1.0 - k * a11
+        m12 = -k * a12
+        r1 = k * (a11 * I0 + a12 * v0 + b1)
+    # the tridiagonal system by elimination: row 1 from row 2, then row 2 from row 3
+    f = -k * a21 / m11
+    m22 -= f * m12
+    r2 -= f * r1
+    g = m32 / m22
+    m33 -= g * m23
+    r3 -= g * r2
+    d3 = r3 / m33
+    d2 = (r2 - m23 * d3) / m22
+    d1 = (r1 - m12 * d2) / m11
+    return d1, d2, d3
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
+def implicit_half_step(P, y, ym, omega, duty, ccm, h):
+    """The DC side's midpoint ``x_m = (x_0 + x_1)/2`` of the implicit midpoint rule into ``ym``'s ``I_dc``,
+    ``v_dc``, ``ī_L`` (theory §3.6), at the rotor speed ``omega`` [rad/s] of the mechanics' midpoint.
+
+    Over a step the controller holds the duty and the store's voltage is held (then stepped exactly), so in a
+    branch (bridge conducting or not; the converter idle, in DCM or CCM: :func:`converter_mode`) :func:`chain_rates`'
+    DC side is linear, ``ẋ = A x + b`` with ``A`` tridiagonal in (``I_dc``, ``v_dc``, ``ī_L``):
+    ``(1 − h A/2)(x_m − x_0) = (h/2)(A x_0 + b)``, solved exactly (:func:`_dc_solve`). The branch is the one
+    :func:`chain_rates` takes at ``x_m`` (from the step's start's, re-solved until they agree, at most three
+    times; at the DCM/CCM boundary they may not agree: there the step's energy is not exact, theory §3.6), so that :func:`chain_rates` at ``x_m`` gives ``x_1 − x_0 = h ẋ(x_m)``: the rule is A-stable (the C_in
+    modes, up to ``d/√(L_f C_in)``, no longer bound the step) and conserves the linear system's quadratic energy,
+    so the DC side's stored energy changes by ``h`` times the midpoint powers the ledger books. When the bridge's
+    current would cross zero within the step it decays to zero over it (``I_m = I_0/2``).
+    """
+    aw = abs(omega)
+    kr = _K_R * P[Param.K_e]
+    kc = _K_C * P[Param.p] * P[Param.L_s]
+    VF = P[Param.V_f]
+    r_dc = kc * aw + 2.0 * P[Param.r_s] + 2.0 * P[Param.R_d]
+    I0 = y[AvState.I_dc]
+    v0 = y[AvState.v_dc]
+    L0 = y[AvState.i_L]
+    vo = y[AvState.v_out]
+    d = duty
+    k = 0.5 * h
+    on = 1 if I0 > 0.0 or kr * aw - r_dc * I0 - 2.0 * VF - v0 > 0.0 else 0
+    _, _, d2, i_dcm = dcm_point(P, v0, vo, d)
+    mode = converter_mode(d, v0, L0, ccm, d2, i_dcm)
+    Im = I0
+    vm = v0
+    Lm = L0
+    for it in range(3):
+        d1, dv, dl = _dc_solve(P, I0, v0, L0, vo, aw, d, on, mode, 0.0, k)
+        if on == 1 and I0 + 2.0 * d1 < 0.0:  # the bridge's current reaches zero within the step
+            on = 2
+            d1, dv, dl = _dc_solve(P, I0, v0, L0, vo, aw, d, on, mode, -0.5 * I0, k)
+        Im = max(I0 + d1, 0.0)
+        vm = v0 + dv
+        Lm = max(L0 + dl, 0.0)
+        # the branches chain_rates takes at the midpoint
+        on_m = 1 if Im > 0.0 or kr * aw - r_dc * Im - 2.0 * VF - vm > 0.0 else 0
+        _, _, d2, i_dcm = dcm_point(P, vm, vo, d)
+        mode_m = converter_mode(d, vm, Lm, ccm, d2, i_dcm)
+        if it == 2 or (mode_m == mode and (on_m == 1) == (on >= 1)):
+            break
+        on = on_m
+        mode = mode_m
+    ym[AvState.I_dc] = Im
+    ym[AvState.v_dc] = vm
+    ym[AvState.i_L] = Lm
+
+
+@numba.njit(cache=True, fastmath=True, inline="always")
 def chain_rates(P, y, omega, duty, dy, pw, ccm):
     """The chain's averaged rates at rotor speed ``omega`` [rad/s]: the electrical slots of ``dy`` (``I_dc``,
     ``v_dc``, ``i_L``; ``v_out``, ``q_store`` 0: advanced exactly) and the electrical :class:`Power` channels;
@@ -128,29 +278,20 @@ def chain_rates(P, y, omega, duty, dy, pw, ccm):
         I = 0.0
     else:
         dI = 0.5 * drive * P[Param.inv_L_s]
-    p_gen = (kr - kc * I) * aw * I
-    sgn = 1.0 if omega >= 0.0 else -1.0
-    torque = -sgn * (kr - kc * I) * I
+    torque, p_gen = generator_torque(P, I, omega)
     p_cu = 2.0 * rs * I * I
     p_dio = 2.0 * VF * I + 2.0 * RD * I * I
     # converter: full-order averaged model in CCM; in DCM the inductor current is algebraic
     # (reduced-order model): i_pk = v_dc d T / L_f, d2 from volt-second balance, i_D from the power balance
     iL = y[AvState.i_L]
     vo = y[AvState.v_out]
-    T = P[Param.T_pwm]
     d = duty
     ron = P[Param.R_on]
     rlf = P[Param.R_Lf]
     dcm = 0.0
-    ipk = max(vdc, 0.0) * d * T * P[Param.inv_L_f]
-    inv_vo = 1.0 / (vo + VF) if vo + VF > 0.0 else 0.0
-    d2 = d * max(vdc, 0.0) * inv_vo if vo + VF > 0.0 else 1.0
-    i_dcm = 0.5 * (d + d2) * ipk
-    # without input (zero duty or DC-link voltage) the converter idles, unless a CCM step left a current in the
-    # inductor: that drains through the freewheeling diode into the store (the CCM branch at d = 0; at v_dc = 0
-    # the switch has nothing to draw, and C_in cannot be charged negative past the bridge's diodes)
-    drain = (d <= 0.0 or vdc <= 0.0) and ccm and iL > 0.0
-    if (d <= 0.0 or vdc <= 0.0) and not drain:
+    ipk, inv_vo, d2, i_dcm = dcm_point(P, vdc, vo, d)
+    mode = converter_mode(d, vdc, iL, ccm, d2, i_dcm)
+    if mode == MODE_IDLE:
         i_sw = 0.0
         i_d = 0.0
         dIL = 0.0
@@ -159,7 +300,7 @@ def chain_rates(P, y, omega, duty, dy, pw, ccm):
         p_sw = 0.0
         p_ind = rlf * iL * iL
         p_fw = 0.0
-    elif not drain and d + d2 < 1.0 and iL <= i_dcm * (1.0 + 1e-9):
+    elif mode == MODE_DCM:
         dcm = 1.0
         i_sw = 0.5 * d * ipk
         p_sw = ron * ipk * ipk * d / 3.0

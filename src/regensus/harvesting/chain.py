@@ -742,11 +742,15 @@ def _self_check(
     duration: float,
     random_road: bool = False,
     where: str = "",
+    implicit_circuit: bool = False,
 ) -> HarvestResult:
     """Check a run's result (states, ledger, window, efficiencies) and attach its steady-state verdict.
 
     ``step``: midpoint steps per switch state (switched) or the step [s] (averaged); ``row_dt``: the
-    record's row spacing [s]; ``where``: the run's place in its messages (a vehicle's corner, " at corner fl").
+    record's row spacing [s]; ``where``: the run's place in its messages (a vehicle's corner, " at corner fl");
+    ``implicit_circuit``: the DC side was stepped by the implicit midpoint rule (the vehicle's corners, theory
+    §3.6), so the step, bound by the modes outside the DC side (independent of the rotor's speed), was checked
+    before the run.
     """
     what = f"harvesting chain{where} ({fidelity}, {duration:.4g} s)"
     if lrec.shape[0] == rec.shape[0] and has_limits(el):
@@ -784,7 +788,9 @@ def _self_check(
         modes,
     )
     # the step against the speeds the road actually reached (unknown before the run)
-    if car is not None and omega_max > 0:
+    # (with the DC side implicit the step is bound by the modes outside it, which do not depend on the speed:
+    # checked before the run)
+    if car is not None and omega_max > 0 and not implicit_circuit:
         post = guards.fastest_modes(el, car, lead, omega_max, resistive_load, fidelity, _control_duty(control))
         guards.check_step_after(what, fidelity, step, el, post, omega_max, duration)
     # the energy ledger
@@ -848,6 +854,7 @@ def _self_check(
             "reference or duty that runs the converter (or raise duty_min / set V_dc_max)",
         )
     r = r.checked(steady, what, window_means)
+    _rating_note(r, el, what, omega_max)
     if not steady.ok:
         return r
     # the headline values now (the rest of the summary is checked when summary() is called)
@@ -998,6 +1005,25 @@ def _limit_notes(r: HarvestResult, el: ElectricalParameters, what: str) -> None:
                 f"{what}: the DC link reaches {peak:.4g} V, more than 5 % above V_dc_max = {el.V_dc_max:g} V: the "
                 "over-voltage protection (duty_max) cannot draw enough current; raise duty_max or V_dc_max"
             )
+
+
+def _rating_note(r: HarvestResult, el: ElectricalParameters, what: str, omega_max: float) -> None:
+    """One warning when the run drives the machine beyond its rating (``omega_max_rated``, ``T_rated``,
+    ``P_rated``; :func:`~regensus.harvesting.guards.rating_excess`): every exceeded quantity in one line."""
+    if el.omega_max_rated is None and el.T_rated is None and el.P_rated is None:
+        return
+    rows = r.window_rows
+    s = r.signals
+    n = max(rows.stop - rows.start, 1)
+    torque = s["torque_act"][rows]
+    t_rms = math.sqrt(float(np.dot(torque, torque)) / n)
+    p_mean = float(np.sum(s["p_gen"][rows])) / n
+    over = guards.rating_excess(el, omega_max, t_rms, p_mean)
+    if over:
+        plausibility(
+            f"{what}: the machine runs beyond its rating: {over}; the chain's model holds, the machine would not "
+            "(size a larger machine, or lower the damping or the road's severity)"
+        )
 
 
 def _plausibility(summary, el, what, resistive_load, omega_max, v_dc_max, soc_note: str = "") -> None:

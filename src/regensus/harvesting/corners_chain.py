@@ -120,8 +120,12 @@ def _rates(
     n_body,
     ratio,
     scale,
+    light,
 ):
-    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6)."""
+    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6).
+
+    ``light``: only the generator's torque and power from the state's ``I_dc`` (the first stage of a step whose DC
+    side is implicit: its rates there are not used), not the chain's rates."""
     nc = s.size
     for i in range(nc):
         P = Ps[i]
@@ -138,7 +142,10 @@ def _rates(
         v_rel = r * sdi
         omega = P[Param.G] * v_rel
         pw = pws[i]
-        torque, p_gen = av.chain_rates(P, y, omega, duty[i], dys[i], pw, ccm[i])
+        if light:
+            torque, p_gen = av.generator_torque(P, y[AvState.I_dc], omega)
+        else:
+            torque, p_gen = av.chain_rates(P, y, omega, duty[i], dys[i], pw, ccm[i])
         Qf, p_screw = sw.screw_force(P, torque, p_gen)
         dys[i, AvState.theta_m] = omega
         cs = P[Param.c_s]
@@ -173,7 +180,29 @@ def _rates(
 
 @numba.njit(cache=True, fastmath=True)
 def run_corners(
-    Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h, rec_every, Minv, G, B, K_arb, n_body, ratio, scale
+    Ps,
+    ys,
+    ctrls,
+    laws,
+    q,
+    qd,
+    t,
+    n_steps,
+    g,
+    E,
+    rec,
+    lrec,
+    row0,
+    h,
+    rec_every,
+    Minv,
+    G,
+    B,
+    K_arb,
+    n_body,
+    ratio,
+    scale,
+    implicit=False,
 ):
     """Advance the body on its corners and every corner's averaged chain ``n_steps`` midpoint steps of ``h`` [s].
 
@@ -280,6 +309,7 @@ def run_corners(
             n_body,
             ratio,
             scale,
+            implicit,
         )
         for j in range(n):
             qm[j] = q[j] + 0.5 * h * qd[j]
@@ -287,6 +317,9 @@ def run_corners(
         for i in range(nc):
             av.half_step(ys[i], dys[i], ym[i], h)
             _damper_motion(ym[i], qm, qdm, G, B, n_body, i, ratio[i])
+            if implicit:  # the DC side by the implicit midpoint rule at the mechanics' midpoint speed
+                omega_m = Ps[i, Param.G] * (ym[i, AvState.v_u] - ym[i, AvState.v_s])
+                av.implicit_half_step(Ps[i], ys[i], ym[i], omega_m, duty[i], ccm[i], h)
         _rates(
             Ps,
             ym,
@@ -312,6 +345,7 @@ def run_corners(
             n_body,
             ratio,
             scale,
+            False,
         )
         for j in range(n):
             q[j] += h * qdm[j]
@@ -606,6 +640,7 @@ def simulate_vehicle_chain(
     step_s: float | None = None,
     record_every_s: float = 1e-3,
     progress: bool = False,
+    circuit: str = "explicit",
 ) -> VehicleChainResult:
     """The averaged harvesting chain at every corner of a vehicle, road to battery (theory §3.6).
 
@@ -637,6 +672,15 @@ def simulate_vehicle_chain(
         Each corner's record spacing [s].
     progress : bool, default False
         A progress bar for runs estimated above 2 s of compute.
+    circuit : {"explicit", "implicit"}, default "explicit"
+        How the DC side (``I_dc``, ``v_dc``, ``ī_L``) is stepped (theory §3.6): ``"explicit"`` by the quarter car's
+        explicit midpoint rule (its step bound by the circuit's fastest mode, 33 µs for li2019_rig's C_in; the
+        one-corner vehicle reproduces :func:`~regensus.harvesting.chain.simulate_averaged` to rounding);
+        ``"implicit"`` by the implicit midpoint rule (A-stable: 0.2 ms, 20 µs under a law, shortened only for the
+        stroke's and the store's modes and to resolve the L_s–C_in resonance), about 5x faster, within 1 % of the
+        converged explicit run where the converter stays clear of the DCM/CCM boundary; on it (a generator
+        barely above the bridge's drops: ISO A at 1–3 m/s) its ledger misses up to 30 % and the run refuses
+        itself (ResultCheckError).
 
     Returns
     -------
@@ -687,8 +731,11 @@ def simulate_vehicle_chain(
         )
     if not isinstance(progress, bool):
         raise SettingsError(f"progress must be True or False, got {guards.kind_of(progress)}")
+    if not (isinstance(circuit, str) and circuit in ("implicit", "explicit")):
+        raise SettingsError(f"circuit must be 'implicit' or 'explicit', got {circuit!r}")
+    implicit = circuit == "implicit"
     specs = _per_corner(control, names, "control")
-    cars, leads, controls, modes = [], [], [], []
+    cars, leads, controls, modes, keys = [], [], [], [], []
     for i, c in enumerate(names):
         where = f"corner {c}: " if lay.n_corners > 1 else ""
         try:
@@ -714,7 +761,12 @@ def simulate_vehicle_chain(
         cars.append(car)
         leads.append(float(lead))
         controls.append(ctl)
-        modes.append(guards.fastest_modes(el, car, lead, None, None, "averaged", None))
+        key = (el, car.params, lead)  # identical corners (left and right) share their modes
+        same = next((j for j in range(i) if keys[j] == key), None)
+        keys.append(key)
+        modes.append(
+            modes[same] if same is not None else guards.fastest_modes(el, car, lead, None, None, "averaged", None)
+        )
     laws = any(law_of(ctl) is not None for ctl in controls)
     if step_s is None and laws:
         step_s = ch.LAW_STEP_S
@@ -725,7 +777,7 @@ def simulate_vehicle_chain(
     record_every_s = guards.as_real(record_every_s, "record interval", "s")
     if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration, 1e-3)):
         raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
-    h = min(guards.averaged_step(step_s, m, duration) for m in modes)
+    h = min(guards.averaged_step(step_s, m.explicit_part() if implicit else m, duration) for m in modes)
     n = int(round(duration / h))
     if n < 2:
         raise SettingsError(f"the run must span at least two steps of {h:g} s")
@@ -794,6 +846,7 @@ def simulate_vehicle_chain(
                 lay.n_body,
                 lay.ratio,
                 lay.scale,
+                implicit,
             )
             advance()
     return _results(
@@ -822,6 +875,7 @@ def simulate_vehicle_chain(
         rec_every,
         period,
         duration,
+        implicit,
     )
 
 
@@ -851,6 +905,7 @@ def _results(
     rec_every,
     period,
     duration,
+    implicit,
 ) -> VehicleChainResult:
     """Each corner's checked :class:`HarvestResult` and the vehicle's ledger (checked against the chain's bound)."""
     from regensus.harvesting import chain as ch
@@ -908,6 +963,7 @@ def _results(
             duration,
             random_road=random_road,
             where=where,
+            implicit_circuit=implicit,
         )
     # the vehicle's ledger: every EMD counted
     w = lay.scale

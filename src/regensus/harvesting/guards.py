@@ -51,6 +51,10 @@ MAX_GROWTH = 0.01
 KAPPA_OSC = 0.1
 #: most midpoint steps per switch state of the switched kernel
 MAX_SUBSTEPS = 1000
+#: the largest ``h ω₀`` on the L_s–C_in resonance ``ω₀ = 1/√(2 L_s C_in)`` when the DC side is stepped by the implicit
+#: midpoint rule (theory §3.6): its frequency error ``(h ω₀)²/12`` stays below 3 % (li2019_rig at 0.2 ms: 0.55;
+#: longer steps let the ledger miss 7.9e-3 at 0.3 ms, 2.5e-2 at 0.5 ms and 0.15 at 2 ms)
+IMPLICIT_RESOLVE = 0.6
 #: the averaged kernel's default and shortest steps [s]
 AVERAGED_DEFAULT_STEP_S = 2e-4
 AVERAGED_MIN_STEP_S = 1e-6
@@ -86,6 +90,10 @@ class Mode:
     oscillatory: bool
     what: str  #: e.g. "L_s = 1e-09 H gives an L/R time constant L_s/(r_s + R_d) of 8.2e-10 s"
     fix: str  #: e.g. "raise L_s"
+    #: outside the DC side (the stroke's damping, the supercapacitor's charge): explicit when the DC side is implicit
+    explicit: bool = False
+    #: the largest ``h · rate`` the implicit DC side allows for this mode (its accuracy; 0: none)
+    resolve: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -98,6 +106,23 @@ class Modes:
     def worst(self, kappa_real: float, kappa_osc: float) -> Mode:
         """The named mode that demands the shortest step."""
         return max(self.named, key=lambda m: m.rate / (kappa_osc if m.oscillatory else kappa_real))
+
+    def explicit_part(self) -> Modes:
+        """The modes left explicit when the DC side is stepped by the implicit midpoint rule (theory §3.6): the
+        stroke's damping by the generator and the mechanism's friction, the supercapacitor's charge (the named
+        modes outside the DC side, as real eigenvalues ``−rate``); the DC side's modes are A-stable there."""
+        named = tuple(m for m in self.named if m.explicit) + tuple(
+            Mode(
+                m.rate / m.resolve,
+                False,
+                f"{m.what} (resolved by the implicit DC side at h·ω <= {m.resolve:g})",
+                m.fix,
+                True,
+            )
+            for m in self.named
+            if m.resolve > 0
+        )
+        return Modes(np.array([complex(-m.rate) for m in named]), named)
 
 
 def kind_of(value: Any) -> str:
@@ -295,6 +320,7 @@ def fastest_modes(
                 True,
                 f"L_s = {_fmt(L_s)} H and C_in = {_fmt(C_in)} F resonate at 1/√(2 L_s C_in) = {_fmt(w)} rad/s",
                 "raise C_in or L_s",
+                resolve=IMPLICIT_RESOLVE,
             )
         )
     if resistive_load:
@@ -360,6 +386,7 @@ def fastest_modes(
                     False,
                     f"C_sc = {_fmt(el.C_sc)} F behind R_bat = {_fmt(el.R_bat)} Ω gives a time constant of {_fmt(tau)} s",
                     "raise C_sc or R_bat",
+                    True,
                 )
             )
     if omega_max and fidelity == "switched":
@@ -382,6 +409,7 @@ def fastest_modes(
                 False,
                 f"the generator damps the stroke at (√3 K_e 2π/lead)²/(η 2 (r_s + R_d) m_rel) = {_fmt(rate)} 1/s",
                 "raise r_s or lower K_e",
+                True,
             )
         )
         p = car.params
@@ -393,6 +421,7 @@ def fastest_modes(
                     False,
                     f"the mechanism's friction damps the stroke at (F_c/v_ε + c_fric)/m_rel = {_fmt(rate)} 1/s",
                     "raise friction_smoothing_m_s or lower F_c, c_fric",
+                    True,
                 )
             )
     rates = np.array([m.rate for m in named])
@@ -573,6 +602,24 @@ def record_scan(rec, lo, hi, i_v_dc, i_v_out, i_omega, i_v_rel, i_a_rel, i_force
             s_fv += rec[k, i_force] * v
             s_vv += v * v
     return a, b, c, sq, sums, s_av, s_fv, s_vv
+
+
+def rating_excess(el: ElectricalParameters, omega_peak: float, torque_rms: float, power_mean: float) -> str:
+    """The machine's ratings a run exceeded, in one phrase ("" when none is set or none exceeded; theory §3.6).
+
+    ``omega_peak`` the peak rotor speed [rad/s] against ``omega_max_rated``, ``torque_rms`` the RMS generator
+    torque over the averaging window [N·m] (of the record's row means, so at most the true RMS) against
+    ``T_rated``, ``power_mean`` the window's mean generator power [W] against ``P_rated``.
+    """
+    over = []
+    for value, rating, name, unit, kind in (
+        (omega_peak, el.omega_max_rated, "omega_max_rated", "rad/s", "peak rotor speed"),
+        (torque_rms, el.T_rated, "T_rated", "N·m", "RMS torque"),
+        (power_mean, el.P_rated, "P_rated", "W", "mean generator power"),
+    ):
+        if rating is not None and value > rating:
+            over.append(f"{kind} {value:.4g} {unit} above {name} = {rating:.4g} {unit} ({value / rating:.2g}x)")
+    return "; ".join(over)
 
 
 def source_energy_bound(

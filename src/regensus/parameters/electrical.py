@@ -83,6 +83,16 @@ class ElectricalParameters(BaseModel):
     V_dc_max: float | None = field(
         None, "V", "DC-link over-voltage threshold: the converter runs at duty_max while v_dc > V_dc_max", gt=0, le=1e4
     )
+    # the machine's rating (theory §3.6): read only by the plausibility check after a run, never by the model
+    P_rated: float | None = field(
+        None, "W", "machine's rated (continuous) power: a run whose mean generator power exceeds it warns", gt=0, le=1e7
+    )
+    T_rated: float | None = field(
+        None, "N·m", "machine's rated (continuous) torque: a run whose RMS torque exceeds it warns", gt=0, le=1e5
+    )
+    omega_max_rated: float | None = field(
+        None, "rad/s", "machine's maximum speed: a run whose peak rotor speed exceeds it warns", gt=0, le=1e6
+    )
     # mechanics of the transducer
     eta_screw: float = field(0.90, "1", "ball-screw efficiency (theory §3.4)", gt=0, le=1)
     # controller (theory §3.3)
