@@ -173,7 +173,10 @@ def test_preset_is_the_emd_sedan_with_a_chain():
     chain, emd = load_preset("generic_sedan_chain"), load_preset("generic_sedan_emd")
     assert chain.model == "vehicle" and chain.electrical is not None
     assert chain.parameters == emd.parameters  # the linear vehicle analyses see generic_sedan_emd
-    assert chain.electrical == electrical_parameters("li2019_rig")
+    # li2019_rig's chain, with the machine's rating added (theory §3.6; the rig's own dynamometer point exceeds it)
+    ratings = {"P_rated": 400.0, "T_rated": 1.27, "omega_max_rated": 628.0}
+    assert {k: getattr(chain.electrical, k) for k in ratings} == ratings
+    assert chain.electrical.model_copy(update=dict.fromkeys(ratings)) == electrical_parameters("li2019_rig")
     assert all(chain.sources.get(k) for k in chain.electrical.model_fields_set)  # every value has its source
     assert {"K_e", "r_s", "V_oc"} <= chain.assumed
 

@@ -284,12 +284,9 @@ def test_dc_link_far_above_the_back_emf_warns():
 def test_no_power_and_efficiency_at_a_bound_warn():
     d = run_json(*SIM, "--drive", "constant-speed:64", "--control", "fixed-duty:0.0", "--duration", "0.2")
     assert d["power_out_w"] == 0.0 and any("no power" in w or "at a bound" in w for w in d["warnings"])
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PlausibilityWarning)  # the preset's dynamometer point draws none
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PlausibilityWarning)  # the preset's dynamometer point draws none
         dyno(RIG, duration=0.2)
-    # but its 1.5 N·m RMS is beyond the machine's rated 1.27 N·m (li2019_rig's T_rated, an assumed 400 W servo)
-    msgs = [str(w.message) for w in caught if issubclass(w.category, PlausibilityWarning)]
-    assert len(msgs) == 1 and "RMS torque" in msgs[0] and "T_rated = 1.27 N·m" in msgs[0], msgs
 
 
 # ------------------------------------------------------------------ reproducer 6: wrong types

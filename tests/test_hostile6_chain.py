@@ -214,7 +214,7 @@ def test_quarter_car_switched_reads_the_ratings_too():
 
 
 def test_cli_presets_lists_the_ratings():
-    res = runner.invoke(app, ["presets", "li2019_rig"])
+    res = runner.invoke(app, ["presets", "generic_sedan_chain"])
     assert res.exit_code == 0, res.output
     for name in ("P_rated", "T_rated", "omega_max_rated"):
         assert name in res.stdout

@@ -850,65 +850,105 @@ def simulate_vehicle_chain(
             )
             advance()
     return _results(
-        vehicle,
-        lay,
-        road,
-        cars,
-        els,
-        leads,
-        controls,
-        modes,
-        Ps,
-        ys0,
-        ys,
-        E,
-        rec,
-        lrec,
-        q0,
-        qd0,
-        q,
-        qd,
-        g,
-        ks_wheel,
-        kt_wheel,
-        h,
-        rec_every,
-        period,
-        duration,
-        implicit,
+        _CornersRun(
+            vehicle,
+            lay,
+            road,
+            cars,
+            els,
+            leads,
+            controls,
+            modes,
+            Ps,
+            ys0,
+            ys,
+            E,
+            rec,
+            lrec,
+            q0,
+            qd0,
+            q,
+            qd,
+            g,
+            ks_wheel,
+            kt_wheel,
+            h,
+            rec_every,
+            period,
+            duration,
+            implicit,
+        )
     )
 
 
-def _results(
-    vehicle,
-    lay,
-    road,
-    cars,
-    els,
-    leads,
-    controls,
-    modes,
-    Ps,
-    ys0,
-    ys,
-    E,
-    rec,
-    lrec,
-    q0,
-    qd0,
-    q,
-    qd,
-    g,
-    ks_wheel,
-    kt_wheel,
-    h,
-    rec_every,
-    period,
-    duration,
-    implicit,
-) -> VehicleChainResult:
+@dataclass(frozen=True, eq=False)
+class _CornersRun:
+    """One run of :func:`run_corners`: the vehicle, each corner's pieces, the states at the start and the end, the
+    ledgers and records (what :func:`_results` checks and packs)."""
+
+    vehicle: Any  #: the Vehicle or QuarterCar
+    lay: CornerLayout  #: its corner layout
+    road: Any  #: the road
+    cars: list[QuarterCar]  #: each corner's quarter car
+    els: list[ElectricalParameters]  #: each corner's chain
+    leads: list[float]  #: each corner's lead [m/rev]
+    controls: list[Any]  #: each corner's reference
+    modes: list[guards.Modes]  #: each corner's fastest modes
+    Ps: np.ndarray  #: (n_c, n_P) the kernel's parameter vectors
+    ys0: np.ndarray  #: (n_c, N_AV_STATE) the chains' states at the start
+    ys: np.ndarray  #: the same at the end
+    E: np.ndarray  #: (n_c, N_LEDGER) each corner's ledger [J]
+    rec: np.ndarray  #: (n_c, rows, N_REC) the records
+    lrec: np.ndarray  #: (n_c, rows or 1, N_LIM) the limits' records
+    q0: np.ndarray  #: the generalised coordinates at the start
+    qd0: np.ndarray  #: their rates at the start
+    q: np.ndarray  #: the coordinates at the end
+    qd: np.ndarray  #: their rates at the end
+    g: np.ndarray  #: (n + 1, n_c) the road under each wheel at the steps [m]
+    ks_wheel: np.ndarray  #: (n_c,) the springs at the wheel [N/m]
+    kt_wheel: np.ndarray  #: (n_c,) the tires [N/m]
+    h: float  #: the step [s]
+    rec_every: int  #: steps per record row
+    period: float | None  #: the excitation's period [s] or None
+    duration: float  #: the run's length [s]
+    implicit: bool  #: the DC side stepped implicitly
+
+
+def _results(run: _CornersRun) -> VehicleChainResult:
     """Each corner's checked :class:`HarvestResult` and the vehicle's ledger (checked against the chain's bound)."""
     from regensus.harvesting import chain as ch
+
+    vehicle, lay, road, cars, els, leads, controls, modes = (
+        run.vehicle,
+        run.lay,
+        run.road,
+        run.cars,
+        run.els,
+        run.leads,
+        run.controls,
+        run.modes,
+    )
+    Ps, ys0, ys, E, rec, lrec, q0, qd0, q, qd, g = (
+        run.Ps,
+        run.ys0,
+        run.ys,
+        run.E,
+        run.rec,
+        run.lrec,
+        run.q0,
+        run.qd0,
+        run.q,
+        run.qd,
+        run.g,
+    )
+    ks_wheel, kt_wheel, h, rec_every, period, duration = (
+        run.ks_wheel,
+        run.kt_wheel,
+        run.h,
+        run.rec_every,
+        run.period,
+        run.duration,
+    )
     from regensus.roads.iso8608 import ISOBandRoad
 
     random_road = isinstance(road, ISOBandRoad)
@@ -963,7 +1003,7 @@ def _results(
             duration,
             random_road=random_road,
             where=where,
-            implicit_circuit=implicit,
+            implicit_circuit=run.implicit,
         )
     # the vehicle's ledger: every EMD counted
     w = lay.scale
