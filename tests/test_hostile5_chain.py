@@ -250,7 +250,9 @@ def _ok_electrical_per_corner():
 
 def _ok_vehicle_carries_chain():
     v = _car()
-    assert v.electrical == EL and v.half().electrical == EL and v.with_overrides(m_s=1500.0).electrical == EL
+    el = v.electrical  # li2019_rig's chain with the machine's rating added (theory §3.6)
+    assert el.model_copy(update={"P_rated": None, "T_rated": None, "omega_max_rated": None}) == EL
+    assert v.half().electrical == el and v.with_overrides(m_s=1500.0).electrical == el
     assert Vehicle.from_preset("generic_sedan_emd").electrical is None
 
 
