@@ -342,3 +342,18 @@ def test_api_fast_friction_shortens_the_implicit_step():
     r = _closes(_run(v, duration=0.2))
     assert r.step_s < 2e-4
     assert np.isfinite(r.energy_stored_j)
+
+
+def test_vehicle_study_reports_the_rating_warnings(tmp_path):
+    """``regensus study vehicle`` on the chain preset at class D, 30 m/s: the four corners' rating warnings reach its
+    JSON ``warnings``, its stderr and its HTML report."""
+    args = ["study", "vehicle", "--preset", "generic_sedan_chain", "--classes", "D", "--speeds", "30"]
+    d, err = _ok([*args, "--duration", "10", "--output", str(tmp_path / "o")])
+    w = _rating_lines(d, err)
+    assert len(w) == 4 and {c for c in ("fl", "fr", "rl", "rr") if any(f"at corner {c} " in x for x in w)} == {
+        "fl",
+        "fr",
+        "rl",
+        "rr",
+    }
+    assert RATING in (tmp_path / "o" / "report.html").read_text(encoding="utf-8")
