@@ -285,3 +285,78 @@ def test_implicit_dc_side_on_the_dcm_ccm_boundary_refuses_itself():
     assert "\n" not in str(e.value)
     r = simulate_vehicle_chain(qc, road, 3.0, control="constant:1800", electrical=v.electrical)
     assert r.corners["qc"].ledger["relative_residual"] < 1e-4
+
+
+# ------------------------------------------------------------------------------------- one store for the vehicle
+def _symmetric_car():
+    """generic_sedan_chain with the rear axle made the front's (l_r = l_f, its springs, tires, masses, bar): on a road
+    in time every corner moves alike."""
+    v = Vehicle.from_preset("generic_sedan_chain")
+    p = v.params
+    return v.with_overrides(
+        l_r=p.l_f, w_r=p.w_f, k_arb_r=p.k_arb_f, m_u_r=p.m_u_f, k_s_r=p.k_s_f, k_t_r=p.k_t_f, c_t_r=p.c_t_f
+    )
+
+
+def test_shared_store_of_identical_corners_is_four_stores_of_four_times_r_bat():
+    """Four identical corners on one node (4 C_out behind R_bat, the diode currents summed) are four stores of
+    C_out behind 4 R_bat: C_out v̇ = i_D − (v − V_oc)/(4 R_bat) at each. Every ledger row to 1e-12 (rounding; measured
+    1e-16); each corner's ledger closes to the chain's bound, the vehicle's in total."""
+    v = _symmetric_car()
+    el = v.electrical
+    a = simulate_vehicle_chain(v, Sine(0.01, 2.0), 2.0, control="constant:1000", store="shared")
+    b = simulate_vehicle_chain(
+        v, Sine(0.01, 2.0), 2.0, control="constant:1000", electrical=el.model_copy(update={"R_bat": 4 * el.R_bat})
+    )
+    for row in ("store", "store_resistance", "generator", "road_work", "copper", "switch"):
+        assert a.ledger[row] == pytest.approx(b.ledger[row], rel=1e-12), row
+    assert a.ledger["relative_residual"] < 0.01 * guards.AVERAGED_LEDGER_BOUND  # measured 2.5e-5
+    for c in a.corners.values():
+        assert c.ledger["relative_residual"] < 0.01 * guards.AVERAGED_LEDGER_BOUND
+
+
+def test_shared_ideal_battery_changes_nothing():
+    """An ideal battery (R_bat = 1 µΩ, constant V_oc): the node sits at V_oc whoever charges it, so the shared and
+    the per-corner stores give the same energy, to the node's rise R_bat Σ i_bat / V_oc (1 µΩ · 40 A / 12 V ≈ 3e-6;
+    measured 1.1e-6; bound 1e-5)."""
+    v = Vehicle.from_preset("generic_sedan_chain")
+    el = v.electrical.model_copy(update={"R_bat": 1e-6})
+    road = TwoTrackISORoad("C", 20.0, seed=1)
+    a = simulate_vehicle_chain(v, road, 2.0, control="constant:1000", electrical=el, store="shared")
+    b = simulate_vehicle_chain(v, road, 2.0, control="constant:1000", electrical=el)
+    assert a.energy_stored_j == pytest.approx(b.energy_stored_j, rel=1e-5)
+    for c in a.corners:
+        assert a.corners[c].ledger["store"] == pytest.approx(b.corners[c].ledger["store"], rel=1e-4), c
+
+
+def test_shared_battery_loses_more_in_r_bat():
+    """A finite R_bat carries the sum of the corners' currents: its loss R_bat ∫(Σ i)² exceeds the per-corner
+    Σ R_bat ∫ i² by 2 R_bat Σ_{j<k} ∫ i_j i_k >= 0 when the currents are positively correlated (they are: all
+    harvest, i >= 0), and at most 4x (Cauchy–Schwarz for four EMDs); the ledgers close either way."""
+    v = Vehicle.from_preset("generic_sedan_chain")
+    road = TwoTrackISORoad("C", 20.0, seed=1)
+    a = simulate_vehicle_chain(v, road, 4.0, control="constant:1000", store="shared")
+    b = simulate_vehicle_chain(v, road, 4.0, control="constant:1000")
+    ratio = a.ledger["store_resistance"] / b.ledger["store_resistance"]
+    assert 1.0 < ratio <= 4.0 + 1e-9  # measured 1.84 over 10 s
+    assert a.energy_stored_j < b.energy_stored_j
+    assert a.ledger["relative_residual"] < 0.01 * guards.AVERAGED_LEDGER_BOUND
+
+
+@pytest.mark.parametrize(
+    "kw, sub",
+    [
+        (dict(store="bogus"), "store must be 'corner'"),
+        (dict(store=None), "store must be 'corner'"),
+        (dict(store="shared", electrical=EL.model_copy(update={"store": "supercap"})), "takes a battery"),
+        (
+            dict(store="shared", electrical={"fl": EL, "fr": EL, "rl": EL, "rr": EL.model_copy(update={"V_oc": 24.0})}),
+            "corner rr's V_oc differ",
+        ),
+    ],
+)
+def test_shared_store_refusals(kw, sub):
+    with pytest.raises(SettingsError, match=None) as e:
+        simulate_vehicle_chain(Vehicle.from_preset("generic_sedan_chain"), Sine(0.01, 2.0), 0.5,
+                               control="constant:1000", **kw)  # fmt: skip
+    assert sub in str(e.value)

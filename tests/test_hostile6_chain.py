@@ -357,3 +357,37 @@ def test_vehicle_study_reports_the_rating_warnings(tmp_path):
         "rr",
     }
     assert RATING in (tmp_path / "o" / "report.html").read_text(encoding="utf-8")
+
+
+# ============================================================================ --store
+STORE_REFUSALS = [
+    ("bogus", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", "bogus"], "store must be 'corner'"),
+    ("empty", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", ""], "store must be 'corner'"),
+    ("linear-car", ["simulate", "--preset", "generic_sedan", "--road", "iso:C:20:1", "--duration", "2", "--store",
+                    "shared"], "--store is not read"),
+    ("quarter-car", ["simulate", "--preset", "li2019_car", "--road", "iso:C:20:1", "--duration", "2", "--store",
+                     "shared"], "--store is not read"),
+    ("quarter-chain", ["simulate", "--preset", "li2019_rig", "--road", "iso:C:20:1", "--duration", "2", "--control",
+                       "constant:1000", "--fidelity", "averaged", "--store", "shared"], "--store is not read"),
+    ("supercap", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", "shared", "--set", "store=supercap"],
+     "takes a battery"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("args, sub", [c[1:] for c in STORE_REFUSALS], ids=[c[0] for c in STORE_REFUSALS])
+def test_cli_store_refusals(args, sub):
+    _refused(args, sub)
+
+
+def test_cli_shared_store_stores_less_and_closes():
+    """One battery for the four corners (R_bat carries their summed current): less reaches it than four batteries
+    receive; the total and every corner's ledger close; per-corner input power still reported."""
+    base = [*CHAIN, "--road", "iso:C:20:1", "--duration", "8"]
+    sh, _ = _ok([*base, "--store", "shared"])
+    co, _ = _ok([*base, "--store", "corner"])
+    df, _ = _ok(base)
+    assert df["power_stored_w"] == pytest.approx(co["power_stored_w"], rel=1e-12)  # corner is the default
+    assert 0 < sh["power_stored_w"] < co["power_stored_w"]
+    assert sh["power_in_w"] == pytest.approx(sum(c["power_in_w"] for c in sh["corners"].values()), rel=1e-12)
+    assert sh["energy_relative_residual"] < 1e-3
+    assert all(c["energy_relative_residual"] < 1e-3 for c in sh["corners"].values())

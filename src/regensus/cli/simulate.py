@@ -87,6 +87,12 @@ def simulate(
         "--tracks",
         help="vehicle presets on an iso: road: left/right track coherence, isotropic | identical | independent",
     ),
+    store: Optional[str] = typer.Option(
+        None,
+        "--store",
+        help="the chain at every corner (a vehicle chain preset with --control and --fidelity averaged): one battery per corner "
+        "(corner, the default) or one the corners share (shared)",
+    ),
     output: Optional[Path] = typer.Option(
         None, "--output", "-o", help="folder for the time series (simulation.parquet or harvest.parquet) and figures"
     ),
@@ -137,6 +143,7 @@ def simulate(
         c_max=given("c_max", c_max),
         converter=given("converter", converter),
         substeps=substeps,
+        store=store,
         machine=machine,
         parameters_set=names,
         output_table=output is not None,

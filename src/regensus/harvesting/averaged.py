@@ -443,9 +443,9 @@ def half_step(y, dy, ym, h):
 
 
 @numba.njit(cache=True, inline="always")
-def full_step(P, y, dy2, pw, h, e_store, f_store):
-    """``y += h dy2`` (midpoint rates), the currents kept >= 0, the DCM inductor current algebraic, and the store
-    stepped exactly (:func:`_store_step`); writes the store's power channels and returns the mean ``i_bat`` [A]."""
+def dc_full_step(y, dy2, h, pw):
+    """``y += h dy2`` (midpoint rates), the currents kept >= 0 and the DCM inductor current algebraic: the full
+    step but for the store (:func:`full_step`, or a store the vehicle's corners share)."""
     for i in range(N_AV_STATE):
         y[i] += h * dy2[i]
     if y[AvState.I_dc] < 0.0:
@@ -454,6 +454,13 @@ def full_step(P, y, dy2, pw, h, e_store, f_store):
         y[AvState.i_L] = pw[Power.i_dcm]  # DCM: algebraic inductor current
     if y[AvState.i_L] < 0.0:
         y[AvState.i_L] = 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def full_step(P, y, dy2, pw, h, e_store, f_store):
+    """``y += h dy2`` (midpoint rates), the currents kept >= 0, the DCM inductor current algebraic, and the store
+    stepped exactly (:func:`_store_step`); writes the store's power channels and returns the mean ``i_bat`` [A]."""
+    dc_full_step(y, dy2, h, pw)
     vo_new, i_bat, voc = _store_step(P, y[AvState.v_out], pw[Power.i_diode], y[AvState.q_store], e_store, f_store)
     y[AvState.v_out] = vo_new
     y[AvState.q_store] += i_bat * h
@@ -461,6 +468,13 @@ def full_step(P, y, dy2, pw, h, e_store, f_store):
     pw[Power.store] = voc * i_bat
     pw[Power.p_out] = (voc + P[Param.R_bat] * i_bat) * i_bat
     return i_bat
+
+
+@numba.njit(cache=True, inline="always")
+def shared_store_step(P, vo, i_total, q, e, f):
+    """The store the vehicle's corners share, stepped exactly: :func:`_store_step` with the EMDs' diode currents
+    summed (``e``, ``f`` from ``τ = R_bat Σ C_out``); returns (v_o, mean i_bat, V_oc)."""
+    return _store_step(P, vo, i_total, q, e, f)
 
 
 @numba.njit(cache=True, inline="always")

@@ -203,6 +203,7 @@ def run_corners(
     ratio,
     scale,
     implicit=False,
+    shared=False,
 ):
     """Advance the body on its corners and every corner's averaged chain ``n_steps`` midpoint steps of ``h`` [s].
 
@@ -238,6 +239,13 @@ def run_corners(
     e_store = np.zeros(nc)
     f_store = np.zeros(nc)
     limits = np.zeros(nc, dtype=np.bool_)
+    i_share = np.zeros(nc)
+    c_tot = 0.0
+    for i in range(nc):
+        c_tot += scale[i] * Ps[i, Param.C_out]
+    tau_sh = Ps[0, Param.R_bat] * c_tot
+    e_sh = math.exp(-h / tau_sh)
+    f_sh = tau_sh / h * (1.0 - e_sh)
     for i in range(nc):
         pws[i, Power.dcm] = ctrls[i, AvCtrl.dcm]
         tau = Ps[i, Param.R_bat] * Ps[i, Param.C_out]
@@ -350,9 +358,29 @@ def run_corners(
         for j in range(n):
             q[j] += h * qdm[j]
             qd[j] += h * qdd2[j]
+        if shared:  # one store: the diode currents summed into the node of every C_out (theory §3.6)
+            i_tot = 0.0
+            for i in range(nc):
+                av.dc_full_step(ys[i], dys[i], h, pws[i])
+                i_tot += scale[i] * pws[i, Power.i_diode]
+            v_old = ys[0, AvState.v_out]
+            v_new, i_sh, voc = av.shared_store_step(Ps[0], v_old, i_tot, ys[0, AvState.q_store], e_sh, f_sh)
+            q_new = ys[0, AvState.q_store] + i_sh * h
+            u_bat = voc + Ps[0, Param.R_bat] * i_sh
+            for i in range(nc):
+                # each EMD's current into the battery: its diode current less what charges its C_out
+                i_share[i] = pws[i, Power.i_diode] - Ps[i, Param.C_out] * (v_new - v_old) / h
+                ys[i, AvState.v_out] = v_new
+                ys[i, AvState.q_store] = q_new
+                pws[i, Power.store_resistance] = Ps[0, Param.R_bat] * i_sh * i_share[i]
+                pws[i, Power.store] = voc * i_share[i]
+                pws[i, Power.p_out] = u_bat * i_share[i]
         for i in range(nc):
             pw = pws[i]
-            i_bat = av.full_step(Ps[i], ys[i], dys[i], pw, h, e_store[i], f_store[i])
+            if shared:
+                i_bat = i_share[i]
+            else:
+                i_bat = av.full_step(Ps[i], ys[i], dys[i], pw, h, e_store[i], f_store[i])
             ctrls[i, AvCtrl.t_meas] = pw[Power.torque_act]
             ctrls[i, AvCtrl.dcm] = pw[Power.dcm]
             laws[i, av.LAW_A_S] = pw[Power.a_s]
@@ -521,6 +549,29 @@ class CornerRoads(Road):
         return f"{self.label} ({self.time_s.size} samples over {self.time_s[-1]:.4g} s)"
 
 
+#: the store's parameters the corners must agree on to share one store
+SHARED_STORE_FIELDS = ("store", "V_oc", "R_bat", "Q_bat", "SOC_0", "ocv_soc", "ocv_v", "soc_max", "I_charge_max")
+
+
+def _check_shared_store(els: list, names: tuple[str, ...]) -> None:
+    """One store for every corner: a battery, with the same store parameters at every corner."""
+    for el, c in zip(els, names):
+        if isinstance(el, ElectricalParameters) and el.store != "battery":
+            raise SettingsError(
+                f"store='shared' takes a battery, and corner {c}'s store is a {el.store}: use store='corner'"
+            )
+    first = els[0]
+    for el, c in zip(els[1:], names[1:]):
+        if not isinstance(el, ElectricalParameters) or not isinstance(first, ElectricalParameters):
+            continue
+        diff = [k for k in SHARED_STORE_FIELDS if getattr(el, k) != getattr(first, k)]
+        if diff:
+            raise SettingsError(
+                f"store='shared' is one battery, and corner {c}'s {', '.join(diff)} differ from corner {names[0]}'s: "
+                "give every corner the same store, or use store='corner'"
+            )
+
+
 def _per_corner(value, corners: tuple[str, ...], what: str) -> list:
     """``value`` for every corner, or a mapping of every corner's name to its own (no corner missing or extra)."""
     if isinstance(value, Mapping):
@@ -641,6 +692,7 @@ def simulate_vehicle_chain(
     record_every_s: float = 1e-3,
     progress: bool = False,
     circuit: str = "explicit",
+    store: str = "corner",
 ) -> VehicleChainResult:
     """The averaged harvesting chain at every corner of a vehicle, road to battery (theory §3.6).
 
@@ -682,6 +734,13 @@ def simulate_vehicle_chain(
         barely above the bridge's drops: ISO A at 1–3 m/s) its ledger misses up to 30 % and the run refuses
         itself (ResultCheckError).
 
+    store : {"corner", "shared"}, default "corner"
+        One store per corner (each EMD's own battery), or one battery every corner charges (theory §3.6): the
+        converters' outputs join at one node (``Σ C_out``) behind the battery's ``R_bat``, so each corner's
+        converter sees the others' current; the store's parameters (``V_oc``, ``R_bat``, ``Q_bat``, ``SOC_0``,
+        the OCV table) are the corners' (equal at every corner); a battery only. Each corner's ledger then ends
+        at its share of the battery's current (its diode current less what charges its ``C_out``).
+
     Returns
     -------
     VehicleChainResult
@@ -716,6 +775,8 @@ def simulate_vehicle_chain(
                 "(electrical_parameters('li2019_rig')), or use a preset with one (generic_sedan_chain)"
             )
     els = _per_corner(electrical, names, "electrical")
+    if store == "shared":
+        _check_shared_store(els, names)
     from regensus.harvesting.drives import ConstantSpeed
     from regensus.roads.iso8608 import ISOBandRoad
 
@@ -734,6 +795,9 @@ def simulate_vehicle_chain(
     if not (isinstance(circuit, str) and circuit in ("implicit", "explicit")):
         raise SettingsError(f"circuit must be 'implicit' or 'explicit', got {circuit!r}")
     implicit = circuit == "implicit"
+    if not (isinstance(store, str) and store in ("corner", "shared")):
+        raise SettingsError(f"store must be 'corner' (one per corner) or 'shared' (one for the vehicle), got {store!r}")
+    shared = store == "shared"
     specs = _per_corner(control, names, "control")
     cars, leads, controls, modes, keys = [], [], [], [], []
     for i, c in enumerate(names):
@@ -847,6 +911,7 @@ def simulate_vehicle_chain(
                 lay.ratio,
                 lay.scale,
                 implicit,
+                shared,
             )
             advance()
     return _results(

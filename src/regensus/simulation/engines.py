@@ -47,6 +47,7 @@ OPTIONS = (
     "drive",
     "tracks",
     "rtol",
+    "store",
 )
 
 #: the damping laws' names (``--control`` forms the semi-active car runs; ``constant:C`` too)
@@ -97,7 +98,7 @@ ENGINES: dict[str, Engine] = {
         ),
         Engine(
             "vehicle-chain",
-            frozenset({"tracks", "control", "fidelity", "electrical"}),
+            frozenset({"tracks", "control", "fidelity", "electrical", "store"}),
             "the half or full car with the harvesting chain at every corner",
             vehicle=True,
             chain=True,

@@ -32,6 +32,7 @@ CLI_FLAGS: dict[str, str] = {
     "drive": "--drive",
     "road": "--road",
     "tracks": "--tracks",
+    "store": "--store",
     "set": "--set ",
 }
 
@@ -80,6 +81,7 @@ def simulate(
     substeps: int | None = None,
     machine=None,
     rtol: float | None = None,
+    store: str | None = None,
     parameters_set: Iterable[str] = (),
     output_table: bool = False,
     progress: bool = False,
@@ -133,6 +135,9 @@ def simulate(
         The ideal semi-active car's machine under ``max-harvest`` (its matched damping).
     rtol : float, optional
         The compiled integrator's relative tolerance.
+    store : {"corner", "shared"}, optional
+        The chain at every corner: one battery per corner (default) or one the vehicle's corners share (theory
+        §3.6; ``simulate_vehicle_chain(store=...)``).
     parameters_set : iterable of str
         The parameter names the caller changed from a preset (``--set``): each is refused by an engine that
         does not read it (the ideal EMD's ``c_e`` under a law or the chain, …).
@@ -683,7 +688,14 @@ def vehicle_chain(run: Run):
     road = vehicle_road(run)
     run.refuse_unread()
     v = run.system
-    r = simulate_vehicle_chain(v, road, run.duration_s, control=run.get("control"), electrical=run.get("electrical"))
+    r = simulate_vehicle_chain(
+        v,
+        road,
+        run.duration_s,
+        control=run.get("control"),
+        electrical=run.get("electrical"),
+        store=run.get("store", "corner"),
+    )
     return r, vehicle_info(v, road)
 
 
