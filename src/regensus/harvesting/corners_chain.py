@@ -120,8 +120,12 @@ def _rates(
     n_body,
     ratio,
     scale,
+    light,
 ):
-    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6)."""
+    """Every corner's chain rates and powers, the suspension's and tires' forces, and ``q̈`` (theory §3.6).
+
+    ``light``: only the generator's torque and power from the state's ``I_dc`` (the first stage of a step whose DC
+    side is implicit: its rates there are not used), not the chain's rates."""
     nc = s.size
     for i in range(nc):
         P = Ps[i]
@@ -138,7 +142,10 @@ def _rates(
         v_rel = r * sdi
         omega = P[Param.G] * v_rel
         pw = pws[i]
-        torque, p_gen = av.chain_rates(P, y, omega, duty[i], dys[i], pw, ccm[i])
+        if light:
+            torque, p_gen = av.generator_torque(P, y[AvState.I_dc], omega)
+        else:
+            torque, p_gen = av.chain_rates(P, y, omega, duty[i], dys[i], pw, ccm[i])
         Qf, p_screw = sw.screw_force(P, torque, p_gen)
         dys[i, AvState.theta_m] = omega
         cs = P[Param.c_s]
@@ -173,7 +180,30 @@ def _rates(
 
 @numba.njit(cache=True, fastmath=True)
 def run_corners(
-    Ps, ys, ctrls, laws, q, qd, t, n_steps, g, E, rec, lrec, row0, h, rec_every, Minv, G, B, K_arb, n_body, ratio, scale
+    Ps,
+    ys,
+    ctrls,
+    laws,
+    q,
+    qd,
+    t,
+    n_steps,
+    g,
+    E,
+    rec,
+    lrec,
+    row0,
+    h,
+    rec_every,
+    Minv,
+    G,
+    B,
+    K_arb,
+    n_body,
+    ratio,
+    scale,
+    implicit=False,
+    shared=False,
 ):
     """Advance the body on its corners and every corner's averaged chain ``n_steps`` midpoint steps of ``h`` [s].
 
@@ -209,6 +239,13 @@ def run_corners(
     e_store = np.zeros(nc)
     f_store = np.zeros(nc)
     limits = np.zeros(nc, dtype=np.bool_)
+    i_share = np.zeros(nc)
+    c_tot = 0.0
+    for i in range(nc):
+        c_tot += scale[i] * Ps[i, Param.C_out]
+    tau_sh = Ps[0, Param.R_bat] * c_tot
+    e_sh = math.exp(-h / tau_sh)
+    f_sh = tau_sh / h * (1.0 - e_sh)
     for i in range(nc):
         pws[i, Power.dcm] = ctrls[i, AvCtrl.dcm]
         tau = Ps[i, Param.R_bat] * Ps[i, Param.C_out]
@@ -280,6 +317,7 @@ def run_corners(
             n_body,
             ratio,
             scale,
+            implicit,
         )
         for j in range(n):
             qm[j] = q[j] + 0.5 * h * qd[j]
@@ -287,6 +325,9 @@ def run_corners(
         for i in range(nc):
             av.half_step(ys[i], dys[i], ym[i], h)
             _damper_motion(ym[i], qm, qdm, G, B, n_body, i, ratio[i])
+            if implicit:  # the DC side by the implicit midpoint rule at the mechanics' midpoint speed
+                omega_m = Ps[i, Param.G] * (ym[i, AvState.v_u] - ym[i, AvState.v_s])
+                av.implicit_half_step(Ps[i], ys[i], ym[i], omega_m, duty[i], ccm[i], h)
         _rates(
             Ps,
             ym,
@@ -312,13 +353,34 @@ def run_corners(
             n_body,
             ratio,
             scale,
+            False,
         )
         for j in range(n):
             q[j] += h * qdm[j]
             qd[j] += h * qdd2[j]
+        if shared:  # one store: the diode currents summed into the node of every C_out (theory §3.6)
+            i_tot = 0.0
+            for i in range(nc):
+                av.dc_full_step(ys[i], dys[i], h, pws[i])
+                i_tot += scale[i] * pws[i, Power.i_diode]
+            v_old = ys[0, AvState.v_out]
+            v_new, i_sh, voc = av.shared_store_step(Ps[0], v_old, i_tot, ys[0, AvState.q_store], e_sh, f_sh)
+            q_new = ys[0, AvState.q_store] + i_sh * h
+            u_bat = voc + Ps[0, Param.R_bat] * i_sh
+            for i in range(nc):
+                # each EMD's current into the battery: its diode current less what charges its C_out
+                i_share[i] = pws[i, Power.i_diode] - Ps[i, Param.C_out] * (v_new - v_old) / h
+                ys[i, AvState.v_out] = v_new
+                ys[i, AvState.q_store] = q_new
+                pws[i, Power.store_resistance] = Ps[0, Param.R_bat] * i_sh * i_share[i]
+                pws[i, Power.store] = voc * i_share[i]
+                pws[i, Power.p_out] = u_bat * i_share[i]
         for i in range(nc):
             pw = pws[i]
-            i_bat = av.full_step(Ps[i], ys[i], dys[i], pw, h, e_store[i], f_store[i])
+            if shared:
+                i_bat = i_share[i]
+            else:
+                i_bat = av.full_step(Ps[i], ys[i], dys[i], pw, h, e_store[i], f_store[i])
             ctrls[i, AvCtrl.t_meas] = pw[Power.torque_act]
             ctrls[i, AvCtrl.dcm] = pw[Power.dcm]
             laws[i, av.LAW_A_S] = pw[Power.a_s]
@@ -487,6 +549,29 @@ class CornerRoads(Road):
         return f"{self.label} ({self.time_s.size} samples over {self.time_s[-1]:.4g} s)"
 
 
+#: the store's parameters the corners must agree on to share one store
+SHARED_STORE_FIELDS = ("store", "V_oc", "R_bat", "Q_bat", "SOC_0", "ocv_soc", "ocv_v", "soc_max", "I_charge_max")
+
+
+def _check_shared_store(els: list, names: tuple[str, ...]) -> None:
+    """One store for every corner: a battery, with the same store parameters at every corner."""
+    for el, c in zip(els, names):
+        if isinstance(el, ElectricalParameters) and el.store != "battery":
+            raise SettingsError(
+                f"store='shared' takes a battery, and corner {c}'s store is a {el.store}: use store='corner'"
+            )
+    first = els[0]
+    for el, c in zip(els[1:], names[1:]):
+        if not isinstance(el, ElectricalParameters) or not isinstance(first, ElectricalParameters):
+            continue
+        diff = [k for k in SHARED_STORE_FIELDS if getattr(el, k) != getattr(first, k)]
+        if diff:
+            raise SettingsError(
+                f"store='shared' is one battery, and corner {c}'s {', '.join(diff)} differ from corner {names[0]}'s: "
+                "give every corner the same store, or use store='corner'"
+            )
+
+
 def _per_corner(value, corners: tuple[str, ...], what: str) -> list:
     """``value`` for every corner, or a mapping of every corner's name to its own (no corner missing or extra)."""
     if isinstance(value, Mapping):
@@ -606,6 +691,8 @@ def simulate_vehicle_chain(
     step_s: float | None = None,
     record_every_s: float = 1e-3,
     progress: bool = False,
+    circuit: str = "explicit",
+    store: str = "corner",
 ) -> VehicleChainResult:
     """The averaged harvesting chain at every corner of a vehicle, road to battery (theory §3.6).
 
@@ -637,6 +724,22 @@ def simulate_vehicle_chain(
         Each corner's record spacing [s].
     progress : bool, default False
         A progress bar for runs estimated above 2 s of compute.
+    circuit : {"explicit", "implicit"}, default "explicit"
+        How the DC side (``I_dc``, ``v_dc``, ``ī_L``) is stepped (theory §3.6): ``"explicit"`` by the quarter car's
+        explicit midpoint rule (its step bound by the circuit's fastest mode, 33 µs for li2019_rig's C_in; the
+        one-corner vehicle reproduces :func:`~regensus.harvesting.chain.simulate_averaged` to rounding);
+        ``"implicit"`` by the implicit midpoint rule (A-stable: 0.2 ms, 20 µs under a law, shortened only for the
+        stroke's and the store's modes and to resolve the L_s–C_in resonance), about 5x faster, within 1 % of the
+        converged explicit run where the converter stays clear of the DCM/CCM boundary; on it (a generator
+        barely above the bridge's drops: ISO A at 1–3 m/s) its ledger misses up to 30 % and the run refuses
+        itself (ResultCheckError).
+
+    store : {"corner", "shared"}, default "corner"
+        One store per corner (each EMD's own battery), or one battery every corner charges (theory §3.6): the
+        converters' outputs join at one node (``Σ C_out``) behind the battery's ``R_bat``, so each corner's
+        converter sees the others' current; the store's parameters (``V_oc``, ``R_bat``, ``Q_bat``, ``SOC_0``,
+        the OCV table) are the corners' (equal at every corner); a battery only. Each corner's ledger then ends
+        at its share of the battery's current (its diode current less what charges its ``C_out``).
 
     Returns
     -------
@@ -672,6 +775,8 @@ def simulate_vehicle_chain(
                 "(electrical_parameters('li2019_rig')), or use a preset with one (generic_sedan_chain)"
             )
     els = _per_corner(electrical, names, "electrical")
+    if store == "shared":
+        _check_shared_store(els, names)
     from regensus.harvesting.drives import ConstantSpeed
     from regensus.roads.iso8608 import ISOBandRoad
 
@@ -687,8 +792,14 @@ def simulate_vehicle_chain(
         )
     if not isinstance(progress, bool):
         raise SettingsError(f"progress must be True or False, got {guards.kind_of(progress)}")
+    if not (isinstance(circuit, str) and circuit in ("implicit", "explicit")):
+        raise SettingsError(f"circuit must be 'implicit' or 'explicit', got {circuit!r}")
+    implicit = circuit == "implicit"
+    if not (isinstance(store, str) and store in ("corner", "shared")):
+        raise SettingsError(f"store must be 'corner' (one per corner) or 'shared' (one for the vehicle), got {store!r}")
+    shared = store == "shared"
     specs = _per_corner(control, names, "control")
-    cars, leads, controls, modes = [], [], [], []
+    cars, leads, controls, modes, keys = [], [], [], [], []
     for i, c in enumerate(names):
         where = f"corner {c}: " if lay.n_corners > 1 else ""
         try:
@@ -714,7 +825,12 @@ def simulate_vehicle_chain(
         cars.append(car)
         leads.append(float(lead))
         controls.append(ctl)
-        modes.append(guards.fastest_modes(el, car, lead, None, None, "averaged", None))
+        key = (el, car.params, lead)  # identical corners (left and right) share their modes
+        same = next((j for j in range(i) if keys[j] == key), None)
+        keys.append(key)
+        modes.append(
+            modes[same] if same is not None else guards.fastest_modes(el, car, lead, None, None, "averaged", None)
+        )
     laws = any(law_of(ctl) is not None for ctl in controls)
     if step_s is None and laws:
         step_s = ch.LAW_STEP_S
@@ -725,7 +841,7 @@ def simulate_vehicle_chain(
     record_every_s = guards.as_real(record_every_s, "record interval", "s")
     if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration, 1e-3)):
         raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
-    h = min(guards.averaged_step(step_s, m, duration) for m in modes)
+    h = min(guards.averaged_step(step_s, m.explicit_part() if implicit else m, duration) for m in modes)
     n = int(round(duration / h))
     if n < 2:
         raise SettingsError(f"the run must span at least two steps of {h:g} s")
@@ -794,66 +910,110 @@ def simulate_vehicle_chain(
                 lay.n_body,
                 lay.ratio,
                 lay.scale,
+                implicit,
+                shared,
             )
             advance()
     return _results(
-        vehicle,
-        lay,
-        road,
-        cars,
-        els,
-        leads,
-        controls,
-        modes,
-        Ps,
-        ys0,
-        ys,
-        E,
-        rec,
-        lrec,
-        q0,
-        qd0,
-        q,
-        qd,
-        g,
-        ks_wheel,
-        kt_wheel,
-        h,
-        rec_every,
-        period,
-        duration,
+        _CornersRun(
+            vehicle,
+            lay,
+            road,
+            cars,
+            els,
+            leads,
+            controls,
+            modes,
+            Ps,
+            ys0,
+            ys,
+            E,
+            rec,
+            lrec,
+            q0,
+            qd0,
+            q,
+            qd,
+            g,
+            ks_wheel,
+            kt_wheel,
+            h,
+            rec_every,
+            period,
+            duration,
+            implicit,
+        )
     )
 
 
-def _results(
-    vehicle,
-    lay,
-    road,
-    cars,
-    els,
-    leads,
-    controls,
-    modes,
-    Ps,
-    ys0,
-    ys,
-    E,
-    rec,
-    lrec,
-    q0,
-    qd0,
-    q,
-    qd,
-    g,
-    ks_wheel,
-    kt_wheel,
-    h,
-    rec_every,
-    period,
-    duration,
-) -> VehicleChainResult:
+@dataclass(frozen=True, eq=False)
+class _CornersRun:
+    """One run of :func:`run_corners`: the vehicle, each corner's pieces, the states at the start and the end, the
+    ledgers and records (what :func:`_results` checks and packs)."""
+
+    vehicle: Any  #: the Vehicle or QuarterCar
+    lay: CornerLayout  #: its corner layout
+    road: Any  #: the road
+    cars: list[QuarterCar]  #: each corner's quarter car
+    els: list[ElectricalParameters]  #: each corner's chain
+    leads: list[float]  #: each corner's lead [m/rev]
+    controls: list[Any]  #: each corner's reference
+    modes: list[guards.Modes]  #: each corner's fastest modes
+    Ps: np.ndarray  #: (n_c, n_P) the kernel's parameter vectors
+    ys0: np.ndarray  #: (n_c, N_AV_STATE) the chains' states at the start
+    ys: np.ndarray  #: the same at the end
+    E: np.ndarray  #: (n_c, N_LEDGER) each corner's ledger [J]
+    rec: np.ndarray  #: (n_c, rows, N_REC) the records
+    lrec: np.ndarray  #: (n_c, rows or 1, N_LIM) the limits' records
+    q0: np.ndarray  #: the generalised coordinates at the start
+    qd0: np.ndarray  #: their rates at the start
+    q: np.ndarray  #: the coordinates at the end
+    qd: np.ndarray  #: their rates at the end
+    g: np.ndarray  #: (n + 1, n_c) the road under each wheel at the steps [m]
+    ks_wheel: np.ndarray  #: (n_c,) the springs at the wheel [N/m]
+    kt_wheel: np.ndarray  #: (n_c,) the tires [N/m]
+    h: float  #: the step [s]
+    rec_every: int  #: steps per record row
+    period: float | None  #: the excitation's period [s] or None
+    duration: float  #: the run's length [s]
+    implicit: bool  #: the DC side stepped implicitly
+
+
+def _results(run: _CornersRun) -> VehicleChainResult:
     """Each corner's checked :class:`HarvestResult` and the vehicle's ledger (checked against the chain's bound)."""
     from regensus.harvesting import chain as ch
+
+    vehicle, lay, road, cars, els, leads, controls, modes = (
+        run.vehicle,
+        run.lay,
+        run.road,
+        run.cars,
+        run.els,
+        run.leads,
+        run.controls,
+        run.modes,
+    )
+    Ps, ys0, ys, E, rec, lrec, q0, qd0, q, qd, g = (
+        run.Ps,
+        run.ys0,
+        run.ys,
+        run.E,
+        run.rec,
+        run.lrec,
+        run.q0,
+        run.qd0,
+        run.q,
+        run.qd,
+        run.g,
+    )
+    ks_wheel, kt_wheel, h, rec_every, period, duration = (
+        run.ks_wheel,
+        run.kt_wheel,
+        run.h,
+        run.rec_every,
+        run.period,
+        run.duration,
+    )
     from regensus.roads.iso8608 import ISOBandRoad
 
     random_road = isinstance(road, ISOBandRoad)
@@ -908,6 +1068,7 @@ def _results(
             duration,
             random_road=random_road,
             where=where,
+            implicit_circuit=run.implicit,
         )
     # the vehicle's ledger: every EMD counted
     w = lay.scale
