@@ -46,3 +46,25 @@ def test_event_advice_is_reachable_and_the_energies_settle(road):
     # row quadrature (rows are step means; 1e-3)
     assert p_in * need == pytest.approx(ok.ledger["generator"], rel=1e-3)
     assert 0.0 < p_out < p_in
+
+
+def test_vehicle_event_advice_is_reachable_and_the_rear_ends_later():
+    """The chain at every corner on a bump: each corner's event ends when its wheel leaves the bump (the rear
+    axle the wheelbase delay L/u later, theory §9.2), and the refusal's advice passes."""
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.roads.two_track import OneTrackRoad
+
+    v = Vehicle.from_preset("generic_sedan_chain")
+    road = OneTrackRoad(parse_road("bump:0.02:2:10"))
+    short = simulate_vehicle_chain(v, road, 1.0, control="constant:1000")
+    steady = short.corners["fl"].steady
+    assert not steady.ok and "has not decayed" in steady.reason
+    rear = short.corners["rl"].steady.reason
+    delay = float(v.params.wheelbase) / 10.0
+    # the rear's event end is the front's (2 m / 10 m/s) plus L/u, to the printed 4 significant digits
+    assert f"({0.2 + delay:.4g} s is the event's end)" in rear, rear
+    ok = simulate_vehicle_chain(v, road, steady.min_duration_s, control="constant:1000")
+    for c, r in ok.corners.items():
+        assert r.window_s == (0.0, steady.min_duration_s) and r.steady.ok, (c, r.steady)
+    assert 0.0 < ok.power_stored_w < ok.power_in_w

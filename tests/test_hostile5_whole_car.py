@@ -283,13 +283,6 @@ def test_failed_self_check_is_exit_3_in_one_line(args, message):
     assert message in lines[0] and "failed its own check" in lines[0], lines[0]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the averaged chain's steady-state refusal on a transient road asks for a length that fails again "
-    "(bump at 10 m/s: 1 s -> 'run at least 7.3 s', 8 s -> '160 s', 160 s -> '320 s'; the quarter car's chain "
-    "likewise, 1 s -> 4.1 s -> 16 s): the check lives in harvesting/chain.py (shared with the quarter car); a "
-    "transient road should be refused up front, or the advice should not name a length",
-)
 def test_chain_on_a_bump_advice_is_reachable():
     base = ["simulate", "-p", C, *BUMP, "--control", "constant:1000"]
     res = runner.invoke(app, [*base, "-t", "1"])

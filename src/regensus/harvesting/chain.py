@@ -884,9 +884,12 @@ def _self_check(
 
 def event_end(drive) -> float | None:
     """The end [s] of a road that is a single event (a bump or pothole: its start plus its crossing time),
-    None for any other drive."""
+    None for any other drive (a vehicle's :class:`~regensus.roads.two_track.OneTrackRoad`: its front axle's)."""
     from regensus.roads.deterministic import Bump
+    from regensus.roads.two_track import OneTrackRoad
 
+    if isinstance(drive, OneTrackRoad):
+        drive = drive.road
     if isinstance(drive, Bump):
         return drive.start_time + drive.length / drive.speed
     return None

@@ -946,6 +946,20 @@ def simulate_vehicle_chain(
     )
 
 
+def _event_ends(vehicle, lay: CornerLayout, road) -> list[float | None]:
+    """The end [s] of a single road event (a bump or pothole) under each corner: the front's, and the rear's
+    later by the wheelbase delay on a road given in space (:func:`~regensus.mechanics.vehicle_time.wheelbase_delay`);
+    None for every corner on any other road."""
+    from regensus.harvesting import chain as ch
+    from regensus.mechanics.vehicle_time import wheelbase_delay
+
+    end = ch.event_end(road)
+    if end is None:
+        return [None] * lay.n_corners
+    delay = wheelbase_delay(vehicle, road) if lay.n_corners > 1 else None
+    return [end + (delay if delay is not None and c.startswith("r") else 0.0) for c in lay.corners]
+
+
 @dataclass(frozen=True, eq=False)
 class _CornersRun:
     """One run of :func:`run_corners`: the vehicle, each corner's pieces, the states at the start and the end, the
@@ -1017,6 +1031,7 @@ def _results(run: _CornersRun) -> VehicleChainResult:
     from regensus.roads.iso8608 import ISOBandRoad
 
     random_road = isinstance(road, ISOBandRoad)
+    ends = _event_ends(vehicle, lay, road)
     out: dict[str, HarvestResult] = {}
     emds = {c: int(round(lay.scale[i])) for i, c in enumerate(lay.corners)}
     for i, c in enumerate(lay.corners):
@@ -1068,6 +1083,7 @@ def _results(run: _CornersRun) -> VehicleChainResult:
             duration,
             random_road=random_road,
             where=where,
+            event_end=ends[i],
             implicit_circuit=run.implicit,
         )
     # the vehicle's ledger: every EMD counted
