@@ -48,6 +48,7 @@ OPTIONS = (
     "tracks",
     "rtol",
     "store",
+    "circuit",
 )
 
 #: the damping laws' names (``--control`` forms the semi-active car runs; ``constant:C`` too)
@@ -98,7 +99,7 @@ ENGINES: dict[str, Engine] = {
         ),
         Engine(
             "vehicle-chain",
-            frozenset({"tracks", "control", "fidelity", "electrical", "store"}),
+            frozenset({"tracks", "control", "fidelity", "electrical", "store", "circuit"}),
             "the half or full car with the harvesting chain at every corner",
             vehicle=True,
             chain=True,

@@ -33,6 +33,7 @@ CLI_FLAGS: dict[str, str] = {
     "road": "--road",
     "tracks": "--tracks",
     "store": "--store",
+    "circuit": "--circuit",
     "set": "--set ",
 }
 
@@ -44,6 +45,10 @@ BIDIRECTIONAL_UNREAD = (
     "--converter bidirectional drives the motor only where a law's damping is below 0, and --c-min >= 0 never lets "
     "it: give --c-min < 0 (down to -c_max), or drop --converter"
 )
+#: the chain at every corner's stores (``store``: one battery per corner, or one they share) and its DC side's
+#: integration (``circuit``, theory §3.6)
+CHAIN_STORES = ("corner", "shared")
+CHAIN_CIRCUITS = ("explicit", "implicit")
 #: the drive's reference when none is given (``regensus simulate --drive`` alone)
 DEFAULT_DRIVE_CONTROL = "constant:1000"
 
@@ -82,6 +87,7 @@ def simulate(
     machine=None,
     rtol: float | None = None,
     store: str | None = None,
+    circuit: str | None = None,
     parameters_set: Iterable[str] = (),
     output_table: bool = False,
     progress: bool = False,
@@ -138,6 +144,10 @@ def simulate(
     store : {"corner", "shared"}, optional
         The chain at every corner: one battery per corner (default) or one the vehicle's corners share (theory
         §3.6; ``simulate_vehicle_chain(store=...)``).
+    circuit : {"explicit", "implicit"}, optional
+        The chain at every corner: the DC side stepped explicitly at its own stable step (default), or by the
+        implicit midpoint rule at the mechanics' step (3.9–5.5× faster; a run on the converter's DCM/CCM
+        boundary fails its ledger check and is refused, theory §3.6; ``simulate_vehicle_chain(circuit=...)``).
     parameters_set : iterable of str
         The parameter names the caller changed from a preset (``--set``): each is refused by an engine that
         does not read it (the ideal EMD's ``c_e`` under a law or the chain, …).
@@ -689,6 +699,10 @@ def vehicle_chain(run: Run):
             )
     road = vehicle_road(run)
     run.refuse_unread()
+    for key, forms in (("store", CHAIN_STORES), ("circuit", CHAIN_CIRCUITS)):
+        value = run.get(key)
+        if value is not None and not (isinstance(value, str) and value in forms):
+            raise SettingsError(f"{run.o(key)} must be {' or '.join(forms)}, got {value!r}")
     v = run.system
     r = simulate_vehicle_chain(
         v,
@@ -697,6 +711,7 @@ def vehicle_chain(run: Run):
         control=run.get("control"),
         electrical=run.get("electrical"),
         store=run.get("store", "corner"),
+        circuit=run.get("circuit", "explicit"),
     )
     return r, vehicle_info(v, road)
 
