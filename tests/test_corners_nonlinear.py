@@ -332,3 +332,77 @@ def test_a_map_on_one_axle_is_packed_with_the_other_bilinear(tmp_path):
     assert b.steps == a.steps
     assert float(np.max(np.abs(b.states - a.states)) / np.max(np.abs(a.states))) < 1e-13
     np.testing.assert_allclose(b.ledger.dissipated_damper_j, a.ledger.dissipated_damper_j, rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- b'. the split with a lossy screw
+@pytest.mark.parametrize(
+    "over",
+    [
+        dict(
+            b_f=15.0,
+            b_r=15.0,
+            c_e_f=800.0,
+            c_e_r=800.0,
+            eta_screw_fwd_f=0.9,
+            eta_screw_back_f=0.8,
+            eta_screw_fwd_r=0.85,
+            eta_screw_back_r=0.75,
+            F_c_f=20.0,
+            F_c_r=20.0,
+        ),
+        # a motion ratio and stops with the screw at the front only
+        dict(
+            motion_ratio_f=0.8,
+            b_f=20.0,
+            c_e_f=1200.0,
+            eta_screw_fwd_f=0.9,
+            eta_screw_back_f=0.7,
+            stroke_max_f=0.02,
+            k_stop_f=2e5,
+            c_e_r=800.0,
+        ),
+    ],
+)
+def test_index_one_full_car_with_lossy_screws_splits_into_quarter_cars(over):
+    # oracle: the split (theory §9.7) with the screw's direction mode per corner (theory §10.1). Each corner equals
+    # the quarter car at the wheel (rates r², the inerter r² b, the screw's efficiencies unchanged: its direction is
+    # the sign of the generator side's power, the same at the damper and at the wheel) run on its own; tolerance
+    # 1e-7 relative as the split above (two integrations at rtol 1e-11 on different step sequences: the vehicle's
+    # steps and its mode switches serve all corners, a corner's switch costs the others a retaken step); measured
+    # 3.0e-11 on the ledger rows and 3.8e-10 of the peak on the stroke
+    v = _index_one(**over)
+    rtol = 1e-11
+    res = simulate_vehicle_nonlinear(v, BUMP, 1.2, 1000.0, rtol=rtol)
+    screw = res.ledger.dissipated_screw_j
+    assert screw is not None and screw[0] > 0.0  # the screw's loss is exercised
+    assert "dissipated_screw_j" in res.ledger.to_dict()["corners"]["fl"]
+    delay = v.params.wheelbase / BUMP.speed
+    back = 0
+    for i, c in enumerate(res.corners):
+        ax = c[0]
+        p = v.params.corner(ax)
+        r = float(getattr(v.params, f"motion_ratio_{ax}"))
+        qc = _equivalent_quarter(p, r)
+        qc = QuarterCar(qc.params.model_copy(update={"b": r * r * p.inertance}), "equivalent")
+        assert qc.params.inertance == pytest.approx(r * r * p.inertance, rel=1e-15)
+        road = BUMP if ax == "f" else Bump(BUMP.height, BUMP.length, BUMP.speed, BUMP.start_time + delay)
+        q = simulate_nonlinear(qc, road, 1.2, 1000.0, rtol=rtol)
+        back += q.screw_switches
+        for row in ("dissipated_motor_j", "dissipated_friction_j", "road_work_j", "dissipated_screw_j"):
+            ref = getattr(q.energy, row)
+            assert float(getattr(res.ledger, row)[i]) == pytest.approx(
+                ref, rel=1e-7, abs=1e-9 * abs(q.energy.road_work_j)
+            ), (c, row)
+        assert _peak_error(res.stroke[:, i], q.states[:, 2] - q.states[:, 0]) < 1e-7
+    assert back > 0  # the direction switches (forward <-> back-driven) are exercised
+    assert float(np.max(res.ledger.corner_relative_residual)) < NONLINEAR_LEDGER_BOUND
+    assert res.ledger.relative_residual < NONLINEAR_LEDGER_BOUND
+
+
+def test_screw_law_on_a_vehicle_is_refused_in_one_line():
+    from regensus.errors import SettingsError
+
+    v = _index_one(eta_screw_fwd_f=0.9, b_f=10.0)
+    with pytest.raises(SettingsError, match="corner fl: a semi-active law with eta_screw_fwd_f") as e:
+        simulate_vehicle_nonlinear(v, BUMP, 0.2, 1000.0, law=DampingLaw("skyhook", (2000.0,)))
+    assert "\n" not in str(e.value)

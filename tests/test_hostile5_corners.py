@@ -92,10 +92,11 @@ REFUSALS = [
         "transmission = 'rectifier' is not modelled",
     ),
     (
-        "lossy screw on vehicle",
-        lambda: _call(_car(eta_screw_fwd_r=0.9, lead_r=0.01, J_M_r=1e-4)),
-        ParameterError,
-        "eta_screw_fwd_r/eta_screw_back_r",
+        # a lossy screw runs on a vehicle since issue 21 (tests/test_corners_nonlinear.py); with a law it is refused
+        "lossy screw with a law on vehicle",
+        lambda: _call(_car(eta_screw_fwd_r=0.9, lead_r=0.01, J_M_r=1e-4), law=parse_law("skyhook:2500")),
+        SettingsError,
+        "corner rl: a semi-active law with eta_screw_fwd_r/eta_screw_back_r < 1 is not modelled",
     ),
     ("tire law on vehicle", lambda: _call(_car(c_t_r="law")), ParameterError, "c_t_r = 'law'"),
     (

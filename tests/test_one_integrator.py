@@ -263,6 +263,98 @@ def test_against_dop853_on_an_independent_right_hand_side(name):
 
 def test_one_integrator():
     # structure: the quarter car's former integrator and its right-hand side are gone (one integrator for the
-    # direct transmission); the rectifier's and the lossy screw's kernels remain (their extra mode state)
+    # direct transmission and the lossy screw, theory §10.1); the rectifier's kernel remains (its extra state)
     assert not hasattr(nk, "integrate_foh") and not hasattr(nk, "_rhs")
-    assert hasattr(nk, "integrate_rectifier") and hasattr(nk, "integrate_screw")
+    assert hasattr(nk, "integrate_rectifier") and not hasattr(nk, "integrate_screw") and not hasattr(nk, "_rhs_screw")
+
+
+# ----------------------------------------------------------------------------- the lossy screw on the one integrator
+# main's integrate_screw (at 27a2e95, the last with it) recorded as oracle 1 above: ``simulate_nonlinear(car, BUMP, 1.5,
+# 1000.0)`` of li2019_car with the overrides below, PYTHONPATH=/work/main/src (steps (accepted, rejected, stop events,
+# direction switches), each state's peak, the ledger's rows, every 150th sample of the states; repr, 17 digits)
+SCREW_CARS = {
+    "screw": dict(eta_screw_fwd=0.9, eta_screw_back=0.8),
+    "screw_friction_stops": dict(
+        eta_screw_fwd=0.85, eta_screw_back=0.7, F_c=30.0, stroke_max=0.03, k_stop=2e5, c_stop=2000.0
+    ),
+}
+SCREW_REFERENCE = {
+    "screw": dict(
+        steps=(1512, 0, 0, 8),
+        peak=[0.038296045527286125, 0.3965383383361323, 0.06419096831359242, 1.1289188296572097],
+        ledger={
+            "road_work_j": 214.7677668564288,
+            "dissipated_damper_j": 0.0,
+            "dissipated_motor_j": 193.20246256181204,
+            "dissipated_friction_j": 0.0,
+            "dissipated_tire_j": 0.0,
+            "dissipated_screw_j": 21.491333808381317,
+        },
+        states=[
+            (0, 0.0, 0.0, 0.0, 0.0),
+            (150, 0.0014797099943876946, 0.11323602370141032, 0.016503137210247824, 0.9394305745970034),
+            (300, 0.038240186493234254, -0.02022186114012046, 0.0004048128394849503, -0.3286913468626555),
+            (450, 0.018466388928973985, -0.20461026537029015, 0.0007817997496271888, -0.026701608984729907),
+            (600, -0.008901768948541366, -0.12423478055943821, -0.0018387664194089706, -0.004185321414104146),
+            (750, -0.015064779801702665, 0.0342438329208463, -0.00133282579330392, 0.00934983560634376),
+            (900, -0.004331698782987208, 0.08595121157361528, 0.00016436195024730648, 0.008322208205433676),
+            (1050, 0.005344275575488104, 0.0334355225516297, 0.0008004025575438616, 5.9346980952310826e-05),
+            (1200, 0.005483536650699927, -0.025272448248351592, 0.00039257334550900775, -0.004345447706376146),
+            (1350, 0.0004678847717046319, -0.03275341709466873, -0.00018653967945679248, -0.0026379172553607964),
+            (1500, -0.002609478259769748, -0.006301061769736725, -0.0003187183311179438, 0.0007135268416917368),
+        ],
+    ),
+    "screw_friction_stops": dict(
+        steps=(1635, 136, 7, 10),
+        peak=[0.05011744667572253, 0.5277735289276283, 0.05967837960689685, 1.2089973399683749],
+        ledger={
+            "road_work_j": 265.39929638983904,
+            "dissipated_damper_j": 0.0,
+            "dissipated_motor_j": 193.79940899947923,
+            "dissipated_friction_j": 6.427371298358701,
+            "dissipated_tire_j": 0.0,
+            "dissipated_screw_j": 34.25701443181074,
+            "dissipated_stop_j": 30.897967167604556,
+        },
+        states=[
+            (0, 0.0, 0.0, 0.0, 0.0),
+            (150, 0.0015783172251953154, 0.11909927134345089, 0.01605932750083183, 0.9262572873952895),
+            (300, 0.04963633329110968, -0.08575487122997331, 0.010220171580388834, 0.03572560194658694),
+            (450, 0.0033857654258042016, -0.3133939974498903, -0.0017392846027816954, -0.050357567652118435),
+            (600, -0.02445827395484227, -0.04334511166273793, -0.0030506320441953364, 0.0110238475619942),
+            (750, -0.015724458210617707, 0.1211975061662098, -0.0005948820990234296, 0.01709139906248805),
+            (900, 0.0019238343669441863, 0.08953372971053547, 0.0010285920998787542, 0.0046568492682565405),
+            (1050, 0.007867998103550395, -0.007554075827364208, 0.0008455318617647468, -0.00871722358836903),
+            (1200, 0.0036587665562818465, -0.03628408458980877, -3.985069083369446e-05, -0.003734943765569115),
+            (1350, -0.0006027455266486505, -0.016195085700523002, -0.0003224858207178509, 1.3693714050976082e-06),
+            (1500, -0.001217760514142983, 0.003986316549493663, -7.187590812811996e-05, 0.0018381536004189057),
+        ],
+    ),
+}
+
+
+def _screw_run(name):
+    car = QuarterCar.from_preset("li2019_car", **SCREW_CARS[name])
+    return simulate_nonlinear(car, BUMP, 1.5, 1000.0)
+
+
+@pytest.mark.parametrize(("name", "tol"), [("screw", 1e-12), ("screw_friction_stops", 1e-6)])
+def test_lossy_screw_is_the_former_integrator(name, tol):
+    # oracle 1 for the screw's direction mode on the corners' integrator. Without stops the step and switch sequence
+    # is the former one (equal counts) and the states agree to 1e-12 of each state's peak (measured 2e-16), the
+    # ledger rows to 1e-12 relative. With friction, stops and their damping the contact and switch events retake
+    # different steps (the corners' error norm over 9 slots, the former over 11: 1639 steps against 1635): states to
+    # 1e-6 of the peak and the ledger rows to 1e-6 relative, the ledger's own bound (NONLINEAR_LEDGER_BOUND; measured
+    # 2.1e-7 of the peak and 2.9e-7 on the stops' dissipation; against the same run at rtol 1e-12 the new run is off
+    # by 1.4e-7 of the peak, the former by 3.0e-7: the difference is the former's own error at rtol 1e-9)
+    res = _screw_run(name)
+    ref = SCREW_REFERENCE[name]
+    if tol < 1e-9:
+        assert (res.steps, res.rejected_steps, res.stop_contacts, res.screw_switches) == ref["steps"]
+    assert res.screw_switches > 0 and res.screw_switches == ref["steps"][3]
+    peak = np.array(ref["peak"])
+    for k, *x in ref["states"]:
+        assert np.max(np.abs(res.states[k] - np.array(x)) / peak) < tol, k
+    for row, value in ref["ledger"].items():
+        assert getattr(res.energy, row) == pytest.approx(value, rel=tol, abs=1e-12), row
+    assert res.energy.relative_residual < 1e-6

@@ -37,6 +37,8 @@ from regensus.mechanics.nonlinear_kernel import (
     C_E,
     C_T,
     DP5_TABLEAU,
+    ETA_BACK,
+    ETA_FWD,
     K_S,
     K_STOP,
     K_T,
@@ -51,6 +53,8 @@ from regensus.mechanics.nonlinear_kernel import (
     OK,
     S_MAX,
     TOO_MANY_STEPS,
+    B,
+    _hermite,
     element_forces_x,
     hermite_crossing,
     law_damping,
@@ -75,15 +79,18 @@ _STAGE_C = np.array([0.0, 0.2, 0.3, 0.8, 8 / 9, 1.0, 1.0])
 # per-corner ledger slots (after q, q̇): passive, EM, friction, tire damping, road work, stops' damping [J], and
 # the work the corner's suspension does on the body (the body point's power of its force, inerter included, and
 # the wheel's of its anti-roll share) [J]: road = Δ(corner's stored) + dissipated + body work, per corner
-L_PASSIVE, L_MOTOR, L_FRICTION, L_TIRE, L_ROAD, L_STOP, L_BODY = range(7)
-N_LEDGER = 7
+# and the lossy ball screw's dissipation (e − 1) F_g ṡ [J] (theory §10.1; 0 without it)
+L_PASSIVE, L_MOTOR, L_FRICTION, L_TIRE, L_ROAD, L_STOP, L_BODY, L_SCREW = range(8)
+N_LEDGER = 8
 #: ledger slots per corner counted in the error norm's RMS divisor (the quarter car's five)
 ERR_LEDGER = 5
 
 
 # rows of the per-corner scratch of corner_rhs (S_ROWS, n_c)
-S_S, S_V, S_FS, S_FT, S_C, S_P, S_M, S_F, S_SD, S_VB = range(10)
-S_ROWS = 10
+# (S_E: the lossy screw's force factor e of the corner's direction mode, 1/η_fwd or η_back, set by the integrator;
+# 1 without a lossy screw)
+S_S, S_V, S_FS, S_FT, S_C, S_P, S_M, S_F, S_SD, S_VB, S_E = range(11)
+S_ROWS = 11
 
 
 # the shared routines compiled into the integrator (inlined: a call passing arrays costs more than the arithmetic of
@@ -111,16 +118,17 @@ def corner_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
     coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     n = qdd.size
     nc = scr.shape[1]
-    diagonal, with_arb, body_work = flags
+    diagonal, with_arb, body_work, screw = flags
     if nc == 1 and n == 2:  # the quarter car: the same operations on scalars (no scratch round trips)
         coef = coefs[0]
         r = ratio[0]
         sc = scale[0]
+        e = scr[S_E, 0] if screw else 1.0
         s = G[0, 0] * y[0] + y[1]
         v = G[0, 0] * y[2] + y[3]
         vb = P[0, 0] * y[2]
         c, is_add = _em_damping(coef, r * vb, r * y[3])
-        fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c)
+        fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c, e)
         tire_rate = slope[0] - y[3]
         ft = sc * (coef[K_T] * (g0[0] + slope[0] * tau - y[1]) + coef[C_T] * tire_rate)
         w0 = -(G[0, 0] * fs)
@@ -137,7 +145,7 @@ def corner_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
                 r * y[3],
                 r * (P[0, 0] * a0),
             )
-            fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c)
+            fs, p, m, f, sd = _suspension(coef, r, sc, s, v, c, e)
             w0 = -(G[0, 0] * fs)
             w1 = ft - G[0, 1] * fs
             a0 = mass_inv[0, 0] * w0 + mass_inv[0, 1] * w1
@@ -158,6 +166,8 @@ def corner_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
             if body_work:
                 arb_f = arb[0, 0] * s if with_arb else 0.0
                 dy[4 + L_BODY] = vb * (fs + inertance[0] * (G[0, 0] * a0 + a1)) + y[3] * arb_f
+            # the screw's loss (e − 1) F_g ṡ at the damper, F_g = b r s̈ + c_e r ṡ the generator side's force
+            dy[4 + L_SCREW] = sc * ((e - 1.0) * (coef[B] * (r * (G[0, 0] * a0 + a1)) + m) * vd) if screw else 0.0
         qdd[0] = a0
         qdd[1] = a1
     else:
@@ -177,12 +187,14 @@ def _em_damping(coef, v_b, v_u):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def _suspension(coef, r, sc, s, v, c):
+def _suspension(coef, r, sc, s, v, c, e):
     """A corner's suspension force along its wheel stroke ``s`` (rate ``v``) at the wheel, ``scale r (k_s r s +
-    F_d)`` [N], and its elements at the damper: passive, motor, friction [N] and the stops' damping force."""
+    F_d)`` [N], and its elements at the damper: passive, motor (the generator's ``c ṡ``), friction [N] and the stops'
+    damping force. ``e``: the lossy screw's force factor on the motor's force (1 without it; its inertance's share
+    is in the mass matrix)."""
     p, m, f, st, sd = _element_forces(r * s, r * v, c, coef)
     spring = coef[K_S] * (r * s) + st
-    return sc * r * (spring + (p + m + f)), p, m, f, sd
+    return sc * r * (spring + (p + e * m + f)), p, m, f, sd
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
@@ -192,7 +204,7 @@ def _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
     coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     n = qdd.size
     nc = scr.shape[1]
-    diagonal, with_arb, body_work = flags
+    diagonal, with_arb, body_work, screw = flags
     any_add = False
     for i in range(nc):
         acc_s = 0.0
@@ -211,7 +223,7 @@ def _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
         c, is_add = _em_damping(coefs[i], r * vb, r * y[n + n_body + i])
         any_add = any_add or is_add
         scr[S_C, i] = c
-        fs, p, m, f, sd = _suspension(coefs[i], r, scale[i], acc_s, acc_v, c)
+        fs, p, m, f, sd = _suspension(coefs[i], r, scale[i], acc_s, acc_v, c, scr[S_E, i] if screw else 1.0)
         scr[S_P, i] = p
         scr[S_M, i] = m
         scr[S_F, i] = f
@@ -239,7 +251,9 @@ def _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
                 r * ab,
             )
             scr[S_C, i] = c
-            fs, p, m, f, sd = _suspension(coefs[i], r, scale[i], scr[S_S, i], scr[S_V, i], c)
+            fs, p, m, f, sd = _suspension(
+                coefs[i], r, scale[i], scr[S_S, i], scr[S_V, i], c, scr[S_E, i] if screw else 1.0
+            )
             scr[S_M, i] = m
             scr[S_FS, i] = fs
     _accelerations(mass_inv, diagonal, G, arb, with_arb, n_body, scr[S_S], scr[S_FS], scr[S_FT], work, qdd)
@@ -247,11 +261,13 @@ def _corners_rhs(tau, y, g0, slope, model, flags, dy, scr, qdd, work, ledger):
         dy[j] = y[n + j]
         dy[n + j] = qdd[j]
     if ledger:
-        _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work)
+        _ledger_rates(
+            y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work, screw
+        )
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
-def _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work):
+def _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, scr, qdd, with_arb, body_work, screw):
     """The ledger's rates of :func:`corner_rhs` into ``dy[2n:]`` (its scratch ``scr`` and ``qdd`` formed)."""
     n = qdd.size
     nc = scr.shape[1]
@@ -267,11 +283,16 @@ def _ledger_rates(y, slope, coefs, ratio, scale, inertance, G, arb, n_body, dy, 
         dy[k + L_TIRE] = sc * (coefs[i, C_T] * tire_rate * tire_rate)
         dy[k + L_ROAD] = scr[S_FT, i] * slope[i]
         dy[k + L_STOP] = sc * (scr[S_SD, i] * vd)
-        if body_work:
-            sdd = 0.0
+        sdd = 0.0
+        if body_work or screw:
             for j in range(n_body):
                 sdd += G[i, j] * qdd[j]
             sdd += qdd[n_body + i]
+        # the screw's loss (e − 1) F_g ṡ at the damper (F_g = b r s̈ + m, the generator side's force)
+        dy[k + L_SCREW] = (
+            sc * ((scr[S_E, i] - 1.0) * (coefs[i, B] * (ratio[i] * sdd) + scr[S_M, i]) * vd) if screw else 0.0
+        )
+        if body_work:
             arb_f = 0.0
             if with_arb:
                 for j in range(nc):
@@ -293,15 +314,83 @@ def _strokes(y, G, ratio, n, s_out, v_out):
 
 
 #: rows of the scratch buffers of :func:`integrate_corners`: ``buf_y`` (BUF_Y, n_y), ``buf_c`` (BUF_C, n_c),
-#: ``buf_n`` (2, n), and the right-hand side's ``scr`` (S_ROWS, n_c)
-BUF_Y, BUF_C = 10, 7
+#: ``buf_n`` (3 + n, n: work, q̈, a column, the mode's mass inverse), and the right-hand side's ``scr`` (S_ROWS, n_c)
+BUF_Y, BUF_C = 10, 10
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _lossy(coef):
+    """Whether a corner's ball screw is lossy (an efficiency below 1: a direction mode of the integration)."""
+    return coef[ETA_FWD] != 1.0 or coef[ETA_BACK] != 1.0
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _screw_mass(mass_inv, inertance, G, scr, minv, inert, u):
+    """The mass inverse and the wheel inertances of the corners' screw modes (theory §10.1): each corner's inerter
+    ``scale r² b`` reaches the stroke as ``e scale r² b`` (``e = scr[S_E]``), ``M_e = M + Σ (e − 1) b_w GᵢᵀGᵢ``,
+    its inverse by one Sherman–Morrison update per lossy corner from ``mass_inv`` (no drift over the switches)."""
+    n = minv.shape[0]
+    for a in range(n):
+        for b in range(n):
+            minv[a, b] = mass_inv[a, b]
+    for i in range(inert.size):
+        e = scr[S_E, i]
+        inert[i] = e * inertance[i]
+        delta = (e - 1.0) * inertance[i]
+        if delta == 0.0:
+            continue
+        den = 1.0
+        for a in range(n):
+            acc = 0.0
+            for b in range(n):
+                acc += minv[a, b] * G[i, b]
+            u[a] = acc
+        for a in range(n):
+            den += delta * G[i, a] * u[a]
+        for a in range(n):
+            for b in range(n):
+                minv[a, b] -= delta * u[a] * u[b] / den
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _screw_rates(G, ratio, n, i, y, k):
+    """Corner ``i``'s damper rate ``r ṡ`` of the state ``y`` and its acceleration ``r s̈`` of the rates ``k``."""
+    v = 0.0
+    a = 0.0
+    for j in range(n):
+        v += G[i, j] * y[n + j]
+        a += G[i, j] * k[n + j]
+    return ratio[i] * v, ratio[i] * a
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")  # type: ignore[call-overload]
+def _screw_power_sign(coef, v, a):
+    """The generator side's power ``q = (b s̈ + c_e ṡ) ṡ`` at the damper [W/scale] (its sign is the direction mode,
+    the same in either mode)."""
+    return (coef[B] * a + coef[C_E] * v) * v
+
+
+@numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
+def _screw_crossing(fwd, v0, v1, d0, d1, hh, b, c_e):
+    """θ in (0, 1] where the generator side's power ``q = (b s̈ + c_e ṡ) ṡ`` first takes the sign of the other
+    mode within a step (bisection on the cubic Hermite of ``ṡ``, its derivative for ``s̈``)."""
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        th = 0.5 * (lo + hi)
+        v, dv = _hermite(th, v0, v1, d0, d1)
+        q = (b * dv / hh + c_e * v) * v
+        if (q < 0.0) if fwd else (q > 0.0):
+            hi = th
+        else:
+            lo = th
+    return hi
 
 
 def buffers(n: int, n_c: int, n_y: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The scratch of :func:`integrate_corners`, allocated by the caller (the kernel runs without numba's
     reference counting: its atomic increments on every array passed through the right-hand side cost more than
     a small car's arithmetic)."""
-    return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((2, n)), np.empty((S_ROWS, n_c))
+    return np.empty((BUF_Y, n_y)), np.empty((BUF_C, n_c)), np.empty((3 + n, n)), np.empty((S_ROWS, n_c))
 
 
 @numba.njit(cache=True, _nrt=False)  # type: ignore[call-overload]
@@ -313,11 +402,19 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     roads [m] at the samples, spaced ``hs`` [s]; ``y0`` (2n + 7 n_c,) initial state; error control
     ``|err_i| <= atol_i + rtol |y_i|`` (RMS norm, divisor ``2n + 5 n_c``) over the first ``n_int`` slots, the ones
     integrated (the others keep ``y0``'s values).
-    Writes ``Y`` (N, 2n + 7 n_c) states and ledger integrals at the samples, ``acc`` (N, n + n_c) the
-    generalised accelerations and each corner's EM damping at the damper [N·s/m] there (with the slopes of the
-    segment that starts at the sample; the last repeats), ``stats`` = [accepted, rejected, stop events, rhs
-    evaluations]; ``buf_y``, ``buf_c``, ``buf_n``, ``scr`` its scratch (:func:`buffers`). Returns
-    :data:`~regensus.mechanics.nonlinear_kernel.OK`, ``TOO_MANY_STEPS`` or ``NOT_FINITE``.
+    Writes ``Y`` (N, 2n + 8 n_c) states and ledger integrals at the samples, ``acc`` (N, n + 2 n_c) the
+    generalised accelerations, each corner's EM damping at the damper [N·s/m] and its screw's force factor ``e``
+    there (with the slopes of the segment that starts at the sample; the last repeats), ``stats`` = [accepted,
+    rejected, stop events, rhs evaluations, screw direction switches]; ``buf_y``, ``buf_c``, ``buf_n``, ``scr`` its
+    scratch (:func:`buffers`). Returns :data:`~regensus.mechanics.nonlinear_kernel.OK`, ``TOO_MANY_STEPS`` or
+    ``NOT_FINITE``.
+
+    A lossy ball screw (theory §10.1) at a corner is a direction mode of the integration: forward while the stroke
+    drives the generator side (``q = (b s̈ + c_e ṡ) ṡ > 0``, ``e = 1/η_fwd``), back while its flywheel drives the
+    stroke (``e = η_back``), held over a step; the stroke sees ``e`` times the generator side's force (its inerter
+    in the mass matrix, :func:`_screw_mass`). Its switches are events located like the stop contacts (the cubic
+    Hermite of ``ṡ``, bisection, the step retaken to end just past); the mode after a switch is the sign of ``q``
+    there; a switch found at a step's start changes the mode and the step is retaken.
     """
     coefs, ratio, scale, inertance, mass_inv, G, P, arb, n_body = model
     N = g.shape[0]
@@ -329,7 +426,21 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     for i in range(ny):
         y[i] = y0[i]
     g0, slope, s0, v0, s1, v1, s_max = buf_c[0], buf_c[1], buf_c[2], buf_c[3], buf_c[4], buf_c[5], buf_c[6]
-    work, qdd = buf_n[0], buf_n[1]
+    work, qdd, u_col = buf_n[0], buf_n[1], buf_n[2]
+    minv = buf_n[3:]
+    inert, mode, flip = buf_c[7], buf_c[8], buf_c[9]
+    screw = False
+    for i in range(nc):
+        scr[S_E, i] = 1.0
+        flip[i] = 0.0
+        mode[i] = 0.0  # 0: no lossy screw, +1 forward, −1 back
+        if _lossy(coefs[i]):
+            screw = True
+            mode[i] = 1.0
+            scr[S_E, i] = 1.0 / coefs[i, ETA_FWD]
+    # the model with the screw modes' mass inverse and wheel inertances (the given ones without a lossy screw)
+    _screw_mass(mass_inv, inertance, G, scr, minv, inert, u_col)
+    model_e = (coefs, ratio, scale, inert, minv, G, P, arb, n_body)
     any_stops = False
     for i in range(nc):
         s_max[i] = coefs[i, S_MAX]
@@ -346,7 +457,7 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
         for j in range(nc):
             if arb[i, j] != 0.0:
                 with_arb = True
-    flags = (diagonal, with_arb, n_int > 2 * n + N_LEDGER * (nc - 1) + L_BODY)
+    flags = (diagonal, with_arb, n_int > 2 * n + N_LEDGER * (nc - 1) + L_BODY, screw)
     # the stages need the coordinates and rates only (the right-hand side reads no ledger slot): the ledger's
     # integrals are formed at the step's end and in its error estimate alone
     n2 = 2 * n
@@ -357,11 +468,28 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
     rejected = 0
     events = 0
     evals = 0
+    switches = 0
+    if screw:  # the initial modes: the sign of q at the start (forward at q = 0)
+        for i in range(nc):
+            g0[i] = g[0, i]
+            slope[i] = (g[1, i] - g0[i]) / hs
+        corner_rhs(0.0, y, g0, slope, model_e, flags, k1, scr, qdd, work, False)
+        evals += 1
+        changed = False
+        for i in range(nc):
+            if mode[i] != 0.0:
+                vd, ad = _screw_rates(G, ratio, n, i, y, k1)
+                if _screw_power_sign(coefs[i], vd, ad) < 0.0:
+                    mode[i] = -1.0
+                    scr[S_E, i] = coefs[i, ETA_BACK]
+                    changed = True
+        if changed:
+            _screw_mass(mass_inv, inertance, G, scr, minv, inert, u_col)
     for k in range(N - 1):
         for i in range(nc):
             g0[i] = g[k, i]
             slope[i] = (g[k + 1, i] - g0[i]) / hs
-        corner_rhs(0.0, y, g0, slope, model, flags, k1, scr, qdd, work, True)
+        corner_rhs(0.0, y, g0, slope, model_e, flags, k1, scr, qdd, work, True)
         evals += 1
         for i in range(ny):
             Y[k, i] = y[i]
@@ -369,8 +497,10 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
             acc[k, j] = qdd[j]
         for i in range(nc):
             acc[k, n + i] = scr[S_C, i]
+            acc[k, n + nc + i] = scr[S_E, i]
         tau = 0.0
         event_step = False
+        flipped = False
         while tau < hs:
             rest = hs - tau
             hh = h_prop if h_prop < rest else rest
@@ -389,7 +519,9 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                     target = yn
                     for i in range(n_int):
                         yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-                corner_rhs(tau + _STAGE_C[st] * hh, target, g0, slope, model, flags, buf_y[st], scr, qdd, work, st > 1)
+                corner_rhs(
+                    tau + _STAGE_C[st] * hh, target, g0, slope, model_e, flags, buf_y[st], scr, qdd, work, st > 1
+                )
             evals += 6
             acc_sq = 0.0
             for i in range(n_int):
@@ -399,38 +531,83 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
             err = math.sqrt(acc_sq / err_dim)
             if not math.isfinite(err):
                 if hh < 1e-14 * hs:
-                    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+                    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
                     return NOT_FINITE
                 h_prop = 0.1 * hh
                 rejected += 1
                 continue
             if err <= 1.0:
-                if any_stops and not event_step:
-                    _strokes(y, G, ratio, n, s0, v0)
-                    _strokes(yn, G, ratio, n, s1, v1)
-                    th_min = 2.0
+                n_switch = 0
+                if screw:  # which corners' power q took the other mode's sign by the step's end
                     for i in range(nc):
-                        if not math.isfinite(s_max[i]):
+                        flip[i] = 0.0
+                        if mode[i] != 0.0:
+                            vd, ad = _screw_rates(G, ratio, n, i, yn, k7)
+                            q1 = _screw_power_sign(coefs[i], vd, ad)
+                            if (q1 < 0.0) if mode[i] > 0.0 else (q1 > 0.0):
+                                flip[i] = 1.0
+                                n_switch += 1
+                if (any_stops or n_switch > 0) and not event_step:
+                    th_min = 2.0
+                    mode_event = False
+                    if any_stops:
+                        _strokes(y, G, ratio, n, s0, v0)
+                        _strokes(yn, G, ratio, n, s1, v1)
+                        for i in range(nc):
+                            if not math.isfinite(s_max[i]):
+                                continue
+                            in0 = abs(s0[i]) > s_max[i]
+                            in1 = abs(s1[i]) > s_max[i]
+                            if in0 != in1:
+                                target = math.copysign(s_max[i], s0[i] if in0 else s1[i])
+                                th = _crossing(s0[i], s1[i], hh * v0[i], hh * v1[i], target)
+                                if th * hh > 1e-9 * hs and th < 1.0 - 1e-9 and th < th_min:
+                                    th_min = th
+                    at_start = False
+                    for i in range(nc if n_switch > 0 else 0):
+                        if flip[i] == 0.0:
                             continue
-                        in0 = abs(s0[i]) > s_max[i]
-                        in1 = abs(s1[i]) > s_max[i]
-                        if in0 != in1:
-                            target = math.copysign(s_max[i], s0[i] if in0 else s1[i])
-                            th = _crossing(s0[i], s1[i], hh * v0[i], hh * v1[i], target)
-                            if th * hh > 1e-9 * hs and th < 1.0 - 1e-9 and th < th_min:
-                                th_min = th
+                        va, aa = _screw_rates(G, ratio, n, i, y, k1)
+                        vb_, ab_ = _screw_rates(G, ratio, n, i, yn, k7)
+                        th = _screw_crossing(mode[i] > 0.0, va, vb_, hh * aa, hh * ab_, hh, coefs[i, B], coefs[i, C_E])
+                        if th * hh <= 1e-9 * hs:
+                            if not flipped:  # the switch is at the step's start: change the mode there, retake
+                                mode[i] = -mode[i]
+                                scr[S_E, i] = 1.0 / coefs[i, ETA_FWD] if mode[i] > 0.0 else coefs[i, ETA_BACK]
+                                switches += 1
+                                at_start = True
+                        elif th < 1.0 - 1e-9 and th < th_min:
+                            th_min = th
+                            mode_event = True
+                    if at_start:
+                        flipped = True
+                        _screw_mass(mass_inv, inertance, G, scr, minv, inert, u_col)
+                        corner_rhs(tau, y, g0, slope, model_e, flags, k1, scr, qdd, work, True)
+                        evals += 1
+                        continue
                     if th_min < 1.0:
-                        # retake the step to end just past the earliest contact (the kink stays at its end)
+                        # retake the step to end just past the earliest event (a kink or a switch stays at its end)
                         h_resume = h_prop
                         h_prop = th_min * hh * (1.0 + 1e-9)
                         event_step = True
-                        events += 1
+                        if not mode_event:
+                            events += 1
                         continue
                 accepted += 1
                 tau += hh
                 for i in range(n_int):
                     y[i] = yn[i]
                     k1[i] = k7[i]
+                flipped = False
+                if n_switch > 0:  # the modes of the new state: the sign of q there
+                    for i in range(nc):
+                        if flip[i] != 0.0:
+                            mode[i] = -mode[i]
+                            scr[S_E, i] = 1.0 / coefs[i, ETA_FWD] if mode[i] > 0.0 else coefs[i, ETA_BACK]
+                            switches += 1
+                    _screw_mass(mass_inv, inertance, G, scr, minv, inert, u_col)
+                    corner_rhs(tau, y, g0, slope, model_e, flags, k1, scr, qdd, work, True)
+                    evals += 1
                 fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
                 fac = min(10.0, max(0.2, fac))
                 err_old = max(err, 1e-4)
@@ -445,19 +622,20 @@ def integrate_corners(model, g, hs, y0, rtol, atol, n_int, max_steps, Y, acc, st
                 h_prop = hh * fac
                 event_step = False
             if accepted + rejected > max_steps:
-                stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+                stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
                 return TOO_MANY_STEPS
     for i in range(nc):
         g0[i] = g[N - 2, i]
         slope[i] = (g[N - 1, i] - g0[i]) / hs
-    corner_rhs(hs, y, g0, slope, model, flags, k1, scr, qdd, work, True)
+    corner_rhs(hs, y, g0, slope, model_e, flags, k1, scr, qdd, work, True)
     for i in range(ny):
         Y[N - 1, i] = y[i]
     for j in range(n):
         acc[N - 1, j] = qdd[j]
     for i in range(nc):
         acc[N - 1, n + i] = scr[S_C, i]
-    stats[0], stats[1], stats[2], stats[3] = accepted, rejected, events, evals
+        acc[N - 1, n + nc + i] = scr[S_E, i]
+    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
     return OK
 
 
@@ -559,23 +737,25 @@ def kernel_model(layout, coefs: np.ndarray) -> tuple:
     )
 
 
-def integrated_slots(n: int, n_c: int, extended: bool) -> int:
+def integrated_slots(n: int, n_c: int, extended: bool, screw: bool = False) -> int:
     """The slots :func:`integrate_corners` integrates: all on 2 and 4 corners; on one corner the quarter car's (its
     states, four ledger rows and the road work, the stops' damping only with a map or stop damping, ``extended``):
-    there the body work is the body's kinetic energy, formed after the run, and the steps are the quarter car's."""
-    if n_c == 1:
+    there the body work is the body's kinetic energy, formed after the run, and the steps are the quarter car's;
+    with a lossy screw on one corner all (its loss is the last slot)."""
+    if n_c == 1 and not screw:
         return 2 * n + L_STOP + (1 if extended else 0)
     return 2 * n + N_LEDGER * n_c
 
 
 def run(model: tuple, g: np.ndarray, hs: float, y0: np.ndarray, rtol: float, atol: np.ndarray, n_int: int, max_steps):
-    """:func:`integrate_corners` with its outputs and scratch allocated: ``(status, Y, acc, stats)``."""
+    """:func:`integrate_corners` with its outputs and scratch allocated: ``(status, Y, acc, stats)``, ``acc``
+    (N, n + 2 n_c) and ``stats`` (5,) as there."""
     N, nc = g.shape
     n = model[4].shape[0]
     ny = y0.size
     Y = np.empty((N, ny))
-    acc = np.empty((N, n + nc))
-    stats = np.zeros(4, dtype=np.int64)
+    acc = np.empty((N, n + 2 * nc))
+    stats = np.zeros(5, dtype=np.int64)
     status = integrate_corners(
         model,
         np.ascontiguousarray(g, dtype=float),

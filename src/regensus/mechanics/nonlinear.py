@@ -20,7 +20,7 @@ The damper's force on the body, with stroke ``s = x_u − x_s`` (positive in com
   the stroke as ``F_g/η_fwd`` while ``P_g = F_g ṡ > 0`` (the stroke drives it) and ``F_g·η_back`` while
   ``P_g < 0`` (its flywheel drives the stroke); the sign of ``P_g`` does not depend on the direction (no
   algebraic loop), the direction is a mode of the integration with located switches
-  (:func:`regensus.mechanics.nonlinear_kernel.integrate_screw`), and the loss is the ledger row
+  (:func:`regensus.mechanics.corners_kernel.integrate_corners`), and the loss is the ledger row
   ``dissipated_screw_j``.
 
 Energy ledger: road work = Δ(kinetic + springs + tire + inerter flywheel + stop springs) + passive + EM +
@@ -412,7 +412,7 @@ def stroke_inertance(params: SuspensionParameters) -> float:
 
 def screw_is_lossy(params: SuspensionParameters) -> bool:
     """Whether the quarter car's ball screw loses power (``eta_screw_fwd`` or ``eta_screw_back`` < 1, theory
-    §10.1): then the run integrates the screw's direction as a mode (``nonlinear_kernel.integrate_screw``)."""
+    §10.1): then the run integrates the screw's direction as a mode (``corners_kernel.integrate_corners``)."""
     return params.eta_screw_fwd != 1.0 or params.eta_screw_back != 1.0
 
 
@@ -646,11 +646,8 @@ def simulate_nonlinear_samples(
             y0[nk.Y_W] = abs(x_init[3] - x_init[1])
             stats = np.zeros(5, dtype=np.int64)
             status = nk.integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, engaged, stats)
-        elif screw:
-            stats = np.zeros(5, dtype=np.int64)
-            status = nk.integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Yk, acc, stats)
-        else:  # the one-corner vehicle through the corners' integrator (theory §9.7, §10.2)
-            status, Yk, acc, stats = _one_corner(model, coef, g, hs, y0, rtol, atol, max_steps)
+        else:  # the one-corner vehicle through the corners' integrator (theory §9.7, §10.2), any screw
+            status, Yk, acc, stats = _one_corner(model, coef, g, hs, y0, rtol, atol, max_steps, screw)
     if status == nk.TOO_MANY_STEPS:
         if law is not None and law.c_min < 0.0:  # the law switches into negative damping: it chatters, no element
             fix = f"the law switches into negative damping (c_min = {law.c_min:g} N·s/m) and chatters: raise --c-min towards 0"
@@ -778,11 +775,13 @@ def simulate_nonlinear_samples(
     )
 
 
-def _one_corner(model: QuarterCar, coef: np.ndarray, g: np.ndarray, hs: float, y0, rtol, atol, max_steps):
+def _one_corner(model: QuarterCar, coef: np.ndarray, g: np.ndarray, hs: float, y0, rtol, atol, max_steps, screw=False):
     """The direct transmission's run on :func:`regensus.mechanics.corners_kernel.integrate_corners` (the quarter
     car is the one-corner vehicle): its state ``[x_s, x_u, v_s, v_u, ledger…]`` and tolerances in the corners'
-    order, back in the quarter car's (``Y_*`` slots, the body-work slot dropped). Returns ``(status, Y, acc,
-    stats)``, ``acc`` (N, 3) body and wheel accelerations and the EM damping."""
+    order, back in the quarter car's (``Y_*`` slots, the body-work slot dropped; with a lossy ``screw`` its loss in
+    ``Y_SCREW``). Returns ``(status, Y, acc, stats)``, ``acc`` (N, 3) body and wheel accelerations and the EM
+    damping, or with the screw its force factor ``e``; ``stats`` [accepted, rejected, stop events, evaluations,
+    screw switches]."""
     from regensus.mechanics import corners_kernel as ck
     from regensus.mechanics import nonlinear_kernel as nk
     from regensus.mechanics.corners import corner_layout
@@ -794,13 +793,17 @@ def _one_corner(model: QuarterCar, coef: np.ndarray, g: np.ndarray, hs: float, y
     tol = np.empty(ny)
     tol[:4] = atol[order]
     tol[4:] = atol[nk.Y_PASSIVE]  # the energy scale
-    n_int = ck.integrated_slots(2, 1, bool(nk.extended(coef)))
+    n_int = ck.integrated_slots(2, 1, bool(nk.extended(coef)), screw)
     model_c = ck.kernel_model(corner_layout(model), coef[None, :])
     status, Yc, acc, stats = ck.run(model_c, g[:, None], hs, yc, rtol, tol, n_int, max_steps)
-    Yk = np.empty((g.size, nk.N_Y))
+    Yk = np.empty((g.size, nk.N_Y_SCREW if screw else nk.N_Y))
     Yk[:, order] = Yc[:, :4]
-    Yk[:, nk.Y_PASSIVE :] = Yc[:, 4 : 4 + nk.N_Y - 4]  # the ledger's slots in the same order (L_PASSIVE … L_STOP)
-    return status, Yk, acc, stats
+    Yk[:, nk.Y_PASSIVE : nk.N_Y] = Yc[
+        :, 4 : 4 + nk.N_Y - 4
+    ]  # the ledger's slots in the same order (L_PASSIVE … L_STOP)
+    if screw:
+        Yk[:, nk.Y_SCREW] = Yc[:, 4 + ck.L_SCREW]
+    return status, Yk, acc[:, [0, 1, 3 if screw else 2]], stats
 
 
 def simulate_nonlinear(

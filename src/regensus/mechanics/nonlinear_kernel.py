@@ -2,8 +2,9 @@
 
 :func:`element_forces` is the one definition of the damper's nonlinear force law; :func:`damper_forces`
 evaluates it over arrays. The direct transmission (the quarter car as the one-corner vehicle, any law) is
-integrated by :func:`regensus.mechanics.corners_kernel.integrate_corners`; this module keeps the two transmissions
-with an extra mode state, :func:`integrate_rectifier` and :func:`integrate_screw`, with the same controller: an
+and the lossy ball screw (a direction mode per corner) are integrated by
+:func:`regensus.mechanics.corners_kernel.integrate_corners`; this module keeps the rectifier's transmission
+with its extra state, :func:`integrate_rectifier`, with the same controller: an
 embedded Dormand–Prince 5(4) Runge–Kutta with a PI step controller, steps that end on every road sample (the
 road is piecewise linear between samples), and the stop contact ``|s| = stroke_max`` located by a
 cubic Hermite interpolant of the stroke and bisection, the step then retaken to end there (no step
@@ -40,7 +41,7 @@ B_GEN = 21
 C_STOP, MAP_N = 22, 23
 # the ball screw's efficiencies by the direction of the power (theory §10.1): while the stroke drives the
 # generator side (its inertance B and the EM damping C_E) the stroke supplies F_g/η_fwd, while the generator
-# side drives the stroke it receives F_g·η_back (both 1: lossless, corners_kernel.integrate_corners; below 1: integrate_screw)
+# side drives the stroke it receives F_g·η_back (below 1: a direction mode of corners_kernel.integrate_corners)
 ETA_FWD, ETA_BACK = 24, 25
 N_COEF = 26
 # law codes (slot LAW); the names are those of regensus.mechanics.control_laws.LAWS
@@ -64,10 +65,10 @@ ERR_DIM = 9
 # generator coasts [J] (Y_MOTOR then holds the engaged part) and the clutch's engagement loss [J]
 Y_W, Y_COAST, Y_ENGAGE = range(10, 13)
 N_Y_RECT = 13
-# the lossy screw's extra slot (integrate_screw): the screw's dissipation [J]
+# the lossy screw's extra slot of the quarter car's state (nonlinear._one_corner): the screw's dissipation [J]
 Y_SCREW = 10
 N_Y_SCREW = 11
-# status of the integrators (integrate_rectifier, integrate_screw, corners_kernel.integrate_corners)
+# status of the integrators (integrate_rectifier, corners_kernel.integrate_corners)
 OK, TOO_MANY_STEPS, NOT_FINITE = 0, 1, 2
 
 # Dormand–Prince 5(4) (Dormand & Prince 1980): nodes, stages, 5th-order weights, error weights (5th − 4th)
@@ -529,236 +530,5 @@ def integrate_rectifier(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, engaged_
     acc[n - 1, 1] = a_u
     acc[n - 1, 2] = y[Y_W]
     engaged_out[n - 1] = 1.0 if engaged else 0.0
-    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
-    return OK
-
-
-@numba.njit(cache=True)
-def _rhs_screw(tau, y, g0, slope, coef, dy, fwd, ext):
-    """``ẏ`` of the quarter car with a lossy ball screw (theory §10.1) in direction mode ``fwd``; returns
-    (a_s, a_u, q) with ``q = F_g ṡ`` [W] the power the generator side takes, ``F_g = b s̈ + c_e ṡ``.
-
-    The stroke sees ``e F_g`` with ``e = 1/η_fwd`` (forward, ``q > 0``) or ``η_back`` (back-driven, ``q < 0``):
-    the inertance ``e b`` in the mass matrix and the EM force ``e c_e ṡ``. The sign of ``q`` does not depend on
-    the mode (``F_g = (b A + c_e ṡ)/(1 + e b/μ)``, ``A`` the relative acceleration without the generator side,
-    ``μ`` the reduced mass), so the mode of a state is unique. The screw dissipates ``(e − 1) q >= 0`` (slot
-    ``Y_SCREW``); ``Y_MOTOR`` holds the EM dissipation ``c_e ṡ²`` (the generator's).
-    """
-    s = y[Y_XU] - y[Y_XS]
-    v = y[Y_VU] - y[Y_VS]
-    e = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
-    ms, mu, b_g = coef[M_S], coef[M_U], coef[B]
-    b = e * b_g
-    det = ms * mu + b * (ms + mu)
-    tire_rate = slope - y[Y_VU]
-    tire = coef[K_T] * (g0 + slope * tau - y[Y_XU]) + coef[C_T] * tire_rate
-    if ext:
-        p, m, f, st, sd = element_forces_x(s, v, coef[C_E], coef)
-    else:
-        p, m, f, st = element_forces_c(s, v, coef[C_E], coef)
-        sd = 0.0
-    damper = p + e * m + f
-    spring = coef[K_S] * s + st
-    r_s = spring + damper
-    r_u = tire - spring - damper
-    a_s = ((mu + b) * r_s + b * r_u) / det
-    a_u = (b * r_s + (ms + b) * r_u) / det
-    q = (b_g * (a_u - a_s) + m) * v
-    dy[Y_XS] = y[Y_VS]
-    dy[Y_VS] = a_s
-    dy[Y_XU] = y[Y_VU]
-    dy[Y_VU] = a_u
-    dy[Y_PASSIVE] = p * v
-    dy[Y_MOTOR] = m * v
-    dy[Y_FRICTION] = f * v
-    dy[Y_TIRE] = coef[C_T] * tire_rate * tire_rate
-    dy[Y_ROAD] = tire * slope
-    dy[Y_STOP] = sd * v
-    dy[Y_SCREW] = (e - 1.0) * q
-    return a_s, a_u, q
-
-
-@numba.njit(cache=True)
-def _screw_crossing(fwd, v0, v1, d0, d1, hh, b, c_e):
-    """θ in (0, 1] where the generator side's power ``q = (b s̈ + c_e ṡ) ṡ`` first takes the sign of the other
-    mode within a step (bisection on the cubic Hermite of ``ṡ``, its derivative for ``s̈``)."""
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        th = 0.5 * (lo + hi)
-        v, dv = _hermite(th, v0, v1, d0, d1)
-        q = (b * dv / hh + c_e * v) * v
-        if (q < 0.0) if fwd else (q > 0.0):
-            hi = th
-        else:
-            lo = th
-    return hi
-
-
-@numba.njit(cache=True)
-def integrate_screw(coef, g, hs, y0, rtol, atol, max_steps, Y, acc, stats):
-    """The quarter car with a lossy ball screw (theory §10.1), with the step controller of
-    :func:`regensus.mechanics.corners_kernel.integrate_corners`.
-
-    The direction of the power through the screw is a discrete mode (forward: the stroke drives the generator
-    side, ``q = (b s̈ + c_e ṡ) ṡ > 0``; back: the flywheel drives the stroke), held over a step. Its switches
-    (``q`` through 0: at ``ṡ = 0``, where the force jumps with the inertance ``b/η_fwd ↔ b η_back``, or at
-    ``b s̈ + c_e ṡ = 0``, where it is continuous) are events located like the stop contacts (cubic Hermite of
-    ``ṡ``, bisection, the step retaken to end just past); the mode after an event is the sign of ``q`` there
-    (unique, :func:`_rhs_screw`). A switch found at a step's start changes the mode and the step is retaken.
-    ``y0`` (11,); ``Y`` (N, 11) with ``Y_SCREW`` the screw's dissipation [J]; ``acc`` (N, 3) body and wheel
-    accelerations and the mode's force factor ``e`` (``1/η_fwd`` or ``η_back``); ``stats`` = [accepted,
-    rejected, stop events, rhs evaluations, direction switches]. Constant ``c_e`` only (no law).
-    """
-    n = g.size
-    y = y0.copy()
-    k1 = np.empty(N_Y_SCREW)
-    k2 = np.empty(N_Y_SCREW)
-    k3 = np.empty(N_Y_SCREW)
-    k4 = np.empty(N_Y_SCREW)
-    k5 = np.empty(N_Y_SCREW)
-    k6 = np.empty(N_Y_SCREW)
-    k7 = np.empty(N_Y_SCREW)
-    yt = np.empty(N_Y_SCREW)
-    yn = np.empty(N_Y_SCREW)
-    s_max = coef[S_MAX]
-    stops = math.isfinite(s_max)
-    ext = extended(coef)
-    b_g = coef[B]
-    c_e = coef[C_E]
-    fwd = True
-    _a, _b, q0 = _rhs_screw(0.0, y, g[0], (g[1] - g[0]) / hs, coef, k1, fwd, ext)
-    if q0 < 0.0:
-        fwd = False
-    h_prop = hs
-    h_resume = hs
-    err_old = 1e-4
-    accepted = 0
-    rejected = 0
-    events = 0
-    switches = 0
-    evals = 1
-    for k in range(n - 1):
-        g0 = g[k]
-        slope = (g[k + 1] - g0) / hs
-        a_s, a_u, q0 = _rhs_screw(0.0, y, g0, slope, coef, k1, fwd, ext)
-        evals += 1
-        for i in range(N_Y_SCREW):
-            Y[k, i] = y[i]
-        acc[k, 0] = a_s
-        acc[k, 1] = a_u
-        acc[k, 2] = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
-        tau = 0.0
-        event_step = False
-        flipped = False
-        while tau < hs:
-            rest = hs - tau
-            hh = h_prop if h_prop < rest else rest
-            truncated = hh < h_prop
-            if hh >= rest * (1.0 - 1e-12):
-                hh = rest
-            for i in range(N_Y_SCREW):
-                yt[i] = y[i] + hh * _A21 * k1[i]
-            _rhs_screw(tau + hh / 5, yt, g0, slope, coef, k2, fwd, ext)
-            for i in range(N_Y_SCREW):
-                yt[i] = y[i] + hh * (_A31 * k1[i] + _A32 * k2[i])
-            _rhs_screw(tau + 0.3 * hh, yt, g0, slope, coef, k3, fwd, ext)
-            for i in range(N_Y_SCREW):
-                yt[i] = y[i] + hh * (_A41 * k1[i] + _A42 * k2[i] + _A43 * k3[i])
-            _rhs_screw(tau + 0.8 * hh, yt, g0, slope, coef, k4, fwd, ext)
-            for i in range(N_Y_SCREW):
-                yt[i] = y[i] + hh * (_A51 * k1[i] + _A52 * k2[i] + _A53 * k3[i] + _A54 * k4[i])
-            _rhs_screw(tau + hh * (8 / 9), yt, g0, slope, coef, k5, fwd, ext)
-            for i in range(N_Y_SCREW):
-                yt[i] = y[i] + hh * (_A61 * k1[i] + _A62 * k2[i] + _A63 * k3[i] + _A64 * k4[i] + _A65 * k5[i])
-            _rhs_screw(tau + hh, yt, g0, slope, coef, k6, fwd, ext)
-            for i in range(N_Y_SCREW):
-                yn[i] = y[i] + hh * (_B1 * k1[i] + _B3 * k3[i] + _B4 * k4[i] + _B5 * k5[i] + _B6 * k6[i])
-            _a, _b, q1 = _rhs_screw(tau + hh, yn, g0, slope, coef, k7, fwd, ext)
-            evals += 6
-            acc_sq = 0.0
-            for i in range(N_Y_SCREW):
-                e = hh * (_E1 * k1[i] + _E3 * k3[i] + _E4 * k4[i] + _E5 * k5[i] + _E6 * k6[i] + _E7 * k7[i])
-                sc = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
-                acc_sq += (e / sc) ** 2
-            err = math.sqrt(acc_sq / N_Y_SCREW)
-            if not math.isfinite(err):
-                if hh < 1e-14 * hs:
-                    stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
-                    return NOT_FINITE
-                h_prop = 0.1 * hh
-                rejected += 1
-                continue
-            if err <= 1.0:
-                v0 = y[Y_VU] - y[Y_VS]
-                v1 = yn[Y_VU] - yn[Y_VS]
-                switch = (q1 < 0.0) if fwd else (q1 > 0.0)
-                if not event_step:
-                    th_ev = 2.0
-                    mode_event = False
-                    if stops:
-                        s0 = y[Y_XU] - y[Y_XS]
-                        s1 = yn[Y_XU] - yn[Y_XS]
-                        in0 = abs(s0) > s_max
-                        in1 = abs(s1) > s_max
-                        if in0 != in1:
-                            target = math.copysign(s_max, s0 if in0 else s1)
-                            th_ev = _crossing(s0, s1, hh * v0, hh * v1, target)
-                    if switch:
-                        d0 = hh * (k1[Y_VU] - k1[Y_VS])
-                        d1 = hh * (k7[Y_VU] - k7[Y_VS])
-                        th_c = _screw_crossing(fwd, v0, v1, d0, d1, hh, b_g, c_e)
-                        if th_c < th_ev:
-                            th_ev = th_c
-                            mode_event = True
-                    if mode_event and th_ev * hh <= 1e-9 * hs and not flipped:
-                        # the switch is at the step's start: change the mode there and retake the step
-                        fwd = not fwd
-                        flipped = True
-                        switches += 1
-                        _a, _b, q0 = _rhs_screw(tau, y, g0, slope, coef, k1, fwd, ext)
-                        evals += 1
-                        continue
-                    if th_ev * hh > 1e-9 * hs and th_ev < 1.0 - 1e-9:
-                        # retake the step to end just past the event (a kink or a switch stays at its end)
-                        h_resume = h_prop
-                        h_prop = th_ev * hh * (1.0 + 1e-9)
-                        event_step = True
-                        if not mode_event:
-                            events += 1
-                        continue
-                accepted += 1
-                tau += hh
-                for i in range(N_Y_SCREW):
-                    y[i] = yn[i]
-                    k1[i] = k7[i]
-                flipped = False
-                if switch:  # the mode of the new state: the sign of q there (the same in either mode)
-                    fwd = not fwd
-                    switches += 1
-                    _a, _b, q0 = _rhs_screw(tau, y, g0, slope, coef, k1, fwd, ext)
-                    evals += 1
-                fac = 10.0 if err == 0.0 else 0.9 * err**-0.17 * err_old**0.04
-                fac = min(10.0, max(0.2, fac))
-                err_old = max(err, 1e-4)
-                if event_step:
-                    h_prop = h_resume
-                elif not (truncated and fac >= 1.0):
-                    h_prop = min(hh * fac, hs)
-                event_step = False
-            else:
-                rejected += 1
-                fac = max(0.2, 0.9 * err**-0.2)
-                h_prop = hh * fac
-                event_step = False
-            if accepted + rejected > max_steps:
-                stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
-                return TOO_MANY_STEPS
-    slope = (g[n - 1] - g[n - 2]) / hs
-    a_s, a_u, q0 = _rhs_screw(hs, y, g[n - 2], slope, coef, k1, fwd, ext)
-    for i in range(N_Y_SCREW):
-        Y[n - 1, i] = y[i]
-    acc[n - 1, 0] = a_s
-    acc[n - 1, 1] = a_u
-    acc[n - 1, 2] = 1.0 / coef[ETA_FWD] if fwd else coef[ETA_BACK]
     stats[0], stats[1], stats[2], stats[3], stats[4] = accepted, rejected, events, evals, switches
     return OK

@@ -12,8 +12,9 @@ stroke ``s`` and rate ``ṡ`` the suspension's force along the stroke is ``scale
 the tire's ``scale (k_t d + c_t ḋ)``. A law reads the damper-side velocities ``r ż_b`` of the body point above the
 corner and ``r ż_u`` of the wheel; a skyhook gain ``g`` at the damper is ``r² g`` at the wheel.
 
-Not yet on a vehicle (refused in one line): the motion rectifier (``transmission = 'rectifier'``), a lossy ball
-screw (``eta_screw_fwd/back < 1``) and the tire law ``c_t(f)``; the quarter car runs them with
+A lossy ball screw (``eta_screw_fwd/back < 1``) at a corner is a direction mode of the integrator (theory §10.1),
+its loss the ledger row ``dissipated_screw_j``. Not yet on a vehicle (refused in one line): the motion rectifier
+(``transmission = 'rectifier'``) and the tire law ``c_t(f)``; the quarter car runs them with
 :func:`regensus.mechanics.nonlinear.simulate_nonlinear`.
 """
 
@@ -72,6 +73,7 @@ LEDGER_ROWS = (
     "road_work_j",
     "dissipated_stop_j",
     "body_work_j",
+    "dissipated_screw_j",
 )
 
 
@@ -81,8 +83,8 @@ class CornersEnergyLedger:
     """The energy balance of a run on corners [J], per corner and in total (theory §9.7).
 
     Per corner ``i`` (arrays in corner order): road work = Δ(its stored energy: wheel kinetic, tire, spring, stop
-    springs, inerter) + dissipated (passive, EM, friction, tire, stops' damping) + the work its suspension does on
-    the body (``body_work_j``). In total: road work = Δ(stored, the body's kinetic and the anti-roll bars' energy
+    springs, inerter) + dissipated (passive, EM, friction, tire, stops' damping, a lossy screw's loss) + the work
+    its suspension does on the body (``body_work_j``). In total: road work = Δ(stored, the body's kinetic and the anti-roll bars' energy
     included) + dissipated; the body's work rows sum to the body's and the bars' Δ energy.
     """
 
@@ -98,16 +100,20 @@ class CornersEnergyLedger:
     stored_change_j: float  #: Δ of the whole vehicle's stored energy [J]
     corner_scale_j: np.ndarray  #: each corner's energy scale (largest term, peak spring energy) [J]
     peak_spring_energy_j: float = 0.0
+    #: a lossy ball screw's loss ∫ (e − 1) F_g ṡ dt per corner [J] (theory §10.1); None (and not in
+    #: :meth:`to_dict`) when no corner has one
+    dissipated_screw_j: np.ndarray | None = None
 
     def dissipated(self) -> np.ndarray:
-        """Per corner: passive + EM + friction + tire + stops' damping [J]."""
-        return (
+        """Per corner: passive + EM + friction + tire + stops' damping (+ the screws' loss) [J]."""
+        out = (
             self.dissipated_damper_j
             + self.dissipated_motor_j
             + self.dissipated_friction_j
             + self.dissipated_tire_j
             + self.dissipated_stop_j
         )
+        return out if self.dissipated_screw_j is None else out + self.dissipated_screw_j
 
     @property
     def corner_residual_j(self) -> np.ndarray:
@@ -138,7 +144,7 @@ class CornersEnergyLedger:
 
     def _rows(self, i=None) -> dict:
         pick = (lambda a: float(np.sum(a))) if i is None else (lambda a: float(a[i]))
-        return {
+        out = {
             "road_work_j": pick(self.road_work_j),
             "dissipated_damper_j": pick(self.dissipated_damper_j),
             "dissipated_motor_j": pick(self.dissipated_motor_j),
@@ -146,6 +152,9 @@ class CornersEnergyLedger:
             "dissipated_tire_j": pick(self.dissipated_tire_j),
             "dissipated_stop_j": pick(self.dissipated_stop_j),
         }
+        if self.dissipated_screw_j is not None:
+            out["dissipated_screw_j"] = pick(self.dissipated_screw_j)
+        return out
 
     def to_dict(self) -> dict:
         """Totals (the quarter car's ledger keys) and ``corners`` with each corner's rows [J]."""
@@ -426,10 +435,18 @@ def _refuse_unmodelled(layout: CornerLayout) -> None:
                 f"{where}transmission{sfx} = 'rectifier' is not modelled on a body on corners yet: use the direct "
                 "transmission, or simulate the quarter car with regensus.mechanics.nonlinear.simulate_nonlinear"
             )
-        if screw_is_lossy(p):
-            raise ParameterError(
-                f"{where}a lossy ball screw (eta_screw_fwd{sfx}/eta_screw_back{sfx} < 1) is not modelled on a body on "
-                "corners yet: set the screw efficiencies to 1, or simulate the quarter car with simulate_nonlinear"
+
+
+def _refuse_screw_law(layout: CornerLayout, laws) -> None:
+    """One line for a semi-active law at a corner with a lossy screw (its direction indicator reads the constant c_e)."""
+    for c, p, law in zip(layout.corners, layout.params, laws, strict=True):
+        if law is not None and screw_is_lossy(p):
+            quarter = layout.model == "quarter"
+            sfx = "" if quarter else f"_{c[0]}"
+            where = "" if quarter else f"corner {c}: "
+            raise SettingsError(
+                f"{where}a semi-active law with eta_screw_fwd{sfx}/eta_screw_back{sfx} < 1 is not modelled: use the "
+                "constant c_e, or set the screw efficiencies to 1 with the law"
             )
 
 
@@ -648,7 +665,7 @@ def simulate_vehicle_nonlinear(
     Raises
     ------
     ParameterError
-        For a system that is neither, a rectifier, a lossy screw or a ``c_t(f)`` law on a vehicle.
+        For a system that is neither, a rectifier or a ``c_t(f)`` law on a vehicle.
     SettingsError
         For a bad road, duration, rate, tracks, law, rtol or x0, too many samples, or a corner too stiff for the
         explicit integrator.
@@ -678,6 +695,7 @@ def simulate_vehicle_nonlinear(
     layout = corner_layout(system)
     laws = _laws(layout, law)
     _refuse_unmodelled(layout)
+    _refuse_screw_law(layout, laws)
     any_law = any(x is not None for x in laws)
     rtol = check_number(
         "rtol",
@@ -709,7 +727,7 @@ def simulate_vehicle_nonlinear(
     coefs = pack(layout, ct, laws)
     atol = _tolerances(layout, g, hs, x_init, ct, rtol)
     ny = 2 * n + ck.N_LEDGER * nc
-    n_int = ck.integrated_slots(n, nc, bool(nk.extended(coefs[0])))
+    n_int = ck.integrated_slots(n, nc, bool(nk.extended(coefs[0])), any(screw_is_lossy(p) for p in layout.params))
     y0 = np.zeros(ny)
     y0[: 2 * n] = x_init
     model = ck.kernel_model(layout, coefs)
@@ -748,7 +766,7 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
     n, nb = layout.n_dofs, layout.n_body
     G = layout.stroke_map
     qd, qdd = Yk[:, n : 2 * n], acc[:, :n]
-    c_e = acc[:, n:]
+    c_e = acc[:, n : n + nc]
     sig = np.empty((ck.N_SIGNALS, N, nc))
     pk = np.empty((ck.N_PEAKS, nc))
     if not ck.corner_signals(model, Yk, acc, g, float(t[1] - t[0]), sig, pk):
@@ -785,7 +803,7 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
     col = {name: rows[:, k].copy() for k, name in enumerate(LEDGER_ROWS)}
     if nc == 1:  # one corner: the body work is the body's Δ kinetic energy (not integrated)
         col["body_work_j"] = np.array([body_energy(N - 1) - body_energy(0)])
-    diss = sum(col[k] for k in LEDGER_ROWS[:4]) + col["dissipated_stop_j"]
+    diss = sum(col[k] for k in LEDGER_ROWS[:4]) + col["dissipated_stop_j"] + col["dissipated_screw_j"]
     corner_scale = np.max(
         np.vstack([np.abs(col["road_work_j"]), np.abs(dE), diss, np.abs(col["body_work_j"]), peak_spring]), axis=0
     )
@@ -802,6 +820,7 @@ def _result(system, layout, laws, t, g, ct, Yk, acc, stats, rtol, description, w
         d_stored,
         corner_scale,
         float(np.max(peak_spring)),
+        col["dissipated_screw_j"] if any(screw_is_lossy(p) for p in layout.params) else None,
     )
     neg = [x for x in laws if x is not None and x.c_min < 0.0]
     if neg and not float(np.max(s_peak)) <= UNSTABLE_STROKE_M:
