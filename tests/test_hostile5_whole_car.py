@@ -197,7 +197,10 @@ REFUSALS = [
     ([*CHAIN, "--set", "c_s_comp_f=3000", "--set", "c_s_f=1000"], "has no c_s_comp"),
     ([*CHAIN, "--set", "damper_map_f={d}/map.csv", "--set", "c_s_f=0"], "has no damper_map"),
     ([*CHAIN, "--set", "eta_screw_fwd_f=0.8"], "has no eta_screw_fwd"),
-    ([*LAW, "--set", "eta_screw_fwd_f=0.8"], "lossy ball screw"),
+    (
+        [*LAW, "--set", "eta_screw_fwd_f=0.8"],
+        "a semi-active law with eta_screw_fwd_f",
+    ),  # the screw runs on a vehicle; with a law refused
     (["simulate", "-p", V, *BUMP, "-t", "0.5", "--substeps", "4"], "--substeps sets the harvesting chain"),
     (["simulate", "-p", V, *BUMP, "-t", "0.5", "--fidelity", "averaged"], "--fidelity sets the harvesting chain"),
     (["simulate", "-p", C, *BUMP, "-t", "0.5", "--drive", "constant-speed:10"], "a vehicle runs its chains"),

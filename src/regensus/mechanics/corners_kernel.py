@@ -54,8 +54,8 @@ from regensus.mechanics.nonlinear_kernel import (
     S_MAX,
     TOO_MANY_STEPS,
     B,
-    _hermite,
     element_forces_x,
+    hermite,
     hermite_crossing,
     law_damping,
 )
@@ -377,7 +377,7 @@ def _screw_crossing(fwd, v0, v1, d0, d1, hh, b, c_e):
     lo, hi = 0.0, 1.0
     for _ in range(60):
         th = 0.5 * (lo + hi)
-        v, dv = _hermite(th, v0, v1, d0, d1)
+        v, dv = hermite(th, v0, v1, d0, d1)
         q = (b * dv / hh + c_e * v) * v
         if (q < 0.0) if fwd else (q > 0.0):
             hi = th

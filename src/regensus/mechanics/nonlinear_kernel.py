@@ -292,7 +292,7 @@ def _rhs_rect(tau, y, g0, slope, coef, dy, engaged, ext):
 
 
 @numba.njit(cache=True)
-def _hermite(th, y0, y1, d0, d1):
+def hermite(th, y0, y1, d0, d1):
     """The cubic Hermite (ends y0, y1, slopes d0, d1 per unit θ) and its θ-derivative at θ."""
     h00 = (1 + 2 * th) * (1 - th) ** 2
     h10 = th * (1 - th) ** 2
@@ -313,7 +313,7 @@ def _clutch_crossing(engaged, v0, v1, d0, d1, hh, w0, rate, b_g, c_e):
     lo, hi = 0.0, 1.0
     for _ in range(60):
         th = 0.5 * (lo + hi)
-        v, dv = _hermite(th, v0, v1, d0, d1)
+        v, dv = hermite(th, v0, v1, d0, d1)
         if engaged:
             sdd = dv / hh
             sig = 1.0 if (v > 0.0 or (v == 0.0 and sdd >= 0.0)) else -1.0
