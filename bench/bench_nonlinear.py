@@ -1,7 +1,8 @@
 """Benchmark: the nonlinear quarter car (friction, travel stops) against solve_ivp DOP853 (theory §10.2).
 
 The direct transmission runs on the one integrator of the mechanics, the corners' ``integrate_corners`` (the quarter
-car as the one-corner vehicle, theory §9.7); the rectifier and the lossy screw on their own kernels.
+car as the one-corner vehicle, theory §9.7), the lossy screw as its direction mode there; the rectifier on its own
+kernel.
 
 li2019_car + F_c = 20 N, stroke_max = 0.03 m, k_stop = 1e6 N/m on ISO 8608 class C at 20 m/s, 600 s at
 1 kHz output. Reports the wall time (best and median of 5, after a warm-up), the ratio to real time, and the
