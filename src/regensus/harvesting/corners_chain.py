@@ -799,7 +799,11 @@ def simulate_vehicle_chain(
         raise SettingsError(f"store must be 'corner' (one per corner) or 'shared' (one for the vehicle), got {store!r}")
     shared = store == "shared"
     specs = _per_corner(control, names, "control")
-    cars, leads, controls, modes, keys = [], [], [], [], []
+    cars: list[QuarterCar] = []
+    leads: list[float] = []
+    controls: list[Any] = []
+    modes: list[guards.Modes] = []
+    keys: list[tuple] = []
     for i, c in enumerate(names):
         where = f"corner {c}: " if lay.n_corners > 1 else ""
         try:

@@ -618,7 +618,7 @@ def rating_excess(el: ElectricalParameters, omega_peak: float, torque_rms: float
         (power_mean, el.P_rated, "P_rated", "W", "mean generator power"),
     ):
         if rating is not None and value > rating:
-            over.append(f"{kind} {value:.4g} {unit} above {name} = {rating:.4g} {unit} ({value / rating:.2g}x)")
+            over.append(f"{kind} {value:.4g} {unit} above {name} = {rating:.4g} {unit} ({value / rating:.3g}x)")
     return "; ".join(over)
 
 

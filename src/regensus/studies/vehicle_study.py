@@ -551,9 +551,11 @@ def _chain_runs(v: Vehicle, label: str, plan: _Plan, advance) -> tuple[Any, ...]
     runs = []
     for c, u in plan.conditions:
         advance(0, f"{label}: chain at every corner, class {c} at {u * 3.6:.4g} km/h")
-        ch = chain_iso_run(v, TwoTrackISORoad(c, u, plan.tracks, None, int(plan.seed)), float(plan.chain_duration_s))
-        _require_chain_window(ch, c, u)
-        ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
+        with warnings_about(f"{label}, class {c} at {u * 3.6:.4g} km/h"):  # which condition a corner warns on
+            road = TwoTrackISORoad(c, u, plan.tracks, None, int(plan.seed))
+            ch = chain_iso_run(v, road, float(plan.chain_duration_s))
+            _require_chain_window(ch, c, u)
+            ch.summary()  # its own checks: the steady-state window, finite values (ResultCheckError)
         runs.append(ch)
         advance(1)
     return tuple(runs)
