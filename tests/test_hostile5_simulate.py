@@ -112,7 +112,7 @@ REFUSED = [
         ["--control", "constant:1000", "--fidelity", "averaged", "--set", "encoder_lines=100", *RIG],
         "--set encoder_lines is not read by this run",
     ),
-    (["--control", "constant:1000", "--fidelity", "bogus", *RIG], "fidelity must be 'switched' or 'averaged'"),
+    (["--control", "constant:1000", "--fidelity", "bogus", *RIG], "--fidelity must be switched or averaged"),
     (["--control", "constant:1000", "--substeps", "1", *RIG], "substeps must be between 2 and"),
     (["--control", "constant:1000", "--tracks", "identical", *RIG], "--tracks applies to vehicle presets"),
     (

@@ -264,7 +264,8 @@ def test_refused_in_one_line(d, args, message):
 # (args, message substring): the run fails its own check, exit 3 in one line
 CHECK_FAILS = [
     (["simulate", "-p", C, *SINE, "-t", "1", "--control", "constant:1000"], "the window is too short"),
-    (["simulate", "-p", C, "-r", "iso:C:20:1", "-t", "2", "--control", "constant:1000"], "corner fl"),
+    # the corner named is the one asking for the longest run (its advice covers the others)
+    (["simulate", "-p", C, "-r", "iso:C:20:1", "-t", "2", "--control", "constant:1000"], "at corner "),
     (
         ["simulate", "-p", C, "-r", "iso:C:20:1", "-t", "2", "--control", "constant:1000", "--model", "half"],
         "corner f ",

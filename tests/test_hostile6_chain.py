@@ -361,8 +361,8 @@ def test_vehicle_study_reports_the_rating_warnings(tmp_path):
 
 # ============================================================================ --store
 STORE_REFUSALS = [
-    ("bogus", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", "bogus"], "store must be 'corner'"),
-    ("empty", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", ""], "store must be 'corner'"),
+    ("bogus", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", "bogus"], "--store must be corner"),
+    ("empty", [*CHAIN, "--road", "iso:C:20:1", "--duration", "2", "--store", ""], "--store must be corner"),
     ("linear-car", ["simulate", "--preset", "generic_sedan", "--road", "iso:C:20:1", "--duration", "2", "--store",
                     "shared"], "--store is not read"),
     ("quarter-car", ["simulate", "--preset", "li2019_car", "--road", "iso:C:20:1", "--duration", "2", "--store",

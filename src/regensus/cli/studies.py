@@ -68,6 +68,10 @@ def rig_efficiency(
     from regensus.studies.rig_efficiency import run_rig_efficiency
 
     check_report_folder(output)  # refuse a bad --output now; created only when written
+    if fidelity not in ("switched", "averaged"):
+        from regensus.errors import SettingsError
+
+        raise SettingsError(f"--fidelity must be switched or averaged, got {fidelity!r}")
     res = run_rig_efficiency(
         preset, assignments(set_), cast(Literal["switched", "averaged"], fidelity), duration, progress=not as_json
     )

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, Literal
 
 import numpy as np
@@ -195,6 +195,10 @@ def _check_inputs(car, electrical, drive, control, duration_s, lead, resistive_l
         require_linear_car(car.params)
     if car is not None and car.params.c_t == "law" and not dyno:
         raise SettingsError("the harvesting chain takes a constant c_t: set c_t to a number")
+    from regensus.roads.two_track import OneTrackRoad
+
+    if not dyno and not isinstance(drive, OneTrackRoad):  # a vehicle's: the rear wheels' ends too (corners_chain)
+        refuse_event_before_run([event_end(drive)])
     if not dyno and resistive_load is None:
         zero = zero_reference_refusal(electrical, control, duration, drive)
         if zero is not None:
@@ -832,7 +836,12 @@ def _self_check(
     if event and event_end is not None:  # its decay starts at its end, at the damping achieved over the event
         t_change = max(float(event_end), 0.0)
     if car is not None:
-        tau = guards.slowest_time_constant(car, car.params.c_s + max(c_ach, 0.0))
+        c_tau = max(c_ach, 0.0)
+        if event and event_end is not None and event_end >= duration:
+            # the run ends before the event does (or before it starts: nothing achieved yet): the reference's
+            # damping stands in for the one the event will achieve, so the advice covers the event's decay
+            c_tau = max(c_tau, float(getattr(control, "c_eq", 0.0)))
+        tau = guards.slowest_time_constant(car, car.params.c_s + c_tau)
     if isinstance(control, PiecewiseDamping):
         t_change = max(t_change, guards.piecewise_last_change(control.times, duration))
     steady = guards.steady_state(
@@ -880,6 +889,17 @@ def _self_check(
     _plausibility(head, el, what, resistive_load, omega_max, v_dc_max, soc_note)
     _tracking_notes(r, el, what, fidelity)
     return r
+
+
+def refuse_event_before_run(ends: Sequence[float | None]) -> None:
+    """Refuse a single road event (bump, pothole) that is over under every wheel before the run starts (its ends
+    [s], :func:`event_end`, per corner): the road is level over the whole run, so the window holds no event."""
+    known = [float(e) for e in ends if e is not None]
+    if known and max(known) <= 0.0:
+        raise SettingsError(
+            f"the road event ends at {max(known):.4g} s, before the run starts at 0 s: the road is level over the "
+            "whole run and the chain harvests nothing; give the bump or pothole a START >= 0 (bump:H:L:U:START)"
+        )
 
 
 def event_end(drive) -> float | None:

@@ -819,6 +819,17 @@ def steady_state(
         need = t_last_change + lead_time
         if duration + eps >= need:
             return SteadyState(True, storage=storage)
+        if not math.isfinite(need) and t_last_change >= duration - eps:
+            # the run ends before the event does: the damping it achieved is not the event's (nothing, if the
+            # event starts after the run), so no time constant is known yet; twice the event's end holds its decay
+            # whenever that time constant is below a quarter of the event's end (li2019_rig, bump from 2 s in a
+            # 1 s run: 4.1 s, which passes)
+            return SteadyState(
+                False,
+                f"the run ends at {duration:.4g} s, before the road event is over at {t_last_change:.4g} s",
+                _round_up(2.0 * t_last_change),
+                storage=storage,
+            )
         what = "undamped" if not math.isfinite(tau_slow) else f"slowest time constant {_fmt(tau_slow)} s"
         return SteadyState(
             False,

@@ -460,6 +460,8 @@ def chain(run: Run):
     control = given.get("control", DEFAULT_DRIVE_CONTROL)
     kind = control_kind(control)
     fidelity = given.get("fidelity", "switched")
+    if fidelity not in ("switched", "averaged"):  # named as the caller wrote it (--fidelity, or fidelity=)
+        raise SettingsError(f"{o('fidelity')} must be switched or averaged, got {fidelity!r}")
     refuse_converter(run)
     for key in ("c_min", "c_max"):
         if kind in ("constant", "piecewise", "fixed-duty", "reference") and key in given:
@@ -672,6 +674,11 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
+    store = run.get("store", "corner")
+    if store not in ("corner", "shared"):  # named as the caller wrote it (--store, or store= in the API)
+        raise SettingsError(
+            f"{o('store')} must be corner (one battery per corner) or shared (one for the vehicle), got {store!r}"
+        )
     control = run.get("control")
     if isinstance(control, str) and getattr(run.system, "electrical", None) is None and "electrical" not in run.given:
         from regensus.harvesting.references import parse_control
@@ -696,7 +703,7 @@ def vehicle_chain(run: Run):
         run.duration_s,
         control=run.get("control"),
         electrical=run.get("electrical"),
-        store=run.get("store", "corner"),
+        store=store,
     )
     return r, vehicle_info(v, road)
 
