@@ -470,6 +470,8 @@ def chain(run: Run):
     control = given.get("control", DEFAULT_DRIVE_CONTROL)
     kind = control_kind(control)
     fidelity = given.get("fidelity", "switched")
+    if fidelity not in ("switched", "averaged"):  # named as the caller wrote it (--fidelity, or fidelity=)
+        raise SettingsError(f"{o('fidelity')} must be switched or averaged, got {fidelity!r}")
     refuse_converter(run)
     for key in ("c_min", "c_max"):
         if kind in ("constant", "piecewise", "fixed-duty", "reference") and key in given:
@@ -682,6 +684,10 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
+    for key, forms in (("store", CHAIN_STORES), ("circuit", CHAIN_CIRCUITS)):  # named as the caller wrote it
+        value = run.get(key)
+        if value is not None and not (isinstance(value, str) and value in forms):
+            raise SettingsError(f"{o(key)} must be {' or '.join(forms)}, got {value!r}")
     control = run.get("control")
     if isinstance(control, str) and getattr(run.system, "electrical", None) is None and "electrical" not in run.given:
         from regensus.harvesting.references import parse_control
@@ -699,10 +705,6 @@ def vehicle_chain(run: Run):
             )
     road = vehicle_road(run)
     run.refuse_unread()
-    for key, forms in (("store", CHAIN_STORES), ("circuit", CHAIN_CIRCUITS)):
-        value = run.get(key)
-        if value is not None and not (isinstance(value, str) and value in forms):
-            raise SettingsError(f"{run.o(key)} must be {' or '.join(forms)}, got {value!r}")
     v = run.system
     r = simulate_vehicle_chain(
         v,
