@@ -491,15 +491,15 @@ class VehicleChainResult:
         ResultCheckError
             If a corner's window is not in steady state, or a value is not finite.
         """
-        failing = [r for r in self.corners.values() if r.steady is not None and not r.steady.ok]
+        failing = [(r, r.steady) for r in self.corners.values() if r.steady is not None and not r.steady.ok]
         if failing:  # the advice that covers every corner: the longest run one asks for (a rear wheel meets a bump
             # later by the wheelbase delay, so the front's advice alone is not enough), a stated fix first
-            def need(r):
-                d = r.steady.min_duration_s
-                return (bool(r.steady.fix) or not math.isfinite(d), d if math.isfinite(d) else 0.0)
+            def need(pair):
+                d = pair[1].min_duration_s
+                return (bool(pair[1].fix) or not math.isfinite(d), d if math.isfinite(d) else 0.0)
 
-            worst = max(failing, key=need)
-            raise guards.window_refusal(worst.check_what or "harvesting chain (averaged)", worst.steady)
+            worst, steady = max(failing, key=need)
+            raise guards.window_refusal(worst.check_what or "harvesting chain (averaged)", steady)
         corners = {c: {**r.summary(), "emds": self.emds[c]} for c, r in self.corners.items()}
         return {
             "model": self.model,
