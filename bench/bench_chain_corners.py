@@ -5,6 +5,8 @@ tracks: ``simulate_vehicle_chain`` with the DC side stepped by the implicit midp
 0.2 ms) against the same call with the quarter car's explicit midpoint rule (``circuit="explicit"``, the default:
 the step the circuit's fastest mode allows, 33 µs for li2019_rig's C_in = 22 µF). Both runs' stored energy
 is compared with an explicit run at 5 µs over the first 2 s (the converged reference). Target: >= 200x real time.
+The implicit rule is refused to users (``corners_chain.IMPLICIT_CIRCUIT_VALIDATED``: on class D it departs from
+the converged run with a closing ledger, theory §3.6); this bench enables it to keep its speed measured.
 
 Run: ``.venv/bin/python bench/bench_chain_corners.py [--quick]`` (also part of ``run_all.py``).
 """
@@ -21,10 +23,12 @@ DURATION_S = 10.0
 
 
 def _rows(quick: bool) -> tuple[list[Row], list[str]]:
+    from regensus.harvesting import corners_chain
     from regensus.harvesting.corners_chain import simulate_vehicle_chain
     from regensus.mechanics.vehicle import Vehicle
     from regensus.roads.two_track import TwoTrackISORoad
 
+    corners_chain.IMPLICIT_CIRCUIT_VALIDATED = True  # unvalidated (see above): measured, not offered
     v = Vehicle.from_preset("generic_sedan_chain")
     road = TwoTrackISORoad("C", 20.0, seed=1)
 

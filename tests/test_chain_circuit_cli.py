@@ -1,68 +1,40 @@
-"""``--circuit`` and ``--store`` of ``regensus simulate`` (the chain at every corner, theory §3.6)."""
+"""``--store`` of ``regensus simulate`` (the chain at every corner, theory §3.6), and the refusal of the
+unvalidated implicit DC side."""
 
 from __future__ import annotations
 
 import pytest
 
-from cli_helpers import run_error, run_json
+from cli_helpers import run_error, run_main
 
 CHAIN = ["simulate", "-p", "generic_sedan_chain", "-r", "iso:C:20:1", "--control", "constant:1000"]
 AVG = [*CHAIN, "--fidelity", "averaged", "-t", "8"]
 
 
-def test_implicit_circuit_against_a_converged_explicit_run():
-    """Both DC-side integrations against the explicit one at an 8 µs step (4x below the default's 33 µs, its
-    converged value: a further halving changes the corners' P_in by < 0.1 %). Measured on 8 s of ISO C at 20 m/s:
-    the implicit midpoint rule within 0.06 % per corner, the explicit default within 1.5 % (its step is at the
-    edge of the C_in modes' stability, theory §3.6)."""
-    from regensus.harvesting.corners_chain import simulate_vehicle_chain
-    from regensus.mechanics.vehicle import Vehicle
-    from regensus.roads.parse import parse_vehicle_road
-
-    v = Vehicle.from_preset("generic_sedan_chain")
-    road = parse_vehicle_road("iso:C:20:1", None, float(v.params.w_f))
-    ref = simulate_vehicle_chain(v, road, 8.0, control="constant:1000", circuit="explicit", step_s=8e-6)
-    implicit = run_json(*AVG, "--circuit", "implicit")
-    explicit = run_json(*AVG, "--circuit", "explicit")
-    assert run_json(*AVG)["power_stored_w"] == pytest.approx(explicit["power_stored_w"], rel=1e-12)  # the default
-    for c, r in ref.corners.items():
-        assert implicit["corners"][c]["power_in_w"] == pytest.approx(r.power_in_w, rel=3e-3), c
-        assert implicit["corners"][c]["power_stored_w"] == pytest.approx(r.power_stored_w, rel=3e-3), c
-        assert explicit["corners"][c]["power_in_w"] == pytest.approx(r.power_in_w, rel=2.5e-2), c
-    assert abs(implicit["energy_relative_residual"]) < 5e-2  # the chain's ledger bound
-
-
 @pytest.mark.parametrize(
     "args, message",
     [
-        ([*AVG, "--circuit", "bogus"], "--circuit must be explicit or implicit, got 'bogus'"),
         ([*AVG, "--store", "bogus"], "--store must be corner or shared, got 'bogus'"),
-        ([*AVG, "--circuit", ""], "--circuit must be explicit or implicit"),
-        (
-            [
-                "simulate",
-                "-p",
-                "li2019_rig",
-                "-r",
-                "iso:C:20:1",
-                "--control",
-                "constant:1000",
-                "-t",
-                "2",
-                "--circuit",
-                "implicit",
-            ],
-            "--circuit is not read",
-        ),
-        (
-            ["simulate", "-p", "generic_sedan", "-r", "iso:C:20:1", "-t", "2", "--circuit", "implicit"],
-            "--circuit is not read",
-        ),
-        (
-            ["simulate", "-p", "li2019_car", "-r", "iso:C:20:1", "-t", "2", "--circuit", "explicit"],
-            "--circuit is not read",
-        ),
+        ([*AVG, "--store", ""], "--store must be corner or shared, got ''"),
     ],
 )
-def test_circuit_and_store_refusals(args, message):
+def test_store_refusals(args, message):
     assert message in run_error(*args)
+
+
+def test_no_circuit_option():
+    code, _, err = run_main([*AVG, "--circuit", "implicit"])
+    assert code == 2 and "No such option: --circuit" in err, err
+
+
+def test_implicit_circuit_is_refused_in_the_api():
+    """On class D at 20 m/s the implicit DC side stores 13 % less than the explicit one with a closing ledger
+    (theory §3.6): it is refused until that is fixed."""
+    from regensus.errors import SettingsError
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.roads.two_track import TwoTrackISORoad
+
+    v = Vehicle.from_preset("generic_sedan_chain")
+    with pytest.raises(SettingsError, match="circuit='implicit' is not validated"):
+        simulate_vehicle_chain(v, TwoTrackISORoad("C", 20.0), 1.0, control="constant:1000", circuit="implicit")

@@ -35,10 +35,30 @@ CAR = QuarterCar.from_preset("li2019_rig")
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
+def _quiet(monkeypatch):
+    # the implicit DC side is refused to users (corners_chain.IMPLICIT_CIRCUIT_VALIDATED, theory §3.6); these
+    # tests keep its numerics measured where it holds
+    from regensus.harvesting import corners_chain
+
+    monkeypatch.setattr(corners_chain, "IMPLICIT_CIRCUIT_VALIDATED", True)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         yield
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the implicit DC side departs from the converged run at high power while its ledger closes "
+    "(class D at 20 m/s: 592 W stored against 681 W explicit): why it is refused",
+)
+def test_implicit_holds_on_class_d():
+    v = Vehicle.from_preset("generic_sedan_chain")
+    road = TwoTrackISORoad("D", 20.0, "isotropic", None, 0)
+    ctl = {c: f"constant:{1800 if c.startswith('f') else 1600}" for c in v.corners}
+    implicit = simulate_vehicle_chain(v, road, 10.0, control=ctl, circuit="implicit")
+    explicit = simulate_vehicle_chain(v, road, 10.0, control=ctl)
+    # the 1 % this file bounds the implicit rule by on class C; measured 13 % here
+    assert implicit.power_stored_w == pytest.approx(explicit.power_stored_w, rel=1e-2)
 
 
 def _P():

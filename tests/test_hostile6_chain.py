@@ -30,6 +30,16 @@ from regensus.parameters.presets import electrical_parameters
 from regensus.roads.deterministic import Sine
 from regensus.roads.two_track import TwoTrackISORoad
 
+
+@pytest.fixture(autouse=True)
+def _implicit_enabled(monkeypatch):
+    """The implicit DC side is refused to users (corners_chain.IMPLICIT_CIRCUIT_VALIDATED, theory §3.6); this pass
+    keeps probing its numerics."""
+    from regensus.harvesting import corners_chain
+
+    monkeypatch.setattr(corners_chain, "IMPLICIT_CIRCUIT_VALIDATED", True)
+
+
 runner = CliRunner()
 EL = electrical_parameters("li2019_rig")
 SINE = Sine(0.01, 2.0)

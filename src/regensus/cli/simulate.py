@@ -93,12 +93,6 @@ def simulate(
         help="the chain at every corner (a vehicle chain preset with --control and --fidelity averaged): one battery per corner "
         "(corner, the default) or one the corners share (shared)",
     ),
-    circuit: Optional[str] = typer.Option(
-        None,
-        "--circuit",
-        help="the chain at every corner: its DC side stepped explicitly (explicit, the default) or by the implicit "
-        "midpoint rule at the mechanics' step (implicit: about 4x faster; refused where its ledger does not close)",
-    ),
     output: Optional[Path] = typer.Option(
         None, "--output", "-o", help="folder for the time series (simulation.parquet or harvest.parquet) and figures"
     ),
@@ -150,7 +144,6 @@ def simulate(
         converter=given("converter", converter),
         substeps=substeps,
         store=store,
-        circuit=circuit,
         machine=machine,
         parameters_set=names,
         output_table=output is not None,

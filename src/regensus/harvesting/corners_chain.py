@@ -741,7 +741,8 @@ def simulate_vehicle_chain(
         stroke's and the store's modes and to resolve the L_s–C_in resonance), about 5x faster, within 1 % of the
         converged explicit run where the converter stays clear of the DCM/CCM boundary; on it (a generator
         barely above the bridge's drops: ISO A at 1–3 m/s) its ledger misses up to 30 % and the run refuses
-        itself (ResultCheckError).
+        itself (ResultCheckError). Refused (:data:`IMPLICIT_CIRCUIT_VALIDATED`): on class D at 20 m/s it stores
+        13 % less than the explicit rule with a closing ledger.
 
     store : {"corner", "shared"}, default "corner"
         One store per corner (each EMD's own battery), or one battery every corner charges (theory §3.6): the
@@ -805,6 +806,8 @@ def simulate_vehicle_chain(
     if not (isinstance(circuit, str) and circuit in ("implicit", "explicit")):
         raise SettingsError(f"circuit must be 'implicit' or 'explicit', got {circuit!r}")
     implicit = circuit == "implicit"
+    if implicit and not IMPLICIT_CIRCUIT_VALIDATED:
+        raise SettingsError(IMPLICIT_CIRCUIT_REFUSAL)
     if not (isinstance(store, str) and store in ("corner", "shared")):
         raise SettingsError(f"store must be 'corner' (one per corner) or 'shared' (one for the vehicle), got {store!r}")
     shared = store == "shared"
@@ -972,6 +975,17 @@ def _event_ends(vehicle, lay: CornerLayout, road) -> list[float | None]:
         return [None] * lay.n_corners
     delay = wheelbase_delay(vehicle, road) if lay.n_corners > 1 else None
     return [end + (delay if delay is not None and c.startswith("r") else 0.0) for c in lay.corners]
+
+
+#: Whether ``circuit="implicit"`` may run. It may not: on ISO 8608 class D at 20 m/s (generic_sedan_chain,
+#: 10 s) it stores 592 W against 681 W explicit and 883 W at 30 m/s against 871 W, its DC link peaking at 340 V
+#: against 110 V, while its ledger closes (5e-4), so no check of the run catches it; within 1 % on class C at 20 m/s.
+#: Its tests and bench set this to True to keep its numerics measured (theory §3.6).
+IMPLICIT_CIRCUIT_VALIDATED = False
+IMPLICIT_CIRCUIT_REFUSAL = (
+    "circuit='implicit' is not validated: on ISO class D at 20 m/s it stores 13 % less than the explicit DC side "
+    "while its ledger closes (theory §3.6); use circuit='explicit' (the default)"
+)
 
 
 @dataclass(frozen=True, eq=False)

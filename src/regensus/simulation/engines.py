@@ -48,7 +48,6 @@ OPTIONS = (
     "tracks",
     "rtol",
     "store",
-    "circuit",
 )
 
 #: the damping laws' names (``--control`` forms the semi-active car runs; ``constant:C`` too)
@@ -99,7 +98,7 @@ ENGINES: dict[str, Engine] = {
         ),
         Engine(
             "vehicle-chain",
-            frozenset({"tracks", "control", "fidelity", "electrical", "store", "circuit"}),
+            frozenset({"tracks", "control", "fidelity", "electrical", "store"}),
             "the half or full car with the harvesting chain at every corner",
             vehicle=True,
             chain=True,

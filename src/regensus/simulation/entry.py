@@ -33,7 +33,6 @@ CLI_FLAGS: dict[str, str] = {
     "road": "--road",
     "tracks": "--tracks",
     "store": "--store",
-    "circuit": "--circuit",
     "set": "--set ",
 }
 
@@ -45,10 +44,8 @@ BIDIRECTIONAL_UNREAD = (
     "--converter bidirectional drives the motor only where a law's damping is below 0, and --c-min >= 0 never lets "
     "it: give --c-min < 0 (down to -c_max), or drop --converter"
 )
-#: the chain at every corner's stores (``store``: one battery per corner, or one they share) and its DC side's
-#: integration (``circuit``, theory §3.6)
+#: the chain at every corner's stores (``store``: one battery per corner, or one they share; theory §3.6)
 CHAIN_STORES = ("corner", "shared")
-CHAIN_CIRCUITS = ("explicit", "implicit")
 #: the drive's reference when none is given (``regensus simulate --drive`` alone)
 DEFAULT_DRIVE_CONTROL = "constant:1000"
 
@@ -87,7 +84,6 @@ def simulate(
     machine=None,
     rtol: float | None = None,
     store: str | None = None,
-    circuit: str | None = None,
     parameters_set: Iterable[str] = (),
     output_table: bool = False,
     progress: bool = False,
@@ -144,10 +140,6 @@ def simulate(
     store : {"corner", "shared"}, optional
         The chain at every corner: one battery per corner (default) or one the vehicle's corners share (theory
         §3.6; ``simulate_vehicle_chain(store=...)``).
-    circuit : {"explicit", "implicit"}, optional
-        The chain at every corner: the DC side stepped explicitly at its own stable step (default), or by the
-        implicit midpoint rule at the mechanics' step (3.9–5.5× faster; a run on the converter's DCM/CCM
-        boundary fails its ledger check and is refused, theory §3.6; ``simulate_vehicle_chain(circuit=...)``).
     parameters_set : iterable of str
         The parameter names the caller changed from a preset (``--set``): each is refused by an engine that
         does not read it (the ideal EMD's ``c_e`` under a law or the chain, …).
@@ -684,7 +676,7 @@ def vehicle_chain(run: Run):
     if run.get("fidelity", "averaged") != "averaged":
         raise SettingsError(f"the chain at every corner is the averaged one: drop {o('fidelity')} (or give averaged)")
     vehicle_refusals(run, chain_options=False)
-    for key, forms in (("store", CHAIN_STORES), ("circuit", CHAIN_CIRCUITS)):  # named as the caller wrote it
+    for key, forms in (("store", CHAIN_STORES),):  # named as the caller wrote it
         value = run.get(key)
         if value is not None and not (isinstance(value, str) and value in forms):
             raise SettingsError(f"{o(key)} must be {' or '.join(forms)}, got {value!r}")
@@ -713,7 +705,6 @@ def vehicle_chain(run: Run):
         control=run.get("control"),
         electrical=run.get("electrical"),
         store=run.get("store", "corner"),
-        circuit=run.get("circuit", "explicit"),
     )
     return r, vehicle_info(v, road)
 
