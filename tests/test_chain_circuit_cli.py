@@ -38,3 +38,22 @@ def test_implicit_circuit_is_refused_in_the_api():
     v = Vehicle.from_preset("generic_sedan_chain")
     with pytest.raises(SettingsError, match="circuit='implicit' is not validated"):
         simulate_vehicle_chain(v, TwoTrackISORoad("C", 20.0), 1.0, control="constant:1000", circuit="implicit")
+
+
+def test_explicit_default_against_a_converged_run():
+    """The chain at every corner's default explicit DC side (33 µs on li2019_rig's C_in) against the same rule at
+    8 µs (converged: a further halving moves the corners' P_in by < 0.1 %), 8 s of ISO C at 20 m/s. Measured: the
+    default within 1.5 % per corner (fl 96.18 W against 97.63 W) and 0.3 % in total; the bound 2.5 % per corner
+    and 1 % in total is the accuracy the docs state for it (theory §3.6)."""
+    from regensus.harvesting.corners_chain import simulate_vehicle_chain
+    from regensus.mechanics.vehicle import Vehicle
+    from regensus.roads.parse import parse_vehicle_road
+
+    v = Vehicle.from_preset("generic_sedan_chain")
+    road = parse_vehicle_road("iso:C:20:1", None, float(v.params.w_f))
+    ref = simulate_vehicle_chain(v, road, 8.0, control="constant:1000", step_s=8e-6)
+    run = simulate_vehicle_chain(v, road, 8.0, control="constant:1000")
+    for c, r in ref.corners.items():
+        assert run.corners[c].power_in_w == pytest.approx(r.power_in_w, rel=2.5e-2), c
+        assert run.corners[c].power_stored_w == pytest.approx(r.power_stored_w, rel=2.5e-2), c
+    assert run.power_stored_w == pytest.approx(ref.power_stored_w, rel=1e-2)
