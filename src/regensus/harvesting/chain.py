@@ -606,15 +606,7 @@ def simulate_averaged(
             "the averaged fidelity takes constant or piecewise references and the semi-active laws (law_control, "
             "--control skyhook:… etc.): use fidelity='switched' for an arbitrary callable"
         )
-    if step_s is None and law is not None:
-        step_s = LAW_STEP_S
-    if step_s is not None:
-        step_s = guards.as_real(step_s, "averaged step", "s")
-        if not (guards.AVERAGED_MIN_STEP_S <= step_s <= guards.AVERAGED_MAX_STEP_S):
-            raise SettingsError(f"averaged step must be between 1 µs and 2 ms, got {step_s}")
-    record_every_s = guards.as_real(record_every_s, "record interval", "s")
-    if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration_s, 1e-3)):
-        raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
+    step_s, record_every_s = averaged_steps(step_s, law is not None, record_every_s, duration_s)
     av.check_kernel_cache()
     el = electrical
     dyno = isinstance(drive, ConstantSpeed)
@@ -900,6 +892,21 @@ def refuse_event_before_run(ends: Sequence[float | None]) -> None:
             f"the road event ends at {max(known):.4g} s, before the run starts at 0 s: the road is level over the "
             "whole run and the chain harvests nothing; give the bump or pothole a START >= 0 (bump:H:L:U:START)"
         )
+
+
+def averaged_steps(step_s, law: bool, record_every_s, duration_s: float) -> tuple[float | None, float]:
+    """The averaged chain's checked step [s] (None: chosen from the circuit; :data:`LAW_STEP_S` under a law) and
+    record interval [s], for the quarter car's and the vehicle's runs alike."""
+    if step_s is None and law:
+        step_s = LAW_STEP_S
+    if step_s is not None:
+        step_s = guards.as_real(step_s, "averaged step", "s")
+        if not (guards.AVERAGED_MIN_STEP_S <= step_s <= guards.AVERAGED_MAX_STEP_S):
+            raise SettingsError(f"averaged step must be between 1 µs and 2 ms, got {step_s}")
+    record_every_s = guards.as_real(record_every_s, "record interval", "s")
+    if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration_s, 1e-3)):
+        raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
+    return step_s, record_every_s
 
 
 def event_end(drive) -> float | None:

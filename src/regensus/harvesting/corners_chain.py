@@ -849,15 +849,7 @@ def simulate_vehicle_chain(
             modes[same] if same is not None else guards.fastest_modes(el, car, lead, None, None, "averaged", None)
         )
     laws = any(law_of(ctl) is not None for ctl in controls)
-    if step_s is None and laws:
-        step_s = ch.LAW_STEP_S
-    if step_s is not None:
-        step_s = guards.as_real(step_s, "averaged step", "s")
-        if not (guards.AVERAGED_MIN_STEP_S <= step_s <= guards.AVERAGED_MAX_STEP_S):
-            raise SettingsError(f"averaged step must be between 1 µs and 2 ms, got {step_s}")
-    record_every_s = guards.as_real(record_every_s, "record interval", "s")
-    if not (math.isfinite(record_every_s) and 0 < record_every_s <= max(duration, 1e-3)):
-        raise SettingsError(f"record interval must be > 0 s and at most the run's length, got {record_every_s}")
+    step_s, record_every_s = ch.averaged_steps(step_s, laws, record_every_s, duration)
     h = min(guards.averaged_step(step_s, m.explicit_part() if implicit else m, duration) for m in modes)
     n = int(round(duration / h))
     if n < 2:
