@@ -37,6 +37,21 @@ def environment() -> Environment:
 _ENV: Environment | None = None
 
 
+def run_meta(command: str, elapsed_s, **extra) -> dict:
+    """A report's run metadata (its page's meta line and summary.json's ``meta``): the versions, the time, the
+    command, the study's own settings ``extra`` and the analyses' time [s]."""
+    import platform
+
+    return {
+        "regensus_version": __version__,
+        "python": platform.python_version(),
+        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "command": command,
+        **extra,
+        "elapsed_s": elapsed_s,
+    }
+
+
 def render_page(title: str, body: str) -> str:
     """A whole self-contained HTML page (``templates/page.html``) around ``body``, trusted HTML of sections."""
     return environment().get_template("page.html").render(title=title, body=Markup(body))

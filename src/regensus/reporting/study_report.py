@@ -7,11 +7,9 @@ files; it prints cleanly (figures never split across pages).
 from __future__ import annotations
 
 import json
-import platform
 import re
 import sys
 from collections.abc import Callable
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -34,11 +32,10 @@ from regensus.plotting import (
     plot_time_series,
 )
 from regensus.quantities import RENAMED_KEYS
-from regensus.reporting.page import FigureList, environment
+from regensus.reporting.page import FigureList, environment, run_meta
 from regensus.roads import ISO_CLASSES, iso8608_psd_temporal
 from regensus.studies.scenario import StudyResult
 from regensus.studies.tables import long_summary
-from regensus.version import __version__
 
 #: figures in the study report (``write_report`` calls its ``progress`` once per figure)
 REPORT_FIGURES = 7
@@ -93,13 +90,7 @@ def write_report(
     _mark_differing(params, len(sus))
     random_rows = _random_road_rows(result, rr, summary[base]["suspension"])
 
-    meta: dict[str, Any] = {
-        "regensus_version": __version__,
-        "python": platform.python_version(),
-        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "command": command or " ".join(sys.argv),
-        "elapsed_s": result.elapsed_s,
-    }
+    meta: dict[str, Any] = run_meta(command or " ".join(sys.argv), result.elapsed_s)
     payload = json_ready(
         {
             "title": sc.title,

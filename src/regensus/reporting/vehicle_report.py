@@ -9,10 +9,8 @@ better value marked, a verdict generated from the numbers, clickable file links,
 from __future__ import annotations
 
 import json
-import platform
 import sys
 from collections.abc import Callable
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -22,11 +20,10 @@ import pandas as pd
 from regensus.errors import SettingsError
 from regensus.files import json_ready, output_folder
 from regensus.plotting import new_figure
-from regensus.reporting.page import FigureList, environment
+from regensus.reporting.page import FigureList, environment, run_meta
 from regensus.reporting.study_report import fmt_percent, fmt_value, relative_change
 from regensus.studies.vehicle_study import VehicleStudyResult, condition_tag, wh_per_100km
 from regensus.studies.verdicts import EXACT_VALUE_TOLERANCE, Criterion, is_difference, recommend
-from regensus.version import __version__
 
 #: figures of the report (``progress`` is called once per figure)
 VEHICLE_REPORT_FIGURES = 5
@@ -504,13 +501,7 @@ def write_vehicle_report(
     files, battery, route_rows = _write_tables(result, summary, comparison, out)
     files += [p for f in figs.items for p in f["files"]]
 
-    meta: dict[str, Any] = {
-        "regensus_version": __version__,
-        "python": platform.python_version(),
-        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "command": command or " ".join(sys.argv),
-        "elapsed_s": result.elapsed_s,
-    }
+    meta: dict[str, Any] = run_meta(command or " ".join(sys.argv), result.elapsed_s)
     verdict = verdict_sentences(result, summary)
     _write_summary_json(out, result, summary, meta, verdict)
     html = (

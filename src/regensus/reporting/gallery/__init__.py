@@ -30,7 +30,6 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Literal
 
@@ -48,7 +47,7 @@ from regensus.reporting.gallery.settings import (
     RESISTIVE_LOADS_OHM,
     run_settings,
 )
-from regensus.reporting.page import Page, Section, render_page
+from regensus.reporting.page import Page, Section, render_page, run_meta
 from regensus.version import __version__
 
 #: every figure of the gallery, in the order written (the progress bar's N)
@@ -215,15 +214,7 @@ def _run(out: Path, fidelity, quick: bool, command: str, tick: Callable[[str], N
     body = "\n".join([(out / "report_section.html").read_text(encoding="utf-8")] + [h for _, _, h in page.sections])
     (out / "report_section.html").write_text(body, encoding="utf-8")
     (out / "report.html").write_text(render_page(head.title, body), encoding="utf-8")
-    meta = {
-        "regensus_version": __version__,
-        "python": platform.python_version(),
-        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "command": command,
-        "fidelity": fidelity,
-        "quick": bool(quick),
-        "elapsed_s": elapsed,
-    }
+    meta = run_meta(command, elapsed, fidelity=fidelity, quick=bool(quick))
     summary = json_ready(
         {
             "title": head.title,
